@@ -1,0 +1,50 @@
+//! Eqn (10): the brake cylinder pressure that gives a car's pneumatic force,
+//! pBC = (FAB/(n·φ·δ·η) + F_spr)/A.
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Cylinder {
+    pub count: u32,
+    pub pad_friction: f64,
+    pub leverage: f64,
+    pub efficiency: f64,
+    pub area_m2: f64,
+    pub spring_force_n: f64,
+}
+
+impl Cylinder {
+    /// The pressure in kPa for a pneumatic force `fab_n`. Released cylinders are vented (0);
+    /// an applied brake with no air demand still holds the pressure that balances the return
+    /// spring, F_spr/A, as in the paper's Fig. 4c.
+    pub fn pressure_kpa(&self, fab_n: f64, braking: bool) -> f64 {
+        if !braking {
+            return 0.0;
+        }
+        let gain = f64::from(self.count) * self.pad_friction * self.leverage * self.efficiency;
+        (fab_n.max(0.0) / gain + self.spring_force_n) / self.area_m2 / 1000.0
+    }
+
+    /// F_spr/A in kPa.
+    pub fn spring_pressure_kpa(&self) -> f64 {
+        self.spring_force_n / self.area_m2 / 1000.0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn paper_spring_pressure() {
+        let c = Cylinder {
+            count: 8,
+            pad_friction: 0.35,
+            leverage: 4.0,
+            efficiency: 0.95,
+            area_m2: 0.03,
+            spring_force_n: 878.19,
+        };
+        assert!((c.pressure_kpa(0.0, true) - 29.273).abs() < 1e-9);
+        assert_eq!(c.pressure_kpa(0.0, false), 0.0);
+        assert!((c.pressure_kpa(10_640.0, true) - (1000.0 + 878.19) / 0.03 / 1000.0).abs() < 1e-9);
+    }
+}

@@ -1,0 +1,21 @@
+//! The `emu-brake` command line. Exit codes: 0 success, 2 usage, config or input error (message
+//! on stderr), 1 anything else.
+
+mod cli;
+
+use std::process::ExitCode;
+
+fn main() -> ExitCode {
+    cli::init_tracing();
+    match cli::main() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            if cli::is_input_error(&e) {
+                ExitCode::from(2)
+            } else {
+                ExitCode::from(1)
+            }
+        }
+    }
+}

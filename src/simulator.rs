@@ -1,0 +1,227 @@
+//! The offline braking run: eqns (1)-(10) stepped at a fixed Δt from v0 to standstill, with every
+//! car's electric force, pneumatic force and cylinder pressure at every step. The node's tasks
+//! call the same pieces (curves, dynamics, traction, blending, cylinder) one role at a time.
+
+use crate::blending;
+use crate::consist::CarKind;
+use crate::curves::BrakeLevel;
+use crate::dynamics::{Advance, Motion, Response};
+use crate::params::Model;
+
+/// The run's inputs apart from the train.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunSpec {
+    pub level: BrakeLevel,
+    pub v0_kmh: f64,
+    pub dt_s: f64,
+    pub t_max_s: f64,
+}
+
+/// One step's results. Forces in N, pressures in kPa, per car in train order.
+#[derive(Debug, Clone, Copy)]
+pub struct Step<'a> {
+    pub k: u64,
+    pub t_s: f64,
+    pub v_kmh: f64,
+    pub x_m: f64,
+    pub a_ref: f64,
+    pub a: f64,
+    pub a_total: f64,
+    pub demand_n: &'a [f64],
+    pub capacity_n: &'a [f64],
+    pub electric_n: &'a [f64],
+    pub pneumatic_n: &'a [f64],
+    pub pressure_kpa: &'a [f64],
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum State {
+    Running,
+    Stopped,
+    TimeLimit,
+}
+
+/// The stepping state machine. All buffers are allocated in `new`; `step` does not allocate.
+#[derive(Debug, Clone)]
+pub struct Simulator<'m> {
+    model: &'m Model,
+    spec: RunSpec,
+    response: Response,
+    motion: Motion,
+    k: u64,
+    t: f64,
+    state: State,
+    a_ref: f64,
+    a: f64,
+    a_total: f64,
+    demand: Vec<f64>,
+    capacity: Vec<f64>,
+    request: Vec<f64>,
+    electric: Vec<f64>,
+    pneumatic: Vec<f64>,
+    pressure: Vec<f64>,
+}
+
+impl<'m> Simulator<'m> {
+    pub fn new(model: &'m Model, spec: RunSpec) -> Self {
+        let n = model.consist.cars();
+        Self {
+            model,
+            spec,
+            response: Response::new(spec.dt_s, model.tau_s, model.t1_s, model.t2_s),
+            motion: Motion::new(spec.v0_kmh / 3.6),
+            k: 0,
+            t: 0.0,
+            state: State::Running,
+            a_ref: 0.0,
+            a: 0.0,
+            a_total: 0.0,
+            demand: vec![0.0; n],
+            capacity: vec![0.0; n],
+            request: vec![0.0; n],
+            electric: vec![0.0; n],
+            pneumatic: vec![0.0; n],
+            pressure: vec![0.0; n],
+        }
+    }
+
+    pub fn state(&self) -> State {
+        self.state
+    }
+
+    /// Advances one step (the README's "The step, exactly"). `None` once the run has ended.
+    pub fn step(&mut self) -> Option<Step<'_>> {
+        if self.state != State::Running {
+            return None;
+        }
+        let m = self.model;
+        let dt = self.spec.dt_s;
+        let level = self.spec.level;
+        let v_prev = self.motion.v;
+        let v_prev_kmh = v_prev * 3.6;
+        let x_prev = self.motion.x;
+        self.k += 1;
+
+        self.a_ref = m.curves.target(level, v_prev_kmh);
+        self.a = self.response.step(self.a_ref);
+        self.a_total = self.a + m.resistance.decel(v_prev_kmh, x_prev, m.total_mass_dyn_kg);
+
+        let t_prev = self.t;
+        self.t = self.k as f64 * dt;
+        if let Advance::Stopped { after_s } = self.motion.advance(self.a_total, dt) {
+            self.t = t_prev + after_s;
+            self.state = State::Stopped;
+        } else if self.t >= self.spec.t_max_s {
+            self.state = State::TimeLimit;
+        }
+
+        let cap = m.electric.capacity_for(level, v_prev);
+        let kinds = m.consist.kinds();
+        for (((d, c), mass), kind) in self
+            .demand
+            .iter_mut()
+            .zip(self.capacity.iter_mut())
+            .zip(&m.mass_dyn_kg)
+            .zip(kinds)
+        {
+            *d = mass * self.a.max(0.0);
+            *c = if *kind == CarKind::Motor { cap } else { 0.0 };
+        }
+        for unit in m.consist.units() {
+            let r = unit.cars();
+            let (Some(kinds), Some(demand), Some(capacity)) = (
+                kinds.get(r.clone()),
+                self.demand.get(r.clone()),
+                self.capacity.get(r.clone()),
+            ) else {
+                continue;
+            };
+            let (Some(request), Some(electric), Some(pneumatic)) = (
+                self.request.get_mut(r.clone()),
+                self.electric.get_mut(r.clone()),
+                self.pneumatic.get_mut(r),
+            ) else {
+                continue;
+            };
+            blending::electric_request(kinds, demand, capacity, request);
+            // Offline the converter delivers what was asked, up to what it can.
+            for ((e, q), c) in electric.iter_mut().zip(request.iter()).zip(capacity) {
+                *e = q.min(*c);
+            }
+            blending::pneumatic(kinds, demand, electric, pneumatic);
+        }
+        let braking = level.is_braking();
+        for (p, f) in self.pressure.iter_mut().zip(&self.pneumatic) {
+            *p = m.cylinder.pressure_kpa(*f, braking);
+        }
+
+        Some(Step {
+            k: self.k,
+            t_s: self.t,
+            v_kmh: self.motion.v * 3.6,
+            x_m: self.motion.x,
+            a_ref: self.a_ref,
+            a: self.a,
+            a_total: self.a_total,
+            demand_n: &self.demand,
+            capacity_n: &self.capacity,
+            electric_n: &self.electric,
+            pneumatic_n: &self.pneumatic,
+            pressure_kpa: &self.pressure,
+        })
+    }
+}
+
+/// What a brake engineer reads off a stop.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Outcome {
+    pub stopped: bool,
+    pub stop_distance_m: f64,
+    pub stop_time_s: f64,
+    /// v0 / stop time.
+    pub mean_decel_mps2: f64,
+    pub final_v_kmh: f64,
+    pub steps: u64,
+    pub peak_electric_kn: Vec<f64>,
+    pub peak_pneumatic_kn: Vec<f64>,
+    pub peak_pressure_kpa: Vec<f64>,
+}
+
+/// Runs to standstill or the time limit, handing every step to `on_step`.
+pub fn run(model: &Model, spec: RunSpec, mut on_step: impl FnMut(&Step<'_>)) -> Outcome {
+    let n = model.consist.cars();
+    let mut peak_e = vec![0.0_f64; n];
+    let mut peak_p = vec![0.0_f64; n];
+    let mut peak_c = vec![0.0_f64; n];
+    let mut sim = Simulator::new(model, spec);
+    let (mut t, mut x, mut v, mut k) = (0.0, 0.0, spec.v0_kmh, 0);
+    while let Some(s) = sim.step() {
+        on_step(&s);
+        for (pk, f) in peak_e.iter_mut().zip(s.electric_n) {
+            *pk = pk.max(*f / 1000.0);
+        }
+        for (pk, f) in peak_p.iter_mut().zip(s.pneumatic_n) {
+            *pk = pk.max(*f / 1000.0);
+        }
+        for (pk, f) in peak_c.iter_mut().zip(s.pressure_kpa) {
+            *pk = pk.max(*f);
+        }
+        (t, x, v, k) = (s.t_s, s.x_m, s.v_kmh, s.k);
+    }
+    let stopped = sim.state() == State::Stopped;
+    Outcome {
+        stopped,
+        stop_distance_m: x,
+        stop_time_s: t,
+        mean_decel_mps2: if t > 0.0 {
+            (spec.v0_kmh - v) / 3.6 / t
+        } else {
+            0.0
+        },
+        final_v_kmh: v,
+        steps: k,
+        peak_electric_kn: peak_e,
+        peak_pneumatic_kn: peak_p,
+        peak_pressure_kpa: peak_c,
+    }
+}
