@@ -52,13 +52,13 @@ struct ParamArgs {
     #[arg(long)]
     level: Option<String>,
     /// Override the initial speed, km/h.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     v0: Option<f64>,
     /// Override the step, s.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     dt: Option<f64>,
     /// Override the time limit, s.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     t_max: Option<f64>,
 }
 

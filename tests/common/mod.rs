@@ -1,0 +1,43 @@
+//! Helpers for tests that drive the real `emu-brake` binary.
+#![allow(dead_code)]
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+pub fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_emu-brake"))
+}
+
+pub fn run(args: &[&str]) -> Output {
+    bin().args(args).output().expect("the emu-brake binary runs")
+}
+
+pub fn ok_stdout(args: &[&str]) -> String {
+    let o = run(args);
+    assert!(
+        o.status.success(),
+        "emu-brake {args:?} failed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    String::from_utf8(o.stdout).expect("utf-8 output")
+}
+
+pub fn json(args: &[&str]) -> serde_json::Value {
+    serde_json::from_str(&ok_stdout(args)).expect("valid JSON on stdout")
+}
+
+/// The CSV a run wrote: its header and its rows as numbers.
+pub fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let mut r = csv::Reader::from_path(path).expect("CSV exists");
+    let header = r.headers().expect("header").iter().map(String::from).collect();
+    let rows = r
+        .records()
+        .map(|rec| {
+            rec.expect("record")
+                .iter()
+                .map(|f| f.parse::<f64>().expect("number"))
+                .collect()
+        })
+        .collect();
+    (header, rows)
+}
