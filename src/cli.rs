@@ -139,9 +139,8 @@ pub fn main() -> Result<()> {
 }
 
 fn read_params_file(path: &Path) -> Result<Params> {
-    let text = std::fs::read_to_string(path).map_err(|e| {
-        InputError(format!("cannot read config file `{}`: {e}", path.display()))
-    })?;
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| InputError(format!("cannot read config file `{}`: {e}", path.display())))?;
     Params::from_toml(&text).with_context(|| format!("in config file `{}`", path.display()))
 }
 
@@ -194,10 +193,17 @@ fn spec(p: &Params) -> RunSpec {
 }
 
 fn csv_header(cars: usize) -> Vec<String> {
-    let mut h: Vec<String> = ["t_s", "v_kmh", "x_m", "a_ref_mps2", "a_mps2", "a_total_mps2"]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
+    let mut h: Vec<String> = [
+        "t_s",
+        "v_kmh",
+        "x_m",
+        "a_ref_mps2",
+        "a_mps2",
+        "a_total_mps2",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
     for n in 1..=cars {
         h.push(format!("car{n}_feb_kn"));
         h.push(format!("car{n}_fab_kn"));
@@ -216,7 +222,10 @@ fn simulate(a: SimulateArgs) -> Result<()> {
     };
     let name = source_name(&a.params, "paper-tm-mmt");
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&summary_json(&name, &model, spec, &outcome))?);
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&summary_json(&name, &model, spec, &outcome))?
+        );
     } else {
         print_summary(&name, &model, spec, &outcome)?;
     }

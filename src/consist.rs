@@ -257,24 +257,29 @@ mod tests {
             e => panic!("{e:?}"),
         }
         match Consist::parse("[0,2]") {
-            Err(ConsistError::BadCar { column: 4, found, .. }) => assert_eq!(found, "2"),
+            Err(ConsistError::BadCar {
+                column: 4, found, ..
+            }) => assert_eq!(found, "2"),
             e => panic!("{e:?}"),
         }
         assert!(matches!(
             Consist::parse("TMMMM"),
             Err(ConsistError::UnitTooLong { cars: 5, .. })
         ));
-        let long = vec!["MM"; 17].join("+");
+        let long = ["MM"; 17].join("+");
         assert!(matches!(
             Consist::parse(&long),
             Err(ConsistError::TooManyUnits { units: 17, .. })
         ));
-        let cars = vec!["MMMM"; 9].join("+");
+        let cars = ["MMMM"; 9].join("+");
         assert!(matches!(
             Consist::parse(&cars),
             Err(ConsistError::TooManyCars { cars: 36, .. })
         ));
         assert!(matches!(Consist::parse("  "), Err(ConsistError::Empty)));
-        assert!(matches!(Consist::parse("[]"), Err(ConsistError::EmptyUnit { .. })));
+        assert!(matches!(
+            Consist::parse("[]"),
+            Err(ConsistError::EmptyUnit { .. })
+        ));
     }
 }

@@ -109,7 +109,10 @@ impl Curve {
                 return Err(FieldError::new(
                     format!("{field}[{i}][0]"),
                     v,
-                    format!("a speed above the previous point's {} km/h", self.0[i - 1][0]),
+                    format!(
+                        "a speed above the previous point's {} km/h",
+                        self.0[i - 1][0]
+                    ),
                 ));
             }
         }

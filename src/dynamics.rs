@@ -27,7 +27,11 @@ pub fn lag_gain(dt: f64, t: f64) -> f64 {
 /// N_d = round(τ/Δt).
 pub fn dead_time_steps(dt: f64, tau: f64) -> usize {
     let n = (tau / dt).round();
-    if n.is_finite() && n > 0.0 { n as usize } else { 0 }
+    if n.is_finite() && n > 0.0 {
+        n as usize
+    } else {
+        0
+    }
 }
 
 impl Response {
@@ -50,7 +54,11 @@ impl Response {
             Some(slot) => {
                 let u = *slot;
                 *slot = a_ref;
-                self.head = if self.head + 1 == len { 0 } else { self.head + 1 };
+                self.head = if self.head + 1 == len {
+                    0
+                } else {
+                    self.head + 1
+                };
                 u
             }
             None => a_ref,
@@ -121,7 +129,9 @@ pub struct Motion {
 pub enum Advance {
     Moving,
     /// The train came to rest `after_s` into the step; v and x are at the standstill.
-    Stopped { after_s: f64 },
+    Stopped {
+        after_s: f64,
+    },
 }
 
 impl Motion {
@@ -174,8 +184,14 @@ mod tests {
             b_kn_per_kmh: 0.0,
             c_kn_per_kmh2: 0.0,
             gradient: vec![
-                GradientSection { from_m: 0.0, permille: 2.0 },
-                GradientSection { from_m: 500.0, permille: -3.0 },
+                GradientSection {
+                    from_m: 0.0,
+                    permille: 2.0,
+                },
+                GradientSection {
+                    from_m: 500.0,
+                    permille: -3.0,
+                },
             ],
         };
         assert_eq!(r.gradient_at(10.0), 2.0);

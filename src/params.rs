@@ -287,10 +287,18 @@ impl Params {
                 return Err(FieldError::new(
                     format!("mass.overrides[{i}].car"),
                     o.car,
-                    format!("a car number from 1 to {cars} (the consist {})", self.consist),
+                    format!(
+                        "a car number from 1 to {cars} (the consist {})",
+                        self.consist
+                    ),
                 ));
             }
-            positive(&format!("mass.overrides[{i}].mass_t"), o.mass_t, 200.0, " t")?;
+            positive(
+                &format!("mass.overrides[{i}].mass_t"),
+                o.mass_t,
+                200.0,
+                " t",
+            )?;
         }
 
         let s = &self.response;
@@ -300,9 +308,27 @@ impl Params {
 
         let w = &self.resistance;
         range("resistance.a_kn", w.a_kn, 0.0, 1000.0, " kN")?;
-        range("resistance.b_kn_per_kmh", w.b_kn_per_kmh, 0.0, 100.0, " kN/(km/h)")?;
-        range("resistance.c_kn_per_kmh2", w.c_kn_per_kmh2, 0.0, 10.0, " kN/(km/h)²")?;
-        range("resistance.gradient_permille", w.gradient_permille, -100.0, 100.0, " ‰")?;
+        range(
+            "resistance.b_kn_per_kmh",
+            w.b_kn_per_kmh,
+            0.0,
+            100.0,
+            " kN/(km/h)",
+        )?;
+        range(
+            "resistance.c_kn_per_kmh2",
+            w.c_kn_per_kmh2,
+            0.0,
+            10.0,
+            " kN/(km/h)²",
+        )?;
+        range(
+            "resistance.gradient_permille",
+            w.gradient_permille,
+            -100.0,
+            100.0,
+            " ‰",
+        )?;
         let mut last = 0.0;
         for (i, g) in w.gradient_profile.iter().enumerate() {
             let field = format!("resistance.gradient_profile[{i}].from_m");
@@ -329,8 +355,20 @@ impl Params {
 
         let e = &self.electric;
         range("electric.max_force_kn", e.max_force_kn, 0.0, 1000.0, " kN")?;
-        range("electric.max_power_kw", e.max_power_kw, 0.0, 50_000.0, " kW")?;
-        range("electric.fade_start_kmh", e.fade_start_kmh, 0.0, 100.0, " km/h")?;
+        range(
+            "electric.max_power_kw",
+            e.max_power_kw,
+            0.0,
+            50_000.0,
+            " kW",
+        )?;
+        range(
+            "electric.fade_start_kmh",
+            e.fade_start_kmh,
+            0.0,
+            100.0,
+            " km/h",
+        )?;
         range("electric.fade_end_kmh", e.fade_end_kmh, 0.0, 100.0, " km/h")?;
         if e.fade_end_kmh > e.fade_start_kmh {
             return Err(FieldError::new(
@@ -479,7 +517,11 @@ impl CurveParams {
             BrakeLevel::Release => None,
             BrakeLevel::Emergency => Some(&self.eb),
             BrakeLevel::Service(7) => Some(&self.n7),
-            BrakeLevel::Service(n) => self.service().get(usize::from(n).wrapping_sub(1)).copied().flatten(),
+            BrakeLevel::Service(n) => self
+                .service()
+                .get(usize::from(n).wrapping_sub(1))
+                .copied()
+                .flatten(),
         }
     }
 }
@@ -509,7 +551,10 @@ mod tests {
     fn errors_name_field_value_and_expectation() {
         let e = Params::from_toml("[mass]\nmotor_t = -3.0\n").unwrap_err();
         let s = e.to_string();
-        assert!(s.contains("mass.motor_t") && s.contains("-3") && s.contains("above 0"), "{s}");
+        assert!(
+            s.contains("mass.motor_t") && s.contains("-3") && s.contains("above 0"),
+            "{s}"
+        );
         let e = Params::from_toml("[electric]\nfade_end_kmh = 9.0\n").unwrap_err();
         assert!(e.to_string().contains("electric.fade_end_kmh"), "{e}");
         let e = Params::from_toml("[response]\nt1 = 0.5\n").unwrap_err();

@@ -40,7 +40,10 @@ pub fn list() -> Vec<(String, String)> {
     for (name, mix, consist) in TABLE_1 {
         v.push((
             name.to_string(),
-            format!("Table 1 {}: {mix} {consist}, 300 km/h-class parameters", name.to_uppercase()),
+            format!(
+                "Table 1 {}: {mix} {consist}, 300 km/h-class parameters",
+                name.to_uppercase()
+            ),
         ));
     }
     v
@@ -104,7 +107,11 @@ mod tests {
     fn table_1_counts() {
         for (name, mix, _) in TABLE_1 {
             let c = load(name).unwrap().consist;
-            let m = c.kinds().iter().filter(|k| **k == crate::consist::CarKind::Motor).count();
+            let m = c
+                .kinds()
+                .iter()
+                .filter(|k| **k == crate::consist::CarKind::Motor)
+                .count();
             assert_eq!(format!("{}M{}T", m, c.cars() - m), mix, "{name}");
         }
     }

@@ -9,7 +9,10 @@ pub fn bin() -> Command {
 }
 
 pub fn run(args: &[&str]) -> Output {
-    bin().args(args).output().expect("the emu-brake binary runs")
+    bin()
+        .args(args)
+        .output()
+        .expect("the emu-brake binary runs")
 }
 
 pub fn ok_stdout(args: &[&str]) -> String {
@@ -29,7 +32,12 @@ pub fn json(args: &[&str]) -> serde_json::Value {
 /// The CSV a run wrote: its header and its rows as numbers.
 pub fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
     let mut r = csv::Reader::from_path(path).expect("CSV exists");
-    let header = r.headers().expect("header").iter().map(String::from).collect();
+    let header = r
+        .headers()
+        .expect("header")
+        .iter()
+        .map(String::from)
+        .collect();
     let rows = r
         .records()
         .map(|rec| {
