@@ -63,7 +63,8 @@ proptest! {
         p in params(), level in level(), v0_kmh in 5.0..350.0f64,
     ) {
         let model = p.model().unwrap();
-        let spec = RunSpec { level, v0_kmh, dt_s: 0.01, t_max_s: 600.0 };
+        // 1N from 350 km/h takes over ten minutes.
+        let spec = RunSpec { level, v0_kmh, dt_s: 0.01, t_max_s: 3600.0 };
         let spring = model.cylinder.spring_pressure_kpa();
         let mut sim = Simulator::new(&model, spec);
         let (mut v_prev, mut x_prev) = (v0_kmh, 0.0);

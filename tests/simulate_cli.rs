@@ -56,8 +56,8 @@ fn fig4_behaviour_paper_tm_mmt_eb_from_300() {
         assert_eq!(r[feb(5)], 0.0);
         // Cars 3 and 4 share their unit's electric brake equally.
         assert!((r[feb(3)] - r[feb(4)]).abs() < 1e-9);
-        // The previous step's speed sets the capacity; the row carries the new speed. Use a margin.
-        if r[v] > 8.5 && r[feb(3)] > 0.0 {
+        // Only the dead time, when neither brakes yet, is excluded.
+        if r[v] > 8.0 && r[feb(3)] > 0.0 {
             assert!(
                 r[feb(2)] > r[feb(3)],
                 "car 2 {} vs car 3 {} at {} km/h",
@@ -66,7 +66,7 @@ fn fig4_behaviour_paper_tm_mmt_eb_from_300() {
                 r[v]
             );
         }
-        if r[v] > 8.5 && r[t] > 3.0 {
+        if r[v] > 8.0 && r[t] > 3.0 {
             settled_rows += 1;
             for n in 2..=5 {
                 assert_eq!(r[fab(n)], 0.0, "car {n} air at {} km/h", r[v]);
