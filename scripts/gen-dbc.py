@@ -1,0 +1,133 @@
+#!/usr/bin/env python3
+"""Writes dbc/emu_brake.dbc, the one source of truth for the wire.
+
+The DBC is long because every unit, car and node instance has its own frame (base ID + index,
+so that candump filters and arbitration work per instance); writing 165 near-identical BO_
+blocks by hand would invite typos. This script is only an authoring aid: the committed DBC is
+what the codec is generated from and what cantools reads. Run it after editing the tables below:
+
+    scripts/gen-dbc.py > dbc/emu_brake.dbc
+"""
+
+MAX_UNITS, MAX_CARS = 16, 32
+LEVELS = [(0, "REL")] + [(n, f"{n}N") for n in range(1, 8)] + [(8, "EB")]
+
+# (signal, start, length, signed, factor, offset, min, max, unit, comment, values)
+CRC = ("E2E_CRC", 0, 8, False, 1, 0, 0, 255, "", "AUTOSAR E2E Profile 1 CRC-8 (0x1D) over Data ID and bytes 1..n", None)
+CTR = ("E2E_Counter", 8, 4, False, 1, 0, 0, 14, "", "AUTOSAR E2E Profile 1 alive counter, 0..14", None)
+
+# name, base id, instances, dlc, transmitter, receivers, cycle: ("tick", n) or ("fixed", ms), e2e, comment, signals
+MESSAGES = [
+    ("DriverCommand", 0x080, 1, 3, "DriverDesk", "CCU", ("fixed", 20), True,
+     "Driver desk brake handle and emergency loop. The frame a HIL rig replays with canplayer.",
+     [CRC, CTR,
+      ("BrakeHandle", 12, 4, False, 1, 0, 0, 8, "", "Brake handle position", LEVELS),
+      ("EmergencyLoop", 16, 1, False, 1, 0, 0, 1, "", "Emergency loop, energised to release: 0 = open (brake)",
+       [(0, "OPEN"), (1, "CLOSED")])]),
+    ("BrakeCommand", 0x100, 1, 3, "CCU", "EBCU", ("tick", 1), True,
+     "Train-level brake command from the CCU to every EBCU, every tick.",
+     [CRC, CTR,
+      ("Level", 12, 4, False, 1, 0, 0, 8, "", "Brake level in force", LEVELS),
+      ("EbLatched", 16, 1, False, 1, 0, 0, 1, "", "Emergency brake latched until standstill and release",
+       [(0, "NO"), (1, "YES")]),
+      ("Mode", 17, 2, False, 1, 0, 0, 3, "", "Train-level mode",
+       [(0, "NORMAL"), (1, "DEGRADED"), (2, "EMERGENCY"), (3, "SAFE")])]),
+    ("UnitBrakeCommand", 0x140, MAX_UNITS, 8, "EBCU", "TCU,Vehicle", ("tick", 1), True,
+     "Unit-level command from unit UU's EBCU, every tick: the electric brake request to each of its motor cars "
+     "(eqns 7-8 give every motor car of a unit the same share) and the brake cylinder pressure command of "
+     "each of its cars (eqn 10), car 1 = the unit's first car.",
+     [CRC, CTR,
+      ("ElectricRequest", 12, 12, False, 0.1, 0, 0, 409.5, "kN", "Electric brake force requested from each motor car of the unit", None),
+      ("PressureCar1", 24, 10, False, 1, 0, 0, 1023, "kPa", "Brake cylinder pressure command, unit car 1", None),
+      ("PressureCar2", 34, 10, False, 1, 0, 0, 1023, "kPa", "Brake cylinder pressure command, unit car 2", None),
+      ("PressureCar3", 44, 10, False, 1, 0, 0, 1023, "kPa", "Brake cylinder pressure command, unit car 3", None),
+      ("PressureCar4", 54, 10, False, 1, 0, 0, 1023, "kPa", "Brake cylinder pressure command, unit car 4", None)]),
+    ("VehicleMotion", 0x170, 1, 8, "Vehicle", "CCU,EBCU,TCU", ("tick", 1), True,
+     "Train motion from the vehicle (the HIL stand-in for the train), every tick.",
+     [CRC, CTR,
+      ("Speed", 12, 16, False, 0.01, 0, 0, 655.35, "km/h", "Train speed", None),
+      ("Distance", 28, 20, False, 0.1, 0, 0, 104857.5, "m", "Distance since the brake application", None),
+      ("Deceleration", 48, 12, True, 0.001, 0, -2.048, 2.047, "m/s^2", "Total deceleration a' (positive slows)", None),
+      ("Standstill", 60, 1, False, 1, 0, 0, 1, "", "Train at rest", [(0, "MOVING"), (1, "STANDSTILL")])]),
+    ("ElectricBrakeFeedback", 0x180, MAX_CARS, 5, "TCU", "EBCU", ("tick", 1), True,
+     "Electric brake feedback from the traction converter of car NN, every tick.",
+     [CRC, CTR,
+      ("ForceAchieved", 12, 12, False, 0.1, 0, 0, 409.5, "kN", "Electric brake force achieved", None),
+      ("Capacity", 24, 12, False, 0.1, 0, 0, 409.5, "kN", "Electric brake force available now", None),
+      ("State", 36, 2, False, 1, 0, 0, 3, "", "Converter state",
+       [(0, "OK"), (1, "DERATED"), (2, "FAULT"), (3, "OFF")])]),
+    ("CarBrakeStatus", 0x300, MAX_CARS, 5, "EBCU", "Vector__XXX", ("tick", 10), False,
+     "Per-car brake status of car NN for inspection (not acted on), every 10 ticks.",
+     [("ElectricForce", 0, 12, False, 0.1, 0, 0, 409.5, "kN", "Electric brake force FEB", None),
+      ("PneumaticForce", 12, 12, False, 0.1, 0, 0, 409.5, "kN", "Pneumatic brake force FAB", None),
+      ("CylinderPressure", 24, 10, False, 1, 0, 0, 1023, "kPa", "Brake cylinder pressure pBC", None),
+      ("Unit", 34, 4, False, 1, 1, 1, 16, "", "Unit the car belongs to", None)]),
+]
+
+NODE_IDS = [("CCU", 0x01), ("Vehicle", 0x02)] + \
+    [(f"EBCU{u:02d}", 0x10 + u - 1) for u in range(1, MAX_UNITS + 1)] + \
+    [(f"TCU{n:02d}", 0x20 + n - 1) for n in range(1, MAX_CARS + 1)]
+NODE_STATUS = [CRC, CTR,
+               ("State", 12, 3, False, 1, 0, 0, 4, "", "Node state",
+                [(0, "BOOT"), (1, "OPERATIONAL"), (2, "DEGRADED"), (3, "SAFE_STATE"), (4, "FAULT")]),
+               ("FaultBits", 16, 16, False, 1, 0, 0, 65535, "",
+                "bit0 command lost, bit1 feedback lost, bit2 request lost, bit3 motion lost, bit4 E2E errors, "
+                "bit5 tick overrun, bit6 bus error, bit7 node missing", None)]
+
+
+def fmt(x):
+    return repr(float(x)).rstrip("0").rstrip(".") if isinstance(x, float) else str(x)
+
+
+def main():
+    out = ['VERSION ""', "", "NS_ :", "\tCM_", "\tBA_DEF_", "\tBA_", "\tVAL_", "\tBA_DEF_DEF_", "",
+           "BS_:", "", "BU_: DriverDesk CCU EBCU TCU Vehicle", ""]
+    frames = []  # (id, name, dlc, tx, rx, cycle, e2e, comment, signals)
+    for name, base, n, dlc, tx, rx, cycle, e2e, comment, sigs in MESSAGES:
+        for i in range(1, n + 1):
+            fname = name if n == 1 else f"{name}_{i:02d}"
+            c = comment.replace("UU", f"{i:02d}").replace("NN", f"{i:02d}")
+            frames.append((base + i - 1, fname, dlc, tx, rx, cycle, e2e, c, sigs))
+    for node, nid in NODE_IDS:
+        role = "".join(ch for ch in node if ch.isalpha())
+        frames.append((0x700 + nid, f"NodeStatus_{node}", 4, role, "CCU", ("fixed", 100), True,
+                       f"Heartbeat of node {node} (node id 0x{nid:02X}, COB-ID 0x700 + id), every 100 ms.",
+                       NODE_STATUS))
+    frames.sort()
+    for fid, fname, dlc, tx, rx, _, _, _, sigs in frames:
+        out.append(f"BO_ {fid} {fname}: {dlc} {tx}")
+        for s, start, length, signed, factor, offset, lo, hi, unit, _, _ in sigs:
+            sign = "-" if signed else "+"
+            out.append(f' SG_ {s} : {start}|{length}@1{sign} ({fmt(factor)},{fmt(offset)}) '
+                       f'[{fmt(lo)}|{fmt(hi)}] "{unit}" {rx}')
+        out.append("")
+    out.append("")
+    for fid, fname, *_rest in frames:
+        comment = _rest[5]
+        out.append(f'CM_ BO_ {fid} "{comment}";')
+        for s, *_x in _rest[6]:
+            out.append(f'CM_ SG_ {fid} {s} "{_x[8]}";')
+    out += ['BA_DEF_ BO_ "GenMsgCycleTime" INT 0 65535;',
+            'BA_DEF_ BO_ "EmuTickMultiple" INT 0 100;',
+            'BA_DEF_ BO_ "EmuE2EDataId" INT 0 65535;',
+            'BA_DEF_DEF_ "GenMsgCycleTime" 0;',
+            'BA_DEF_DEF_ "EmuTickMultiple" 0;',
+            'BA_DEF_DEF_ "EmuE2EDataId" 0;']
+    for fid, fname, dlc, tx, rx, cycle, e2e, *_ in frames:
+        kind, n = cycle
+        ms = n * 10 if kind == "tick" else n
+        out.append(f'BA_ "GenMsgCycleTime" BO_ {fid} {ms};')
+        if kind == "tick":
+            out.append(f'BA_ "EmuTickMultiple" BO_ {fid} {n};')
+        if e2e:
+            out.append(f'BA_ "EmuE2EDataId" BO_ {fid} {0x1000 + fid};')
+    for fid, fname, *_rest in frames:
+        for s, *_x in _rest[6]:
+            vals = _x[9]
+            if vals:
+                out.append(f"VAL_ {fid} {s} " + " ".join(f'{v} "{t}"' for v, t in vals) + " ;")
+    print("\n".join(out))
+
+
+if __name__ == "__main__":
+    main()
