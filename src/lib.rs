@@ -11,6 +11,7 @@ pub mod dynamics;
 pub mod error;
 pub mod params;
 pub mod presets;
+pub mod protocol;
 pub mod simulator;
 pub mod traction;
 pub mod validation;

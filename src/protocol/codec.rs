@@ -1,0 +1,206 @@
+//! Packs physical values into frames and back, through the DBC's signal tables only.
+//!
+//! Physical → raw rounds to the nearest raw value (cantools does the same; dbc-codegen's float
+//! setters truncate). A value outside the DBC's [min, max] is an error from [`encode`], and is
+//! clamped by [`encode_saturating`]; it never wraps into the neighbouring bits.
+
+use super::{MessageDef, SignalDef};
+use thiserror::Error;
+
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum CodecError {
+    #[error("{message}.{signal} = {value}: outside the DBC range [{min}, {max}] {unit}")]
+    OutOfRange {
+        message: &'static str,
+        signal: &'static str,
+        value: f64,
+        min: f64,
+        max: f64,
+        unit: &'static str,
+    },
+    #[error("{message}: {given} values given for {expected} signals")]
+    Arity {
+        message: &'static str,
+        given: usize,
+        expected: usize,
+    },
+    #[error("{message}: payload of {len} bytes, the DBC says {dlc}")]
+    Length {
+        message: &'static str,
+        len: usize,
+        dlc: u8,
+    },
+}
+
+fn mask(len: u32) -> u64 {
+    if len >= 64 { u64::MAX } else { (1u64 << len) - 1 }
+}
+
+/// The raw integer for a physical value: round to nearest, clamped to the signal's bits.
+pub fn to_raw(sig: &SignalDef, phys: f64) -> i64 {
+    let raw = ((phys - sig.offset) / sig.factor).round();
+    let (lo, hi) = if sig.signed {
+        (-(1i64 << (sig.len - 1)), (1i64 << (sig.len - 1)) - 1)
+    } else {
+        (0, mask(sig.len).min(i64::MAX as u64) as i64)
+    };
+    if raw.is_nan() {
+        return 0;
+    }
+    (raw as i64).clamp(lo, hi)
+}
+
+pub fn to_phys(sig: &SignalDef, raw: i64) -> f64 {
+    raw as f64 * sig.factor + sig.offset
+}
+
+fn put(data: &mut u64, sig: &SignalDef, raw: i64) {
+    let m = mask(sig.len);
+    *data &= !(m << sig.start);
+    *data |= ((raw as u64) & m) << sig.start;
+}
+
+/// The raw value of a signal in a payload (up to 8 bytes).
+pub fn get_raw(payload: &[u8], sig: &SignalDef) -> i64 {
+    let mut buf = [0u8; 8];
+    for (b, p) in buf.iter_mut().zip(payload) {
+        *b = *p;
+    }
+    let v = (u64::from_le_bytes(buf) >> sig.start) & mask(sig.len);
+    if sig.signed && sig.len < 64 && v & (1u64 << (sig.len - 1)) != 0 {
+        (v | !mask(sig.len)) as i64
+    } else {
+        v as i64
+    }
+}
+
+/// Writes a raw value into a payload in place (used for the E2E counter and CRC).
+pub fn set_raw(payload: &mut [u8], sig: &SignalDef, raw: i64) {
+    let mut buf = [0u8; 8];
+    for (b, p) in buf.iter_mut().zip(payload.iter()) {
+        *b = *p;
+    }
+    let mut v = u64::from_le_bytes(buf);
+    put(&mut v, sig, raw);
+    for (p, b) in payload.iter_mut().zip(v.to_le_bytes()) {
+        *p = b;
+    }
+}
+
+fn pack(
+    msg: &MessageDef,
+    values: &[f64],
+    out: &mut [u8; 8],
+    saturate: bool,
+) -> Result<usize, CodecError> {
+    if values.len() != msg.signals.len() {
+        return Err(CodecError::Arity {
+            message: msg.name,
+            given: values.len(),
+            expected: msg.signals.len(),
+        });
+    }
+    let mut v = 0u64;
+    for (sig, &x) in msg.signals.iter().zip(values) {
+        // Half an LSB of slack: a value that rounds onto the limit is in range.
+        let slack = sig.factor.abs() / 2.0;
+        let x = if saturate {
+            if x.is_nan() { sig.min } else { x.clamp(sig.min, sig.max) }
+        } else if !(x >= sig.min - slack && x <= sig.max + slack) {
+            return Err(CodecError::OutOfRange {
+                message: msg.name,
+                signal: sig.name,
+                value: x,
+                min: sig.min,
+                max: sig.max,
+                unit: sig.unit,
+            });
+        } else {
+            x
+        };
+        put(&mut v, sig, to_raw(sig, x).clamp(
+            to_raw(sig, sig.min),
+            to_raw(sig, sig.max),
+        ));
+    }
+    *out = v.to_le_bytes();
+    Ok(usize::from(msg.dlc))
+}
+
+/// Encodes one physical value per signal, in the DBC's signal order. Returns the DLC.
+pub fn encode(msg: &MessageDef, values: &[f64], out: &mut [u8; 8]) -> Result<usize, CodecError> {
+    pack(msg, values, out, false)
+}
+
+/// Like [`encode`], but a value outside [min, max] is clamped to the nearer limit.
+pub fn encode_saturating(
+    msg: &MessageDef,
+    values: &[f64],
+    out: &mut [u8; 8],
+) -> Result<usize, CodecError> {
+    pack(msg, values, out, true)
+}
+
+/// Decodes every signal into `values` (DBC order). The payload must be the DBC's length.
+pub fn decode(msg: &MessageDef, payload: &[u8], values: &mut [f64]) -> Result<(), CodecError> {
+    if payload.len() != usize::from(msg.dlc) {
+        return Err(CodecError::Length {
+            message: msg.name,
+            len: payload.len(),
+            dlc: msg.dlc,
+        });
+    }
+    if values.len() != msg.signals.len() {
+        return Err(CodecError::Arity {
+            message: msg.name,
+            given: values.len(),
+            expected: msg.signals.len(),
+        });
+    }
+    for (sig, v) in msg.signals.iter().zip(values.iter_mut()) {
+        *v = to_phys(sig, get_raw(payload, sig));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn vm() -> &'static MessageDef {
+        MessageDef::by_name("VehicleMotion").unwrap()
+    }
+
+    #[test]
+    fn rounds_to_nearest_not_down() {
+        let s = vm().signal("Speed").unwrap();
+        assert_eq!(to_raw(s, 123.456), 12346);
+        assert_eq!(to_raw(s, 0.0049), 0);
+        assert_eq!(to_raw(s, 0.005000001), 1);
+    }
+
+    #[test]
+    fn signed_round_trip_and_cantools_bytes() {
+        let mut out = [0u8; 8];
+        // The same values cantools 45.1 encodes to 0091034306000c0e.
+        let dlc = encode(vm(), &[0.0, 1.0, 123.45, 10.0, -0.5, 0.0], &mut out).unwrap();
+        assert_eq!(dlc, 8);
+        assert_eq!(out, [0x00, 0x91, 0x03, 0x43, 0x06, 0x00, 0x0c, 0x0e]);
+        let mut back = [0.0; 6];
+        decode(vm(), &out, &mut back).unwrap();
+        assert!((back[2] - 123.45).abs() < 1e-9 && (back[4] + 0.5).abs() < 1e-12);
+    }
+
+    #[test]
+    fn out_of_range_is_an_error_or_saturates_never_wraps() {
+        let mut out = [0u8; 8];
+        let e = encode(vm(), &[0.0, 0.0, 700.0, 0.0, 0.0, 0.0], &mut out).unwrap_err();
+        assert!(e.to_string().contains("VehicleMotion.Speed = 700"), "{e}");
+        encode_saturating(vm(), &[0.0, 0.0, 700.0, 0.0, 9.0, 0.0], &mut out).unwrap();
+        let mut back = [0.0; 6];
+        decode(vm(), &out[..8], &mut back).unwrap();
+        assert!((back[2] - 655.35).abs() < 1e-9);
+        assert!((back[4] - 2.047).abs() < 1e-12);
+        assert_eq!(back[3], 0.0, "a saturated neighbour leaves Distance alone");
+    }
+}
