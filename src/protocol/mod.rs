@@ -1,6 +1,9 @@
 //! The wire: the message tables generated from `dbc/emu_brake.dbc`, the signal codec over them,
 //! AUTOSAR E2E Profile 1 protection, and candump logs.
 
+pub mod busload;
+pub mod candump;
+pub mod check;
 pub mod codec;
 pub mod e2e;
 

@@ -1,0 +1,151 @@
+//! candump logs: writes `candump -L` lines with 6-digit timestamps (what can-utils 2020.11's
+//! canplayer accepts) and reads both `-L` lines and candump's default screen format.
+
+use std::fmt::Write as _;
+use thiserror::Error;
+
+/// One classic CAN frame as logged.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct LogFrame {
+    /// Microseconds since the epoch (or since the log's start); `None` in the screen format.
+    pub time_us: Option<u64>,
+    pub iface: String,
+    pub id: u32,
+    pub extended: bool,
+    pub data: Vec<u8>,
+}
+
+#[derive(Debug, Clone, PartialEq, Error)]
+#[error("candump line {line}: {why}: `{text}`")]
+pub struct LogError {
+    pub line: usize,
+    pub why: &'static str,
+    pub text: String,
+}
+
+/// `(1436509052.249713) vcan0 044#2A366C2BBA`
+pub fn write_line(out: &mut String, f: &LogFrame) {
+    let t = f.time_us.unwrap_or(0);
+    let _ = write!(out, "({}.{:06}) {} ", t / 1_000_000, t % 1_000_000, f.iface);
+    if f.extended {
+        let _ = write!(out, "{:08X}#", f.id);
+    } else {
+        let _ = write!(out, "{:03X}#", f.id);
+    }
+    for b in &f.data {
+        let _ = write!(out, "{b:02X}");
+    }
+    out.push('\n');
+}
+
+fn hex_bytes(s: &str) -> Option<Vec<u8>> {
+    if s.len() % 2 != 0 || s.len() > 16 {
+        return None;
+    }
+    (0..s.len())
+        .step_by(2)
+        .map(|i| s.get(i..i + 2).and_then(|b| u8::from_str_radix(b, 16).ok()))
+        .collect()
+}
+
+/// Parses one line of either format. Blank lines and `#` comments give `Ok(None)`.
+pub fn parse_line(line_no: usize, text: &str) -> Result<Option<LogFrame>, LogError> {
+    let err = |why| LogError {
+        line: line_no,
+        why,
+        text: text.to_string(),
+    };
+    let t = text.trim();
+    if t.is_empty() || t.starts_with('#') {
+        return Ok(None);
+    }
+    let mut parts = t.split_whitespace();
+    if t.starts_with('(') {
+        let ts = parts.next().ok_or_else(|| err("no timestamp"))?;
+        let ts = ts
+            .strip_prefix('(')
+            .and_then(|s| s.strip_suffix(')'))
+            .ok_or_else(|| err("timestamp not in ( )"))?;
+        let (sec, frac) = ts.split_once('.').ok_or_else(|| err("timestamp has no '.'"))?;
+        if frac.len() != 6 {
+            return Err(err("timestamp needs exactly 6 decimals"));
+        }
+        let sec: u64 = sec.parse().map_err(|_| err("bad timestamp seconds"))?;
+        let us: u64 = frac.parse().map_err(|_| err("bad timestamp microseconds"))?;
+        let iface = parts.next().ok_or_else(|| err("no interface"))?.to_string();
+        let frame = parts.next().ok_or_else(|| err("no ID#DATA"))?;
+        // ` R`/` T` direction suffixes are allowed after the frame.
+        let (id, data) = frame.split_once('#').ok_or_else(|| err("no '#' in ID#DATA"))?;
+        if data.starts_with('#') || data.starts_with('R') {
+            return Err(err("CAN FD and remote frames are not supported"));
+        }
+        let extended = id.len() > 3;
+        let id = u32::from_str_radix(id, 16).map_err(|_| err("bad hex ID"))?;
+        let data = hex_bytes(data).ok_or_else(|| err("bad hex data"))?;
+        return Ok(Some(LogFrame {
+            time_us: Some(sec * 1_000_000 + us),
+            iface,
+            id,
+            extended,
+            data,
+        }));
+    }
+    // Screen format: `  vcan0  123   [4]  11 22 33 44`
+    let iface = parts.next().ok_or_else(|| err("no interface"))?.to_string();
+    let id_s = parts.next().ok_or_else(|| err("no ID"))?;
+    let id = u32::from_str_radix(id_s, 16).map_err(|_| err("bad hex ID"))?;
+    let len = parts
+        .next()
+        .and_then(|l| l.strip_prefix('[')?.strip_suffix(']')?.parse::<usize>().ok())
+        .ok_or_else(|| err("no [len]"))?;
+    let data: Option<Vec<u8>> = parts.map(|b| u8::from_str_radix(b, 16).ok()).collect();
+    let data = data.ok_or_else(|| err("bad hex data"))?;
+    if data.len() != len || len > 8 {
+        return Err(err("data length differs from [len]"));
+    }
+    Ok(Some(LogFrame {
+        time_us: None,
+        iface,
+        id,
+        extended: id_s.len() > 3,
+        data,
+    }))
+}
+
+/// Parses a whole log.
+pub fn parse(text: &str) -> Result<Vec<LogFrame>, LogError> {
+    text.lines()
+        .enumerate()
+        .filter_map(|(i, l)| parse_line(i + 1, l).transpose())
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn l_format_round_trip() {
+        let f = LogFrame {
+            time_us: Some(1_436_509_052_249_713),
+            iface: "vcan0".into(),
+            id: 0x44,
+            extended: false,
+            data: vec![0x2A, 0x36, 0x6C, 0x2B, 0xBA],
+        };
+        let mut s = String::new();
+        write_line(&mut s, &f);
+        assert_eq!(s, "(1436509052.249713) vcan0 044#2A366C2BBA\n");
+        assert_eq!(parse(&s).unwrap(), vec![f]);
+        assert!(parse_line(1, "(1436509052.249713) vcan0 044#2A R").unwrap().is_some());
+    }
+
+    #[test]
+    fn screen_format_and_errors() {
+        let f = parse_line(1, "  vcan0  180   [5]  11 22 33 44 55").unwrap().unwrap();
+        assert_eq!((f.id, f.data.len()), (0x180, 5));
+        let e = parse_line(7, "(1.123456789) vcan0 044#00").unwrap_err();
+        assert!(e.to_string().contains("line 7") && e.to_string().contains("6 decimals"));
+        assert!(parse_line(2, "  vcan0  180   [2]  11").is_err());
+    }
+}

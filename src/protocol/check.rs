@@ -1,0 +1,96 @@
+//! `emu-brake dbc --check`: the rules the node relies on, checked on the DBC's tables.
+
+use super::{MESSAGES, MessageDef};
+
+/// Every problem found, one line each; empty when the DBC is sound.
+pub fn check(messages: &[MessageDef]) -> Vec<String> {
+    let mut problems = Vec::new();
+    for (i, m) in messages.iter().enumerate() {
+        if messages.iter().skip(i + 1).any(|o| o.id == m.id) {
+            problems.push(format!("{} (0x{:03X}): ID is not unique", m.name, m.id));
+        }
+        if m.cycle_ms == 0 {
+            problems.push(format!("{}: no GenMsgCycleTime", m.name));
+        }
+        if m.transmitter.is_empty() || m.transmitter == "Vector__XXX" {
+            problems.push(format!("{}: no transmitter", m.name));
+        }
+        if m.dlc > 8 {
+            problems.push(format!("{}: DLC {} is not classic CAN", m.name, m.dlc));
+        }
+        let bits = u32::from(m.dlc) * 8;
+        let mut used = 0u64;
+        for s in m.signals {
+            if s.len == 0 || s.start + s.len > bits {
+                problems.push(format!(
+                    "{}.{}: bits {}..{} do not fit {} bytes",
+                    m.name,
+                    s.name,
+                    s.start,
+                    s.start + s.len,
+                    m.dlc
+                ));
+                continue;
+            }
+            let mask = (if s.len >= 64 { u64::MAX } else { (1u64 << s.len) - 1 }) << s.start;
+            if used & mask != 0 {
+                problems.push(format!("{}.{}: overlaps another signal", m.name, s.name));
+            }
+            used |= mask;
+            let (lo, hi) = if s.signed {
+                (-(2f64.powi(s.len as i32 - 1)), 2f64.powi(s.len as i32 - 1) - 1.0)
+            } else {
+                (0.0, 2f64.powi(s.len as i32) - 1.0)
+            };
+            let (rmin, rmax) = ((s.min - s.offset) / s.factor, (s.max - s.offset) / s.factor);
+            if rmin.min(rmax) < lo - 1e-6 || rmin.max(rmax) > hi + 1e-6 {
+                problems.push(format!(
+                    "{}.{}: [{}, {}] does not fit {} bits",
+                    m.name, s.name, s.min, s.max, s.len
+                ));
+            }
+        }
+        if m.e2e_data_id.is_some() {
+            let crc = m.signal("E2E_CRC");
+            let ctr = m.signal("E2E_Counter");
+            if !crc.is_some_and(|s| s.start == 0 && s.len == 8) {
+                problems.push(format!("{}: E2E-protected but no E2E_CRC at 0|8", m.name));
+            }
+            if !ctr.is_some_and(|s| s.start == 8 && s.len == 4) {
+                problems.push(format!("{}: E2E-protected but no E2E_Counter at 8|4", m.name));
+            }
+        }
+        if m.comment.is_empty() {
+            problems.push(format!("{}: no CM_ comment", m.name));
+        }
+    }
+    problems
+}
+
+/// The compiled-in DBC's problems.
+pub fn check_builtin() -> Vec<String> {
+    check(MESSAGES)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_shipped_dbc_is_sound() {
+        assert_eq!(check_builtin(), Vec::<String>::new());
+    }
+
+    #[test]
+    fn a_broken_table_is_caught() {
+        let mut ms: Vec<MessageDef> = MESSAGES.iter().take(3).copied().collect();
+        ms[1].id = ms[0].id;
+        ms[2].cycle_ms = 0;
+        ms[2].e2e_data_id = Some(1);
+        ms[2].signals = &[];
+        let p = check(&ms);
+        assert!(p.iter().any(|l| l.contains("not unique")), "{p:?}");
+        assert!(p.iter().any(|l| l.contains("no GenMsgCycleTime")), "{p:?}");
+        assert!(p.iter().any(|l| l.contains("no E2E_CRC")), "{p:?}");
+    }
+}
