@@ -116,8 +116,16 @@ mod tests {
         assert!(l.load_pct <= 30.0, "R1 {:.1} % of 500 kbit/s", l.load_pct);
         let big = Consist::parse("TMM+MMT+TMM+MMT+TMM+MMT+TMM+MMT").unwrap();
         let l = bus_load(&big, 10.0, 1_000_000);
-        assert!(l.load_pct <= 50.0, "24 cars {:.1} % of 1 Mbit/s", l.load_pct);
-        let fb = l.rows.iter().find(|r| r.family == "ElectricBrakeFeedback").unwrap();
+        assert!(
+            l.load_pct <= 50.0,
+            "24 cars {:.1} % of 1 Mbit/s",
+            l.load_pct
+        );
+        let fb = l
+            .rows
+            .iter()
+            .find(|r| r.family == "ElectricBrakeFeedback")
+            .unwrap();
         assert_eq!(fb.instances, 16);
     }
 }

@@ -39,7 +39,7 @@ pub fn write_line(out: &mut String, f: &LogFrame) {
 }
 
 fn hex_bytes(s: &str) -> Option<Vec<u8>> {
-    if s.len() % 2 != 0 || s.len() > 16 {
+    if !s.len().is_multiple_of(2) || s.len() > 16 {
         return None;
     }
     (0..s.len())
@@ -66,16 +66,22 @@ pub fn parse_line(line_no: usize, text: &str) -> Result<Option<LogFrame>, LogErr
             .strip_prefix('(')
             .and_then(|s| s.strip_suffix(')'))
             .ok_or_else(|| err("timestamp not in ( )"))?;
-        let (sec, frac) = ts.split_once('.').ok_or_else(|| err("timestamp has no '.'"))?;
+        let (sec, frac) = ts
+            .split_once('.')
+            .ok_or_else(|| err("timestamp has no '.'"))?;
         if frac.len() != 6 {
             return Err(err("timestamp needs exactly 6 decimals"));
         }
         let sec: u64 = sec.parse().map_err(|_| err("bad timestamp seconds"))?;
-        let us: u64 = frac.parse().map_err(|_| err("bad timestamp microseconds"))?;
+        let us: u64 = frac
+            .parse()
+            .map_err(|_| err("bad timestamp microseconds"))?;
         let iface = parts.next().ok_or_else(|| err("no interface"))?.to_string();
         let frame = parts.next().ok_or_else(|| err("no ID#DATA"))?;
         // ` R`/` T` direction suffixes are allowed after the frame.
-        let (id, data) = frame.split_once('#').ok_or_else(|| err("no '#' in ID#DATA"))?;
+        let (id, data) = frame
+            .split_once('#')
+            .ok_or_else(|| err("no '#' in ID#DATA"))?;
         if data.starts_with('#') || data.starts_with('R') {
             return Err(err("CAN FD and remote frames are not supported"));
         }
@@ -96,7 +102,12 @@ pub fn parse_line(line_no: usize, text: &str) -> Result<Option<LogFrame>, LogErr
     let id = u32::from_str_radix(id_s, 16).map_err(|_| err("bad hex ID"))?;
     let len = parts
         .next()
-        .and_then(|l| l.strip_prefix('[')?.strip_suffix(']')?.parse::<usize>().ok())
+        .and_then(|l| {
+            l.strip_prefix('[')?
+                .strip_suffix(']')?
+                .parse::<usize>()
+                .ok()
+        })
         .ok_or_else(|| err("no [len]"))?;
     let data: Option<Vec<u8>> = parts.map(|b| u8::from_str_radix(b, 16).ok()).collect();
     let data = data.ok_or_else(|| err("bad hex data"))?;
@@ -137,12 +148,18 @@ mod tests {
         write_line(&mut s, &f);
         assert_eq!(s, "(1436509052.249713) vcan0 044#2A366C2BBA\n");
         assert_eq!(parse(&s).unwrap(), vec![f]);
-        assert!(parse_line(1, "(1436509052.249713) vcan0 044#2A R").unwrap().is_some());
+        assert!(
+            parse_line(1, "(1436509052.249713) vcan0 044#2A R")
+                .unwrap()
+                .is_some()
+        );
     }
 
     #[test]
     fn screen_format_and_errors() {
-        let f = parse_line(1, "  vcan0  180   [5]  11 22 33 44 55").unwrap().unwrap();
+        let f = parse_line(1, "  vcan0  180   [5]  11 22 33 44 55")
+            .unwrap()
+            .unwrap();
         assert_eq!((f.id, f.data.len()), (0x180, 5));
         let e = parse_line(7, "(1.123456789) vcan0 044#00").unwrap_err();
         assert!(e.to_string().contains("line 7") && e.to_string().contains("6 decimals"));

@@ -32,13 +32,20 @@ pub fn check(messages: &[MessageDef]) -> Vec<String> {
                 ));
                 continue;
             }
-            let mask = (if s.len >= 64 { u64::MAX } else { (1u64 << s.len) - 1 }) << s.start;
+            let mask = (if s.len >= 64 {
+                u64::MAX
+            } else {
+                (1u64 << s.len) - 1
+            }) << s.start;
             if used & mask != 0 {
                 problems.push(format!("{}.{}: overlaps another signal", m.name, s.name));
             }
             used |= mask;
             let (lo, hi) = if s.signed {
-                (-(2f64.powi(s.len as i32 - 1)), 2f64.powi(s.len as i32 - 1) - 1.0)
+                (
+                    -(2f64.powi(s.len as i32 - 1)),
+                    2f64.powi(s.len as i32 - 1) - 1.0,
+                )
             } else {
                 (0.0, 2f64.powi(s.len as i32) - 1.0)
             };
@@ -57,7 +64,10 @@ pub fn check(messages: &[MessageDef]) -> Vec<String> {
                 problems.push(format!("{}: E2E-protected but no E2E_CRC at 0|8", m.name));
             }
             if !ctr.is_some_and(|s| s.start == 8 && s.len == 4) {
-                problems.push(format!("{}: E2E-protected but no E2E_Counter at 8|4", m.name));
+                problems.push(format!(
+                    "{}: E2E-protected but no E2E_Counter at 8|4",
+                    m.name
+                ));
             }
         }
         if m.comment.is_empty() {

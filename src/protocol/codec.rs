@@ -33,7 +33,11 @@ pub enum CodecError {
 }
 
 fn mask(len: u32) -> u64 {
-    if len >= 64 { u64::MAX } else { (1u64 << len) - 1 }
+    if len >= 64 {
+        u64::MAX
+    } else {
+        (1u64 << len) - 1
+    }
 }
 
 /// The raw integer for a physical value: round to nearest, clamped to the signal's bits.
@@ -105,7 +109,11 @@ fn pack(
         // Half an LSB of slack: a value that rounds onto the limit is in range.
         let slack = sig.factor.abs() / 2.0;
         let x = if saturate {
-            if x.is_nan() { sig.min } else { x.clamp(sig.min, sig.max) }
+            if x.is_nan() {
+                sig.min
+            } else {
+                x.clamp(sig.min, sig.max)
+            }
         } else if !(x >= sig.min - slack && x <= sig.max + slack) {
             return Err(CodecError::OutOfRange {
                 message: msg.name,
@@ -118,10 +126,11 @@ fn pack(
         } else {
             x
         };
-        put(&mut v, sig, to_raw(sig, x).clamp(
-            to_raw(sig, sig.min),
-            to_raw(sig, sig.max),
-        ));
+        put(
+            &mut v,
+            sig,
+            to_raw(sig, x).clamp(to_raw(sig, sig.min), to_raw(sig, sig.max)),
+        );
     }
     *out = v.to_le_bytes();
     Ok(usize::from(msg.dlc))

@@ -45,7 +45,9 @@ pub enum Class {
     /// The same counter again (EN 50159 repetition).
     Repeated,
     /// Counter jumped: `lost` frames are missing (deletion), or the frame is old (resequencing).
-    OutOfSequence { lost: u8 },
+    OutOfSequence {
+        lost: u8,
+    },
     /// CRC mismatch: corruption, or a frame protected under another Data ID (masquerade).
     CrcOrDataId,
     /// No valid frame for the timeout (delay, deletion); reported by `on_cycle`.
@@ -180,7 +182,11 @@ mod tests {
         for b in bytes {
             c ^= b;
             for _ in 0..8 {
-                c = if c & 0x80 != 0 { (c << 1) ^ 0x1D } else { c << 1 };
+                c = if c & 0x80 != 0 {
+                    (c << 1) ^ 0x1D
+                } else {
+                    c << 1
+                };
             }
         }
         c
@@ -193,7 +199,10 @@ mod tests {
         // And it is not J1850's (0x4B).
         assert_ne!(CRC8.checksum(b"123456789"), 0x4B);
         let payload = [0u8, 0x03, 0x42, 0x17];
-        assert_eq!(crc(0x1170, &payload), reference_crc(&[0x70, 0x11, 0x03, 0x42, 0x17]));
+        assert_eq!(
+            crc(0x1170, &payload),
+            reference_crc(&[0x70, 0x11, 0x03, 0x42, 0x17])
+        );
     }
 
     fn frame(id: u16, counter: u8) -> [u8; 4] {
@@ -207,16 +216,41 @@ mod tests {
         let mut r = Receiver::new(0x1100, 1, 3);
         assert_eq!(r.on_frame(&frame(0x1100, 13)).class, Class::Ok);
         assert_eq!(r.on_frame(&frame(0x1100, 14)).class, Class::Ok);
-        assert_eq!(r.on_frame(&frame(0x1100, 0)).class, Class::Ok, "14 → 0 wraps");
+        assert_eq!(
+            r.on_frame(&frame(0x1100, 0)).class,
+            Class::Ok,
+            "14 → 0 wraps"
+        );
         assert_eq!(r.on_frame(&frame(0x1100, 0)).class, Class::Repeated);
         let v = r.on_frame(&frame(0x1100, 2));
-        assert_eq!(v, Verdict { class: Class::OutOfSequence { lost: 1 }, accept: true });
+        assert_eq!(
+            v,
+            Verdict {
+                class: Class::OutOfSequence { lost: 1 },
+                accept: true
+            }
+        );
         let v = r.on_frame(&frame(0x1100, 6));
-        assert_eq!(v, Verdict { class: Class::OutOfSequence { lost: 3 }, accept: false });
+        assert_eq!(
+            v,
+            Verdict {
+                class: Class::OutOfSequence { lost: 3 },
+                accept: false
+            }
+        );
         let v = r.on_frame(&frame(0x1101, 7));
-        assert_eq!(v, Verdict { class: Class::CrcOrDataId, accept: false });
+        assert_eq!(
+            v,
+            Verdict {
+                class: Class::CrcOrDataId,
+                accept: false
+            }
+        );
         let c = r.counts();
-        assert_eq!((c.ok, c.repeated, c.out_of_sequence, c.crc_or_data_id), (3, 1, 2, 1));
+        assert_eq!(
+            (c.ok, c.repeated, c.out_of_sequence, c.crc_or_data_id),
+            (3, 1, 2, 1)
+        );
     }
 
     #[test]
@@ -244,7 +278,11 @@ mod tests {
                 let mut q = p;
                 q[bit / 8] ^= 1 << (bit % 8);
                 let mut r = Receiver::new(0x1234, 1, 3);
-                assert_eq!(r.on_frame(&q[..len]).class, Class::CrcOrDataId, "len {len} bit {bit}");
+                assert_eq!(
+                    r.on_frame(&q[..len]).class,
+                    Class::CrcOrDataId,
+                    "len {len} bit {bit}"
+                );
             }
         }
     }
