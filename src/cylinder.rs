@@ -1,7 +1,9 @@
 //! Eqn (10): the brake cylinder pressure that gives a car's pneumatic force,
 //! pBC = (FAB/(n·φ·δ·η) + F_spr)/A.
 
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// Also the `[cylinder]` section of the parameter file (defaults in `params`).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
 pub struct Cylinder {
     pub count: u32,
     pub pad_friction: f64,

@@ -21,8 +21,8 @@ pub struct Params {
     pub response: ResponseParams,
     pub resistance: ResistanceParams,
     pub curves: CurveParams,
-    pub electric: ElectricParams,
-    pub cylinder: CylinderParams,
+    pub electric: ElectricBrake,
+    pub cylinder: Cylinder,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -95,27 +95,6 @@ pub struct CurveParams {
     pub eb: Curve,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct ElectricParams {
-    pub max_force_kn: f64,
-    pub max_power_kw: f64,
-    pub fade_start_kmh: f64,
-    pub fade_end_kmh: f64,
-    pub eb_uses_electric: bool,
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct CylinderParams {
-    pub count: u32,
-    pub pad_friction: f64,
-    pub leverage: f64,
-    pub efficiency: f64,
-    pub area_m2: f64,
-    pub spring_force_n: f64,
-}
-
 // The defaults are the paper's Fig. 4 instance (`paper-tm-mmt`), as the issue fixes it.
 impl Default for Params {
     fn default() -> Self {
@@ -127,8 +106,8 @@ impl Default for Params {
             response: ResponseParams::default(),
             resistance: ResistanceParams::default(),
             curves: CurveParams::default(),
-            electric: ElectricParams::default(),
-            cylinder: CylinderParams::default(),
+            electric: ElectricBrake::default(),
+            cylinder: Cylinder::default(),
         }
     }
 }
@@ -186,7 +165,7 @@ impl Default for CurveParams {
         }
     }
 }
-impl Default for ElectricParams {
+impl Default for ElectricBrake {
     fn default() -> Self {
         Self {
             max_force_kn: 100.0,
@@ -197,7 +176,7 @@ impl Default for ElectricParams {
         }
     }
 }
-impl Default for CylinderParams {
+impl Default for Cylinder {
     fn default() -> Self {
         Self {
             count: 8,
@@ -444,8 +423,6 @@ impl Params {
             permille: w.gradient_permille,
         }];
         gradient.extend(w.gradient_profile.iter().copied());
-        let e = &self.electric;
-        let c = &self.cylinder;
         Ok(Model {
             consist: self.consist.clone(),
             total_mass_dyn_kg: mass_dyn_kg.iter().sum(),
@@ -460,21 +437,8 @@ impl Params {
                 c_kn_per_kmh2: w.c_kn_per_kmh2,
                 gradient,
             },
-            electric: ElectricBrake {
-                max_force_kn: e.max_force_kn,
-                max_power_kw: e.max_power_kw,
-                fade_start_kmh: e.fade_start_kmh,
-                fade_end_kmh: e.fade_end_kmh,
-                eb_uses_electric: e.eb_uses_electric,
-            },
-            cylinder: Cylinder {
-                count: c.count,
-                pad_friction: c.pad_friction,
-                leverage: c.leverage,
-                efficiency: c.efficiency,
-                area_m2: c.area_m2,
-                spring_force_n: c.spring_force_n,
-            },
+            electric: self.electric,
+            cylinder: self.cylinder,
         })
     }
 }

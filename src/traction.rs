@@ -3,7 +3,9 @@
 
 use crate::curves::BrakeLevel;
 
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// Also the `[electric]` section of the parameter file (defaults in `params`).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
 pub struct ElectricBrake {
     pub max_force_kn: f64,
     pub max_power_kw: f64,
