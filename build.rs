@@ -27,6 +27,25 @@ fn attr_int(dbc: &Dbc, id: MessageId, name: &str) -> Option<i64> {
     }
 }
 
+/// `ElectricBrakeFeedback` → `electric_brake_feedback`, `E2E_CRC` → `e2e_crc`.
+fn snake(name: &str) -> String {
+    let mut out = String::new();
+    let chars: Vec<char> = name.chars().collect();
+    for (i, c) in chars.iter().enumerate() {
+        if c.is_ascii_uppercase() {
+            let prev_lower = i > 0 && chars[i - 1].is_ascii_lowercase();
+            let next_lower = chars.get(i + 1).is_some_and(|n| n.is_ascii_lowercase());
+            if i > 0 && chars[i - 1] != '_' && (prev_lower || (next_lower && chars[i - 1].is_ascii_uppercase())) {
+                out.push('_');
+            }
+            out.push(c.to_ascii_lowercase());
+        } else {
+            out.push(*c);
+        }
+    }
+    out
+}
+
 fn fail(msg: String) -> ! {
     panic!("{DBC}: {msg}");
 }
@@ -122,6 +141,32 @@ fn main() {
             m.transmitter.clone().unwrap_or_default(),
             comment,
         );
+    }
+    // Per family (`CarBrakeStatus_05` → `car_brake_status`): its first ID and each signal's index
+    // in the DBC order, so that code names signals the compiler checks against the DBC.
+    let mut seen: Vec<String> = Vec::new();
+    for m in &dbc.messages {
+        let family = m.name.split('_').next().unwrap_or(&m.name).to_string();
+        let first = dbc
+            .messages
+            .iter()
+            .find(|o| o.name.split('_').next() == Some(family.as_str()))
+            .unwrap_or(m);
+        if first.signals != m.signals || first.size != m.size {
+            fail(format!("{} differs in layout from {} of its family", m.name, first.name));
+        }
+        if seen.contains(&family) {
+            continue;
+        }
+        seen.push(family.clone());
+        let _ = writeln!(out, "\n/// Signal indices of the {family} messages.\npub mod {} {{", snake(&family));
+        let _ = writeln!(out, "    pub const FIRST_ID: u32 = {:#05x};", m.id.raw());
+        let _ = writeln!(out, "    pub const DLC: u8 = {};", m.size);
+        let _ = writeln!(out, "    pub const SIGNALS: usize = {};", m.signals.len());
+        for (i, sg) in m.signals.iter().enumerate() {
+            let _ = writeln!(out, "    pub const {}: usize = {i};", snake(&sg.name).to_uppercase());
+        }
+        let _ = writeln!(out, "}}");
     }
     let _ = writeln!(
         out,
