@@ -6,6 +6,7 @@ pub mod candump;
 pub mod check;
 pub mod codec;
 pub mod e2e;
+pub mod frame;
 
 /// A signal as the DBC defines it (little endian, `phys = raw·factor + offset`).
 #[derive(Debug, Clone, Copy, PartialEq)]
