@@ -25,6 +25,12 @@ impl Cylinder {
         (fab_n.max(0.0) / gain + self.spring_force_n) / self.area_m2 / 1000.0
     }
 
+    /// Eqn 10 inverted: the pneumatic force a cylinder pressure gives, in N (0 below F_spr/A).
+    pub fn force_n(&self, p_kpa: f64) -> f64 {
+        let gain = f64::from(self.count) * self.pad_friction * self.leverage * self.efficiency;
+        ((p_kpa * 1000.0 * self.area_m2 - self.spring_force_n) * gain).max(0.0)
+    }
+
     /// F_spr/A in kPa.
     pub fn spring_pressure_kpa(&self) -> f64 {
         self.spring_force_n / self.area_m2 / 1000.0
@@ -48,5 +54,7 @@ mod tests {
         assert!((c.pressure_kpa(0.0, true) - 29.273).abs() < 1e-9);
         assert_eq!(c.pressure_kpa(0.0, false), 0.0);
         assert!((c.pressure_kpa(10_640.0, true) - (1000.0 + 878.19) / 0.03 / 1000.0).abs() < 1e-9);
+        assert!((c.force_n(c.pressure_kpa(10_640.0, true)) - 10_640.0).abs() < 1e-6);
+        assert_eq!(c.force_n(29.0), 0.0);
     }
 }

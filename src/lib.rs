@@ -9,6 +9,7 @@ pub mod curves;
 pub mod cylinder;
 pub mod dynamics;
 pub mod error;
+pub mod node;
 pub mod params;
 pub mod presets;
 pub mod protocol;

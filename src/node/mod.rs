@@ -1,0 +1,231 @@
+//! The node's roles as pure state machines: frames and time go in, frames come out. The tokio
+//! tasks in `node::task` only move frames and ticks between these and a bus.
+//!
+//! Each role calls the same core as `simulate`: `curves`, `dynamics`, `traction`, `blending`,
+//! `cylinder`.
+
+pub mod ccu;
+pub mod driver;
+pub mod ebcu;
+pub mod scenario;
+pub mod tcu;
+pub mod vehicle;
+
+use crate::params::Model;
+use crate::protocol::frame::{self, Frame};
+use crate::protocol::{MessageDef, e2e, sig};
+use serde::Serialize;
+use std::sync::Arc;
+use thiserror::Error;
+
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum NodeError {
+    #[error("the DBC has no message with ID 0x{id:03X} ({what})")]
+    NoMessage { id: u32, what: String },
+    #[error("{what} {index} does not exist in consist {consist}")]
+    NoSuchInstance {
+        what: &'static str,
+        index: usize,
+        consist: String,
+    },
+}
+
+/// What every role is built from.
+#[derive(Debug, Clone)]
+pub struct NodeConfig {
+    pub model: Arc<Model>,
+    /// The tick, s.
+    pub tick_s: f64,
+    pub v0_kmh: f64,
+    /// Ticks without a valid frame before a receiver declares its source lost.
+    pub timeout_ticks: u32,
+    /// Frames that may be lost in a row and the next one still acted on.
+    pub max_lost: u8,
+    /// The TCUs' first-order response time constant, s (0 = immediate).
+    pub tcu_time_constant_s: f64,
+}
+
+/// The node ids of the heartbeats (`NodeStatus_X` is 0x700 + id).
+pub const CCU_NODE: u32 = 0x01;
+pub const VEHICLE_NODE: u32 = 0x02;
+pub fn ebcu_node(unit: usize) -> u32 {
+    0x10 + unit as u32 - 1
+}
+pub fn tcu_node(car: usize) -> u32 {
+    0x20 + car as u32 - 1
+}
+
+pub fn message(id: u32, what: impl Into<String>) -> Result<&'static MessageDef, NodeError> {
+    MessageDef::by_id(id).ok_or_else(|| NodeError::NoMessage {
+        id,
+        what: what.into(),
+    })
+}
+
+pub fn unit_command_id(unit: usize) -> u32 {
+    sig::unit_brake_command::FIRST_ID + unit as u32 - 1
+}
+pub fn feedback_id(car: usize) -> u32 {
+    sig::electric_brake_feedback::FIRST_ID + car as u32 - 1
+}
+pub fn car_status_id(car: usize) -> u32 {
+    sig::car_brake_status::FIRST_ID + car as u32 - 1
+}
+pub fn node_status_id(node: u32) -> u32 {
+    0x700 + node
+}
+
+/// The node states of `NodeStatus.State`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum NodeState {
+    Boot = 0,
+    Operational = 1,
+    Degraded = 2,
+    SafeState = 3,
+    Fault = 4,
+}
+
+/// `NodeStatus.FaultBits`.
+pub mod fault_bits {
+    pub const COMMAND_LOST: u16 = 1 << 0;
+    pub const FEEDBACK_LOST: u16 = 1 << 1;
+    pub const REQUEST_LOST: u16 = 1 << 2;
+    pub const MOTION_LOST: u16 = 1 << 3;
+    pub const E2E_ERRORS: u16 = 1 << 4;
+    pub const TICK_OVERRUN: u16 = 1 << 5;
+    pub const BUS_ERROR: u16 = 1 << 6;
+    pub const NODE_MISSING: u16 = 1 << 7;
+}
+
+/// A role's heartbeat, every 100 ms (the DBC's cycle).
+#[derive(Debug, Clone)]
+pub struct Heartbeat {
+    msg: &'static MessageDef,
+    next_s: f64,
+}
+
+impl Heartbeat {
+    pub fn new(node: u32) -> Result<Self, NodeError> {
+        Ok(Self {
+            msg: message(node_status_id(node), format!("NodeStatus of node 0x{node:02X}"))?,
+            next_s: 0.0,
+        })
+    }
+    pub fn due(&mut self, t: f64) -> bool {
+        if t + 1e-9 >= self.next_s {
+            let cycle = f64::from(self.msg.cycle_ms) / 1000.0;
+            while self.next_s <= t + 1e-9 {
+                self.next_s += cycle;
+            }
+            true
+        } else {
+            false
+        }
+    }
+    pub fn frame(&self, state: NodeState, faults: u16, tx: &mut frame::TxCounters) -> Frame {
+        use sig::node_status as ns;
+        let mut v = [0.0; ns::SIGNALS];
+        v[ns::STATE] = state as u8 as f64;
+        v[ns::FAULT_BITS] = f64::from(faults);
+        frame::build(self.msg, &v, tx)
+    }
+    /// Sends the heartbeat if it is due.
+    pub fn tick(
+        &mut self,
+        t: f64,
+        state: NodeState,
+        faults: u16,
+        tx: &mut frame::TxCounters,
+        out: &mut dyn FnMut(Frame),
+    ) {
+        if self.due(t) {
+            out(self.frame(state, faults, tx));
+        }
+    }
+}
+
+/// Whether a watched source is sending.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Link {
+    /// Nothing valid received yet: the source has not started (its timeout is not armed).
+    Waiting,
+    Fresh,
+    /// No valid frame for the timeout.
+    Lost,
+}
+
+/// An E2E receiver with the node's timeout rule: armed by the first valid frame.
+#[derive(Debug, Clone)]
+pub struct Watched {
+    pub msg: &'static MessageDef,
+    rx: e2e::Receiver,
+    seen: bool,
+}
+
+impl Watched {
+    pub fn new(msg: &'static MessageDef, cfg: &NodeConfig) -> Self {
+        Self {
+            msg,
+            rx: e2e::Receiver::new(msg.e2e_data_id.unwrap_or(0), cfg.max_lost, cfg.timeout_ticks),
+            seen: false,
+        }
+    }
+    /// The frame's values if it may be acted on.
+    pub fn accept(&mut self, f: &Frame) -> Option<[f64; 8]> {
+        if f.id != self.msg.id {
+            return None;
+        }
+        if self.msg.e2e_data_id.is_some() && !self.rx.on_frame(f.payload()).accept {
+            return None;
+        }
+        let v = frame::values(self.msg, f)?;
+        self.seen = true;
+        Some(v)
+    }
+    /// Once a tick, after the tick's frames.
+    pub fn on_tick(&mut self) -> Link {
+        if !self.seen {
+            return Link::Waiting;
+        }
+        if self.rx.on_cycle() { Link::Lost } else { Link::Fresh }
+    }
+    pub fn counts(&self) -> e2e::Counts {
+        self.rx.counts()
+    }
+}
+
+/// What a role tells at the end of a run.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct RoleReport {
+    pub name: String,
+    pub e2e: e2e::Counts,
+    /// State changes, with their time: a lost command, an EB latch, a fault.
+    pub events: Vec<String>,
+}
+
+/// A role: the pure logic of one node.
+pub trait Role: Send {
+    fn name(&self) -> &str;
+    /// A frame from the bus, received before the tick at `t` (s).
+    fn on_frame(&mut self, t: f64, f: &Frame);
+    /// The tick at `t` (s): the role's control step, sending its frames.
+    fn on_tick(&mut self, t: f64, out: &mut dyn FnMut(Frame));
+    /// On shutdown: put the role's safe state on the bus.
+    fn safe_state(&mut self, t: f64, out: &mut dyn FnMut(Frame));
+    fn report(&self) -> RoleReport;
+}
+
+/// Adds the counts of several receivers.
+pub fn sum_counts<'a>(it: impl IntoIterator<Item = &'a Watched>) -> e2e::Counts {
+    let mut c = e2e::Counts::default();
+    for w in it {
+        let x = w.counts();
+        c.ok += x.ok;
+        c.repeated += x.repeated;
+        c.out_of_sequence += x.out_of_sequence;
+        c.lost_frames += x.lost_frames;
+        c.crc_or_data_id += x.crc_or_data_id;
+        c.timed_out += x.timed_out;
+    }
+    c
+}
