@@ -4,6 +4,8 @@
 //! **The core never does I/O**: it reads no clock, socket or file. Time and inputs are arguments.
 
 pub mod blending;
+pub mod bus;
+pub mod clock;
 pub mod consist;
 pub mod curves;
 pub mod cylinder;

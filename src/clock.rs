@@ -1,0 +1,241 @@
+//! The node's tick, part of the I/O shell. Two clocks share the same code path:
+//!
+//! - **real**: an absolute `timerfd` (CLOCK_MONOTONIC, `TFD_TIMER_ABSTIME`) read through tokio's
+//!   `AsyncFd`: µs resolution, no drift (`next = epoch + k·period`), and the read returns the
+//!   number of expirations, so a missed tick is counted and skipped, never bunched;
+//! - **virtual**: tokio's paused clock, which jumps to the next tick as soon as every task is
+//!   idle: deterministic and faster than real time.
+
+use nix::sys::time::TimeSpec;
+use nix::sys::timerfd::{ClockId as TimerClock, Expiration, TimerFd, TimerFlags, TimerSetTimeFlags};
+use nix::time::{ClockId, clock_gettime};
+use std::os::fd::{AsFd, AsRawFd, BorrowedFd, RawFd};
+use serde::Serialize;
+use std::io;
+use std::time::Duration;
+use tokio::io::unix::AsyncFd;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ClockKind {
+    Real,
+    Virtual,
+}
+
+/// The common start of every task's schedule.
+#[derive(Debug, Clone, Copy)]
+pub struct Epoch {
+    pub tokio: tokio::time::Instant,
+    /// CLOCK_MONOTONIC at the epoch, ns.
+    pub mono_ns: i128,
+    /// Wall-clock seconds since 1970 at the epoch (for candump timestamps on a real clock).
+    pub unix_s: f64,
+    pub kind: ClockKind,
+}
+
+fn mono_ns() -> i128 {
+    clock_gettime(ClockId::CLOCK_MONOTONIC)
+        .map(|t| i128::from(t.tv_sec()) * 1_000_000_000 + i128::from(t.tv_nsec()))
+        .unwrap_or(0)
+}
+
+impl Epoch {
+    pub fn now(kind: ClockKind) -> Self {
+        let unix_s = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0.0, |d| d.as_secs_f64());
+        Self {
+            tokio: tokio::time::Instant::now(),
+            mono_ns: mono_ns(),
+            unix_s,
+            kind,
+        }
+    }
+
+    /// Seconds since the epoch on this clock.
+    pub fn elapsed_s(&self) -> f64 {
+        match self.kind {
+            ClockKind::Virtual => self.tokio.elapsed().as_secs_f64(),
+            ClockKind::Real => (mono_ns() - self.mono_ns) as f64 / 1e9,
+        }
+    }
+}
+
+/// Wake latencies in µs: a fixed histogram, so recording never allocates.
+#[derive(Debug, Clone)]
+pub struct LatencyStats {
+    buckets: Vec<u64>,
+    pub count: u64,
+    pub max_us: f64,
+    pub missed: u64,
+}
+
+const BUCKETS: usize = 20_001;
+
+impl Default for LatencyStats {
+    fn default() -> Self {
+        Self {
+            buckets: vec![0; BUCKETS],
+            count: 0,
+            max_us: 0.0,
+            missed: 0,
+        }
+    }
+}
+
+impl LatencyStats {
+    pub fn record(&mut self, us: f64) {
+        let i = (us.max(0.0) as usize).min(BUCKETS - 1);
+        if let Some(b) = self.buckets.get_mut(i) {
+            *b += 1;
+        }
+        self.count += 1;
+        self.max_us = self.max_us.max(us);
+    }
+
+    pub fn merge(&mut self, o: &LatencyStats) {
+        for (a, b) in self.buckets.iter_mut().zip(&o.buckets) {
+            *a += b;
+        }
+        self.count += o.count;
+        self.max_us = self.max_us.max(o.max_us);
+        self.missed += o.missed;
+    }
+
+    /// The q-quantile (0..1), µs, to the µs bucket (the last bucket is ≥ 20 ms).
+    pub fn quantile(&self, q: f64) -> f64 {
+        if self.count == 0 {
+            return 0.0;
+        }
+        let target = (q * self.count as f64).ceil().max(1.0) as u64;
+        let mut acc = 0;
+        for (i, b) in self.buckets.iter().enumerate() {
+            acc += b;
+            if acc >= target {
+                return i as f64;
+            }
+        }
+        self.max_us
+    }
+}
+
+/// One wake-up.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tick {
+    pub k: u64,
+    /// The scheduled time of this tick, s since the epoch.
+    pub t_s: f64,
+    /// Ticks skipped since the previous wake-up.
+    pub missed: u64,
+}
+
+/// `AsyncFd` wants `AsRawFd`, which nix's TimerFd only offers as `AsFd`.
+struct Timer(TimerFd);
+
+impl AsRawFd for Timer {
+    fn as_raw_fd(&self) -> RawFd {
+        self.0.as_fd().as_raw_fd()
+    }
+}
+
+impl AsFd for Timer {
+    fn as_fd(&self) -> BorrowedFd<'_> {
+        self.0.as_fd()
+    }
+}
+
+enum Inner {
+    Virtual,
+    Real(AsyncFd<Timer>),
+}
+
+pub struct Ticker {
+    epoch: Epoch,
+    period: Duration,
+    k: u64,
+    inner: Inner,
+    pub stats: LatencyStats,
+}
+
+impl Ticker {
+    pub fn new(epoch: Epoch, period: Duration) -> io::Result<Self> {
+        let inner = match epoch.kind {
+            ClockKind::Virtual => Inner::Virtual,
+            ClockKind::Real => {
+                let fd = TimerFd::new(
+                    TimerClock::CLOCK_MONOTONIC,
+                    TimerFlags::TFD_NONBLOCK | TimerFlags::TFD_CLOEXEC,
+                )?;
+                let first = epoch.mono_ns + period.as_nanos() as i128;
+                let first = TimeSpec::new((first / 1_000_000_000) as i64, (first % 1_000_000_000) as i64);
+                fd.set(
+                    Expiration::IntervalDelayed(first, TimeSpec::from_duration(period)),
+                    TimerSetTimeFlags::TFD_TIMER_ABSTIME,
+                )?;
+                // SAFETY: `Timer` owns the timerfd's OwnedFd, which stays open, and is the same fd,
+                // for as long as the AsyncFd that owns the Timer lives.
+                let afd = unsafe {
+                    AsyncFd::register_with_interest(Timer(fd), tokio::io::Interest::READABLE)
+                }
+                .map_err(|e| io::Error::other(e.to_string()))?;
+                Inner::Real(afd)
+            }
+        };
+        Ok(Self {
+            epoch,
+            period,
+            k: 0,
+            inner,
+            stats: LatencyStats::default(),
+        })
+    }
+
+    pub fn period_s(&self) -> f64 {
+        self.period.as_secs_f64()
+    }
+
+    fn t_of(&self, k: u64) -> f64 {
+        k as f64 * self.period.as_secs_f64()
+    }
+
+    /// Waits for the next tick.
+    pub async fn tick(&mut self) -> io::Result<Tick> {
+        match &self.inner {
+            Inner::Virtual => {
+                self.k += 1;
+                tokio::time::sleep_until(self.epoch.tokio + self.period * self.k as u32).await;
+                self.stats.record(0.0);
+                Ok(Tick {
+                    k: self.k,
+                    t_s: self.t_of(self.k),
+                    missed: 0,
+                })
+            }
+            Inner::Real(fd) => loop {
+                let mut guard = fd.readable().await?;
+                let mut buf = [0u8; 8];
+                match nix::unistd::read(fd.get_ref(), &mut buf) {
+                    Ok(8) => {
+                        let n = u64::from_ne_bytes(buf).max(1);
+                        self.k += n;
+                        let now = mono_ns();
+                        let due = self.epoch.mono_ns + self.period.as_nanos() as i128 * i128::from(self.k);
+                        self.stats.record((now - due) as f64 / 1000.0);
+                        self.stats.missed += n - 1;
+                        return Ok(Tick {
+                            k: self.k,
+                            t_s: self.t_of(self.k),
+                            missed: n - 1,
+                        });
+                    }
+                    Ok(_) => continue,
+                    Err(nix::errno::Errno::EAGAIN) => {
+                        guard.clear_ready();
+                        continue;
+                    }
+                    Err(e) => return Err(e.into()),
+                }
+            },
+        }
+    }
+}
