@@ -40,6 +40,92 @@ enum Command {
     Busload(BusloadArgs),
     /// Show or check the DBC.
     Dbc(DbcArgs),
+    /// Run the brake-control node: CCU, EBCUs, TCUs and the vehicle as tasks on a CAN bus.
+    Run(RunArgs),
+    /// The main job: all roles on the virtual bus and clock, paper-tm-mmt, EB from 300 km/h,
+    /// side by side with `simulate`.
+    Demo(DemoArgs),
+    /// Turn a scenario timeline (TOML) into a candump -L log of DriverCommand frames.
+    Scenario(ScenarioArgs),
+}
+
+#[derive(Args)]
+struct NodeArgs {
+    /// `virtual` (in-process) or a SocketCAN interface (vcan0, can0).
+    #[arg(long, default_value = "virtual")]
+    bus: String,
+    /// The roles to run here, e.g. `ccu,vehicle`; the others are expected on the bus.
+    /// Default: all (driver, ccu, ebcu, tcu, vehicle).
+    #[arg(long)]
+    roles: Option<String>,
+    /// The units whose EBCU and TCUs run here, e.g. `1,2`. Default: all.
+    #[arg(long, value_delimiter = ',')]
+    units: Option<Vec<usize>>,
+    /// The tick, ms (1 to 100).
+    #[arg(long, default_value_t = 10.0)]
+    tick_ms: f64,
+    /// `real` or `virtual`. Default: virtual on the virtual bus, real on an interface.
+    #[arg(long)]
+    clock: Option<String>,
+    /// The driver's timeline (TOML). Default: the run's level from t = 0.
+    #[arg(long)]
+    scenario: Option<PathBuf>,
+    /// Frames to put on the bus at their log times (a candump -L log), as canplayer would.
+    #[arg(long)]
+    inject: Option<PathBuf>,
+    /// Fail a role: ROLE[:INDEX]@TIME[s][:silent|:fault], e.g. tcu:3@20s, ccu@20s. Repeatable.
+    #[arg(long)]
+    fault: Vec<String>,
+    /// Write every frame on the bus to this candump -L log.
+    #[arg(long)]
+    candump: Option<PathBuf>,
+    /// The interface name in the candump log. Default: the bus's, `vcan0` for the virtual bus.
+    #[arg(long)]
+    log_iface: Option<String>,
+    /// The per-step trace from the frames (the columns of `simulate --csv`).
+    #[arg(long)]
+    csv: Option<PathBuf>,
+    /// Ticks without a valid frame before a source counts as lost.
+    #[arg(long, default_value_t = 3)]
+    timeout_ticks: u32,
+    /// The TCUs' first-order response time constant, s.
+    #[arg(long, default_value_t = 0.0)]
+    tcu_tau: f64,
+    /// Keep running this long after standstill, s.
+    #[arg(long, default_value_t = 0.5)]
+    hold: f64,
+    /// Print the report as JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Args)]
+struct RunArgs {
+    #[command(flatten)]
+    params: ParamArgs,
+    #[command(flatten)]
+    node: NodeArgs,
+}
+
+#[derive(Args)]
+struct DemoArgs {
+    /// Where to write the demo's candump log and CSVs.
+    #[arg(long, default_value = "emu-brake-demo")]
+    out_dir: PathBuf,
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Args)]
+struct ScenarioArgs {
+    /// The timeline (TOML): `end_s` and `[[step]]`s of `t_s` and `level`.
+    file: PathBuf,
+    /// The candump -L log to write.
+    #[arg(long)]
+    to_candump: PathBuf,
+    /// The interface name in the log.
+    #[arg(long, default_value = "vcan0")]
+    iface: String,
 }
 
 #[derive(Args)]
@@ -175,6 +261,9 @@ pub fn main() -> Result<()> {
         Command::Decode(a) => decode(a),
         Command::Busload(a) => busload(a),
         Command::Dbc(a) => dbc(a),
+        Command::Run(a) => node_run(a),
+        Command::Demo(a) => demo(a),
+        Command::Scenario(a) => scenario(a),
     }
 }
 
@@ -617,4 +706,352 @@ fn dbc(a: DbcArgs) -> Result<()> {
         println!("{p}");
     }
     anyhow::bail!("{} problems in the DBC", problems.len())
+}
+
+fn read_scenario(path: &Path) -> Result<emu_brake::node::scenario::Scenario> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| InputError(format!("cannot read scenario `{}`: {e}", path.display())))?;
+    Ok(emu_brake::node::scenario::Scenario::from_toml(&text)
+        .with_context(|| format!("in scenario `{}`", path.display()))?)
+}
+
+fn node_options(
+    p: &Params,
+    a: &NodeArgs,
+) -> Result<emu_brake::node::task::RunOptions> {
+    use emu_brake::clock::ClockKind;
+    use emu_brake::node::scenario::Scenario;
+    use emu_brake::node::task::{BusChoice, FaultSpec, RoleSet, RunOptions};
+    let usage = |e: emu_brake::node::task::RunError| InputError(e.to_string());
+    if !(1.0..=100.0).contains(&a.tick_ms) {
+        return Err(InputError(format!("--tick-ms {}: expected 1 to 100 ms", a.tick_ms)).into());
+    }
+    let bus = if a.bus == "virtual" { BusChoice::Virtual } else { BusChoice::Iface(a.bus.clone()) };
+    let clock = match a.clock.as_deref() {
+        None if matches!(bus, BusChoice::Virtual) => ClockKind::Virtual,
+        None => ClockKind::Real,
+        Some("real") => ClockKind::Real,
+        Some("virtual") => ClockKind::Virtual,
+        Some(o) => return Err(InputError(format!("--clock `{o}`: expected real or virtual")).into()),
+    };
+    let roles = match &a.roles {
+        Some(r) => RoleSet::parse(r).map_err(usage)?,
+        None => RoleSet::ALL,
+    };
+    let scenario = match &a.scenario {
+        Some(path) => read_scenario(path)?,
+        None => Scenario::constant(p.run.level, p.run.t_max_s),
+    };
+    let inject = match &a.inject {
+        Some(path) => {
+            let text = std::fs::read_to_string(path)
+                .map_err(|e| InputError(format!("cannot read `{}`: {e}", path.display())))?;
+            let mut frames = emu_brake::protocol::candump::parse(&text)
+                .map_err(|e| InputError(format!("`{}`: {e}", path.display())))?;
+            // Times count from the log's first frame, as canplayer replays.
+            let t0 = frames.first().and_then(|f| f.time_us).unwrap_or(0);
+            for f in &mut frames {
+                f.time_us = f.time_us.map(|t| t.saturating_sub(t0));
+            }
+            frames
+        }
+        None => Vec::new(),
+    };
+    let faults = a
+        .fault
+        .iter()
+        .map(|f| FaultSpec::parse(f).map_err(usage))
+        .collect::<Result<Vec<_>, _>>()?;
+    if !(0.0..=10.0).contains(&a.tcu_tau) {
+        return Err(InputError(format!("--tcu-tau {}: expected 0 to 10 s", a.tcu_tau)).into());
+    }
+    if a.timeout_ticks == 0 {
+        return Err(InputError("--timeout-ticks 0: expected at least 1".into()).into());
+    }
+    Ok(RunOptions {
+        log_iface: a.log_iface.clone().unwrap_or_else(|| match &bus {
+            BusChoice::Virtual => "vcan0".into(),
+            BusChoice::Iface(i) => i.clone(),
+        }),
+        bus,
+        roles,
+        units: a.units.clone(),
+        tick_s: a.tick_ms / 1000.0,
+        clock,
+        scenario,
+        v0_kmh: p.run.v0_kmh,
+        t_max_s: p.run.t_max_s,
+        hold_s: a.hold.clamp(0.0, 60.0),
+        faults,
+        inject,
+        candump: a.candump.clone(),
+        timeout_ticks: a.timeout_ticks,
+        max_lost: 1,
+        tcu_time_constant_s: a.tcu_tau,
+    })
+}
+
+fn write_rows(path: &Path, columns: &[String], rows: &[Vec<f64>]) -> Result<()> {
+    let file = std::fs::File::create(path)
+        .map_err(|e| InputError(format!("cannot create CSV file `{}`: {e}", path.display())))?;
+    let mut w = csv::Writer::from_writer(std::io::BufWriter::new(file));
+    w.write_record(columns)?;
+    for r in rows {
+        w.write_record(r.iter().map(|x| x.to_string()))?;
+    }
+    w.flush().with_context(|| format!("writing `{}`", path.display()))?;
+    Ok(())
+}
+
+fn node_report_json(r: &emu_brake::node::task::RunReport) -> serde_json::Value {
+    let roles: Vec<_> = r
+        .tasks
+        .iter()
+        .map(|t| {
+            json!({
+                "name": t.role.name,
+                "ticks": t.ticks,
+                "e2e": t.role.e2e,
+                "events": t.role.events,
+                "port": t.port,
+                "error": t.error,
+            })
+        })
+        .collect();
+    json!({
+        "consist": r.consist,
+        "stopped": r.stopped,
+        "shutdown": r.shutdown,
+        "stop_distance_m": r.stop_distance_m,
+        "stop_time_s": r.stop_time_s,
+        "applied_at_s": r.applied_at_s,
+        "node_time_s": r.node_time_s,
+        "wall_s": r.wall_s,
+        "latency_us": {
+            "p50": r.latency.quantile(0.5),
+            "p99": r.latency.quantile(0.99),
+            "max": r.latency.max_us,
+            "ticks": r.latency.count,
+        },
+        "missed_ticks": r.missed_ticks,
+        "frames": { "sent": r.ports.sent, "received": r.ports.received, "tx_retries": r.ports.tx_retries,
+                    "tx_dropped": r.ports.tx_dropped, "rx_lost": r.ports.rx_lost,
+                    "error_frames": r.ports.error_frames, "bus_off": r.ports.bus_off,
+                    "on_bus": r.monitor.received },
+        "e2e_rejections": {
+            "repeated": r.e2e.repeated,
+            "out_of_sequence": r.e2e.out_of_sequence,
+            "lost_frames": r.e2e.lost_frames,
+            "crc_or_data_id": r.e2e.crc_or_data_id,
+            "timed_out": r.e2e.timed_out,
+        },
+        "e2e_ok": r.e2e.ok,
+        "roles": roles,
+    })
+}
+
+fn print_node_report(r: &emu_brake::node::task::RunReport) -> Result<()> {
+    let mut out = std::io::stdout().lock();
+    if r.stopped {
+        writeln!(out, "node: stopped in {:.1} m, {:.2} s after the brake application", r.stop_distance_m, r.stop_time_s)?;
+    } else if r.shutdown {
+        writeln!(out, "node: shut down on a signal at {:.1} m; safe state sent", r.stop_distance_m)?;
+    } else {
+        writeln!(out, "node: NOT STOPPED by the time limit, at {:.1} m", r.stop_distance_m)?;
+    }
+    writeln!(
+        out,
+        "tick wake latency: p50 {:.0} µs, p99 {:.0} µs, max {:.0} µs over {} ticks; missed ticks {}",
+        r.latency.quantile(0.5),
+        r.latency.quantile(0.99),
+        r.latency.max_us,
+        r.latency.count,
+        r.missed_ticks
+    )?;
+    writeln!(
+        out,
+        "frames: sent {}, received {}, on the bus {}, tx retries {}, tx dropped {}, rx lost {}, error frames {}",
+        r.ports.sent, r.ports.received, r.monitor.received, r.ports.tx_retries, r.ports.tx_dropped, r.ports.rx_lost, r.ports.error_frames
+    )?;
+    writeln!(
+        out,
+        "E2E: ok {}, rejected: repeated {}, out of sequence {} ({} frames lost), CRC/Data ID {}, timeouts {}",
+        r.e2e.ok, r.e2e.repeated, r.e2e.out_of_sequence, r.e2e.lost_frames, r.e2e.crc_or_data_id, r.e2e.timed_out
+    )?;
+    for t in &r.tasks {
+        for e in &t.role.events {
+            writeln!(out, "  {}: {e}", t.role.name)?;
+        }
+        if let Some(e) = &t.error {
+            writeln!(out, "  {}: ERROR {e}", t.role.name)?;
+        }
+    }
+    Ok(())
+}
+
+fn node_run(a: RunArgs) -> Result<()> {
+    let p = resolve(&a.params)?;
+    let model = std::sync::Arc::new(p.model()?);
+    let opts = node_options(&p, &a.node)?;
+    let report = emu_brake::node::task::run_blocking(model, opts).map_err(|e| match e {
+        emu_brake::node::task::RunError::Usage(m) => anyhow::Error::from(InputError(m)),
+        other => anyhow::Error::from(other),
+    })?;
+    if let Some(path) = &a.node.csv {
+        write_rows(path, &report.columns, &report.rows)?;
+    }
+    if a.node.json {
+        println!("{}", serde_json::to_string_pretty(&node_report_json(&report))?);
+    } else {
+        print_node_report(&report)?;
+    }
+    if report.tasks.iter().any(|t| t.error.is_some()) {
+        anyhow::bail!("a role failed (see its ERROR line)");
+    }
+    Ok(())
+}
+
+/// ∫ FAB dt per car, kN·s, from rows of the `simulate --csv` layout.
+fn pneumatic_integrals(rows: &[Vec<f64>], cars: usize) -> Vec<f64> {
+    let mut out = vec![0.0; cars];
+    let mut t_prev = 0.0;
+    for r in rows {
+        let t = r.first().copied().unwrap_or(0.0);
+        let dt = t - t_prev;
+        t_prev = t;
+        for (car, acc) in out.iter_mut().enumerate() {
+            *acc += r.get(6 + 3 * car + 1).copied().unwrap_or(0.0) * dt;
+        }
+    }
+    out
+}
+
+fn demo(a: DemoArgs) -> Result<()> {
+    use emu_brake::node::scenario::Scenario;
+    std::fs::create_dir_all(&a.out_dir)
+        .map_err(|e| InputError(format!("cannot create `{}`: {e}", a.out_dir.display())))?;
+    let p = presets::load("paper-tm-mmt")?;
+    let model = std::sync::Arc::new(p.model()?);
+    let spec = spec(&p);
+    // The offline reference, every step kept.
+    let mut sim_rows: Vec<Vec<f64>> = Vec::new();
+    let sim = simulator::run(&model, spec, |s| {
+        let mut r = vec![s.t_s, s.v_kmh, s.x_m, s.a_ref, s.a, s.a_total];
+        for ((e, f), pb) in s.electric_n.iter().zip(s.pneumatic_n).zip(s.pressure_kpa) {
+            r.extend([e / 1000.0, f / 1000.0, *pb]);
+        }
+        sim_rows.push(r);
+    });
+    let candump = a.out_dir.join("demo.candump.log");
+    let node_csv = a.out_dir.join("demo.node.csv");
+    let sim_csv = a.out_dir.join("demo.simulate.csv");
+    let opts = emu_brake::node::task::RunOptions {
+        bus: emu_brake::node::task::BusChoice::Virtual,
+        roles: emu_brake::node::task::RoleSet::ALL,
+        units: None,
+        tick_s: p.run.dt_s,
+        clock: emu_brake::clock::ClockKind::Virtual,
+        scenario: Scenario::emergency(p.run.t_max_s),
+        v0_kmh: p.run.v0_kmh,
+        t_max_s: p.run.t_max_s,
+        hold_s: 0.5,
+        faults: Vec::new(),
+        inject: Vec::new(),
+        candump: Some(candump.clone()),
+        log_iface: "vcan0".into(),
+        timeout_ticks: 3,
+        max_lost: 1,
+        tcu_time_constant_s: 0.0,
+    };
+    let node = emu_brake::node::task::run_blocking(model.clone(), opts)?;
+    write_rows(&node_csv, &node.columns, &node.rows)?;
+    write_rows(&sim_csv, &node.columns, &sim_rows)?;
+    let cars = model.consist.cars();
+    let sim_int = pneumatic_integrals(&sim_rows, cars);
+    let node_int = pneumatic_integrals(&node.rows, cars);
+    let speed = node.stop_time_s / node.wall_s.max(1e-9);
+    if a.json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&json!({
+                "simulate": { "stop_distance_m": sim.stop_distance_m, "stop_time_s": sim.stop_time_s,
+                              "pneumatic_integral_kns": sim_int },
+                "node": node_report_json(&node),
+                "node_pneumatic_integral_kns": node_int,
+                "distance_diff_pct": (node.stop_distance_m - sim.stop_distance_m) / sim.stop_distance_m * 100.0,
+                "virtual_speedup": speed,
+                "files": { "candump": candump, "node_csv": node_csv, "simulate_csv": sim_csv },
+            }))?
+        );
+        return Ok(());
+    }
+    let mut out = std::io::stdout().lock();
+    writeln!(out, "emu-brake demo: paper-tm-mmt (TM+MMT), EB from 300 km/h, 10 ms tick, virtual bus and clock")?;
+    writeln!(out, "{:<34} {:>12} {:>12} {:>8}", "", "simulate", "node", "diff")?;
+    writeln!(
+        out,
+        "{:<34} {:>12.1} {:>12.1} {:>+7.2}%",
+        "stopping distance, m",
+        sim.stop_distance_m,
+        node.stop_distance_m,
+        (node.stop_distance_m - sim.stop_distance_m) / sim.stop_distance_m * 100.0
+    )?;
+    writeln!(
+        out,
+        "{:<34} {:>12.2} {:>12.2} {:>+7.2}%",
+        "stopping time, s",
+        sim.stop_time_s,
+        node.stop_time_s,
+        (node.stop_time_s - sim.stop_time_s) / sim.stop_time_s * 100.0
+    )?;
+    for car in 0..cars {
+        let (s, n) = (sim_int.get(car).copied().unwrap_or(0.0), node_int.get(car).copied().unwrap_or(0.0));
+        writeln!(
+            out,
+            "{:<34} {:>12.1} {:>12.1} {:>+7.2}%",
+            format!("car {} ∫ pneumatic force, kN·s", car + 1),
+            s,
+            n,
+            if s > 0.0 { (n - s) / s * 100.0 } else { 0.0 }
+        )?;
+    }
+    writeln!(
+        out,
+        "node: {} frames on the bus, E2E rejections {}, missed ticks {}; {:.1} s of train time in {:.2} s of wall time ({:.0}×)",
+        node.monitor.received,
+        node.e2e.rejected(),
+        node.missed_ticks,
+        node.stop_time_s,
+        node.wall_s,
+        speed
+    )?;
+    writeln!(out, "wrote {}, {} and {}", candump.display(), node_csv.display(), sim_csv.display())?;
+    Ok(())
+}
+
+fn scenario(a: ScenarioArgs) -> Result<()> {
+    use emu_brake::protocol::candump::{LogFrame, write_line};
+    let s = read_scenario(&a.file)?;
+    let mut driver = emu_brake::node::driver::Driver::new(s.clone())?;
+    let cycle = driver.cycle_s();
+    let mut text = String::new();
+    let n = (s.end_s / cycle).floor() as u64;
+    for k in 0..=n {
+        let t = k as f64 * cycle;
+        let f = driver.frame_at(t);
+        write_line(
+            &mut text,
+            &LogFrame {
+                time_us: Some((t * 1e6).round() as u64),
+                iface: a.iface.clone(),
+                id: f.id,
+                extended: false,
+                data: f.payload().to_vec(),
+            },
+        );
+    }
+    std::fs::write(&a.to_candump, text)
+        .map_err(|e| InputError(format!("cannot write `{}`: {e}", a.to_candump.display())))?;
+    eprintln!("wrote {} DriverCommand frames ({} ms apart) to {}", n + 1, cycle * 1000.0, a.to_candump.display());
+    Ok(())
 }

@@ -72,6 +72,24 @@ impl Response {
     pub fn output(&self) -> f64 {
         self.y2
     }
+
+    /// The output `n` steps ahead, if the input stays at `a_ref` after what the dead-time FIFO
+    /// already holds. Within the dead time the look-ahead is exact. It does not change the state.
+    pub fn peek(&self, n: usize, a_ref: f64) -> f64 {
+        let (mut y1, mut y2) = (self.y1, self.y2);
+        let len = self.fifo.len();
+        for i in 0..n {
+            let u = if i < len {
+                let j = (self.head + i) % len.max(1);
+                self.fifo.get(j).copied().unwrap_or(a_ref)
+            } else {
+                a_ref
+            };
+            y1 += self.alpha1 * (u - y1);
+            y2 += self.alpha2 * (y1 - y2);
+        }
+        y2
+    }
 }
 
 /// A gradient that changes along the line, from `from_m` on (piecewise constant).
@@ -165,6 +183,19 @@ mod tests {
         let mut r = Response::new(0.01, 0.03, 0.0, 0.0);
         let out: Vec<f64> = (1..=5).map(|k| r.step(k as f64)).collect();
         assert_eq!(out, vec![0.0, 0.0, 0.0, 1.0, 2.0]);
+    }
+
+    #[test]
+    fn peek_is_exact_within_the_dead_time() {
+        // A dead time of 5 steps: inputs given now reach the output only after 5 steps.
+        let mut r = Response::new(0.01, 0.05, 0.3, 0.2);
+        for k in 0..40 {
+            let input = if k < 20 { 1.0 } else { 0.5 };
+            let ahead = r.peek(2, 7.0);
+            r.step(input);
+            let two_later = r.step(input);
+            assert!((ahead - two_later).abs() < 1e-12, "step {k}: {ahead} vs {two_later}");
+        }
     }
 
     #[test]

@@ -214,6 +214,10 @@ impl Role for Ccu {
         out(self.hb.frame(NodeState::SafeState, 0, &mut self.tx));
     }
 
+    fn events(&self) -> &[String] {
+        &self.events
+    }
+
     fn report(&self) -> RoleReport {
         let mut events = self.events.clone();
         for n in &self.nodes {

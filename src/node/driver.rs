@@ -52,6 +52,9 @@ impl Role for Driver {
         }
     }
     fn safe_state(&mut self, _t: f64, _out: &mut dyn FnMut(Frame)) {}
+    fn events(&self) -> &[String] {
+        &[]
+    }
     fn report(&self) -> RoleReport {
         RoleReport {
             name: "driver".into(),

@@ -2,6 +2,12 @@
 //! vehicle's speed, eqn 2's response, each car's demand (eqn 6), the electric request to its
 //! motor cars (eqns 7-8), the blending with the TCUs' *achieved* force (eqn 9), and the cylinder
 //! pressures (eqn 10). It sends UnitBrakeCommand every tick and CarBrakeStatus every 10.
+//!
+//! The request goes out `feedback_delay_ticks` before the feedback it brings is blended. So
+//! that a rising demand is not handed to the air brake for those ticks, the EBCU requests the
+//! demand of the tick it will blend at: the response's dead-time FIFO already holds it
+//! (`Response::peek`). And a TCU that achieved its request to within the wire's resolution
+//! (0.1 kN) is taken to have achieved it: the wire cannot tell the two apart.
 
 use super::{
     Heartbeat, Link, NodeConfig, NodeError, NodeState, Role, RoleReport, Watched, car_status_id,
@@ -15,6 +21,9 @@ use crate::params::Model;
 use crate::protocol::frame::{self, Frame, TxCounters};
 use crate::protocol::{MessageDef, sig};
 use std::sync::Arc;
+
+/// ElectricBrakeFeedback.ForceAchieved's resolution.
+const FEEDBACK_LSB_N: f64 = 100.0 + 1e-6;
 
 struct MotorCar {
     /// Index within the unit.
@@ -46,6 +55,10 @@ pub struct Ebcu {
     standstill: bool,
     ticks: u64,
     demand: Vec<f64>,
+    demand_ahead: Vec<f64>,
+    /// The per-motor-car request sent each of the last ticks (ring by tick).
+    sent: [f64; 8],
+    delay: usize,
     capacity: Vec<f64>,
     request: Vec<f64>,
     electric: Vec<f64>,
@@ -102,6 +115,9 @@ impl Ebcu {
             standstill: false,
             ticks: 0,
             demand: vec![0.0; n],
+            demand_ahead: vec![0.0; n],
+            sent: [0.0; 8],
+            delay: cfg.feedback_delay_ticks.clamp(0, 7),
             capacity: vec![0.0; n],
             request: vec![0.0; n],
             electric: vec![0.0; n],
@@ -206,9 +222,13 @@ impl Role for Ebcu {
             || (level == BrakeLevel::Emergency && !self.model.electric.eb_uses_electric);
         let a_ref = self.model.curves.target(level, self.v_kmh);
         let a = self.response.step(a_ref).max(0.0);
-        for (d, m) in self.demand.iter_mut().zip(&self.mass) {
+        let a_ahead = self.response.peek(self.delay, a_ref).max(0.0);
+        for ((d, ahead), m) in self.demand.iter_mut().zip(self.demand_ahead.iter_mut()).zip(&self.mass) {
             *d = m * a;
+            *ahead = m * a_ahead;
         }
+        // The request whose feedback arrives now.
+        let asked = self.sent.get(self.ticks.wrapping_sub(self.delay as u64) as usize % 8).copied().unwrap_or(0.0);
         for c in self.capacity.iter_mut().chain(self.electric.iter_mut()) {
             *c = 0.0;
         }
@@ -216,16 +236,25 @@ impl Role for Ebcu {
             if let (Some(c), Some(e)) = (self.capacity.get_mut(m.slot), self.electric.get_mut(m.slot)) {
                 *c = if pneumatic_only { 0.0 } else { m.capacity_n };
                 // Pneumatic only: the air takes the whole demand now, not after the TCU has ramped down.
-                *e = if pneumatic_only { 0.0 } else { m.achieved_n };
+                *e = if pneumatic_only {
+                    0.0
+                } else if (m.achieved_n - asked).abs() <= FEEDBACK_LSB_N {
+                    asked
+                } else {
+                    m.achieved_n
+                };
             }
         }
-        blending::electric_request(&self.kinds, &self.demand, &self.capacity, &mut self.request);
+        blending::electric_request(&self.kinds, &self.demand_ahead, &self.capacity, &mut self.request);
         blending::pneumatic(&self.kinds, &self.demand, &self.electric, &mut self.pneumatic);
         let braking = level.is_braking();
         for (p, f) in self.pressure.iter_mut().zip(&self.pneumatic) {
             *p = self.model.cylinder.pressure_kpa(*f, braking);
         }
         let share = self.motors.first().and_then(|m| self.request.get(m.slot)).copied().unwrap_or(0.0);
+        if let Some(slot) = self.sent.get_mut(self.ticks as usize % 8) {
+            *slot = share;
+        }
         let f = self.unit_frame(share / 1000.0);
         out(f);
         if self.ticks % 10 == 1 {
@@ -262,6 +291,10 @@ impl Role for Ebcu {
         let f = self.unit_frame(0.0);
         out(f);
         out(self.hb.frame(NodeState::SafeState, self.faults, &mut self.tx));
+    }
+
+    fn events(&self) -> &[String] {
+        &self.events
     }
 
     fn report(&self) -> RoleReport {

@@ -8,6 +8,7 @@ pub mod ccu;
 pub mod driver;
 pub mod ebcu;
 pub mod scenario;
+pub mod task;
 pub mod tcu;
 pub mod vehicle;
 
@@ -43,6 +44,9 @@ pub struct NodeConfig {
     pub max_lost: u8,
     /// The TCUs' first-order response time constant, s (0 = immediate).
     pub tcu_time_constant_s: f64,
+    /// Ticks from an EBCU's electric request to the feedback it blends with: 2 when the TCU
+    /// runs on the same tick (request out at k, TCU at k+1, feedback read at k+2).
+    pub feedback_delay_ticks: usize,
 }
 
 /// The node ids of the heartbeats (`NodeStatus_X` is 0x700 + id).
@@ -213,6 +217,8 @@ pub trait Role: Send {
     /// On shutdown: put the role's safe state on the bus.
     fn safe_state(&mut self, t: f64, out: &mut dyn FnMut(Frame));
     fn report(&self) -> RoleReport;
+    /// The state changes so far (the shell logs new ones as they come, without copying).
+    fn events(&self) -> &[String];
 }
 
 /// Adds the counts of several receivers.

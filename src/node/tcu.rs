@@ -143,6 +143,10 @@ impl Role for Tcu {
         out(self.hb.frame(NodeState::SafeState, 0, &mut self.tx));
     }
 
+    fn events(&self) -> &[String] {
+        &self.events
+    }
+
     fn report(&self) -> RoleReport {
         RoleReport {
             name: self.name.clone(),

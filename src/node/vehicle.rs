@@ -218,6 +218,10 @@ impl Role for Vehicle {
         out(self.hb.frame(NodeState::SafeState, 0, &mut self.tx));
     }
 
+    fn events(&self) -> &[String] {
+        &self.events
+    }
+
     fn report(&self) -> RoleReport {
         RoleReport {
             name: "vehicle".into(),
