@@ -228,6 +228,14 @@ pub fn is_input_error(e: &anyhow::Error) -> bool {
         .any(|c| c.is::<ConfigError>() || c.is::<InputError>())
 }
 
+/// The reader of our output went away (`| head`): stop quietly, as a filter should.
+pub fn is_broken_pipe(e: &anyhow::Error) -> bool {
+    e.chain().any(|c| {
+        c.downcast_ref::<std::io::Error>()
+            .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+    })
+}
+
 pub fn init_tracing() {
     let filter = tracing_subscriber::EnvFilter::try_from_default_env()
         .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn"));

@@ -9,6 +9,7 @@ fn main() -> ExitCode {
     cli::init_tracing();
     match cli::main() {
         Ok(()) => ExitCode::SUCCESS,
+        Err(e) if cli::is_broken_pipe(&e) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e:#}");
             if cli::is_input_error(&e) {

@@ -2,7 +2,7 @@
 //! tick, latches EB until standstill and a release, and watches every node's heartbeat.
 
 use super::{
-    CCU_NODE, Heartbeat, NodeConfig, NodeError, NodeState, Role, RoleReport, VEHICLE_NODE,
+    CCU_NODE, Heartbeat, Link, NodeConfig, NodeError, NodeState, Role, RoleReport, VEHICLE_NODE,
     Watched, ebcu_node, fault_bits, message, node_status_id, sum_counts, tcu_node,
 };
 use crate::consist::CarKind;
@@ -41,8 +41,6 @@ pub struct Ccu {
     events: Vec<String>,
     /// Heartbeats are only judged after this, s.
     grace_s: f64,
-    driver_timeout_ticks: u32,
-    driver_silent_ticks: u32,
     driver_seen: bool,
 }
 
@@ -62,7 +60,7 @@ impl Ccu {
             .into_iter()
             .map(|(node, name)| {
                 Ok(Watch {
-                    rx: Watched::new(message(node_status_id(node), &name)?, cfg),
+                    rx: Watched::per_cycle(message(node_status_id(node), &name)?, cfg),
                     name,
                     last_s: None,
                     missing: false,
@@ -71,11 +69,10 @@ impl Ccu {
             })
             .collect::<Result<Vec<_>, NodeError>>()?;
         let driver_msg = message(sig::driver_command::FIRST_ID, "DriverCommand")?;
-        // The driver's desk sends at its own cycle: its timeout is that many of its cycles.
-        let driver_cycle_ticks = (f64::from(driver_msg.cycle_ms) / 1000.0 / cfg.tick_s).ceil().max(1.0);
         Ok(Self {
             cmd_msg: message(sig::brake_command::FIRST_ID, "BrakeCommand")?,
-            driver: Watched::new(driver_msg, cfg),
+            // The desk sends at its own cycle: its timeout counts its cycles, not ticks.
+            driver: Watched::per_cycle(driver_msg, cfg),
             motion: Watched::new(message(sig::vehicle_motion::FIRST_ID, "VehicleMotion")?, cfg),
             nodes,
             handle: BrakeLevel::Release,
@@ -87,8 +84,6 @@ impl Ccu {
             hb: Heartbeat::new(CCU_NODE)?,
             events: Vec::new(),
             grace_s: 0.5,
-            driver_timeout_ticks: cfg.timeout_ticks * driver_cycle_ticks as u32,
-            driver_silent_ticks: 0,
             driver_seen: false,
         })
     }
@@ -114,7 +109,6 @@ impl Role for Ccu {
             self.handle = frame::level_from_code(v[dc::BRAKE_HANDLE]);
             self.loop_closed = v[dc::EMERGENCY_LOOP] > 0.5;
             self.driver_seen = true;
-            self.driver_silent_ticks = 0;
             self.driver_ok = true;
         } else if let Some(v) = self.motion.accept(f) {
             self.standstill = v[sig::vehicle_motion::STANDSTILL] > 0.5;
@@ -136,16 +130,11 @@ impl Role for Ccu {
     }
 
     fn on_tick(&mut self, t: f64, out: &mut dyn FnMut(Frame)) {
-        self.driver.on_tick();
-        self.motion.on_tick();
-        // The desk runs slower than the tick: count silent ticks against its own cycle.
-        if self.driver_seen {
-            self.driver_silent_ticks += 1;
-            if self.driver_silent_ticks > self.driver_timeout_ticks && self.driver_ok {
-                self.driver_ok = false;
-                self.events.push(format!("t={t:.2} s: DriverCommand lost"));
-            }
+        if self.driver.on_tick() == Link::Lost && self.driver_ok {
+            self.driver_ok = false;
+            self.events.push(format!("t={t:.2} s: DriverCommand lost"));
         }
+        self.motion.on_tick();
         for n in &mut self.nodes {
             let _ = n.rx.on_tick();
             let missing = t > self.grace_s && n.last_s.is_none_or(|s| t - s > 0.35);

@@ -167,10 +167,21 @@ pub struct Watched {
 }
 
 impl Watched {
+    /// A message sent every tick: lost after `timeout_ticks` ticks without a valid frame.
     pub fn new(msg: &'static MessageDef, cfg: &NodeConfig) -> Self {
+        Self::with_timeout(msg, cfg, cfg.timeout_ticks)
+    }
+
+    /// A message with a cycle of its own (the DBC's): lost after `timeout_ticks` of *its* cycles.
+    pub fn per_cycle(msg: &'static MessageDef, cfg: &NodeConfig) -> Self {
+        let cycle_ticks = (f64::from(msg.cycle_ms) / 1000.0 / cfg.tick_s).ceil().max(1.0) as u32;
+        Self::with_timeout(msg, cfg, cfg.timeout_ticks.saturating_mul(cycle_ticks))
+    }
+
+    pub fn with_timeout(msg: &'static MessageDef, cfg: &NodeConfig, ticks: u32) -> Self {
         Self {
             msg,
-            rx: e2e::Receiver::new(msg.e2e_data_id.unwrap_or(0), cfg.max_lost, cfg.timeout_ticks),
+            rx: e2e::Receiver::new(msg.e2e_data_id.unwrap_or(0), cfg.max_lost, ticks.max(1)),
             seen: false,
         }
     }
