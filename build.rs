@@ -35,7 +35,10 @@ fn snake(name: &str) -> String {
         if c.is_ascii_uppercase() {
             let prev_lower = i > 0 && chars[i - 1].is_ascii_lowercase();
             let next_lower = chars.get(i + 1).is_some_and(|n| n.is_ascii_lowercase());
-            if i > 0 && chars[i - 1] != '_' && (prev_lower || (next_lower && chars[i - 1].is_ascii_uppercase())) {
+            if i > 0
+                && chars[i - 1] != '_'
+                && (prev_lower || (next_lower && chars[i - 1].is_ascii_uppercase()))
+            {
                 out.push('_');
             }
             out.push(c.to_ascii_lowercase());
@@ -153,18 +156,29 @@ fn main() {
             .find(|o| o.name.split('_').next() == Some(family.as_str()))
             .unwrap_or(m);
         if first.signals != m.signals || first.size != m.size {
-            fail(format!("{} differs in layout from {} of its family", m.name, first.name));
+            fail(format!(
+                "{} differs in layout from {} of its family",
+                m.name, first.name
+            ));
         }
         if seen.contains(&family) {
             continue;
         }
         seen.push(family.clone());
-        let _ = writeln!(out, "\n/// Signal indices of the {family} messages.\npub mod {} {{", snake(&family));
+        let _ = writeln!(
+            out,
+            "\n/// Signal indices of the {family} messages.\npub mod {} {{",
+            snake(&family)
+        );
         let _ = writeln!(out, "    pub const FIRST_ID: u32 = {:#05x};", m.id.raw());
         let _ = writeln!(out, "    pub const DLC: u8 = {};", m.size);
         let _ = writeln!(out, "    pub const SIGNALS: usize = {};", m.signals.len());
         for (i, sg) in m.signals.iter().enumerate() {
-            let _ = writeln!(out, "    pub const {}: usize = {i};", snake(&sg.name).to_uppercase());
+            let _ = writeln!(
+                out,
+                "    pub const {}: usize = {i};",
+                snake(&sg.name).to_uppercase()
+            );
         }
         let _ = writeln!(out, "}}");
     }

@@ -176,7 +176,11 @@ impl Port {
                 Backend::Can(s) => match s.try_read_frame() {
                     Ok(f) => {
                         if let Some(frame) = self.classify(f) {
-                            return Some(Stamped { t_s: now_s, frame, from: 0 });
+                            return Some(Stamped {
+                                t_s: now_s,
+                                frame,
+                                from: 0,
+                            });
                         }
                     }
                     Err(_) => return None,
@@ -204,7 +208,11 @@ impl Port {
                 Backend::Can(s) => match s.read_frame().await {
                     Ok(f) => {
                         if let Some(frame) = self.classify(f) {
-                            return Some(Stamped { t_s: now(), frame, from: 0 });
+                            return Some(Stamped {
+                                t_s: now(),
+                                frame,
+                                from: 0,
+                            });
                         }
                     }
                     Err(_) => return None,
@@ -228,7 +236,10 @@ impl Port {
             },
             socketcan::CanFrame::Error(e) => {
                 self.stats.error_frames += 1;
-                if e.into_error().causes().any(|c| matches!(c, socketcan::ErrorCause::BusOff)) {
+                if e.into_error()
+                    .causes()
+                    .any(|c| matches!(c, socketcan::ErrorCause::BusOff))
+                {
                     self.stats.bus_off += 1;
                 }
                 None
@@ -264,7 +275,11 @@ mod tests {
         a.send(0.0, f(1)).await;
         b.send(0.0, f(2)).await;
         a.send(0.0, f(3)).await;
-        let ids = |p: &mut Port| std::iter::from_fn(|| p.try_recv(0.0)).map(|s| s.frame.id).collect::<Vec<_>>();
+        let ids = |p: &mut Port| {
+            std::iter::from_fn(|| p.try_recv(0.0))
+                .map(|s| s.frame.id)
+                .collect::<Vec<_>>()
+        };
         assert_eq!(ids(&mut a), vec![2]);
         assert_eq!(ids(&mut b), vec![1, 3]);
         assert_eq!(ids(&mut c), vec![1, 2, 3]);

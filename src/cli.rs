@@ -723,10 +723,7 @@ fn read_scenario(path: &Path) -> Result<emu_brake::node::scenario::Scenario> {
         .with_context(|| format!("in scenario `{}`", path.display()))?)
 }
 
-fn node_options(
-    p: &Params,
-    a: &NodeArgs,
-) -> Result<emu_brake::node::task::RunOptions> {
+fn node_options(p: &Params, a: &NodeArgs) -> Result<emu_brake::node::task::RunOptions> {
     use emu_brake::clock::ClockKind;
     use emu_brake::node::scenario::Scenario;
     use emu_brake::node::task::{BusChoice, FaultSpec, RoleSet, RunOptions};
@@ -734,13 +731,19 @@ fn node_options(
     if !(1.0..=100.0).contains(&a.tick_ms) {
         return Err(InputError(format!("--tick-ms {}: expected 1 to 100 ms", a.tick_ms)).into());
     }
-    let bus = if a.bus == "virtual" { BusChoice::Virtual } else { BusChoice::Iface(a.bus.clone()) };
+    let bus = if a.bus == "virtual" {
+        BusChoice::Virtual
+    } else {
+        BusChoice::Iface(a.bus.clone())
+    };
     let clock = match a.clock.as_deref() {
         None if matches!(bus, BusChoice::Virtual) => ClockKind::Virtual,
         None => ClockKind::Real,
         Some("real") => ClockKind::Real,
         Some("virtual") => ClockKind::Virtual,
-        Some(o) => return Err(InputError(format!("--clock `{o}`: expected real or virtual")).into()),
+        Some(o) => {
+            return Err(InputError(format!("--clock `{o}`: expected real or virtual")).into());
+        }
     };
     let roles = match &a.roles {
         Some(r) => RoleSet::parse(r).map_err(usage)?,
@@ -807,7 +810,8 @@ fn write_rows(path: &Path, columns: &[String], rows: &[Vec<f64>]) -> Result<()> 
     for r in rows {
         w.write_record(r.iter().map(|x| x.to_string()))?;
     }
-    w.flush().with_context(|| format!("writing `{}`", path.display()))?;
+    w.flush()
+        .with_context(|| format!("writing `{}`", path.display()))?;
     Ok(())
 }
 
@@ -861,11 +865,23 @@ fn node_report_json(r: &emu_brake::node::task::RunReport) -> serde_json::Value {
 fn print_node_report(r: &emu_brake::node::task::RunReport) -> Result<()> {
     let mut out = std::io::stdout().lock();
     if r.stopped {
-        writeln!(out, "node: stopped in {:.1} m, {:.2} s after the brake application", r.stop_distance_m, r.stop_time_s)?;
+        writeln!(
+            out,
+            "node: stopped in {:.1} m, {:.2} s after the brake application",
+            r.stop_distance_m, r.stop_time_s
+        )?;
     } else if r.shutdown {
-        writeln!(out, "node: shut down on a signal at {:.1} m; safe state sent", r.stop_distance_m)?;
+        writeln!(
+            out,
+            "node: shut down on a signal at {:.1} m; safe state sent",
+            r.stop_distance_m
+        )?;
     } else {
-        writeln!(out, "node: NOT STOPPED by the time limit, at {:.1} m", r.stop_distance_m)?;
+        writeln!(
+            out,
+            "node: NOT STOPPED by the time limit, at {:.1} m",
+            r.stop_distance_m
+        )?;
     }
     writeln!(
         out,
@@ -879,12 +895,23 @@ fn print_node_report(r: &emu_brake::node::task::RunReport) -> Result<()> {
     writeln!(
         out,
         "frames: sent {}, received {}, on the bus {}, tx retries {}, tx dropped {}, rx lost {}, error frames {}",
-        r.ports.sent, r.ports.received, r.monitor.received, r.ports.tx_retries, r.ports.tx_dropped, r.ports.rx_lost, r.ports.error_frames
+        r.ports.sent,
+        r.ports.received,
+        r.monitor.received,
+        r.ports.tx_retries,
+        r.ports.tx_dropped,
+        r.ports.rx_lost,
+        r.ports.error_frames
     )?;
     writeln!(
         out,
         "E2E: ok {}, rejected: repeated {}, out of sequence {} ({} frames lost), CRC/Data ID {}, timeouts {}",
-        r.e2e.ok, r.e2e.repeated, r.e2e.out_of_sequence, r.e2e.lost_frames, r.e2e.crc_or_data_id, r.e2e.timed_out
+        r.e2e.ok,
+        r.e2e.repeated,
+        r.e2e.out_of_sequence,
+        r.e2e.lost_frames,
+        r.e2e.crc_or_data_id,
+        r.e2e.timed_out
     )?;
     for t in &r.tasks {
         for e in &t.role.events {
@@ -909,7 +936,10 @@ fn node_run(a: RunArgs) -> Result<()> {
         write_rows(path, &report.columns, &report.rows)?;
     }
     if a.node.json {
-        println!("{}", serde_json::to_string_pretty(&node_report_json(&report))?);
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&node_report_json(&report))?
+        );
     } else {
         print_node_report(&report)?;
     }
@@ -994,8 +1024,15 @@ fn demo(a: DemoArgs) -> Result<()> {
         return Ok(());
     }
     let mut out = std::io::stdout().lock();
-    writeln!(out, "emu-brake demo: paper-tm-mmt (TM+MMT), EB from 300 km/h, 10 ms tick, virtual bus and clock")?;
-    writeln!(out, "{:<34} {:>12} {:>12} {:>8}", "", "simulate", "node", "diff")?;
+    writeln!(
+        out,
+        "emu-brake demo: paper-tm-mmt (TM+MMT), EB from 300 km/h, 10 ms tick, virtual bus and clock"
+    )?;
+    writeln!(
+        out,
+        "{:<34} {:>12} {:>12} {:>8}",
+        "", "simulate", "node", "diff"
+    )?;
     writeln!(
         out,
         "{:<34} {:>12.1} {:>12.1} {:>+7.2}%",
@@ -1013,7 +1050,10 @@ fn demo(a: DemoArgs) -> Result<()> {
         (node.stop_time_s - sim.stop_time_s) / sim.stop_time_s * 100.0
     )?;
     for car in 0..cars {
-        let (s, n) = (sim_int.get(car).copied().unwrap_or(0.0), node_int.get(car).copied().unwrap_or(0.0));
+        let (s, n) = (
+            sim_int.get(car).copied().unwrap_or(0.0),
+            node_int.get(car).copied().unwrap_or(0.0),
+        );
         writeln!(
             out,
             "{:<34} {:>12.1} {:>12.1} {:>+7.2}%",
@@ -1033,7 +1073,13 @@ fn demo(a: DemoArgs) -> Result<()> {
         node.wall_s,
         speed
     )?;
-    writeln!(out, "wrote {}, {} and {}", candump.display(), node_csv.display(), sim_csv.display())?;
+    writeln!(
+        out,
+        "wrote {}, {} and {}",
+        candump.display(),
+        node_csv.display(),
+        sim_csv.display()
+    )?;
     Ok(())
 }
 
@@ -1060,6 +1106,11 @@ fn scenario(a: ScenarioArgs) -> Result<()> {
     }
     std::fs::write(&a.to_candump, text)
         .map_err(|e| InputError(format!("cannot write `{}`: {e}", a.to_candump.display())))?;
-    eprintln!("wrote {} DriverCommand frames ({} ms apart) to {}", n + 1, cycle * 1000.0, a.to_candump.display());
+    eprintln!(
+        "wrote {} DriverCommand frames ({} ms apart) to {}",
+        n + 1,
+        cycle * 1000.0,
+        a.to_candump.display()
+    );
     Ok(())
 }

@@ -7,11 +7,13 @@
 //!   idle: deterministic and faster than real time.
 
 use nix::sys::time::TimeSpec;
-use nix::sys::timerfd::{ClockId as TimerClock, Expiration, TimerFd, TimerFlags, TimerSetTimeFlags};
+use nix::sys::timerfd::{
+    ClockId as TimerClock, Expiration, TimerFd, TimerFlags, TimerSetTimeFlags,
+};
 use nix::time::{ClockId, clock_gettime};
-use std::os::fd::{AsFd, AsRawFd, BorrowedFd, RawFd};
 use serde::Serialize;
 use std::io;
+use std::os::fd::{AsFd, AsRawFd, BorrowedFd, RawFd};
 use std::time::Duration;
 use tokio::io::unix::AsyncFd;
 
@@ -167,7 +169,10 @@ impl Ticker {
                     TimerFlags::TFD_NONBLOCK | TimerFlags::TFD_CLOEXEC,
                 )?;
                 let first = epoch.mono_ns + period.as_nanos() as i128;
-                let first = TimeSpec::new((first / 1_000_000_000) as i64, (first % 1_000_000_000) as i64);
+                let first = TimeSpec::new(
+                    (first / 1_000_000_000) as i64,
+                    (first % 1_000_000_000) as i64,
+                );
                 fd.set(
                     Expiration::IntervalDelayed(first, TimeSpec::from_duration(period)),
                     TimerSetTimeFlags::TFD_TIMER_ABSTIME,
@@ -219,7 +224,8 @@ impl Ticker {
                         let n = u64::from_ne_bytes(buf).max(1);
                         self.k += n;
                         let now = mono_ns();
-                        let due = self.epoch.mono_ns + self.period.as_nanos() as i128 * i128::from(self.k);
+                        let due = self.epoch.mono_ns
+                            + self.period.as_nanos() as i128 * i128::from(self.k);
                         self.stats.record((now - due) as f64 / 1000.0);
                         self.stats.missed += n - 1;
                         return Ok(Tick {

@@ -194,7 +194,10 @@ mod tests {
             let ahead = r.peek(2, 7.0);
             r.step(input);
             let two_later = r.step(input);
-            assert!((ahead - two_later).abs() < 1e-12, "step {k}: {ahead} vs {two_later}");
+            assert!(
+                (ahead - two_later).abs() < 1e-12,
+                "step {k}: {ahead} vs {two_later}"
+            );
         }
     }
 

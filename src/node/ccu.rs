@@ -73,7 +73,10 @@ impl Ccu {
             cmd_msg: message(sig::brake_command::FIRST_ID, "BrakeCommand")?,
             // The desk sends at its own cycle: its timeout counts its cycles, not ticks.
             driver: Watched::per_cycle(driver_msg, cfg),
-            motion: Watched::new(message(sig::vehicle_motion::FIRST_ID, "VehicleMotion")?, cfg),
+            motion: Watched::new(
+                message(sig::vehicle_motion::FIRST_ID, "VehicleMotion")?,
+                cfg,
+            ),
             nodes,
             handle: BrakeLevel::Release,
             loop_closed: true,
@@ -90,7 +93,11 @@ impl Ccu {
 
     /// The level in force.
     pub fn level(&self) -> BrakeLevel {
-        if self.latched.is_some() { BrakeLevel::Emergency } else { self.handle }
+        if self.latched.is_some() {
+            BrakeLevel::Emergency
+        } else {
+            self.handle
+        }
     }
 
     fn missing_any(&self) -> bool {
@@ -163,7 +170,8 @@ impl Role for Ccu {
             }
             (Some(_), None) if self.standstill && self.handle == BrakeLevel::Release => {
                 self.latched = None;
-                self.events.push(format!("t={t:.2} s: EB released at standstill"));
+                self.events
+                    .push(format!("t={t:.2} s: EB released at standstill"));
             }
             _ => {}
         }

@@ -7,7 +7,8 @@
 //! that a rising demand is not handed to the air brake for those ticks, the EBCU requests the
 //! demand of the tick it will blend at: the response's dead-time FIFO already holds it
 //! (`Response::peek`). And a TCU that achieved its request to within the wire's resolution
-//! (0.1 kN) is taken to have achieved it: the wire cannot tell the two apart.
+//! (0.1 kN) is taken to have achieved it: the wire cannot tell the two apart. When the request
+//! the TCU is carrying out now is below what it last reported, the lower one is blended.
 
 use super::{
     Heartbeat, Link, NodeConfig, NodeError, NodeState, Role, RoleReport, Watched, car_status_id,
@@ -74,20 +75,29 @@ impl Ebcu {
     /// The EBCU of `unit` (1-based).
     pub fn new(cfg: &NodeConfig, unit: usize) -> Result<Self, NodeError> {
         let c = &cfg.model.consist;
-        let u = c.units().get(unit.wrapping_sub(1)).ok_or_else(|| NodeError::NoSuchInstance {
-            what: "unit",
-            index: unit,
-            consist: c.to_string(),
-        })?;
+        let u = c
+            .units()
+            .get(unit.wrapping_sub(1))
+            .ok_or_else(|| NodeError::NoSuchInstance {
+                what: "unit",
+                index: unit,
+                consist: c.to_string(),
+            })?;
         let name = format!("EBCU{unit:02}");
         let mut motors = Vec::new();
         let mut status_msgs = Vec::new();
         for (slot, car) in u.cars().enumerate() {
-            status_msgs.push(message(car_status_id(car + 1), format!("CarBrakeStatus of car {}", car + 1))?);
+            status_msgs.push(message(
+                car_status_id(car + 1),
+                format!("CarBrakeStatus of car {}", car + 1),
+            )?);
             if u.kinds.get(slot) == Some(&CarKind::Motor) {
                 motors.push(MotorCar {
                     slot,
-                    fb: Watched::new(message(feedback_id(car + 1), format!("feedback of car {}", car + 1))?, cfg),
+                    fb: Watched::new(
+                        message(feedback_id(car + 1), format!("feedback of car {}", car + 1))?,
+                        cfg,
+                    ),
                     achieved_n: 0.0,
                     capacity_n: 0.0,
                     link: Link::Waiting,
@@ -101,11 +111,21 @@ impl Ebcu {
             name,
             first_car: u.first,
             kinds: u.kinds.clone(),
-            mass: m.mass_dyn_kg.get(u.cars()).map(<[f64]>::to_vec).unwrap_or_default(),
+            mass: m
+                .mass_dyn_kg
+                .get(u.cars())
+                .map(<[f64]>::to_vec)
+                .unwrap_or_default(),
             cmd: Watched::new(message(sig::brake_command::FIRST_ID, "BrakeCommand")?, cfg),
-            motion: Watched::new(message(sig::vehicle_motion::FIRST_ID, "VehicleMotion")?, cfg),
+            motion: Watched::new(
+                message(sig::vehicle_motion::FIRST_ID, "VehicleMotion")?,
+                cfg,
+            ),
             motors,
-            unit_msg: message(unit_command_id(unit), format!("UnitBrakeCommand of unit {unit}"))?,
+            unit_msg: message(
+                unit_command_id(unit),
+                format!("UnitBrakeCommand of unit {unit}"),
+            )?,
             status_msgs,
             response: Response::new(cfg.tick_s, m.tau_s, m.t1_s, m.t2_s),
             level: BrakeLevel::Release,
@@ -133,7 +153,11 @@ impl Ebcu {
 
     /// The level this unit brakes at now.
     pub fn level_in_force(&self) -> BrakeLevel {
-        if self.local_eb { BrakeLevel::Emergency } else { self.level }
+        if self.local_eb {
+            BrakeLevel::Emergency
+        } else {
+            self.level
+        }
     }
 
     pub fn eb_latched_locally(&self) -> bool {
@@ -171,7 +195,11 @@ impl Role for Ebcu {
             if let Some(v) = m.fb.accept(f) {
                 use sig::electric_brake_feedback as fb;
                 let ok = v[fb::STATE].round() as u8 != 2;
-                m.achieved_n = if ok { v[fb::FORCE_ACHIEVED] * 1000.0 } else { 0.0 };
+                m.achieved_n = if ok {
+                    v[fb::FORCE_ACHIEVED] * 1000.0
+                } else {
+                    0.0
+                };
                 m.capacity_n = if ok { v[fb::CAPACITY] * 1000.0 } else { 0.0 };
             }
         }
@@ -183,7 +211,9 @@ impl Role for Ebcu {
         match self.cmd.on_tick() {
             Link::Lost if !self.local_eb => {
                 self.local_eb = true;
-                self.events.push(format!("t={t:.2} s: BrakeCommand lost, EB latched (pneumatic only)"));
+                self.events.push(format!(
+                    "t={t:.2} s: BrakeCommand lost, EB latched (pneumatic only)"
+                ));
             }
             Link::Fresh
                 if self.local_eb
@@ -192,7 +222,8 @@ impl Role for Ebcu {
                     && !self.cmd_latched =>
             {
                 self.local_eb = false;
-                self.events.push(format!("t={t:.2} s: local EB released at standstill"));
+                self.events
+                    .push(format!("t={t:.2} s: local EB released at standstill"));
             }
             _ => {}
         }
@@ -205,7 +236,10 @@ impl Role for Ebcu {
         for m in &mut self.motors {
             let link = m.fb.on_tick();
             if link == Link::Lost && m.link != Link::Lost {
-                self.events.push(format!("t={t:.2} s: feedback of car {} lost", self.first_car + m.slot + 1));
+                self.events.push(format!(
+                    "t={t:.2} s: feedback of car {} lost",
+                    self.first_car + m.slot + 1
+                ));
             }
             m.link = link;
             if link != Link::Fresh {
@@ -223,35 +257,69 @@ impl Role for Ebcu {
         let a_ref = self.model.curves.target(level, self.v_kmh);
         let a = self.response.step(a_ref).max(0.0);
         let a_ahead = self.response.peek(self.delay, a_ref).max(0.0);
-        for ((d, ahead), m) in self.demand.iter_mut().zip(self.demand_ahead.iter_mut()).zip(&self.mass) {
+        for ((d, ahead), m) in self
+            .demand
+            .iter_mut()
+            .zip(self.demand_ahead.iter_mut())
+            .zip(&self.mass)
+        {
             *d = m * a;
             *ahead = m * a_ahead;
         }
-        // The request whose feedback arrives now.
-        let asked = self.sent.get(self.ticks.wrapping_sub(self.delay as u64) as usize % 8).copied().unwrap_or(0.0);
+        // The request whose feedback arrives now, and the one the TCU is carrying out while this
+        // tick's pneumatic command applies: when that one is lower (a neighbour failed, the
+        // demand fell), the air must cover it now, not a loop delay later.
+        let slot = |back: u64| self.ticks.wrapping_sub(back) as usize % 8;
+        let asked = self
+            .sent
+            .get(slot(self.delay as u64))
+            .copied()
+            .unwrap_or(0.0);
+        let now_asked = if self.delay >= 2 {
+            self.sent.get(slot(1)).copied().unwrap_or(0.0)
+        } else {
+            f64::INFINITY
+        };
         for c in self.capacity.iter_mut().chain(self.electric.iter_mut()) {
             *c = 0.0;
         }
         for m in &self.motors {
-            if let (Some(c), Some(e)) = (self.capacity.get_mut(m.slot), self.electric.get_mut(m.slot)) {
+            if let (Some(c), Some(e)) =
+                (self.capacity.get_mut(m.slot), self.electric.get_mut(m.slot))
+            {
                 *c = if pneumatic_only { 0.0 } else { m.capacity_n };
                 // Pneumatic only: the air takes the whole demand now, not after the TCU has ramped down.
                 *e = if pneumatic_only {
                     0.0
                 } else if (m.achieved_n - asked).abs() <= FEEDBACK_LSB_N {
-                    asked
+                    asked.min(now_asked)
                 } else {
-                    m.achieved_n
+                    m.achieved_n.min(now_asked)
                 };
             }
         }
-        blending::electric_request(&self.kinds, &self.demand_ahead, &self.capacity, &mut self.request);
-        blending::pneumatic(&self.kinds, &self.demand, &self.electric, &mut self.pneumatic);
+        blending::electric_request(
+            &self.kinds,
+            &self.demand_ahead,
+            &self.capacity,
+            &mut self.request,
+        );
+        blending::pneumatic(
+            &self.kinds,
+            &self.demand,
+            &self.electric,
+            &mut self.pneumatic,
+        );
         let braking = level.is_braking();
         for (p, f) in self.pressure.iter_mut().zip(&self.pneumatic) {
             *p = self.model.cylinder.pressure_kpa(*f, braking);
         }
-        let share = self.motors.first().and_then(|m| self.request.get(m.slot)).copied().unwrap_or(0.0);
+        let share = self
+            .motors
+            .first()
+            .and_then(|m| self.request.get(m.slot))
+            .copied()
+            .unwrap_or(0.0);
         if let Some(slot) = self.sent.get_mut(self.ticks as usize % 8) {
             *slot = share;
         }
@@ -268,7 +336,15 @@ impl Role for Ebcu {
                 out(frame::build(msg, &v, &mut self.tx));
             }
         }
-        if sum_counts(self.motors.iter().map(|m| &m.fb).chain([&self.cmd, &self.motion])).rejected() > 0 {
+        if sum_counts(
+            self.motors
+                .iter()
+                .map(|m| &m.fb)
+                .chain([&self.cmd, &self.motion]),
+        )
+        .rejected()
+            > 0
+        {
             faults |= fault_bits::E2E_ERRORS;
         }
         self.faults = faults;
@@ -284,13 +360,20 @@ impl Role for Ebcu {
         // Full emergency pressure on every car, no electric request.
         let v = self.v_kmh;
         let a = self.model.curves.target(BrakeLevel::Emergency, v);
-        for ((p, m), d) in self.pressure.iter_mut().zip(&self.mass).zip(self.demand.iter_mut()) {
+        for ((p, m), d) in self
+            .pressure
+            .iter_mut()
+            .zip(&self.mass)
+            .zip(self.demand.iter_mut())
+        {
             *d = m * a;
             *p = self.model.cylinder.pressure_kpa(*d, true);
         }
         let f = self.unit_frame(0.0);
         out(f);
-        out(self.hb.frame(NodeState::SafeState, self.faults, &mut self.tx));
+        out(self
+            .hb
+            .frame(NodeState::SafeState, self.faults, &mut self.tx));
     }
 
     fn events(&self) -> &[String] {
@@ -300,7 +383,12 @@ impl Role for Ebcu {
     fn report(&self) -> RoleReport {
         RoleReport {
             name: self.name.clone(),
-            e2e: sum_counts(self.motors.iter().map(|m| &m.fb).chain([&self.cmd, &self.motion])),
+            e2e: sum_counts(
+                self.motors
+                    .iter()
+                    .map(|m| &m.fb)
+                    .chain([&self.cmd, &self.motion]),
+            ),
             events: self.events.clone(),
         }
     }

@@ -111,7 +111,10 @@ pub struct Heartbeat {
 impl Heartbeat {
     pub fn new(node: u32) -> Result<Self, NodeError> {
         Ok(Self {
-            msg: message(node_status_id(node), format!("NodeStatus of node 0x{node:02X}"))?,
+            msg: message(
+                node_status_id(node),
+                format!("NodeStatus of node 0x{node:02X}"),
+            )?,
             next_s: 0.0,
         })
     }
@@ -174,7 +177,9 @@ impl Watched {
 
     /// A message with a cycle of its own (the DBC's): lost after `timeout_ticks` of *its* cycles.
     pub fn per_cycle(msg: &'static MessageDef, cfg: &NodeConfig) -> Self {
-        let cycle_ticks = (f64::from(msg.cycle_ms) / 1000.0 / cfg.tick_s).ceil().max(1.0) as u32;
+        let cycle_ticks = (f64::from(msg.cycle_ms) / 1000.0 / cfg.tick_s)
+            .ceil()
+            .max(1.0) as u32;
         Self::with_timeout(msg, cfg, cfg.timeout_ticks.saturating_mul(cycle_ticks))
     }
 
@@ -202,7 +207,11 @@ impl Watched {
         if !self.seen {
             return Link::Waiting;
         }
-        if self.rx.on_cycle() { Link::Lost } else { Link::Fresh }
+        if self.rx.on_cycle() {
+            Link::Lost
+        } else {
+            Link::Fresh
+        }
     }
     pub fn counts(&self) -> e2e::Counts {
         self.rx.counts()

@@ -69,7 +69,11 @@ impl Scenario {
             return Err(FieldError::new("step", "[]", "at least one [[step]]"));
         }
         if !(self.end_s.is_finite() && self.end_s > 0.0 && self.end_s <= 86_400.0) {
-            return Err(FieldError::new("end_s", self.end_s, "a time above 0 and at most 86400 s"));
+            return Err(FieldError::new(
+                "end_s",
+                self.end_s,
+                "a time above 0 and at most 86400 s",
+            ));
         }
         let mut last = -1.0;
         for (i, s) in self.steps.iter().enumerate() {
@@ -77,7 +81,10 @@ impl Scenario {
                 return Err(FieldError::new(
                     format!("step[{i}].t_s"),
                     s.t_s,
-                    format!("a time ≥ 0 s, after the previous step's and at most end_s = {} s", self.end_s),
+                    format!(
+                        "a time ≥ 0 s, after the previous step's and at most end_s = {} s",
+                        self.end_s
+                    ),
                 ));
             }
             last = s.t_s;

@@ -29,9 +29,15 @@ pub enum RunError {
     #[error(transparent)]
     Node(#[from] NodeError),
     #[error("bus `{iface}`: {source}")]
-    Bus { iface: String, source: std::io::Error },
+    Bus {
+        iface: String,
+        source: std::io::Error,
+    },
     #[error("candump file `{path}`: {source}")]
-    Candump { path: String, source: std::io::Error },
+    Candump {
+        path: String,
+        source: std::io::Error,
+    },
     #[error("runtime: {0}")]
     Runtime(std::io::Error),
     #[error("{0}")]
@@ -132,7 +138,13 @@ impl FaultSpec {
             return Err(bad("the time must be ≥ 0"));
         }
         let (name, index) = match who.split_once(':') {
-            Some((n, i)) => (n, Some(i.parse::<usize>().map_err(|_| bad("the index is not a number"))?)),
+            Some((n, i)) => (
+                n,
+                Some(
+                    i.parse::<usize>()
+                        .map_err(|_| bad("the index is not a number"))?,
+                ),
+            ),
             None => (who, None),
         };
         let role = match (name.to_ascii_lowercase().as_str(), index) {
@@ -141,13 +153,19 @@ impl FaultSpec {
             ("vehicle", None) => FaultRole::Vehicle,
             ("ebcu", Some(u)) if u >= 1 => FaultRole::Ebcu(u),
             ("tcu", Some(c)) if c >= 1 => FaultRole::Tcu(c),
-            ("ebcu" | "tcu", _) => return Err(bad("ebcu and tcu need an index (unit or car number, from 1)")),
+            ("ebcu" | "tcu", _) => {
+                return Err(bad(
+                    "ebcu and tcu need an index (unit or car number, from 1)",
+                ));
+            }
             _ => return Err(bad("unknown role")),
         };
         let mode = match (mode, role) {
             (Some("silent"), _) => FaultMode::Silent,
             (Some("fault"), FaultRole::Tcu(_)) => FaultMode::Fault,
-            (Some("fault"), _) => return Err(bad("only a TCU can report FAULT; other roles fall silent")),
+            (Some("fault"), _) => {
+                return Err(bad("only a TCU can report FAULT; other roles fall silent"));
+            }
             (Some(_), _) => return Err(bad("the mode is `silent` or `fault`")),
             (None, FaultRole::Tcu(_)) => FaultMode::Fault,
             (None, _) => FaultMode::Silent,
@@ -246,7 +264,10 @@ pub fn run_blocking(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, Ru
     rt.block_on(run(model, opts))
 }
 
-fn build_roles(model: &Arc<Model>, opts: &RunOptions) -> Result<Vec<(Box<dyn Role>, Option<f64>)>, RunError> {
+fn build_roles(
+    model: &Arc<Model>,
+    opts: &RunOptions,
+) -> Result<Vec<(Box<dyn Role>, Option<f64>)>, RunError> {
     let cfg = NodeConfig {
         model: model.clone(),
         tick_s: opts.tick_s,
@@ -292,14 +313,23 @@ fn build_roles(model: &Arc<Model>, opts: &RunOptions) -> Result<Vec<(Box<dyn Rol
     };
     let mut roles: Vec<(Box<dyn Role>, Option<f64>)> = Vec::new();
     if opts.roles.driver {
-        roles.push((Box::new(Driver::new(opts.scenario.clone())?), silent(FaultRole::Driver)));
+        roles.push((
+            Box::new(Driver::new(opts.scenario.clone())?),
+            silent(FaultRole::Driver),
+        ));
     }
     if opts.roles.ccu {
-        roles.push((Box::new(super::ccu::Ccu::new(&cfg)?), silent(FaultRole::Ccu)));
+        roles.push((
+            Box::new(super::ccu::Ccu::new(&cfg)?),
+            silent(FaultRole::Ccu),
+        ));
     }
     for &u in &units {
         if opts.roles.ebcu {
-            roles.push((Box::new(super::ebcu::Ebcu::new(&cfg, u)?), silent(FaultRole::Ebcu(u))));
+            roles.push((
+                Box::new(super::ebcu::Ebcu::new(&cfg, u)?),
+                silent(FaultRole::Ebcu(u)),
+            ));
         }
         if opts.roles.tcu {
             if let Some(unit) = c.units().get(u - 1) {
@@ -311,14 +341,20 @@ fn build_roles(model: &Arc<Model>, opts: &RunOptions) -> Result<Vec<(Box<dyn Rol
                             .iter()
                             .find(|f| f.role == FaultRole::Tcu(n) && f.mode == FaultMode::Fault)
                             .map(|f| f.at_s);
-                        roles.push((Box::new(super::tcu::Tcu::new(&cfg, n, fail)?), silent(FaultRole::Tcu(n))));
+                        roles.push((
+                            Box::new(super::tcu::Tcu::new(&cfg, n, fail)?),
+                            silent(FaultRole::Tcu(n)),
+                        ));
                     }
                 }
             }
         }
     }
     if opts.roles.vehicle {
-        roles.push((Box::new(super::vehicle::Vehicle::new(&cfg)?), silent(FaultRole::Vehicle)));
+        roles.push((
+            Box::new(super::vehicle::Vehicle::new(&cfg)?),
+            silent(FaultRole::Vehicle),
+        ));
     }
     Ok(roles)
 }
@@ -497,11 +533,15 @@ impl Monitor {
             }
         }
         let f = &s.frame;
-        let Some(msg) = MessageDef::by_id(f.id) else { return };
+        let Some(msg) = MessageDef::by_id(f.id) else {
+            return;
+        };
         if !Self::valid(msg, f) {
             return;
         }
-        let Some(v) = frame::values(msg, f) else { return };
+        let Some(v) = frame::values(msg, f) else {
+            return;
+        };
         let fam = msg.family();
         let index = |base: u32| (f.id - base) as usize;
         match fam {
@@ -512,7 +552,10 @@ impl Monitor {
                 }
             }
             "ElectricBrakeFeedback" => {
-                if let Some(x) = self.feb_kn.get_mut(index(sig::electric_brake_feedback::FIRST_ID)) {
+                if let Some(x) = self
+                    .feb_kn
+                    .get_mut(index(sig::electric_brake_feedback::FIRST_ID))
+                {
                     *x = v[sig::electric_brake_feedback::FORCE_ACHIEVED];
                 }
             }
@@ -520,9 +563,10 @@ impl Monitor {
                 let u = index(sig::unit_brake_command::FIRST_ID);
                 if let Some(unit) = self.model.consist.units().get(u) {
                     for (slot, car) in unit.cars().enumerate() {
-                        if let (Some(p), Some(x)) =
-                            (v.get(sig::unit_brake_command::PRESSURE_CAR1 + slot), self.pbc_kpa.get_mut(car))
-                        {
+                        if let (Some(p), Some(x)) = (
+                            v.get(sig::unit_brake_command::PRESSURE_CAR1 + slot),
+                            self.pbc_kpa.get_mut(car),
+                        ) {
                             *x = *p;
                         }
                     }
@@ -540,7 +584,11 @@ impl Monitor {
             return;
         }
         let (speed, x, a_total) = (v[vm::SPEED], v[vm::DISTANCE], v[vm::DECELERATION]);
-        let fab: Vec<f64> = self.pbc_kpa.iter().map(|p| self.model.cylinder.force_n(*p) / 1000.0).collect();
+        let fab: Vec<f64> = self
+            .pbc_kpa
+            .iter()
+            .map(|p| self.model.cylinder.force_n(*p) / 1000.0)
+            .collect();
         let total: f64 = self.feb_kn.iter().chain(&fab).sum::<f64>() * 1000.0;
         let mut row = vec![
             t - t0,
@@ -564,10 +612,17 @@ impl Monitor {
 }
 
 pub fn columns(cars: usize) -> Vec<String> {
-    let mut h: Vec<String> = ["t_s", "v_kmh", "x_m", "a_ref_mps2", "a_mps2", "a_total_mps2"]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
+    let mut h: Vec<String> = [
+        "t_s",
+        "v_kmh",
+        "x_m",
+        "a_ref_mps2",
+        "a_mps2",
+        "a_total_mps2",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
     for n in 1..=cars {
         h.push(format!("car{n}_feb_kn"));
         h.push(format!("car{n}_fab_kn"));
@@ -639,7 +694,11 @@ pub async fn run(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, RunEr
         rows: Vec::new(),
         log,
         log_iface: opts.log_iface.clone(),
-        log_base_s: if opts.clock == ClockKind::Real { epoch.unix_s } else { 0.0 },
+        log_base_s: if opts.clock == ClockKind::Real {
+            epoch.unix_s
+        } else {
+            0.0
+        },
         log_error: None,
     };
     let deadline = epoch.tokio + Duration::from_secs_f64(opts.t_max_s);
@@ -667,7 +726,11 @@ pub async fn run(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, RunEr
             }
         }
     }
-    let _ = stop_tx.send(if shutdown { Stop::Shutdown } else { Stop::Finish });
+    let _ = stop_tx.send(if shutdown {
+        Stop::Shutdown
+    } else {
+        Stop::Finish
+    });
     let mut tasks = Vec::new();
     for h in handles {
         match h.await {
@@ -696,7 +759,11 @@ pub async fn run(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, RunEr
     }
     if let Some(e) = mon.log_error.take() {
         return Err(RunError::Candump {
-            path: opts.candump.as_ref().map(|p| p.display().to_string()).unwrap_or_default(),
+            path: opts
+                .candump
+                .as_ref()
+                .map(|p| p.display().to_string())
+                .unwrap_or_default(),
             source: e,
         });
     }
@@ -718,8 +785,16 @@ pub async fn run(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, RunEr
         Some((t, x)) => (true, t - mon.applied_at.unwrap_or(0.0), x),
         None => (
             false,
-            mon.rows.last().and_then(|r| r.first()).copied().unwrap_or(0.0),
-            mon.rows.last().and_then(|r| r.get(2)).copied().unwrap_or(0.0),
+            mon.rows
+                .last()
+                .and_then(|r| r.first())
+                .copied()
+                .unwrap_or(0.0),
+            mon.rows
+                .last()
+                .and_then(|r| r.get(2))
+                .copied()
+                .unwrap_or(0.0),
         ),
     };
     Ok(RunReport {
@@ -750,11 +825,24 @@ mod tests {
     #[test]
     fn fault_specs() {
         let f = FaultSpec::parse("tcu:3@20s").unwrap();
-        assert_eq!((f.role, f.at_s, f.mode), (FaultRole::Tcu(3), 20.0, FaultMode::Fault));
+        assert_eq!(
+            (f.role, f.at_s, f.mode),
+            (FaultRole::Tcu(3), 20.0, FaultMode::Fault)
+        );
         let f = FaultSpec::parse("ccu@12.5").unwrap();
         assert_eq!((f.role, f.mode), (FaultRole::Ccu, FaultMode::Silent));
-        assert_eq!(FaultSpec::parse("ebcu:2@5s:silent").unwrap().role, FaultRole::Ebcu(2));
-        for bad in ["tcu@3s", "ccu", "ccu@x", "vehicle@1:fault", "pump@1", "tcu:0@1"] {
+        assert_eq!(
+            FaultSpec::parse("ebcu:2@5s:silent").unwrap().role,
+            FaultRole::Ebcu(2)
+        );
+        for bad in [
+            "tcu@3s",
+            "ccu",
+            "ccu@x",
+            "vehicle@1:fault",
+            "pump@1",
+            "tcu:0@1",
+        ] {
             assert!(FaultSpec::parse(bad).is_err(), "{bad}");
         }
         assert!(RoleSet::parse("ccu,vehicle").unwrap().vehicle);

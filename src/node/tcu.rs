@@ -55,8 +55,14 @@ impl Tcu {
             name: format!("TCU{car:02}"),
             electric: cfg.model.electric,
             request_rx: Watched::new(message(unit_command_id(unit + 1), "UnitBrakeCommand")?, cfg),
-            motion: Watched::new(message(sig::vehicle_motion::FIRST_ID, "VehicleMotion")?, cfg),
-            msg: message(feedback_id(car), format!("ElectricBrakeFeedback of car {car}"))?,
+            motion: Watched::new(
+                message(sig::vehicle_motion::FIRST_ID, "VehicleMotion")?,
+                cfg,
+            ),
+            msg: message(
+                feedback_id(car),
+                format!("ElectricBrakeFeedback of car {car}"),
+            )?,
             request_n: 0.0,
             v_kmh: cfg.v0_kmh,
             achieved_n: 0.0,
@@ -101,7 +107,11 @@ impl Role for Tcu {
         let link = self.request_rx.on_tick();
         let _ = self.motion.on_tick();
         let failed = self.fail_at_s.is_some_and(|f| t + 1e-9 >= f);
-        let capacity = if failed { 0.0 } else { self.electric.capacity_n(self.v_kmh / 3.6) };
+        let capacity = if failed {
+            0.0
+        } else {
+            self.electric.capacity_n(self.v_kmh / 3.6)
+        };
         let new_state = if failed {
             State::Fault
         } else if link != Link::Fresh {
@@ -115,7 +125,11 @@ impl Role for Tcu {
         let failed_now = new_state == State::Fault && self.state != State::Fault;
         let lost_now = link == Link::Lost && new_state == State::Off && self.state != State::Off;
         if failed_now || lost_now {
-            let why = if failed_now { "converter FAULT" } else { "request lost, electric brake off" };
+            let why = if failed_now {
+                "converter FAULT"
+            } else {
+                "request lost, electric brake off"
+            };
             self.events.push(format!("t={t:.2} s: {why}"));
         }
         self.state = new_state;
@@ -124,7 +138,11 @@ impl Role for Tcu {
             State::Fault | State::Off => 0.0,
         };
         // A failed converter gives nothing at once; a healthy one follows its response.
-        self.achieved_n = if failed { 0.0 } else { self.achieved_n + self.alpha * (target - self.achieved_n) };
+        self.achieved_n = if failed {
+            0.0
+        } else {
+            self.achieved_n + self.alpha * (target - self.achieved_n)
+        };
         let f = self.feedback(capacity);
         out(f);
         let (state, bits) = match self.state {

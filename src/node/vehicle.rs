@@ -130,7 +130,9 @@ impl Role for Vehicle {
             let level = frame::level_from_code(v[sig::brake_command::LEVEL]);
             if self.applied_at.is_none() && level != BrakeLevel::Release {
                 self.applied_at = Some(t);
-                self.events.push(format!("t={t:.2} s: brake applied ({level}), motion starts"));
+                self.events.push(format!(
+                    "t={t:.2} s: brake applied ({level}), motion starts"
+                ));
             }
         } else if let Some(u) = self.units.iter_mut().find(|u| u.rx.msg.id == f.id) {
             if let Some(v) = u.rx.accept(f) {
@@ -163,7 +165,11 @@ impl Role for Vehicle {
                 self.events.push(format!(
                     "t={t:.2} s: unit at car {} {}",
                     u.first + 1,
-                    if emergency { "command lost, emergency pressure" } else { "command back" }
+                    if emergency {
+                        "command lost, emergency pressure"
+                    } else {
+                        "command back"
+                    }
                 ));
                 u.emergency = emergency;
             }
@@ -176,7 +182,9 @@ impl Role for Vehicle {
                 let f = if emergency {
                     self.model.mass_dyn_kg.get(car).copied().unwrap_or(0.0) * a_eb
                 } else {
-                    self.model.cylinder.force_n(u.pressure.get(slot).copied().unwrap_or(0.0))
+                    self.model
+                        .cylinder
+                        .force_n(u.pressure.get(slot).copied().unwrap_or(0.0))
                 };
                 if let Some(p) = self.pneumatic.get_mut(car) {
                     *p = f;
@@ -195,7 +203,11 @@ impl Role for Vehicle {
                 *e = m.achieved_n;
             }
         }
-        let dt = if self.ticks_applied <= 1 { self.tick_s } else { t - self.last_t };
+        let dt = if self.ticks_applied <= 1 {
+            self.tick_s
+        } else {
+            t - self.last_t
+        };
         self.last_t = t;
         if applied && !self.standstill {
             let force: f64 = self.electric.iter().chain(&self.pneumatic).sum();
@@ -203,12 +215,19 @@ impl Role for Vehicle {
             self.a_total = force / m + self.model.resistance.decel(v_kmh, self.motion.x, m);
             if let Advance::Stopped { .. } = self.motion.advance(self.a_total, dt) {
                 self.standstill = true;
-                self.events.push(format!("t={t:.2} s: standstill after {:.1} m", self.motion.x));
+                self.events.push(format!(
+                    "t={t:.2} s: standstill after {:.1} m",
+                    self.motion.x
+                ));
             }
         }
         let f = self.motion_frame();
         out(f);
-        let state = if faults != 0 { NodeState::Degraded } else { NodeState::Operational };
+        let state = if faults != 0 {
+            NodeState::Degraded
+        } else {
+            NodeState::Operational
+        };
         self.hb.tick(t, state, faults, &mut self.tx, out);
     }
 

@@ -139,7 +139,10 @@ mod tests {
             v[bc::LEVEL] = 8.0;
             let f = build(m, &v, &mut tx);
             assert!(rx.on_frame(f.payload()).accept);
-            assert_eq!(level_from_code(values(m, &f).unwrap()[bc::LEVEL]), BrakeLevel::Emergency);
+            assert_eq!(
+                level_from_code(values(m, &f).unwrap()[bc::LEVEL]),
+                BrakeLevel::Emergency
+            );
         }
         assert_eq!(rx.counts().ok, 40);
     }

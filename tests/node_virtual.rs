@@ -1,0 +1,366 @@
+//! The node on the virtual bus and clock, through the real binary: equivalence with `simulate`,
+//! the safety reactions, bad frames, the shipped scenario, and a shutdown on SIGTERM.
+
+mod common;
+use common::*;
+use emu_brake::protocol::{MessageDef, candump, codec, e2e, sig};
+
+fn col(h: &[String], name: &str) -> usize {
+    h.iter()
+        .position(|c| c == name)
+        .unwrap_or_else(|| panic!("no column {name}"))
+}
+
+#[test]
+fn demo_matches_simulate() {
+    let dir = tempfile::tempdir().unwrap();
+    let j = json(&["demo", "--out-dir", dir.path().to_str().unwrap(), "--json"]);
+    let sim = j["simulate"]["stop_distance_m"].as_f64().unwrap();
+    let node = j["node"]["stop_distance_m"].as_f64().unwrap();
+    assert!(
+        ((node - sim) / sim).abs() < 0.005,
+        "node {node} m vs simulate {sim} m"
+    );
+    assert_eq!(j["node"]["stopped"], true);
+    let s = j["simulate"]["pneumatic_integral_kns"].as_array().unwrap();
+    let n = j["node_pneumatic_integral_kns"].as_array().unwrap();
+    assert_eq!(s.len(), 5);
+    for (car, (s, n)) in s.iter().zip(n).enumerate() {
+        let (s, n) = (s.as_f64().unwrap(), n.as_f64().unwrap());
+        assert!(s > 10.0, "car {} has a real air integral", car + 1);
+        assert!(
+            ((n - s) / s).abs() < 0.02,
+            "car {}: node {n} kN·s vs simulate {s} kN·s",
+            car + 1
+        );
+    }
+    // Its files are where it says, and the log decodes with no E2E failure.
+    let log = dir.path().join("demo.candump.log");
+    assert!(
+        dir.path().join("demo.node.csv").exists() && dir.path().join("demo.simulate.csv").exists()
+    );
+    let out = ok_stdout(&["decode", log.to_str().unwrap()]);
+    assert!(!out.contains("E2E-FAIL") && !out.contains("UNKNOWN"));
+    assert_eq!(j["node"]["e2e_rejections"]["crc_or_data_id"], 0);
+    assert!(j["virtual_speedup"].as_f64().unwrap() > 10.0);
+}
+
+/// `run` with its trace, on paper-tm-mmt.
+fn run_trace(extra: &[&str]) -> (serde_json::Value, Vec<String>, Vec<Vec<f64>>) {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("trace.csv");
+    let mut args = vec![
+        "run",
+        "--preset",
+        "paper-tm-mmt",
+        "--json",
+        "--csv",
+        csv.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    let j = json(&args);
+    let (h, rows) = read_csv(&csv);
+    (j, h, rows)
+}
+
+#[test]
+fn a_tcu_fault_is_covered_by_air_within_two_ticks() {
+    let (clean, h, clean_rows) = run_trace(&["--level", "EB", "--v0", "300"]);
+    let (faulty, _, rows) = run_trace(&["--level", "EB", "--v0", "300", "--fault", "tcu:3@20s"]);
+    let t0 = faulty["applied_at_s"].as_f64().unwrap();
+    let t_fault = 20.0 - t0;
+    let (t, feb3) = (col(&h, "t_s"), col(&h, "car3_feb_kn"));
+    let unit2 = |r: &Vec<f64>| -> f64 {
+        (3..=5)
+            .map(|n| r[col(&h, &format!("car{n}_feb_kn"))] + r[col(&h, &format!("car{n}_fab_kn"))])
+            .sum()
+    };
+    let before = rows.iter().rev().find(|r| r[t] < t_fault).unwrap();
+    assert!(
+        before[feb3] > 50.0,
+        "car 3 brakes electrically before the fault"
+    );
+    let mut checked = 0;
+    for (r, c) in rows.iter().zip(&clean_rows) {
+        assert!((r[t] - c[t]).abs() < 1e-9);
+        if r[t] >= t_fault + 0.02 - 1e-9 && r[t] < t_fault + 10.0 {
+            assert_eq!(
+                r[feb3], 0.0,
+                "car 3 gives no electric brake after its fault"
+            );
+            // Within two ticks the unit's air brake makes up for it: the unit's total force is
+            // the fault-free one (to the wire's resolution).
+            assert!(
+                (unit2(r) - unit2(c)).abs() < 1.0,
+                "t {}: {} kN vs {} kN",
+                r[t],
+                unit2(r),
+                unit2(c)
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked > 900);
+    let (d0, d1) = (
+        clean["stop_distance_m"].as_f64().unwrap(),
+        faulty["stop_distance_m"].as_f64().unwrap(),
+    );
+    assert!(((d1 - d0) / d0).abs() < 0.01, "{d1} m vs {d0} m");
+    let events = faulty["roles"].to_string();
+    assert!(events.contains("converter FAULT"), "{events}");
+}
+
+#[test]
+fn a_silent_ccu_brings_every_ebcu_to_eb_within_four_ticks_and_it_stays() {
+    let (normal, _, _) = run_trace(&["--level", "7N", "--v0", "300"]);
+    let (j, _, _) = run_trace(&["--level", "7N", "--v0", "300", "--fault", "ccu@20s"]);
+    assert_eq!(j["stopped"], true);
+    assert!(j["stop_distance_m"].as_f64().unwrap() < normal["stop_distance_m"].as_f64().unwrap());
+    for unit in ["EBCU01", "EBCU02"] {
+        let role = j["roles"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|r| r["name"] == unit)
+            .unwrap();
+        let events: Vec<&str> = role["events"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|e| e.as_str().unwrap())
+            .collect();
+        let latch = events
+            .iter()
+            .find(|e| e.contains("BrakeCommand lost, EB latched"))
+            .unwrap_or_else(|| panic!("{unit}: {events:?}"));
+        let t: f64 = latch
+            .trim_start_matches("t=")
+            .split(' ')
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap();
+        assert!(
+            t > 20.0 && t <= 20.0 + 4.0 * 0.01 + 1e-9,
+            "{unit} latched at {t} s"
+        );
+        assert!(
+            !events.iter().any(|e| e.contains("released")),
+            "{unit} stays latched: {events:?}"
+        );
+    }
+}
+
+/// A BrakeCommand frame with the given counter, optionally corrupted or under another Data ID.
+fn brake_command(level: f64, counter: u8, flip: bool, data_id_xor: u16) -> Vec<u8> {
+    let m = MessageDef::by_id(sig::brake_command::FIRST_ID).unwrap();
+    let mut v = [0.0; sig::brake_command::SIGNALS];
+    v[sig::brake_command::LEVEL] = level;
+    let mut buf = [0u8; 8];
+    let n = codec::encode(m, &v, &mut buf).unwrap();
+    e2e::protect(m.e2e_data_id.unwrap() ^ data_id_xor, counter, &mut buf[..n]);
+    if flip {
+        buf[2] ^= 0x10;
+    }
+    buf[..n].to_vec()
+}
+
+#[test]
+fn bad_frames_change_nothing_and_are_counted() {
+    // The CCU sends BrakeCommand at tick k with counter (k-1) mod 15. Half a tick after tick 500
+    // its latest counter is 499 mod 15 = 4: a copy of that counter is a replay.
+    let mut log = String::new();
+    let mut add = |t_us: u64, id: u32, data: Vec<u8>| {
+        candump::write_line(
+            &mut log,
+            &candump::LogFrame {
+                time_us: Some(t_us),
+                iface: "vcan0".into(),
+                id,
+                extended: false,
+                data,
+            },
+        );
+    };
+    add(0, 0x7AB, vec![0xDE, 0xAD]); // an unknown ID, at t = 0
+    add(
+        5_005_000,
+        sig::brake_command::FIRST_ID,
+        brake_command(0.0, 4, false, 0),
+    ); // replayed
+    add(
+        6_005_000,
+        sig::brake_command::FIRST_ID,
+        brake_command(0.0, 5, true, 0),
+    ); // corrupted
+    add(
+        7_005_000,
+        sig::brake_command::FIRST_ID,
+        brake_command(0.0, 6, false, 0x0100),
+    ); // masquerade
+    let dir = tempfile::tempdir().unwrap();
+    let inject = dir.path().join("inject.log");
+    std::fs::write(&inject, &log).unwrap();
+    let (clean, _, clean_rows) = run_trace(&["--level", "EB", "--v0", "200"]);
+    let (j, _, rows) = run_trace(&[
+        "--level",
+        "EB",
+        "--v0",
+        "200",
+        "--inject",
+        inject.to_str().unwrap(),
+    ]);
+    // Nothing changed: the same stop, to the last bit (the virtual clock is deterministic).
+    assert_eq!(j["stop_distance_m"], clean["stop_distance_m"]);
+    assert_eq!(rows, clean_rows);
+    // Each is counted in its class by the three BrakeCommand receivers (two EBCUs, the vehicle).
+    let r = &j["e2e_rejections"];
+    assert_eq!(r["repeated"], 3, "{r}");
+    assert_eq!(r["crc_or_data_id"], 6, "{r}");
+    assert_eq!(r["out_of_sequence"], 0, "{r}");
+    assert_eq!(clean["e2e_rejections"]["repeated"], 0);
+}
+
+#[test]
+fn the_shipped_scenario_log_drives_a_stop_at_its_levels() {
+    let root = env!("CARGO_MANIFEST_DIR");
+    let toml = format!("{root}/scripts/scenario-4n-7n-eb.toml");
+    let shipped = format!("{root}/scripts/scenario-4n-7n-eb.log");
+    let dir = tempfile::tempdir().unwrap();
+    // The shipped log is what `scenario` makes of the shipped timeline.
+    let again = dir.path().join("again.log");
+    let o = run(&["scenario", &toml, "--to-candump", again.to_str().unwrap()]);
+    assert!(o.status.success());
+    assert_eq!(
+        std::fs::read_to_string(&again).unwrap(),
+        std::fs::read_to_string(&shipped).unwrap()
+    );
+    // Replayed onto the bus with every role but the driver, it drives the stop.
+    let cap = dir.path().join("cap.log");
+    let j = json(&[
+        "run",
+        "--preset",
+        "paper-tm-mmt",
+        "--v0",
+        "120",
+        "--roles",
+        "ccu,ebcu,tcu,vehicle",
+        "--inject",
+        &shipped,
+        "--candump",
+        cap.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(j["stopped"], true);
+    let frames = candump::parse(&std::fs::read_to_string(&cap).unwrap()).unwrap();
+    let m = MessageDef::by_id(sig::brake_command::FIRST_ID).unwrap();
+    let mut changes: Vec<(f64, String)> = Vec::new();
+    for f in frames.iter().filter(|f| f.id == m.id) {
+        let mut v = [0.0; sig::brake_command::SIGNALS];
+        codec::decode(m, &f.data, &mut v).unwrap();
+        let level =
+            emu_brake::protocol::frame::level_from_code(v[sig::brake_command::LEVEL]).to_string();
+        if changes.last().is_none_or(|(_, l)| *l != level) {
+            changes.push((f.time_us.unwrap() as f64 / 1e6, level));
+        }
+    }
+    let levels: Vec<&str> = changes.iter().map(|(_, l)| l.as_str()).collect();
+    assert_eq!(levels, ["REL", "4N", "7N", "EB"], "{changes:?}");
+    for ((t, _), want) in changes.iter().skip(1).zip([1.0, 8.0, 16.0]) {
+        assert!(
+            (t - want).abs() <= 0.03,
+            "level change at {t} s, the scenario says {want} s"
+        );
+    }
+}
+
+#[test]
+fn sigterm_puts_the_safe_state_on_the_bus_and_exits_0() {
+    let dir = tempfile::tempdir().unwrap();
+    let cap = dir.path().join("cap.log");
+    // The real clock on the virtual bus, a stop that takes far longer than we wait.
+    let mut child = bin()
+        .args([
+            "run",
+            "--preset",
+            "paper-tm-mmt",
+            "--level",
+            "1N",
+            "--v0",
+            "300",
+            "--clock",
+            "real",
+            "--candump",
+            cap.to_str().unwrap(),
+            "--json",
+        ])
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    let pid = child.id().to_string();
+    assert!(
+        std::process::Command::new("kill")
+            .args(["-TERM", &pid])
+            .status()
+            .unwrap()
+            .success()
+    );
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(0));
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(j["shutdown"], true);
+    assert!(j["latency_us"]["ticks"].as_u64().unwrap() > 100, "{j}");
+    // The last BrakeCommand on the bus is EB in SAFE mode, and every node said SAFE_STATE.
+    let decoded = ok_stdout(&["decode", cap.to_str().unwrap()]);
+    let last_cmd = decoded
+        .lines()
+        .filter(|l| l.contains(" BrakeCommand "))
+        .last()
+        .unwrap();
+    assert!(
+        last_cmd.contains("Level=EB") && last_cmd.contains("Mode=SAFE"),
+        "{last_cmd}"
+    );
+    for node in [
+        "NodeStatus_CCU",
+        "NodeStatus_EBCU01",
+        "NodeStatus_EBCU02",
+        "NodeStatus_TCU02",
+        "NodeStatus_Vehicle",
+    ] {
+        let last = decoded
+            .lines()
+            .filter(|l| l.contains(&format!(" {node} ")))
+            .last()
+            .unwrap();
+        assert!(last.contains("State=SAFE_STATE"), "{last}");
+    }
+}
+
+#[test]
+fn run_rejects_bad_node_options_with_exit_2() {
+    for (args, needle) in [
+        (vec!["run", "--tick-ms", "0.5"], "--tick-ms"),
+        (vec!["run", "--roles", "ccu,pump"], "pump"),
+        (vec!["run", "--fault", "tcu@3"], "--fault"),
+        (
+            vec!["run", "--fault", "tcu:1@3"],
+            "no such unit or motor car",
+        ),
+        (vec!["run", "--units", "3"], "unit 3 does not exist"),
+        (
+            vec!["run", "--bus", "vcan0", "--clock", "virtual"],
+            "--clock virtual",
+        ),
+        (
+            vec!["run", "--scenario", "/nonexistent.toml"],
+            "cannot read scenario",
+        ),
+    ] {
+        let o = run(&args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: {err}");
+    }
+}
