@@ -41,7 +41,7 @@ enum Command {
     /// Show or check the DBC.
     Dbc(DbcArgs),
     /// Run the brake-control node: CCU, EBCUs, TCUs and the vehicle as tasks on a CAN bus.
-    Run(RunArgs),
+    Run(Box<RunArgs>),
     /// The main job: all roles on the virtual bus and clock, paper-tm-mmt, EB from 300 km/h,
     /// side by side with `simulate`.
     Demo(DemoArgs),
@@ -269,7 +269,7 @@ pub fn main() -> Result<()> {
         Command::Decode(a) => decode(a),
         Command::Busload(a) => busload(a),
         Command::Dbc(a) => dbc(a),
-        Command::Run(a) => node_run(a),
+        Command::Run(a) => node_run(*a),
         Command::Demo(a) => demo(a),
         Command::Scenario(a) => scenario(a),
     }
@@ -719,8 +719,8 @@ fn dbc(a: DbcArgs) -> Result<()> {
 fn read_scenario(path: &Path) -> Result<emu_brake::node::scenario::Scenario> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| InputError(format!("cannot read scenario `{}`: {e}", path.display())))?;
-    Ok(emu_brake::node::scenario::Scenario::from_toml(&text)
-        .with_context(|| format!("in scenario `{}`", path.display()))?)
+    emu_brake::node::scenario::Scenario::from_toml(&text)
+        .with_context(|| format!("in scenario `{}`", path.display()))
 }
 
 fn node_options(p: &Params, a: &NodeArgs) -> Result<emu_brake::node::task::RunOptions> {

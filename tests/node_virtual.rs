@@ -279,7 +279,7 @@ fn sigterm_puts_the_safe_state_on_the_bus_and_exits_0() {
     let dir = tempfile::tempdir().unwrap();
     let cap = dir.path().join("cap.log");
     // The real clock on the virtual bus, a stop that takes far longer than we wait.
-    let mut child = bin()
+    let child = bin()
         .args([
             "run",
             "--preset",
@@ -315,8 +315,7 @@ fn sigterm_puts_the_safe_state_on_the_bus_and_exits_0() {
     let decoded = ok_stdout(&["decode", cap.to_str().unwrap()]);
     let last_cmd = decoded
         .lines()
-        .filter(|l| l.contains(" BrakeCommand "))
-        .last()
+        .rfind(|l| l.contains(" BrakeCommand "))
         .unwrap();
     assert!(
         last_cmd.contains("Level=EB") && last_cmd.contains("Mode=SAFE"),
@@ -331,8 +330,7 @@ fn sigterm_puts_the_safe_state_on_the_bus_and_exits_0() {
     ] {
         let last = decoded
             .lines()
-            .filter(|l| l.contains(&format!(" {node} ")))
-            .last()
+            .rfind(|l| l.contains(&format!(" {node} ")))
             .unwrap();
         assert!(last.contains("State=SAFE_STATE"), "{last}");
     }

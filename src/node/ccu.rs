@@ -119,19 +119,19 @@ impl Role for Ccu {
             self.driver_ok = true;
         } else if let Some(v) = self.motion.accept(f) {
             self.standstill = v[sig::vehicle_motion::STANDSTILL] > 0.5;
-        } else if let Some(n) = self.nodes.iter_mut().find(|n| n.rx.msg.id == f.id) {
-            if let Some(v) = n.rx.accept(f) {
-                n.last_s = Some(t);
-                let state = v[sig::node_status::STATE].round() as u8;
-                let faulty = state == NodeState::Fault as u8;
-                if faulty != n.faulty {
-                    self.events.push(format!(
-                        "t={t:.2} s: node {} {}",
-                        n.name,
-                        if faulty { "reports FAULT" } else { "recovered" }
-                    ));
-                    n.faulty = faulty;
-                }
+        } else if let Some(n) = self.nodes.iter_mut().find(|n| n.rx.msg.id == f.id)
+            && let Some(v) = n.rx.accept(f)
+        {
+            n.last_s = Some(t);
+            let state = v[sig::node_status::STATE].round() as u8;
+            let faulty = state == NodeState::Fault as u8;
+            if faulty != n.faulty {
+                self.events.push(format!(
+                    "t={t:.2} s: node {} {}",
+                    n.name,
+                    if faulty { "reports FAULT" } else { "recovered" }
+                ));
+                n.faulty = faulty;
             }
         }
     }

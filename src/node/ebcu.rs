@@ -191,17 +191,17 @@ impl Role for Ebcu {
             use sig::vehicle_motion as vm;
             self.v_kmh = v[vm::SPEED];
             self.standstill = v[vm::STANDSTILL] > 0.5;
-        } else if let Some(m) = self.motors.iter_mut().find(|m| m.fb.msg.id == f.id) {
-            if let Some(v) = m.fb.accept(f) {
-                use sig::electric_brake_feedback as fb;
-                let ok = v[fb::STATE].round() as u8 != 2;
-                m.achieved_n = if ok {
-                    v[fb::FORCE_ACHIEVED] * 1000.0
-                } else {
-                    0.0
-                };
-                m.capacity_n = if ok { v[fb::CAPACITY] * 1000.0 } else { 0.0 };
-            }
+        } else if let Some(m) = self.motors.iter_mut().find(|m| m.fb.msg.id == f.id)
+            && let Some(v) = m.fb.accept(f)
+        {
+            use sig::electric_brake_feedback as fb;
+            let ok = v[fb::STATE].round() as u8 != 2;
+            m.achieved_n = if ok {
+                v[fb::FORCE_ACHIEVED] * 1000.0
+            } else {
+                0.0
+            };
+            m.capacity_n = if ok { v[fb::CAPACITY] * 1000.0 } else { 0.0 };
         }
     }
 

@@ -264,10 +264,10 @@ pub fn run_blocking(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, Ru
     rt.block_on(run(model, opts))
 }
 
-fn build_roles(
-    model: &Arc<Model>,
-    opts: &RunOptions,
-) -> Result<Vec<(Box<dyn Role>, Option<f64>)>, RunError> {
+/// A role to run, with the time it falls silent (a fault injection), if it does.
+type PlannedRole = (Box<dyn Role>, Option<f64>);
+
+fn build_roles(model: &Arc<Model>, opts: &RunOptions) -> Result<Vec<PlannedRole>, RunError> {
     let cfg = NodeConfig {
         model: model.clone(),
         tick_s: opts.tick_s,
@@ -311,7 +311,7 @@ fn build_roles(
         }
         None => (1..=c.units().len()).collect(),
     };
-    let mut roles: Vec<(Box<dyn Role>, Option<f64>)> = Vec::new();
+    let mut roles: Vec<PlannedRole> = Vec::new();
     if opts.roles.driver {
         roles.push((
             Box::new(Driver::new(opts.scenario.clone())?),
@@ -331,21 +331,21 @@ fn build_roles(
                 silent(FaultRole::Ebcu(u)),
             ));
         }
-        if opts.roles.tcu {
-            if let Some(unit) = c.units().get(u - 1) {
-                for (slot, car) in unit.cars().enumerate() {
-                    if unit.kinds.get(slot) == Some(&CarKind::Motor) {
-                        let n = car + 1;
-                        let fail = opts
-                            .faults
-                            .iter()
-                            .find(|f| f.role == FaultRole::Tcu(n) && f.mode == FaultMode::Fault)
-                            .map(|f| f.at_s);
-                        roles.push((
-                            Box::new(super::tcu::Tcu::new(&cfg, n, fail)?),
-                            silent(FaultRole::Tcu(n)),
-                        ));
-                    }
+        if opts.roles.tcu
+            && let Some(unit) = c.units().get(u - 1)
+        {
+            for (slot, car) in unit.cars().enumerate() {
+                if unit.kinds.get(slot) == Some(&CarKind::Motor) {
+                    let n = car + 1;
+                    let fail = opts
+                        .faults
+                        .iter()
+                        .find(|f| f.role == FaultRole::Tcu(n) && f.mode == FaultMode::Fault)
+                        .map(|f| f.at_s);
+                    roles.push((
+                        Box::new(super::tcu::Tcu::new(&cfg, n, fail)?),
+                        silent(FaultRole::Tcu(n)),
+                    ));
                 }
             }
         }
@@ -752,10 +752,10 @@ pub async fn run(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, RunEr
     while let Some(s) = mon_port.try_recv(epoch.elapsed_s()) {
         mon.on(&s);
     }
-    if let Some((w, _)) = &mut mon.log {
-        if let Err(e) = w.flush() {
-            mon.log_error.get_or_insert(e);
-        }
+    if let Some((w, _)) = &mut mon.log
+        && let Err(e) = w.flush()
+    {
+        mon.log_error.get_or_insert(e);
     }
     if let Some(e) = mon.log_error.take() {
         return Err(RunError::Candump {

@@ -141,10 +141,10 @@ impl Role for Vehicle {
                     *p = v.get(ub::PRESSURE_CAR1 + slot).copied().unwrap_or(0.0);
                 }
             }
-        } else if let Some(m) = self.motors.iter_mut().find(|m| m.rx.msg.id == f.id) {
-            if let Some(v) = m.rx.accept(f) {
-                m.achieved_n = v[sig::electric_brake_feedback::FORCE_ACHIEVED] * 1000.0;
-            }
+        } else if let Some(m) = self.motors.iter_mut().find(|m| m.rx.msg.id == f.id)
+            && let Some(v) = m.rx.accept(f)
+        {
+            m.achieved_n = v[sig::electric_brake_feedback::FORCE_ACHIEVED] * 1000.0;
         }
     }
 
