@@ -94,6 +94,10 @@ struct NodeArgs {
     /// Keep running this long after standstill, s.
     #[arg(long, default_value_t = 0.5)]
     hold: f64,
+    /// Real clock: run the tick threads SCHED_FIFO at this priority with memory locked
+    /// (needs root or CAP_SYS_NICE and CAP_IPC_LOCK), as `cyclictest -m -p`.
+    #[arg(long)]
+    rt_priority: Option<i32>,
     /// Print the report as JSON.
     #[arg(long)]
     json: bool,
@@ -359,10 +363,11 @@ fn simulate(a: SimulateArgs) -> Result<()> {
     };
     let name = source_name(&a.params, "paper-tm-mmt");
     if a.json {
-        println!(
+        writeln!(
+            std::io::stdout().lock(),
             "{}",
             serde_json::to_string_pretty(&summary_json(&name, &model, spec, &outcome))?
-        );
+        )?;
     } else {
         print_summary(&name, &model, spec, &outcome)?;
     }
@@ -480,9 +485,13 @@ fn print_summary(name: &str, m: &Model, spec: RunSpec, o: &Outcome) -> Result<()
 fn config(a: ConfigArgs) -> Result<()> {
     let p = resolve(&a.params)?;
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&p)?);
+        writeln!(
+            std::io::stdout().lock(),
+            "{}",
+            serde_json::to_string_pretty(&p)?
+        )?;
     } else {
-        print!("{}", p.to_resolved_toml());
+        write!(std::io::stdout().lock(), "{}", p.to_resolved_toml())?;
     }
     Ok(())
 }
@@ -504,7 +513,11 @@ fn validate(a: ValidateArgs) -> Result<()> {
                 })
             })
             .collect();
-        println!("{}", serde_json::to_string_pretty(&v)?);
+        writeln!(
+            std::io::stdout().lock(),
+            "{}",
+            serde_json::to_string_pretty(&v)?
+        )?;
         return Ok(());
     }
     let mut out = std::io::stdout().lock();
@@ -667,7 +680,11 @@ fn busload(a: BusloadArgs) -> Result<()> {
     }
     let l = emu_brake::protocol::busload::bus_load(&consist, a.tick_ms, a.bitrate);
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&l)?);
+        writeln!(
+            std::io::stdout().lock(),
+            "{}",
+            serde_json::to_string_pretty(&l)?
+        )?;
         return Ok(());
     }
     let mut out = std::io::stdout().lock();
@@ -699,19 +716,24 @@ fn busload(a: BusloadArgs) -> Result<()> {
 fn dbc(a: DbcArgs) -> Result<()> {
     use emu_brake::protocol::{MESSAGES, check};
     if !a.check {
-        print!("{}", emu_brake::protocol::DBC_TEXT);
+        write!(
+            std::io::stdout().lock(),
+            "{}",
+            emu_brake::protocol::DBC_TEXT
+        )?;
         return Ok(());
     }
     let problems = check::check_builtin();
     if problems.is_empty() {
-        println!(
+        writeln!(
+            std::io::stdout().lock(),
             "dbc/emu_brake.dbc: {} messages, IDs unique, signals fit, cycle times, transmitters and E2E signals present",
             MESSAGES.len()
-        );
+        )?;
         return Ok(());
     }
     for p in &problems {
-        println!("{p}");
+        writeln!(std::io::stdout().lock(), "{p}")?;
     }
     anyhow::bail!("{} problems in the DBC", problems.len())
 }
@@ -799,6 +821,7 @@ fn node_options(p: &Params, a: &NodeArgs) -> Result<emu_brake::node::task::RunOp
         timeout_ticks: a.timeout_ticks,
         max_lost: 1,
         tcu_time_constant_s: a.tcu_tau,
+        rt_priority: a.rt_priority,
     })
 }
 
@@ -936,10 +959,11 @@ fn node_run(a: RunArgs) -> Result<()> {
         write_rows(path, &report.columns, &report.rows)?;
     }
     if a.node.json {
-        println!(
+        writeln!(
+            std::io::stdout().lock(),
             "{}",
             serde_json::to_string_pretty(&node_report_json(&report))?
-        );
+        )?;
     } else {
         print_node_report(&report)?;
     }
@@ -1000,6 +1024,7 @@ fn demo(a: DemoArgs) -> Result<()> {
         timeout_ticks: 3,
         max_lost: 1,
         tcu_time_constant_s: 0.0,
+        rt_priority: None,
     };
     let node = emu_brake::node::task::run_blocking(model.clone(), opts)?;
     write_rows(&node_csv, &node.columns, &node.rows)?;
@@ -1009,7 +1034,8 @@ fn demo(a: DemoArgs) -> Result<()> {
     let node_int = pneumatic_integrals(&node.rows, cars);
     let speed = node.stop_time_s / node.wall_s.max(1e-9);
     if a.json {
-        println!(
+        writeln!(
+            std::io::stdout().lock(),
             "{}",
             serde_json::to_string_pretty(&json!({
                 "simulate": { "stop_distance_m": sim.stop_distance_m, "stop_time_s": sim.stop_time_s,
@@ -1020,7 +1046,7 @@ fn demo(a: DemoArgs) -> Result<()> {
                 "virtual_speedup": speed,
                 "files": { "candump": candump, "node_csv": node_csv, "simulate_csv": sim_csv },
             }))?
-        );
+        )?;
         return Ok(());
     }
     let mut out = std::io::stdout().lock();

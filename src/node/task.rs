@@ -203,6 +203,8 @@ pub struct RunOptions {
     pub timeout_ticks: u32,
     pub max_lost: u8,
     pub tcu_time_constant_s: f64,
+    /// Real clock only: run the tick threads SCHED_FIFO at this priority, memory locked.
+    pub rt_priority: Option<i32>,
 }
 
 /// Once a role's task ends.
@@ -255,10 +257,19 @@ pub fn run_blocking(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, Ru
             .enable_all()
             .start_paused(true)
             .build(),
-        ClockKind::Real => tokio::runtime::Builder::new_multi_thread()
-            .worker_threads(2)
-            .enable_all()
-            .build(),
+        ClockKind::Real => {
+            let mut b = tokio::runtime::Builder::new_multi_thread();
+            b.worker_threads(2).enable_all();
+            if let Some(prio) = opts.rt_priority {
+                realtime_setup(prio)?;
+                b.on_thread_start(move || {
+                    // Checked on the main thread by realtime_setup; a worker that cannot follow
+                    // runs at normal priority, which the latency report shows.
+                    let _ = set_fifo(prio);
+                });
+            }
+            b.build()
+        }
     }
     .map_err(RunError::Runtime)?;
     rt.block_on(run(model, opts))
@@ -266,6 +277,40 @@ pub fn run_blocking(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, Ru
 
 /// A role to run, with the time it falls silent (a fault injection), if it does.
 type PlannedRole = (Box<dyn Role>, Option<f64>);
+
+/// SCHED_FIFO at `prio` for the calling thread.
+fn set_fifo(prio: i32) -> std::io::Result<()> {
+    let param = nix::libc::sched_param {
+        sched_priority: prio,
+    };
+    // SAFETY: sched_setscheduler reads `param` only during the call; pid 0 is this thread.
+    let r = unsafe { nix::libc::sched_setscheduler(0, nix::libc::SCHED_FIFO, &param) };
+    if r == 0 {
+        Ok(())
+    } else {
+        Err(std::io::Error::last_os_error())
+    }
+}
+
+/// Locks memory and checks that this process may use SCHED_FIFO at `prio`, as cyclictest -m -p.
+fn realtime_setup(prio: i32) -> Result<(), RunError> {
+    use nix::sys::mman::{MlockAllFlags, mlockall};
+    if !(1..=99).contains(&prio) {
+        return Err(RunError::Usage(format!(
+            "--rt-priority {prio}: expected 1 to 99"
+        )));
+    }
+    mlockall(MlockAllFlags::MCL_CURRENT | MlockAllFlags::MCL_FUTURE).map_err(|e| {
+        RunError::Usage(format!(
+            "--rt-priority: mlockall failed ({e}); it needs root or CAP_IPC_LOCK"
+        ))
+    })?;
+    set_fifo(prio).map_err(|e| {
+        RunError::Usage(format!(
+            "--rt-priority {prio}: SCHED_FIFO refused ({e}); it needs root or CAP_SYS_NICE"
+        ))
+    })
+}
 
 fn build_roles(model: &Arc<Model>, opts: &RunOptions) -> Result<Vec<PlannedRole>, RunError> {
     let cfg = NodeConfig {
