@@ -1,0 +1,151 @@
+#!/usr/bin/env bash
+# Runs the vcan suite (tests/vcan.rs) on a real SocketCAN vcan0 inside a QEMU guest that boots
+# Debian's kernel under TCG, for hosts whose kernel has no CAN. It builds emu-brake and the suite
+# on the host, packs them with busybox, the CAN modules, ip and can-utils into an initramfs,
+# boots it, and brings back the guest's output, exit status and captures (then checks the
+# captures with cantools on the host). Downloads are cached in .cache/vm (git ignores .cache).
+#
+# Environment: EMU_BRAKE_VM_TIMEOUT (s, default 1500), EMU_BRAKE_VM_MODULES (a folder of the four
+# .ko files, to use instead of the kernel package's).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+top=$PWD
+cache=.cache/vm
+mkdir -p "$cache"
+die() { echo "vm-test: $*" >&2; exit 1; }
+
+# 1. Host tools (Debian packages).
+need=()
+command -v qemu-system-x86_64 >/dev/null || need+=(qemu-system-x86)
+[ -x /bin/busybox ] && /bin/busybox --list 2>/dev/null | grep -qx base64 || need+=(busybox-static)
+command -v cpio >/dev/null || need+=(cpio)
+command -v candump >/dev/null || need+=(can-utils)
+[ -x /usr/sbin/ip ] || [ -x /sbin/ip ] || need+=(iproute2)
+if [ ${#need[@]} -gt 0 ]; then
+  [ "$(id -u)" -eq 0 ] || die "missing ${need[*]}; install them (apt-get install ${need[*]}) or run as root"
+  echo "vm-test: apt-get install ${need[*]}" >&2
+  apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${need[@]}" >/dev/null || die "apt-get install ${need[*]} failed"
+fi
+ipbin=$(command -v ip)
+
+# 2. The kernel: the version Debian's linux-image-amd64 depends on, unpacked, not installed.
+pkg=$(apt-cache depends linux-image-amd64 2>/dev/null | awk '/Depends: linux-image-[0-9]/ {print $2; exit}')
+if [ -z "$pkg" ]; then
+  apt-get update -qq || true
+  pkg=$(apt-cache depends linux-image-amd64 2>/dev/null | awk '/Depends: linux-image-[0-9]/ {print $2; exit}')
+fi
+[ -n "$pkg" ] || die "cannot tell which kernel linux-image-amd64 depends on (apt-cache depends linux-image-amd64)"
+kver=${pkg#linux-image-}
+kdir="$cache/$pkg"
+if [ ! -f "$kdir/boot/vmlinuz-$kver" ]; then
+  echo "vm-test: downloading $pkg" >&2
+  rm -rf "$kdir" "$cache"/"$pkg"_*.deb
+  (cd "$cache" && apt-get download "$pkg" 2>/dev/null) || die "apt-get download $pkg failed"
+  dpkg -x "$cache"/"$pkg"_*.deb "$kdir" || die "cannot unpack $pkg"
+fi
+vmlinuz="$kdir/boot/vmlinuz-$kver"
+[ -r "$vmlinuz" ] || die "no kernel at $vmlinuz"
+mods=${EMU_BRAKE_VM_MODULES:-}
+declare -A modpath
+for m in can can-raw can-dev vcan; do
+  if [ -n "$mods" ]; then
+    p="$mods/$m.ko"
+  else
+    p=$(find "$kdir/lib/modules/$kver" -name "$m.ko" | head -n1)
+  fi
+  [ -n "$p" ] && [ -f "$p" ] || die "CAN module $m.ko not found (looked in ${mods:-$kdir/lib/modules/$kver}): cannot make vcan0 in the guest"
+  modpath[$m]=$p
+done
+
+# 3. Build on the host.
+echo "vm-test: building emu-brake and the vcan suite" >&2
+cargo build --release --locked -q
+suite=$(cargo test --release --locked --no-run --test vcan --message-format=json 2>/dev/null \
+  | python3 -c 'import json,sys
+for l in sys.stdin:
+    m = json.loads(l)
+    if m.get("reason") == "compiler-artifact" and m.get("executable") and m["target"]["name"] == "vcan":
+        print(m["executable"])')
+[ -x "$suite" ] || die "the vcan suite did not build"
+emu="$top/target/release/emu-brake"
+
+# 4. The initramfs: every program at its host path, with the libraries ldd names.
+root="$cache/root"
+rm -rf "$root"
+mkdir -p "$root"/{bin,sbin,proc,sys,dev,tmp,out,lib/can}
+cp /bin/busybox "$root/bin/busybox"
+copy() {
+  local f=$1
+  mkdir -p "$root$(dirname "$f")"
+  cp -L "$f" "$root$f"
+  ldd "$f" 2>/dev/null | grep -o '/[^ ]*' | while read -r lib; do
+    [ -f "$lib" ] || continue
+    mkdir -p "$root$(dirname "$lib")"
+    cp -Ln "$lib" "$root$lib"
+  done
+}
+for p in "$ipbin" "$(command -v candump)" "$(command -v cansend)" "$(command -v canplayer)" \
+         "$(command -v canbusload)" "$emu" "$suite"; do
+  copy "$p"
+done
+mkdir -p "$root$top/scripts"
+cp scripts/scenario-4n-7n-eb.log "$root$top/scripts/"
+for m in can can-raw can-dev vcan; do cp "${modpath[$m]}" "$root/lib/can/$m.ko"; done
+cat > "$root/init" <<INIT
+#!/bin/busybox sh
+/bin/busybox --install -s /bin
+export PATH=/usr/bin:/usr/sbin:/bin:/sbin
+mount -t proc proc /proc
+mount -t sysfs sys /sys
+mount -t devtmpfs dev /dev
+rc=0
+for m in can can-raw can-dev vcan; do
+  insmod /lib/can/\$m.ko || { echo "EMU-VCAN-ERROR insmod \$m.ko failed"; rc=97; }
+done
+if [ \$rc -eq 0 ]; then
+  $ipbin link add dev vcan0 type vcan && $ipbin link set vcan0 up || { echo "EMU-VCAN-ERROR cannot create vcan0"; rc=98; }
+fi
+if [ \$rc -eq 0 ]; then
+  cd /tmp
+  EMU_BRAKE_VCAN=vcan0 EMU_BRAKE_VCAN_OUT=/out RUST_BACKTRACE=1 $suite --ignored --test-threads=1
+  rc=\$?
+fi
+echo "EMU-VCAN-EXIT \$rc"
+for f in /out/*; do
+  [ -f "\$f" ] || continue
+  echo "EMU-VCAN-FILE \$(basename "\$f")"
+  gzip -c "\$f" | base64
+  echo "EMU-VCAN-EOF"
+done
+echo "EMU-VCAN-DONE"
+poweroff -f
+INIT
+chmod +x "$root/init"
+(cd "$root" && find . | cpio -o -H newc --quiet | gzip -1) > "$cache/initrd.gz"
+echo "vm-test: initramfs $(du -h "$cache/initrd.gz" | cut -f1), kernel $kver; booting under TCG" >&2
+
+# 5. Boot, and bring back what the guest printed.
+console="$cache/console.log"
+start=$(date +%s)
+timeout "${EMU_BRAKE_VM_TIMEOUT:-1500}" qemu-system-x86_64 -accel tcg -smp 2 -m 1536 -nographic -no-reboot \
+  -kernel "$vmlinuz" -initrd "$cache/initrd.gz" -append "console=ttyS0 quiet panic=-1" \
+  < /dev/null > "$console" 2>&1 || true
+echo "vm-test: guest ran $(( $(date +%s) - start )) s" >&2
+tr -d '\r' < "$console" | sed -n '/EMU-VCAN-EXIT/q;p' | grep -v '^\[' || true
+grep -a 'EMU-VCAN-ERROR' "$console" | tr -d '\r' >&2 || true
+code=$(tr -d '\r' < "$console" | awk '/^EMU-VCAN-EXIT/ {print $2}')
+[ -n "$code" ] || die "the guest did not finish the suite (no EMU-VCAN-EXIT): see $console"
+out="$cache/out"
+rm -rf "$out" && mkdir -p "$out"
+tr -d '\r' < "$console" | awk -v out="$out" '
+  /^EMU-VCAN-FILE / { name = $2; file = out "/" name ".gz.b64"; next }
+  /^EMU-VCAN-EOF/ { name = ""; next }
+  name != "" { print > file }'
+for b in "$out"/*.gz.b64; do
+  [ -f "$b" ] || continue
+  base64 -d "$b" | gunzip > "${b%.gz.b64}" && rm -f "$b"
+done
+[ "$code" -eq 0 ] || die "the vcan suite failed in the guest (exit $code): see above and $console"
+scripts/check-capture.sh "$out"
+echo "vm-test: the vcan suite passed on vcan0 in the guest (kernel $kver)"

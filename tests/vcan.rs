@@ -1,0 +1,196 @@
+//! The vcan suite: the real `emu-brake` binary and can-utils on a real SocketCAN interface, with
+//! the real clock and a 10 ms tick. These tests are `#[ignore]`d under a plain `cargo test`
+//! because they need a vcan interface: `scripts/test.sh` runs them, directly where the kernel has
+//! vcan, and in a QEMU guest (`scripts/vm-test.sh`) where it does not.
+//!
+//! `EMU_BRAKE_VCAN` names the interface (default vcan0); captures for the host's cantools check
+//! go to `EMU_BRAKE_VCAN_OUT` (default a temporary folder).
+
+mod common;
+use common::*;
+use std::path::PathBuf;
+use std::process::{Child, Command, Stdio};
+use std::time::Duration;
+
+fn iface() -> String {
+    std::env::var("EMU_BRAKE_VCAN").unwrap_or_else(|_| "vcan0".into())
+}
+
+fn out_dir() -> PathBuf {
+    let d = std::env::var_os("EMU_BRAKE_VCAN_OUT")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| std::env::temp_dir().join("emu-brake-vcan"));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// A can-utils tool writing its stdout to `path`.
+fn spawn_tool(tool: &str, args: &[&str], path: &PathBuf) -> Child {
+    let f = std::fs::File::create(path).unwrap();
+    let c = Command::new(tool)
+        .args(args)
+        .stdout(f)
+        .stderr(Stdio::inherit())
+        .spawn()
+        .unwrap_or_else(|e| panic!("cannot start {tool}: {e} (is can-utils installed?)"));
+    std::thread::sleep(Duration::from_millis(300));
+    c
+}
+
+/// Ends a tool with SIGTERM, so that it flushes its output.
+fn stop_tool(mut c: Child) {
+    let _ = Command::new("kill").args(["-TERM", &c.id().to_string()]).status();
+    let _ = c.wait();
+}
+
+fn node(args: &[&str]) -> serde_json::Value {
+    let i = iface();
+    let mut full = vec!["run", "--bus", i.as_str(), "--preset", "paper-tm-mmt", "--json"];
+    full.extend_from_slice(args);
+    json(&full)
+}
+
+fn spawn_node(args: &[&str]) -> Child {
+    let i = iface();
+    let mut full = vec!["run", "--bus", i.as_str(), "--preset", "paper-tm-mmt", "--json"];
+    full.extend_from_slice(args);
+    bin().args(&full).stdout(Stdio::piped()).spawn().unwrap()
+}
+
+fn finish(c: Child) -> serde_json::Value {
+    let o = c.wait_with_output().unwrap();
+    assert!(o.status.success(), "node failed");
+    serde_json::from_slice(&o.stdout).unwrap()
+}
+
+fn simulate_distance(v0: &str) -> f64 {
+    json(&["simulate", "--preset", "paper-tm-mmt", "--level", "EB", "--v0", v0, "--json"])["stop_distance_m"]
+        .as_f64()
+        .unwrap()
+}
+
+#[test]
+#[ignore = "needs a vcan interface: scripts/test.sh runs it (directly or in the QEMU guest)"]
+fn node_on_vcan_stops_like_simulate_and_its_capture_decodes() {
+    let out = out_dir();
+    let cap = out.join("node.log");
+    let i = iface();
+    let candump = spawn_tool("candump", &["-L", &i], &cap);
+    let busload_txt = out.join("canbusload.txt");
+    let busload = spawn_tool("canbusload", &[&format!("{i}@1000000")], &busload_txt);
+    let all = node(&["--level", "EB", "--v0", "120"]);
+    stop_tool(busload);
+    stop_tool(candump);
+    assert_eq!(all["stopped"], true, "{all}");
+    let d = all["stop_distance_m"].as_f64().unwrap();
+    let sim = simulate_distance("120");
+    assert!(((d - sim) / sim).abs() < 0.01, "vcan0 {d} m vs simulate {sim} m; {all}");
+
+    // The capture decodes completely and every protected frame passes the E2E check.
+    let text = std::fs::read_to_string(&cap).unwrap();
+    let frames = text.lines().count();
+    assert!(frames > 10_000, "only {frames} frames captured");
+    let decoded = ok_stdout(&["decode", cap.to_str().unwrap()]);
+    assert!(!decoded.contains("E2E-FAIL") && !decoded.contains("UNKNOWN") && !decoded.contains("MALFORMED"));
+
+    // canbusload agrees with `emu-brake busload` for this consist within 10 %.
+    let expect = json(&["busload", "--consist", "TM+MMT", "--tick-ms", "10", "--bitrate", "1000000", "--json"])
+        ["load_pct"]
+        .as_f64()
+        .unwrap();
+    let loads: Vec<f64> = std::fs::read_to_string(&busload_txt)
+        .unwrap()
+        .lines()
+        .filter(|l| l.contains(&format!("{i}@")))
+        .filter_map(|l| l.split_whitespace().last()?.strip_suffix('%')?.parse().ok())
+        .collect();
+    assert!(loads.len() >= 5, "canbusload printed {loads:?}");
+    // Its first and last seconds are partial.
+    let mut steady: Vec<f64> = loads[1..loads.len() - 1].to_vec();
+    steady.sort_by(f64::total_cmp);
+    let median = steady[steady.len() / 2];
+    assert!(((median - expect) / expect).abs() <= 0.10, "canbusload {median} % vs emu-brake busload {expect} %");
+    std::fs::write(out.join("node.json"), all.to_string()).unwrap();
+}
+
+#[test]
+#[ignore = "needs a vcan interface: scripts/test.sh runs it (directly or in the QEMU guest)"]
+fn roles_split_over_processes_stop_like_all_in_one() {
+    let all = node(&["--level", "EB", "--v0", "120"]);
+    // The units' EBCUs and TCUs in one process, the driver, CCU and vehicle in another.
+    let units = spawn_node(&["--roles", "ebcu,tcu", "--level", "EB", "--v0", "120"]);
+    std::thread::sleep(Duration::from_millis(500));
+    let train = node(&["--roles", "driver,ccu,vehicle", "--level", "EB", "--v0", "120"]);
+    let units = finish(units);
+    assert_eq!(train["stopped"], true, "{train}");
+    assert_eq!(units["stopped"], true, "the units' process saw the standstill too: {units}");
+    let (a, b) = (all["stop_distance_m"].as_f64().unwrap(), train["stop_distance_m"].as_f64().unwrap());
+    assert!(((b - a) / a).abs() < 0.005, "split {b} m vs all-in-one {a} m");
+}
+
+#[test]
+#[ignore = "needs a vcan interface: scripts/test.sh runs it (directly or in the QEMU guest)"]
+fn canplayer_replays_the_shipped_driver_log_and_the_train_stops_at_its_levels() {
+    let out = out_dir();
+    let cap = out.join("replay.log");
+    let i = iface();
+    let log = concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/scenario-4n-7n-eb.log");
+    let node = spawn_node(&["--roles", "ccu,ebcu,tcu,vehicle", "--v0", "120", "--candump", cap.to_str().unwrap()]);
+    std::thread::sleep(Duration::from_millis(500));
+    let player = Command::new("canplayer")
+        .args(["-I", log, &format!("{i}=vcan0")])
+        .spawn()
+        .expect("canplayer runs");
+    let report = finish(node);
+    let _ = Command::new("kill").args(["-TERM", &player.id().to_string()]).status();
+    assert_eq!(report["stopped"], true, "{report}");
+    let decoded = ok_stdout(&["decode", cap.to_str().unwrap()]);
+    let mut levels: Vec<String> = Vec::new();
+    for l in decoded.lines().filter(|l| l.contains(" BrakeCommand ")) {
+        let lv = l.split_whitespace().find_map(|t| t.strip_prefix("Level=")).unwrap().to_string();
+        if levels.last() != Some(&lv) {
+            levels.push(lv);
+        }
+    }
+    assert_eq!(levels, ["REL", "4N", "7N", "EB"], "{levels:?}");
+}
+
+#[test]
+#[ignore = "needs a vcan interface: scripts/test.sh runs it (directly or in the QEMU guest)"]
+fn injected_bad_frames_and_a_bus_off_error_frame_change_nothing_and_are_counted() {
+    let i = iface();
+    let clean = node(&["--level", "EB", "--v0", "120"]);
+    let watch = out_dir().join("inject-watch.log");
+    let candump = spawn_tool("candump", &["-L", &i], &watch);
+    let node = spawn_node(&["--level", "EB", "--v0", "120"]);
+    std::thread::sleep(Duration::from_secs(3));
+    // A real BrakeCommand seen on the bus, to replay a second later.
+    let seen = std::fs::read_to_string(&watch).unwrap();
+    let old = seen
+        .lines()
+        .rev()
+        .find_map(|l| l.split_whitespace().nth(2).filter(|f| f.starts_with("100#")))
+        .expect("a BrakeCommand on the bus")
+        .to_string();
+    std::thread::sleep(Duration::from_millis(1010));
+    let send = |frame: &str| {
+        assert!(Command::new("cansend").args([i.as_str(), frame]).status().unwrap().success(), "cansend {frame}");
+    };
+    send(&old); // replayed
+    send("100#FF0108"); // corrupted: a REL level under a wrong CRC
+    send("7AB#DEADBEEF"); // unknown ID
+    send("20000040#0000000000000000"); // an error frame: bus-off
+    let report = finish(node);
+    stop_tool(candump);
+    assert_eq!(report["stopped"], true, "{report}");
+    let (a, b) = (clean["stop_distance_m"].as_f64().unwrap(), report["stop_distance_m"].as_f64().unwrap());
+    assert!(((b - a) / a).abs() < 0.005, "with bad frames {b} m vs clean {a} m");
+    let r = &report["e2e_rejections"];
+    let crc = r["crc_or_data_id"].as_u64().unwrap();
+    let seq = r["repeated"].as_u64().unwrap() + r["out_of_sequence"].as_u64().unwrap();
+    // Two EBCUs and the vehicle receive BrakeCommand.
+    assert!(crc >= 3, "corrupted frame not counted by every receiver: {r}");
+    assert!(seq >= 3, "replayed frame not counted by every receiver: {r}");
+    let f = &report["frames"];
+    assert!(f["error_frames"].as_u64().unwrap() >= 1 && f["bus_off"].as_u64().unwrap() >= 1, "{f}");
+}
