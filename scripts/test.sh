@@ -22,3 +22,21 @@ echo "== cargo clippy --all-targets -- -D warnings"
 cargo clippy --locked --all-targets -- -D warnings
 echo "== cargo test"
 cargo test --locked --release
+
+# The vcan suite on a real SocketCAN interface: directly where the kernel has CAN and vcan0 is
+# there or can be made, otherwise in a QEMU guest. No silent skip: only EMU_BRAKE_SKIP_VCAN=1
+# skips it, and says so.
+echo "== vcan suite"
+if [ "${EMU_BRAKE_SKIP_VCAN:-}" = 1 ]; then
+  echo "vcan suite SKIPPED: EMU_BRAKE_SKIP_VCAN=1"
+elif python3 -c 'import socket; socket.socket(socket.AF_CAN, socket.SOCK_RAW, socket.CAN_RAW)' 2>/dev/null \
+     && scripts/vcan-up.sh vcan0; then
+  out=target/vcan-out
+  rm -rf "$out"
+  EMU_BRAKE_VCAN=vcan0 EMU_BRAKE_VCAN_OUT="$PWD/$out" \
+    cargo test --locked --release --test vcan -- --ignored --test-threads=1
+  scripts/check-capture.sh "$out"
+else
+  echo "this kernel has no usable vcan0: running the vcan suite in a QEMU guest"
+  scripts/vm-test.sh
+fi
