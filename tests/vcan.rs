@@ -39,20 +39,36 @@ fn spawn_tool(tool: &str, args: &[&str], path: &PathBuf) -> Child {
 
 /// Ends a tool with SIGTERM, so that it flushes its output.
 fn stop_tool(mut c: Child) {
-    let _ = Command::new("kill").args(["-TERM", &c.id().to_string()]).status();
+    let _ = Command::new("kill")
+        .args(["-TERM", &c.id().to_string()])
+        .status();
     let _ = c.wait();
 }
 
 fn node(args: &[&str]) -> serde_json::Value {
     let i = iface();
-    let mut full = vec!["run", "--bus", i.as_str(), "--preset", "paper-tm-mmt", "--json"];
+    let mut full = vec![
+        "run",
+        "--bus",
+        i.as_str(),
+        "--preset",
+        "paper-tm-mmt",
+        "--json",
+    ];
     full.extend_from_slice(args);
     json(&full)
 }
 
 fn spawn_node(args: &[&str]) -> Child {
     let i = iface();
-    let mut full = vec!["run", "--bus", i.as_str(), "--preset", "paper-tm-mmt", "--json"];
+    let mut full = vec![
+        "run",
+        "--bus",
+        i.as_str(),
+        "--preset",
+        "paper-tm-mmt",
+        "--json",
+    ];
     full.extend_from_slice(args);
     bin().args(&full).stdout(Stdio::piped()).spawn().unwrap()
 }
@@ -64,7 +80,16 @@ fn finish(c: Child) -> serde_json::Value {
 }
 
 fn simulate_distance(v0: &str) -> f64 {
-    json(&["simulate", "--preset", "paper-tm-mmt", "--level", "EB", "--v0", v0, "--json"])["stop_distance_m"]
+    json(&[
+        "simulate",
+        "--preset",
+        "paper-tm-mmt",
+        "--level",
+        "EB",
+        "--v0",
+        v0,
+        "--json",
+    ])["stop_distance_m"]
         .as_f64()
         .unwrap()
 }
@@ -84,18 +109,33 @@ fn node_on_vcan_stops_like_simulate_and_its_capture_decodes() {
     assert_eq!(all["stopped"], true, "{all}");
     let d = all["stop_distance_m"].as_f64().unwrap();
     let sim = simulate_distance("120");
-    assert!(((d - sim) / sim).abs() < 0.01, "vcan0 {d} m vs simulate {sim} m; {all}");
+    assert!(
+        ((d - sim) / sim).abs() < 0.01,
+        "vcan0 {d} m vs simulate {sim} m; {all}"
+    );
 
     // The capture decodes completely and every protected frame passes the E2E check.
     let text = std::fs::read_to_string(&cap).unwrap();
     let frames = text.lines().count();
     assert!(frames > 10_000, "only {frames} frames captured");
     let decoded = ok_stdout(&["decode", cap.to_str().unwrap()]);
-    assert!(!decoded.contains("E2E-FAIL") && !decoded.contains("UNKNOWN") && !decoded.contains("MALFORMED"));
+    assert!(
+        !decoded.contains("E2E-FAIL")
+            && !decoded.contains("UNKNOWN")
+            && !decoded.contains("MALFORMED")
+    );
 
     // canbusload agrees with `emu-brake busload` for this consist within 10 %.
-    let expect = json(&["busload", "--consist", "TM+MMT", "--tick-ms", "10", "--bitrate", "1000000", "--json"])
-        ["load_pct"]
+    let expect = json(&[
+        "busload",
+        "--consist",
+        "TM+MMT",
+        "--tick-ms",
+        "10",
+        "--bitrate",
+        "1000000",
+        "--json",
+    ])["load_pct"]
         .as_f64()
         .unwrap();
     let loads: Vec<f64> = std::fs::read_to_string(&busload_txt)
@@ -109,7 +149,10 @@ fn node_on_vcan_stops_like_simulate_and_its_capture_decodes() {
     let mut steady: Vec<f64> = loads[1..loads.len() - 1].to_vec();
     steady.sort_by(f64::total_cmp);
     let median = steady[steady.len() / 2];
-    assert!(((median - expect) / expect).abs() <= 0.10, "canbusload {median} % vs emu-brake busload {expect} %");
+    assert!(
+        ((median - expect) / expect).abs() <= 0.10,
+        "canbusload {median} % vs emu-brake busload {expect} %"
+    );
     std::fs::write(out.join("node.json"), all.to_string()).unwrap();
 }
 
@@ -120,12 +163,28 @@ fn roles_split_over_processes_stop_like_all_in_one() {
     // The units' EBCUs and TCUs in one process, the driver, CCU and vehicle in another.
     let units = spawn_node(&["--roles", "ebcu,tcu", "--level", "EB", "--v0", "120"]);
     std::thread::sleep(Duration::from_millis(500));
-    let train = node(&["--roles", "driver,ccu,vehicle", "--level", "EB", "--v0", "120"]);
+    let train = node(&[
+        "--roles",
+        "driver,ccu,vehicle",
+        "--level",
+        "EB",
+        "--v0",
+        "120",
+    ]);
     let units = finish(units);
     assert_eq!(train["stopped"], true, "{train}");
-    assert_eq!(units["stopped"], true, "the units' process saw the standstill too: {units}");
-    let (a, b) = (all["stop_distance_m"].as_f64().unwrap(), train["stop_distance_m"].as_f64().unwrap());
-    assert!(((b - a) / a).abs() < 0.005, "split {b} m vs all-in-one {a} m");
+    assert_eq!(
+        units["stopped"], true,
+        "the units' process saw the standstill too: {units}"
+    );
+    let (a, b) = (
+        all["stop_distance_m"].as_f64().unwrap(),
+        train["stop_distance_m"].as_f64().unwrap(),
+    );
+    assert!(
+        ((b - a) / a).abs() < 0.005,
+        "split {b} m vs all-in-one {a} m"
+    );
 }
 
 #[test]
@@ -135,19 +194,32 @@ fn canplayer_replays_the_shipped_driver_log_and_the_train_stops_at_its_levels() 
     let cap = out.join("replay.log");
     let i = iface();
     let log = concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/scenario-4n-7n-eb.log");
-    let node = spawn_node(&["--roles", "ccu,ebcu,tcu,vehicle", "--v0", "120", "--candump", cap.to_str().unwrap()]);
+    let node = spawn_node(&[
+        "--roles",
+        "ccu,ebcu,tcu,vehicle",
+        "--v0",
+        "120",
+        "--candump",
+        cap.to_str().unwrap(),
+    ]);
     std::thread::sleep(Duration::from_millis(500));
     let player = Command::new("canplayer")
         .args(["-I", log, &format!("{i}=vcan0")])
         .spawn()
         .expect("canplayer runs");
     let report = finish(node);
-    let _ = Command::new("kill").args(["-TERM", &player.id().to_string()]).status();
+    let _ = Command::new("kill")
+        .args(["-TERM", &player.id().to_string()])
+        .status();
     assert_eq!(report["stopped"], true, "{report}");
     let decoded = ok_stdout(&["decode", cap.to_str().unwrap()]);
     let mut levels: Vec<String> = Vec::new();
     for l in decoded.lines().filter(|l| l.contains(" BrakeCommand ")) {
-        let lv = l.split_whitespace().find_map(|t| t.strip_prefix("Level=")).unwrap().to_string();
+        let lv = l
+            .split_whitespace()
+            .find_map(|t| t.strip_prefix("Level="))
+            .unwrap()
+            .to_string();
         if levels.last() != Some(&lv) {
             levels.push(lv);
         }
@@ -169,12 +241,23 @@ fn injected_bad_frames_and_a_bus_off_error_frame_change_nothing_and_are_counted(
     let old = seen
         .lines()
         .rev()
-        .find_map(|l| l.split_whitespace().nth(2).filter(|f| f.starts_with("100#")))
+        .find_map(|l| {
+            l.split_whitespace()
+                .nth(2)
+                .filter(|f| f.starts_with("100#"))
+        })
         .expect("a BrakeCommand on the bus")
         .to_string();
     std::thread::sleep(Duration::from_millis(1010));
     let send = |frame: &str| {
-        assert!(Command::new("cansend").args([i.as_str(), frame]).status().unwrap().success(), "cansend {frame}");
+        assert!(
+            Command::new("cansend")
+                .args([i.as_str(), frame])
+                .status()
+                .unwrap()
+                .success(),
+            "cansend {frame}"
+        );
     };
     send(&old); // replayed
     send("100#FF0108"); // corrupted: a REL level under a wrong CRC
@@ -183,14 +266,29 @@ fn injected_bad_frames_and_a_bus_off_error_frame_change_nothing_and_are_counted(
     let report = finish(node);
     stop_tool(candump);
     assert_eq!(report["stopped"], true, "{report}");
-    let (a, b) = (clean["stop_distance_m"].as_f64().unwrap(), report["stop_distance_m"].as_f64().unwrap());
-    assert!(((b - a) / a).abs() < 0.005, "with bad frames {b} m vs clean {a} m");
+    let (a, b) = (
+        clean["stop_distance_m"].as_f64().unwrap(),
+        report["stop_distance_m"].as_f64().unwrap(),
+    );
+    assert!(
+        ((b - a) / a).abs() < 0.005,
+        "with bad frames {b} m vs clean {a} m"
+    );
     let r = &report["e2e_rejections"];
     let crc = r["crc_or_data_id"].as_u64().unwrap();
     let seq = r["repeated"].as_u64().unwrap() + r["out_of_sequence"].as_u64().unwrap();
     // Two EBCUs and the vehicle receive BrakeCommand.
-    assert!(crc >= 3, "corrupted frame not counted by every receiver: {r}");
-    assert!(seq >= 3, "replayed frame not counted by every receiver: {r}");
+    assert!(
+        crc >= 3,
+        "corrupted frame not counted by every receiver: {r}"
+    );
+    assert!(
+        seq >= 3,
+        "replayed frame not counted by every receiver: {r}"
+    );
     let f = &report["frames"];
-    assert!(f["error_frames"].as_u64().unwrap() >= 1 && f["bus_off"].as_u64().unwrap() >= 1, "{f}");
+    assert!(
+        f["error_frames"].as_u64().unwrap() >= 1 && f["bus_off"].as_u64().unwrap() >= 1,
+        "{f}"
+    );
 }
