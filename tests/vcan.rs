@@ -208,9 +208,7 @@ fn canplayer_replays_the_shipped_driver_log_and_the_train_stops_at_its_levels() 
         .spawn()
         .expect("canplayer runs");
     let report = finish(node);
-    let _ = Command::new("kill")
-        .args(["-TERM", &player.id().to_string()])
-        .status();
+    stop_tool(player);
     assert_eq!(report["stopped"], true, "{report}");
     let decoded = ok_stdout(&["decode", cap.to_str().unwrap()]);
     let mut levels: Vec<String> = Vec::new();
