@@ -362,14 +362,35 @@ fn simulate(a: SimulateArgs) -> Result<()> {
         Some(path) => write_csv(&model, spec, path)?,
     };
     let name = source_name(&a.params, "paper-tm-mmt");
+    let mv = emu_brake::en14531::mean_value(&model, &spec);
     if a.json {
-        writeln!(
-            std::io::stdout().lock(),
-            "{}",
-            serde_json::to_string_pretty(&summary_json(&name, &model, spec, &outcome))?
-        )?;
+        let mut j = summary_json(&name, &model, spec, &outcome);
+        j["en14531"] = match mv {
+            Some(m) => json!({
+                "te_s": m.te_s,
+                "ae_mps2": m.ae_mps2,
+                "a_brake_mps2": m.a_brake_mps2,
+                "a_resistance_mps2": m.a_resistance_mps2,
+                "stop_distance_m": m.stop_distance_m,
+                "step_vs_mean_pct": (outcome.stop_distance_m - m.stop_distance_m) / m.stop_distance_m * 100.0,
+            }),
+            None => serde_json::Value::Null,
+        };
+        writeln!(std::io::stdout().lock(), "{}", serde_json::to_string_pretty(&j)?)?;
     } else {
         print_summary(&name, &model, spec, &outcome)?;
+        if let Some(m) = mv {
+            writeln!(
+                std::io::stdout().lock(),
+                "EN 14531-1 mean value: te {:.2} s, ae {:.3} m/s² (brake {:.3} + resistance {:.3}), s {:.1} m; step-by-step {:+.2} %",
+                m.te_s,
+                m.ae_mps2,
+                m.a_brake_mps2,
+                m.a_resistance_mps2,
+                m.stop_distance_m,
+                (outcome.stop_distance_m - m.stop_distance_m) / m.stop_distance_m * 100.0
+            )?;
+        }
     }
     Ok(())
 }

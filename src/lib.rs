@@ -10,6 +10,7 @@ pub mod consist;
 pub mod curves;
 pub mod cylinder;
 pub mod dynamics;
+pub mod en14531;
 pub mod error;
 pub mod node;
 pub mod params;
