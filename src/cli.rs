@@ -47,6 +47,27 @@ enum Command {
     Demo(DemoArgs),
     /// Turn a scenario timeline (TOML) into a candump -L log of DriverCommand frames.
     Scenario(ScenarioArgs),
+    /// Draw the paper's Fig. 4 (per-car forces and pressures, speed, deceleration, distance)
+    /// for a run, or for a CSV that `simulate` or `run` wrote.
+    Plot(PlotArgs),
+}
+
+#[derive(Args)]
+struct PlotArgs {
+    #[command(flatten)]
+    params: ParamArgs,
+    /// A CSV from `simulate --csv` or `run --csv` to draw instead of running.
+    csv_in: Option<PathBuf>,
+    /// The figure: FILE.png or FILE.svg.
+    #[arg(long)]
+    out: PathBuf,
+    #[arg(long, default_value_t = 1600)]
+    width: u32,
+    #[arg(long, default_value_t = 1200)]
+    height: u32,
+    /// The figure's title (default: the consist, level and v0, or the CSV's name).
+    #[arg(long)]
+    title: Option<String>,
 }
 
 #[derive(Args)]
@@ -276,6 +297,7 @@ pub fn main() -> Result<()> {
         Command::Run(a) => node_run(*a),
         Command::Demo(a) => demo(a),
         Command::Scenario(a) => scenario(a),
+        Command::Plot(a) => plot(a),
     }
 }
 
@@ -1159,5 +1181,56 @@ fn scenario(a: ScenarioArgs) -> Result<()> {
         cycle * 1000.0,
         a.to_candump.display()
     );
+    Ok(())
+}
+
+/// Every step of a run as `simulate --csv` rows.
+fn trace_rows(model: &Model, spec: RunSpec) -> (Outcome, Vec<Vec<f64>>) {
+    let mut rows: Vec<Vec<f64>> = Vec::new();
+    let o = simulator::run(model, spec, |s| {
+        let mut r = vec![s.t_s, s.v_kmh, s.x_m, s.a_ref, s.a, s.a_total];
+        for ((e, f), pb) in s.electric_n.iter().zip(s.pneumatic_n).zip(s.pressure_kpa) {
+            r.extend([e / 1000.0, f / 1000.0, *pb]);
+        }
+        rows.push(r);
+    });
+    (o, rows)
+}
+
+fn plot(a: PlotArgs) -> Result<()> {
+    use emu_brake::plot::{Trace, render};
+    if !(200..=8000).contains(&a.width) || !(200..=8000).contains(&a.height) {
+        return Err(InputError(format!("--width {} --height {}: expected 200 to 8000 pixels each", a.width, a.height)).into());
+    }
+    let (trace, title) = match &a.csv_in {
+        Some(path) => {
+            let text = std::fs::read_to_string(path)
+                .map_err(|e| InputError(format!("cannot read CSV `{}`: {e}", path.display())))?;
+            let t = Trace::from_csv(&path.display().to_string(), &text).map_err(|e| InputError(e.to_string()))?;
+            let title = format!("{} ({} cars)", path.display(), t.cars);
+            (t, title)
+        }
+        None => {
+            let p = resolve(&a.params)?;
+            let model = p.model()?;
+            let spec = spec(&p);
+            let (_, rows) = trace_rows(&model, spec);
+            let kinds = model.consist.kinds().iter().map(|k| k.letter()).collect();
+            let title = format!(
+                "{}: {}, {} from {} km/h",
+                source_name(&a.params, "paper-tm-mmt"),
+                model.consist,
+                spec.level,
+                spec.v0_kmh
+            );
+            (Trace { cars: model.consist.cars(), rows, kinds }, title)
+        }
+    };
+    let title = a.title.unwrap_or(title);
+    render(&trace, &title, &a.out, a.width, a.height).map_err(|e| match e {
+        emu_brake::plot::PlotError::Draw { .. } => anyhow::Error::from(e),
+        other => anyhow::Error::from(InputError(other.to_string())),
+    })?;
+    eprintln!("wrote {} ({}×{})", a.out.display(), a.width, a.height);
     Ok(())
 }

@@ -14,6 +14,7 @@ pub mod en14531;
 pub mod error;
 pub mod node;
 pub mod params;
+pub mod plot;
 pub mod presets;
 pub mod protocol;
 pub mod simulator;
