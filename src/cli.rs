@@ -50,6 +50,36 @@ enum Command {
     /// Draw the paper's Fig. 4 (per-car forces and pressures, speed, deceleration, distance)
     /// for a run, or for a CSV that `simulate` or `run` wrote.
     Plot(PlotArgs),
+    /// Run a grid of stops (consists × levels × speeds × loads) on every core.
+    Sweep(SweepArgs),
+}
+
+#[derive(Args)]
+struct SweepArgs {
+    /// A built-in parameter set. Default: paper-tm-mmt.
+    #[arg(long, conflicts_with = "config")]
+    preset: Option<String>,
+    /// A TOML parameter file (its consist, level and v0 are replaced by the grid's).
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Consists, comma-separated: `TM+MMT,TMM+M+M+MMT`.
+    #[arg(long)]
+    consists: String,
+    /// Levels: `1N..7N,EB`.
+    #[arg(long, default_value = "1N..7N,EB")]
+    levels: String,
+    /// Initial speeds, km/h: `FROM:TO:STEP` or a list.
+    #[arg(long, default_value = "80:350:10")]
+    v0: String,
+    /// Loads: AW0…AW3 (the file's `[load]`, t a car) or tonnes a car.
+    #[arg(long, default_value = "AW0")]
+    load: String,
+    /// The step, s.
+    #[arg(long)]
+    dt: Option<f64>,
+    /// The CSV to write (default: standard output).
+    #[arg(long)]
+    out: Option<PathBuf>,
 }
 
 #[derive(Args)]
@@ -298,6 +328,7 @@ pub fn main() -> Result<()> {
         Command::Demo(a) => demo(a),
         Command::Scenario(a) => scenario(a),
         Command::Plot(a) => plot(a),
+        Command::Sweep(a) => sweep(a),
     }
 }
 
@@ -398,7 +429,11 @@ fn simulate(a: SimulateArgs) -> Result<()> {
             }),
             None => serde_json::Value::Null,
         };
-        writeln!(std::io::stdout().lock(), "{}", serde_json::to_string_pretty(&j)?)?;
+        writeln!(
+            std::io::stdout().lock(),
+            "{}",
+            serde_json::to_string_pretty(&j)?
+        )?;
     } else {
         print_summary(&name, &model, spec, &outcome)?;
         if let Some(m) = mv {
@@ -1200,13 +1235,18 @@ fn trace_rows(model: &Model, spec: RunSpec) -> (Outcome, Vec<Vec<f64>>) {
 fn plot(a: PlotArgs) -> Result<()> {
     use emu_brake::plot::{Trace, render};
     if !(200..=8000).contains(&a.width) || !(200..=8000).contains(&a.height) {
-        return Err(InputError(format!("--width {} --height {}: expected 200 to 8000 pixels each", a.width, a.height)).into());
+        return Err(InputError(format!(
+            "--width {} --height {}: expected 200 to 8000 pixels each",
+            a.width, a.height
+        ))
+        .into());
     }
     let (trace, title) = match &a.csv_in {
         Some(path) => {
             let text = std::fs::read_to_string(path)
                 .map_err(|e| InputError(format!("cannot read CSV `{}`: {e}", path.display())))?;
-            let t = Trace::from_csv(&path.display().to_string(), &text).map_err(|e| InputError(e.to_string()))?;
+            let t = Trace::from_csv(&path.display().to_string(), &text)
+                .map_err(|e| InputError(e.to_string()))?;
             let title = format!("{} ({} cars)", path.display(), t.cars);
             (t, title)
         }
@@ -1223,7 +1263,14 @@ fn plot(a: PlotArgs) -> Result<()> {
                 spec.level,
                 spec.v0_kmh
             );
-            (Trace { cars: model.consist.cars(), rows, kinds }, title)
+            (
+                Trace {
+                    cars: model.consist.cars(),
+                    rows,
+                    kinds,
+                },
+                title,
+            )
         }
     };
     let title = a.title.unwrap_or(title);
@@ -1232,5 +1279,87 @@ fn plot(a: PlotArgs) -> Result<()> {
         other => anyhow::Error::from(InputError(other.to_string())),
     })?;
     eprintln!("wrote {} ({}×{})", a.out.display(), a.width, a.height);
+    Ok(())
+}
+
+fn sweep(a: SweepArgs) -> Result<()> {
+    use emu_brake::sweep::{self, Grid};
+    use std::io::IsTerminal;
+    let mut p = base_params(a.preset.as_deref(), a.config.as_deref(), "paper-tm-mmt")?;
+    if let Some(dt) = a.dt {
+        p.run.dt_s = dt;
+    }
+    p.validate().map_err(ConfigError::from)?;
+    let grid = Grid {
+        consists: sweep::parse_consists(&a.consists)?,
+        levels: sweep::parse_levels(&a.levels)?,
+        v0_kmh: sweep::parse_speeds(&a.v0).map_err(ConfigError::from)?,
+        loads: sweep::parse_loads(&a.load, &p).map_err(ConfigError::from)?,
+    };
+    let n = grid.runs();
+    let bar = if std::io::stderr().is_terminal() {
+        let b = indicatif::ProgressBar::new(n as u64);
+        if let Ok(style) = indicatif::ProgressStyle::with_template(
+            "{elapsed_precise} [{bar:40}] {pos}/{len} stops, {per_sec}, {eta} left",
+        ) {
+            b.set_style(style);
+        }
+        b
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    let t0 = std::time::Instant::now();
+    let rows = sweep::run(&p, &grid, &|| bar.inc(1))?;
+    bar.finish_and_clear();
+    let wall = t0.elapsed().as_secs_f64();
+    let cars = grid.consists.iter().map(|c| c.cars()).max().unwrap_or(0);
+    let mut header: Vec<String> = [
+        "consist",
+        "level",
+        "v0_kmh",
+        "load",
+        "load_t_per_car",
+        "stopped",
+        "stop_distance_m",
+        "stop_time_s",
+        "mean_decel_mps2",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    header.extend((1..=cars).map(|n| format!("peak_fab_car{n}_kn")));
+    header.extend((1..=cars).map(|n| format!("peak_pbc_car{n}_kpa")));
+    let sink: Box<dyn std::io::Write> = match &a.out {
+        Some(path) => Box::new(std::io::BufWriter::new(
+            std::fs::File::create(path)
+                .map_err(|e| InputError(format!("cannot create `{}`: {e}", path.display())))?,
+        )),
+        None => Box::new(std::io::stdout().lock()),
+    };
+    let mut w = csv::Writer::from_writer(sink);
+    w.write_record(&header)?;
+    let cell = |v: &Vec<f64>, i: usize| v.get(i).map(|x| x.to_string()).unwrap_or_default();
+    for r in &rows {
+        let mut rec = vec![
+            r.consist.clone(),
+            r.level.to_string(),
+            r.v0_kmh.to_string(),
+            r.load.clone(),
+            r.added_t.to_string(),
+            r.stopped.to_string(),
+            r.stop_distance_m.to_string(),
+            r.stop_time_s.to_string(),
+            r.mean_decel_mps2.to_string(),
+        ];
+        rec.extend((0..cars).map(|i| cell(&r.peak_pneumatic_kn, i)));
+        rec.extend((0..cars).map(|i| cell(&r.peak_pressure_kpa, i)));
+        w.write_record(&rec)?;
+    }
+    w.flush()?;
+    eprintln!(
+        "{n} stops in {wall:.2} s ({:.0} stops/s on {} threads)",
+        n as f64 / wall.max(1e-9),
+        rayon::current_num_threads()
+    );
     Ok(())
 }

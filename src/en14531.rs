@@ -38,7 +38,11 @@ pub fn mean_value(model: &Model, spec: &RunSpec) -> Option<MeanValue> {
         sum += w * f(i as f64 * h)?;
     }
     let integral = sum * h / 3.0;
-    let a_brake = if integral > 0.0 { v0 * v0 / (2.0 * integral) } else { return None };
+    let a_brake = if integral > 0.0 {
+        v0 * v0 / (2.0 * integral)
+    } else {
+        return None;
+    };
     let w = &model.resistance;
     let v = spec.v0_kmh;
     let r_mean_kn = w.a_kn + 2.0 / 3.0 * w.b_kn_per_kmh * v + 0.5 * w.c_kn_per_kmh2 * v * v;
@@ -68,7 +72,12 @@ mod tests {
         p.resistance.c_kn_per_kmh2 = 0.0;
         p.curves.eb = crate::curves::Curve(vec![[0.0, 1.0]]);
         let m = p.model().unwrap();
-        let spec = RunSpec { level: BrakeLevel::Emergency, v0_kmh: 200.3, dt_s: 0.001, t_max_s: 600.0 };
+        let spec = RunSpec {
+            level: BrakeLevel::Emergency,
+            v0_kmh: 200.3,
+            dt_s: 0.001,
+            t_max_s: 600.0,
+        };
         let mv = mean_value(&m, &spec).unwrap();
         let v0 = 200.3 / 3.6;
         assert!((mv.ae_mps2 - 1.0).abs() < 1e-9);
@@ -80,7 +89,12 @@ mod tests {
     #[test]
     fn release_has_no_mean() {
         let m = Params::default().model().unwrap();
-        let spec = RunSpec { level: BrakeLevel::Release, v0_kmh: 100.0, dt_s: 0.01, t_max_s: 600.0 };
+        let spec = RunSpec {
+            level: BrakeLevel::Release,
+            v0_kmh: 100.0,
+            dt_s: 0.01,
+            t_max_s: 600.0,
+        };
         assert!(mean_value(&m, &spec).is_none());
     }
 }

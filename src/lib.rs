@@ -18,5 +18,6 @@ pub mod plot;
 pub mod presets;
 pub mod protocol;
 pub mod simulator;
+pub mod sweep;
 pub mod traction;
 pub mod validation;

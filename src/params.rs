@@ -23,6 +23,47 @@ pub struct Params {
     pub curves: CurveParams,
     pub electric: ElectricBrake,
     pub cylinder: Cylinder,
+    pub load: LoadParams,
+}
+
+/// The named passenger loads, as static mass added to every car, t.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LoadParams {
+    #[serde(rename = "AW0")]
+    pub aw0_t: f64,
+    #[serde(rename = "AW1")]
+    pub aw1_t: f64,
+    #[serde(rename = "AW2")]
+    pub aw2_t: f64,
+    #[serde(rename = "AW3")]
+    pub aw3_t: f64,
+}
+
+impl Default for LoadParams {
+    // Placeholders for a high-speed EMU (about 80 kg a passenger): empty, seated, 4/m² and
+    // 6/m² standing. A fleet's own figures belong in its parameter file.
+    fn default() -> Self {
+        Self {
+            aw0_t: 0.0,
+            aw1_t: 6.0,
+            aw2_t: 9.0,
+            aw3_t: 12.0,
+        }
+    }
+}
+
+impl LoadParams {
+    /// The added mass of `AW0`…`AW3`, t a car.
+    pub fn named(&self, name: &str) -> Option<f64> {
+        match name.trim().to_ascii_uppercase().as_str() {
+            "AW0" => Some(self.aw0_t),
+            "AW1" => Some(self.aw1_t),
+            "AW2" => Some(self.aw2_t),
+            "AW3" => Some(self.aw3_t),
+            _ => None,
+        }
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -108,6 +149,7 @@ impl Default for Params {
             curves: CurveParams::default(),
             electric: ElectricBrake::default(),
             cylinder: Cylinder::default(),
+            load: LoadParams::default(),
         }
     }
 }
@@ -373,12 +415,28 @@ impl Params {
         positive("cylinder.efficiency", c.efficiency, 1.0, "")?;
         positive("cylinder.area_m2", c.area_m2, 1.0, " m²")?;
         range("cylinder.spring_force_n", c.spring_force_n, 0.0, 1e5, " N")?;
+        let l = &self.load;
+        for (name, x) in [
+            ("load.AW0", l.aw0_t),
+            ("load.AW1", l.aw1_t),
+            ("load.AW2", l.aw2_t),
+            ("load.AW3", l.aw3_t),
+        ] {
+            range(name, x, 0.0, 100.0, " t a car")?;
+        }
         Ok(())
     }
 
     /// Validates and resolves the file into the model the core runs on.
     pub fn model(&self) -> Result<Model, ConfigError> {
+        self.model_loaded(0.0)
+    }
+
+    /// The model with `added_t` of passenger load on every car (it does not rotate: it adds to
+    /// M_dyn without γ).
+    pub fn model_loaded(&self, added_t: f64) -> Result<Model, ConfigError> {
         self.validate()?;
+        range("load", added_t, 0.0, 100.0, " t a car")?;
         let m = &self.mass;
         let mut mass_dyn_kg: Vec<f64> = self
             .consist
@@ -395,7 +453,7 @@ impl Params {
             }
         }
         for x in &mut mass_dyn_kg {
-            *x *= 1000.0 * (1.0 + m.gamma);
+            *x = (*x * (1.0 + m.gamma) + added_t) * 1000.0;
         }
         let n7 = &self.curves.n7;
         let service = self.curves.service();

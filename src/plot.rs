@@ -42,8 +42,18 @@ impl Trace {
             .iter()
             .map(String::from)
             .collect();
-        let want = ["t_s", "v_kmh", "x_m", "a_ref_mps2", "a_mps2", "a_total_mps2"];
-        if header.len() < 9 || header.iter().zip(want).any(|(h, w)| h != w) || (header.len() - 6) % 3 != 0 {
+        let want = [
+            "t_s",
+            "v_kmh",
+            "x_m",
+            "a_ref_mps2",
+            "a_mps2",
+            "a_total_mps2",
+        ];
+        if header.len() < 9
+            || header.iter().zip(want).any(|(h, w)| h != w)
+            || !(header.len() - 6).is_multiple_of(3)
+        {
             return Err(err(format!(
                 "the header is not simulate's (t_s,v_kmh,x_m,a_ref_mps2,a_mps2,a_total_mps2, then car{{n}}_feb_kn,car{{n}}_fab_kn,car{{n}}_pbc_kpa): {}",
                 header.join(",")
@@ -54,9 +64,15 @@ impl Trace {
         for (i, rec) in r.records().enumerate() {
             let rec = rec.map_err(|e| err(e.to_string()))?;
             let row: Result<Vec<f64>, _> = rec.iter().map(str::parse::<f64>).collect();
-            let row = row.map_err(|_| err(format!("row {} has a field that is not a number", i + 2)))?;
+            let row =
+                row.map_err(|_| err(format!("row {} has a field that is not a number", i + 2)))?;
             if row.len() != header.len() {
-                return Err(err(format!("row {} has {} fields, the header {}", i + 2, row.len(), header.len())));
+                return Err(err(format!(
+                    "row {} has {} fields, the header {}",
+                    i + 2,
+                    row.len(),
+                    header.len()
+                )));
             }
             rows.push(row);
         }
@@ -80,12 +96,15 @@ fn col(rows: &[Vec<f64>], i: usize) -> Vec<(f64, f64)> {
         .collect()
 }
 
+/// A labelled line: its legend text, its points (t, y), its colour.
+type Series = (String, Vec<(f64, f64)>, RGBColor);
+
 /// One time-series panel.
 fn panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, plotters::coord::Shift>,
     title: &str,
     y_label: &str,
-    series: &[(String, Vec<(f64, f64)>, RGBColor)],
+    series: &[Series],
     t_max: f64,
 ) -> Result<(), String> {
     let y_max = series
@@ -116,7 +135,11 @@ fn panel<DB: DrawingBackend>(
     let n = series.len();
     for (i, (label, pts, color)) in series.iter().enumerate() {
         let c = *color;
-        let w = if n > 1 { 2 + (3 * (n - 1 - i)) as u32 / n as u32 } else { 2 };
+        let w = if n > 1 {
+            2 + (3 * (n - 1 - i)) as u32 / n as u32
+        } else {
+            2
+        };
         chart
             .draw_series(LineSeries::new(pts.iter().copied(), c.stroke_width(w)))
             .map_err(|e| e.to_string())?
@@ -152,36 +175,64 @@ fn car_color(i: usize) -> RGBColor {
     C[i % C.len()]
 }
 
-fn draw<DB: DrawingBackend>(root: DrawingArea<DB, plotters::coord::Shift>, trace: &Trace, title: &str) -> Result<(), String> {
+fn draw<DB: DrawingBackend>(
+    root: DrawingArea<DB, plotters::coord::Shift>,
+    trace: &Trace,
+    title: &str,
+) -> Result<(), String> {
     root.fill(&WHITE).map_err(|e| e.to_string())?;
     let (top, body) = root.split_vertically(44);
-    top.titled(title, ("sans-serif", 26)).map_err(|e| e.to_string())?;
+    top.titled(title, ("sans-serif", 26))
+        .map_err(|e| e.to_string())?;
     let panels = body.split_evenly((3, 2));
-    let t_max = trace.rows.iter().filter_map(|r| r.first()).fold(0.0_f64, |a, b| a.max(*b)).max(1e-3);
+    let t_max = trace
+        .rows
+        .iter()
+        .filter_map(|r| r.first())
+        .fold(0.0_f64, |a, b| a.max(*b))
+        .max(1e-3);
     let car_label = |n: usize| match trace.kinds.get(n) {
         Some(k) => format!("car {} ({k})", n + 1),
         None => format!("car {}", n + 1),
     };
-    let per_car = |offset: usize| -> Vec<(String, Vec<(f64, f64)>, RGBColor)> {
+    let per_car = |offset: usize| -> Vec<Series> {
         (0..trace.cars)
-            .map(|n| (car_label(n), col(&trace.rows, 6 + 3 * n + offset), car_color(n)))
+            .map(|n| {
+                (
+                    car_label(n),
+                    col(&trace.rows, 6 + 3 * n + offset),
+                    car_color(n),
+                )
+            })
             .collect()
     };
-    let spec: [(&str, &str, Vec<(String, Vec<(f64, f64)>, RGBColor)>); 6] = [
+    let spec: [(&str, &str, Vec<Series>); 6] = [
         ("(a) electric brake force", "FEB [kN]", per_car(0)),
         ("(b) pneumatic brake force", "FAB [kN]", per_car(1)),
         ("(c) brake cylinder pressure", "pBC [kPa]", per_car(2)),
-        ("speed", "v [km/h]", vec![("v".into(), col(&trace.rows, 1), BLUE)]),
+        (
+            "speed",
+            "v [km/h]",
+            vec![("v".into(), col(&trace.rows, 1), BLUE)],
+        ),
         (
             "deceleration",
             "a [m/s²]",
             vec![
-                ("target a_ref".into(), col(&trace.rows, 3), RGBColor(127, 127, 127)),
+                (
+                    "target a_ref".into(),
+                    col(&trace.rows, 3),
+                    RGBColor(127, 127, 127),
+                ),
                 ("response a".into(), col(&trace.rows, 4), BLUE),
                 ("with resistance a'".into(), col(&trace.rows, 5), RED),
             ],
         ),
-        ("distance", "x [m]", vec![("x".into(), col(&trace.rows, 2), BLACK)]),
+        (
+            "distance",
+            "x [m]",
+            vec![("x".into(), col(&trace.rows, 2), BLACK)],
+        ),
     ];
     for (area, (t, y, s)) in panels.iter().zip(spec.iter()) {
         panel(area, t, y, s, t_max)?;
@@ -190,17 +241,35 @@ fn draw<DB: DrawingBackend>(root: DrawingArea<DB, plotters::coord::Shift>, trace
 }
 
 /// Writes the figure to `out` (.png or .svg) at `width`×`height` pixels.
-pub fn render(trace: &Trace, title: &str, out: &Path, width: u32, height: u32) -> Result<(), PlotError> {
+pub fn render(
+    trace: &Trace,
+    title: &str,
+    out: &Path,
+    width: u32,
+    height: u32,
+) -> Result<(), PlotError> {
     if trace.rows.is_empty() {
         return Err(PlotError::Empty);
     }
     // Registering the same font twice is harmless; a failure means the compiled-in font is bad.
-    let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular());
+    let _ =
+        plotters::style::register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular());
     let name = out.display().to_string();
-    let ext = out.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+    let ext = out
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
     let r = match ext.as_deref() {
-        Some("png") => draw(BitMapBackend::new(out, (width, height)).into_drawing_area(), trace, title),
-        Some("svg") => draw(SVGBackend::new(out, (width, height)).into_drawing_area(), trace, title),
+        Some("png") => draw(
+            BitMapBackend::new(out, (width, height)).into_drawing_area(),
+            trace,
+            title,
+        ),
+        Some("svg") => draw(
+            SVGBackend::new(out, (width, height)).into_drawing_area(),
+            trace,
+            title,
+        ),
         _ => return Err(PlotError::Format(name)),
     };
     r.map_err(|why| PlotError::Draw { path: name, why })

@@ -7,9 +7,12 @@ fn png_size(path: &std::path::Path) -> (u32, u32) {
     let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).unwrap()));
     let mut reader = decoder.read_info().expect("a PNG header");
     let mut buf = vec![0; reader.output_buffer_size()];
-    let info = reader.next_frame(&mut buf).expect("the whole image decodes");
+    let info = reader
+        .next_frame(&mut buf)
+        .expect("the whole image decodes");
     // Not blank: a figure has more than a handful of colours.
-    let distinct: std::collections::HashSet<&[u8]> = buf.chunks(info.line_size / info.width as usize).collect();
+    let distinct: std::collections::HashSet<&[u8]> =
+        buf.chunks(info.line_size / info.width as usize).collect();
     assert!(distinct.len() > 20, "{} colours", distinct.len());
     (info.width, info.height)
 }
@@ -18,7 +21,17 @@ fn png_size(path: &std::path::Path) -> (u32, u32) {
 fn the_paper_figure_renders_as_a_valid_png_of_the_stated_size() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("fig4.png");
-    let o = run(&["plot", "--preset", "paper-tm-mmt", "--out", out.to_str().unwrap(), "--width", "1200", "--height", "900"]);
+    let o = run(&[
+        "plot",
+        "--preset",
+        "paper-tm-mmt",
+        "--out",
+        out.to_str().unwrap(),
+        "--width",
+        "1200",
+        "--height",
+        "900",
+    ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert_eq!(png_size(&out), (1200, 900));
 }
@@ -27,13 +40,36 @@ fn the_paper_figure_renders_as_a_valid_png_of_the_stated_size() {
 fn a_csv_from_simulate_or_run_plots_and_svg_has_the_panels() {
     let dir = tempfile::tempdir().unwrap();
     let csv = dir.path().join("run.csv");
-    ok_stdout(&["run", "--preset", "r1", "--level", "7N", "--v0", "120", "--csv", csv.to_str().unwrap()]);
+    ok_stdout(&[
+        "run",
+        "--preset",
+        "r1",
+        "--level",
+        "7N",
+        "--v0",
+        "120",
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
     let svg = dir.path().join("run.svg");
-    let o = run(&["plot", csv.to_str().unwrap(), "--out", svg.to_str().unwrap()]);
+    let o = run(&[
+        "plot",
+        csv.to_str().unwrap(),
+        "--out",
+        svg.to_str().unwrap(),
+    ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let text = std::fs::read_to_string(&svg).unwrap();
     assert!(text.starts_with("<svg"));
-    for label in ["(a) electric brake force", "(b) pneumatic brake force", "(c) brake cylinder pressure", "FEB [kN]", "pBC [kPa]", "time [s]", "car 8"] {
+    for label in [
+        "(a) electric brake force",
+        "(b) pneumatic brake force",
+        "(c) brake cylinder pressure",
+        "FEB [kN]",
+        "pBC [kPa]",
+        "time [s]",
+        "car 8",
+    ] {
         assert!(text.contains(label), "{label} missing from the SVG");
     }
 }
@@ -41,12 +77,21 @@ fn a_csv_from_simulate_or_run_plots_and_svg_has_the_panels() {
 #[test]
 fn bad_plot_inputs_exit_2() {
     let dir = tempfile::tempdir().unwrap();
-    let o = run(&["plot", "--out", dir.path().join("fig.jpg").to_str().unwrap()]);
+    let o = run(&[
+        "plot",
+        "--out",
+        dir.path().join("fig.jpg").to_str().unwrap(),
+    ]);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains(".png or .svg"));
     let bad = dir.path().join("bad.csv");
     std::fs::write(&bad, "a,b,c\n1,2,3\n").unwrap();
-    let o = run(&["plot", bad.to_str().unwrap(), "--out", dir.path().join("f.png").to_str().unwrap()]);
+    let o = run(&[
+        "plot",
+        bad.to_str().unwrap(),
+        "--out",
+        dir.path().join("f.png").to_str().unwrap(),
+    ]);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("header"));
 }

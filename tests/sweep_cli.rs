@@ -1,0 +1,102 @@
+//! `emu-brake sweep` and the EN 14531 cross-check, through the real binary.
+
+mod common;
+use common::*;
+
+#[test]
+fn a_sweep_writes_one_row_per_stop_and_no_progress_bar_off_a_terminal() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("grid.csv");
+    let o = run(&[
+        "sweep",
+        "--preset",
+        "r3",
+        "--consists",
+        "TMM+M+M+MMT,TM+MT",
+        "--levels",
+        "5N..7N,EB",
+        "--v0",
+        "100:300:50",
+        "--load",
+        "AW0,AW2,3.5",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(
+        err.lines().count(),
+        1,
+        "only the closing line off a terminal: {err}"
+    );
+    assert!(err.contains("120 stops"), "{err}");
+    let (h, rows) = {
+        let mut r = csv::Reader::from_path(&out).unwrap();
+        let h: Vec<String> = r.headers().unwrap().iter().map(String::from).collect();
+        let rows: Vec<csv::StringRecord> = r.records().map(|x| x.unwrap()).collect();
+        (h, rows)
+    };
+    assert_eq!(rows.len(), 2 * 4 * 5 * 3);
+    assert_eq!(h.len(), 9 + 2 * 8);
+    assert!(h.contains(&"peak_pbc_car8_kpa".to_string()));
+    // Every stop ended, and a 4-car consist leaves cars 5-8 empty.
+    for r in &rows {
+        assert_eq!(&r[5], "true");
+        if &r[0] == "TM+MT" {
+            assert_eq!(&r[13], "");
+        }
+    }
+    // Higher levels stop shorter, speed for speed.
+    let dist = |level: &str, v0: &str| -> f64 {
+        rows.iter()
+            .find(|r| &r[0] == "TMM+M+M+MMT" && &r[1] == level && &r[2] == v0 && &r[3] == "AW0")
+            .unwrap()[6]
+            .parse()
+            .unwrap()
+    };
+    assert!(dist("EB", "300") < dist("7N", "300") && dist("7N", "300") < dist("5N", "300"));
+}
+
+#[test]
+fn a_bad_entry_stops_the_sweep_before_the_first_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("never.csv");
+    for (args, needle) in [
+        (vec!["--consists", "TM+MT,TMX"], "TMX"),
+        (vec!["--consists", "TM", "--levels", "1N..7N,9N"], "9N"),
+        (vec!["--consists", "TM", "--load", "AW0,AW7"], "AW7"),
+        (vec!["--consists", "TM", "--v0", "100:50:10"], "--v0"),
+    ] {
+        let mut full = vec!["sweep", "--out", out.to_str().unwrap()];
+        full.extend(args);
+        let o = run(&full);
+        assert_eq!(o.status.code(), Some(2), "{full:?}");
+        assert!(
+            String::from_utf8_lossy(&o.stderr).contains(needle),
+            "{full:?}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        assert!(!out.exists(), "nothing was run or written");
+    }
+}
+
+#[test]
+fn simulate_gives_the_en14531_mean_value_figures() {
+    let j = json(&["simulate", "--preset", "paper-tm-mmt", "--json"]);
+    let e = &j["en14531"];
+    assert!(
+        (e["te_s"].as_f64().unwrap() - 1.3).abs() < 1e-12,
+        "te = τ + T1 + T2"
+    );
+    let ae = e["ae_mps2"].as_f64().unwrap();
+    let s = e["stop_distance_m"].as_f64().unwrap();
+    let v0 = 300.0 / 3.6;
+    assert!((s - (v0 * 1.3 + v0 * v0 / (2.0 * ae))).abs() < 1e-6);
+    let step = j["stop_distance_m"].as_f64().unwrap();
+    let diff = e["step_vs_mean_pct"].as_f64().unwrap();
+    assert!((diff - (step - s) / s * 100.0).abs() < 1e-9);
+    // The two methods agree to within a few per cent for this stop.
+    assert!(diff.abs() < 3.0, "{diff} %");
+    let text = ok_stdout(&["simulate", "--preset", "paper-tm-mmt"]);
+    assert!(text.contains("EN 14531-1 mean value: te 1.30 s"), "{text}");
+}
