@@ -220,7 +220,7 @@ struct ParamArgs {
     /// A built-in parameter set (see `emu-brake presets`). Default: paper-tm-mmt.
     #[arg(long, conflicts_with = "config")]
     preset: Option<String>,
-    /// A TOML parameter file (see README, "Parameter file").
+    /// A TOML parameter file (see README, "Parameter file"), or the JSON of `config --json`.
     #[arg(long)]
     config: Option<PathBuf>,
     /// Override the consist, e.g. `TM+MMT` or `[0,1]+[1,1,0]`.
@@ -335,7 +335,15 @@ pub fn main() -> Result<()> {
 fn read_params_file(path: &Path) -> Result<Params> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| InputError(format!("cannot read config file `{}`: {e}", path.display())))?;
-    Params::from_toml(&text).with_context(|| format!("in config file `{}`", path.display()))
+    let json = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("json"));
+    let p = if json {
+        Params::from_json(&text)
+    } else {
+        Params::from_toml(&text)
+    };
+    p.with_context(|| format!("in config file `{}`", path.display()))
 }
 
 fn base_params(preset: Option<&str>, config: Option<&Path>, default: &str) -> Result<Params> {

@@ -72,6 +72,8 @@ pub enum ConfigError {
     Field(#[from] FieldError),
     #[error("config is not valid TOML or has an unknown or mistyped key: {0}")]
     Toml(#[from] toml::de::Error),
+    #[error("config is not valid JSON or has an unknown or mistyped key: {0}")]
+    Json(String),
     #[error("unknown preset `{name}`; known presets: {known}")]
     UnknownPreset { name: String, known: String },
     #[error("unknown brake level `{0}`; expected one of REL, 1N, 2N, 3N, 4N, 5N, 6N, 7N, EB")]

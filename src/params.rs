@@ -280,6 +280,13 @@ impl Params {
         Ok(p)
     }
 
+    /// The same, from the JSON that `emu-brake config --json` prints.
+    pub fn from_json(text: &str) -> Result<Self, ConfigError> {
+        let p: Params = serde_json::from_str(text).map_err(|e| ConfigError::Json(e.to_string()))?;
+        p.validate()?;
+        Ok(p)
+    }
+
     /// The fully resolved file: every default filled in, every level's table written out.
     pub fn to_resolved_toml(&self) -> String {
         let mut p = self.clone();

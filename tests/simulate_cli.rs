@@ -220,6 +220,15 @@ fn resolved_config_reloads_to_the_same_run() {
     assert_eq!(a["cars"], b["cars"]);
     // And it is a fixed point.
     assert_eq!(ok_stdout(&["config", "--config", &cfg]), resolved);
+    // The JSON form loads back to the same run too.
+    let as_json = ok_stdout(&["config", "--config", &cfg, "--json"]);
+    let jcfg = write(&dir, "resolved.json", &as_json);
+    let c = json(&["simulate", "--config", &jcfg, "--json"]);
+    assert_eq!(a["stop_distance_m"], c["stop_distance_m"]);
+    let bad = write(&dir, "bad.json", "{\"consist\": \"TM\", \"nope\": 1}");
+    let o = run(&["simulate", "--config", &bad]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("unknown field `nope`"));
 }
 
 #[test]
