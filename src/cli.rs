@@ -394,26 +394,6 @@ fn spec(p: &Params) -> RunSpec {
     }
 }
 
-fn csv_header(cars: usize) -> Vec<String> {
-    let mut h: Vec<String> = [
-        "t_s",
-        "v_kmh",
-        "x_m",
-        "a_ref_mps2",
-        "a_mps2",
-        "a_total_mps2",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
-    for n in 1..=cars {
-        h.push(format!("car{n}_feb_kn"));
-        h.push(format!("car{n}_fab_kn"));
-        h.push(format!("car{n}_pbc_kpa"));
-    }
-    h
-}
-
 fn simulate(a: SimulateArgs) -> Result<()> {
     let p = resolve(&a.params)?;
     let model = p.model()?;
@@ -464,23 +444,15 @@ fn write_csv(model: &Model, spec: RunSpec, path: &Path) -> Result<Outcome> {
     let file = std::fs::File::create(path)
         .map_err(|e| InputError(format!("cannot create CSV file `{}`: {e}", path.display())))?;
     let mut w = csv::Writer::from_writer(std::io::BufWriter::new(file));
-    w.write_record(csv_header(model.consist.cars()))?;
+    w.write_record(simulator::csv_columns(model.consist.cars()))?;
     let mut err: Option<csv::Error> = None;
-    let mut row: Vec<String> = Vec::new();
+    let mut row: Vec<f64> = Vec::new();
     let outcome = simulator::run(model, spec, |s| {
         if err.is_some() {
             return;
         }
-        row.clear();
-        for x in [s.t_s, s.v_kmh, s.x_m, s.a_ref, s.a, s.a_total] {
-            row.push(x.to_string());
-        }
-        for ((e, f), p) in s.electric_n.iter().zip(s.pneumatic_n).zip(s.pressure_kpa) {
-            row.push((e / 1000.0).to_string());
-            row.push((f / 1000.0).to_string());
-            row.push(p.to_string());
-        }
-        if let Err(e) = w.write_record(&row) {
+        s.csv_row(&mut row);
+        if let Err(e) = w.write_record(row.iter().map(|x| x.to_string())) {
             err = Some(e);
         }
     });
@@ -1082,14 +1054,7 @@ fn demo(a: DemoArgs) -> Result<()> {
     let model = std::sync::Arc::new(p.model()?);
     let spec = spec(&p);
     // The offline reference, every step kept.
-    let mut sim_rows: Vec<Vec<f64>> = Vec::new();
-    let sim = simulator::run(&model, spec, |s| {
-        let mut r = vec![s.t_s, s.v_kmh, s.x_m, s.a_ref, s.a, s.a_total];
-        for ((e, f), pb) in s.electric_n.iter().zip(s.pneumatic_n).zip(s.pressure_kpa) {
-            r.extend([e / 1000.0, f / 1000.0, *pb]);
-        }
-        sim_rows.push(r);
-    });
+    let (sim, sim_rows) = trace_rows(&model, spec);
     let candump = a.out_dir.join("demo.candump.log");
     let node_csv = a.out_dir.join("demo.node.csv");
     let sim_csv = a.out_dir.join("demo.simulate.csv");
@@ -1231,10 +1196,8 @@ fn scenario(a: ScenarioArgs) -> Result<()> {
 fn trace_rows(model: &Model, spec: RunSpec) -> (Outcome, Vec<Vec<f64>>) {
     let mut rows: Vec<Vec<f64>> = Vec::new();
     let o = simulator::run(model, spec, |s| {
-        let mut r = vec![s.t_s, s.v_kmh, s.x_m, s.a_ref, s.a, s.a_total];
-        for ((e, f), pb) in s.electric_n.iter().zip(s.pneumatic_n).zip(s.pressure_kpa) {
-            r.extend([e / 1000.0, f / 1000.0, *pb]);
-        }
+        let mut r = Vec::with_capacity(6 + 3 * s.electric_n.len());
+        s.csv_row(&mut r);
         rows.push(r);
     });
     (o, rows)

@@ -34,6 +34,50 @@ pub struct Step<'a> {
     pub pressure_kpa: &'a [f64],
 }
 
+impl Step<'_> {
+    /// This step as a row of the CSV layout ([`csv_columns`]): forces in kN, pressures in kPa.
+    pub fn csv_row(&self, row: &mut Vec<f64>) {
+        row.clear();
+        row.extend([
+            self.t_s,
+            self.v_kmh,
+            self.x_m,
+            self.a_ref,
+            self.a,
+            self.a_total,
+        ]);
+        for ((e, f), p) in self
+            .electric_n
+            .iter()
+            .zip(self.pneumatic_n)
+            .zip(self.pressure_kpa)
+        {
+            row.extend([e / 1000.0, f / 1000.0, *p]);
+        }
+    }
+}
+
+/// The columns of `simulate --csv` (and `run --csv`, which rebuilds them from frames).
+pub fn csv_columns(cars: usize) -> Vec<String> {
+    let mut h: Vec<String> = [
+        "t_s",
+        "v_kmh",
+        "x_m",
+        "a_ref_mps2",
+        "a_mps2",
+        "a_total_mps2",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    for n in 1..=cars {
+        h.push(format!("car{n}_feb_kn"));
+        h.push(format!("car{n}_fab_kn"));
+        h.push(format!("car{n}_pbc_kpa"));
+    }
+    h
+}
+
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum State {
     Running,

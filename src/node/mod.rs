@@ -245,13 +245,7 @@ pub trait Role: Send {
 pub fn sum_counts<'a>(it: impl IntoIterator<Item = &'a Watched>) -> e2e::Counts {
     let mut c = e2e::Counts::default();
     for w in it {
-        let x = w.counts();
-        c.ok += x.ok;
-        c.repeated += x.repeated;
-        c.out_of_sequence += x.out_of_sequence;
-        c.lost_frames += x.lost_frames;
-        c.crc_or_data_id += x.crc_or_data_id;
-        c.timed_out += x.timed_out;
+        c.merge(&w.counts());
     }
     c
 }

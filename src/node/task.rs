@@ -656,26 +656,6 @@ impl Monitor {
     }
 }
 
-pub fn columns(cars: usize) -> Vec<String> {
-    let mut h: Vec<String> = [
-        "t_s",
-        "v_kmh",
-        "x_m",
-        "a_ref_mps2",
-        "a_mps2",
-        "a_total_mps2",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
-    for n in 1..=cars {
-        h.push(format!("car{n}_feb_kn"));
-        h.push(format!("car{n}_fab_kn"));
-        h.push(format!("car{n}_pbc_kpa"));
-    }
-    h
-}
-
 /// Runs the node until standstill (plus `hold_s`), the time limit, or a shutdown signal.
 pub async fn run(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, RunError> {
     if opts.clock == ClockKind::Virtual && matches!(opts.bus, BusChoice::Iface(_)) {
@@ -818,13 +798,7 @@ pub async fn run(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, RunEr
     for t in &tasks {
         latency.merge(&t.latency);
         ports.add(&t.port);
-        let c = t.role.e2e;
-        e2e_total.ok += c.ok;
-        e2e_total.repeated += c.repeated;
-        e2e_total.out_of_sequence += c.out_of_sequence;
-        e2e_total.lost_frames += c.lost_frames;
-        e2e_total.crc_or_data_id += c.crc_or_data_id;
-        e2e_total.timed_out += c.timed_out;
+        e2e_total.merge(&t.role.e2e);
     }
     let (stopped, stop_time_s, stop_distance_m) = match mon.standstill_at {
         Some((t, x)) => (true, t - mon.applied_at.unwrap_or(0.0), x),
@@ -852,7 +826,7 @@ pub async fn run(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, RunEr
         applied_at_s: mon.applied_at,
         node_time_s: node_time,
         wall_s: wall.elapsed().as_secs_f64(),
-        columns: columns(cars),
+        columns: crate::simulator::csv_columns(cars),
         rows: std::mem::take(&mut mon.rows),
         missed_ticks: latency.missed,
         latency,

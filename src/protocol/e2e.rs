@@ -90,6 +90,15 @@ impl Counts {
             Class::TimedOut => self.timed_out += 1,
         }
     }
+    pub fn merge(&mut self, o: &Counts) {
+        self.ok += o.ok;
+        self.repeated += o.repeated;
+        self.out_of_sequence += o.out_of_sequence;
+        self.lost_frames += o.lost_frames;
+        self.crc_or_data_id += o.crc_or_data_id;
+        self.timed_out += o.timed_out;
+    }
+
     pub fn rejected(&self) -> u64 {
         self.repeated + self.out_of_sequence + self.crc_or_data_id
     }
