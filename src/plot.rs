@@ -42,24 +42,13 @@ impl Trace {
             .iter()
             .map(String::from)
             .collect();
-        let want = [
-            "t_s",
-            "v_kmh",
-            "x_m",
-            "a_ref_mps2",
-            "a_mps2",
-            "a_total_mps2",
-        ];
-        if header.len() < 9
-            || header.iter().zip(want).any(|(h, w)| h != w)
-            || !(header.len() - 6).is_multiple_of(3)
-        {
+        let cars = header.len().saturating_sub(6) / 3;
+        if header.len() < 9 || header != crate::simulator::csv_columns(cars) {
             return Err(err(format!(
                 "the header is not simulate's (t_s,v_kmh,x_m,a_ref_mps2,a_mps2,a_total_mps2, then car{{n}}_feb_kn,car{{n}}_fab_kn,car{{n}}_pbc_kpa): {}",
                 header.join(",")
             )));
         }
-        let cars = (header.len() - 6) / 3;
         let mut rows = Vec::new();
         for (i, rec) in r.records().enumerate() {
             let rec = rec.map_err(|e| err(e.to_string()))?;

@@ -45,32 +45,33 @@ fn stop_tool(mut c: Child) {
     let _ = c.wait();
 }
 
-fn node(args: &[&str]) -> serde_json::Value {
-    let i = iface();
-    let mut full = vec![
+/// `emu-brake run` on the interface, paper-tm-mmt, a JSON report, and `args`.
+fn node_command(args: &[&str]) -> Command {
+    let mut c = bin();
+    c.args([
         "run",
         "--bus",
-        i.as_str(),
+        &iface(),
         "--preset",
         "paper-tm-mmt",
         "--json",
-    ];
-    full.extend_from_slice(args);
-    json(&full)
+    ])
+    .args(args);
+    c
+}
+
+fn node(args: &[&str]) -> serde_json::Value {
+    let o = node_command(args).output().unwrap();
+    assert!(
+        o.status.success(),
+        "node failed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    serde_json::from_slice(&o.stdout).unwrap()
 }
 
 fn spawn_node(args: &[&str]) -> Child {
-    let i = iface();
-    let mut full = vec![
-        "run",
-        "--bus",
-        i.as_str(),
-        "--preset",
-        "paper-tm-mmt",
-        "--json",
-    ];
-    full.extend_from_slice(args);
-    bin().args(&full).stdout(Stdio::piped()).spawn().unwrap()
+    node_command(args).stdout(Stdio::piped()).spawn().unwrap()
 }
 
 fn finish(c: Child) -> serde_json::Value {
