@@ -285,6 +285,30 @@ fn injected_bad_frames_and_a_bus_off_error_frame_change_nothing_and_are_counted(
         seq >= 3,
         "replayed frame not counted by every receiver: {r}"
     );
+    // The documented reaction to bus-off: each role reports it and degrades its heartbeat.
+    let events = report["roles"].to_string();
+    assert!(events.contains("bus-off reported"), "{events}");
+    let decoded = ok_stdout(&["decode", watch.to_str().unwrap()]);
+    for node in [
+        "NodeStatus_CCU",
+        "NodeStatus_EBCU01",
+        "NodeStatus_TCU02",
+        "NodeStatus_Vehicle",
+    ] {
+        let last = decoded
+            .lines()
+            .rfind(|l| l.contains(&format!(" {node} ")))
+            .unwrap();
+        let bits: u64 = last
+            .split_whitespace()
+            .find_map(|t| t.strip_prefix("FaultBits="))
+            .and_then(|b| b.parse::<f64>().ok())
+            .unwrap() as u64;
+        assert!(
+            bits & (1 << 6) != 0 && last.contains("State=DEGRADED"),
+            "{last}"
+        );
+    }
     let f = &report["frames"];
     assert!(
         f["error_frames"].as_u64().unwrap() >= 1 && f["bus_off"].as_u64().unwrap() >= 1,

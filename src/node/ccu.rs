@@ -215,6 +215,12 @@ impl Role for Ccu {
         &self.events
     }
 
+    fn on_bus_off(&mut self, t: f64) {
+        self.hb.flag(fault_bits::BUS_ERROR);
+        self.events
+            .push(format!("t={t:.2} s: bus-off reported by the controller"));
+    }
+
     fn report(&self) -> RoleReport {
         let mut events = self.events.clone();
         for n in &self.nodes {

@@ -380,6 +380,12 @@ impl Role for Ebcu {
         &self.events
     }
 
+    fn on_bus_off(&mut self, t: f64) {
+        self.hb.flag(fault_bits::BUS_ERROR);
+        self.events
+            .push(format!("t={t:.2} s: bus-off reported by the controller"));
+    }
+
     fn report(&self) -> RoleReport {
         RoleReport {
             name: self.name.clone(),

@@ -106,6 +106,8 @@ pub mod fault_bits {
 pub struct Heartbeat {
     msg: &'static MessageDef,
     next_s: f64,
+    /// Faults the shell reports (a bus-off), held in every later heartbeat.
+    sticky: u16,
 }
 
 impl Heartbeat {
@@ -116,6 +118,7 @@ impl Heartbeat {
                 format!("NodeStatus of node 0x{node:02X}"),
             )?,
             next_s: 0.0,
+            sticky: 0,
         })
     }
     pub fn due(&mut self, t: f64) -> bool {
@@ -129,9 +132,19 @@ impl Heartbeat {
             false
         }
     }
+    /// Holds `bits` in every heartbeat from now on.
+    pub fn flag(&mut self, bits: u16) {
+        self.sticky |= bits;
+    }
     pub fn frame(&self, state: NodeState, faults: u16, tx: &mut frame::TxCounters) -> Frame {
         use sig::node_status as ns;
         let mut v = [0.0; ns::SIGNALS];
+        let faults = faults | self.sticky;
+        let state = if self.sticky != 0 && state == NodeState::Operational {
+            NodeState::Degraded
+        } else {
+            state
+        };
         v[ns::STATE] = state as u8 as f64;
         v[ns::FAULT_BITS] = f64::from(faults);
         frame::build(self.msg, &v, tx)
@@ -239,6 +252,10 @@ pub trait Role: Send {
     fn report(&self) -> RoleReport;
     /// The state changes so far (the shell logs new ones as they come, without copying).
     fn events(&self) -> &[String];
+    /// The role's port saw the controller go bus-off (an error frame): the role reports itself
+    /// degraded with the BUS_ERROR fault bit from now on. Its frames go on: on a real controller
+    /// they cannot leave, and every receiver's timeout then brings its own safe reaction.
+    fn on_bus_off(&mut self, _t: f64) {}
 }
 
 /// Adds the counts of several receivers.
@@ -248,4 +265,31 @@ pub fn sum_counts<'a>(it: impl IntoIterator<Item = &'a Watched>) -> e2e::Counts 
         c.merge(&w.counts());
     }
     c
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_flagged_fault_holds_in_every_later_heartbeat() {
+        let mut hb = Heartbeat::new(CCU_NODE).unwrap();
+        let mut tx = frame::TxCounters::default();
+        let msg = MessageDef::by_id(node_status_id(CCU_NODE)).unwrap();
+        let read = |f: &Frame| frame::values(msg, f).unwrap();
+        let v = read(&hb.frame(NodeState::Operational, 0, &mut tx));
+        assert_eq!(
+            (v[sig::node_status::STATE], v[sig::node_status::FAULT_BITS]),
+            (1.0, 0.0)
+        );
+        hb.flag(fault_bits::BUS_ERROR);
+        for _ in 0..3 {
+            let v = read(&hb.frame(NodeState::Operational, fault_bits::E2E_ERRORS, &mut tx));
+            assert_eq!(v[sig::node_status::STATE], NodeState::Degraded as u8 as f64);
+            assert_eq!(
+                v[sig::node_status::FAULT_BITS] as u16,
+                fault_bits::BUS_ERROR | fault_bits::E2E_ERRORS
+            );
+        }
+    }
 }

@@ -442,6 +442,7 @@ async fn role_task(
     let mut ticks = 0;
     let mut error = None;
     let mut silenced = false;
+    let mut bus_off_seen = 0;
     loop {
         let tk = tokio::select! {
             biased;
@@ -473,6 +474,14 @@ async fn role_task(
                 break;
             }
             role.on_frame(s.t_s, &s.frame);
+        }
+        if port.stats.bus_off > bus_off_seen {
+            bus_off_seen = port.stats.bus_off;
+            tracing::warn!(
+                t,
+                "bus-off error frame: reporting BUS_ERROR in the heartbeat"
+            );
+            role.on_bus_off(t);
         }
         if silent_at.is_some_and(|at| t + 1e-9 >= at) {
             if !silenced {
