@@ -18,11 +18,16 @@ impl Cylinder {
     /// an applied brake with no air demand still holds the pressure that balances the return
     /// spring, F_spr/A, as in the paper's Fig. 4c.
     pub fn pressure_kpa(&self, fab_n: f64, braking: bool) -> f64 {
-        if !braking {
-            return 0.0;
-        }
+        self.linear().at(fab_n, braking)
+    }
+
+    /// Eqn 10 as pBC = k·FAB + p0, for a caller that evaluates it for many cars every step.
+    pub fn linear(&self) -> PressureLaw {
         let gain = f64::from(self.count) * self.pad_friction * self.leverage * self.efficiency;
-        (fab_n.max(0.0) / gain + self.spring_force_n) / self.area_m2 / 1000.0
+        PressureLaw {
+            kpa_per_n: 1.0 / (gain * self.area_m2 * 1000.0),
+            spring_kpa: self.spring_force_n / self.area_m2 / 1000.0,
+        }
     }
 
     /// Eqn 10 inverted: the pneumatic force a cylinder pressure gives, in N (0 below F_spr/A).
@@ -33,7 +38,24 @@ impl Cylinder {
 
     /// F_spr/A in kPa.
     pub fn spring_pressure_kpa(&self) -> f64 {
-        self.spring_force_n / self.area_m2 / 1000.0
+        self.linear().spring_kpa
+    }
+}
+
+/// Eqn 10 with its constants worked out once.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PressureLaw {
+    pub kpa_per_n: f64,
+    pub spring_kpa: f64,
+}
+
+impl PressureLaw {
+    pub fn at(&self, fab_n: f64, braking: bool) -> f64 {
+        if braking {
+            fab_n.max(0.0) * self.kpa_per_n + self.spring_kpa
+        } else {
+            0.0
+        }
     }
 }
 

@@ -195,8 +195,9 @@ impl<'m> Simulator<'m> {
             blending::pneumatic(kinds, demand, electric, pneumatic);
         }
         let braking = level.is_braking();
+        let law = m.cylinder.linear();
         for (p, f) in self.pressure.iter_mut().zip(&self.pneumatic) {
-            *p = m.cylinder.pressure_kpa(*f, braking);
+            *p = law.at(*f, braking);
         }
 
         Some(Step {
@@ -241,14 +242,17 @@ pub fn run(model: &Model, spec: RunSpec, mut on_step: impl FnMut(&Step<'_>)) -> 
     let (mut t, mut x, mut v, mut k) = (0.0, 0.0, spec.v0_kmh, 0);
     while let Some(s) = sim.step() {
         on_step(&s);
-        for (pk, f) in peak_e.iter_mut().zip(s.electric_n) {
-            *pk = pk.max(*f / 1000.0);
-        }
-        for (pk, f) in peak_p.iter_mut().zip(s.pneumatic_n) {
-            *pk = pk.max(*f / 1000.0);
-        }
-        for (pk, f) in peak_c.iter_mut().zip(s.pressure_kpa) {
-            *pk = pk.max(*f);
+        // One pass over the cars; forces stay in N until the end.
+        for ((((pe, pp), pc), e), (p, c)) in peak_e
+            .iter_mut()
+            .zip(peak_p.iter_mut())
+            .zip(peak_c.iter_mut())
+            .zip(s.electric_n)
+            .zip(s.pneumatic_n.iter().zip(s.pressure_kpa))
+        {
+            *pe = pe.max(*e);
+            *pp = pp.max(*p);
+            *pc = pc.max(*c);
         }
         (t, x, v, k) = (s.t_s, s.x_m, s.v_kmh, s.k);
     }
@@ -264,8 +268,8 @@ pub fn run(model: &Model, spec: RunSpec, mut on_step: impl FnMut(&Step<'_>)) -> 
         },
         final_v_kmh: v,
         steps: k,
-        peak_electric_kn: peak_e,
-        peak_pneumatic_kn: peak_p,
+        peak_electric_kn: peak_e.iter().map(|f| f / 1000.0).collect(),
+        peak_pneumatic_kn: peak_p.iter().map(|f| f / 1000.0).collect(),
         peak_pressure_kpa: peak_c,
     }
 }
