@@ -111,6 +111,24 @@ impl Consist {
         Ok(Self { units, kinds })
     }
 
+    /// The paper's Fig. 4 train, TM+MMT, built without parsing (it is the parameter default).
+    pub fn tm_mmt() -> Self {
+        use CarKind::{Motor as M, Trailer as T};
+        Self {
+            units: vec![
+                Unit {
+                    first: 0,
+                    kinds: vec![T, M],
+                },
+                Unit {
+                    first: 2,
+                    kinds: vec![M, M, T],
+                },
+            ],
+            kinds: vec![T, M, M, M, T],
+        }
+    }
+
     pub fn units(&self) -> &[Unit] {
         &self.units
     }
@@ -232,6 +250,11 @@ mod tests {
         assert_eq!(a.units()[1].code(), vec![1, 1, 0]);
         assert_eq!(a.units()[1].first, 2);
         assert_eq!(a.to_string(), "TM+MMT");
+    }
+
+    #[test]
+    fn the_default_is_what_parsing_gives() {
+        assert_eq!(Consist::tm_mmt(), Consist::parse("TM+MMT").unwrap());
     }
 
     #[test]

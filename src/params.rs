@@ -141,7 +141,7 @@ impl Default for Params {
     fn default() -> Self {
         Self {
             description: String::new(),
-            consist: Consist::parse("TM+MMT").unwrap_or_else(|_| unreachable!()),
+            consist: Consist::tm_mmt(),
             run: RunParams::default(),
             mass: MassParams::default(),
             response: ResponseParams::default(),
