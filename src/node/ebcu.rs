@@ -381,9 +381,7 @@ impl Role for Ebcu {
     }
 
     fn on_bus_off(&mut self, t: f64) {
-        self.hb.flag(fault_bits::BUS_ERROR);
-        self.events
-            .push(format!("t={t:.2} s: bus-off reported by the controller"));
+        super::report_bus_off(&mut self.hb, &mut self.events, t);
     }
 
     fn report(&self) -> RoleReport {

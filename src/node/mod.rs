@@ -164,6 +164,13 @@ impl Heartbeat {
     }
 }
 
+/// Every role's reaction to a bus-off: hold BUS_ERROR (and so DEGRADED) in its heartbeat, and
+/// say when.
+pub fn report_bus_off(hb: &mut Heartbeat, events: &mut Vec<String>, t: f64) {
+    hb.flag(fault_bits::BUS_ERROR);
+    events.push(format!("t={t:.2} s: bus-off reported by the controller"));
+}
+
 /// Whether a watched source is sending.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Link {
