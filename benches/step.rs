@@ -3,10 +3,10 @@
 //! `ns/car-step` = 1e9 / that figure, and is printed once at the start.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use emu_brake::consist::Consist;
-use emu_brake::curves::BrakeLevel;
-use emu_brake::params::Params;
-use emu_brake::simulator::{self, RunSpec};
+use emu_brake::config::params::Params;
+use emu_brake::model::consist::Consist;
+use emu_brake::model::curves::BrakeLevel;
+use emu_brake::model::simulator::{self, RunSpec};
 use std::hint::black_box;
 use std::time::Instant;
 

@@ -1,23 +1,20 @@
 //! emu-brake: the braking-process simulation of flexible-marshalling EMUs (Ma, Wu & Tian), as a
 //! pure core that the offline simulator and the CAN node both call.
 //!
-//! **The core never does I/O**: it reads no clock, socket or file. Time and inputs are arguments.
+//! The layers, from the inside out (ARCHITECTURE.md has the map):
+//! - [`model`]: eqns 1-10 and the offline simulator — pure;
+//! - [`wire`]: the DBC's messages, the codec, E2E and logs — pure;
+//! - [`node`]: the roles as state machines over the wire — pure;
+//! - [`config`]: the parameter and scenario files, resolved into the model;
+//! - [`analysis`]: validation, EN 14531, sweeps and plots;
+//! - [`shell`]: buses, clocks and the tokio tasks.
+//!
+//! **The core (model, wire, node) never does I/O**: it reads no clock, socket or file. Time and
+//! inputs are arguments.
 
-pub mod blending;
-pub mod bus;
-pub mod clock;
-pub mod consist;
-pub mod curves;
-pub mod cylinder;
-pub mod dynamics;
-pub mod en14531;
-pub mod error;
+pub mod analysis;
+pub mod config;
+pub mod model;
 pub mod node;
-pub mod params;
-pub mod plot;
-pub mod presets;
-pub mod protocol;
-pub mod simulator;
-pub mod sweep;
-pub mod traction;
-pub mod validation;
+pub mod shell;
+pub mod wire;

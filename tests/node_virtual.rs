@@ -3,7 +3,7 @@
 
 mod common;
 use common::*;
-use emu_brake::protocol::{MessageDef, candump, codec, e2e, sig};
+use emu_brake::wire::{MessageDef, candump, codec, e2e, sig};
 
 fn col(h: &[String], name: &str) -> usize {
     h.iter()
@@ -106,8 +106,11 @@ fn a_tcu_fault_is_covered_by_air_within_two_ticks() {
         faulty["stop_distance_m"].as_f64().unwrap(),
     );
     assert!(((d1 - d0) / d0).abs() < 0.01, "{d1} m vs {d0} m");
-    let events = faulty["roles"].to_string();
-    assert!(events.contains("converter FAULT"), "{events}");
+    let tcu = role(&faulty, "TCU03");
+    let fault = events(tcu, "converter_fault");
+    assert_eq!(fault.len(), 1, "{tcu}");
+    // The fault is injected at 20 s: the converter reports it at that very tick.
+    assert_eq!(fault[0]["k"], 2000, "{tcu}");
 }
 
 #[test]
@@ -117,38 +120,39 @@ fn a_silent_ccu_brings_every_ebcu_to_eb_within_four_ticks_and_it_stays() {
     assert_eq!(j["stopped"], true);
     assert!(j["stop_distance_m"].as_f64().unwrap() < normal["stop_distance_m"].as_f64().unwrap());
     for unit in ["EBCU01", "EBCU02"] {
-        let role = j["roles"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .find(|r| r["name"] == unit)
-            .unwrap();
-        let events: Vec<&str> = role["events"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|e| e.as_str().unwrap())
-            .collect();
-        let latch = events
-            .iter()
-            .find(|e| e.contains("BrakeCommand lost, EB latched"))
-            .unwrap_or_else(|| panic!("{unit}: {events:?}"));
-        let t: f64 = latch
-            .trim_start_matches("t=")
-            .split(' ')
-            .next()
-            .unwrap()
-            .parse()
-            .unwrap();
+        let r = role(&j, unit);
+        let latch = events(r, "command_lost");
+        assert_eq!(latch.len(), 1, "{unit}: {r}");
+        let t = latch[0]["t_s"].as_f64().unwrap();
         assert!(
             t > 20.0 && t <= 20.0 + 4.0 * 0.01 + 1e-9,
             "{unit} latched at {t} s"
         );
         assert!(
-            !events.iter().any(|e| e.contains("released")),
-            "{unit} stays latched: {events:?}"
+            events(r, "local_eb_released").is_empty(),
+            "{unit} stays latched: {r}"
         );
     }
+}
+
+/// The role of that name in a run's JSON report.
+fn role<'a>(report: &'a serde_json::Value, name: &str) -> &'a serde_json::Value {
+    report["roles"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|r| r["name"] == name)
+        .unwrap_or_else(|| panic!("no role {name} in {report}"))
+}
+
+/// A role's events of one cause.
+fn events<'a>(role: &'a serde_json::Value, cause: &str) -> Vec<&'a serde_json::Value> {
+    role["events"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|e| e["cause"] == cause)
+        .collect()
 }
 
 /// A BrakeCommand frame with the given counter, optionally corrupted or under another Data ID.
@@ -259,7 +263,7 @@ fn the_shipped_scenario_log_drives_a_stop_at_its_levels() {
         let mut v = [0.0; sig::brake_command::SIGNALS];
         codec::decode(m, &f.data, &mut v).unwrap();
         let level =
-            emu_brake::protocol::frame::level_from_code(v[sig::brake_command::LEVEL]).to_string();
+            emu_brake::wire::frame::level_from_code(v[sig::brake_command::LEVEL]).to_string();
         if changes.last().is_none_or(|(_, l)| *l != level) {
             changes.push((f.time_us.unwrap() as f64 / 1e6, level));
         }
@@ -344,8 +348,10 @@ fn run_rejects_bad_node_options_with_exit_2() {
         (vec!["run", "--fault", "tcu@3"], "--fault"),
         (
             vec!["run", "--fault", "tcu:1@3"],
-            "no such unit or motor car",
+            "car 1 of consist TM+MMT is a trailer",
         ),
+        (vec!["run", "--fault", "tcu:9@3"], "car 9 does not exist"),
+        (vec!["run", "--fault", "ebcu:3@3"], "unit 3 does not exist"),
         (vec!["run", "--units", "3"], "unit 3 does not exist"),
         (
             vec!["run", "--bus", "vcan0", "--clock", "virtual"],

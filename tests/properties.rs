@@ -1,10 +1,10 @@
 //! Invariants of the core over random consists, levels, speeds and masses.
 
-use emu_brake::blending;
-use emu_brake::consist::{CarKind, Consist};
-use emu_brake::curves::BrakeLevel;
-use emu_brake::params::{CarMass, Params};
-use emu_brake::simulator::{RunSpec, Simulator};
+use emu_brake::config::params::{CarMass, Params};
+use emu_brake::model::blending;
+use emu_brake::model::consist::{CarKind, Consist};
+use emu_brake::model::curves::BrakeLevel;
+use emu_brake::model::simulator::{RunSpec, Simulator};
 use proptest::prelude::*;
 
 fn consist() -> impl Strategy<Value = Consist> {

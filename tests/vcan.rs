@@ -286,8 +286,19 @@ fn injected_bad_frames_and_a_bus_off_error_frame_change_nothing_and_are_counted(
         "replayed frame not counted by every receiver: {r}"
     );
     // The documented reaction to bus-off: each role reports it and degrades its heartbeat.
-    let events = report["roles"].to_string();
-    assert!(events.contains("bus-off reported"), "{events}");
+    for r in report["roles"].as_array().unwrap() {
+        let bus_off = r["events"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|e| e["cause"] == "bus_off")
+            .count();
+        assert!(
+            bus_off >= 1,
+            "{} did not report the bus-off: {r}",
+            r["name"]
+        );
+    }
     let decoded = ok_stdout(&["decode", watch.to_str().unwrap()]);
     for node in [
         "NodeStatus_CCU",

@@ -5,7 +5,7 @@
 //! `EMU_BRAKE_SKIP_CANTOOLS=1` to skip them on purpose.
 
 mod common;
-use emu_brake::protocol::{MESSAGES, MessageDef, candump, codec, e2e};
+use emu_brake::wire::{MESSAGES, MessageDef, candump, codec, e2e};
 use proptest::prelude::*;
 use std::collections::BTreeMap;
 use std::path::PathBuf;

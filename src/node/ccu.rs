@@ -1,25 +1,22 @@
 //! The central control unit: turns the driver's command into the train-level BrakeCommand every
 //! tick, latches EB until standstill and a release, and watches every node's heartbeat.
 
-use super::{
-    CCU_NODE, Heartbeat, Link, NodeConfig, NodeError, NodeState, Role, RoleReport, VEHICLE_NODE,
-    Watched, ebcu_node, fault_bits, message, node_status_id, sum_counts, tcu_node,
-};
-use crate::consist::CarKind;
-use crate::curves::BrakeLevel;
-use crate::protocol::frame::{self, Frame, TxCounters};
-use crate::protocol::{MessageDef, sig};
+use super::role::{NodeConfig, NodeError, Received, Role, RoleCore, RoleId, Tick};
+use super::{Cause, Heartbeat, Latch, Link, NodeState, Watched, fault_bits, ids, sum_counts};
+use crate::model::consist::CarKind;
+use crate::model::curves::BrakeLevel;
+use crate::wire::frame::{self, Frame};
+use crate::wire::{MessageDef, e2e, sig};
 
-/// Why EB is latched.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Latch {
-    Handle,
-    LoopOpen,
-    DriverLost,
-}
+/// A heartbeat is judged only after this long from the start, s: every node sends its first
+/// one within a cycle (100 ms), and this leaves them five.
+const GRACE_S: f64 = 0.5;
+/// A node is missing once its heartbeat is this much older than now, s: 3.5 of its 100 ms
+/// cycles, so that one late heartbeat is not a missing node.
+const MISSING_AFTER_S: f64 = 0.35;
 
 struct Watch {
-    name: String,
+    node: RoleId,
     rx: Watched,
     last_s: Option<f64>,
     missing: bool,
@@ -27,6 +24,7 @@ struct Watch {
 }
 
 pub struct Ccu {
+    core: RoleCore,
     cmd_msg: &'static MessageDef,
     driver: Watched,
     motion: Watched,
@@ -36,45 +34,41 @@ pub struct Ccu {
     driver_ok: bool,
     standstill: bool,
     latched: Option<Latch>,
-    tx: TxCounters,
-    hb: Heartbeat,
-    events: Vec<String>,
-    /// Heartbeats are only judged after this, s.
-    grace_s: f64,
     driver_seen: bool,
 }
 
 impl Ccu {
     pub fn new(cfg: &NodeConfig) -> Result<Self, NodeError> {
         let c = &cfg.model.consist;
-        let mut expected = vec![(VEHICLE_NODE, "vehicle".to_string())];
-        for u in 1..=c.units().len() {
-            expected.push((ebcu_node(u), format!("EBCU{u:02}")));
-        }
+        let mut expected = vec![RoleId::Vehicle];
+        expected.extend((1..=c.units().len()).map(RoleId::Ebcu));
         for (i, k) in c.kinds().iter().enumerate() {
             if *k == CarKind::Motor {
-                expected.push((tcu_node(i + 1), format!("TCU{:02}", i + 1)));
+                expected.push(RoleId::Tcu(i + 1));
             }
         }
         let nodes = expected
             .into_iter()
-            .map(|(node, name)| {
+            .map(|node| {
+                let msg = ids::message(ids::node_status(node), &format!("NodeStatus of {node}"))?;
                 Ok(Watch {
-                    rx: Watched::per_cycle(message(node_status_id(node), &name)?, cfg),
-                    name,
+                    node,
+                    rx: Watched::per_cycle(msg, cfg),
                     last_s: None,
                     missing: false,
                     faulty: false,
                 })
             })
             .collect::<Result<Vec<_>, NodeError>>()?;
-        let driver_msg = message(sig::driver_command::FIRST_ID, "DriverCommand")?;
+        let driver_msg = ids::message(Some(sig::driver_command::FIRST_ID), "DriverCommand")?;
+        let hb = Heartbeat::new(ids::node_status(RoleId::Ccu), "NodeStatus of the CCU")?;
         Ok(Self {
-            cmd_msg: message(sig::brake_command::FIRST_ID, "BrakeCommand")?,
+            core: RoleCore::new(RoleId::Ccu, Some(hb), cfg.tick_s),
+            cmd_msg: ids::message(Some(sig::brake_command::FIRST_ID), "BrakeCommand")?,
             // The desk sends at its own cycle: its timeout counts its cycles, not ticks.
             driver: Watched::per_cycle(driver_msg, cfg),
             motion: Watched::new(
-                message(sig::vehicle_motion::FIRST_ID, "VehicleMotion")?,
+                ids::message(Some(sig::vehicle_motion::FIRST_ID), "VehicleMotion")?,
                 cfg,
             ),
             nodes,
@@ -83,10 +77,6 @@ impl Ccu {
             driver_ok: false,
             standstill: false,
             latched: None,
-            tx: TxCounters::default(),
-            hb: Heartbeat::new(CCU_NODE)?,
-            events: Vec::new(),
-            grace_s: 0.5,
             driver_seen: false,
         })
     }
@@ -100,60 +90,28 @@ impl Ccu {
         }
     }
 
+    /// Why EB is latched, if it is.
+    pub fn latched(&self) -> Option<Latch> {
+        self.latched
+    }
+
     fn missing_any(&self) -> bool {
         self.nodes.iter().any(|n| n.missing || n.faulty)
     }
-}
 
-impl Role for Ccu {
-    fn name(&self) -> &str {
-        "CCU"
-    }
-
-    fn on_frame(&mut self, t: f64, f: &Frame) {
-        if let Some(v) = self.driver.accept(f) {
-            use sig::driver_command as dc;
-            self.handle = frame::level_from_code(v[dc::BRAKE_HANDLE]);
-            self.loop_closed = v[dc::EMERGENCY_LOOP] > 0.5;
-            self.driver_seen = true;
-            self.driver_ok = true;
-        } else if let Some(v) = self.motion.accept(f) {
-            self.standstill = v[sig::vehicle_motion::STANDSTILL] > 0.5;
-        } else if let Some(n) = self.nodes.iter_mut().find(|n| n.rx.msg.id == f.id)
-            && let Some(v) = n.rx.accept(f)
-        {
-            n.last_s = Some(t);
-            let state = v[sig::node_status::STATE].round() as u8;
-            let faulty = state == NodeState::Fault as u8;
-            if faulty != n.faulty {
-                self.events.push(format!(
-                    "t={t:.2} s: node {} {}",
-                    n.name,
-                    if faulty { "reports FAULT" } else { "recovered" }
-                ));
-                n.faulty = faulty;
-            }
-        }
-    }
-
-    fn on_tick(&mut self, t: f64, out: &mut dyn FnMut(Frame)) {
-        if self.driver.on_tick() == Link::Lost && self.driver_ok {
-            self.driver_ok = false;
-            self.events.push(format!("t={t:.2} s: DriverCommand lost"));
-        }
-        self.motion.on_tick();
+    fn watch_nodes(&mut self, k: Tick, t: f64) {
         for n in &mut self.nodes {
             let _ = n.rx.on_tick();
-            let missing = t > self.grace_s && n.last_s.is_none_or(|s| t - s > 0.35);
+            let missing = t > GRACE_S && n.last_s.is_none_or(|s| t - s > MISSING_AFTER_S);
             if missing != n.missing {
-                self.events.push(format!(
-                    "t={t:.2} s: node {} {}",
-                    n.name,
-                    if missing { "missing" } else { "back" }
-                ));
+                let node = n.node;
+                self.core.event(k, Cause::NodeMissing { node, missing });
                 n.missing = missing;
             }
         }
+    }
+
+    fn latch(&mut self, k: Tick) {
         let cause = if self.driver_seen && !self.driver_ok {
             Some(Latch::DriverLost)
         } else if !self.loop_closed {
@@ -164,78 +122,123 @@ impl Role for Ccu {
             None
         };
         match (self.latched, cause) {
-            (None, Some(c)) => {
-                self.latched = Some(c);
-                self.events.push(format!("t={t:.2} s: EB latched ({c:?})"));
+            (None, Some(why)) => {
+                self.latched = Some(why);
+                self.core.event(k, Cause::EbLatched { why });
             }
             (Some(_), None) if self.standstill && self.handle == BrakeLevel::Release => {
                 self.latched = None;
-                self.events
-                    .push(format!("t={t:.2} s: EB released at standstill"));
+                self.core.event(k, Cause::EbReleased);
             }
             _ => {}
         }
+    }
+
+    fn command(&mut self) -> Frame {
         use sig::brake_command as bc;
         let mut v = [0.0; bc::SIGNALS];
         v[bc::LEVEL] = frame::level_code(self.level());
-        v[bc::EB_LATCHED] = if self.latched.is_some() { 1.0 } else { 0.0 };
-        v[bc::MODE] = if self.latched.is_some() {
-            2.0
-        } else if self.missing_any() {
-            1.0
-        } else {
-            0.0
+        let (latched, mode) = match self.latched {
+            Some(_) => (bc::EbLatched::Yes, bc::Mode::Emergency),
+            None if self.missing_any() => (bc::EbLatched::No, bc::Mode::Degraded),
+            None => (bc::EbLatched::No, bc::Mode::Normal),
         };
-        out(frame::build(self.cmd_msg, &v, &mut self.tx));
-        let (state, bits) = if self.missing_any() {
+        v[bc::EB_LATCHED] = latched.phys();
+        v[bc::MODE] = mode.phys();
+        frame::build(self.cmd_msg, &v, &mut self.core.tx)
+    }
+}
+
+impl Role for Ccu {
+    fn core(&self) -> &RoleCore {
+        &self.core
+    }
+    fn core_mut(&mut self) -> &mut RoleCore {
+        &mut self.core
+    }
+
+    fn on_frame(&mut self, rx: &Received) {
+        let f = &rx.frame;
+        if let Some(v) = self.driver.accept(f) {
+            use sig::driver_command as dc;
+            self.handle = frame::level_from_code(v[dc::BRAKE_HANDLE]);
+            self.loop_closed = dc::EmergencyLoop::from_phys(v[dc::EMERGENCY_LOOP])
+                == Some(dc::EmergencyLoop::Closed);
+            self.driver_seen = true;
+            self.driver_ok = true;
+        } else if let Some(v) = self.motion.accept(f) {
+            use sig::vehicle_motion as vm;
+            self.standstill =
+                vm::Standstill::from_phys(v[vm::STANDSTILL]) == Some(vm::Standstill::Standstill);
+        } else if let Some(n) = self.nodes.iter_mut().find(|n| n.rx.msg.id == f.id)
+            && let Some(v) = n.rx.accept(f)
+        {
+            n.last_s = Some(rx.t_s);
+            let state = NodeState::from_phys(v[sig::node_status::STATE]);
+            let faulty = state == Some(NodeState::Fault);
+            if faulty != n.faulty {
+                let node = n.node;
+                n.faulty = faulty;
+                self.core.event(rx.k, Cause::NodeFault { node, faulty });
+            }
+        }
+    }
+
+    fn on_tick(&mut self, k: Tick, out: &mut dyn FnMut(Frame)) {
+        let t = self.core.t_of(k);
+        if self.driver.on_tick() == Link::Lost && self.driver_ok {
+            self.driver_ok = false;
+            self.core.event(k, Cause::DriverLost);
+        }
+        self.motion.on_tick();
+        self.watch_nodes(k, t);
+        self.latch(k);
+        let f = self.command();
+        out(f);
+        let (state, mut bits) = if self.missing_any() {
             (NodeState::Degraded, fault_bits::NODE_MISSING)
         } else {
             (NodeState::Operational, 0)
         };
-        let bits = bits
-            | if self.driver_seen && !self.driver_ok {
-                fault_bits::COMMAND_LOST
-            } else {
-                0
-            };
-        self.hb.tick(t, state, bits, &mut self.tx, out);
+        if self.driver_seen && !self.driver_ok {
+            bits |= fault_bits::COMMAND_LOST;
+        }
+        self.core.heartbeat(t, state, bits, out);
     }
 
-    fn safe_state(&mut self, _t: f64, out: &mut dyn FnMut(Frame)) {
+    fn safe_state(&mut self, out: &mut dyn FnMut(Frame)) {
         use sig::brake_command as bc;
         let mut v = [0.0; bc::SIGNALS];
-        v[bc::LEVEL] = 8.0;
-        v[bc::EB_LATCHED] = 1.0;
-        v[bc::MODE] = 3.0;
-        out(frame::build(self.cmd_msg, &v, &mut self.tx));
-        out(self.hb.frame(NodeState::SafeState, 0, &mut self.tx));
+        v[bc::LEVEL] = frame::level_code(BrakeLevel::Emergency);
+        v[bc::EB_LATCHED] = bc::EbLatched::Yes.phys();
+        v[bc::MODE] = bc::Mode::Safe.phys();
+        out(frame::build(self.cmd_msg, &v, &mut self.core.tx));
+        self.core.safe_heartbeat(0, out);
     }
 
-    fn events(&self) -> &[String] {
-        &self.events
+    fn e2e(&self) -> e2e::Counts {
+        sum_counts(
+            [&self.driver, &self.motion]
+                .into_iter()
+                .chain(self.nodes.iter().map(|n| &n.rx)),
+        )
     }
 
-    fn on_bus_off(&mut self, t: f64) {
-        super::report_bus_off(&mut self.hb, &mut self.events, t);
-    }
-
-    fn report(&self) -> RoleReport {
-        let mut events = self.events.clone();
-        for n in &self.nodes {
-            if n.missing {
-                events.push(format!("at the end: node {} missing", n.name));
-            } else if n.faulty {
-                events.push(format!("at the end: node {} faulty", n.name));
-            }
-        }
-        RoleReport {
-            name: "CCU".into(),
-            e2e: sum_counts(
-                [&self.driver, &self.motion]
-                    .into_iter()
-                    .chain(self.nodes.iter().map(|n| &n.rx)),
-            ),
-            events,
-        }
+    /// The events, and the nodes still missing or faulty at the end.
+    fn report(&self) -> super::RoleReport {
+        let mut r = super::RoleReport::new(RoleId::Ccu, self.e2e(), self.core.events.clone());
+        r.missing_at_end = self
+            .nodes
+            .iter()
+            .filter(|n| n.missing)
+            .map(|n| n.node)
+            .collect();
+        r.faulty_at_end = self
+            .nodes
+            .iter()
+            .filter(|n| !n.missing && n.faulty)
+            .map(|n| n.node)
+            .collect();
+        r
     }
 }

@@ -1,30 +1,28 @@
 //! The electronic brake control unit of one unit: eqn 1 from the commanded level and the
-//! vehicle's speed, eqn 2's response, each car's demand (eqn 6), the electric request to its
-//! motor cars (eqns 7-8), the blending with the TCUs' *achieved* force (eqn 9), and the cylinder
-//! pressures (eqn 10). It sends UnitBrakeCommand every tick and CarBrakeStatus every 10.
+//! vehicle's speed, eqn 2's response, then the unit step (eqns 6-10, `model::unit::step`) with
+//! the TCUs' *achieved* force. It sends UnitBrakeCommand every tick and CarBrakeStatus at the
+//! DBC's tick multiple.
 //!
 //! The request goes out `feedback_delay_ticks` before the feedback it brings is blended. So
 //! that a rising demand is not handed to the air brake for those ticks, the EBCU requests the
 //! demand of the tick it will blend at: the response's dead-time FIFO already holds it
 //! (`Response::peek`). And a TCU that achieved its request to within the wire's resolution
-//! (0.1 kN) is taken to have achieved it: the wire cannot tell the two apart. When the request
-//! the TCU is carrying out now is below what it last reported, the lower one is blended.
+//! is taken to have achieved it: the wire cannot tell the two apart. When the request the TCU is
+//! carrying out now is below what it last reported, the lower one is blended.
 
-use super::{
-    Heartbeat, Link, NodeConfig, NodeError, NodeState, Role, RoleReport, Watched, car_status_id,
-    ebcu_node, fault_bits, feedback_id, message, sum_counts, unit_command_id,
-};
-use crate::blending;
-use crate::consist::CarKind;
-use crate::curves::BrakeLevel;
-use crate::dynamics::Response;
-use crate::params::Model;
-use crate::protocol::frame::{self, Frame, TxCounters};
-use crate::protocol::{MessageDef, sig};
+use super::role::{NodeConfig, NodeError, Received, Role, RoleCore, RoleId, Tick};
+use super::{Cause, Heartbeat, Link, NodeState, Watched, fault_bits, ids, sum_counts};
+use crate::model::Model;
+use crate::model::consist::CarKind;
+use crate::model::curves::BrakeLevel;
+use crate::model::dynamics::Response;
+use crate::model::unit::{self, Electric, UnitCars, UnitCommand, UnitForces};
+use crate::wire::frame::{self, Frame};
+use crate::wire::{MessageDef, e2e, sig};
 use std::sync::Arc;
 
-/// ElectricBrakeFeedback.ForceAchieved's resolution.
-const FEEDBACK_LSB_N: f64 = 100.0 + 1e-6;
+/// ElectricBrakeFeedback.ForceAchieved's resolution, N, and a hair for the rounding.
+const FEEDBACK_LSB_N: f64 = sig::electric_brake_feedback::lsb::FORCE_ACHIEVED * 1000.0 + 1e-6;
 
 struct MotorCar {
     /// Index within the unit.
@@ -35,9 +33,34 @@ struct MotorCar {
     link: Link,
 }
 
+/// The unit's per-car buffers, allocated once.
+struct Buffers {
+    demand: Vec<f64>,
+    demand_ahead: Vec<f64>,
+    capacity: Vec<f64>,
+    request: Vec<f64>,
+    electric: Vec<f64>,
+    pneumatic: Vec<f64>,
+    pressure: Vec<f64>,
+}
+
+impl Buffers {
+    fn new(n: usize) -> Self {
+        Self {
+            demand: vec![0.0; n],
+            demand_ahead: vec![0.0; n],
+            capacity: vec![0.0; n],
+            request: vec![0.0; n],
+            electric: vec![0.0; n],
+            pneumatic: vec![0.0; n],
+            pressure: vec![0.0; n],
+        }
+    }
+}
+
 pub struct Ebcu {
+    core: RoleCore,
     unit: usize,
-    name: String,
     model: Arc<Model>,
     first_car: usize,
     kinds: Vec<CarKind>,
@@ -55,19 +78,10 @@ pub struct Ebcu {
     v_kmh: f64,
     standstill: bool,
     ticks: u64,
-    demand: Vec<f64>,
-    demand_ahead: Vec<f64>,
     /// The per-motor-car request sent each of the last ticks (ring by tick).
     sent: [f64; 8],
     delay: usize,
-    capacity: Vec<f64>,
-    request: Vec<f64>,
-    electric: Vec<f64>,
-    pneumatic: Vec<f64>,
-    pressure: Vec<f64>,
-    tx: TxCounters,
-    hb: Heartbeat,
-    events: Vec<String>,
+    buf: Buffers,
     faults: u16,
 }
 
@@ -83,32 +97,37 @@ impl Ebcu {
                 index: unit,
                 consist: c.to_string(),
             })?;
-        let name = format!("EBCU{unit:02}");
         let mut motors = Vec::new();
         let mut status_msgs = Vec::new();
         for (slot, car) in u.cars().enumerate() {
-            status_msgs.push(message(
-                car_status_id(car + 1),
-                format!("CarBrakeStatus of car {}", car + 1),
+            let n = car + 1;
+            status_msgs.push(ids::message(
+                ids::car_status(n),
+                &format!("CarBrakeStatus of car {n}"),
             )?);
             if u.kinds.get(slot) == Some(&CarKind::Motor) {
+                let fb = ids::message(ids::feedback(n), &format!("feedback of car {n}"))?;
                 motors.push(MotorCar {
                     slot,
-                    fb: Watched::new(
-                        message(feedback_id(car + 1), format!("feedback of car {}", car + 1))?,
-                        cfg,
-                    ),
+                    fb: Watched::new(fb, cfg),
                     achieved_n: 0.0,
                     capacity_n: 0.0,
                     link: Link::Waiting,
                 });
             }
         }
-        let n = u.len();
         let m = &cfg.model;
+        let id = RoleId::Ebcu(unit);
         Ok(Self {
+            core: RoleCore::new(
+                id,
+                Some(Heartbeat::new(
+                    ids::node_status(id),
+                    &format!("NodeStatus of {id}"),
+                )?),
+                cfg.tick_s,
+            ),
             unit,
-            name,
             first_car: u.first,
             kinds: u.kinds.clone(),
             mass: m
@@ -116,15 +135,18 @@ impl Ebcu {
                 .get(u.cars())
                 .map(<[f64]>::to_vec)
                 .unwrap_or_default(),
-            cmd: Watched::new(message(sig::brake_command::FIRST_ID, "BrakeCommand")?, cfg),
+            cmd: Watched::new(
+                ids::message(Some(sig::brake_command::FIRST_ID), "BrakeCommand")?,
+                cfg,
+            ),
             motion: Watched::new(
-                message(sig::vehicle_motion::FIRST_ID, "VehicleMotion")?,
+                ids::message(Some(sig::vehicle_motion::FIRST_ID), "VehicleMotion")?,
                 cfg,
             ),
             motors,
-            unit_msg: message(
-                unit_command_id(unit),
-                format!("UnitBrakeCommand of unit {unit}"),
+            unit_msg: ids::message(
+                ids::unit_command(unit),
+                &format!("UnitBrakeCommand of unit {unit}"),
             )?,
             status_msgs,
             response: Response::new(cfg.tick_s, m.tau_s, m.t1_s, m.t2_s),
@@ -134,18 +156,9 @@ impl Ebcu {
             v_kmh: cfg.v0_kmh,
             standstill: false,
             ticks: 0,
-            demand: vec![0.0; n],
-            demand_ahead: vec![0.0; n],
             sent: [0.0; 8],
             delay: cfg.feedback_delay_ticks.clamp(0, 7),
-            capacity: vec![0.0; n],
-            request: vec![0.0; n],
-            electric: vec![0.0; n],
-            pneumatic: vec![0.0; n],
-            pressure: vec![0.0; n],
-            tx: TxCounters::default(),
-            hb: Heartbeat::new(ebcu_node(unit))?,
-            events: Vec::new(),
+            buf: Buffers::new(u.len()),
             faults: 0,
             model: cfg.model.clone(),
         })
@@ -164,56 +177,29 @@ impl Ebcu {
         self.local_eb
     }
 
+    /// Each car's cylinder pressure as last commanded, kPa.
+    pub fn pressures(&self) -> &[f64] {
+        &self.buf.pressure
+    }
+
     fn unit_frame(&mut self, electric_share_kn: f64) -> Frame {
         use sig::unit_brake_command as ub;
         let mut v = [0.0; ub::SIGNALS];
         v[ub::ELECTRIC_REQUEST] = electric_share_kn;
-        for (slot, p) in self.pressure.iter().enumerate().take(4) {
+        for (slot, p) in self.buf.pressure.iter().enumerate().take(4) {
             if let Some(x) = v.get_mut(ub::PRESSURE_CAR1 + slot) {
                 *x = *p;
             }
         }
-        frame::build(self.unit_msg, &v, &mut self.tx)
-    }
-}
-
-impl Role for Ebcu {
-    fn name(&self) -> &str {
-        &self.name
+        frame::build(self.unit_msg, &v, &mut self.core.tx)
     }
 
-    fn on_frame(&mut self, _t: f64, f: &Frame) {
-        if let Some(v) = self.cmd.accept(f) {
-            use sig::brake_command as bc;
-            self.level = frame::level_from_code(v[bc::LEVEL]);
-            self.cmd_latched = v[bc::EB_LATCHED] > 0.5;
-        } else if let Some(v) = self.motion.accept(f) {
-            use sig::vehicle_motion as vm;
-            self.v_kmh = v[vm::SPEED];
-            self.standstill = v[vm::STANDSTILL] > 0.5;
-        } else if let Some(m) = self.motors.iter_mut().find(|m| m.fb.msg.id == f.id)
-            && let Some(v) = m.fb.accept(f)
-        {
-            use sig::electric_brake_feedback as fb;
-            let ok = v[fb::STATE].round() as u8 != 2;
-            m.achieved_n = if ok {
-                v[fb::FORCE_ACHIEVED] * 1000.0
-            } else {
-                0.0
-            };
-            m.capacity_n = if ok { v[fb::CAPACITY] * 1000.0 } else { 0.0 };
-        }
-    }
-
-    fn on_tick(&mut self, t: f64, out: &mut dyn FnMut(Frame)) {
-        self.ticks += 1;
-        let mut faults = 0u16;
+    /// The command's link: latches EB when it is lost, releases it at standstill.
+    fn watch_command(&mut self, k: Tick) {
         match self.cmd.on_tick() {
             Link::Lost if !self.local_eb => {
                 self.local_eb = true;
-                self.events.push(format!(
-                    "t={t:.2} s: BrakeCommand lost, EB latched (pneumatic only)"
-                ));
+                self.core.event(k, Cause::CommandLost);
             }
             Link::Fresh
                 if self.local_eb
@@ -222,28 +208,23 @@ impl Role for Ebcu {
                     && !self.cmd_latched =>
             {
                 self.local_eb = false;
-                self.events
-                    .push(format!("t={t:.2} s: local EB released at standstill"));
+                self.core.event(k, Cause::LocalEbReleased);
             }
             _ => {}
         }
-        if self.local_eb {
-            faults |= fault_bits::COMMAND_LOST;
-        }
-        if self.motion.on_tick() == Link::Lost {
-            faults |= fault_bits::MOTION_LOST;
-        }
+    }
+
+    /// The feedback links; a motor car without (valid) feedback counts as giving nothing.
+    fn watch_feedback(&mut self, k: Tick) -> u16 {
+        let mut faults = 0;
         for m in &mut self.motors {
             let link = m.fb.on_tick();
             if link == Link::Lost && m.link != Link::Lost {
-                self.events.push(format!(
-                    "t={t:.2} s: feedback of car {} lost",
-                    self.first_car + m.slot + 1
-                ));
+                let car = self.first_car + m.slot + 1;
+                self.core.event(k, Cause::FeedbackLost { car });
             }
             m.link = link;
             if link != Link::Fresh {
-                // No (valid) feedback: this motor car's electric brake counts as 0.
                 m.achieved_n = 0.0;
                 m.capacity_n = 0.0;
             }
@@ -251,21 +232,11 @@ impl Role for Ebcu {
                 faults |= fault_bits::FEEDBACK_LOST;
             }
         }
-        let level = self.level_in_force();
-        let pneumatic_only = self.local_eb
-            || (level == BrakeLevel::Emergency && !self.model.electric.eb_uses_electric);
-        let a_ref = self.model.curves.target(level, self.v_kmh);
-        let a = self.response.step(a_ref).max(0.0);
-        let a_ahead = self.response.peek(self.delay, a_ref).max(0.0);
-        for ((d, ahead), m) in self
-            .demand
-            .iter_mut()
-            .zip(self.demand_ahead.iter_mut())
-            .zip(&self.mass)
-        {
-            *d = m * a;
-            *ahead = m * a_ahead;
-        }
+        faults
+    }
+
+    /// Fills each motor car's capacity and the electric force to blend with.
+    fn achieved_electric(&mut self, pneumatic_only: bool) {
         // The request whose feedback arrives now, and the one the TCU is carrying out while this
         // tick's pneumatic command applies: when that one is lower (a neighbour failed, the
         // demand fell), the air must cover it now, not a loop delay later.
@@ -280,13 +251,12 @@ impl Role for Ebcu {
         } else {
             f64::INFINITY
         };
-        for c in self.capacity.iter_mut().chain(self.electric.iter_mut()) {
+        let b = &mut self.buf;
+        for c in b.capacity.iter_mut().chain(b.electric.iter_mut()) {
             *c = 0.0;
         }
         for m in &self.motors {
-            if let (Some(c), Some(e)) =
-                (self.capacity.get_mut(m.slot), self.electric.get_mut(m.slot))
-            {
+            if let (Some(c), Some(e)) = (b.capacity.get_mut(m.slot), b.electric.get_mut(m.slot)) {
                 *c = if pneumatic_only { 0.0 } else { m.capacity_n };
                 // Pneumatic only: the air takes the whole demand now, not after the TCU has ramped down.
                 *e = if pneumatic_only {
@@ -298,53 +268,120 @@ impl Role for Ebcu {
                 };
             }
         }
-        blending::electric_request(
-            &self.kinds,
-            &self.demand_ahead,
-            &self.capacity,
-            &mut self.request,
+    }
+
+    /// Eqns 1-2, then the unit step; returns each motor car's electric request, N.
+    fn blend(&mut self) -> f64 {
+        let level = self.level_in_force();
+        let pneumatic_only = self.local_eb || self.model.electric.pneumatic_only(level);
+        let a_ref = self.model.curves.target(level, self.v_kmh);
+        let a = self.response.step(a_ref).max(0.0);
+        let a_ahead = self.response.peek(self.delay, a_ref).max(0.0);
+        self.achieved_electric(pneumatic_only);
+        let cmd = UnitCommand {
+            a,
+            a_ahead,
+            braking: level.is_braking(),
+        };
+        let cars = UnitCars {
+            kinds: &self.kinds,
+            mass_kg: &self.mass,
+        };
+        let b = &mut self.buf;
+        let forces = UnitForces {
+            capacity: &b.capacity,
+            demand: &mut b.demand,
+            demand_ahead: &mut b.demand_ahead,
+            request: &mut b.request,
+            electric: &mut b.electric,
+            pneumatic: &mut b.pneumatic,
+            pressure: &mut b.pressure,
+        };
+        unit::step(
+            cars,
+            cmd,
+            Electric::Given,
+            &self.model.cylinder.linear(),
+            forces,
         );
-        blending::pneumatic(
-            &self.kinds,
-            &self.demand,
-            &self.electric,
-            &mut self.pneumatic,
-        );
-        let braking = level.is_braking();
-        for (p, f) in self.pressure.iter_mut().zip(&self.pneumatic) {
-            *p = self.model.cylinder.pressure_kpa(*f, braking);
-        }
-        let share = self
-            .motors
+        self.motors
             .first()
-            .and_then(|m| self.request.get(m.slot))
+            .and_then(|m| b.request.get(m.slot))
             .copied()
-            .unwrap_or(0.0);
+            .unwrap_or(0.0)
+    }
+
+    fn send_car_status(&mut self, out: &mut dyn FnMut(Frame)) {
+        use sig::car_brake_status as cs;
+        let every = u64::from(cs::TICK_MULTIPLE.max(1));
+        if self.ticks % every != 1 % every {
+            return;
+        }
+        let b = &self.buf;
+        for (slot, msg) in self.status_msgs.iter().enumerate() {
+            let mut v = [0.0; cs::SIGNALS];
+            v[cs::ELECTRIC_FORCE] = b.electric.get(slot).copied().unwrap_or(0.0) / 1000.0;
+            v[cs::PNEUMATIC_FORCE] = b.pneumatic.get(slot).copied().unwrap_or(0.0) / 1000.0;
+            v[cs::CYLINDER_PRESSURE] = b.pressure.get(slot).copied().unwrap_or(0.0);
+            v[cs::UNIT] = self.unit as f64;
+            out(frame::build(msg, &v, &mut self.core.tx));
+        }
+    }
+}
+
+impl Role for Ebcu {
+    fn core(&self) -> &RoleCore {
+        &self.core
+    }
+    fn core_mut(&mut self) -> &mut RoleCore {
+        &mut self.core
+    }
+
+    fn on_frame(&mut self, rx: &Received) {
+        let f = &rx.frame;
+        if let Some(v) = self.cmd.accept(f) {
+            use sig::brake_command as bc;
+            self.level = frame::level_from_code(v[bc::LEVEL]);
+            self.cmd_latched =
+                bc::EbLatched::from_phys(v[bc::EB_LATCHED]) == Some(bc::EbLatched::Yes);
+        } else if let Some(v) = self.motion.accept(f) {
+            use sig::vehicle_motion as vm;
+            self.v_kmh = v[vm::SPEED];
+            self.standstill =
+                vm::Standstill::from_phys(v[vm::STANDSTILL]) == Some(vm::Standstill::Standstill);
+        } else if let Some(m) = self.motors.iter_mut().find(|m| m.fb.msg.id == f.id)
+            && let Some(v) = m.fb.accept(f)
+        {
+            use sig::electric_brake_feedback as fb;
+            let ok = fb::State::from_phys(v[fb::STATE]) != Some(fb::State::Fault);
+            m.achieved_n = if ok {
+                v[fb::FORCE_ACHIEVED] * 1000.0
+            } else {
+                0.0
+            };
+            m.capacity_n = if ok { v[fb::CAPACITY] * 1000.0 } else { 0.0 };
+        }
+    }
+
+    fn on_tick(&mut self, k: Tick, out: &mut dyn FnMut(Frame)) {
+        self.ticks += 1;
+        let mut faults = 0u16;
+        self.watch_command(k);
+        if self.local_eb {
+            faults |= fault_bits::COMMAND_LOST;
+        }
+        if self.motion.on_tick() == Link::Lost {
+            faults |= fault_bits::MOTION_LOST;
+        }
+        faults |= self.watch_feedback(k);
+        let share = self.blend();
         if let Some(slot) = self.sent.get_mut(self.ticks as usize % 8) {
             *slot = share;
         }
         let f = self.unit_frame(share / 1000.0);
         out(f);
-        if self.ticks % 10 == 1 {
-            use sig::car_brake_status as cs;
-            for (slot, msg) in self.status_msgs.iter().enumerate() {
-                let mut v = [0.0; cs::SIGNALS];
-                v[cs::ELECTRIC_FORCE] = self.electric.get(slot).copied().unwrap_or(0.0) / 1000.0;
-                v[cs::PNEUMATIC_FORCE] = self.pneumatic.get(slot).copied().unwrap_or(0.0) / 1000.0;
-                v[cs::CYLINDER_PRESSURE] = self.pressure.get(slot).copied().unwrap_or(0.0);
-                v[cs::UNIT] = self.unit as f64;
-                out(frame::build(msg, &v, &mut self.tx));
-            }
-        }
-        if sum_counts(
-            self.motors
-                .iter()
-                .map(|m| &m.fb)
-                .chain([&self.cmd, &self.motion]),
-        )
-        .rejected()
-            > 0
-        {
+        self.send_car_status(out);
+        if self.e2e().rejected() > 0 {
             faults |= fault_bits::E2E_ERRORS;
         }
         self.faults = faults;
@@ -353,47 +390,29 @@ impl Role for Ebcu {
         } else {
             NodeState::Operational
         };
-        self.hb.tick(t, state, faults, &mut self.tx, out);
+        let t = self.core.t_of(k);
+        self.core.heartbeat(t, state, faults, out);
     }
 
-    fn safe_state(&mut self, _t: f64, out: &mut dyn FnMut(Frame)) {
+    fn safe_state(&mut self, out: &mut dyn FnMut(Frame)) {
         // Full emergency pressure on every car, no electric request.
-        let v = self.v_kmh;
-        let a = self.model.curves.target(BrakeLevel::Emergency, v);
-        for ((p, m), d) in self
-            .pressure
-            .iter_mut()
-            .zip(&self.mass)
-            .zip(self.demand.iter_mut())
-        {
-            *d = m * a;
-            *p = self.model.cylinder.pressure_kpa(*d, true);
+        let a = self.model.curves.target(BrakeLevel::Emergency, self.v_kmh);
+        let law = self.model.cylinder.linear();
+        unit::demand(&self.mass, a, &mut self.buf.demand);
+        for (p, d) in self.buf.pressure.iter_mut().zip(&self.buf.demand) {
+            *p = law.at(*d, true);
         }
         let f = self.unit_frame(0.0);
         out(f);
-        out(self
-            .hb
-            .frame(NodeState::SafeState, self.faults, &mut self.tx));
+        self.core.safe_heartbeat(self.faults, out);
     }
 
-    fn events(&self) -> &[String] {
-        &self.events
-    }
-
-    fn on_bus_off(&mut self, t: f64) {
-        super::report_bus_off(&mut self.hb, &mut self.events, t);
-    }
-
-    fn report(&self) -> RoleReport {
-        RoleReport {
-            name: self.name.clone(),
-            e2e: sum_counts(
-                self.motors
-                    .iter()
-                    .map(|m| &m.fb)
-                    .chain([&self.cmd, &self.motion]),
-            ),
-            events: self.events.clone(),
-        }
+    fn e2e(&self) -> e2e::Counts {
+        sum_counts(
+            self.motors
+                .iter()
+                .map(|m| &m.fb)
+                .chain([&self.cmd, &self.motion]),
+        )
     }
 }

@@ -2,8 +2,8 @@
 //! loop as given). It is what the driver role plays onto the bus as DriverCommand frames, and
 //! what `emu-brake scenario --to-candump` turns into a log for canplayer.
 
-use crate::curves::BrakeLevel;
-use crate::error::{ConfigError, FieldError};
+use crate::model::curves::BrakeLevel;
+use crate::model::error::FieldError;
 use serde::{Deserialize, Serialize};
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -32,12 +32,6 @@ fn closed() -> bool {
 }
 
 impl Scenario {
-    pub fn from_toml(text: &str) -> Result<Self, ConfigError> {
-        let s: Scenario = toml::from_str(text)?;
-        s.validate()?;
-        Ok(s)
-    }
-
     /// An EB application at t = 0, held for `end_s`.
     pub fn emergency(end_s: f64) -> Self {
         Self {
@@ -99,25 +93,5 @@ impl Scenario {
             .take_while(|s| s.t_s <= t + 1e-9)
             .last()
             .map_or((BrakeLevel::Release, true), |s| (s.level, s.loop_closed))
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn timeline_and_errors() {
-        let s = Scenario::from_toml(
-            "end_s = 30.0\n[[step]]\nt_s = 1.0\nlevel = \"4N\"\n[[step]]\nt_s = 5.0\nlevel = \"EB\"\n",
-        )
-        .unwrap();
-        assert_eq!(s.at(0.5).0, BrakeLevel::Release);
-        assert_eq!(s.at(1.0).0, BrakeLevel::Service(4));
-        assert_eq!(s.at(29.0).0, BrakeLevel::Emergency);
-        let e = Scenario::from_toml("end_s = 30.0\n[[step]]\nt_s = 5.0\nlevel = \"EB\"\n[[step]]\nt_s = 2.0\nlevel = \"1N\"\n")
-            .unwrap_err();
-        assert!(e.to_string().contains("step[1].t_s"), "{e}");
-        assert!(Scenario::from_toml("end_s = 1.0\n[[step]]\nt_s = 0.0\nlevel = \"9N\"\n").is_err());
     }
 }

@@ -3,40 +3,30 @@
 //! at the changeover), through an optional first-order response, and feeds back what it achieved
 //! and what it could give.
 
-use super::{
-    Heartbeat, Link, NodeConfig, NodeError, NodeState, Role, RoleReport, Watched, fault_bits,
-    feedback_id, message, sum_counts, tcu_node, unit_command_id,
-};
-use crate::consist::CarKind;
-use crate::dynamics::lag_gain;
-use crate::protocol::frame::{self, Frame, TxCounters};
-use crate::protocol::{MessageDef, sig};
-use crate::traction::ElectricBrake;
+use super::role::{NodeConfig, NodeError, Received, Role, RoleCore, RoleId, Tick};
+use super::{Cause, Heartbeat, Link, NodeState, Watched, fault_bits, ids, sum_counts};
+use crate::model::consist::CarKind;
+use crate::model::dynamics::Lag;
+use crate::model::traction::ElectricBrake;
+use crate::wire::frame::{self, Frame};
+use crate::wire::sig::electric_brake_feedback::State;
+use crate::wire::{MessageDef, e2e, sig};
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum State {
-    Ok,
-    Derated,
-    Fault,
-    Off,
-}
+/// A request above the capacity by more than this, N, reports DERATED.
+const DERATE_MARGIN_N: f64 = 1.0;
 
 pub struct Tcu {
-    name: String,
+    core: RoleCore,
     electric: ElectricBrake,
     request_rx: Watched,
     motion: Watched,
     msg: &'static MessageDef,
     request_n: f64,
     v_kmh: f64,
-    achieved_n: f64,
-    alpha: f64,
+    achieved: Lag,
     /// The converter fails (reports FAULT, gives nothing) from this time on.
     fail_at_s: Option<f64>,
     state: State,
-    tx: TxCounters,
-    hb: Heartbeat,
-    events: Vec<String>,
 }
 
 impl Tcu {
@@ -51,59 +41,79 @@ impl Tcu {
                 consist: c.to_string(),
             });
         };
+        let id = RoleId::Tcu(car);
+        let hb = Heartbeat::new(ids::node_status(id), &format!("NodeStatus of {id}"))?;
         Ok(Self {
-            name: format!("TCU{car:02}"),
+            core: RoleCore::new(id, Some(hb), cfg.tick_s),
             electric: cfg.model.electric,
-            request_rx: Watched::new(message(unit_command_id(unit + 1), "UnitBrakeCommand")?, cfg),
-            motion: Watched::new(
-                message(sig::vehicle_motion::FIRST_ID, "VehicleMotion")?,
+            request_rx: Watched::new(
+                ids::message(ids::unit_command(unit + 1), "UnitBrakeCommand")?,
                 cfg,
             ),
-            msg: message(
-                feedback_id(car),
-                format!("ElectricBrakeFeedback of car {car}"),
+            motion: Watched::new(
+                ids::message(Some(sig::vehicle_motion::FIRST_ID), "VehicleMotion")?,
+                cfg,
+            ),
+            msg: ids::message(
+                ids::feedback(car),
+                &format!("ElectricBrakeFeedback of car {car}"),
             )?,
             request_n: 0.0,
             v_kmh: cfg.v0_kmh,
-            achieved_n: 0.0,
-            alpha: lag_gain(cfg.tick_s, cfg.tcu_time_constant_s),
+            achieved: Lag::new(cfg.tick_s, cfg.tcu_time_constant_s),
             fail_at_s,
             state: State::Off,
-            tx: TxCounters::default(),
-            hb: Heartbeat::new(tcu_node(car))?,
-            events: Vec::new(),
         })
     }
 
     fn feedback(&mut self, capacity_n: f64) -> Frame {
         use sig::electric_brake_feedback as fb;
         let mut v = [0.0; fb::SIGNALS];
-        v[fb::FORCE_ACHIEVED] = self.achieved_n / 1000.0;
+        v[fb::FORCE_ACHIEVED] = self.achieved.output() / 1000.0;
         v[fb::CAPACITY] = capacity_n / 1000.0;
-        v[fb::STATE] = match self.state {
-            State::Ok => 0.0,
-            State::Derated => 1.0,
-            State::Fault => 2.0,
-            State::Off => 3.0,
+        v[fb::STATE] = self.state.phys();
+        frame::build(self.msg, &v, &mut self.core.tx)
+    }
+
+    /// The converter's state this tick, with the event of a change into FAULT or OFF.
+    fn next_state(&mut self, k: Tick, failed: bool, link: Link, capacity: f64) {
+        let new_state = if failed {
+            State::Fault
+        } else if link != Link::Fresh {
+            // No request (yet, or lost for the timeout): the electric brake is off.
+            State::Off
+        } else if self.request_n > capacity + DERATE_MARGIN_N {
+            State::Derated
+        } else {
+            State::Ok
         };
-        frame::build(self.msg, &v, &mut self.tx)
+        if new_state == State::Fault && self.state != State::Fault {
+            self.core.event(k, Cause::ConverterFault);
+        } else if link == Link::Lost && new_state == State::Off && self.state != State::Off {
+            self.core.event(k, Cause::RequestLost);
+        }
+        self.state = new_state;
     }
 }
 
 impl Role for Tcu {
-    fn name(&self) -> &str {
-        &self.name
+    fn core(&self) -> &RoleCore {
+        &self.core
+    }
+    fn core_mut(&mut self) -> &mut RoleCore {
+        &mut self.core
     }
 
-    fn on_frame(&mut self, _t: f64, f: &Frame) {
-        if let Some(v) = self.request_rx.accept(f) {
+    fn on_frame(&mut self, rx: &Received) {
+        if let Some(v) = self.request_rx.accept(&rx.frame) {
             self.request_n = v[sig::unit_brake_command::ELECTRIC_REQUEST].max(0.0) * 1000.0;
-        } else if let Some(v) = self.motion.accept(f) {
+        } else if let Some(v) = self.motion.accept(&rx.frame) {
             self.v_kmh = v[sig::vehicle_motion::SPEED];
         }
     }
 
-    fn on_tick(&mut self, t: f64, out: &mut dyn FnMut(Frame)) {
+    fn on_tick(&mut self, k: Tick, out: &mut dyn FnMut(Frame)) {
+        let t = self.core.t_of(k);
         let link = self.request_rx.on_tick();
         let _ = self.motion.on_tick();
         let failed = self.fail_at_s.is_some_and(|f| t + 1e-9 >= f);
@@ -112,37 +122,17 @@ impl Role for Tcu {
         } else {
             self.electric.capacity_n(self.v_kmh / 3.6)
         };
-        let new_state = if failed {
-            State::Fault
-        } else if link != Link::Fresh {
-            // No request (yet, or lost for the timeout): the electric brake is off.
-            State::Off
-        } else if self.request_n > capacity + 1.0 {
-            State::Derated
-        } else {
-            State::Ok
-        };
-        let failed_now = new_state == State::Fault && self.state != State::Fault;
-        let lost_now = link == Link::Lost && new_state == State::Off && self.state != State::Off;
-        if failed_now || lost_now {
-            let why = if failed_now {
-                "converter FAULT"
-            } else {
-                "request lost, electric brake off"
-            };
-            self.events.push(format!("t={t:.2} s: {why}"));
-        }
-        self.state = new_state;
+        self.next_state(k, failed, link, capacity);
         let target = match self.state {
             State::Ok | State::Derated => self.request_n.min(capacity),
             State::Fault | State::Off => 0.0,
         };
         // A failed converter gives nothing at once; a healthy one follows its response.
-        self.achieved_n = if failed {
-            0.0
+        if failed {
+            self.achieved.set(0.0);
         } else {
-            self.achieved_n + self.alpha * (target - self.achieved_n)
-        };
+            self.achieved.step(target);
+        }
         let f = self.feedback(capacity);
         out(f);
         let (state, bits) = match self.state {
@@ -150,30 +140,18 @@ impl Role for Tcu {
             _ if link == Link::Lost => (NodeState::Degraded, fault_bits::REQUEST_LOST),
             _ => (NodeState::Operational, 0),
         };
-        self.hb.tick(t, state, bits, &mut self.tx, out);
+        self.core.heartbeat(t, state, bits, out);
     }
 
-    fn safe_state(&mut self, _t: f64, out: &mut dyn FnMut(Frame)) {
-        self.achieved_n = 0.0;
+    fn safe_state(&mut self, out: &mut dyn FnMut(Frame)) {
+        self.achieved.set(0.0);
         self.state = State::Off;
         let f = self.feedback(0.0);
         out(f);
-        out(self.hb.frame(NodeState::SafeState, 0, &mut self.tx));
+        self.core.safe_heartbeat(0, out);
     }
 
-    fn events(&self) -> &[String] {
-        &self.events
-    }
-
-    fn on_bus_off(&mut self, t: f64) {
-        super::report_bus_off(&mut self.hb, &mut self.events, t);
-    }
-
-    fn report(&self) -> RoleReport {
-        RoleReport {
-            name: self.name.clone(),
-            e2e: sum_counts([&self.request_rx, &self.motion]),
-            events: self.events.clone(),
-        }
+    fn e2e(&self) -> e2e::Counts {
+        sum_counts([&self.request_rx, &self.motion])
     }
 }

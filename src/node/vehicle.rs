@@ -5,16 +5,14 @@
 //! Distance and time count from the brake application: the first BrakeCommand with a level.
 //! Before it the train runs at v0, as the paper's stop starts there.
 
-use super::{
-    Heartbeat, Link, NodeConfig, NodeError, NodeState, Role, RoleReport, VEHICLE_NODE, Watched,
-    fault_bits, feedback_id, message, sum_counts, unit_command_id,
-};
-use crate::consist::CarKind;
-use crate::curves::BrakeLevel;
-use crate::dynamics::{Advance, Motion};
-use crate::params::Model;
-use crate::protocol::frame::{self, Frame, TxCounters};
-use crate::protocol::{MessageDef, sig};
+use super::role::{NodeConfig, NodeError, Received, Role, RoleCore, RoleId, Tick};
+use super::{Cause, Heartbeat, Link, NodeState, Watched, fault_bits, ids, sum_counts};
+use crate::model::Model;
+use crate::model::consist::CarKind;
+use crate::model::curves::BrakeLevel;
+use crate::model::dynamics::{Advance, Motion};
+use crate::wire::frame::{self, Frame};
+use crate::wire::{MessageDef, e2e, sig};
 use std::sync::Arc;
 
 struct UnitIn {
@@ -32,6 +30,7 @@ struct MotorIn {
 }
 
 pub struct Vehicle {
+    core: RoleCore,
     model: Arc<Model>,
     cmd: Watched,
     units: Vec<UnitIn>,
@@ -47,9 +46,6 @@ pub struct Vehicle {
     standstill: bool,
     electric: Vec<f64>,
     pneumatic: Vec<f64>,
-    tx: TxCounters,
-    hb: Heartbeat,
-    events: Vec<String>,
 }
 
 impl Vehicle {
@@ -61,7 +57,10 @@ impl Vehicle {
             .enumerate()
             .map(|(i, u)| {
                 Ok(UnitIn {
-                    rx: Watched::new(message(unit_command_id(i + 1), "UnitBrakeCommand")?, cfg),
+                    rx: Watched::new(
+                        ids::message(ids::unit_command(i + 1), "UnitBrakeCommand")?,
+                        cfg,
+                    ),
                     first: u.first,
                     len: u.len(),
                     pressure: [0.0; 4],
@@ -77,17 +76,28 @@ impl Vehicle {
             .map(|(i, _)| {
                 Ok(MotorIn {
                     car: i,
-                    rx: Watched::new(message(feedback_id(i + 1), "ElectricBrakeFeedback")?, cfg),
+                    rx: Watched::new(
+                        ids::message(ids::feedback(i + 1), "ElectricBrakeFeedback")?,
+                        cfg,
+                    ),
                     achieved_n: 0.0,
                 })
             })
             .collect::<Result<Vec<_>, NodeError>>()?;
+        let hb = Heartbeat::new(
+            ids::node_status(RoleId::Vehicle),
+            "NodeStatus of the vehicle",
+        )?;
         Ok(Self {
+            core: RoleCore::new(RoleId::Vehicle, Some(hb), cfg.tick_s),
             model: cfg.model.clone(),
-            cmd: Watched::new(message(sig::brake_command::FIRST_ID, "BrakeCommand")?, cfg),
+            cmd: Watched::new(
+                ids::message(Some(sig::brake_command::FIRST_ID), "BrakeCommand")?,
+                cfg,
+            ),
             units,
             motors,
-            msg: message(sig::vehicle_motion::FIRST_ID, "VehicleMotion")?,
+            msg: ids::message(Some(sig::vehicle_motion::FIRST_ID), "VehicleMotion")?,
             timeout_ticks: cfg.timeout_ticks,
             motion: Motion::new(cfg.v0_kmh / 3.6),
             applied_at: None,
@@ -98,9 +108,6 @@ impl Vehicle {
             standstill: false,
             electric: vec![0.0; c.cars()],
             pneumatic: vec![0.0; c.cars()],
-            tx: TxCounters::default(),
-            hb: Heartbeat::new(VEHICLE_NODE)?,
-            events: Vec::new(),
         })
     }
 
@@ -109,30 +116,99 @@ impl Vehicle {
         self.applied_at
     }
 
+    /// Speed, km/h, and distance since the application, m.
+    pub fn motion(&self) -> (f64, f64) {
+        (self.motion.v * 3.6, self.motion.x)
+    }
+
     fn motion_frame(&mut self) -> Frame {
         use sig::vehicle_motion as vm;
         let mut v = [0.0; vm::SIGNALS];
         v[vm::SPEED] = self.motion.v * 3.6;
         v[vm::DISTANCE] = self.motion.x;
         v[vm::DECELERATION] = self.a_total;
-        v[vm::STANDSTILL] = if self.standstill { 1.0 } else { 0.0 };
-        frame::build(self.msg, &v, &mut self.tx)
+        v[vm::STANDSTILL] = if self.standstill {
+            vm::Standstill::Standstill
+        } else {
+            vm::Standstill::Moving
+        }
+        .phys();
+        frame::build(self.msg, &v, &mut self.core.tx)
+    }
+
+    /// Each car's pneumatic force from its unit's command; emergency pressure where it is lost.
+    fn pneumatic_forces(&mut self, k: Tick, v_kmh: f64) -> u16 {
+        let mut faults = 0;
+        let applied = self.applied_at.is_some();
+        let a_eb = self.model.curves.target(BrakeLevel::Emergency, v_kmh);
+        for u in &mut self.units {
+            let link = u.rx.on_tick();
+            // Lost, or never heard of since the application: emergency pressure on its cars.
+            let emergency = link == Link::Lost
+                || (applied && link == Link::Waiting && self.ticks_applied > self.timeout_ticks);
+            if emergency != u.emergency {
+                let first_car = u.first + 1;
+                self.core.event(
+                    k,
+                    Cause::UnitCommandLost {
+                        first_car,
+                        lost: emergency,
+                    },
+                );
+                u.emergency = emergency;
+            }
+            if emergency {
+                faults |= fault_bits::COMMAND_LOST;
+            }
+            for slot in 0..u.len {
+                let car = u.first + slot;
+                let f = if emergency {
+                    self.model.mass_dyn_kg.get(car).copied().unwrap_or(0.0) * a_eb
+                } else {
+                    let p = u.pressure.get(slot).copied().unwrap_or(0.0);
+                    self.model.cylinder.force_n(p)
+                };
+                if let Some(p) = self.pneumatic.get_mut(car) {
+                    *p = f;
+                }
+            }
+        }
+        faults
+    }
+
+    fn electric_forces(&mut self) -> u16 {
+        let mut faults = 0;
+        for m in &mut self.motors {
+            let link = m.rx.on_tick();
+            if link != Link::Fresh {
+                m.achieved_n = 0.0;
+                if link == Link::Lost {
+                    faults |= fault_bits::FEEDBACK_LOST;
+                }
+            }
+            if let Some(e) = self.electric.get_mut(m.car) {
+                *e = m.achieved_n;
+            }
+        }
+        faults
     }
 }
 
 impl Role for Vehicle {
-    fn name(&self) -> &str {
-        "vehicle"
+    fn core(&self) -> &RoleCore {
+        &self.core
+    }
+    fn core_mut(&mut self) -> &mut RoleCore {
+        &mut self.core
     }
 
-    fn on_frame(&mut self, t: f64, f: &Frame) {
+    fn on_frame(&mut self, rx: &Received) {
+        let f = &rx.frame;
         if let Some(v) = self.cmd.accept(f) {
             let level = frame::level_from_code(v[sig::brake_command::LEVEL]);
             if self.applied_at.is_none() && level != BrakeLevel::Release {
-                self.applied_at = Some(t);
-                self.events.push(format!(
-                    "t={t:.2} s: brake applied ({level}), motion starts"
-                ));
+                self.applied_at = Some(rx.t_s);
+                self.core.event(rx.k, Cause::BrakeApplied { level });
             }
         } else if let Some(u) = self.units.iter_mut().find(|u| u.rx.msg.id == f.id) {
             if let Some(v) = u.rx.accept(f) {
@@ -148,61 +224,15 @@ impl Role for Vehicle {
         }
     }
 
-    fn on_tick(&mut self, t: f64, out: &mut dyn FnMut(Frame)) {
+    fn on_tick(&mut self, k: Tick, out: &mut dyn FnMut(Frame)) {
+        let t = self.core.t_of(k);
         let _ = self.cmd.on_tick();
-        let mut faults = 0u16;
         let v_kmh = self.motion.v * 3.6;
         let applied = self.applied_at.is_some();
         if applied {
             self.ticks_applied = self.ticks_applied.saturating_add(1);
         }
-        for u in &mut self.units {
-            let link = u.rx.on_tick();
-            // Lost, or never heard of since the application: emergency pressure on its cars.
-            let emergency = link == Link::Lost
-                || (applied && link == Link::Waiting && self.ticks_applied > self.timeout_ticks);
-            if emergency != u.emergency {
-                self.events.push(format!(
-                    "t={t:.2} s: unit at car {} {}",
-                    u.first + 1,
-                    if emergency {
-                        "command lost, emergency pressure"
-                    } else {
-                        "command back"
-                    }
-                ));
-                u.emergency = emergency;
-            }
-            if emergency {
-                faults |= fault_bits::COMMAND_LOST;
-            }
-            let a_eb = self.model.curves.target(BrakeLevel::Emergency, v_kmh);
-            for slot in 0..u.len {
-                let car = u.first + slot;
-                let f = if emergency {
-                    self.model.mass_dyn_kg.get(car).copied().unwrap_or(0.0) * a_eb
-                } else {
-                    self.model
-                        .cylinder
-                        .force_n(u.pressure.get(slot).copied().unwrap_or(0.0))
-                };
-                if let Some(p) = self.pneumatic.get_mut(car) {
-                    *p = f;
-                }
-            }
-        }
-        for m in &mut self.motors {
-            let link = m.rx.on_tick();
-            if link != Link::Fresh {
-                m.achieved_n = 0.0;
-                if link == Link::Lost {
-                    faults |= fault_bits::FEEDBACK_LOST;
-                }
-            }
-            if let Some(e) = self.electric.get_mut(m.car) {
-                *e = m.achieved_n;
-            }
-        }
+        let faults = self.pneumatic_forces(k, v_kmh) | self.electric_forces();
         let dt = if self.ticks_applied <= 1 {
             self.tick_s
         } else {
@@ -215,10 +245,8 @@ impl Role for Vehicle {
             self.a_total = force / m + self.model.resistance.decel(v_kmh, self.motion.x, m);
             if let Advance::Stopped { .. } = self.motion.advance(self.a_total, dt) {
                 self.standstill = true;
-                self.events.push(format!(
-                    "t={t:.2} s: standstill after {:.1} m",
-                    self.motion.x
-                ));
+                let x_m = self.motion.x;
+                self.core.event(k, Cause::Standstill { x_m });
             }
         }
         let f = self.motion_frame();
@@ -228,33 +256,21 @@ impl Role for Vehicle {
         } else {
             NodeState::Operational
         };
-        self.hb.tick(t, state, faults, &mut self.tx, out);
+        self.core.heartbeat(t, state, faults, out);
     }
 
-    fn safe_state(&mut self, _t: f64, out: &mut dyn FnMut(Frame)) {
+    fn safe_state(&mut self, out: &mut dyn FnMut(Frame)) {
         let f = self.motion_frame();
         out(f);
-        out(self.hb.frame(NodeState::SafeState, 0, &mut self.tx));
+        self.core.safe_heartbeat(0, out);
     }
 
-    fn events(&self) -> &[String] {
-        &self.events
-    }
-
-    fn on_bus_off(&mut self, t: f64) {
-        super::report_bus_off(&mut self.hb, &mut self.events, t);
-    }
-
-    fn report(&self) -> RoleReport {
-        RoleReport {
-            name: "vehicle".into(),
-            e2e: sum_counts(
-                [&self.cmd]
-                    .into_iter()
-                    .chain(self.units.iter().map(|u| &u.rx))
-                    .chain(self.motors.iter().map(|m| &m.rx)),
-            ),
-            events: self.events.clone(),
-        }
+    fn e2e(&self) -> e2e::Counts {
+        sum_counts(
+            [&self.cmd]
+                .into_iter()
+                .chain(self.units.iter().map(|u| &u.rx))
+                .chain(self.motors.iter().map(|m| &m.rx)),
+        )
     }
 }

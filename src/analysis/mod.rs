@@ -1,0 +1,7 @@
+//! What an engineer reads off runs: the paper's Table 3 validation, the EN 14531-1 mean-value
+//! cross-check, sweeps over consists, levels, speeds and loads, and the Fig. 4 plot.
+
+pub mod en14531;
+pub mod plot;
+pub mod sweep;
+pub mod validation;

@@ -1,0 +1,187 @@
+//! `plot` and `sweep`.
+
+use super::InputError;
+use super::output::trace_rows;
+use super::params::{ParamArgs, base_params, resolve, source_name};
+use anyhow::Result;
+use clap::Args;
+use emu_brake::config::ConfigError;
+use std::path::PathBuf;
+
+#[derive(Args)]
+pub struct PlotArgs {
+    #[command(flatten)]
+    pub params: ParamArgs,
+    /// A CSV from `simulate --csv` or `run --csv` to draw instead of running.
+    pub csv_in: Option<PathBuf>,
+    /// The figure: FILE.png or FILE.svg.
+    #[arg(long)]
+    pub out: PathBuf,
+    #[arg(long, default_value_t = 1600)]
+    pub width: u32,
+    #[arg(long, default_value_t = 1200)]
+    pub height: u32,
+    /// The figure's title (default: the consist, level and v0, or the CSV's name).
+    #[arg(long)]
+    pub title: Option<String>,
+}
+
+#[derive(Args)]
+pub struct SweepArgs {
+    /// A built-in parameter set. Default: paper-tm-mmt.
+    #[arg(long, conflicts_with = "config")]
+    pub preset: Option<String>,
+    /// A TOML parameter file (its consist, level and v0 are replaced by the grid's).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Consists, comma-separated: `TM+MMT,TMM+M+M+MMT`.
+    #[arg(long)]
+    pub consists: String,
+    /// Levels: `1N..7N,EB`.
+    #[arg(long, default_value = "1N..7N,EB")]
+    pub levels: String,
+    /// Initial speeds, km/h: `FROM:TO:STEP` or a list.
+    #[arg(long, default_value = "80:350:10")]
+    pub v0: String,
+    /// Loads: AW0…AW3 (the file's `[load]`, t a car) or tonnes a car.
+    #[arg(long, default_value = "AW0")]
+    pub load: String,
+    /// The step, s.
+    #[arg(long)]
+    pub dt: Option<f64>,
+    /// The CSV to write (default: standard output).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+pub fn plot(a: PlotArgs) -> Result<()> {
+    use emu_brake::analysis::plot::{Trace, render};
+    if !(200..=8000).contains(&a.width) || !(200..=8000).contains(&a.height) {
+        return Err(InputError(format!(
+            "--width {} --height {}: expected 200 to 8000 pixels each",
+            a.width, a.height
+        ))
+        .into());
+    }
+    let (trace, title) = match &a.csv_in {
+        Some(path) => {
+            let text = std::fs::read_to_string(path)
+                .map_err(|e| InputError(format!("cannot read CSV `{}`: {e}", path.display())))?;
+            let t = Trace::from_csv(&path.display().to_string(), &text)
+                .map_err(|e| InputError(e.to_string()))?;
+            let title = format!("{} ({} cars)", path.display(), t.cars);
+            (t, title)
+        }
+        None => {
+            let p = resolve(&a.params)?;
+            let model = p.model()?;
+            let spec = p.run.spec();
+            let (_, rows) = trace_rows(&model, spec);
+            let kinds = model.consist.kinds().iter().map(|k| k.letter()).collect();
+            let title = format!(
+                "{}: {}, {} from {} km/h",
+                source_name(&a.params, "paper-tm-mmt"),
+                model.consist,
+                spec.level,
+                spec.v0_kmh
+            );
+            (
+                Trace {
+                    cars: model.consist.cars(),
+                    rows,
+                    kinds,
+                },
+                title,
+            )
+        }
+    };
+    let title = a.title.unwrap_or(title);
+    render(&trace, &title, &a.out, a.width, a.height).map_err(|e| match e {
+        emu_brake::analysis::plot::PlotError::Draw { .. } => anyhow::Error::from(e),
+        other => anyhow::Error::from(InputError(other.to_string())),
+    })?;
+    eprintln!("wrote {} ({}×{})", a.out.display(), a.width, a.height);
+    Ok(())
+}
+
+pub fn sweep(a: SweepArgs) -> Result<()> {
+    use emu_brake::analysis::sweep::{self, Grid};
+    use std::io::IsTerminal;
+    let mut p = base_params(a.preset.as_deref(), a.config.as_deref(), "paper-tm-mmt")?;
+    if let Some(dt) = a.dt {
+        p.run.dt_s = dt;
+    }
+    p.validate().map_err(ConfigError::from)?;
+    let grid = Grid {
+        consists: sweep::parse_consists(&a.consists)?,
+        levels: sweep::parse_levels(&a.levels)?,
+        v0_kmh: sweep::parse_speeds(&a.v0).map_err(ConfigError::from)?,
+        loads: sweep::parse_loads(&a.load, &p).map_err(ConfigError::from)?,
+    };
+    let n = grid.runs();
+    let bar = if std::io::stderr().is_terminal() {
+        let b = indicatif::ProgressBar::new(n as u64);
+        if let Ok(style) = indicatif::ProgressStyle::with_template(
+            "{elapsed_precise} [{bar:40}] {pos}/{len} stops, {per_sec}, {eta} left",
+        ) {
+            b.set_style(style);
+        }
+        b
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    let t0 = std::time::Instant::now();
+    let rows = sweep::run(&p, &grid, &|| bar.inc(1))?;
+    bar.finish_and_clear();
+    let wall = t0.elapsed().as_secs_f64();
+    let cars = grid.consists.iter().map(|c| c.cars()).max().unwrap_or(0);
+    let mut header: Vec<String> = [
+        "consist",
+        "level",
+        "v0_kmh",
+        "load",
+        "load_t_per_car",
+        "stopped",
+        "stop_distance_m",
+        "stop_time_s",
+        "mean_decel_mps2",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    header.extend((1..=cars).map(|n| format!("peak_fab_car{n}_kn")));
+    header.extend((1..=cars).map(|n| format!("peak_pbc_car{n}_kpa")));
+    let sink: Box<dyn std::io::Write> = match &a.out {
+        Some(path) => Box::new(std::io::BufWriter::new(
+            std::fs::File::create(path)
+                .map_err(|e| InputError(format!("cannot create `{}`: {e}", path.display())))?,
+        )),
+        None => Box::new(std::io::stdout().lock()),
+    };
+    let mut w = csv::Writer::from_writer(sink);
+    w.write_record(&header)?;
+    let cell = |v: &Vec<f64>, i: usize| v.get(i).map(|x| x.to_string()).unwrap_or_default();
+    for r in &rows {
+        let mut rec = vec![
+            r.consist.clone(),
+            r.level.to_string(),
+            r.v0_kmh.to_string(),
+            r.load.clone(),
+            r.added_t.to_string(),
+            r.stopped.to_string(),
+            r.stop_distance_m.to_string(),
+            r.stop_time_s.to_string(),
+            r.mean_decel_mps2.to_string(),
+        ];
+        rec.extend((0..cars).map(|i| cell(&r.peak_pneumatic_kn, i)));
+        rec.extend((0..cars).map(|i| cell(&r.peak_pressure_kpa, i)));
+        w.write_record(&rec)?;
+    }
+    w.flush()?;
+    eprintln!(
+        "{n} stops in {wall:.2} s ({:.0} stops/s on {} threads)",
+        n as f64 / wall.max(1e-9),
+        rayon::current_num_threads()
+    );
+    Ok(())
+}

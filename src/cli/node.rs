@@ -1,0 +1,247 @@
+//! `run` and `scenario`: the node, and a scenario as a log for canplayer.
+
+use super::output::{node_report_json, print_node_report, write_rows};
+use super::params::{ParamArgs, resolve};
+use super::{InputError, check_tick_ms, print_json};
+use anyhow::{Context, Result};
+use clap::Args;
+use emu_brake::config::Params;
+use emu_brake::node::driver::Driver;
+use emu_brake::node::plan::{FaultSpec, Plan, PlanError, RoleSet};
+use emu_brake::node::scenario::Scenario;
+use emu_brake::shell::clock::ClockKind;
+use emu_brake::shell::options::{BusChoice, RunOptions};
+use emu_brake::shell::run::{RunError, run_blocking};
+use emu_brake::wire::candump::{LogFrame, write_line};
+use emu_brake::wire::frame::TxCounters;
+use std::path::{Path, PathBuf};
+
+#[derive(Args)]
+pub struct NodeArgs {
+    /// `virtual` (in-process) or a SocketCAN interface (vcan0, can0).
+    #[arg(long, default_value = "virtual")]
+    pub bus: String,
+    /// The roles to run here, e.g. `ccu,vehicle`; the others are expected on the bus.
+    /// Default: all (driver, ccu, ebcu, tcu, vehicle).
+    #[arg(long)]
+    pub roles: Option<String>,
+    /// The units whose EBCU and TCUs run here, e.g. `1,2`. Default: all.
+    #[arg(long, value_delimiter = ',')]
+    pub units: Option<Vec<usize>>,
+    /// The tick, ms (1 to 100).
+    #[arg(long, default_value_t = 10.0)]
+    pub tick_ms: f64,
+    /// `real` or `virtual`. Default: virtual on the virtual bus, real on an interface.
+    #[arg(long)]
+    pub clock: Option<String>,
+    /// The driver's timeline (TOML). Default: the run's level from t = 0.
+    #[arg(long)]
+    pub scenario: Option<PathBuf>,
+    /// Frames to put on the bus at their log times (a candump -L log), as canplayer would.
+    #[arg(long)]
+    pub inject: Option<PathBuf>,
+    /// Fail a role: ROLE[:INDEX]@TIME[s][:silent|:fault], e.g. tcu:3@20s, ccu@20s. Repeatable.
+    #[arg(long)]
+    pub fault: Vec<String>,
+    /// Write every frame on the bus to this candump -L log.
+    #[arg(long)]
+    pub candump: Option<PathBuf>,
+    /// The interface name in the candump log. Default: the bus's, `vcan0` for the virtual bus.
+    #[arg(long)]
+    pub log_iface: Option<String>,
+    /// The per-step trace from the frames (the columns of `simulate --csv`).
+    #[arg(long)]
+    pub csv: Option<PathBuf>,
+    /// Ticks without a valid frame before a source counts as lost.
+    #[arg(long, default_value_t = emu_brake::node::role::DEFAULT_TIMEOUT_TICKS)]
+    pub timeout_ticks: u32,
+    /// The TCUs' first-order response time constant, s.
+    #[arg(long, default_value_t = 0.0)]
+    pub tcu_tau: f64,
+    /// Keep running this long after standstill, s.
+    #[arg(long, default_value_t = 0.5)]
+    pub hold: f64,
+    /// Real clock: run the tick threads SCHED_FIFO at this priority with memory locked
+    /// (needs root or CAP_SYS_NICE and CAP_IPC_LOCK), as `cyclictest -m -p`.
+    #[arg(long)]
+    pub rt_priority: Option<i32>,
+    /// Print the report as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Args)]
+pub struct RunArgs {
+    #[command(flatten)]
+    pub params: ParamArgs,
+    #[command(flatten)]
+    pub node: NodeArgs,
+}
+
+#[derive(Args)]
+pub struct ScenarioArgs {
+    /// The timeline (TOML): `end_s` and `[[step]]`s of `t_s` and `level`.
+    pub file: PathBuf,
+    /// The candump -L log to write.
+    #[arg(long)]
+    pub to_candump: PathBuf,
+    /// The interface name in the log.
+    #[arg(long, default_value = "vcan0")]
+    pub iface: String,
+}
+
+pub fn read_scenario(path: &Path) -> Result<Scenario> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| InputError(format!("cannot read scenario `{}`: {e}", path.display())))?;
+    emu_brake::config::scenario::parse(&text)
+        .with_context(|| format!("in scenario `{}`", path.display()))
+}
+
+fn usage(e: PlanError) -> anyhow::Error {
+    InputError(e.to_string()).into()
+}
+
+fn bus_and_clock(a: &NodeArgs) -> Result<(BusChoice, ClockKind)> {
+    let bus = if a.bus == "virtual" {
+        BusChoice::Virtual
+    } else {
+        BusChoice::Iface(a.bus.clone())
+    };
+    let clock = match a.clock.as_deref() {
+        None if matches!(bus, BusChoice::Virtual) => ClockKind::Virtual,
+        None => ClockKind::Real,
+        Some("real") => ClockKind::Real,
+        Some("virtual") => ClockKind::Virtual,
+        Some(o) => {
+            return Err(InputError(format!("--clock `{o}`: expected real or virtual")).into());
+        }
+    };
+    Ok((bus, clock))
+}
+
+/// The frames of `--inject`, their times counted from the log's first frame, as canplayer
+/// replays.
+fn read_inject(path: &Path) -> Result<Vec<LogFrame>> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| InputError(format!("cannot read `{}`: {e}", path.display())))?;
+    let mut frames = emu_brake::wire::candump::parse(&text)
+        .map_err(|e| InputError(format!("`{}`: {e}", path.display())))?;
+    let t0 = frames.first().and_then(|f| f.time_us).unwrap_or(0);
+    for f in &mut frames {
+        f.time_us = f.time_us.map(|t| t.saturating_sub(t0));
+    }
+    Ok(frames)
+}
+
+fn plan(p: &Params, a: &NodeArgs) -> Result<Plan> {
+    let roles = match &a.roles {
+        Some(r) => RoleSet::parse(r).map_err(usage)?,
+        None => RoleSet::ALL,
+    };
+    let scenario = match &a.scenario {
+        Some(path) => read_scenario(path)?,
+        None => Scenario::constant(p.run.level, p.run.t_max_s),
+    };
+    let faults = a
+        .fault
+        .iter()
+        .map(|f| FaultSpec::parse(f).map_err(usage))
+        .collect::<Result<Vec<_>>>()?;
+    Ok(Plan {
+        roles,
+        units: a.units.clone(),
+        scenario,
+        faults,
+    })
+}
+
+pub fn node_options(p: &Params, a: &NodeArgs) -> Result<RunOptions> {
+    check_tick_ms(a.tick_ms)?;
+    if !(0.0..=10.0).contains(&a.tcu_tau) {
+        return Err(InputError(format!("--tcu-tau {}: expected 0 to 10 s", a.tcu_tau)).into());
+    }
+    if a.timeout_ticks == 0 {
+        return Err(InputError("--timeout-ticks 0: expected at least 1".into()).into());
+    }
+    let (bus, clock) = bus_and_clock(a)?;
+    let inject = match &a.inject {
+        Some(path) => read_inject(path)?,
+        None => Vec::new(),
+    };
+    let plan = plan(p, a)?;
+    let tick_s = a.tick_ms / 1000.0;
+    let mut o = RunOptions::virtual_run(plan.scenario.clone(), tick_s, p.run.v0_kmh, p.run.t_max_s);
+    o.plan = plan;
+    o.log_iface = a.log_iface.clone().unwrap_or_else(|| match &bus {
+        BusChoice::Virtual => "vcan0".into(),
+        BusChoice::Iface(i) => i.clone(),
+    });
+    o.bus = bus;
+    o.clock = clock;
+    o.hold_s = a.hold.clamp(0.0, 60.0);
+    o.inject = inject;
+    o.candump = a.candump.clone();
+    o.timeout_ticks = a.timeout_ticks;
+    o.tcu_time_constant_s = a.tcu_tau;
+    o.rt_priority = a.rt_priority;
+    Ok(o)
+}
+
+/// A run's error: a usage error exits 2 like every input error.
+pub fn run_error(e: RunError) -> anyhow::Error {
+    match e {
+        RunError::Usage(m) => InputError(m).into(),
+        other => other.into(),
+    }
+}
+
+pub fn node_run(a: RunArgs) -> Result<()> {
+    let p = resolve(&a.params)?;
+    let model = std::sync::Arc::new(p.model()?);
+    let opts = node_options(&p, &a.node)?;
+    let report = run_blocking(model, opts).map_err(run_error)?;
+    if let Some(path) = &a.node.csv {
+        write_rows(path, &report.columns, &report.rows)?;
+    }
+    if a.node.json {
+        print_json(&node_report_json(&report))?;
+    } else {
+        print_node_report(&report)?;
+    }
+    if report.tasks.iter().any(|t| t.error.is_some()) {
+        anyhow::bail!("a role failed (see its ERROR line)");
+    }
+    Ok(())
+}
+
+pub fn scenario(a: ScenarioArgs) -> Result<()> {
+    let s = read_scenario(&a.file)?;
+    let driver = Driver::new(s.clone(), 0.01)?;
+    let mut tx = TxCounters::default();
+    let cycle = driver.cycle_s();
+    let mut text = String::new();
+    let n = (s.end_s / cycle).floor() as u64;
+    for k in 0..=n {
+        let t = k as f64 * cycle;
+        let f = driver.frame_at(t, &mut tx);
+        write_line(
+            &mut text,
+            &LogFrame {
+                time_us: Some((t * 1e6).round() as u64),
+                iface: a.iface.clone(),
+                id: f.id,
+                extended: false,
+                data: f.payload().to_vec(),
+            },
+        );
+    }
+    std::fs::write(&a.to_candump, text)
+        .map_err(|e| InputError(format!("cannot write `{}`: {e}", a.to_candump.display())))?;
+    eprintln!(
+        "wrote {} DriverCommand frames ({} ms apart) to {}",
+        n + 1,
+        cycle * 1000.0,
+        a.to_candump.display()
+    );
+    Ok(())
+}

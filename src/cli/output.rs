@@ -1,0 +1,177 @@
+//! The files and reports the commands write: the per-step CSV, the node's report in text and
+//! JSON.
+
+use super::InputError;
+use anyhow::{Context, Result};
+use emu_brake::model::Model;
+use emu_brake::model::simulator::{self, Outcome, RunSpec};
+use emu_brake::shell::run::RunReport;
+use serde_json::json;
+use std::io::Write;
+use std::path::Path;
+
+pub fn write_csv(model: &Model, spec: RunSpec, path: &Path) -> Result<Outcome> {
+    let file = std::fs::File::create(path)
+        .map_err(|e| InputError(format!("cannot create CSV file `{}`: {e}", path.display())))?;
+    let mut w = csv::Writer::from_writer(std::io::BufWriter::new(file));
+    w.write_record(simulator::csv_columns(model.consist.cars()))?;
+    let mut err: Option<csv::Error> = None;
+    let mut row: Vec<f64> = Vec::new();
+    let outcome = simulator::run(model, spec, |s| {
+        if err.is_some() {
+            return;
+        }
+        s.csv_row(&mut row);
+        if let Err(e) = w.write_record(row.iter().map(|x| x.to_string())) {
+            err = Some(e);
+        }
+    });
+    if let Some(e) = err {
+        return Err(e).with_context(|| format!("writing `{}`", path.display()));
+    }
+    w.flush()
+        .with_context(|| format!("writing `{}`", path.display()))?;
+    Ok(outcome)
+}
+
+pub fn write_rows(path: &Path, columns: &[String], rows: &[Vec<f64>]) -> Result<()> {
+    let file = std::fs::File::create(path)
+        .map_err(|e| InputError(format!("cannot create CSV file `{}`: {e}", path.display())))?;
+    let mut w = csv::Writer::from_writer(std::io::BufWriter::new(file));
+    w.write_record(columns)?;
+    for r in rows {
+        w.write_record(r.iter().map(|x| x.to_string()))?;
+    }
+    w.flush()
+        .with_context(|| format!("writing `{}`", path.display()))?;
+    Ok(())
+}
+
+/// Every step of a run as `simulate --csv` rows.
+pub fn trace_rows(model: &Model, spec: RunSpec) -> (Outcome, Vec<Vec<f64>>) {
+    let mut rows: Vec<Vec<f64>> = Vec::new();
+    let o = simulator::run(model, spec, |s| {
+        let mut r = Vec::with_capacity(6 + 3 * s.electric_n.len());
+        s.csv_row(&mut r);
+        rows.push(r);
+    });
+    (o, rows)
+}
+
+pub fn node_report_json(r: &RunReport) -> serde_json::Value {
+    let roles: Vec<_> = r
+        .tasks
+        .iter()
+        .map(|t| {
+            json!({
+                "name": t.role.role,
+                "ticks": t.ticks,
+                "e2e": t.role.e2e,
+                "events": t.role.events,
+                "missing_at_end": t.role.missing_at_end,
+                "faulty_at_end": t.role.faulty_at_end,
+                "port": t.port,
+                "error": t.error,
+            })
+        })
+        .collect();
+    json!({
+        "consist": r.consist,
+        "stopped": r.stopped,
+        "shutdown": r.shutdown,
+        "stop_distance_m": r.stop_distance_m,
+        "stop_time_s": r.stop_time_s,
+        "applied_at_s": r.applied_at_s,
+        "node_time_s": r.node_time_s,
+        "wall_s": r.wall_s,
+        "latency_us": {
+            "p50": r.latency.quantile(0.5),
+            "p99": r.latency.quantile(0.99),
+            "max": r.latency.max_us,
+            "ticks": r.latency.count,
+        },
+        "missed_ticks": r.missed_ticks,
+        "frames": { "sent": r.ports.sent, "received": r.ports.received, "tx_retries": r.ports.tx_retries,
+                    "tx_dropped": r.ports.tx_dropped, "rx_lost": r.ports.rx_lost,
+                    "error_frames": r.ports.error_frames, "bus_off": r.ports.bus_off,
+                    "on_bus": r.monitor.received },
+        "e2e_rejections": {
+            "repeated": r.e2e.repeated,
+            "out_of_sequence": r.e2e.out_of_sequence,
+            "lost_frames": r.e2e.lost_frames,
+            "crc_or_data_id": r.e2e.crc_or_data_id,
+            "timed_out": r.e2e.timed_out,
+        },
+        "e2e_ok": r.e2e.ok,
+        "roles": roles,
+    })
+}
+
+pub fn print_node_report(r: &RunReport) -> Result<()> {
+    let mut out = std::io::stdout().lock();
+    if r.stopped {
+        writeln!(
+            out,
+            "node: stopped in {:.1} m, {:.2} s after the brake application",
+            r.stop_distance_m, r.stop_time_s
+        )?;
+    } else if r.shutdown {
+        writeln!(
+            out,
+            "node: shut down on a signal at {:.1} m; safe state sent",
+            r.stop_distance_m
+        )?;
+    } else {
+        writeln!(
+            out,
+            "node: NOT STOPPED by the time limit, at {:.1} m",
+            r.stop_distance_m
+        )?;
+    }
+    writeln!(
+        out,
+        "tick wake latency: p50 {:.0} µs, p99 {:.0} µs, max {:.0} µs over {} ticks; missed ticks {}",
+        r.latency.quantile(0.5),
+        r.latency.quantile(0.99),
+        r.latency.max_us,
+        r.latency.count,
+        r.missed_ticks
+    )?;
+    writeln!(
+        out,
+        "frames: sent {}, received {}, on the bus {}, tx retries {}, tx dropped {}, rx lost {}, error frames {}",
+        r.ports.sent,
+        r.ports.received,
+        r.monitor.received,
+        r.ports.tx_retries,
+        r.ports.tx_dropped,
+        r.ports.rx_lost,
+        r.ports.error_frames
+    )?;
+    writeln!(
+        out,
+        "E2E: ok {}, rejected: repeated {}, out of sequence {} ({} frames lost), CRC/Data ID {}, timeouts {}",
+        r.e2e.ok,
+        r.e2e.repeated,
+        r.e2e.out_of_sequence,
+        r.e2e.lost_frames,
+        r.e2e.crc_or_data_id,
+        r.e2e.timed_out
+    )?;
+    for t in &r.tasks {
+        let name = t.role.role;
+        for e in &t.role.events {
+            writeln!(out, "  {name}: {e}")?;
+        }
+        for node in &t.role.missing_at_end {
+            writeln!(out, "  {name}: at the end: node {node} missing")?;
+        }
+        for node in &t.role.faulty_at_end {
+            writeln!(out, "  {name}: at the end: node {node} faulty")?;
+        }
+        if let Some(e) = &t.error {
+            writeln!(out, "  {name}: ERROR {e}")?;
+        }
+    }
+    Ok(())
+}

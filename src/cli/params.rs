@@ -1,0 +1,89 @@
+//! Where a command's parameters come from: a preset, a file, and the overrides of the command
+//! line, validated like the file.
+
+use super::InputError;
+use anyhow::{Context, Result};
+use clap::Args;
+use emu_brake::config::{ConfigError, Params, presets};
+use emu_brake::model::consist::Consist;
+use emu_brake::model::curves::BrakeLevel;
+use std::path::{Path, PathBuf};
+
+/// Where the parameters come from, and what a run may override.
+#[derive(Args, Clone)]
+pub struct ParamArgs {
+    /// A built-in parameter set (see `emu-brake presets`). Default: paper-tm-mmt.
+    #[arg(long, conflicts_with = "config")]
+    pub preset: Option<String>,
+    /// A TOML parameter file (see README, "Parameter file"), or the JSON of `config --json`.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Override the consist, e.g. `TM+MMT` or `[0,1]+[1,1,0]`.
+    #[arg(long)]
+    pub consist: Option<String>,
+    /// Override the brake level: REL, 1N…7N, EB.
+    #[arg(long)]
+    pub level: Option<String>,
+    /// Override the initial speed, km/h.
+    #[arg(long, allow_negative_numbers = true)]
+    pub v0: Option<f64>,
+    /// Override the step, s.
+    #[arg(long, allow_negative_numbers = true)]
+    pub dt: Option<f64>,
+    /// Override the time limit, s.
+    #[arg(long, allow_negative_numbers = true)]
+    pub t_max: Option<f64>,
+}
+
+pub fn read_params_file(path: &Path) -> Result<Params> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| InputError(format!("cannot read config file `{}`: {e}", path.display())))?;
+    let json = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("json"));
+    let p = if json {
+        Params::from_json(&text)
+    } else {
+        Params::from_toml(&text)
+    };
+    p.with_context(|| format!("in config file `{}`", path.display()))
+}
+
+pub fn base_params(preset: Option<&str>, config: Option<&Path>, default: &str) -> Result<Params> {
+    match (preset, config) {
+        (_, Some(path)) => read_params_file(path),
+        (Some(name), None) => Ok(presets::load(name)?),
+        (None, None) => Ok(presets::load(default)?),
+    }
+}
+
+/// The label a run is reported under.
+pub fn source_name(a: &ParamArgs, default: &str) -> String {
+    match (&a.preset, &a.config) {
+        (_, Some(p)) => p.display().to_string(),
+        (Some(n), None) => n.clone(),
+        (None, None) => default.to_string(),
+    }
+}
+
+pub fn resolve(a: &ParamArgs) -> Result<Params> {
+    let mut p = base_params(a.preset.as_deref(), a.config.as_deref(), "paper-tm-mmt")?;
+    if let Some(c) = &a.consist {
+        p.consist = Consist::parse(c).map_err(ConfigError::from)?;
+    }
+    if let Some(l) = &a.level {
+        p.run.level = BrakeLevel::parse(l).map_err(ConfigError::from)?;
+    }
+    if let Some(v) = a.v0 {
+        p.run.v0_kmh = v;
+    }
+    if let Some(dt) = a.dt {
+        p.run.dt_s = dt;
+    }
+    if let Some(t) = a.t_max {
+        p.run.t_max_s = t;
+    }
+    // Overrides are validated like the file, with the file's field names.
+    p.validate().map_err(ConfigError::from)?;
+    Ok(p)
+}

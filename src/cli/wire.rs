@@ -1,0 +1,226 @@
+//! `decode`, `busload` and `dbc`: the wire's tools.
+
+use super::{InputError, check_tick_ms, print_json};
+use anyhow::{Context, Result};
+use clap::Args;
+use emu_brake::config::ConfigError;
+use emu_brake::model::consist::Consist;
+use std::io::Write;
+use std::path::PathBuf;
+
+#[derive(Args)]
+pub struct DecodeArgs {
+    /// The DBC to decode with; it must be the one this binary was built from.
+    #[arg(long)]
+    pub dbc: Option<PathBuf>,
+    /// The log, or `-` for standard input.
+    #[arg(default_value = "-")]
+    pub log: String,
+}
+
+#[derive(Args)]
+pub struct BusloadArgs {
+    #[arg(long)]
+    pub consist: String,
+    /// The node's tick, ms (tick-driven messages run at it).
+    #[arg(long, default_value_t = 10.0)]
+    pub tick_ms: f64,
+    /// Bit rate, bit/s.
+    #[arg(long, default_value_t = 500_000)]
+    pub bitrate: u32,
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Args)]
+pub struct DbcArgs {
+    /// Check IDs, layouts, cycle times, transmitters and E2E signals; exit 1 on a problem.
+    #[arg(long)]
+    pub check: bool,
+}
+
+pub fn decode(a: DecodeArgs) -> Result<()> {
+    use emu_brake::wire::{MessageDef, candump, codec, e2e};
+    use std::collections::BTreeMap;
+    if let Some(path) = &a.dbc {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| InputError(format!("cannot read DBC `{}`: {e}", path.display())))?;
+        if text != emu_brake::wire::DBC_TEXT {
+            return Err(InputError(format!(
+                "`{}` is not the DBC this binary was built from (dbc/emu_brake.dbc); rebuild to decode with it",
+                path.display()
+            ))
+            .into());
+        }
+    }
+    let text = if a.log == "-" {
+        std::io::read_to_string(std::io::stdin()).context("reading standard input")?
+    } else {
+        std::fs::read_to_string(&a.log)
+            .map_err(|e| InputError(format!("cannot read log `{}`: {e}", a.log)))?
+    };
+    let frames = candump::parse(&text).map_err(|e| InputError(e.to_string()))?;
+    let mut receivers: BTreeMap<u32, e2e::Receiver> = BTreeMap::new();
+    let mut unprotected: BTreeMap<u32, u64> = BTreeMap::new();
+    let mut unknown: BTreeMap<u32, u64> = BTreeMap::new();
+    let mut out = std::io::stdout().lock();
+    let mut values = [0.0f64; 64];
+    for f in &frames {
+        let ts = f
+            .time_us
+            .map(|t| format!("({}.{:06}) ", t / 1_000_000, t % 1_000_000))
+            .unwrap_or_default();
+        let data_hex: String = f.data.iter().map(|b| format!("{b:02X}")).collect();
+        let msg = if f.extended {
+            None
+        } else {
+            MessageDef::by_id(f.id)
+        };
+        let Some(msg) = msg else {
+            *unknown.entry(f.id).or_default() += 1;
+            writeln!(out, "{ts}{} {:03X}#{data_hex} UNKNOWN", f.iface, f.id)?;
+            continue;
+        };
+        let vals = values.get_mut(..msg.signals.len()).unwrap_or(&mut []);
+        if let Err(e) = codec::decode(msg, &f.data, vals) {
+            *unknown.entry(f.id).or_default() += 1;
+            writeln!(
+                out,
+                "{ts}{} {:03X}#{data_hex} {} MALFORMED ({e})",
+                f.iface, f.id, msg.name
+            )?;
+            continue;
+        }
+        let mut line = format!("{ts}{} {:03X}#{data_hex} {}", f.iface, f.id, msg.name);
+        for (s, v) in msg.signals.iter().zip(vals.iter()) {
+            let raw = codec::to_raw(s, *v);
+            match s.choices.iter().find(|(r, _)| *r == raw) {
+                Some((_, name)) => line.push_str(&format!(" {}={name}", s.name)),
+                None if s.unit.is_empty() => line.push_str(&format!(" {}={v}", s.name)),
+                None => line.push_str(&format!(" {}={v} {}", s.name, s.unit)),
+            }
+        }
+        match msg.e2e_data_id {
+            Some(id) => {
+                let r = receivers
+                    .entry(msg.id)
+                    .or_insert_with(|| e2e::Receiver::new(id, 1, 3));
+                let v = r.on_frame(&f.data);
+                if v.class != e2e::Class::Ok {
+                    let extra = match v.class {
+                        e2e::Class::OutOfSequence { lost } => format!("({lost} lost)"),
+                        _ => String::new(),
+                    };
+                    line.push_str(&format!(" E2E-FAIL:{}{extra}", v.class.label()));
+                }
+            }
+            None => *unprotected.entry(msg.id).or_default() += 1,
+        }
+        writeln!(out, "{line}")?;
+    }
+    writeln!(out)?;
+    writeln!(
+        out,
+        "{:<28} {:>7} {:>7} {:>8} {:>8} {:>8}",
+        "message", "frames", "ok", "repeated", "out_seq", "crc_id"
+    )?;
+    let mut rows: Vec<(u32, String)> = Vec::new();
+    for (id, r) in &receivers {
+        let c = r.counts();
+        let name = MessageDef::by_id(*id).map_or("?", |m| m.name);
+        rows.push((
+            *id,
+            format!(
+                "{name:<28} {:>7} {:>7} {:>8} {:>8} {:>8}",
+                c.ok + c.rejected(),
+                c.ok,
+                c.repeated,
+                c.out_of_sequence,
+                c.crc_or_data_id
+            ),
+        ));
+    }
+    for (id, n) in &unprotected {
+        let name = MessageDef::by_id(*id).map_or("?", |m| m.name);
+        rows.push((
+            *id,
+            format!(
+                "{name:<28} {n:>7} {:>7} {:>8} {:>8} {:>8}",
+                "-", "-", "-", "-"
+            ),
+        ));
+    }
+    for (id, n) in &unknown {
+        rows.push((
+            *id,
+            format!("{:<28} {n:>7}", format!("unknown/malformed 0x{id:03X}")),
+        ));
+    }
+    rows.sort();
+    for (_, r) in rows {
+        writeln!(out, "{r}")?;
+    }
+    Ok(())
+}
+
+pub fn busload(a: BusloadArgs) -> Result<()> {
+    let consist = Consist::parse(&a.consist).map_err(ConfigError::from)?;
+    check_tick_ms(a.tick_ms)?;
+    if !(10_000..=1_000_000).contains(&a.bitrate) {
+        return Err(InputError(format!(
+            "--bitrate {}: expected 10000 to 1000000 bit/s",
+            a.bitrate
+        ))
+        .into());
+    }
+    let l = emu_brake::wire::busload::bus_load(&consist, a.tick_ms, a.bitrate);
+    if a.json {
+        print_json(&l)?;
+        return Ok(());
+    }
+    let mut out = std::io::stdout().lock();
+    writeln!(
+        out,
+        "bus load of {} at a {} ms tick on {} bit/s (worst-case stuffing)",
+        l.consist, l.tick_ms, l.bitrate
+    )?;
+    writeln!(
+        out,
+        "{:<22} {:>5} {:>4} {:>8} {:>9} {:>10} {:>7}",
+        "message", "inst", "dlc", "cycle ms", "frames/s", "bit/s", "load %"
+    )?;
+    for r in &l.rows {
+        writeln!(
+            out,
+            "{:<22} {:>5} {:>4} {:>8} {:>9.1} {:>10.0} {:>7.2}",
+            r.family, r.instances, r.dlc, r.cycle_ms, r.frames_per_s, r.bits_per_s, r.load_pct
+        )?;
+    }
+    writeln!(
+        out,
+        "{:<22} {:>5} {:>4} {:>8} {:>9.1} {:>10.0} {:>7.2}",
+        "total", "", "", "", l.frames_per_s, l.bits_per_s, l.load_pct
+    )?;
+    Ok(())
+}
+
+pub fn dbc(a: DbcArgs) -> Result<()> {
+    use emu_brake::wire::{MESSAGES, check};
+    if !a.check {
+        write!(std::io::stdout().lock(), "{}", emu_brake::wire::DBC_TEXT)?;
+        return Ok(());
+    }
+    let problems = check::check_builtin();
+    if problems.is_empty() {
+        writeln!(
+            std::io::stdout().lock(),
+            "dbc/emu_brake.dbc: {} messages, IDs unique, signals fit, cycle times, transmitters and E2E signals present",
+            MESSAGES.len()
+        )?;
+        return Ok(());
+    }
+    for p in &problems {
+        writeln!(std::io::stdout().lock(), "{p}")?;
+    }
+    anyhow::bail!("{} problems in the DBC", problems.len())
+}

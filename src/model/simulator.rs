@@ -1,0 +1,283 @@
+//! The offline braking run: eqns (1)-(10) stepped at a fixed Δt from v0 to standstill, with every
+//! car's electric force, pneumatic force and cylinder pressure at every step. The node's tasks
+//! call the same pieces (curves, dynamics, traction, blending, cylinder) one role at a time.
+
+use super::Model;
+use super::consist::CarKind;
+use super::curves::BrakeLevel;
+use super::dynamics::{Advance, Motion, Response};
+use super::unit::{self, Electric, UnitCars, UnitCommand, UnitForces};
+
+/// The run's inputs apart from the train.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunSpec {
+    pub level: BrakeLevel,
+    pub v0_kmh: f64,
+    pub dt_s: f64,
+    pub t_max_s: f64,
+}
+
+/// One step's results. Forces in N, pressures in kPa, per car in train order.
+#[derive(Debug, Clone, Copy)]
+pub struct Step<'a> {
+    pub k: u64,
+    pub t_s: f64,
+    pub v_kmh: f64,
+    pub x_m: f64,
+    pub a_ref: f64,
+    pub a: f64,
+    pub a_total: f64,
+    pub demand_n: &'a [f64],
+    pub capacity_n: &'a [f64],
+    pub electric_n: &'a [f64],
+    pub pneumatic_n: &'a [f64],
+    pub pressure_kpa: &'a [f64],
+}
+
+impl Step<'_> {
+    /// This step as a row of the CSV layout ([`csv_columns`]): forces in kN, pressures in kPa.
+    pub fn csv_row(&self, row: &mut Vec<f64>) {
+        row.clear();
+        row.extend([
+            self.t_s,
+            self.v_kmh,
+            self.x_m,
+            self.a_ref,
+            self.a,
+            self.a_total,
+        ]);
+        for ((e, f), p) in self
+            .electric_n
+            .iter()
+            .zip(self.pneumatic_n)
+            .zip(self.pressure_kpa)
+        {
+            row.extend([e / 1000.0, f / 1000.0, *p]);
+        }
+    }
+}
+
+/// The columns of `simulate --csv` (and `run --csv`, which rebuilds them from frames).
+pub fn csv_columns(cars: usize) -> Vec<String> {
+    let mut h: Vec<String> = [
+        "t_s",
+        "v_kmh",
+        "x_m",
+        "a_ref_mps2",
+        "a_mps2",
+        "a_total_mps2",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    for n in 1..=cars {
+        h.push(format!("car{n}_feb_kn"));
+        h.push(format!("car{n}_fab_kn"));
+        h.push(format!("car{n}_pbc_kpa"));
+    }
+    h
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum State {
+    Running,
+    Stopped,
+    TimeLimit,
+}
+
+/// The stepping state machine. All buffers are allocated in `new`; `step` does not allocate.
+#[derive(Debug, Clone)]
+pub struct Simulator<'m> {
+    model: &'m Model,
+    spec: RunSpec,
+    response: Response,
+    motion: Motion,
+    k: u64,
+    t: f64,
+    state: State,
+    a_ref: f64,
+    a: f64,
+    a_total: f64,
+    demand: Vec<f64>,
+    demand_ahead: Vec<f64>,
+    capacity: Vec<f64>,
+    request: Vec<f64>,
+    electric: Vec<f64>,
+    pneumatic: Vec<f64>,
+    pressure: Vec<f64>,
+}
+
+impl<'m> Simulator<'m> {
+    pub fn new(model: &'m Model, spec: RunSpec) -> Self {
+        let n = model.consist.cars();
+        Self {
+            model,
+            spec,
+            response: Response::new(spec.dt_s, model.tau_s, model.t1_s, model.t2_s),
+            motion: Motion::new(spec.v0_kmh / 3.6),
+            k: 0,
+            t: 0.0,
+            state: State::Running,
+            a_ref: 0.0,
+            a: 0.0,
+            a_total: 0.0,
+            demand: vec![0.0; n],
+            demand_ahead: vec![0.0; n],
+            capacity: vec![0.0; n],
+            request: vec![0.0; n],
+            electric: vec![0.0; n],
+            pneumatic: vec![0.0; n],
+            pressure: vec![0.0; n],
+        }
+    }
+
+    pub fn state(&self) -> State {
+        self.state
+    }
+
+    /// Advances one step (the README's "The step, exactly"). `None` once the run has ended.
+    pub fn step(&mut self) -> Option<Step<'_>> {
+        if self.state != State::Running {
+            return None;
+        }
+        let m = self.model;
+        let dt = self.spec.dt_s;
+        let level = self.spec.level;
+        let v_prev = self.motion.v;
+        let v_prev_kmh = v_prev * 3.6;
+        let x_prev = self.motion.x;
+        self.k += 1;
+
+        self.a_ref = m.curves.target(level, v_prev_kmh);
+        self.a = self.response.step(self.a_ref);
+        self.a_total = self.a + m.resistance.decel(v_prev_kmh, x_prev, m.total_mass_dyn_kg);
+
+        let t_prev = self.t;
+        self.t = self.k as f64 * dt;
+        if let Advance::Stopped { after_s } = self.motion.advance(self.a_total, dt) {
+            self.t = t_prev + after_s;
+            self.state = State::Stopped;
+        } else if self.t >= self.spec.t_max_s {
+            self.state = State::TimeLimit;
+        }
+
+        let cap = m.electric.capacity_for(level, v_prev);
+        for (c, kind) in self.capacity.iter_mut().zip(m.consist.kinds()) {
+            *c = if *kind == CarKind::Motor { cap } else { 0.0 };
+        }
+        let cmd = UnitCommand {
+            a: self.a,
+            a_ahead: self.a,
+            braking: level.is_braking(),
+        };
+        let law = m.cylinder.linear();
+        for u in m.consist.units() {
+            let r = u.cars();
+            let (Some(mass_kg), Some(capacity)) =
+                (m.mass_dyn_kg.get(r.clone()), self.capacity.get(r.clone()))
+            else {
+                continue;
+            };
+            let (Some(demand), Some(demand_ahead), Some(request)) = (
+                self.demand.get_mut(r.clone()),
+                self.demand_ahead.get_mut(r.clone()),
+                self.request.get_mut(r.clone()),
+            ) else {
+                continue;
+            };
+            let (Some(electric), Some(pneumatic), Some(pressure)) = (
+                self.electric.get_mut(r.clone()),
+                self.pneumatic.get_mut(r.clone()),
+                self.pressure.get_mut(r),
+            ) else {
+                continue;
+            };
+            let cars = UnitCars {
+                kinds: &u.kinds,
+                mass_kg,
+            };
+            let forces = UnitForces {
+                capacity,
+                demand,
+                demand_ahead,
+                request,
+                electric,
+                pneumatic,
+                pressure,
+            };
+            unit::step(cars, cmd, Electric::AsRequested, &law, forces);
+        }
+
+        Some(Step {
+            k: self.k,
+            t_s: self.t,
+            v_kmh: self.motion.v * 3.6,
+            x_m: self.motion.x,
+            a_ref: self.a_ref,
+            a: self.a,
+            a_total: self.a_total,
+            demand_n: &self.demand,
+            capacity_n: &self.capacity,
+            electric_n: &self.electric,
+            pneumatic_n: &self.pneumatic,
+            pressure_kpa: &self.pressure,
+        })
+    }
+}
+
+/// What a brake engineer reads off a stop.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Outcome {
+    pub stopped: bool,
+    pub stop_distance_m: f64,
+    pub stop_time_s: f64,
+    /// v0 / stop time.
+    pub mean_decel_mps2: f64,
+    pub final_v_kmh: f64,
+    pub steps: u64,
+    pub peak_electric_kn: Vec<f64>,
+    pub peak_pneumatic_kn: Vec<f64>,
+    pub peak_pressure_kpa: Vec<f64>,
+}
+
+/// Runs to standstill or the time limit, handing every step to `on_step`.
+pub fn run(model: &Model, spec: RunSpec, mut on_step: impl FnMut(&Step<'_>)) -> Outcome {
+    let n = model.consist.cars();
+    let mut peak_e = vec![0.0_f64; n];
+    let mut peak_p = vec![0.0_f64; n];
+    let mut peak_c = vec![0.0_f64; n];
+    let mut sim = Simulator::new(model, spec);
+    let (mut t, mut x, mut v, mut k) = (0.0, 0.0, spec.v0_kmh, 0);
+    while let Some(s) = sim.step() {
+        on_step(&s);
+        // One pass over the cars; forces stay in N until the end.
+        for ((((pe, pp), pc), e), (p, c)) in peak_e
+            .iter_mut()
+            .zip(peak_p.iter_mut())
+            .zip(peak_c.iter_mut())
+            .zip(s.electric_n)
+            .zip(s.pneumatic_n.iter().zip(s.pressure_kpa))
+        {
+            *pe = pe.max(*e);
+            *pp = pp.max(*p);
+            *pc = pc.max(*c);
+        }
+        (t, x, v, k) = (s.t_s, s.x_m, s.v_kmh, s.k);
+    }
+    let stopped = sim.state() == State::Stopped;
+    Outcome {
+        stopped,
+        stop_distance_m: x,
+        stop_time_s: t,
+        mean_decel_mps2: if t > 0.0 {
+            (spec.v0_kmh - v) / 3.6 / t
+        } else {
+            0.0
+        },
+        final_v_kmh: v,
+        steps: k,
+        peak_electric_kn: peak_e.iter().map(|f| f / 1000.0).collect(),
+        peak_pneumatic_kn: peak_p.iter().map(|f| f / 1000.0).collect(),
+        peak_pressure_kpa: peak_c,
+    }
+}

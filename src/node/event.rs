@@ -1,0 +1,111 @@
+//! The roles' state changes as typed events: the tick, the role, and the cause. The text report
+//! formats them; tests match on the variants.
+
+use super::role::{RoleId, Tick};
+use crate::model::curves::BrakeLevel;
+use serde::Serialize;
+use std::fmt;
+
+/// Why the CCU latched EB.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum Latch {
+    /// The driver put the handle to EB.
+    Handle,
+    /// The emergency loop opened (it is energised to release).
+    LoopOpen,
+    /// The DriverCommand timed out.
+    DriverLost,
+}
+
+/// A state change of a role.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(tag = "cause", rename_all = "snake_case")]
+#[non_exhaustive]
+pub enum Cause {
+    /// The controller went bus-off (an error frame): BUS_ERROR in every later heartbeat.
+    BusOff,
+    /// CCU: EB latched, and why.
+    EbLatched { why: Latch },
+    /// CCU: EB released at standstill with the handle at REL.
+    EbReleased,
+    /// CCU: the DriverCommand timed out.
+    DriverLost,
+    /// CCU: a node's heartbeat went missing, or came back.
+    NodeMissing { node: RoleId, missing: bool },
+    /// CCU: a node reports FAULT, or recovered.
+    NodeFault { node: RoleId, faulty: bool },
+    /// EBCU: the BrakeCommand timed out; EB latched here, pneumatic only.
+    CommandLost,
+    /// EBCU: the local EB released at standstill with the command back at REL.
+    LocalEbReleased,
+    /// EBCU: a motor car's ElectricBrakeFeedback timed out.
+    FeedbackLost { car: usize },
+    /// TCU: the converter failed (a fault injection).
+    ConverterFault,
+    /// TCU: the UnitBrakeCommand timed out; electric brake off.
+    RequestLost,
+    /// Vehicle: the first BrakeCommand with a level; motion starts.
+    BrakeApplied { level: BrakeLevel },
+    /// Vehicle: a unit's UnitBrakeCommand timed out (emergency pressure on its cars), or came back.
+    UnitCommandLost { first_car: usize, lost: bool },
+    /// Vehicle: standstill.
+    Standstill { x_m: f64 },
+}
+
+impl fmt::Display for Cause {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Cause::BusOff => f.write_str("bus-off reported by the controller"),
+            Cause::EbLatched { why } => write!(f, "EB latched ({why:?})"),
+            Cause::EbReleased => f.write_str("EB released at standstill"),
+            Cause::DriverLost => f.write_str("DriverCommand lost"),
+            Cause::NodeMissing { node, missing } => {
+                write!(
+                    f,
+                    "node {node} {}",
+                    if *missing { "missing" } else { "back" }
+                )
+            }
+            Cause::NodeFault { node, faulty } => {
+                let what = if *faulty {
+                    "reports FAULT"
+                } else {
+                    "recovered"
+                };
+                write!(f, "node {node} {what}")
+            }
+            Cause::CommandLost => f.write_str("BrakeCommand lost, EB latched (pneumatic only)"),
+            Cause::LocalEbReleased => f.write_str("local EB released at standstill"),
+            Cause::FeedbackLost { car } => write!(f, "feedback of car {car} lost"),
+            Cause::ConverterFault => f.write_str("converter FAULT"),
+            Cause::RequestLost => f.write_str("request lost, electric brake off"),
+            Cause::BrakeApplied { level } => write!(f, "brake applied ({level}), motion starts"),
+            Cause::UnitCommandLost { first_car, lost } => {
+                let what = if *lost {
+                    "command lost, emergency pressure"
+                } else {
+                    "command back"
+                };
+                write!(f, "unit at car {first_car} {what}")
+            }
+            Cause::Standstill { x_m } => write!(f, "standstill after {x_m:.1} m"),
+        }
+    }
+}
+
+/// One state change of one role, at a tick.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct RoleEvent {
+    pub k: Tick,
+    /// Node time of the tick, s.
+    pub t_s: f64,
+    pub role: RoleId,
+    #[serde(flatten)]
+    pub cause: Cause,
+}
+
+impl fmt::Display for RoleEvent {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "t={:.2} s: {}", self.t_s, self.cause)
+    }
+}

@@ -1,0 +1,89 @@
+//! The roles wired together with no runtime: tick k hands every role the frames the others sent
+//! at tick k−1 (a role does not hear itself), then steps it. It is the virtual bus's rule, so a
+//! role's unit tests and the no-allocation test drive the roles as a run does, and frames can be
+//! dropped or forged on the way.
+
+use super::role::{Received, Role, Tick};
+use crate::wire::frame::Frame;
+
+/// A frame on the lockstep bus, with the index of the role that sent it (`None`: injected).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sent {
+    pub from: Option<usize>,
+    pub frame: Frame,
+}
+
+pub struct Lockstep {
+    pub roles: Vec<Box<dyn Role>>,
+    tick_s: f64,
+    k: u64,
+    bus: Vec<Sent>,
+    next: Vec<Sent>,
+}
+
+impl Lockstep {
+    pub fn new(roles: Vec<Box<dyn Role>>, tick_s: f64) -> Self {
+        Self {
+            roles,
+            tick_s,
+            k: 0,
+            bus: Vec::with_capacity(1024),
+            next: Vec::with_capacity(1024),
+        }
+    }
+
+    /// The last tick stepped.
+    pub fn tick(&self) -> Tick {
+        Tick(self.k)
+    }
+
+    /// The frames sent at the last tick, in bus order.
+    pub fn frames(&self) -> &[Sent] {
+        &self.bus
+    }
+
+    /// Puts a frame on the bus as if sent at the last tick: every role gets it at the next.
+    pub fn inject(&mut self, frame: Frame) {
+        self.bus.push(Sent { from: None, frame });
+    }
+
+    /// One tick. `keep` may drop a frame on its way to a role (`keep(to, &sent)`).
+    pub fn step_with(&mut self, mut keep: impl FnMut(usize, &Sent) -> bool) {
+        self.k += 1;
+        let k = Tick(self.k);
+        let t_sent = (self.k - 1) as f64 * self.tick_s;
+        for (i, r) in self.roles.iter_mut().enumerate() {
+            for s in self.bus.iter().filter(|s| s.from != Some(i)) {
+                if keep(i, s) {
+                    r.on_frame(&Received {
+                        k,
+                        t_s: t_sent,
+                        frame: s.frame,
+                    });
+                }
+            }
+        }
+        self.next.clear();
+        for (i, r) in self.roles.iter_mut().enumerate() {
+            let next = &mut self.next;
+            r.on_tick(k, &mut |frame| {
+                next.push(Sent {
+                    from: Some(i),
+                    frame,
+                })
+            });
+        }
+        std::mem::swap(&mut self.bus, &mut self.next);
+    }
+
+    pub fn step(&mut self) {
+        self.step_with(|_, _| true);
+    }
+
+    /// Steps `n` ticks.
+    pub fn run(&mut self, n: u64) {
+        for _ in 0..n {
+            self.step();
+        }
+    }
+}

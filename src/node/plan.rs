@@ -1,0 +1,294 @@
+//! Which roles run in this process, and which fail when: the grammar of `--roles` and `--fault`,
+//! and the roles built from them. A role left out is expected on the bus.
+
+use super::ccu::Ccu;
+use super::driver::Driver;
+use super::ebcu::Ebcu;
+use super::role::{NodeConfig, NodeError, Role, RoleId};
+use super::scenario::Scenario;
+use super::tcu::Tcu;
+use super::vehicle::Vehicle;
+use crate::model::consist::{CarKind, Consist};
+use serde::Serialize;
+use thiserror::Error;
+
+/// A `--roles`, `--fault` or `--units` that does not fit the grammar or the consist.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum PlanError {
+    #[error("{0}")]
+    Usage(String),
+    #[error(transparent)]
+    Node(#[from] NodeError),
+}
+
+/// Which kinds of role run in this process.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct RoleSet {
+    pub driver: bool,
+    pub ccu: bool,
+    pub ebcu: bool,
+    pub tcu: bool,
+    pub vehicle: bool,
+}
+
+impl RoleSet {
+    pub const ALL: RoleSet = RoleSet {
+        driver: true,
+        ccu: true,
+        ebcu: true,
+        tcu: true,
+        vehicle: true,
+    };
+    pub const NONE: RoleSet = RoleSet {
+        driver: false,
+        ccu: false,
+        ebcu: false,
+        tcu: false,
+        vehicle: false,
+    };
+
+    /// `ccu,ebcu,tcu,vehicle,driver` (any subset, any order).
+    pub fn parse(s: &str) -> Result<Self, PlanError> {
+        let mut r = RoleSet::NONE;
+        for part in s.split(',').map(str::trim).filter(|p| !p.is_empty()) {
+            match part.to_ascii_lowercase().as_str() {
+                "driver" => r.driver = true,
+                "ccu" => r.ccu = true,
+                "ebcu" => r.ebcu = true,
+                "tcu" => r.tcu = true,
+                "vehicle" => r.vehicle = true,
+                "all" => r = RoleSet::ALL,
+                other => {
+                    return Err(PlanError::Usage(format!(
+                        "--roles: unknown role `{other}`; expected a list of driver, ccu, ebcu, tcu, vehicle"
+                    )));
+                }
+            }
+        }
+        Ok(r)
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FaultMode {
+    /// The node stops transmitting (it still receives).
+    Silent,
+    /// A TCU reports FAULT and gives no electric brake.
+    Fault,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FaultSpec {
+    pub role: RoleId,
+    pub at_s: f64,
+    pub mode: FaultMode,
+}
+
+fn fault_role(name: &str, index: Option<usize>) -> Result<RoleId, &'static str> {
+    match (name.to_ascii_lowercase().as_str(), index) {
+        ("driver", None) => Ok(RoleId::Driver),
+        ("ccu", None) => Ok(RoleId::Ccu),
+        ("vehicle", None) => Ok(RoleId::Vehicle),
+        ("ebcu", Some(u)) if u >= 1 => Ok(RoleId::Ebcu(u)),
+        ("tcu", Some(c)) if c >= 1 => Ok(RoleId::Tcu(c)),
+        ("ebcu" | "tcu", _) => Err("ebcu and tcu need an index (unit or car number, from 1)"),
+        _ => Err("unknown role"),
+    }
+}
+
+impl FaultSpec {
+    /// `ROLE[:INDEX]@TIME[s][:silent|:fault]`, e.g. `tcu:3@20s` (the TCU of car 3 reports FAULT
+    /// from 20 s on node time), `ccu@20s` (the CCU falls silent), `ebcu:2@5s:silent`.
+    /// A TCU fails as `fault` unless told `silent`; every other role falls silent.
+    pub fn parse(s: &str) -> Result<Self, PlanError> {
+        let bad = |why: &str| {
+            PlanError::Usage(format!(
+                "--fault `{s}`: {why}; expected ROLE[:INDEX]@TIME[s][:silent|:fault], e.g. tcu:3@20s or ccu@20s"
+            ))
+        };
+        let (who, rest) = s.split_once('@').ok_or_else(|| bad("no `@TIME`"))?;
+        let (time, mode) = match rest.split_once(':') {
+            Some((t, m)) => (t, Some(m)),
+            None => (rest, None),
+        };
+        let at_s: f64 = time
+            .trim_end_matches('s')
+            .parse()
+            .map_err(|_| bad("the time is not a number of seconds"))?;
+        if !(at_s.is_finite() && at_s >= 0.0) {
+            return Err(bad("the time must be ≥ 0"));
+        }
+        let (name, index) = match who.split_once(':') {
+            Some((n, i)) => (
+                n,
+                Some(
+                    i.parse::<usize>()
+                        .map_err(|_| bad("the index is not a number"))?,
+                ),
+            ),
+            None => (who, None),
+        };
+        let role = fault_role(name, index).map_err(bad)?;
+        let mode = match (mode, role) {
+            (Some("silent"), _) => FaultMode::Silent,
+            (Some("fault"), RoleId::Tcu(_)) => FaultMode::Fault,
+            (Some("fault"), _) => {
+                return Err(bad("only a TCU can report FAULT; other roles fall silent"));
+            }
+            (Some(_), _) => return Err(bad("the mode is `silent` or `fault`")),
+            (None, RoleId::Tcu(_)) => FaultMode::Fault,
+            (None, _) => FaultMode::Silent,
+        };
+        Ok(Self { role, at_s, mode })
+    }
+
+    /// Whether the consist has the role this fault names.
+    fn check(&self, c: &Consist) -> Result<(), PlanError> {
+        let why = match self.role {
+            RoleId::Ebcu(u) if u > c.units().len() => {
+                format!(
+                    "unit {u} does not exist; consist {c} has units 1 to {}",
+                    c.units().len()
+                )
+            }
+            RoleId::Tcu(car) => match c.kinds().get(car - 1) {
+                None => format!(
+                    "car {car} does not exist; consist {c} has cars 1 to {}",
+                    c.cars()
+                ),
+                Some(CarKind::Trailer) => {
+                    format!("car {car} of consist {c} is a trailer (T); TCUs sit on motor cars (M)")
+                }
+                Some(CarKind::Motor) => return Ok(()),
+            },
+            _ => return Ok(()),
+        };
+        Err(PlanError::Usage(format!("--fault {}: {why}", self.role)))
+    }
+}
+
+/// A role to run, with the time it falls silent (a fault injection), if it does.
+pub type PlannedRole = (Box<dyn Role>, Option<f64>);
+
+/// What runs in this process.
+#[derive(Debug, Clone)]
+pub struct Plan {
+    pub roles: RoleSet,
+    /// Units whose EBCU and TCUs run here (1-based); `None` = all.
+    pub units: Option<Vec<usize>>,
+    pub scenario: Scenario,
+    pub faults: Vec<FaultSpec>,
+}
+
+impl Plan {
+    fn silent(&self, r: RoleId) -> Option<f64> {
+        self.faults
+            .iter()
+            .find(|f| f.role == r && f.mode == FaultMode::Silent)
+            .map(|f| f.at_s)
+    }
+
+    fn units(&self, c: &Consist) -> Result<Vec<usize>, PlanError> {
+        let Some(units) = &self.units else {
+            return Ok((1..=c.units().len()).collect());
+        };
+        for &x in units {
+            if x < 1 || x > c.units().len() {
+                return Err(PlanError::Usage(format!(
+                    "--units: unit {x} does not exist; consist {c} has units 1 to {}",
+                    c.units().len()
+                )));
+            }
+        }
+        Ok(units.clone())
+    }
+
+    /// The roles, in the order driver, CCU, per unit its EBCU and TCUs, vehicle.
+    pub fn build(&self, cfg: &NodeConfig) -> Result<Vec<PlannedRole>, PlanError> {
+        let c = &cfg.model.consist;
+        for f in &self.faults {
+            f.check(c)?;
+        }
+        let mut roles: Vec<PlannedRole> = Vec::new();
+        if self.roles.driver {
+            let d = Driver::new(self.scenario.clone(), cfg.tick_s)?;
+            roles.push((Box::new(d), self.silent(RoleId::Driver)));
+        }
+        if self.roles.ccu {
+            roles.push((Box::new(Ccu::new(cfg)?), self.silent(RoleId::Ccu)));
+        }
+        for u in self.units(c)? {
+            if self.roles.ebcu {
+                roles.push((Box::new(Ebcu::new(cfg, u)?), self.silent(RoleId::Ebcu(u))));
+            }
+            let Some(unit) = c.units().get(u - 1).filter(|_| self.roles.tcu) else {
+                continue;
+            };
+            for (slot, car) in unit.cars().enumerate() {
+                if unit.kinds.get(slot) != Some(&CarKind::Motor) {
+                    continue;
+                }
+                let n = car + 1;
+                let fail = self
+                    .faults
+                    .iter()
+                    .find(|f| f.role == RoleId::Tcu(n) && f.mode == FaultMode::Fault)
+                    .map(|f| f.at_s);
+                roles.push((
+                    Box::new(Tcu::new(cfg, n, fail)?),
+                    self.silent(RoleId::Tcu(n)),
+                ));
+            }
+        }
+        if self.roles.vehicle {
+            roles.push((Box::new(Vehicle::new(cfg)?), self.silent(RoleId::Vehicle)));
+        }
+        Ok(roles)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fault_specs() {
+        let f = FaultSpec::parse("tcu:3@20s").unwrap();
+        assert_eq!(
+            (f.role, f.at_s, f.mode),
+            (RoleId::Tcu(3), 20.0, FaultMode::Fault)
+        );
+        let f = FaultSpec::parse("ccu@12.5").unwrap();
+        assert_eq!((f.role, f.mode), (RoleId::Ccu, FaultMode::Silent));
+        assert_eq!(
+            FaultSpec::parse("ebcu:2@5s:silent").unwrap().role,
+            RoleId::Ebcu(2)
+        );
+        for bad in [
+            "tcu@3s",
+            "ccu",
+            "ccu@x",
+            "vehicle@1:fault",
+            "pump@1",
+            "tcu:0@1",
+        ] {
+            assert!(FaultSpec::parse(bad).is_err(), "{bad}");
+        }
+        assert!(RoleSet::parse("ccu,vehicle").unwrap().vehicle);
+        assert!(RoleSet::parse("ccu,pump").is_err());
+    }
+
+    #[test]
+    fn a_fault_on_a_trailer_or_a_missing_car_says_which() {
+        let c = Consist::tm_mmt();
+        let e = FaultSpec::parse("tcu:1@1").unwrap().check(&c).unwrap_err();
+        assert!(
+            e.to_string()
+                .contains("car 1 of consist TM+MMT is a trailer"),
+            "{e}"
+        );
+        let e = FaultSpec::parse("tcu:99@1").unwrap().check(&c).unwrap_err();
+        assert!(e.to_string().contains("car 99 does not exist"), "{e}");
+        assert!(FaultSpec::parse("tcu:2@1").unwrap().check(&c).is_ok());
+    }
+}

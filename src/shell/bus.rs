@@ -1,0 +1,294 @@
+//! The bus, part of the I/O shell: one small port abstraction over our `embedded_can` frames with
+//! two backends.
+//!
+//! - **Virtual**: in-process, with a real bus's semantics: every port sees every frame, in one
+//!   global order (a broadcast channel); a sender does not receive its own frames unless its port
+//!   asks for them.
+//! - **SocketCAN** (`socketcan::tokio`), on any interface (vcan0, can0).
+//!
+//! Sending never blocks the tick: a full transmit queue (ENOBUFS, or WouldBlock) is retried a
+//! bounded number of times, then the frame is dropped and counted.
+
+use crate::wire::frame::Frame;
+use serde::Serialize;
+use std::io;
+use tokio::sync::broadcast;
+
+/// A frame with the node-clock time it was sent (virtual) or received (SocketCAN), s.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Stamped {
+    pub t_s: f64,
+    pub frame: Frame,
+    from: usize,
+}
+
+/// What a port counted.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+pub struct PortStats {
+    pub sent: u64,
+    pub received: u64,
+    pub tx_retries: u64,
+    pub tx_dropped: u64,
+    /// Frames a slow virtual port missed (its queue overflowed).
+    pub rx_lost: u64,
+    pub error_frames: u64,
+    pub bus_off: u64,
+    /// Frames that are not classic 11-bit data frames (ignored).
+    pub rx_ignored: u64,
+}
+
+impl PortStats {
+    pub fn add(&mut self, o: &PortStats) {
+        self.sent += o.sent;
+        self.received += o.received;
+        self.tx_retries += o.tx_retries;
+        self.tx_dropped += o.tx_dropped;
+        self.rx_lost += o.rx_lost;
+        self.error_frames += o.error_frames;
+        self.bus_off += o.bus_off;
+        self.rx_ignored += o.rx_ignored;
+    }
+}
+
+/// Retries of a full transmit queue before a frame is dropped.
+pub const TX_RETRIES: u32 = 3;
+const VIRTUAL_CAPACITY: usize = 1 << 16;
+
+/// The in-process bus.
+#[derive(Debug, Clone)]
+pub struct VirtualBus {
+    tx: broadcast::Sender<Stamped>,
+}
+
+impl Default for VirtualBus {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl VirtualBus {
+    pub fn new() -> Self {
+        Self {
+            tx: broadcast::channel(VIRTUAL_CAPACITY).0,
+        }
+    }
+}
+
+enum Backend {
+    Virtual {
+        id: usize,
+        tx: broadcast::Sender<Stamped>,
+        rx: broadcast::Receiver<Stamped>,
+        echo: bool,
+    },
+    Can(socketcan::tokio::CanSocket),
+}
+
+pub struct Port {
+    backend: Backend,
+    pub stats: PortStats,
+}
+
+static NEXT_ID: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(1);
+
+impl Port {
+    /// A port on the virtual bus; with `echo` it also receives its own frames.
+    pub fn virtual_port(bus: &VirtualBus, echo: bool) -> Self {
+        Self {
+            backend: Backend::Virtual {
+                id: NEXT_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
+                tx: bus.tx.clone(),
+                rx: bus.tx.subscribe(),
+                echo,
+            },
+            stats: PortStats::default(),
+        }
+    }
+
+    /// A socket on a SocketCAN interface, with error frames enabled. Loopback stays on (the
+    /// kernel default), so other sockets on this host, the monitor among them, see our frames.
+    pub fn socketcan(iface: &str) -> io::Result<Self> {
+        use socketcan::SocketOptions;
+        let s = socketcan::tokio::CanSocket::open(iface)?;
+        s.set_error_filter_accept_all()?;
+        Ok(Self {
+            backend: Backend::Can(s),
+            stats: PortStats::default(),
+        })
+    }
+
+    /// Sends a frame stamped `t_s`, retrying a full queue at most `TX_RETRIES` times.
+    pub async fn send(&mut self, t_s: f64, f: Frame) {
+        match &mut self.backend {
+            Backend::Virtual { id, tx, .. } => {
+                // A broadcast send only fails with no receiver at all: nobody to deliver to.
+                let _ = tx.send(Stamped {
+                    t_s,
+                    frame: f,
+                    from: *id,
+                });
+                self.stats.sent += 1;
+            }
+            Backend::Can(s) => {
+                let Some(frame) = to_socketcan(&f) else {
+                    self.stats.tx_dropped += 1;
+                    return;
+                };
+                for attempt in 0..=TX_RETRIES {
+                    match s.try_write_frame(frame) {
+                        Ok(()) => {
+                            self.stats.sent += 1;
+                            return;
+                        }
+                        Err(e)
+                            if e.kind() == io::ErrorKind::WouldBlock
+                                || e.raw_os_error() == Some(nix::libc::ENOBUFS) =>
+                        {
+                            if attempt < TX_RETRIES {
+                                self.stats.tx_retries += 1;
+                                tokio::task::yield_now().await;
+                            }
+                        }
+                        Err(_) => break,
+                    }
+                }
+                self.stats.tx_dropped += 1;
+            }
+        }
+    }
+
+    /// The next frame already received, without waiting. `now_s` stamps SocketCAN frames.
+    pub fn try_recv(&mut self, now_s: f64) -> Option<Stamped> {
+        loop {
+            match &mut self.backend {
+                Backend::Virtual { id, rx, echo, .. } => match rx.try_recv() {
+                    Ok(s) if s.from == *id && !*echo => continue,
+                    Ok(s) => {
+                        self.stats.received += 1;
+                        return Some(s);
+                    }
+                    Err(broadcast::error::TryRecvError::Lagged(n)) => {
+                        self.stats.rx_lost += n;
+                        continue;
+                    }
+                    Err(_) => return None,
+                },
+                Backend::Can(s) => match s.try_read_frame() {
+                    Ok(f) => {
+                        if let Some(frame) = self.classify(f) {
+                            return Some(Stamped {
+                                t_s: now_s,
+                                frame,
+                                from: 0,
+                            });
+                        }
+                    }
+                    Err(_) => return None,
+                },
+            }
+        }
+    }
+
+    /// Waits for the next frame. `now` stamps SocketCAN frames at reception.
+    pub async fn recv(&mut self, now: impl Fn() -> f64) -> Option<Stamped> {
+        loop {
+            match &mut self.backend {
+                Backend::Virtual { id, rx, echo, .. } => match rx.recv().await {
+                    Ok(s) if s.from == *id && !*echo => continue,
+                    Ok(s) => {
+                        self.stats.received += 1;
+                        return Some(s);
+                    }
+                    Err(broadcast::error::RecvError::Lagged(n)) => {
+                        self.stats.rx_lost += n;
+                        continue;
+                    }
+                    Err(broadcast::error::RecvError::Closed) => return None,
+                },
+                Backend::Can(s) => match s.read_frame().await {
+                    Ok(f) => {
+                        if let Some(frame) = self.classify(f) {
+                            return Some(Stamped {
+                                t_s: now(),
+                                frame,
+                                from: 0,
+                            });
+                        }
+                    }
+                    Err(_) => return None,
+                },
+            }
+        }
+    }
+
+    fn classify(&mut self, f: socketcan::CanFrame) -> Option<Frame> {
+        use embedded_can::Frame as _;
+        match f {
+            socketcan::CanFrame::Data(d) => match d.id() {
+                embedded_can::Id::Standard(id) => {
+                    self.stats.received += 1;
+                    Frame::from_parts(u32::from(id.as_raw()), d.data())
+                }
+                embedded_can::Id::Extended(_) => {
+                    self.stats.rx_ignored += 1;
+                    None
+                }
+            },
+            socketcan::CanFrame::Error(e) => {
+                self.stats.error_frames += 1;
+                if e.into_error()
+                    .causes()
+                    .any(|c| matches!(c, socketcan::ErrorCause::BusOff))
+                {
+                    self.stats.bus_off += 1;
+                }
+                None
+            }
+            socketcan::CanFrame::Remote(_) => {
+                self.stats.rx_ignored += 1;
+                None
+            }
+        }
+    }
+}
+
+fn to_socketcan(f: &Frame) -> Option<socketcan::CanFrame> {
+    use embedded_can::Frame as _;
+    let id = embedded_can::StandardId::new(f.id as u16)?;
+    socketcan::CanFrame::new(id, f.payload())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn f(id: u32) -> Frame {
+        Frame::from_parts(id, &[1, 2]).unwrap()
+    }
+
+    #[tokio::test]
+    async fn every_other_port_sees_every_frame_in_one_order() {
+        let bus = VirtualBus::new();
+        let mut a = Port::virtual_port(&bus, false);
+        let mut b = Port::virtual_port(&bus, false);
+        let mut c = Port::virtual_port(&bus, true);
+        a.send(0.0, f(1)).await;
+        b.send(0.0, f(2)).await;
+        a.send(0.0, f(3)).await;
+        let ids = |p: &mut Port| {
+            std::iter::from_fn(|| p.try_recv(0.0))
+                .map(|s| s.frame.id)
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(ids(&mut a), vec![2]);
+        assert_eq!(ids(&mut b), vec![1, 3]);
+        assert_eq!(ids(&mut c), vec![1, 2, 3]);
+        assert_eq!(a.stats.sent, 2);
+    }
+
+    #[test]
+    fn socketcan_is_refused_cleanly_without_can_in_the_kernel() {
+        // Here (no AF_CAN) this is an error, not a panic; on a CAN host, no such interface.
+        assert!(Port::socketcan("emu-no-such0").is_err());
+    }
+}

@@ -1,0 +1,63 @@
+//! How to run the node: the bus, the clock, the plan of roles, the timeouts and the outputs.
+
+use super::clock::ClockKind;
+use crate::node::plan::{Plan, RoleSet};
+use crate::node::role::{DEFAULT_MAX_LOST, DEFAULT_TIMEOUT_TICKS};
+use crate::node::scenario::Scenario;
+use crate::wire::candump::LogFrame;
+use std::path::PathBuf;
+
+#[derive(Debug, Clone)]
+pub enum BusChoice {
+    Virtual,
+    Iface(String),
+}
+
+#[derive(Debug, Clone)]
+pub struct RunOptions {
+    pub bus: BusChoice,
+    pub plan: Plan,
+    pub tick_s: f64,
+    pub clock: ClockKind,
+    pub v0_kmh: f64,
+    pub t_max_s: f64,
+    /// How long to keep running after standstill, s.
+    pub hold_s: f64,
+    /// Frames to put on the bus at their log time (s since the start), as canplayer would.
+    pub inject: Vec<LogFrame>,
+    pub candump: Option<PathBuf>,
+    /// The interface name written in the candump log.
+    pub log_iface: String,
+    pub timeout_ticks: u32,
+    pub max_lost: u8,
+    pub tcu_time_constant_s: f64,
+    /// Real clock only: run the tick threads SCHED_FIFO at this priority, memory locked.
+    pub rt_priority: Option<i32>,
+}
+
+impl RunOptions {
+    /// Every role on the virtual bus and clock, the node's defaults, a scenario from t = 0.
+    pub fn virtual_run(scenario: Scenario, tick_s: f64, v0_kmh: f64, t_max_s: f64) -> Self {
+        Self {
+            bus: BusChoice::Virtual,
+            plan: Plan {
+                roles: RoleSet::ALL,
+                units: None,
+                scenario,
+                faults: Vec::new(),
+            },
+            tick_s,
+            clock: ClockKind::Virtual,
+            v0_kmh,
+            t_max_s,
+            hold_s: 0.5,
+            inject: Vec::new(),
+            candump: None,
+            log_iface: "vcan0".into(),
+            timeout_ticks: DEFAULT_TIMEOUT_TICKS,
+            max_lost: DEFAULT_MAX_LOST,
+            tcu_time_constant_s: 0.0,
+            rt_priority: None,
+        }
+    }
+}

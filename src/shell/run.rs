@@ -1,0 +1,337 @@
+//! A run of the node: its ports, one task a role, frame injection, the monitor (this module's
+//! own port) feeding the candump log and the trace builder, and the end of the run at
+//! standstill, at the time limit, or on Ctrl-C/SIGTERM (after which every role puts its safe
+//! state on the bus).
+
+use super::bus::{Port, PortStats, VirtualBus};
+use super::clock::{ClockKind, Epoch, LatencyStats};
+use super::log::CandumpLog;
+use super::options::{BusChoice, RunOptions};
+use super::task::{TaskReport, TaskSetup, role_task};
+use crate::model::Model;
+use crate::node::monitor::Monitor;
+use crate::node::plan::PlanError;
+use crate::node::{NodeConfig, NodeError, RoleId, RoleReport};
+use crate::wire::e2e;
+use crate::wire::frame::Frame;
+use std::sync::Arc;
+use std::time::Duration;
+use thiserror::Error;
+use tokio::sync::watch;
+use tracing::Instrument;
+
+#[derive(Debug, Error)]
+pub enum RunError {
+    #[error(transparent)]
+    Node(#[from] NodeError),
+    #[error("bus `{iface}`: {source}")]
+    Bus {
+        iface: String,
+        source: std::io::Error,
+    },
+    #[error("candump file `{path}`: {source}")]
+    Candump {
+        path: String,
+        source: std::io::Error,
+    },
+    #[error("runtime: {0}")]
+    Runtime(std::io::Error),
+    #[error("{0}")]
+    Usage(String),
+}
+
+impl From<PlanError> for RunError {
+    fn from(e: PlanError) -> Self {
+        match e {
+            PlanError::Usage(m) => RunError::Usage(m),
+            PlanError::Node(n) => RunError::Node(n),
+        }
+    }
+}
+
+/// The run, as the frames tell it.
+#[derive(Debug, Clone)]
+pub struct RunReport {
+    pub consist: String,
+    pub cars: usize,
+    pub stopped: bool,
+    pub shutdown: bool,
+    pub stop_distance_m: f64,
+    pub stop_time_s: f64,
+    /// Node time of the first BrakeCommand with a level (t = 0 of the trace).
+    pub applied_at_s: Option<f64>,
+    /// Node time at the end.
+    pub node_time_s: f64,
+    pub wall_s: f64,
+    /// Columns as `simulate --csv`; one row per VehicleMotion frame from the application on.
+    pub columns: Vec<String>,
+    pub rows: Vec<Vec<f64>>,
+    pub latency: LatencyStats,
+    pub ports: PortStats,
+    pub monitor: PortStats,
+    pub e2e: e2e::Counts,
+    pub tasks: Vec<TaskReport>,
+    pub missed_ticks: u64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Stop {
+    Run,
+    Finish,
+    Shutdown,
+}
+
+/// Runs the node on its own tokio runtime: paused (virtual) time on one thread, or two worker
+/// threads for the real clock.
+pub fn run_blocking(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, RunError> {
+    let rt = match opts.clock {
+        ClockKind::Virtual => tokio::runtime::Builder::new_current_thread()
+            .enable_all()
+            .start_paused(true)
+            .build(),
+        ClockKind::Real => {
+            let mut b = tokio::runtime::Builder::new_multi_thread();
+            b.worker_threads(2).enable_all();
+            if let Some(prio) = opts.rt_priority {
+                super::realtime::setup(prio)?;
+                b.on_thread_start(move || {
+                    // Checked on the main thread by realtime::setup; a worker that cannot follow
+                    // runs at normal priority, which the latency report shows.
+                    let _ = super::realtime::set_fifo(prio);
+                });
+            }
+            b.build()
+        }
+    }
+    .map_err(RunError::Runtime)?;
+    rt.block_on(run(model, opts))
+}
+
+fn open_port(bus: &BusChoice, vbus: &VirtualBus, echo: bool) -> Result<Port, RunError> {
+    match bus {
+        BusChoice::Virtual => Ok(Port::virtual_port(vbus, echo)),
+        BusChoice::Iface(i) => Port::socketcan(i).map_err(|source| RunError::Bus {
+            iface: i.clone(),
+            source,
+        }),
+    }
+}
+
+async fn shutdown_signal() {
+    let term = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate());
+    match term {
+        Ok(mut term) => {
+            tokio::select! {
+                _ = tokio::signal::ctrl_c() => {}
+                _ = term.recv() => {}
+            }
+        }
+        Err(_) => {
+            let _ = tokio::signal::ctrl_c().await;
+        }
+    }
+}
+
+/// Puts the injected frames on the bus at their log times, as canplayer would.
+fn spawn_injector(
+    opts: &RunOptions,
+    mut port: Port,
+    epoch: Epoch,
+    mut stop: watch::Receiver<Stop>,
+) -> tokio::task::JoinHandle<()> {
+    let inject = opts.inject.clone();
+    tokio::spawn(async move {
+        for f in &inject {
+            let t = f.time_us.unwrap_or(0) as f64 / 1e6;
+            tokio::select! {
+                _ = stop.changed() => return,
+                _ = tokio::time::sleep_until(epoch.tokio + Duration::from_secs_f64(t)) => {}
+            }
+            if let Some(fr) = Frame::from_parts(f.id, &f.data) {
+                port.send(t, fr).await;
+            }
+        }
+    })
+}
+
+/// What the monitor saw by the end.
+struct Watching {
+    mon: Monitor,
+    log: Option<CandumpLog>,
+    port: Port,
+    shutdown: bool,
+    node_time: f64,
+}
+
+impl Watching {
+    fn on(&mut self, s: &super::bus::Stamped) {
+        if let Some(log) = &mut self.log {
+            log.write(s);
+        }
+        self.node_time = s.t_s;
+        self.mon.on(s.t_s, &s.frame);
+    }
+
+    /// Until standstill plus the hold, the time limit, or a signal.
+    async fn until_the_end(&mut self, epoch: Epoch, opts: &RunOptions) {
+        let deadline = epoch.tokio + Duration::from_secs_f64(opts.t_max_s);
+        let mut signal = std::pin::pin!(shutdown_signal());
+        loop {
+            tokio::select! {
+                s = self.port.recv(|| epoch.elapsed_s()) => {
+                    let Some(s) = s else { break };
+                    self.on(&s);
+                    if self.mon.standstill_at().is_some_and(|(t, _)| s.t_s >= t + opts.hold_s) {
+                        break;
+                    }
+                }
+                _ = tokio::time::sleep_until(deadline) => {
+                    tracing::warn!(t_max_s = opts.t_max_s, "time limit reached before standstill");
+                    break;
+                }
+                _ = &mut signal => {
+                    tracing::info!("shutdown signal: putting the safe state on the bus");
+                    self.shutdown = true;
+                    break;
+                }
+            }
+        }
+    }
+}
+
+fn node_config(model: &Arc<Model>, opts: &RunOptions) -> NodeConfig {
+    NodeConfig {
+        timeout_ticks: opts.timeout_ticks,
+        max_lost: opts.max_lost,
+        tcu_time_constant_s: opts.tcu_time_constant_s,
+        ..NodeConfig::new(model.clone(), opts.tick_s, opts.v0_kmh)
+    }
+}
+
+/// Runs the node until standstill (plus `hold_s`), the time limit, or a shutdown signal.
+pub async fn run(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, RunError> {
+    if opts.clock == ClockKind::Virtual && matches!(opts.bus, BusChoice::Iface(_)) {
+        return Err(RunError::Usage(
+            "--clock virtual runs faster than real time and needs --bus virtual; a real interface needs --clock real".into(),
+        ));
+    }
+    let wall = std::time::Instant::now();
+    let vbus = VirtualBus::new();
+    let roles = opts.plan.build(&node_config(&model, &opts))?;
+    let mon_port = open_port(&opts.bus, &vbus, true)?;
+    let mut ports = Vec::new();
+    for _ in &roles {
+        ports.push(open_port(&opts.bus, &vbus, false)?);
+    }
+    let inject_port = open_port(&opts.bus, &vbus, false)?;
+    let epoch = Epoch::now(opts.clock);
+    let log = match &opts.candump {
+        Some(p) => {
+            let base_s = if opts.clock == ClockKind::Real {
+                epoch.unix_s
+            } else {
+                0.0
+            };
+            Some(
+                CandumpLog::create(p, &opts.log_iface, base_s).map_err(|source| {
+                    RunError::Candump {
+                        path: p.display().to_string(),
+                        source,
+                    }
+                })?,
+            )
+        }
+        None => None,
+    };
+    let (stop_tx, stop_rx) = watch::channel(Stop::Run);
+    let mut handles = Vec::new();
+    for ((role, silent_at), port) in roles.into_iter().zip(ports) {
+        let span = tracing::info_span!("role", name = %role.id());
+        let setup = TaskSetup {
+            epoch,
+            tick: Duration::from_secs_f64(opts.tick_s),
+            stop: stop_rx.clone(),
+            silent_at,
+        };
+        handles.push(tokio::spawn(role_task(role, port, setup).instrument(span)));
+    }
+    let injector = spawn_injector(&opts, inject_port, epoch, stop_rx.clone());
+    let mut w = Watching {
+        mon: Monitor::new(model.clone(), opts.v0_kmh),
+        log,
+        port: mon_port,
+        shutdown: false,
+        node_time: 0.0,
+    };
+    w.until_the_end(epoch, &opts).await;
+    let _ = stop_tx.send(if w.shutdown {
+        Stop::Shutdown
+    } else {
+        Stop::Finish
+    });
+    let mut tasks = Vec::new();
+    for h in handles {
+        tasks.push(h.await.unwrap_or_else(|e| failed_task(&e)));
+    }
+    let _ = injector.await;
+    // The last frames (a safe state among them) still go to the log.
+    while let Some(s) = w.port.try_recv(epoch.elapsed_s()) {
+        w.on(&s);
+    }
+    if let Some(log) = w.log.take() {
+        let path = log.path().display().to_string();
+        log.finish()
+            .map_err(|source| RunError::Candump { path, source })?;
+    }
+    Ok(report(&model, w, tasks, wall.elapsed().as_secs_f64()))
+}
+
+fn failed_task(e: &tokio::task::JoinError) -> TaskReport {
+    TaskReport {
+        role: RoleReport::new(RoleId::Driver, e2e::Counts::default(), Vec::new()),
+        latency: LatencyStats::default(),
+        port: PortStats::default(),
+        ticks: 0,
+        error: Some(format!("task failed: {e}")),
+    }
+}
+
+fn report(model: &Model, w: Watching, tasks: Vec<TaskReport>, wall_s: f64) -> RunReport {
+    let mut latency = LatencyStats::default();
+    let mut ports = PortStats::default();
+    let mut e2e_total = e2e::Counts::default();
+    for t in &tasks {
+        latency.merge(&t.latency);
+        ports.add(&t.port);
+        e2e_total.merge(&t.role.e2e);
+    }
+    let applied_at_s = w.mon.applied_at();
+    let (stopped, stop_time_s, stop_distance_m) = match w.mon.standstill_at() {
+        Some((t, x)) => (true, t - applied_at_s.unwrap_or(0.0), x),
+        None => {
+            let last = w.mon.rows().last();
+            let at = |i: usize| last.and_then(|r| r.get(i)).copied().unwrap_or(0.0);
+            (false, at(0), at(2))
+        }
+    };
+    let cars = model.consist.cars();
+    RunReport {
+        consist: model.consist.to_string(),
+        cars,
+        stopped,
+        shutdown: w.shutdown,
+        stop_distance_m,
+        stop_time_s,
+        applied_at_s,
+        node_time_s: w.node_time,
+        wall_s,
+        columns: crate::model::simulator::csv_columns(cars),
+        rows: w.mon.into_rows(),
+        missed_ticks: latency.missed,
+        latency,
+        ports,
+        monitor: w.port.stats,
+        e2e: e2e_total,
+        tasks,
+    }
+}
