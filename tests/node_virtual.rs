@@ -17,8 +17,9 @@ fn demo_matches_simulate() {
     let j = json(&["demo", "--out-dir", dir.path().to_str().unwrap(), "--json"]);
     let sim = j["simulate"]["stop_distance_m"].as_f64().unwrap();
     let node = j["node"]["stop_distance_m"].as_f64().unwrap();
+    // Measured +0.01 %; the node's loop delays are one tick each way, 0.1 % bounds them.
     assert!(
-        ((node - sim) / sim).abs() < 0.005,
+        ((node - sim) / sim).abs() < 0.001,
         "node {node} m vs simulate {sim} m"
     );
     assert_eq!(j["node"]["stopped"], true);
@@ -28,8 +29,10 @@ fn demo_matches_simulate() {
     for (car, (s, n)) in s.iter().zip(n).enumerate() {
         let (s, n) = (s.as_f64().unwrap(), n.as_f64().unwrap());
         assert!(s > 10.0, "car {} has a real air integral", car + 1);
+        // Measured: within 0.34 % (the README's table); 0.5 % is that with the 0.1 kN
+        // feedback LSB's share of the smallest integral (62 kN·s) on top.
         assert!(
-            ((n - s) / s).abs() < 0.02,
+            ((n - s) / s).abs() < 0.005,
             "car {}: node {n} kN·s vs simulate {s} kN·s",
             car + 1
         );
@@ -89,7 +92,9 @@ fn a_tcu_fault_is_covered_by_air_within_two_ticks() {
                 "car 3 gives no electric brake after its fault"
             );
             // Within two ticks the unit's air brake makes up for it: the unit's total force is
-            // the fault-free one (to the wire's resolution).
+            // the fault-free one to the wire's resolution: the pressure signal's 1 kPa LSB is
+            // 0.32 kN of brake force (eqn 10's gain times A), rounded to the nearest on the
+            // unit's three cars in each run: up to 0.96 kN apart.
             assert!(
                 (unit2(r) - unit2(c)).abs() < 1.0,
                 "t {}: {} kN vs {} kN",
@@ -105,6 +110,8 @@ fn a_tcu_fault_is_covered_by_air_within_two_ticks() {
         clean["stop_distance_m"].as_f64().unwrap(),
         faulty["stop_distance_m"].as_f64().unwrap(),
     );
+    // The air makes up for car 3 within two ticks: the stop moves by a few ticks of travel at
+    // most (measured 0.01 %); the bound is 1 %.
     assert!(((d1 - d0) / d0).abs() < 0.01, "{d1} m vs {d0} m");
     let tcu = role(&faulty, "TCU03");
     let fault = events(tcu, "converter_fault");
@@ -270,6 +277,8 @@ fn the_shipped_scenario_log_drives_a_stop_at_its_levels() {
     }
     let levels: Vec<&str> = changes.iter().map(|(_, l)| l.as_str()).collect();
     assert_eq!(levels, ["REL", "4N", "7N", "EB"], "{changes:?}");
+    // The desk samples its timeline at its 20 ms cycle and the CCU passes it on at the next
+    // 10 ms tick: a change shows within 30 ms of the scenario's time.
     for ((t, _), want) in changes.iter().skip(1).zip([1.0, 8.0, 16.0]) {
         assert!(
             (t - want).abs() <= 0.03,

@@ -195,6 +195,8 @@ fn validate_reproduces_table_3_within_one_percent() {
     assert_eq!(rows.len(), 3);
     for r in rows {
         let e = r["error_pct"].as_f64().unwrap();
+        // The paper's own simulation is within 1 % of Table 3; the identified preset must be too
+        // (measured +0.00 %, +0.00 %, +0.60 %).
         assert!(e.abs() < 1.0, "{r}");
         let (sim, test) = (r["sim_m"].as_f64().unwrap(), r["test_m"].as_f64().unwrap());
         assert!(((sim - test) / test * 100.0 - e).abs() < 1e-9);

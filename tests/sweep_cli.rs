@@ -4,7 +4,7 @@ mod common;
 use common::*;
 
 #[test]
-fn a_sweep_writes_one_row_per_stop_and_no_progress_bar_off_a_terminal() {
+fn a_sweep_writes_one_row_per_stop_and_progress_lines_off_a_terminal() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("grid.csv");
     let o = run(&[
@@ -24,12 +24,22 @@ fn a_sweep_writes_one_row_per_stop_and_no_progress_bar_off_a_terminal() {
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(
-        err.lines().count(),
-        1,
-        "only the closing line off a terminal: {err}"
+    let lines: Vec<&str> = err.lines().collect();
+    // No bar off a terminal: the start line, a line at each tenth, the closing line.
+    assert!(
+        lines[0].starts_with("sweep: 120 stops (2 consists × 4 levels × 5 speeds × 3 loads)"),
+        "{err}"
     );
-    assert!(err.contains("120 stops"), "{err}");
+    let progress = lines
+        .iter()
+        .filter(|l| l.contains(" of 120 stops done"))
+        .count();
+    assert_eq!(progress, 9, "{err}");
+    assert!(lines.last().unwrap().contains("120 stops in"), "{err}");
+    assert!(
+        !err.contains('\r') && !err.contains('\u{1b}'),
+        "no bar: {err}"
+    );
     let (h, rows) = {
         let mut r = csv::Reader::from_path(&out).unwrap();
         let h: Vec<String> = r.headers().unwrap().iter().map(String::from).collect();
@@ -76,7 +86,10 @@ fn a_bad_entry_stops_the_sweep_before_the_first_run() {
             "{full:?}: {}",
             String::from_utf8_lossy(&o.stderr)
         );
-        assert!(!out.exists(), "nothing was run or written");
+        // The start line comes once the whole grid is known good, right before the first stop.
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!err.contains("sweep: "), "a stop ran: {err}");
+        assert!(!out.exists(), "nothing was written");
     }
 }
 
@@ -95,7 +108,8 @@ fn simulate_gives_the_en14531_mean_value_figures() {
     let step = j["stop_distance_m"].as_f64().unwrap();
     let diff = e["step_vs_mean_pct"].as_f64().unwrap();
     assert!((diff - (step - s) / s * 100.0).abs() < 1e-9);
-    // The two methods agree to within a few per cent for this stop.
+    // The two methods agree to within a few per cent for this stop (measured −0.45 %; the mean
+    // value method lumps the changeover's fade and the response into te).
     assert!(diff.abs() < 3.0, "{diff} %");
     let text = ok_stdout(&["simulate", "--preset", "paper-tm-mmt"]);
     assert!(text.contains("EN 14531-1 mean value: te 1.30 s"), "{text}");

@@ -110,6 +110,7 @@ fn node_on_vcan_stops_like_simulate_and_its_capture_decodes() {
     assert_eq!(all["stopped"], true, "{all}");
     let d = all["stop_distance_m"].as_f64().unwrap();
     let sim = simulate_distance("120");
+    // On a real clock the loop's delays vary by a tick (measured −0.08 %); 1 % is the bound.
     assert!(
         ((d - sim) / sim).abs() < 0.01,
         "vcan0 {d} m vs simulate {sim} m; {all}"
@@ -150,6 +151,8 @@ fn node_on_vcan_stops_like_simulate_and_its_capture_decodes() {
     let mut steady: Vec<f64> = loads[1..loads.len() - 1].to_vec();
     steady.sort_by(f64::total_cmp);
     let median = steady[steady.len() / 2];
+    // canbusload counts whole seconds of frames and rounds its percentage to an integer
+    // (9 % against 9.66 % measured): 10 % covers that rounding.
     assert!(
         ((median - expect) / expect).abs() <= 0.10,
         "canbusload {median} % vs emu-brake busload {expect} %"
@@ -182,6 +185,7 @@ fn roles_split_over_processes_stop_like_all_in_one() {
         all["stop_distance_m"].as_f64().unwrap(),
         train["stop_distance_m"].as_f64().unwrap(),
     );
+    // Two processes add no delay on the bus; what differs is the real clock's wake jitter.
     assert!(
         ((b - a) / a).abs() < 0.005,
         "split {b} m vs all-in-one {a} m"
@@ -269,6 +273,7 @@ fn injected_bad_frames_and_a_bus_off_error_frame_change_nothing_and_are_counted(
         clean["stop_distance_m"].as_f64().unwrap(),
         report["stop_distance_m"].as_f64().unwrap(),
     );
+    // The bad frames are rejected; what differs is the real clock's wake jitter between runs.
     assert!(
         ((b - a) / a).abs() < 0.005,
         "with bad frames {b} m vs clean {a} m"

@@ -2,6 +2,7 @@
 //! pressure, and the speed, deceleration and distance, against time. PNG or SVG, with a font
 //! compiled in (DejaVu Sans), so no system font is needed.
 
+use crate::model::trace::{self as layout, CarColumn};
 use plotters::prelude::*;
 use plotters::style::FontStyle;
 use std::path::Path;
@@ -42,8 +43,8 @@ impl Trace {
             .iter()
             .map(String::from)
             .collect();
-        let cars = header.len().saturating_sub(6) / 3;
-        if header.len() < 9 || header != crate::model::simulator::csv_columns(cars) {
+        let cars = layout::cars_of(header.len()).unwrap_or(0);
+        if cars == 0 || header != layout::columns(cars) {
             return Err(err(format!(
                 "the header is not simulate's (t_s,v_kmh,x_m,a_ref_mps2,a_mps2,a_total_mps2, then car{{n}}_feb_kn,car{{n}}_fab_kn,car{{n}}_pbc_kpa): {}",
                 header.join(",")
@@ -184,25 +185,37 @@ fn draw<DB: DrawingBackend>(
         Some(k) => format!("car {} ({k})", n + 1),
         None => format!("car {}", n + 1),
     };
-    let per_car = |offset: usize| -> Vec<Series> {
+    let per_car = |offset: CarColumn| -> Vec<Series> {
         (0..trace.cars)
             .map(|n| {
                 (
                     car_label(n),
-                    col(&trace.rows, 6 + 3 * n + offset),
+                    col(&trace.rows, layout::car_column(n, offset)),
                     car_color(n),
                 )
             })
             .collect()
     };
     let spec: [(&str, &str, Vec<Series>); 6] = [
-        ("(a) electric brake force", "FEB [kN]", per_car(0)),
-        ("(b) pneumatic brake force", "FAB [kN]", per_car(1)),
-        ("(c) brake cylinder pressure", "pBC [kPa]", per_car(2)),
+        (
+            "(a) electric brake force",
+            "FEB [kN]",
+            per_car(CarColumn::Feb),
+        ),
+        (
+            "(b) pneumatic brake force",
+            "FAB [kN]",
+            per_car(CarColumn::Fab),
+        ),
+        (
+            "(c) brake cylinder pressure",
+            "pBC [kPa]",
+            per_car(CarColumn::Pbc),
+        ),
         (
             "speed",
             "v [km/h]",
-            vec![("v".into(), col(&trace.rows, 1), BLUE)],
+            vec![("v".into(), col(&trace.rows, layout::col::V), BLUE)],
         ),
         (
             "deceleration",
@@ -210,17 +223,21 @@ fn draw<DB: DrawingBackend>(
             vec![
                 (
                     "target a_ref".into(),
-                    col(&trace.rows, 3),
+                    col(&trace.rows, layout::col::A_REF),
                     RGBColor(127, 127, 127),
                 ),
-                ("response a".into(), col(&trace.rows, 4), BLUE),
-                ("with resistance a'".into(), col(&trace.rows, 5), RED),
+                ("response a".into(), col(&trace.rows, layout::col::A), BLUE),
+                (
+                    "with resistance a'".into(),
+                    col(&trace.rows, layout::col::A_TOTAL),
+                    RED,
+                ),
             ],
         ),
         (
             "distance",
             "x [m]",
-            vec![("x".into(), col(&trace.rows, 2), BLACK)],
+            vec![("x".into(), col(&trace.rows, layout::col::X), BLACK)],
         ),
     ];
     for (area, (t, y, s)) in panels.iter().zip(spec.iter()) {

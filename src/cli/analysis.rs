@@ -6,7 +6,7 @@ use super::params::{ParamArgs, base_params, resolve, source_name};
 use anyhow::Result;
 use clap::Args;
 use emu_brake::config::ConfigError;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 #[derive(Args)]
 pub struct PlotArgs {
@@ -104,37 +104,46 @@ pub fn plot(a: PlotArgs) -> Result<()> {
     Ok(())
 }
 
-pub fn sweep(a: SweepArgs) -> Result<()> {
-    use emu_brake::analysis::sweep::{self, Grid};
-    use std::io::IsTerminal;
-    let mut p = base_params(a.preset.as_deref(), a.config.as_deref(), "paper-tm-mmt")?;
-    if let Some(dt) = a.dt {
-        p.run.dt_s = dt;
-    }
-    p.validate().map_err(ConfigError::from)?;
-    let grid = Grid {
-        consists: sweep::parse_consists(&a.consists)?,
-        levels: sweep::parse_levels(&a.levels)?,
-        v0_kmh: sweep::parse_speeds(&a.v0).map_err(ConfigError::from)?,
-        loads: sweep::parse_loads(&a.load, &p).map_err(ConfigError::from)?,
-    };
-    let n = grid.runs();
-    let bar = if std::io::stderr().is_terminal() {
-        let b = indicatif::ProgressBar::new(n as u64);
-        if let Ok(style) = indicatif::ProgressStyle::with_template(
-            "{elapsed_precise} [{bar:40}] {pos}/{len} stops, {per_sec}, {eta} left",
-        ) {
-            b.set_style(style);
+/// Progress of `n` stops: a bar on a terminal; elsewhere a line at every tenth, so that a log
+/// of a long sweep shows it is alive.
+struct Progress {
+    bar: indicatif::ProgressBar,
+    n: usize,
+    done: std::sync::atomic::AtomicUsize,
+}
+
+impl Progress {
+    fn new(n: usize) -> Self {
+        use std::io::IsTerminal;
+        let bar = if std::io::stderr().is_terminal() {
+            let b = indicatif::ProgressBar::new(n as u64);
+            if let Ok(style) = indicatif::ProgressStyle::with_template(
+                "{elapsed_precise} [{bar:40}] {pos}/{len} stops, {per_sec}, {eta} left",
+            ) {
+                b.set_style(style);
+            }
+            b
+        } else {
+            indicatif::ProgressBar::hidden()
+        };
+        Self {
+            bar,
+            n,
+            done: std::sync::atomic::AtomicUsize::new(0),
         }
-        b
-    } else {
-        indicatif::ProgressBar::hidden()
-    };
-    let t0 = std::time::Instant::now();
-    let rows = sweep::run(&p, &grid, &|| bar.inc(1))?;
-    bar.finish_and_clear();
-    let wall = t0.elapsed().as_secs_f64();
-    let cars = grid.consists.iter().map(|c| c.cars()).max().unwrap_or(0);
+    }
+
+    fn inc(&self) {
+        self.bar.inc(1);
+        let done = self.done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+        let tenth = self.n.div_ceil(10).max(1);
+        if self.bar.is_hidden() && done.is_multiple_of(tenth) && done < self.n {
+            eprintln!("sweep: {done} of {} stops done", self.n);
+        }
+    }
+}
+
+fn sweep_header(cars: usize) -> Vec<String> {
     let mut header: Vec<String> = [
         "consist",
         "level",
@@ -151,7 +160,15 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
     .collect();
     header.extend((1..=cars).map(|n| format!("peak_fab_car{n}_kn")));
     header.extend((1..=cars).map(|n| format!("peak_pbc_car{n}_kpa")));
-    let sink: Box<dyn std::io::Write> = match &a.out {
+    header
+}
+
+fn write_sweep(
+    out: Option<&Path>,
+    cars: usize,
+    rows: &[emu_brake::analysis::sweep::Row],
+) -> Result<()> {
+    let sink: Box<dyn std::io::Write> = match out {
         Some(path) => Box::new(std::io::BufWriter::new(
             std::fs::File::create(path)
                 .map_err(|e| InputError(format!("cannot create `{}`: {e}", path.display())))?,
@@ -159,9 +176,9 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
         None => Box::new(std::io::stdout().lock()),
     };
     let mut w = csv::Writer::from_writer(sink);
-    w.write_record(&header)?;
+    w.write_record(sweep_header(cars))?;
     let cell = |v: &Vec<f64>, i: usize| v.get(i).map(|x| x.to_string()).unwrap_or_default();
-    for r in &rows {
+    for r in rows {
         let mut rec = vec![
             r.consist.clone(),
             r.level.to_string(),
@@ -178,6 +195,39 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
         w.write_record(&rec)?;
     }
     w.flush()?;
+    Ok(())
+}
+
+pub fn sweep(a: SweepArgs) -> Result<()> {
+    use emu_brake::analysis::sweep::{self, Grid};
+    let mut p = base_params(a.preset.as_deref(), a.config.as_deref(), "paper-tm-mmt")?;
+    if let Some(dt) = a.dt {
+        p.run.dt_s = dt;
+    }
+    p.validate().map_err(ConfigError::from)?;
+    let grid = Grid {
+        consists: sweep::parse_consists(&a.consists)?,
+        levels: sweep::parse_levels(&a.levels)?,
+        v0_kmh: sweep::parse_speeds(&a.v0).map_err(ConfigError::from)?,
+        loads: sweep::parse_loads(&a.load, &p).map_err(ConfigError::from)?,
+    };
+    let n = grid.runs();
+    // Said once the whole grid is known good, and before the first stop runs.
+    eprintln!(
+        "sweep: {n} stops ({} consists × {} levels × {} speeds × {} loads) on {} threads",
+        grid.consists.len(),
+        grid.levels.len(),
+        grid.v0_kmh.len(),
+        grid.loads.len(),
+        rayon::current_num_threads()
+    );
+    let progress = Progress::new(n);
+    let t0 = std::time::Instant::now();
+    let rows = sweep::run(&p, &grid, &|| progress.inc())?;
+    progress.bar.finish_and_clear();
+    let wall = t0.elapsed().as_secs_f64();
+    let cars = grid.consists.iter().map(|c| c.cars()).max().unwrap_or(0);
+    write_sweep(a.out.as_deref(), cars, &rows)?;
     eprintln!(
         "{n} stops in {wall:.2} s ({:.0} stops/s on {} threads)",
         n as f64 / wall.max(1e-9),

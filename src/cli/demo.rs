@@ -5,8 +5,11 @@ use super::{InputError, print_json};
 use anyhow::Result;
 use clap::Args;
 use emu_brake::config::presets;
+use emu_brake::model::simulator::Outcome;
+use emu_brake::model::trace::{CarColumn, car_column, col};
 use emu_brake::node::scenario::Scenario;
 use emu_brake::shell::options::RunOptions;
+use emu_brake::shell::run::RunReport;
 use serde_json::json;
 use std::io::Write;
 use std::path::PathBuf;
@@ -25,11 +28,15 @@ pub fn pneumatic_integrals(rows: &[Vec<f64>], cars: usize) -> Vec<f64> {
     let mut out = vec![0.0; cars];
     let mut t_prev = 0.0;
     for r in rows {
-        let t = r.first().copied().unwrap_or(0.0);
+        let t = r.get(col::T).copied().unwrap_or(0.0);
         let dt = t - t_prev;
         t_prev = t;
         for (car, acc) in out.iter_mut().enumerate() {
-            *acc += r.get(6 + 3 * car + 1).copied().unwrap_or(0.0) * dt;
+            *acc += r
+                .get(car_column(car, CarColumn::Fab))
+                .copied()
+                .unwrap_or(0.0)
+                * dt;
         }
     }
     out
@@ -72,6 +79,20 @@ pub fn demo(a: DemoArgs) -> Result<()> {
         }))?;
         return Ok(());
     }
+    let files = [candump, node_csv, sim_csv];
+    print_demo(&sim, &node, &sim_int, &node_int, &files)
+}
+
+/// The demo's table: simulate and the node side by side.
+fn print_demo(
+    sim: &Outcome,
+    node: &RunReport,
+    sim_int: &[f64],
+    node_int: &[f64],
+    files: &[PathBuf; 3],
+) -> Result<()> {
+    let speed = node.stop_time_s / node.wall_s.max(1e-9);
+    let [candump, node_csv, sim_csv] = files;
     let mut out = std::io::stdout().lock();
     writeln!(
         out,
@@ -98,7 +119,7 @@ pub fn demo(a: DemoArgs) -> Result<()> {
         node.stop_time_s,
         (node.stop_time_s - sim.stop_time_s) / sim.stop_time_s * 100.0
     )?;
-    for car in 0..cars {
+    for car in 0..sim_int.len() {
         let (s, n) = (
             sim_int.get(car).copied().unwrap_or(0.0),
             node_int.get(car).copied().unwrap_or(0.0),

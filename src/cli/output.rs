@@ -51,7 +51,7 @@ pub fn write_rows(path: &Path, columns: &[String], rows: &[Vec<f64>]) -> Result<
 pub fn trace_rows(model: &Model, spec: RunSpec) -> (Outcome, Vec<Vec<f64>>) {
     let mut rows: Vec<Vec<f64>> = Vec::new();
     let o = simulator::run(model, spec, |s| {
-        let mut r = Vec::with_capacity(6 + 3 * s.electric_n.len());
+        let mut r = Vec::new();
         s.csv_row(&mut r);
         rows.push(r);
     });

@@ -40,8 +40,8 @@ pub struct DbcArgs {
 }
 
 pub fn decode(a: DecodeArgs) -> Result<()> {
-    use emu_brake::wire::{MessageDef, candump, codec, e2e};
-    use std::collections::BTreeMap;
+    use emu_brake::wire::candump;
+    use emu_brake::wire::decode::Decoder;
     if let Some(path) = &a.dbc {
         let text = std::fs::read_to_string(path)
             .map_err(|e| InputError(format!("cannot read DBC `{}`: {e}", path.display())))?;
@@ -60,106 +60,15 @@ pub fn decode(a: DecodeArgs) -> Result<()> {
             .map_err(|e| InputError(format!("cannot read log `{}`: {e}", a.log)))?
     };
     let frames = candump::parse(&text).map_err(|e| InputError(e.to_string()))?;
-    let mut receivers: BTreeMap<u32, e2e::Receiver> = BTreeMap::new();
-    let mut unprotected: BTreeMap<u32, u64> = BTreeMap::new();
-    let mut unknown: BTreeMap<u32, u64> = BTreeMap::new();
+    let mut d = Decoder::new();
     let mut out = std::io::stdout().lock();
-    let mut values = [0.0f64; 64];
+    let mut line = String::with_capacity(128);
     for f in &frames {
-        let ts = f
-            .time_us
-            .map(|t| format!("({}.{:06}) ", t / 1_000_000, t % 1_000_000))
-            .unwrap_or_default();
-        let data_hex: String = f.data.iter().map(|b| format!("{b:02X}")).collect();
-        let msg = if f.extended {
-            None
-        } else {
-            MessageDef::by_id(f.id)
-        };
-        let Some(msg) = msg else {
-            *unknown.entry(f.id).or_default() += 1;
-            writeln!(out, "{ts}{} {:03X}#{data_hex} UNKNOWN", f.iface, f.id)?;
-            continue;
-        };
-        let vals = values.get_mut(..msg.signals.len()).unwrap_or(&mut []);
-        if let Err(e) = codec::decode(msg, &f.data, vals) {
-            *unknown.entry(f.id).or_default() += 1;
-            writeln!(
-                out,
-                "{ts}{} {:03X}#{data_hex} {} MALFORMED ({e})",
-                f.iface, f.id, msg.name
-            )?;
-            continue;
-        }
-        let mut line = format!("{ts}{} {:03X}#{data_hex} {}", f.iface, f.id, msg.name);
-        for (s, v) in msg.signals.iter().zip(vals.iter()) {
-            let raw = codec::to_raw(s, *v);
-            match s.choices.iter().find(|(r, _)| *r == raw) {
-                Some((_, name)) => line.push_str(&format!(" {}={name}", s.name)),
-                None if s.unit.is_empty() => line.push_str(&format!(" {}={v}", s.name)),
-                None => line.push_str(&format!(" {}={v} {}", s.name, s.unit)),
-            }
-        }
-        match msg.e2e_data_id {
-            Some(id) => {
-                let r = receivers
-                    .entry(msg.id)
-                    .or_insert_with(|| e2e::Receiver::new(id, 1, 3));
-                let v = r.on_frame(&f.data);
-                if v.class != e2e::Class::Ok {
-                    let extra = match v.class {
-                        e2e::Class::OutOfSequence { lost } => format!("({lost} lost)"),
-                        _ => String::new(),
-                    };
-                    line.push_str(&format!(" E2E-FAIL:{}{extra}", v.class.label()));
-                }
-            }
-            None => *unprotected.entry(msg.id).or_default() += 1,
-        }
+        d.line(f, &mut line);
         writeln!(out, "{line}")?;
     }
     writeln!(out)?;
-    writeln!(
-        out,
-        "{:<28} {:>7} {:>7} {:>8} {:>8} {:>8}",
-        "message", "frames", "ok", "repeated", "out_seq", "crc_id"
-    )?;
-    let mut rows: Vec<(u32, String)> = Vec::new();
-    for (id, r) in &receivers {
-        let c = r.counts();
-        let name = MessageDef::by_id(*id).map_or("?", |m| m.name);
-        rows.push((
-            *id,
-            format!(
-                "{name:<28} {:>7} {:>7} {:>8} {:>8} {:>8}",
-                c.ok + c.rejected(),
-                c.ok,
-                c.repeated,
-                c.out_of_sequence,
-                c.crc_or_data_id
-            ),
-        ));
-    }
-    for (id, n) in &unprotected {
-        let name = MessageDef::by_id(*id).map_or("?", |m| m.name);
-        rows.push((
-            *id,
-            format!(
-                "{name:<28} {n:>7} {:>7} {:>8} {:>8} {:>8}",
-                "-", "-", "-", "-"
-            ),
-        ));
-    }
-    for (id, n) in &unknown {
-        rows.push((
-            *id,
-            format!("{:<28} {n:>7}", format!("unknown/malformed 0x{id:03X}")),
-        ));
-    }
-    rows.sort();
-    for (_, r) in rows {
-        writeln!(out, "{r}")?;
-    }
+    write!(out, "{}", d.summary())?;
     Ok(())
 }
 

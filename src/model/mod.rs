@@ -14,6 +14,7 @@ pub mod cylinder;
 pub mod dynamics;
 pub mod error;
 pub mod simulator;
+pub mod trace;
 pub mod traction;
 pub mod unit;
 

@@ -6,7 +6,8 @@ use super::Model;
 use super::consist::CarKind;
 use super::curves::BrakeLevel;
 use super::dynamics::{Advance, Motion, Response};
-use super::unit::{self, Electric, UnitCars, UnitCommand, UnitForces};
+use super::trace;
+use super::unit::{self, Electric, UnitBuffers, UnitCars, UnitCommand};
 
 /// The run's inputs apart from the train.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -35,47 +36,29 @@ pub struct Step<'a> {
 }
 
 impl Step<'_> {
-    /// This step as a row of the CSV layout ([`csv_columns`]): forces in kN, pressures in kPa.
+    /// This step as a row of the trace layout ([`trace::columns`]): forces in kN, pressures in kPa.
     pub fn csv_row(&self, row: &mut Vec<f64>) {
-        row.clear();
-        row.extend([
+        let train = [
             self.t_s,
             self.v_kmh,
             self.x_m,
             self.a_ref,
             self.a,
             self.a_total,
-        ]);
-        for ((e, f), p) in self
+        ];
+        let cars = self
             .electric_n
             .iter()
             .zip(self.pneumatic_n)
             .zip(self.pressure_kpa)
-        {
-            row.extend([e / 1000.0, f / 1000.0, *p]);
-        }
+            .map(|((e, f), p)| [e / 1000.0, f / 1000.0, *p]);
+        trace::write_row(row, train, cars);
     }
 }
 
 /// The columns of `simulate --csv` (and `run --csv`, which rebuilds them from frames).
 pub fn csv_columns(cars: usize) -> Vec<String> {
-    let mut h: Vec<String> = [
-        "t_s",
-        "v_kmh",
-        "x_m",
-        "a_ref_mps2",
-        "a_mps2",
-        "a_total_mps2",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
-    for n in 1..=cars {
-        h.push(format!("car{n}_feb_kn"));
-        h.push(format!("car{n}_fab_kn"));
-        h.push(format!("car{n}_pbc_kpa"));
-    }
-    h
+    trace::columns(cars)
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -98,13 +81,7 @@ pub struct Simulator<'m> {
     a_ref: f64,
     a: f64,
     a_total: f64,
-    demand: Vec<f64>,
-    demand_ahead: Vec<f64>,
-    capacity: Vec<f64>,
-    request: Vec<f64>,
-    electric: Vec<f64>,
-    pneumatic: Vec<f64>,
-    pressure: Vec<f64>,
+    buf: UnitBuffers,
 }
 
 impl<'m> Simulator<'m> {
@@ -121,13 +98,7 @@ impl<'m> Simulator<'m> {
             a_ref: 0.0,
             a: 0.0,
             a_total: 0.0,
-            demand: vec![0.0; n],
-            demand_ahead: vec![0.0; n],
-            capacity: vec![0.0; n],
-            request: vec![0.0; n],
-            electric: vec![0.0; n],
-            pneumatic: vec![0.0; n],
-            pressure: vec![0.0; n],
+            buf: UnitBuffers::new(n),
         }
     }
 
@@ -162,7 +133,7 @@ impl<'m> Simulator<'m> {
         }
 
         let cap = m.electric.capacity_for(level, v_prev);
-        for (c, kind) in self.capacity.iter_mut().zip(m.consist.kinds()) {
+        for (c, kind) in self.buf.capacity.iter_mut().zip(m.consist.kinds()) {
             *c = if *kind == CarKind::Motor { cap } else { 0.0 };
         }
         let cmd = UnitCommand {
@@ -172,38 +143,14 @@ impl<'m> Simulator<'m> {
         };
         let law = m.cylinder.linear();
         for u in m.consist.units() {
-            let r = u.cars();
-            let (Some(mass_kg), Some(capacity)) =
-                (m.mass_dyn_kg.get(r.clone()), self.capacity.get(r.clone()))
+            let (Some(mass_kg), Some(forces)) =
+                (m.mass_dyn_kg.get(u.cars()), self.buf.unit(u.cars()))
             else {
-                continue;
-            };
-            let (Some(demand), Some(demand_ahead), Some(request)) = (
-                self.demand.get_mut(r.clone()),
-                self.demand_ahead.get_mut(r.clone()),
-                self.request.get_mut(r.clone()),
-            ) else {
-                continue;
-            };
-            let (Some(electric), Some(pneumatic), Some(pressure)) = (
-                self.electric.get_mut(r.clone()),
-                self.pneumatic.get_mut(r.clone()),
-                self.pressure.get_mut(r),
-            ) else {
                 continue;
             };
             let cars = UnitCars {
                 kinds: &u.kinds,
                 mass_kg,
-            };
-            let forces = UnitForces {
-                capacity,
-                demand,
-                demand_ahead,
-                request,
-                electric,
-                pneumatic,
-                pressure,
             };
             unit::step(cars, cmd, Electric::AsRequested, &law, forces);
         }
@@ -216,11 +163,11 @@ impl<'m> Simulator<'m> {
             a_ref: self.a_ref,
             a: self.a,
             a_total: self.a_total,
-            demand_n: &self.demand,
-            capacity_n: &self.capacity,
-            electric_n: &self.electric,
-            pneumatic_n: &self.pneumatic,
-            pressure_kpa: &self.pressure,
+            demand_n: &self.buf.demand,
+            capacity_n: &self.buf.capacity,
+            electric_n: &self.buf.electric,
+            pneumatic_n: &self.buf.pneumatic,
+            pressure_kpa: &self.buf.pressure,
         })
     }
 }
@@ -279,5 +226,110 @@ pub fn run(model: &Model, spec: RunSpec, mut on_step: impl FnMut(&Step<'_>)) -> 
         peak_electric_kn: peak_e.iter().map(|f| f / 1000.0).collect(),
         peak_pneumatic_kn: peak_p.iter().map(|f| f / 1000.0).collect(),
         peak_pressure_kpa: peak_c,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::consist::Consist;
+    use crate::model::curves::{BrakeCurves, Curve};
+    use crate::model::cylinder::Cylinder;
+    use crate::model::dynamics::{GradientSection, Resistance};
+    use crate::model::traction::ElectricBrake;
+
+    /// A constant 1 m/s² at every level, no resistance, no electric brake: the closed form holds.
+    fn model() -> Model {
+        let c = Consist::tm_mmt();
+        let mass = vec![50e3; c.cars()];
+        let flat = Curve(vec![[0.0, 1.0], [400.0, 1.0]]);
+        Model {
+            consist: c,
+            total_mass_dyn_kg: mass.iter().sum(),
+            mass_dyn_kg: mass,
+            curves: BrakeCurves::new(std::array::from_fn(|_| flat.clone())),
+            tau_s: 0.3,
+            t1_s: 0.5,
+            t2_s: 0.7,
+            resistance: Resistance {
+                a_kn: 0.0,
+                b_kn_per_kmh: 0.0,
+                c_kn_per_kmh2: 0.0,
+                gradient: vec![GradientSection {
+                    from_m: 0.0,
+                    permille: 0.0,
+                }],
+            },
+            electric: ElectricBrake {
+                max_force_kn: 0.0,
+                max_power_kw: 0.0,
+                fade_start_kmh: 8.0,
+                fade_end_kmh: 3.0,
+                eb_uses_electric: true,
+            },
+            cylinder: Cylinder {
+                count: 8,
+                pad_friction: 0.35,
+                leverage: 4.0,
+                efficiency: 0.95,
+                area_m2: 0.03,
+                spring_force_n: 878.19,
+            },
+        }
+    }
+
+    fn spec(t_max_s: f64) -> RunSpec {
+        RunSpec {
+            level: BrakeLevel::Emergency,
+            v0_kmh: 200.3,
+            dt_s: 0.001,
+            t_max_s,
+        }
+    }
+
+    #[test]
+    fn a_stop_meets_the_closed_form_and_then_ends() {
+        let m = model();
+        let o = run(&m, spec(600.0), |_| {});
+        // v0·(τ + T1 + T2) + v0²/(2a) = 1631.3 m; the step's discretisation gives 1630.9 m.
+        assert!(o.stopped);
+        assert!(
+            (o.stop_distance_m - 1630.9).abs() < 0.1,
+            "{}",
+            o.stop_distance_m
+        );
+        let mut sim = Simulator::new(&m, spec(600.0));
+        while sim.step().is_some() {}
+        assert_eq!(sim.state(), State::Stopped);
+        assert!(sim.step().is_none(), "a stopped run stays stopped");
+    }
+
+    #[test]
+    fn every_car_brakes_on_air_alone_without_an_electric_brake() {
+        let m = model();
+        let o = run(&m, spec(600.0), |s| {
+            for (e, (f, d)) in s
+                .electric_n
+                .iter()
+                .zip(s.pneumatic_n.iter().zip(s.demand_n))
+            {
+                assert_eq!(*e, 0.0);
+                assert!((f - d).abs() < 1e-9, "the air gives the whole demand");
+            }
+        });
+        assert!(
+            o.peak_pneumatic_kn.iter().all(|f| (f - 50.0).abs() < 1e-6),
+            "{o:?}"
+        );
+    }
+
+    #[test]
+    fn the_time_limit_ends_a_run_and_says_so() {
+        let o = run(&model(), spec(5.0), |_| {});
+        assert!(!o.stopped);
+        assert!(
+            (o.stop_time_s - 5.0).abs() < 1e-9 && o.final_v_kmh > 150.0,
+            "{o:?}"
+        );
     }
 }

@@ -49,6 +49,59 @@ pub struct UnitForces<'a> {
     pub pressure: &'a mut [f64],
 }
 
+/// Per-car buffers for [`step`], allocated once: a unit's, or a whole train's sliced by unit.
+#[derive(Debug, Clone)]
+pub struct UnitBuffers {
+    pub capacity: Vec<f64>,
+    pub demand: Vec<f64>,
+    pub demand_ahead: Vec<f64>,
+    pub request: Vec<f64>,
+    pub electric: Vec<f64>,
+    pub pneumatic: Vec<f64>,
+    pub pressure: Vec<f64>,
+}
+
+impl UnitBuffers {
+    pub fn new(cars: usize) -> Self {
+        let z = vec![0.0; cars];
+        Self {
+            capacity: z.clone(),
+            demand: z.clone(),
+            demand_ahead: z.clone(),
+            request: z.clone(),
+            electric: z.clone(),
+            pneumatic: z.clone(),
+            pressure: z,
+        }
+    }
+
+    /// The buffers of the cars `r` (a unit's range in the train), or `None` past the end.
+    pub fn unit(&mut self, r: std::ops::Range<usize>) -> Option<UnitForces<'_>> {
+        Some(UnitForces {
+            capacity: self.capacity.get(r.clone())?,
+            demand: self.demand.get_mut(r.clone())?,
+            demand_ahead: self.demand_ahead.get_mut(r.clone())?,
+            request: self.request.get_mut(r.clone())?,
+            electric: self.electric.get_mut(r.clone())?,
+            pneumatic: self.pneumatic.get_mut(r.clone())?,
+            pressure: self.pressure.get_mut(r)?,
+        })
+    }
+
+    /// Every car's buffers.
+    pub fn all(&mut self) -> UnitForces<'_> {
+        UnitForces {
+            capacity: &self.capacity,
+            demand: &mut self.demand,
+            demand_ahead: &mut self.demand_ahead,
+            request: &mut self.request,
+            electric: &mut self.electric,
+            pneumatic: &mut self.pneumatic,
+            pressure: &mut self.pressure,
+        }
+    }
+}
+
 /// Eqn 6: each car's demand is its dynamic mass times the (braking) deceleration.
 pub fn demand(mass_kg: &[f64], a: f64, out: &mut [f64]) {
     let a = a.max(0.0);

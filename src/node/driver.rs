@@ -75,3 +75,56 @@ impl Role for Driver {
         e2e::Counts::default()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use crate::model::curves::BrakeLevel;
+    use crate::node::lockstep::fixtures::{bus, config, last};
+    use crate::node::plan::RoleSet;
+    use crate::node::scenario::{Scenario, Step};
+    use crate::wire::frame::level_code;
+    use crate::wire::sig::driver_command as dc;
+
+    #[test]
+    fn the_desk_plays_its_timeline_at_the_dbc_cycle() {
+        let scenario = Scenario {
+            description: String::new(),
+            end_s: 10.0,
+            steps: vec![
+                Step {
+                    t_s: 0.0,
+                    level: BrakeLevel::Service(4),
+                    loop_closed: true,
+                },
+                Step {
+                    t_s: 0.1,
+                    level: BrakeLevel::Release,
+                    loop_closed: false,
+                },
+            ],
+        };
+        let cfg = config();
+        let roles = RoleSet {
+            driver: true,
+            ..RoleSet::NONE
+        };
+        let mut b = bus(&cfg, roles, scenario);
+        let mut sent = Vec::new();
+        for _ in 0..20 {
+            b.step();
+            sent.push(last(&b, dc::FIRST_ID));
+        }
+        // Every 20 ms on a 10 ms tick, after the first two ticks.
+        let every: Vec<bool> = sent.iter().map(Option::is_some).collect();
+        assert!(every[0] && every[1], "{every:?}");
+        for (k, s) in every.iter().enumerate().skip(2) {
+            assert_eq!(*s, k % 2 == 1, "tick {}: {every:?}", k + 1);
+        }
+        let v = sent[0].unwrap();
+        assert_eq!(v[dc::BRAKE_HANDLE], level_code(BrakeLevel::Service(4)));
+        assert_eq!(v[dc::EMERGENCY_LOOP], dc::EmergencyLoop::Closed.phys());
+        let v = sent[19].unwrap();
+        assert_eq!(v[dc::BRAKE_HANDLE], level_code(BrakeLevel::Release));
+        assert_eq!(v[dc::EMERGENCY_LOOP], dc::EmergencyLoop::Open.phys());
+    }
+}

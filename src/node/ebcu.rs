@@ -16,7 +16,7 @@ use crate::model::Model;
 use crate::model::consist::CarKind;
 use crate::model::curves::BrakeLevel;
 use crate::model::dynamics::Response;
-use crate::model::unit::{self, Electric, UnitCars, UnitCommand, UnitForces};
+use crate::model::unit::{self, Electric, UnitBuffers, UnitCars, UnitCommand};
 use crate::wire::frame::{self, Frame};
 use crate::wire::{MessageDef, e2e, sig};
 use std::sync::Arc;
@@ -31,31 +31,6 @@ struct MotorCar {
     achieved_n: f64,
     capacity_n: f64,
     link: Link,
-}
-
-/// The unit's per-car buffers, allocated once.
-struct Buffers {
-    demand: Vec<f64>,
-    demand_ahead: Vec<f64>,
-    capacity: Vec<f64>,
-    request: Vec<f64>,
-    electric: Vec<f64>,
-    pneumatic: Vec<f64>,
-    pressure: Vec<f64>,
-}
-
-impl Buffers {
-    fn new(n: usize) -> Self {
-        Self {
-            demand: vec![0.0; n],
-            demand_ahead: vec![0.0; n],
-            capacity: vec![0.0; n],
-            request: vec![0.0; n],
-            electric: vec![0.0; n],
-            pneumatic: vec![0.0; n],
-            pressure: vec![0.0; n],
-        }
-    }
 }
 
 pub struct Ebcu {
@@ -81,7 +56,7 @@ pub struct Ebcu {
     /// The per-motor-car request sent each of the last ticks (ring by tick).
     sent: [f64; 8],
     delay: usize,
-    buf: Buffers,
+    buf: UnitBuffers,
     faults: u16,
 }
 
@@ -158,7 +133,7 @@ impl Ebcu {
             ticks: 0,
             sent: [0.0; 8],
             delay: cfg.feedback_delay_ticks.clamp(0, 7),
-            buf: Buffers::new(u.len()),
+            buf: UnitBuffers::new(u.len()),
             faults: 0,
             model: cfg.model.clone(),
         })
@@ -287,26 +262,11 @@ impl Ebcu {
             kinds: &self.kinds,
             mass_kg: &self.mass,
         };
-        let b = &mut self.buf;
-        let forces = UnitForces {
-            capacity: &b.capacity,
-            demand: &mut b.demand,
-            demand_ahead: &mut b.demand_ahead,
-            request: &mut b.request,
-            electric: &mut b.electric,
-            pneumatic: &mut b.pneumatic,
-            pressure: &mut b.pressure,
-        };
-        unit::step(
-            cars,
-            cmd,
-            Electric::Given,
-            &self.model.cylinder.linear(),
-            forces,
-        );
+        let law = self.model.cylinder.linear();
+        unit::step(cars, cmd, Electric::Given, &law, self.buf.all());
         self.motors
             .first()
-            .and_then(|m| b.request.get(m.slot))
+            .and_then(|m| self.buf.request.get(m.slot))
             .copied()
             .unwrap_or(0.0)
     }
@@ -414,5 +374,117 @@ impl Role for Ebcu {
                 .map(|m| &m.fb)
                 .chain([&self.cmd, &self.motion]),
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::node::lockstep::Lockstep;
+    use crate::node::lockstep::fixtures::{bus, config, last};
+    use crate::node::plan::RoleSet;
+    use crate::node::scenario::Scenario;
+    use sig::car_brake_status as cs;
+    use sig::unit_brake_command as ub;
+
+    // The plan's order for TM+MMT: driver, CCU, EBCU01, TCU02, EBCU02, TCU03, TCU04, vehicle.
+    const CCU: usize = 1;
+    const EBCU01: usize = 2;
+    const TCU03: usize = 5;
+    const EBCU02: usize = 4;
+
+    fn train_at(level: BrakeLevel, ticks: u64) -> Lockstep {
+        let mut b = bus(&config(), RoleSet::ALL, Scenario::constant(level, 600.0));
+        b.run(ticks);
+        b
+    }
+
+    /// Each car's electric and pneumatic force of a unit, kN, from its last CarBrakeStatus.
+    fn unit_force(b: &mut Lockstep, cars: std::ops::Range<usize>) -> Vec<(f64, f64)> {
+        let mut seen = vec![None; cars.len()];
+        for _ in 0..cs::TICK_MULTIPLE {
+            b.step();
+            for (slot, car) in cars.clone().enumerate() {
+                if let Some(v) = last(b, cs::IDS[car]) {
+                    seen[slot] = Some((v[cs::ELECTRIC_FORCE], v[cs::PNEUMATIC_FORCE]));
+                }
+            }
+        }
+        seen.into_iter()
+            .map(|s| s.expect("a CarBrakeStatus"))
+            .collect()
+    }
+
+    #[test]
+    fn a_lost_brake_command_latches_eb_here_on_air_alone() {
+        let mut b = train_at(BrakeLevel::Service(7), 1000);
+        let before = last(&b, ub::IDS[0]).unwrap();
+        assert!(before[ub::ELECTRIC_REQUEST] > 10.0, "{before:?}");
+        let mut latched = None;
+        for _ in 0..6 {
+            b.step_with(|to, s| !(to == EBCU01 && s.from == Some(CCU)));
+            if latched.is_none()
+                && b.roles[EBCU01]
+                    .events()
+                    .iter()
+                    .any(|e| e.cause == Cause::CommandLost)
+            {
+                latched = Some(b.tick());
+            }
+        }
+        let k = latched.expect("EB latched in EBCU01").0;
+        // The last BrakeCommand was sent at tick 999 and handed over at 1000: lost once 3 ticks
+        // (the timeout) have passed without one, the tick it came in counted.
+        assert_eq!(k, 1002);
+        let cut = last(&b, ub::IDS[0]).unwrap();
+        let other = last(&b, ub::IDS[1]).unwrap();
+        assert_eq!(cut[ub::ELECTRIC_REQUEST], 0.0, "pneumatic only: {cut:?}");
+        assert!(
+            cut[ub::PRESSURE_CAR2] > before[ub::PRESSURE_CAR2] + 50.0,
+            "{cut:?}"
+        );
+        assert!(
+            other[ub::ELECTRIC_REQUEST] > 10.0,
+            "EBCU02 still blends: {other:?}"
+        );
+        assert!(b.roles[EBCU02].events().is_empty());
+    }
+
+    #[test]
+    fn a_lost_feedback_hands_that_car_to_the_air_and_the_unit_total_holds() {
+        let mut b = train_at(BrakeLevel::Service(7), 1000);
+        let sum = |f: &[(f64, f64)]| f.iter().map(|(e, p)| e + p).sum::<f64>();
+        let before = unit_force(&mut b, 2..5);
+        assert!(before[0].0 > 10.0, "car 3 brakes electrically: {before:?}");
+        for _ in 0..5 {
+            b.step_with(|to, s| !(to == EBCU02 && s.from == Some(TCU03)));
+        }
+        let lost = b.roles[EBCU02]
+            .events()
+            .iter()
+            .map(|e| e.cause)
+            .collect::<Vec<_>>();
+        assert_eq!(lost, vec![Cause::FeedbackLost { car: 3 }]);
+        let mut after = before.clone();
+        for _ in 0..3 {
+            let mut cut = |to: usize, s: &crate::node::lockstep::Sent| {
+                !(to == EBCU02 && s.from == Some(TCU03))
+            };
+            for _ in 0..cs::TICK_MULTIPLE {
+                b.step_with(&mut cut);
+                for (slot, car) in (2..5).enumerate() {
+                    if let Some(v) = last(&b, cs::IDS[car]) {
+                        after[slot] = (v[cs::ELECTRIC_FORCE], v[cs::PNEUMATIC_FORCE]);
+                    }
+                }
+            }
+        }
+        assert_eq!(after[0].0, 0.0, "car 3 counts as giving nothing: {after:?}");
+        assert!(after[0].1 > before[0].1, "car 3's air covers it: {after:?}");
+        // The demand at 7N changes slowly with speed: the unit's total holds within 2 %.
+        assert!(
+            (sum(&after) - sum(&before)).abs() < 0.02 * sum(&before),
+            "{before:?} → {after:?}"
+        );
     }
 }

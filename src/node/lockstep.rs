@@ -87,3 +87,41 @@ impl Lockstep {
         }
     }
 }
+
+/// What the roles' unit tests share: the paper's train, its roles, and frames read back.
+#[cfg(test)]
+pub(crate) mod fixtures {
+    use super::*;
+    use crate::config::Params;
+    use crate::node::NodeConfig;
+    use crate::node::plan::{Plan, RoleSet};
+    use crate::node::scenario::Scenario;
+    use crate::wire::MessageDef;
+    use crate::wire::frame;
+    use std::sync::Arc;
+
+    /// paper-tm-mmt (TM+MMT) at a 10 ms tick from 300 km/h.
+    pub fn config() -> NodeConfig {
+        let model = Arc::new(Params::default().model().expect("the default model"));
+        NodeConfig::new(model, 0.01, 300.0)
+    }
+
+    /// The roles of `roles` for a scenario, in the plan's order.
+    pub fn bus(cfg: &NodeConfig, roles: RoleSet, scenario: Scenario) -> Lockstep {
+        let plan = Plan {
+            roles,
+            units: None,
+            scenario,
+            faults: Vec::new(),
+        };
+        let built = plan.build(cfg).expect("the roles build");
+        Lockstep::new(built.into_iter().map(|(r, _)| r).collect(), cfg.tick_s)
+    }
+
+    /// The values of the last frame of ID `id` sent at the last tick.
+    pub fn last(bus: &Lockstep, id: u32) -> Option<[f64; 8]> {
+        let msg = MessageDef::by_id(id)?;
+        let s = bus.frames().iter().rev().find(|s| s.frame.id == id)?;
+        frame::values(msg, &s.frame)
+    }
+}

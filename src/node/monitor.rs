@@ -6,6 +6,7 @@
 use super::role::DEFAULT_MAX_LOST;
 use crate::model::Model;
 use crate::model::curves::BrakeLevel;
+use crate::model::trace;
 use crate::wire::frame::{self, Frame};
 use crate::wire::{MESSAGES, MessageDef, e2e, sig};
 use std::sync::Arc;
@@ -128,7 +129,7 @@ impl Monitor {
             .map(|p| m.cylinder.force_n(*p) / 1000.0)
             .collect();
         let total: f64 = self.feb_kn.iter().chain(&fab).sum::<f64>() * 1000.0;
-        let mut row = vec![
+        let train = [
             t - t0,
             speed,
             x,
@@ -136,9 +137,14 @@ impl Monitor {
             total / m.total_mass_dyn_kg,
             a_total,
         ];
-        for ((feb, fab), pbc) in self.feb_kn.iter().zip(&fab).zip(&self.pbc_kpa) {
-            row.extend([*feb, *fab, *pbc]);
-        }
+        let cars = self
+            .feb_kn
+            .iter()
+            .zip(&fab)
+            .zip(&self.pbc_kpa)
+            .map(|((feb, fab), pbc)| [*feb, *fab, *pbc]);
+        let mut row = Vec::with_capacity(trace::TRAIN.len() + 3 * self.feb_kn.len());
+        trace::write_row(&mut row, train, cars);
         self.rows.push(row);
         self.last_v = speed;
         if vm::Standstill::from_phys(v[vm::STANDSTILL]) == Some(vm::Standstill::Standstill) {

@@ -155,3 +155,86 @@ impl Role for Tcu {
         sum_counts([&self.request_rx, &self.motion])
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::node::lockstep::Lockstep;
+    use crate::node::lockstep::fixtures::{config, last};
+    use crate::wire::frame::TxCounters;
+    use sig::electric_brake_feedback as fb;
+
+    /// The UnitBrakeCommand of unit 1 asking `kn` of each motor car, and VehicleMotion at `kmh`.
+    fn commands(tx: &mut TxCounters, kn: f64, kmh: f64) -> [Frame; 2] {
+        let unit = MessageDef::by_id(sig::unit_brake_command::IDS[0]).unwrap();
+        let motion = MessageDef::by_id(sig::vehicle_motion::FIRST_ID).unwrap();
+        let mut v = [0.0; 8];
+        v[sig::unit_brake_command::ELECTRIC_REQUEST] = kn;
+        let u = frame::build(unit, &v, tx);
+        let mut v = [0.0; 8];
+        v[sig::vehicle_motion::SPEED] = kmh;
+        [u, frame::build(motion, &v, tx)]
+    }
+
+    fn tcu(fail_at_s: Option<f64>) -> Lockstep {
+        let cfg = config();
+        Lockstep::new(
+            vec![Box::new(Tcu::new(&cfg, 2, fail_at_s).unwrap())],
+            cfg.tick_s,
+        )
+    }
+
+    #[test]
+    fn it_gives_what_is_asked_up_to_its_characteristic_and_stops_when_the_request_is_lost() {
+        let mut b = tcu(None);
+        let mut tx = TxCounters::default();
+        let feedback = sig::electric_brake_feedback::IDS[1];
+        for kn in [50.0, 120.0] {
+            for _ in 0..3 {
+                for f in commands(&mut tx, kn, 300.0) {
+                    b.inject(f);
+                }
+                b.step();
+            }
+            let v = last(&b, feedback).unwrap();
+            // At 300 km/h the converter gives at most 7000 kW / 83.3 m/s = 84 kN.
+            let want = f64::min(kn, 84.0);
+            assert!((v[fb::FORCE_ACHIEVED] - want).abs() < 0.051, "{kn}: {v:?}");
+            assert!((v[fb::CAPACITY] - 84.0).abs() < 0.051);
+            let state = if kn > 84.0 { State::Derated } else { State::Ok };
+            assert_eq!(v[fb::STATE], state.phys());
+        }
+        b.run(3);
+        let v = last(&b, feedback).unwrap();
+        assert_eq!(
+            (v[fb::FORCE_ACHIEVED], v[fb::STATE]),
+            (0.0, State::Off.phys())
+        );
+        let causes: Vec<Cause> = b.roles[0].events().iter().map(|e| e.cause).collect();
+        assert_eq!(causes, vec![Cause::RequestLost]);
+    }
+
+    #[test]
+    fn a_failed_converter_reports_fault_and_gives_nothing_at_once() {
+        let mut b = tcu(Some(0.05));
+        let mut tx = TxCounters::default();
+        for _ in 0..10 {
+            for f in commands(&mut tx, 50.0, 100.0) {
+                b.inject(f);
+            }
+            b.step();
+            let v = last(&b, sig::electric_brake_feedback::IDS[1]).unwrap();
+            if b.tick().0 >= 5 {
+                assert_eq!(
+                    (v[fb::FORCE_ACHIEVED], v[fb::STATE]),
+                    (0.0, State::Fault.phys())
+                );
+            } else if b.tick().0 >= 2 {
+                assert_eq!(v[fb::FORCE_ACHIEVED], 50.0);
+            }
+        }
+        let e = b.roles[0].events();
+        assert_eq!(e.len(), 1);
+        assert_eq!((e[0].k, e[0].cause), (Tick(5), Cause::ConverterFault));
+    }
+}

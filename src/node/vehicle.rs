@@ -274,3 +274,83 @@ impl Role for Vehicle {
         )
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::Params;
+    use crate::model::simulator;
+    use crate::node::lockstep::fixtures::{bus, config, last};
+    use crate::node::plan::RoleSet;
+    use crate::node::scenario::Scenario;
+    use sig::vehicle_motion as vm;
+
+    const VEHICLE: usize = 7;
+
+    #[test]
+    fn the_train_stops_where_simulate_stops_it() {
+        let cfg = config();
+        let mut b = bus(&cfg, RoleSet::ALL, Scenario::emergency(600.0));
+        let mut stop = None;
+        while b.tick().0 < 10_000 && stop.is_none() {
+            b.step();
+            if let Some(v) = last(&b, vm::FIRST_ID)
+                && v[vm::STANDSTILL] == vm::Standstill::Standstill.phys()
+            {
+                stop = Some(v[vm::DISTANCE]);
+            }
+        }
+        let p = Params::default();
+        let sim = simulator::run(&p.model().unwrap(), p.run.spec(), |_| {});
+        let x = stop.expect("a standstill");
+        // The demo's figure is +0.01 % (0.3 m of 2965 m, from the loop's one-tick delays);
+        // 0.02 % leaves as much again for rounding on the wire.
+        assert!(
+            (x - sim.stop_distance_m).abs() < 2e-4 * sim.stop_distance_m,
+            "{x} m vs {}",
+            sim.stop_distance_m
+        );
+        let causes: Vec<Cause> = b.roles[VEHICLE].events().iter().map(|e| e.cause).collect();
+        assert!(matches!(
+            causes.first(),
+            Some(Cause::BrakeApplied {
+                level: BrakeLevel::Emergency
+            })
+        ));
+        assert!(
+            matches!(causes.last(), Some(Cause::Standstill { .. })),
+            "{causes:?}"
+        );
+    }
+
+    #[test]
+    fn a_lost_unit_command_puts_emergency_pressure_on_its_cars() {
+        let cfg = config();
+        let mut b = bus(
+            &cfg,
+            RoleSet::ALL,
+            Scenario::constant(BrakeLevel::Service(2), 600.0),
+        );
+        b.run(200);
+        let unit1 = sig::unit_brake_command::IDS[0];
+        let decel =
+            |b: &crate::node::lockstep::Lockstep| last(b, vm::FIRST_ID).unwrap()[vm::DECELERATION];
+        let before = decel(&b);
+        for _ in 0..5 {
+            b.step_with(|to, s| !(to == VEHICLE && s.frame.id == unit1));
+        }
+        let causes: Vec<Cause> = b.roles[VEHICLE].events().iter().map(|e| e.cause).collect();
+        assert!(
+            causes.contains(&Cause::UnitCommandLost {
+                first_car: 1,
+                lost: true
+            }),
+            "{causes:?}"
+        );
+        assert!(
+            decel(&b) > before + 0.2,
+            "EB pressure on unit 1: {before} → {}",
+            decel(&b)
+        );
+    }
+}

@@ -245,3 +245,42 @@ impl Ticker {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn quantiles_and_merge() {
+        let mut a = LatencyStats::default();
+        for us in 1..=100 {
+            a.record(f64::from(us));
+        }
+        assert_eq!(
+            (a.quantile(0.5), a.quantile(0.99), a.max_us),
+            (50.0, 99.0, 100.0)
+        );
+        let mut b = LatencyStats::default();
+        b.record(30_000.0);
+        b.missed = 2;
+        a.merge(&b);
+        assert_eq!((a.count, a.missed, a.max_us), (101, 2, 30_000.0));
+        assert_eq!(
+            a.quantile(1.0),
+            (BUCKETS - 1) as f64,
+            "the last bucket holds ≥ 20 ms"
+        );
+    }
+
+    #[tokio::test(start_paused = true)]
+    async fn the_virtual_clock_ticks_on_its_schedule_with_nothing_missed() {
+        let epoch = Epoch::now(ClockKind::Virtual);
+        let mut t = Ticker::new(epoch, Duration::from_millis(10)).unwrap();
+        for k in 1..=5 {
+            let tick = t.tick().await.unwrap();
+            assert_eq!((tick.k, tick.missed), (k, 0));
+            assert!((tick.t_s - k as f64 * 0.01).abs() < 1e-12);
+            assert!((epoch.elapsed_s() - tick.t_s).abs() < 1e-9);
+        }
+    }
+}

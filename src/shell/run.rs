@@ -8,7 +8,7 @@ use super::clock::{ClockKind, Epoch, LatencyStats};
 use super::log::CandumpLog;
 use super::options::{BusChoice, RunOptions};
 use super::task::{TaskReport, TaskSetup, role_task};
-use crate::model::Model;
+use crate::model::{Model, trace};
 use crate::node::monitor::Monitor;
 use crate::node::plan::PlanError;
 use crate::node::{NodeConfig, NodeError, RoleId, RoleReport};
@@ -311,7 +311,7 @@ fn report(model: &Model, w: Watching, tasks: Vec<TaskReport>, wall_s: f64) -> Ru
         None => {
             let last = w.mon.rows().last();
             let at = |i: usize| last.and_then(|r| r.get(i)).copied().unwrap_or(0.0);
-            (false, at(0), at(2))
+            (false, at(trace::col::T), at(trace::col::X))
         }
     };
     let cars = model.consist.cars();
@@ -325,7 +325,7 @@ fn report(model: &Model, w: Watching, tasks: Vec<TaskReport>, wall_s: f64) -> Ru
         applied_at_s,
         node_time_s: w.node_time,
         wall_s,
-        columns: crate::model::simulator::csv_columns(cars),
+        columns: trace::columns(cars),
         rows: w.mon.into_rows(),
         missed_ticks: latency.missed,
         latency,

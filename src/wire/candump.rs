@@ -157,12 +157,12 @@ mod tests {
 
     #[test]
     fn screen_format_and_errors() {
-        let f = parse_line(1, "  vcan0  180   [5]  11 22 33 44 55")
+        let f = parse_line(1, "  vcan0  1A5   [5]  11 22 33 44 55")
             .unwrap()
             .unwrap();
-        assert_eq!((f.id, f.data.len()), (0x180, 5));
+        assert_eq!((f.id, f.data.len()), (0x1A5, 5));
         let e = parse_line(7, "(1.123456789) vcan0 044#00").unwrap_err();
         assert!(e.to_string().contains("line 7") && e.to_string().contains("6 decimals"));
-        assert!(parse_line(2, "  vcan0  180   [2]  11").is_err());
+        assert!(parse_line(2, "  vcan0  1A5   [2]  11").is_err());
     }
 }

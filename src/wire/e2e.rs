@@ -134,6 +134,12 @@ impl Receiver {
         }
     }
 
+    /// A receiver that only classifies and counts (a log's decoder): no timeout, and a counter
+    /// gap of one frame still accepted, as the node's receivers do by default.
+    pub fn classifier(data_id: u16) -> Self {
+        Self::new(data_id, 1, u32::MAX)
+    }
+
     pub fn counts(&self) -> Counts {
         self.counts
     }

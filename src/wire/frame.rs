@@ -15,7 +15,7 @@ pub struct Frame {
 impl Frame {
     /// A frame of an 11-bit ID and up to 8 bytes; `None` otherwise.
     pub fn from_parts(id: u32, payload: &[u8]) -> Option<Self> {
-        if id > 0x7FF || payload.len() > 8 {
+        if id > u32::from(StandardId::MAX.as_raw()) || payload.len() > 8 {
             return None;
         }
         let mut data = [0u8; 8];
@@ -59,13 +59,16 @@ impl embedded_can::Frame for Frame {
     }
 }
 
+/// Every 11-bit ID.
+const ID_SPACE: usize = 1 << 11;
+
 /// The alive counter of every message a node sends, by ID.
 #[derive(Debug, Clone)]
-pub struct TxCounters([u8; 0x800]);
+pub struct TxCounters([u8; ID_SPACE]);
 
 impl Default for TxCounters {
     fn default() -> Self {
-        Self([0; 0x800])
+        Self([0; ID_SPACE])
     }
 }
 
@@ -87,6 +90,8 @@ impl TxCounters {
 /// `values` holds every signal in DBC order; the E2E signals' entries are ignored.
 pub fn build(msg: &MessageDef, values: &[f64], tx: &mut TxCounters) -> Frame {
     let mut buf = [0u8; 8];
+    // A longer array (a role's fixed `[f64; 8]`) carries the message's signals first.
+    let values = values.get(..msg.signals.len()).unwrap_or(values);
     let dlc = codec::encode_saturating(msg, values, &mut buf).unwrap_or(0);
     let len = dlc.min(8);
     if let (Some(id), Some(p)) = (msg.e2e_data_id, buf.get_mut(..len)) {
@@ -106,21 +111,33 @@ pub fn values(msg: &MessageDef, f: &Frame) -> Option<[f64; 8]> {
     Some(v)
 }
 
-/// The DBC's brake level code: REL 0, nN n, EB 8.
-pub fn level_code(l: BrakeLevel) -> f64 {
+/// The DBC's level value table (BrakeCommand.Level; DriverCommand.BrakeHandle has the same).
+use super::sig::brake_command::Level;
+
+/// A level as the DBC's value table codes it.
+pub fn level_value(l: BrakeLevel) -> Level {
     match l {
-        BrakeLevel::Release => 0.0,
-        BrakeLevel::Service(n) => f64::from(n),
-        BrakeLevel::Emergency => 8.0,
+        BrakeLevel::Release => Level::Rel,
+        BrakeLevel::Emergency => Level::Eb,
+        BrakeLevel::Service(n) => match Level::from_raw(i64::from(n)) {
+            Some(v) if v != Level::Rel && v != Level::Eb => v,
+            // No such service level: the safe reading.
+            _ => Level::Eb,
+        },
     }
 }
 
-/// The level for a DBC code; anything unknown is taken as EB, the safe reading.
+/// The DBC's brake level code of a level.
+pub fn level_code(l: BrakeLevel) -> f64 {
+    level_value(l).phys()
+}
+
+/// The level of a DBC code; anything unknown is taken as EB, the safe reading.
 pub fn level_from_code(c: f64) -> BrakeLevel {
-    match c.round() as i64 {
-        0 => BrakeLevel::Release,
-        n @ 1..=7 => BrakeLevel::Service(n as u8),
-        _ => BrakeLevel::Emergency,
+    match Level::from_phys(c) {
+        Some(Level::Rel) => BrakeLevel::Release,
+        Some(Level::Eb) | None => BrakeLevel::Emergency,
+        Some(v) => BrakeLevel::Service(v.raw()),
     }
 }
 
@@ -128,6 +145,19 @@ pub fn level_from_code(c: f64) -> BrakeLevel {
 mod tests {
     use super::*;
     use crate::wire::sig::brake_command as bc;
+
+    #[test]
+    fn every_level_round_trips_through_its_code() {
+        for l in [BrakeLevel::Release, BrakeLevel::Emergency]
+            .into_iter()
+            .chain((1..=7).map(BrakeLevel::Service))
+        {
+            assert_eq!(level_from_code(level_code(l)), l);
+            assert_eq!(level_value(l).name(), l.to_string());
+        }
+        assert_eq!(level_from_code(9.0), BrakeLevel::Emergency);
+        assert_eq!(level_from_code(f64::NAN), BrakeLevel::Emergency);
+    }
 
     #[test]
     fn built_frames_pass_the_receiver_and_count_up() {

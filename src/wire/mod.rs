@@ -5,6 +5,7 @@ pub mod busload;
 pub mod candump;
 pub mod check;
 pub mod codec;
+pub mod decode;
 pub mod e2e;
 pub mod frame;
 

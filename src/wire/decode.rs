@@ -1,0 +1,117 @@
+//! A log decoded line by line with the DBC, each protected message's frames classified by its
+//! own E2E receiver, and the per-message summary: what `emu-brake decode` prints.
+
+use super::candump::LogFrame;
+use super::{MessageDef, codec, e2e};
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+
+#[derive(Debug, Default)]
+pub struct Decoder {
+    receivers: BTreeMap<u32, e2e::Receiver>,
+    unprotected: BTreeMap<u32, u64>,
+    unknown: BTreeMap<u32, u64>,
+}
+
+impl Decoder {
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Writes one frame's line: its time, ID and data, then every signal by name, in physical
+    /// units or by its value table's name, and the E2E class when it is not OK.
+    pub fn line(&mut self, f: &LogFrame, out: &mut String) {
+        out.clear();
+        if let Some(t) = f.time_us {
+            let _ = write!(out, "({}.{:06}) ", t / 1_000_000, t % 1_000_000);
+        }
+        let _ = write!(out, "{} {:03X}#", f.iface, f.id);
+        for b in &f.data {
+            let _ = write!(out, "{b:02X}");
+        }
+        let Some(msg) = (!f.extended).then(|| MessageDef::by_id(f.id)).flatten() else {
+            *self.unknown.entry(f.id).or_default() += 1;
+            out.push_str(" UNKNOWN");
+            return;
+        };
+        let mut values = [0.0f64; 64];
+        let vals = values.get_mut(..msg.signals.len()).unwrap_or(&mut []);
+        if let Err(e) = codec::decode(msg, &f.data, vals) {
+            *self.unknown.entry(f.id).or_default() += 1;
+            let _ = write!(out, " {} MALFORMED ({e})", msg.name);
+            return;
+        }
+        let _ = write!(out, " {}", msg.name);
+        for (s, v) in msg.signals.iter().zip(vals.iter()) {
+            let raw = codec::to_raw(s, *v);
+            let _ = match s.choices.iter().find(|(r, _)| *r == raw) {
+                Some((_, name)) => write!(out, " {}={name}", s.name),
+                None if s.unit.is_empty() => write!(out, " {}={v}", s.name),
+                None => write!(out, " {}={v} {}", s.name, s.unit),
+            };
+        }
+        self.classify(msg, &f.data, out);
+    }
+
+    fn classify(&mut self, msg: &MessageDef, data: &[u8], out: &mut String) {
+        let Some(id) = msg.e2e_data_id else {
+            *self.unprotected.entry(msg.id).or_default() += 1;
+            return;
+        };
+        let r = self
+            .receivers
+            .entry(msg.id)
+            .or_insert_with(|| e2e::Receiver::classifier(id));
+        let class = r.on_frame(data).class;
+        if class != e2e::Class::Ok {
+            let _ = write!(out, " E2E-FAIL:{}", class.label());
+            if let e2e::Class::OutOfSequence { lost } = class {
+                let _ = write!(out, "({lost} lost)");
+            }
+        }
+    }
+
+    /// The per-message table: frames, and for protected messages each E2E class.
+    pub fn summary(&self) -> String {
+        let name = |id: &u32| MessageDef::by_id(*id).map_or("?", |m| m.name);
+        let mut rows: Vec<(u32, String)> = Vec::new();
+        for (id, r) in &self.receivers {
+            let c = r.counts();
+            let row = format!(
+                "{:<28} {:>7} {:>7} {:>8} {:>8} {:>8}",
+                name(id),
+                c.ok + c.rejected(),
+                c.ok,
+                c.repeated,
+                c.out_of_sequence,
+                c.crc_or_data_id
+            );
+            rows.push((*id, row));
+        }
+        for (id, n) in &self.unprotected {
+            let row = format!(
+                "{:<28} {n:>7} {:>7} {:>8} {:>8} {:>8}",
+                name(id),
+                "-",
+                "-",
+                "-",
+                "-"
+            );
+            rows.push((*id, row));
+        }
+        for (id, n) in &self.unknown {
+            let row = format!("{:<28} {n:>7}", format!("unknown/malformed 0x{id:03X}"));
+            rows.push((*id, row));
+        }
+        rows.sort();
+        let mut out = format!(
+            "{:<28} {:>7} {:>7} {:>8} {:>8} {:>8}\n",
+            "message", "frames", "ok", "repeated", "out_seq", "crc_id"
+        );
+        for (_, r) in rows {
+            out.push_str(&r);
+            out.push('\n');
+        }
+        out
+    }
+}

@@ -1,0 +1,152 @@
+//! The layers' rules, checked on the sources: the core (model, wire, node) does no I/O and
+//! knows nothing of the schema or the shell, the model knows nothing of the wire, and no CAN ID
+//! is written in Rust outside the code build.rs generates from the DBC.
+
+use std::path::{Path, PathBuf};
+
+fn sources(dir: &str) -> Vec<(PathBuf, String)> {
+    fn walk(p: &Path, out: &mut Vec<(PathBuf, String)>) {
+        for e in std::fs::read_dir(p).expect("a source folder") {
+            let p = e.expect("an entry").path();
+            if p.is_dir() {
+                walk(&p, out);
+            } else if p.extension().is_some_and(|x| x == "rs") {
+                let text = std::fs::read_to_string(&p).expect("a source file");
+                out.push((p, text));
+            }
+        }
+    }
+    let mut out = Vec::new();
+    walk(&Path::new(env!("CARGO_MANIFEST_DIR")).join(dir), &mut out);
+    assert!(!out.is_empty(), "no sources under {dir}");
+    out
+}
+
+/// The code of a file without its comments, so that prose may name what code may not use.
+fn code(text: &str) -> String {
+    text.lines()
+        .map(|l| match l.find("//") {
+            Some(i) => &l[..i],
+            None => l,
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+fn offenders(dirs: &[&str], forbidden: &[&str]) -> Vec<String> {
+    let mut bad = Vec::new();
+    for dir in dirs {
+        for (path, text) in sources(dir) {
+            let code = code(&text);
+            for f in forbidden {
+                if code.contains(f) {
+                    bad.push(format!("{} uses `{f}`", path.display()));
+                }
+            }
+        }
+    }
+    bad
+}
+
+#[test]
+fn the_core_does_no_io_and_knows_neither_the_schema_nor_the_shell() {
+    let io = [
+        "tokio",
+        "nix::",
+        "socketcan",
+        "std::fs",
+        "std::time",
+        "Instant",
+        "SystemTime",
+        "std::env",
+        "std::net",
+        "std::thread",
+        "std::process",
+        "std::io::Read",
+        "rayon",
+        "plotters",
+        "toml::",
+        "serde_json",
+        "crate::config",
+        "crate::shell",
+        "crate::analysis",
+    ];
+    let bad = offenders(&["src/model", "src/wire", "src/node"], &io);
+    assert!(bad.is_empty(), "{bad:#?}");
+    // And the paper's method stands alone: it knows nothing of frames.
+    let bad = offenders(&["src/model"], &["crate::wire", "crate::node"]);
+    assert!(bad.is_empty(), "{bad:#?}");
+}
+
+#[test]
+fn the_check_itself_sees_a_forbidden_import() {
+    // The shell does I/O: the same check must find it there, or it proves nothing.
+    assert!(!offenders(&["src/shell"], &["tokio"]).is_empty());
+    assert!(code("use tokio; // tokio").contains("tokio"));
+    assert!(!code("// tokio").contains("tokio"));
+}
+
+/// Every ID the DBC defines, and the NodeStatus range (0x700 + node).
+fn dbc_ids() -> Vec<u32> {
+    let dbc =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("dbc/emu_brake.dbc"))
+            .expect("the DBC");
+    let ids: Vec<u32> = dbc
+        .lines()
+        .filter_map(|l| l.strip_prefix("BO_ "))
+        .filter_map(|l| l.split_whitespace().next()?.parse().ok())
+        .collect();
+    assert!(ids.len() > 100, "{} messages", ids.len());
+    ids
+}
+
+fn hex_literals(text: &str) -> Vec<u32> {
+    let b = text.as_bytes();
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i + 2 < b.len() {
+        let start = i == 0 || !b[i - 1].is_ascii_alphanumeric();
+        if start && b[i] == b'0' && (b[i + 1] == b'x' || b[i + 1] == b'X') {
+            let digits: String = text[i + 2..]
+                .chars()
+                .take_while(|c| c.is_ascii_hexdigit() || *c == '_')
+                .filter(|c| *c != '_')
+                .collect();
+            // A CAN ID is written with three hex digits or more (0x080, 0x701); two are a byte
+            // or a bit mask (`c & 0x80`).
+            if digits.len() >= 3
+                && let Ok(v) = u32::from_str_radix(&digits, 16)
+            {
+                out.push(v);
+            }
+            i += 2 + digits.len();
+        } else {
+            i += 1;
+        }
+    }
+    out
+}
+
+#[test]
+fn no_can_id_is_written_by_hand() {
+    let ids = dbc_ids();
+    let is_id = |v: u32| ids.contains(&v) || v == 0x700;
+    let mut bad = Vec::new();
+    for (path, text) in sources("src") {
+        for v in hex_literals(&code(&text)) {
+            if is_id(v) {
+                bad.push(format!("{}: 0x{v:03X}", path.display()));
+            }
+        }
+    }
+    assert!(
+        bad.is_empty(),
+        "CAN IDs as literals outside the generated code: {bad:#?}"
+    );
+    // The scan finds what it looks for.
+    assert_eq!(
+        hex_literals("let a = 0x100; b(0x7_01) & 0x80"),
+        vec![0x100, 0x701]
+    );
+    assert!(is_id(0x100) && is_id(0x701));
+}
