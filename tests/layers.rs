@@ -22,8 +22,14 @@ fn sources(dir: &str) -> Vec<(PathBuf, String)> {
     out
 }
 
-/// The code of a file without its comments, so that prose may name what code may not use.
+/// The code of a file without its comments, so that prose may name what code may not use, and
+/// without its unit tests (a trailing `#[cfg(test)]` module), which may build fixtures from the
+/// parameter file.
 fn code(text: &str) -> String {
+    let text = match text.find("\n#[cfg(test)]") {
+        Some(i) => &text[..i],
+        None => text,
+    };
     text.lines()
         .map(|l| match l.find("//") {
             Some(i) => &l[..i],
@@ -84,6 +90,7 @@ fn the_check_itself_sees_a_forbidden_import() {
     assert!(!offenders(&["src/shell"], &["tokio"]).is_empty());
     assert!(code("use tokio; // tokio").contains("tokio"));
     assert!(!code("// tokio").contains("tokio"));
+    assert!(!code("fn a() {}\n#[cfg(test)]\nmod tests { use tokio; }").contains("tokio"));
 }
 
 /// Every ID the DBC defines, and the NodeStatus range (0x700 + node).

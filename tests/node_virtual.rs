@@ -341,10 +341,7 @@ fn sigterm_puts_the_safe_state_on_the_bus_and_exits_0() {
         "NodeStatus_TCU02",
         "NodeStatus_Vehicle",
     ] {
-        let last = decoded
-            .lines()
-            .rfind(|l| l.contains(&format!(" {node} ")))
-            .unwrap();
+        let last = last_decoded(&decoded, node);
         assert!(last.contains("State=SAFE_STATE"), "{last}");
     }
 }

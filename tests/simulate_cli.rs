@@ -15,17 +15,7 @@ fn col(header: &[String], name: &str) -> usize {
 fn fig4_behaviour_paper_tm_mmt_eb_from_300() {
     let dir = tempfile::tempdir().unwrap();
     let csv = dir.path().join("fig4.csv");
-    let out = ok_stdout(&[
-        "simulate",
-        "--preset",
-        "paper-tm-mmt",
-        "--level",
-        "EB",
-        "--v0",
-        "300",
-        "--csv",
-        csv.to_str().unwrap(),
-    ]);
+    let out = ok_stdout(&paper_eb("300", &["--csv", csv.to_str().unwrap()]));
     assert!(out.contains("stopped"), "{out}");
     let (h, rows) = read_csv(&csv);
     assert_eq!(

@@ -81,16 +81,7 @@ fn finish(c: Child) -> serde_json::Value {
 }
 
 fn simulate_distance(v0: &str) -> f64 {
-    json(&[
-        "simulate",
-        "--preset",
-        "paper-tm-mmt",
-        "--level",
-        "EB",
-        "--v0",
-        v0,
-        "--json",
-    ])["stop_distance_m"]
+    json(&paper_eb(v0, &["--json"]))["stop_distance_m"]
         .as_f64()
         .unwrap()
 }
@@ -311,10 +302,7 @@ fn injected_bad_frames_and_a_bus_off_error_frame_change_nothing_and_are_counted(
         "NodeStatus_TCU02",
         "NodeStatus_Vehicle",
     ] {
-        let last = decoded
-            .lines()
-            .rfind(|l| l.contains(&format!(" {node} ")))
-            .unwrap();
+        let last = last_decoded(&decoded, node);
         let bits: u64 = last
             .split_whitespace()
             .find_map(|t| t.strip_prefix("FaultBits="))

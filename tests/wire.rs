@@ -52,16 +52,7 @@ fn log_of_every_message() -> (String, Vec<(u32, Vec<f64>)>) {
             let mut decoded = vec![0.0; m.signals.len()];
             codec::decode(m, &buf[..dlc], &mut decoded).unwrap();
             t += 1000;
-            candump::write_line(
-                &mut text,
-                &candump::LogFrame {
-                    time_us: Some(t),
-                    iface: "vcan0".into(),
-                    id: m.id,
-                    extended: false,
-                    data: buf[..dlc].to_vec(),
-                },
-            );
+            log_line(&mut text, t, m.id, &buf[..dlc]);
             sent.push((m.id, decoded));
         }
     }
@@ -162,16 +153,7 @@ fn decode_marks_each_e2e_failure_and_shows_unknown_ids() {
         if corrupt {
             buf[2] ^= 0x01;
         }
-        candump::write_line(
-            &mut lines,
-            &candump::LogFrame {
-                time_us: Some(t),
-                iface: "vcan0".into(),
-                id: m.id,
-                extended: false,
-                data: buf[..dlc].to_vec(),
-            },
-        );
+        log_line(&mut lines, t, m.id, &buf[..dlc]);
     };
     push(0, false, id, 1);
     push(1, false, id, 2);
@@ -261,4 +243,18 @@ proptest! {
         let _ = candump::parse_line(1, &line);
         let _ = candump::parse_line(1, &format!("(1.000000) vcan0 {line}"));
     }
+}
+
+/// Appends a candump -L line of a frame on vcan0 at `t_us`.
+fn log_line(text: &mut String, t_us: u64, id: u32, data: &[u8]) {
+    candump::write_line(
+        text,
+        &candump::LogFrame {
+            time_us: Some(t_us),
+            iface: "vcan0".into(),
+            id,
+            extended: false,
+            data: data.to_vec(),
+        },
+    );
 }

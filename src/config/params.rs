@@ -222,25 +222,12 @@ impl Default for CurveParams {
 }
 impl Default for ElectricBrake {
     fn default() -> Self {
-        Self {
-            max_force_kn: 100.0,
-            max_power_kw: 7000.0,
-            fade_start_kmh: 8.0,
-            fade_end_kmh: 3.0,
-            eb_uses_electric: true,
-        }
+        ElectricBrake::PAPER
     }
 }
 impl Default for Cylinder {
     fn default() -> Self {
-        Self {
-            count: 8,
-            pad_friction: 0.35,
-            leverage: 4.0,
-            efficiency: 0.95,
-            area_m2: 0.03,
-            spring_force_n: 878.19,
-        }
+        Cylinder::PAPER
     }
 }
 

@@ -16,6 +16,14 @@ pub(super) fn range(field: &str, x: f64, lo: f64, hi: f64, unit: &str) -> Result
     }
 }
 
+/// [`range`] for each `(field, x, lo, hi, unit)`, in order.
+fn ranges(checks: &[(&str, f64, f64, f64, &str)]) -> Result<(), FieldError> {
+    for &(field, x, lo, hi, unit) in checks {
+        range(field, x, lo, hi, unit)?;
+    }
+    Ok(())
+}
+
 /// Checks `lo < x ≤ hi`.
 fn positive(field: &str, x: f64, hi: f64, unit: &str) -> Result<(), FieldError> {
     if x.is_finite() && x > 0.0 && x <= hi {
@@ -78,28 +86,30 @@ impl Params {
 
     fn check_resistance(&self) -> Result<(), FieldError> {
         let w = &self.resistance;
-        range("resistance.a_kn", w.a_kn, 0.0, 1000.0, " kN")?;
-        range(
-            "resistance.b_kn_per_kmh",
-            w.b_kn_per_kmh,
-            0.0,
-            100.0,
-            " kN/(km/h)",
-        )?;
-        range(
-            "resistance.c_kn_per_kmh2",
-            w.c_kn_per_kmh2,
-            0.0,
-            10.0,
-            " kN/(km/h)²",
-        )?;
-        range(
-            "resistance.gradient_permille",
-            w.gradient_permille,
-            -100.0,
-            100.0,
-            " ‰",
-        )?;
+        ranges(&[
+            ("resistance.a_kn", w.a_kn, 0.0, 1000.0, " kN"),
+            (
+                "resistance.b_kn_per_kmh",
+                w.b_kn_per_kmh,
+                0.0,
+                100.0,
+                " kN/(km/h)",
+            ),
+            (
+                "resistance.c_kn_per_kmh2",
+                w.c_kn_per_kmh2,
+                0.0,
+                10.0,
+                " kN/(km/h)²",
+            ),
+            (
+                "resistance.gradient_permille",
+                w.gradient_permille,
+                -100.0,
+                100.0,
+                " ‰",
+            ),
+        ])?;
         let mut last = 0.0;
         for (i, g) in w.gradient_profile.iter().enumerate() {
             let field = format!("resistance.gradient_profile[{i}].from_m");
@@ -129,22 +139,24 @@ impl Params {
         }
 
         let e = &self.electric;
-        range("electric.max_force_kn", e.max_force_kn, 0.0, 1000.0, " kN")?;
-        range(
-            "electric.max_power_kw",
-            e.max_power_kw,
-            0.0,
-            50_000.0,
-            " kW",
-        )?;
-        range(
-            "electric.fade_start_kmh",
-            e.fade_start_kmh,
-            0.0,
-            100.0,
-            " km/h",
-        )?;
-        range("electric.fade_end_kmh", e.fade_end_kmh, 0.0, 100.0, " km/h")?;
+        ranges(&[
+            ("electric.max_force_kn", e.max_force_kn, 0.0, 1000.0, " kN"),
+            (
+                "electric.max_power_kw",
+                e.max_power_kw,
+                0.0,
+                50_000.0,
+                " kW",
+            ),
+            (
+                "electric.fade_start_kmh",
+                e.fade_start_kmh,
+                0.0,
+                100.0,
+                " km/h",
+            ),
+            ("electric.fade_end_kmh", e.fade_end_kmh, 0.0, 100.0, " km/h"),
+        ])?;
         if e.fade_end_kmh > e.fade_start_kmh {
             return Err(FieldError::new(
                 "electric.fade_end_kmh",

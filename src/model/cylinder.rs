@@ -14,6 +14,16 @@ pub struct Cylinder {
 }
 
 impl Cylinder {
+    /// The paper's example (§4): F_spr/A = 29.273 kPa.
+    pub const PAPER: Cylinder = Cylinder {
+        count: 8,
+        pad_friction: 0.35,
+        leverage: 4.0,
+        efficiency: 0.95,
+        area_m2: 0.03,
+        spring_force_n: 878.19,
+    };
+
     /// The pressure in kPa for a pneumatic force `fab_n`. Released cylinders are vented (0);
     /// an applied brake with no air demand still holds the pressure that balances the return
     /// spring, F_spr/A, as in the paper's Fig. 4c.
@@ -65,14 +75,7 @@ mod tests {
 
     #[test]
     fn paper_spring_pressure() {
-        let c = Cylinder {
-            count: 8,
-            pad_friction: 0.35,
-            leverage: 4.0,
-            efficiency: 0.95,
-            area_m2: 0.03,
-            spring_force_n: 878.19,
-        };
+        let c = Cylinder::PAPER;
         assert!((c.pressure_kpa(0.0, true) - 29.273).abs() < 1e-9);
         assert_eq!(c.pressure_kpa(0.0, false), 0.0);
         assert!((c.pressure_kpa(10_640.0, true) - (1000.0 + 878.19) / 0.03 / 1000.0).abs() < 1e-9);

@@ -263,18 +263,9 @@ mod tests {
             electric: ElectricBrake {
                 max_force_kn: 0.0,
                 max_power_kw: 0.0,
-                fade_start_kmh: 8.0,
-                fade_end_kmh: 3.0,
-                eb_uses_electric: true,
+                ..ElectricBrake::PAPER
             },
-            cylinder: Cylinder {
-                count: 8,
-                pad_friction: 0.35,
-                leverage: 4.0,
-                efficiency: 0.95,
-                area_m2: 0.03,
-                spring_force_n: 878.19,
-            },
+            cylinder: Cylinder::PAPER,
         }
     }
 

@@ -18,6 +18,16 @@ pub struct ElectricBrake {
 }
 
 impl ElectricBrake {
+    /// The paper's example: 100 kN up to the corner, 7000 kW above it, faded out 8 → 3 km/h,
+    /// and EB blending electric as in its Fig. 4.
+    pub const PAPER: ElectricBrake = ElectricBrake {
+        max_force_kn: 100.0,
+        max_power_kw: 7000.0,
+        fade_start_kmh: 8.0,
+        fade_end_kmh: 3.0,
+        eb_uses_electric: true,
+    };
+
     /// The changeover fade, 1 at `fade_start_kmh` down to 0 at `fade_end_kmh`.
     pub fn fade(&self, v_kmh: f64) -> f64 {
         if v_kmh >= self.fade_start_kmh {
@@ -60,13 +70,7 @@ mod tests {
     use super::*;
 
     fn eb() -> ElectricBrake {
-        ElectricBrake {
-            max_force_kn: 100.0,
-            max_power_kw: 7000.0,
-            fade_start_kmh: 8.0,
-            fade_end_kmh: 3.0,
-            eb_uses_electric: true,
-        }
+        ElectricBrake::PAPER
     }
 
     #[test]

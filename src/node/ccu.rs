@@ -1,7 +1,7 @@
 //! The central control unit: turns the driver's command into the train-level BrakeCommand every
 //! tick, latches EB until standstill and a release, and watches every node's heartbeat.
 
-use super::role::{NodeConfig, NodeError, Received, Role, RoleCore, RoleId, Tick};
+use super::role::{NodeConfig, NodeError, Received, Role, RoleCore, RoleId, Tick, role_core};
 use super::{Cause, Heartbeat, Latch, Link, NodeState, Watched, fault_bits, ids, sum_counts};
 use crate::model::consist::CarKind;
 use crate::model::curves::BrakeLevel;
@@ -150,12 +150,7 @@ impl Ccu {
 }
 
 impl Role for Ccu {
-    fn core(&self) -> &RoleCore {
-        &self.core
-    }
-    fn core_mut(&mut self) -> &mut RoleCore {
-        &mut self.core
-    }
+    role_core!();
 
     fn on_frame(&mut self, rx: &Received) {
         let f = &rx.frame;

@@ -2,7 +2,7 @@
 //! left out and canplayer (or a real desk) sends these frames instead.
 
 use super::ids;
-use super::role::{NodeError, Received, Role, RoleCore, RoleId, Tick};
+use super::role::{NodeError, Received, Role, RoleCore, RoleId, Tick, role_core};
 use super::scenario::Scenario;
 use crate::wire::frame::{self, Frame, TxCounters};
 use crate::wire::{MessageDef, e2e, sig};
@@ -49,12 +49,7 @@ impl Driver {
 }
 
 impl Role for Driver {
-    fn core(&self) -> &RoleCore {
-        &self.core
-    }
-    fn core_mut(&mut self) -> &mut RoleCore {
-        &mut self.core
-    }
+    role_core!();
     fn on_frame(&mut self, _rx: &Received) {}
     fn on_tick(&mut self, k: Tick, out: &mut dyn FnMut(Frame)) {
         let t = self.core.t_of(k);

@@ -10,7 +10,7 @@
 //! is taken to have achieved it: the wire cannot tell the two apart. When the request the TCU is
 //! carrying out now is below what it last reported, the lower one is blended.
 
-use super::role::{NodeConfig, NodeError, Received, Role, RoleCore, RoleId, Tick};
+use super::role::{NodeConfig, NodeError, Received, Role, RoleCore, RoleId, Tick, role_core};
 use super::{Cause, Heartbeat, Link, NodeState, Watched, fault_bits, ids, sum_counts};
 use crate::model::Model;
 use crate::model::consist::CarKind;
@@ -290,12 +290,7 @@ impl Ebcu {
 }
 
 impl Role for Ebcu {
-    fn core(&self) -> &RoleCore {
-        &self.core
-    }
-    fn core_mut(&mut self) -> &mut RoleCore {
-        &mut self.core
-    }
+    role_core!();
 
     fn on_frame(&mut self, rx: &Received) {
         let f = &rx.frame;

@@ -202,6 +202,19 @@ impl RoleCore {
     }
 }
 
+/// The `core`/`core_mut` pair of a role whose shared part is its field `core`.
+macro_rules! role_core {
+    () => {
+        fn core(&self) -> &$crate::node::RoleCore {
+            &self.core
+        }
+        fn core_mut(&mut self) -> &mut $crate::node::RoleCore {
+            &mut self.core
+        }
+    };
+}
+pub(crate) use role_core;
+
 /// A role: the pure logic of one node. The shell hands it, each tick, every frame that arrived
 /// since the last (`on_frame`), then the tick (`on_tick`), and sends what it produced.
 pub trait Role: Send {

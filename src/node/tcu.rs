@@ -3,7 +3,7 @@
 //! at the changeover), through an optional first-order response, and feeds back what it achieved
 //! and what it could give.
 
-use super::role::{NodeConfig, NodeError, Received, Role, RoleCore, RoleId, Tick};
+use super::role::{NodeConfig, NodeError, Received, Role, RoleCore, RoleId, Tick, role_core};
 use super::{Cause, Heartbeat, Link, NodeState, Watched, fault_bits, ids, sum_counts};
 use crate::model::consist::CarKind;
 use crate::model::dynamics::Lag;
@@ -97,12 +97,7 @@ impl Tcu {
 }
 
 impl Role for Tcu {
-    fn core(&self) -> &RoleCore {
-        &self.core
-    }
-    fn core_mut(&mut self) -> &mut RoleCore {
-        &mut self.core
-    }
+    role_core!();
 
     fn on_frame(&mut self, rx: &Received) {
         if let Some(v) = self.request_rx.accept(&rx.frame) {

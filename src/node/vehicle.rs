@@ -5,7 +5,7 @@
 //! Distance and time count from the brake application: the first BrakeCommand with a level.
 //! Before it the train runs at v0, as the paper's stop starts there.
 
-use super::role::{NodeConfig, NodeError, Received, Role, RoleCore, RoleId, Tick};
+use super::role::{NodeConfig, NodeError, Received, Role, RoleCore, RoleId, Tick, role_core};
 use super::{Cause, Heartbeat, Link, NodeState, Watched, fault_bits, ids, sum_counts};
 use crate::model::Model;
 use crate::model::consist::CarKind;
@@ -195,12 +195,7 @@ impl Vehicle {
 }
 
 impl Role for Vehicle {
-    fn core(&self) -> &RoleCore {
-        &self.core
-    }
-    fn core_mut(&mut self) -> &mut RoleCore {
-        &mut self.core
-    }
+    role_core!();
 
     fn on_frame(&mut self, rx: &Received) {
         let f = &rx.frame;

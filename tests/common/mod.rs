@@ -49,3 +49,27 @@ pub fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
         .collect();
     (header, rows)
 }
+
+/// `simulate` of the paper's Fig. 4 train at EB from `v0` km/h, with more arguments.
+pub fn paper_eb<'a>(v0: &'a str, more: &[&'a str]) -> Vec<&'a str> {
+    let mut a = vec![
+        "simulate",
+        "--preset",
+        "paper-tm-mmt",
+        "--level",
+        "EB",
+        "--v0",
+        v0,
+    ];
+    a.extend_from_slice(more);
+    a
+}
+
+/// The last line of `emu-brake decode`'s output that decodes message `name`.
+pub fn last_decoded<'a>(decoded: &'a str, name: &str) -> &'a str {
+    let needle = format!(" {name} ");
+    decoded
+        .lines()
+        .rfind(|l| l.contains(&needle))
+        .unwrap_or_else(|| panic!("no {name} in the capture"))
+}
