@@ -16,6 +16,8 @@ if ! "$venv/bin/python" -c "import cantools, sys; sys.exit(cantools.__version__ 
 fi
 export EMU_BRAKE_PYTHON="$PWD/$venv/bin/python"
 
+echo "== layout: no file over 400 lines, no function over 80"
+python3 scripts/check-size.py src build.rs
 echo "== cargo fmt --check"
 cargo fmt --all -- --check
 echo "== cargo clippy --all-targets -- -D warnings"
