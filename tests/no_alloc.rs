@@ -91,7 +91,7 @@ fn steady_ticks_of_every_role_allocate_nothing() {
         .map(|(r, _)| r)
         .collect();
     assert_eq!(roles.len(), 8, "driver, CCU, 2 EBCUs, 3 TCUs, vehicle");
-    let mut bus = Lockstep::new(roles, cfg.tick_s);
+    let mut bus = Lockstep::new(roles);
     // 500 ticks to settle: the EB latch, the application and every heartbeat's first frame.
     bus.run(500);
     let before = allocs();

@@ -235,10 +235,9 @@ proptest! {
         if let Some(m) = MessageDef::by_id(id) {
             let mut v = vec![0.0; m.signals.len()];
             let _ = codec::decode(m, &data, &mut v);
-            let mut r = e2e::Receiver::new(m.e2e_data_id.unwrap_or(0), 1, 3);
+            let mut r = e2e::Receiver::new(m.e2e_data_id.unwrap_or(0), 1);
             let _ = r.on_frame(&data);
             let _ = r.on_frame(&data);
-            let _ = r.on_cycle();
         }
         let _ = candump::parse_line(1, &line);
         let _ = candump::parse_line(1, &format!("(1.000000) vcan0 {line}"));

@@ -7,13 +7,14 @@ use anyhow::{Context, Result};
 use clap::Args;
 use emu_brake::config::Params;
 use emu_brake::node::driver::Driver;
-use emu_brake::node::plan::{FaultSpec, Plan, PlanError, RoleSet};
+use emu_brake::node::plan::{FaultSpec, Plan, PlanError, RoleSet, StallSpec};
 use emu_brake::node::scenario::Scenario;
 use emu_brake::shell::clock::ClockKind;
 use emu_brake::shell::options::{BusChoice, RunOptions};
 use emu_brake::shell::run::{RunError, run_blocking};
 use emu_brake::wire::candump::{LogFrame, write_line};
 use emu_brake::wire::frame::TxCounters;
+use emu_brake::wire::sig;
 use std::path::{Path, PathBuf};
 
 #[derive(Args)]
@@ -65,6 +66,17 @@ pub struct NodeArgs {
     /// (needs root or CAP_SYS_NICE and CAP_IPC_LOCK), as `cyclictest -m -p`.
     #[arg(long)]
     pub rt_priority: Option<i32>,
+    /// Make a role (or `all`) miss its ticks for a while, as on a host that stalls:
+    /// ROLE[:INDEX]@TIME[s]:MS, e.g. ccu@5s:100, all@5s:100. Repeatable.
+    #[arg(long)]
+    pub stall: Vec<String>,
+    /// Make every role miss this share of its ticks at random (0 to 0.5), seeded: P[:SEED];
+    /// never more in a row than one less than --timeout-ticks.
+    #[arg(long)]
+    pub miss_ticks: Option<String>,
+    /// Exit 1 if any tick was missed: the run did not keep real time.
+    #[arg(long)]
+    pub require_realtime: bool,
     /// Print the report as JSON.
     #[arg(long)]
     pub json: bool,
@@ -155,6 +167,22 @@ fn plan(p: &Params, a: &NodeArgs) -> Result<Plan> {
     })
 }
 
+/// `P[:SEED]`: a share of ticks from 0 to 0.5, and a seed (default 1).
+fn parse_miss_ticks(s: &str) -> Result<(f64, u64)> {
+    let bad = || {
+        InputError(format!(
+            "--miss-ticks `{s}`: expected P[:SEED], P from 0 to 0.5, e.g. 0.2:42"
+        ))
+    };
+    let (p, seed) = s.split_once(':').unwrap_or((s, "1"));
+    let p: f64 = p.parse().map_err(|_| bad())?;
+    let seed: u64 = seed.parse().map_err(|_| bad())?;
+    if !(0.0..=0.5).contains(&p) {
+        return Err(bad().into());
+    }
+    Ok((p, seed))
+}
+
 pub fn node_options(p: &Params, a: &NodeArgs) -> Result<RunOptions> {
     check_tick_ms(a.tick_ms)?;
     if !(0.0..=10.0).contains(&a.tcu_tau) {
@@ -184,6 +212,13 @@ pub fn node_options(p: &Params, a: &NodeArgs) -> Result<RunOptions> {
     o.timeout_ticks = a.timeout_ticks;
     o.tcu_time_constant_s = a.tcu_tau;
     o.rt_priority = a.rt_priority;
+    o.stalls = a
+        .stall
+        .iter()
+        .map(|x| StallSpec::parse(x).map_err(usage))
+        .collect::<Result<Vec<_>>>()?;
+    o.miss_ticks = a.miss_ticks.as_deref().map(parse_miss_ticks).transpose()?;
+    o.require_realtime = a.require_realtime;
     Ok(o)
 }
 
@@ -211,19 +246,24 @@ pub fn node_run(a: RunArgs) -> Result<()> {
     if report.tasks.iter().any(|t| t.error.is_some()) {
         anyhow::bail!("a role failed (see its ERROR line)");
     }
+    if a.node.require_realtime
+        && let Some(w) = report.realtime_warning()
+    {
+        anyhow::bail!("--require-realtime: {w}");
+    }
     Ok(())
 }
 
 pub fn scenario(a: ScenarioArgs) -> Result<()> {
     let s = read_scenario(&a.file)?;
-    let driver = Driver::new(s.clone(), 0.01)?;
+    let msg = emu_brake::node::ids::message(Some(sig::driver_command::FIRST_ID), "DriverCommand")?;
     let mut tx = TxCounters::default();
-    let cycle = driver.cycle_s();
+    let cycle = f64::from(msg.cycle_ms) / 1000.0;
     let mut text = String::new();
     let n = (s.end_s / cycle).floor() as u64;
     for k in 0..=n {
         let t = k as f64 * cycle;
-        let f = driver.frame_at(t, &mut tx);
+        let f = Driver::command(msg, s.at(t), &mut tx);
         write_line(
             &mut text,
             &LogFrame {

@@ -66,6 +66,10 @@ pub fn node_report_json(r: &RunReport) -> serde_json::Value {
             json!({
                 "name": t.role.role,
                 "ticks": t.ticks,
+                "late_ticks": t.latency.late,
+                "missed_ticks": t.latency.missed,
+                "dead_ticks": t.role.ticks_dead,
+                "host_stalls": t.role.host_stalls,
                 "e2e": t.role.e2e,
                 "events": t.role.events,
                 "missing_at_end": t.role.missing_at_end,
@@ -91,6 +95,8 @@ pub fn node_report_json(r: &RunReport) -> serde_json::Value {
             "ticks": r.latency.count,
         },
         "missed_ticks": r.missed_ticks,
+        "late_ticks": r.late_ticks,
+        "kept_real_time": r.kept_real_time(),
         "frames": { "sent": r.ports.sent, "received": r.ports.received, "tx_retries": r.ports.tx_retries,
                     "tx_dropped": r.ports.tx_dropped, "rx_lost": r.ports.rx_lost,
                     "error_frames": r.ports.error_frames, "bus_off": r.ports.bus_off,
@@ -158,8 +164,19 @@ pub fn print_node_report(r: &RunReport) -> Result<()> {
         r.e2e.crc_or_data_id,
         r.e2e.timed_out
     )?;
+    if let Some(w) = r.realtime_warning() {
+        writeln!(out, "{w}")?;
+    }
     for t in &r.tasks {
         let name = t.role.role;
+        let (late, missed) = (t.latency.late, t.latency.missed);
+        if late + missed > 0 {
+            writeln!(
+                out,
+                "  {name}: timing: {} ticks, {late} late, {missed} missed ({} with the whole bus silent, in {} host stalls)",
+                t.ticks, t.role.ticks_dead, t.role.host_stalls
+            )?;
+        }
         for e in &t.role.events {
             writeln!(out, "  {name}: {e}")?;
         }

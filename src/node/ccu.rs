@@ -1,6 +1,7 @@
 //! The central control unit: turns the driver's command into the train-level BrakeCommand every
 //! tick, latches EB until standstill and a release, and watches every node's heartbeat.
 
+use super::liveness::Passed;
 use super::role::{NodeConfig, NodeError, Received, Role, RoleCore, RoleId, Tick, role_core};
 use super::{Cause, Heartbeat, Latch, Link, NodeState, Watched, fault_bits, ids, sum_counts};
 use crate::model::consist::CarKind;
@@ -8,17 +9,13 @@ use crate::model::curves::BrakeLevel;
 use crate::wire::frame::{self, Frame};
 use crate::wire::{MessageDef, e2e, sig};
 
-/// A heartbeat is judged only after this long from the start, s: every node sends its first
-/// one within a cycle (100 ms), and this leaves them five.
+/// A node that has sent no heartbeat yet counts as missing only after this long from the start,
+/// s: every node sends its first one at its first tick, and this leaves them five cycles.
 const GRACE_S: f64 = 0.5;
-/// A node is missing once its heartbeat is this much older than now, s: 3.5 of its 100 ms
-/// cycles, so that one late heartbeat is not a missing node.
-const MISSING_AFTER_S: f64 = 0.35;
 
 struct Watch {
     node: RoleId,
     rx: Watched,
-    last_s: Option<f64>,
     missing: bool,
     faulty: bool,
 }
@@ -35,6 +32,7 @@ pub struct Ccu {
     standstill: bool,
     latched: Option<Latch>,
     driver_seen: bool,
+    grace: Tick,
 }
 
 impl Ccu {
@@ -54,16 +52,16 @@ impl Ccu {
                 Ok(Watch {
                     node,
                     rx: Watched::per_cycle(msg, cfg),
-                    last_s: None,
                     missing: false,
                     faulty: false,
                 })
             })
             .collect::<Result<Vec<_>, NodeError>>()?;
         let driver_msg = ids::message(Some(sig::driver_command::FIRST_ID), "DriverCommand")?;
-        let hb = Heartbeat::new(ids::node_status(RoleId::Ccu), "NodeStatus of the CCU")?;
+        let hb = Heartbeat::new(ids::node_status(RoleId::Ccu), "NodeStatus of the CCU", cfg)?;
         Ok(Self {
-            core: RoleCore::new(RoleId::Ccu, Some(hb), cfg.tick_s),
+            core: RoleCore::new(RoleId::Ccu, Some(hb), cfg),
+            grace: cfg.tick_at(GRACE_S),
             cmd_msg: ids::message(Some(sig::brake_command::FIRST_ID), "BrakeCommand")?,
             // The desk sends at its own cycle: its timeout counts its cycles, not ticks.
             driver: Watched::per_cycle(driver_msg, cfg),
@@ -99,10 +97,15 @@ impl Ccu {
         self.nodes.iter().any(|n| n.missing || n.faulty)
     }
 
-    fn watch_nodes(&mut self, k: Tick, t: f64) {
+    /// A node is missing when its heartbeat is lost (the watched timeout, N of its cycles), or
+    /// when it has sent none by the end of the grace.
+    fn watch_nodes(&mut self, k: Tick) {
         for n in &mut self.nodes {
-            let _ = n.rx.on_tick();
-            let missing = t > GRACE_S && n.last_s.is_none_or(|s| t - s > MISSING_AFTER_S);
+            let missing = match n.rx.judge(&self.core.live) {
+                Link::Lost => true,
+                Link::Waiting => k > self.grace,
+                Link::Fresh => false,
+            };
             if missing != n.missing {
                 let node = n.node;
                 self.core.event(k, Cause::NodeMissing { node, missing });
@@ -152,23 +155,22 @@ impl Ccu {
 impl Role for Ccu {
     role_core!();
 
-    fn on_frame(&mut self, rx: &Received) {
+    fn frame(&mut self, rx: &Received) {
         let f = &rx.frame;
-        if let Some(v) = self.driver.accept(f) {
+        if let Some(v) = self.driver.accept(rx) {
             use sig::driver_command as dc;
             self.handle = frame::level_from_code(v[dc::BRAKE_HANDLE]);
             self.loop_closed = dc::EmergencyLoop::from_phys(v[dc::EMERGENCY_LOOP])
                 == Some(dc::EmergencyLoop::Closed);
             self.driver_seen = true;
             self.driver_ok = true;
-        } else if let Some(v) = self.motion.accept(f) {
+        } else if let Some(v) = self.motion.accept(rx) {
             use sig::vehicle_motion as vm;
             self.standstill =
                 vm::Standstill::from_phys(v[vm::STANDSTILL]) == Some(vm::Standstill::Standstill);
         } else if let Some(n) = self.nodes.iter_mut().find(|n| n.rx.msg.id == f.id)
-            && let Some(v) = n.rx.accept(f)
+            && let Some(v) = n.rx.accept(rx)
         {
-            n.last_s = Some(rx.t_s);
             let state = NodeState::from_phys(v[sig::node_status::STATE]);
             let faulty = state == Some(NodeState::Fault);
             if faulty != n.faulty {
@@ -179,14 +181,13 @@ impl Role for Ccu {
         }
     }
 
-    fn on_tick(&mut self, k: Tick, out: &mut dyn FnMut(Frame)) {
-        let t = self.core.t_of(k);
-        if self.driver.on_tick() == Link::Lost && self.driver_ok {
+    fn step(&mut self, k: Tick, passed: Passed, out: &mut dyn FnMut(Frame)) {
+        if self.driver.judge(&self.core.live) == Link::Lost && self.driver_ok {
             self.driver_ok = false;
             self.core.event(k, Cause::DriverLost);
         }
-        self.motion.on_tick();
-        self.watch_nodes(k, t);
+        self.motion.judge(&self.core.live);
+        self.watch_nodes(k);
         self.latch(k);
         let f = self.command();
         out(f);
@@ -198,7 +199,7 @@ impl Role for Ccu {
         if self.driver_seen && !self.driver_ok {
             bits |= fault_bits::COMMAND_LOST;
         }
-        self.core.heartbeat(t, state, bits, out);
+        self.core.heartbeat(k, passed, state, bits, out);
     }
 
     fn safe_state(&mut self, out: &mut dyn FnMut(Frame)) {
@@ -219,9 +220,8 @@ impl Role for Ccu {
         )
     }
 
-    /// The events, and the nodes still missing or faulty at the end.
-    fn report(&self) -> super::RoleReport {
-        let mut r = super::RoleReport::new(RoleId::Ccu, self.e2e(), self.core.events.clone());
+    /// The nodes still missing or faulty at the end.
+    fn finish_report(&self, r: &mut super::RoleReport) {
         r.missing_at_end = self
             .nodes
             .iter()
@@ -234,7 +234,6 @@ impl Role for Ccu {
             .filter(|n| !n.missing && n.faulty)
             .map(|n| n.node)
             .collect();
-        r
     }
 }
 
@@ -298,10 +297,11 @@ mod tests {
                 latched_at = Some(b.tick().0);
             }
         }
-        // The timeout is 3 of the desk's 20 ms cycles (6 ticks) after its last frame was sent.
+        // Lost once silent for more than 3 of the desk's 20 ms cycles (6 ticks) after its last
+        // frame was sent: at the 7th tick.
         let after = latched_at.expect("EB latched") - last_delivered;
         assert_eq!(
-            after, 6,
+            after, 7,
             "latched {after} ticks after the last DriverCommand"
         );
         let causes: Vec<Cause> = b.roles[1].events().iter().map(|e| e.cause).collect();

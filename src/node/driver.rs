@@ -1,37 +1,53 @@
 //! The driver's desk: plays a scenario as DriverCommand frames at the DBC's cycle. On a rig it is
 //! left out and canplayer (or a real desk) sends these frames instead.
 
+use super::heartbeat::Cadence;
 use super::ids;
-use super::role::{NodeError, Received, Role, RoleCore, RoleId, Tick, role_core};
+use super::liveness::Passed;
+use super::role::{NodeConfig, NodeError, Received, Role, RoleCore, RoleId, Tick, role_core};
 use super::scenario::Scenario;
+use crate::model::curves::BrakeLevel;
 use crate::wire::frame::{self, Frame, TxCounters};
 use crate::wire::{MessageDef, e2e, sig};
 
 pub struct Driver {
     core: RoleCore,
     scenario: Scenario,
+    /// The tick each of the scenario's steps takes effect at.
+    step_ticks: Vec<Tick>,
     msg: &'static MessageDef,
-    next_s: f64,
+    every: Cadence,
 }
 
 impl Driver {
-    pub fn new(scenario: Scenario, tick_s: f64) -> Result<Self, NodeError> {
+    pub fn new(scenario: Scenario, cfg: &NodeConfig) -> Result<Self, NodeError> {
+        let msg = ids::message(Some(sig::driver_command::FIRST_ID), "DriverCommand")?;
         Ok(Self {
-            core: RoleCore::new(RoleId::Driver, None, tick_s),
+            core: RoleCore::new(RoleId::Driver, None, cfg),
+            step_ticks: scenario.steps.iter().map(|s| cfg.tick_at(s.t_s)).collect(),
             scenario,
-            msg: ids::message(Some(sig::driver_command::FIRST_ID), "DriverCommand")?,
-            next_s: 0.0,
+            every: Cadence(cfg.cycle_ticks(msg.cycle_ms)),
+            msg,
         })
     }
 
-    /// The DriverCommand for time `t`, with the next alive counter of `tx`.
-    pub fn frame_at(&self, t: f64, tx: &mut TxCounters) -> Frame {
-        Self::command(&self.scenario, self.msg, t, tx)
+    /// The handle and loop at tick `k`: the last step that has taken effect.
+    fn at_tick(&self, k: Tick) -> (BrakeLevel, bool) {
+        self.scenario
+            .steps
+            .iter()
+            .zip(&self.step_ticks)
+            .take_while(|(_, at)| **at <= k)
+            .last()
+            .map_or((BrakeLevel::Release, true), |(s, _)| {
+                (s.level, s.loop_closed)
+            })
     }
 
-    fn command(scenario: &Scenario, msg: &MessageDef, t: f64, tx: &mut TxCounters) -> Frame {
+    /// The DriverCommand of a handle and loop, with the next alive counter of `tx`.
+    pub fn command(msg: &MessageDef, now: (BrakeLevel, bool), tx: &mut TxCounters) -> Frame {
         use sig::driver_command as dc;
-        let (level, loop_closed) = scenario.at(t);
+        let (level, loop_closed) = now;
         let mut v = [0.0; dc::SIGNALS];
         v[dc::BRAKE_HANDLE] = frame::level_code(level);
         v[dc::EMERGENCY_LOOP] = if loop_closed {
@@ -42,27 +58,15 @@ impl Driver {
         .phys();
         frame::build(msg, &v, tx)
     }
-
-    pub fn cycle_s(&self) -> f64 {
-        f64::from(self.msg.cycle_ms) / 1000.0
-    }
 }
 
 impl Role for Driver {
     role_core!();
-    fn on_frame(&mut self, _rx: &Received) {}
-    fn on_tick(&mut self, k: Tick, out: &mut dyn FnMut(Frame)) {
-        let t = self.core.t_of(k);
-        if t + 1e-9 >= self.next_s {
-            while self.next_s <= t + 1e-9 {
-                self.next_s += self.cycle_s();
-            }
-            out(Self::command(
-                &self.scenario,
-                self.msg,
-                t,
-                &mut self.core.tx,
-            ));
+    fn frame(&mut self, _rx: &Received) {}
+    fn step(&mut self, k: Tick, passed: Passed, out: &mut dyn FnMut(Frame)) {
+        if self.every.due(k, passed) {
+            let now = self.at_tick(k);
+            out(Self::command(self.msg, now, &mut self.core.tx));
         }
     }
     fn safe_state(&mut self, _out: &mut dyn FnMut(Frame)) {}
@@ -109,16 +113,15 @@ mod tests {
             b.step();
             sent.push(last(&b, dc::FIRST_ID));
         }
-        // Every 20 ms on a 10 ms tick, after the first two ticks.
+        // Every 20 ms on a 10 ms tick: ticks 1, 3, 5, …
         let every: Vec<bool> = sent.iter().map(Option::is_some).collect();
-        assert!(every[0] && every[1], "{every:?}");
-        for (k, s) in every.iter().enumerate().skip(2) {
-            assert_eq!(*s, k % 2 == 1, "tick {}: {every:?}", k + 1);
+        for (i, s) in every.iter().enumerate() {
+            assert_eq!(*s, i % 2 == 0, "tick {}: {every:?}", i + 1);
         }
         let v = sent[0].unwrap();
         assert_eq!(v[dc::BRAKE_HANDLE], level_code(BrakeLevel::Service(4)));
         assert_eq!(v[dc::EMERGENCY_LOOP], dc::EmergencyLoop::Closed.phys());
-        let v = sent[19].unwrap();
+        let v = sent[18].unwrap();
         assert_eq!(v[dc::BRAKE_HANDLE], level_code(BrakeLevel::Release));
         assert_eq!(v[dc::EMERGENCY_LOOP], dc::EmergencyLoop::Open.phys());
     }

@@ -10,6 +10,8 @@
 //! is taken to have achieved it: the wire cannot tell the two apart. When the request the TCU is
 //! carrying out now is below what it last reported, the lower one is blended.
 
+use super::heartbeat::Cadence;
+use super::liveness::Passed;
 use super::role::{NodeConfig, NodeError, Received, Role, RoleCore, RoleId, Tick, role_core};
 use super::{Cause, Heartbeat, Link, NodeState, Watched, fault_bits, ids, sum_counts};
 use crate::model::Model;
@@ -52,7 +54,8 @@ pub struct Ebcu {
     local_eb: bool,
     v_kmh: f64,
     standstill: bool,
-    ticks: u64,
+    /// The tick being stepped (the catch-up steps each one that passed).
+    k: u64,
     /// The per-motor-car request sent each of the last ticks (ring by tick).
     sent: [f64; 8],
     delay: usize,
@@ -99,8 +102,9 @@ impl Ebcu {
                 Some(Heartbeat::new(
                     ids::node_status(id),
                     &format!("NodeStatus of {id}"),
+                    cfg,
                 )?),
-                cfg.tick_s,
+                cfg,
             ),
             unit,
             first_car: u.first,
@@ -130,7 +134,7 @@ impl Ebcu {
             local_eb: false,
             v_kmh: cfg.v0_kmh,
             standstill: false,
-            ticks: 0,
+            k: 0,
             sent: [0.0; 8],
             delay: cfg.feedback_delay_ticks.clamp(0, 7),
             buf: UnitBuffers::new(u.len()),
@@ -171,7 +175,7 @@ impl Ebcu {
 
     /// The command's link: latches EB when it is lost, releases it at standstill.
     fn watch_command(&mut self, k: Tick) {
-        match self.cmd.on_tick() {
+        match self.cmd.judge(&self.core.live) {
             Link::Lost if !self.local_eb => {
                 self.local_eb = true;
                 self.core.event(k, Cause::CommandLost);
@@ -193,7 +197,7 @@ impl Ebcu {
     fn watch_feedback(&mut self, k: Tick) -> u16 {
         let mut faults = 0;
         for m in &mut self.motors {
-            let link = m.fb.on_tick();
+            let link = m.fb.judge(&self.core.live);
             if link == Link::Lost && m.link != Link::Lost {
                 let car = self.first_car + m.slot + 1;
                 self.core.event(k, Cause::FeedbackLost { car });
@@ -215,7 +219,7 @@ impl Ebcu {
         // The request whose feedback arrives now, and the one the TCU is carrying out while this
         // tick's pneumatic command applies: when that one is lower (a neighbour failed, the
         // demand fell), the air must cover it now, not a loop delay later.
-        let slot = |back: u64| self.ticks.wrapping_sub(back) as usize % 8;
+        let slot = |back: u64| self.k.wrapping_sub(back) as usize % 8;
         let asked = self
             .sent
             .get(slot(self.delay as u64))
@@ -271,10 +275,9 @@ impl Ebcu {
             .unwrap_or(0.0)
     }
 
-    fn send_car_status(&mut self, out: &mut dyn FnMut(Frame)) {
+    fn send_car_status(&mut self, k: Tick, passed: Passed, out: &mut dyn FnMut(Frame)) {
         use sig::car_brake_status as cs;
-        let every = u64::from(cs::TICK_MULTIPLE.max(1));
-        if self.ticks % every != 1 % every {
+        if !Cadence(u64::from(cs::TICK_MULTIPLE)).due(k, passed) {
             return;
         }
         let b = &self.buf;
@@ -292,20 +295,20 @@ impl Ebcu {
 impl Role for Ebcu {
     role_core!();
 
-    fn on_frame(&mut self, rx: &Received) {
+    fn frame(&mut self, rx: &Received) {
         let f = &rx.frame;
-        if let Some(v) = self.cmd.accept(f) {
+        if let Some(v) = self.cmd.accept(rx) {
             use sig::brake_command as bc;
             self.level = frame::level_from_code(v[bc::LEVEL]);
             self.cmd_latched =
                 bc::EbLatched::from_phys(v[bc::EB_LATCHED]) == Some(bc::EbLatched::Yes);
-        } else if let Some(v) = self.motion.accept(f) {
+        } else if let Some(v) = self.motion.accept(rx) {
             use sig::vehicle_motion as vm;
             self.v_kmh = v[vm::SPEED];
             self.standstill =
                 vm::Standstill::from_phys(v[vm::STANDSTILL]) == Some(vm::Standstill::Standstill);
         } else if let Some(m) = self.motors.iter_mut().find(|m| m.fb.msg.id == f.id)
-            && let Some(v) = m.fb.accept(f)
+            && let Some(v) = m.fb.accept(rx)
         {
             use sig::electric_brake_feedback as fb;
             let ok = fb::State::from_phys(v[fb::STATE]) != Some(fb::State::Fault);
@@ -318,24 +321,29 @@ impl Role for Ebcu {
         }
     }
 
-    fn on_tick(&mut self, k: Tick, out: &mut dyn FnMut(Frame)) {
-        self.ticks += 1;
+    fn step(&mut self, k: Tick, passed: Passed, out: &mut dyn FnMut(Frame)) {
         let mut faults = 0u16;
         self.watch_command(k);
         if self.local_eb {
             faults |= fault_bits::COMMAND_LOST;
         }
-        if self.motion.on_tick() == Link::Lost {
+        if self.motion.judge(&self.core.live) == Link::Lost {
             faults |= fault_bits::MOTION_LOST;
         }
         faults |= self.watch_feedback(k);
-        let share = self.blend();
-        if let Some(slot) = self.sent.get_mut(self.ticks as usize % 8) {
-            *slot = share;
+        // Every tick that passed steps the response and records its request, as if each had
+        // come on time with what is known now; only tick k's command goes on the bus.
+        let mut share = 0.0;
+        for j in k.0 + 1 - passed.ticks..=k.0 {
+            self.k = j;
+            share = self.blend();
+            if let Some(slot) = self.sent.get_mut(j as usize % 8) {
+                *slot = share;
+            }
         }
         let f = self.unit_frame(share / 1000.0);
         out(f);
-        self.send_car_status(out);
+        self.send_car_status(k, passed, out);
         if self.e2e().rejected() > 0 {
             faults |= fault_bits::E2E_ERRORS;
         }
@@ -345,8 +353,7 @@ impl Role for Ebcu {
         } else {
             NodeState::Operational
         };
-        let t = self.core.t_of(k);
-        self.core.heartbeat(t, state, faults, out);
+        self.core.heartbeat(k, passed, state, faults, out);
     }
 
     fn safe_state(&mut self, out: &mut dyn FnMut(Frame)) {
@@ -428,9 +435,9 @@ mod tests {
             }
         }
         let k = latched.expect("EB latched in EBCU01").0;
-        // The last BrakeCommand was sent at tick 999 and handed over at 1000: lost once 3 ticks
-        // (the timeout) have passed without one, the tick it came in counted.
-        assert_eq!(k, 1002);
+        // The last BrakeCommand was sent at tick 999: lost once silent for more than 3 ticks (the
+        // timeout), at the 4th, 1003. A sender that misses 2 ticks in a row is not lost.
+        assert_eq!(k, 1003);
         let cut = last(&b, ub::IDS[0]).unwrap();
         let other = last(&b, ub::IDS[1]).unwrap();
         assert_eq!(cut[ub::ELECTRIC_REQUEST], 0.0, "pneumatic only: {cut:?}");

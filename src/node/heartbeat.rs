@@ -1,7 +1,8 @@
 //! The heartbeat every node sends at the DBC's NodeStatus cycle, and its fault bits.
 
 use super::ids;
-use super::role::NodeError;
+use super::liveness::Passed;
+use super::role::{NodeConfig, NodeError, Tick};
 use crate::wire::MessageDef;
 use crate::wire::frame::{self, Frame, TxCounters};
 use crate::wire::sig::node_status as ns;
@@ -25,31 +26,38 @@ pub mod fault_bits {
 #[derive(Debug, Clone)]
 pub struct Heartbeat {
     msg: &'static MessageDef,
-    next_s: f64,
+    every: Cadence,
     /// Faults the shell reports (a bus-off), held in every later heartbeat.
     sticky: u16,
 }
 
+/// Something sent every `n` ticks, at ticks 1, 1 + n, 1 + 2n, …
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Cadence(pub u64);
+
+impl Cadence {
+    /// Whether a tick of the cadence is in the `passed.ticks` ticks up to `k`: a late tick
+    /// still sends what fell due while it was late, once.
+    pub fn due(self, k: Tick, passed: Passed) -> bool {
+        let n = self.0.max(1);
+        let upto = |x: u64| if x == 0 { 0 } else { (x - 1) / n + 1 };
+        upto(k.0) > upto(k.0.saturating_sub(passed.ticks))
+    }
+}
+
 impl Heartbeat {
     /// The heartbeat of the node whose NodeStatus has ID `id`.
-    pub fn new(id: Option<u32>, what: &str) -> Result<Self, NodeError> {
+    pub fn new(id: Option<u32>, what: &str, cfg: &NodeConfig) -> Result<Self, NodeError> {
+        let msg = ids::message(id, what)?;
         Ok(Self {
-            msg: ids::message(id, what)?,
-            next_s: 0.0,
+            msg,
+            every: Cadence(cfg.cycle_ticks(msg.cycle_ms)),
             sticky: 0,
         })
     }
 
-    pub fn due(&mut self, t: f64) -> bool {
-        if t + 1e-9 >= self.next_s {
-            let cycle = f64::from(self.msg.cycle_ms) / 1000.0;
-            while self.next_s <= t + 1e-9 {
-                self.next_s += cycle;
-            }
-            true
-        } else {
-            false
-        }
+    pub fn due(&self, k: Tick, passed: Passed) -> bool {
+        self.every.due(k, passed)
     }
 
     /// Holds `bits` in every heartbeat from now on.
@@ -69,20 +77,6 @@ impl Heartbeat {
         v[ns::FAULT_BITS] = f64::from(faults);
         frame::build(self.msg, &v, tx)
     }
-
-    /// Sends the heartbeat if it is due.
-    pub fn tick(
-        &mut self,
-        t: f64,
-        state: NodeState,
-        faults: u16,
-        tx: &mut TxCounters,
-        out: &mut dyn FnMut(Frame),
-    ) {
-        if self.due(t) {
-            out(self.frame(state, faults, tx));
-        }
-    }
 }
 
 #[cfg(test)]
@@ -90,9 +84,27 @@ mod tests {
     use super::*;
 
     #[test]
+    fn a_cadence_sends_once_for_every_late_tick_that_crossed_it() {
+        let c = Cadence(10);
+        let on_time = |k| c.due(Tick(k), Passed { ticks: 1, dead: 0 });
+        let due: Vec<u64> = (1..=31).filter(|k| on_time(*k)).collect();
+        assert_eq!(due, vec![1, 11, 21, 31]);
+        assert!(
+            c.due(Tick(25), Passed { ticks: 6, dead: 0 }),
+            "21 fell in 20..=25"
+        );
+        assert!(!c.due(Tick(30), Passed { ticks: 5, dead: 0 }));
+        assert!(
+            c.due(Tick(45), Passed { ticks: 30, dead: 0 }),
+            "once, for 21, 31 and 41"
+        );
+    }
+
+    #[test]
     fn a_flagged_fault_holds_in_every_later_heartbeat() {
         let id = Some(ns::CCU_ID);
-        let mut hb = Heartbeat::new(id, "NodeStatus of the CCU").unwrap();
+        let cfg = crate::node::lockstep::fixtures::config();
+        let mut hb = Heartbeat::new(id, "NodeStatus of the CCU", &cfg).unwrap();
         let mut tx = TxCounters::default();
         let msg = MessageDef::by_id(ns::CCU_ID).unwrap();
         let read = |f: &Frame| frame::values(msg, f).unwrap();

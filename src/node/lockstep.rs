@@ -1,7 +1,8 @@
 //! The roles wired together with no runtime: tick k hands every role the frames the others sent
 //! at tick k−1 (a role does not hear itself), then steps it. It is the virtual bus's rule, so a
 //! role's unit tests and the no-allocation test drive the roles as a run does, and frames can be
-//! dropped or forged on the way.
+//! dropped or forged on the way, and a role can miss ticks: its frames wait for it, as in a
+//! socket's queue, and its next tick catches up.
 
 use super::role::{Received, Role, Tick};
 use crate::wire::frame::Frame;
@@ -15,20 +16,22 @@ pub struct Sent {
 
 pub struct Lockstep {
     pub roles: Vec<Box<dyn Role>>,
-    tick_s: f64,
     k: u64,
     bus: Vec<Sent>,
     next: Vec<Sent>,
+    /// Each role's frames not yet handed over (it missed ticks).
+    queues: Vec<Vec<Received>>,
 }
 
 impl Lockstep {
-    pub fn new(roles: Vec<Box<dyn Role>>, tick_s: f64) -> Self {
+    pub fn new(roles: Vec<Box<dyn Role>>) -> Self {
+        let queues = roles.iter().map(|_| Vec::with_capacity(4096)).collect();
         Self {
             roles,
-            tick_s,
             k: 0,
             bus: Vec::with_capacity(1024),
             next: Vec::with_capacity(1024),
+            queues,
         }
     }
 
@@ -47,24 +50,35 @@ impl Lockstep {
         self.bus.push(Sent { from: None, frame });
     }
 
-    /// One tick. `keep` may drop a frame on its way to a role (`keep(to, &sent)`).
-    pub fn step_with(&mut self, mut keep: impl FnMut(usize, &Sent) -> bool) {
+    /// One tick. `keep(to, &sent)` may drop a frame on its way to a role; a role for which
+    /// `awake(role)` is false misses this tick.
+    pub fn step_where(
+        &mut self,
+        mut awake: impl FnMut(usize) -> bool,
+        mut keep: impl FnMut(usize, &Sent) -> bool,
+    ) {
         self.k += 1;
         let k = Tick(self.k);
-        let t_sent = (self.k - 1) as f64 * self.tick_s;
-        for (i, r) in self.roles.iter_mut().enumerate() {
+        let at = Tick(self.k - 1);
+        for (i, q) in self.queues.iter_mut().enumerate() {
             for s in self.bus.iter().filter(|s| s.from != Some(i)) {
                 if keep(i, s) {
-                    r.on_frame(&Received {
+                    q.push(Received {
                         k,
-                        t_s: t_sent,
+                        at,
                         frame: s.frame,
                     });
                 }
             }
         }
         self.next.clear();
-        for (i, r) in self.roles.iter_mut().enumerate() {
+        for (i, (r, q)) in self.roles.iter_mut().zip(&mut self.queues).enumerate() {
+            if !awake(i) {
+                continue;
+            }
+            for rx in q.drain(..) {
+                r.on_frame(&Received { k, ..rx });
+            }
             let next = &mut self.next;
             r.on_tick(k, &mut |frame| {
                 next.push(Sent {
@@ -74,6 +88,11 @@ impl Lockstep {
             });
         }
         std::mem::swap(&mut self.bus, &mut self.next);
+    }
+
+    /// One tick. `keep(to, &sent)` may drop a frame on its way to a role.
+    pub fn step_with(&mut self, keep: impl FnMut(usize, &Sent) -> bool) {
+        self.step_where(|_| true, keep);
     }
 
     pub fn step(&mut self) {
@@ -115,7 +134,7 @@ pub(crate) mod fixtures {
             faults: Vec::new(),
         };
         let built = plan.build(cfg).expect("the roles build");
-        Lockstep::new(built.into_iter().map(|(r, _)| r).collect(), cfg.tick_s)
+        Lockstep::new(built.into_iter().map(|(r, _)| r).collect())
     }
 
     /// The values of the last frame of ID `id` sent at the last tick.

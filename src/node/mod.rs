@@ -16,6 +16,7 @@ pub mod ebcu;
 pub mod event;
 pub mod heartbeat;
 pub mod ids;
+pub mod liveness;
 pub mod lockstep;
 pub mod monitor;
 pub mod plan;

@@ -39,7 +39,7 @@ impl Monitor {
                 .iter()
                 .map(|m| {
                     m.e2e_data_id
-                        .map(|id| e2e::Receiver::new(id, DEFAULT_MAX_LOST, u32::MAX))
+                        .map(|id| e2e::Receiver::new(id, DEFAULT_MAX_LOST))
                 })
                 .collect(),
             model,

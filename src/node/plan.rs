@@ -167,6 +167,61 @@ impl FaultSpec {
     }
 }
 
+/// A role (or every role: `who` is `None`) that misses its ticks for a while, as on a host that
+/// stalls: `ROLE[:INDEX]@TIME[s]:MS` or `all@TIME[s]:MS`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StallSpec {
+    pub who: Option<RoleId>,
+    pub at_s: f64,
+    pub ms: f64,
+}
+
+impl StallSpec {
+    pub fn parse(s: &str) -> Result<Self, PlanError> {
+        let bad = |why: &str| {
+            PlanError::Usage(format!(
+                "--stall `{s}`: {why}; expected ROLE[:INDEX]@TIME[s]:MS or all@TIME[s]:MS, e.g. ccu@5s:100"
+            ))
+        };
+        let (who, rest) = s.split_once('@').ok_or_else(|| bad("no `@TIME`"))?;
+        let (time, ms) = rest.split_once(':').ok_or_else(|| bad("no `:MS`"))?;
+        let at_s: f64 = time
+            .trim_end_matches('s')
+            .parse()
+            .map_err(|_| bad("the time is not a number of seconds"))?;
+        let ms: f64 = ms
+            .parse()
+            .map_err(|_| bad("the stall is not a number of milliseconds"))?;
+        let fine = |x: f64, lo: f64, hi: f64| x.is_finite() && x >= lo && x <= hi;
+        if !(fine(at_s, 0.0, 86_400.0) && fine(ms, 1e-3, 600_000.0)) {
+            return Err(bad(
+                "the time must be from 0 to 86400 s and the stall from 0.001 to 600000 ms",
+            ));
+        }
+        let who = if who.eq_ignore_ascii_case("all") {
+            None
+        } else {
+            let (name, index) = match who.split_once(':') {
+                Some((n, i)) => (
+                    n,
+                    Some(
+                        i.parse::<usize>()
+                            .map_err(|_| bad("the index is not a number"))?,
+                    ),
+                ),
+                None => (who, None),
+            };
+            Some(fault_role(name, index).map_err(bad)?)
+        };
+        Ok(Self { who, at_s, ms })
+    }
+
+    /// Whether this stall holds `role`.
+    pub fn holds(&self, role: RoleId) -> bool {
+        self.who.is_none_or(|w| w == role)
+    }
+}
+
 /// A role to run, with the time it falls silent (a fault injection), if it does.
 pub type PlannedRole = (Box<dyn Role>, Option<f64>);
 
@@ -211,7 +266,7 @@ impl Plan {
         }
         let mut roles: Vec<PlannedRole> = Vec::new();
         if self.roles.driver {
-            let d = Driver::new(self.scenario.clone(), cfg.tick_s)?;
+            let d = Driver::new(self.scenario.clone(), cfg)?;
             roles.push((Box::new(d), self.silent(RoleId::Driver)));
         }
         if self.roles.ccu {
@@ -275,6 +330,15 @@ mod tests {
             assert!(FaultSpec::parse(bad).is_err(), "{bad}");
         }
         assert!(RoleSet::parse("ccu,vehicle").unwrap().vehicle);
+        let st = StallSpec::parse("ebcu:2@5s:100").unwrap();
+        assert_eq!(
+            (st.who, st.at_s, st.ms),
+            (Some(RoleId::Ebcu(2)), 5.0, 100.0)
+        );
+        assert!(StallSpec::parse("all@1:50").unwrap().holds(RoleId::Vehicle));
+        for bad in ["ccu@5", "ccu@5:-1", "ccu@x:10", "pump@1:10", "all@1:nan"] {
+            assert!(StallSpec::parse(bad).is_err(), "{bad}");
+        }
         assert!(RoleSet::parse("ccu,pump").is_err());
     }
 

@@ -3,6 +3,7 @@
 
 use super::event::{Cause, RoleEvent};
 use super::heartbeat::{Heartbeat, fault_bits};
+use super::liveness::{Liveness, Passed};
 use crate::model::Model;
 use crate::wire::e2e;
 use crate::wire::frame::{Frame, TxCounters};
@@ -81,6 +82,33 @@ pub struct NodeConfig {
 }
 
 impl NodeConfig {
+    /// The tick, µs: node time is counted in whole ticks of it.
+    pub fn tick_us(&self) -> u64 {
+        ((self.tick_s * 1e6).round() as u64).max(1)
+    }
+
+    /// The first tick at or after node time `t_s` (times in files are converted once, here).
+    pub fn tick_at(&self, t_s: f64) -> Tick {
+        let t_us = (t_s.max(0.0) * 1e6).round() as u64;
+        Tick(t_us.div_ceil(self.tick_us()))
+    }
+
+    /// A cycle of `ms` (a DBC cycle time) in ticks, at least one.
+    pub fn cycle_ticks(&self, ms: u32) -> u64 {
+        (u64::from(ms) * 1000).div_ceil(self.tick_us()).max(1)
+    }
+
+    /// The ticks a role must look back over: its longest timeout (N cycles of the slowest
+    /// message on the bus), and a little more.
+    pub fn window(&self) -> usize {
+        let slowest = crate::wire::MESSAGES
+            .iter()
+            .map(|m| m.cycle_ms)
+            .max()
+            .unwrap_or(0);
+        (u64::from(self.timeout_ticks) * self.cycle_ticks(slowest) + 4) as usize
+    }
+
     /// The node's defaults around a model, a tick and a starting speed.
     pub fn new(model: Arc<Model>, tick_s: f64, v0_kmh: f64) -> Self {
         Self {
@@ -100,12 +128,12 @@ impl NodeConfig {
     }
 }
 
-/// A frame handed to a role: the tick it is handed at, and its time on the bus (sent, on the
-/// virtual bus; received, on SocketCAN), s.
+/// A frame handed to a role: the tick it is handed at, and the tick it is stamped with on the
+/// bus (its sender's tick on the virtual bus; the tick it arrived in on SocketCAN).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Received {
     pub k: Tick,
-    pub t_s: f64,
+    pub at: Tick,
     pub frame: Frame,
 }
 
@@ -122,6 +150,12 @@ pub struct RoleReport {
     /// CCU: the nodes that report FAULT at the end of the run.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub faulty_at_end: Vec<RoleId>,
+    /// Ticks this role handled late, in the catch-up of a later tick.
+    pub ticks_missed: u64,
+    /// Of those, the ticks with no frame on the bus either: the whole host stalled.
+    pub ticks_dead: u64,
+    /// Runs of dead ticks.
+    pub host_stalls: u64,
 }
 
 impl RoleReport {
@@ -132,29 +166,38 @@ impl RoleReport {
             events,
             missing_at_end: Vec::new(),
             faulty_at_end: Vec::new(),
+            ticks_missed: 0,
+            ticks_dead: 0,
+            host_stalls: 0,
         }
     }
 }
 
-/// The part every role shares: who it is, its heartbeat, its alive counters and its events.
+/// The part every role shares: who it is, its heartbeat, its alive counters, its events, and
+/// which ticks the bus was alive in.
 #[derive(Debug, Clone)]
 pub struct RoleCore {
     pub id: RoleId,
     pub tx: TxCounters,
     pub hb: Option<Heartbeat>,
     pub events: Vec<RoleEvent>,
+    pub live: Liveness,
     tick_s: f64,
+    /// Fault bits for the next heartbeat only (a tick overrun).
+    pending: u16,
 }
 
 impl RoleCore {
     /// A role that sends the heartbeat `hb` (none for the driver's desk).
-    pub fn new(id: RoleId, hb: Option<Heartbeat>, tick_s: f64) -> Self {
+    pub fn new(id: RoleId, hb: Option<Heartbeat>, cfg: &NodeConfig) -> Self {
         Self {
             id,
             tx: TxCounters::default(),
             hb,
             events: Vec::new(),
-            tick_s,
+            live: Liveness::new(cfg.window()),
+            tick_s: cfg.tick_s,
+            pending: 0,
         }
     }
 
@@ -173,16 +216,20 @@ impl RoleCore {
         });
     }
 
-    /// Sends the heartbeat if it is due at `t`.
+    /// Sends the heartbeat if one fell due in the ticks `passed` up to `k`.
     pub fn heartbeat(
         &mut self,
-        t: f64,
+        k: Tick,
+        passed: Passed,
         state: super::NodeState,
         faults: u16,
         out: &mut dyn FnMut(Frame),
     ) {
-        if let Some(hb) = &mut self.hb {
-            hb.tick(t, state, faults, &mut self.tx, out);
+        if let Some(hb) = &self.hb
+            && hb.due(k, passed)
+        {
+            out(hb.frame(state, faults | self.pending, &mut self.tx));
+            self.pending = 0;
         }
     }
 
@@ -216,19 +263,38 @@ macro_rules! role_core {
 pub(crate) use role_core;
 
 /// A role: the pure logic of one node. The shell hands it, each tick, every frame that arrived
-/// since the last (`on_frame`), then the tick (`on_tick`), and sends what it produced.
+/// since the last (`on_frame`), then the tick (`on_tick`), and sends what it produced. A role
+/// implements `frame` and `step`; the provided `on_frame` and `on_tick` keep its liveness and
+/// catch up: a tick handled late steps the role over every tick that passed.
 pub trait Role: Send {
     fn core(&self) -> &RoleCore;
     fn core_mut(&mut self) -> &mut RoleCore;
     /// A frame from the bus, before the tick it is handed at.
-    fn on_frame(&mut self, rx: &Received);
-    /// Tick `k`: the role's control step, sending its frames.
-    fn on_tick(&mut self, k: Tick, out: &mut dyn FnMut(Frame));
+    fn frame(&mut self, rx: &Received);
+    /// Tick `k`, `passed.ticks` (≥ 1) after the last one handled: the role's control step over
+    /// each of them, sending its frames for `k`.
+    fn step(&mut self, k: Tick, passed: Passed, out: &mut dyn FnMut(Frame));
     /// On shutdown: put the role's safe state on the bus.
     fn safe_state(&mut self, out: &mut dyn FnMut(Frame));
     /// Every receiver's E2E counts, added up.
     fn e2e(&self) -> e2e::Counts;
 
+    fn on_frame(&mut self, rx: &Received) {
+        self.core_mut().live.saw(rx.at);
+        self.frame(rx);
+    }
+    /// Tick `k`; a tick at or before the last one handled does nothing.
+    fn on_tick(&mut self, k: Tick, out: &mut dyn FnMut(Frame)) {
+        let core = self.core_mut();
+        let passed = core.live.tick(k);
+        if passed.ticks == 0 {
+            return;
+        }
+        if passed.dead > 0 {
+            core.pending |= fault_bits::TICK_OVERRUN;
+        }
+        self.step(k, passed, out);
+    }
     fn id(&self) -> RoleId {
         self.core().id
     }
@@ -242,7 +308,15 @@ pub trait Role: Send {
     fn on_bus_off(&mut self, k: Tick) {
         self.core_mut().bus_off(k);
     }
+    /// What a role adds to its report at the end of a run (the CCU: the nodes still missing).
+    fn finish_report(&self, _r: &mut RoleReport) {}
     fn report(&self) -> RoleReport {
-        RoleReport::new(self.id(), self.e2e(), self.events().to_vec())
+        let (missed, dead, stalls) = self.core().live.overruns();
+        let mut r = RoleReport::new(self.id(), self.e2e(), self.events().to_vec());
+        r.ticks_missed = missed;
+        r.ticks_dead = dead;
+        r.host_stalls = stalls;
+        self.finish_report(&mut r);
+        r
     }
 }

@@ -86,11 +86,12 @@ impl Scenario {
         Ok(())
     }
 
-    /// The handle and loop at `t`; before the first step: released, loop closed.
+    /// The handle and loop at `t`, to the µs; before the first step: released, loop closed.
     pub fn at(&self, t: f64) -> (BrakeLevel, bool) {
+        let us = |t: f64| (t * 1e6).round() as i64;
         self.steps
             .iter()
-            .take_while(|s| s.t_s <= t + 1e-9)
+            .take_while(|s| us(s.t_s) <= us(t))
             .last()
             .map_or((BrakeLevel::Release, true), |s| (s.level, s.loop_closed))
     }

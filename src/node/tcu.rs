@@ -3,6 +3,7 @@
 //! at the changeover), through an optional first-order response, and feeds back what it achieved
 //! and what it could give.
 
+use super::liveness::Passed;
 use super::role::{NodeConfig, NodeError, Received, Role, RoleCore, RoleId, Tick, role_core};
 use super::{Cause, Heartbeat, Link, NodeState, Watched, fault_bits, ids, sum_counts};
 use crate::model::consist::CarKind;
@@ -24,8 +25,8 @@ pub struct Tcu {
     request_n: f64,
     v_kmh: f64,
     achieved: Lag,
-    /// The converter fails (reports FAULT, gives nothing) from this time on.
-    fail_at_s: Option<f64>,
+    /// The converter fails (reports FAULT, gives nothing) from this tick on.
+    fail_at: Option<Tick>,
     state: State,
 }
 
@@ -42,9 +43,9 @@ impl Tcu {
             });
         };
         let id = RoleId::Tcu(car);
-        let hb = Heartbeat::new(ids::node_status(id), &format!("NodeStatus of {id}"))?;
+        let hb = Heartbeat::new(ids::node_status(id), &format!("NodeStatus of {id}"), cfg)?;
         Ok(Self {
-            core: RoleCore::new(id, Some(hb), cfg.tick_s),
+            core: RoleCore::new(id, Some(hb), cfg),
             electric: cfg.model.electric,
             request_rx: Watched::new(
                 ids::message(ids::unit_command(unit + 1), "UnitBrakeCommand")?,
@@ -61,7 +62,7 @@ impl Tcu {
             request_n: 0.0,
             v_kmh: cfg.v0_kmh,
             achieved: Lag::new(cfg.tick_s, cfg.tcu_time_constant_s),
-            fail_at_s,
+            fail_at: fail_at_s.map(|t| cfg.tick_at(t)),
             state: State::Off,
         })
     }
@@ -99,19 +100,18 @@ impl Tcu {
 impl Role for Tcu {
     role_core!();
 
-    fn on_frame(&mut self, rx: &Received) {
-        if let Some(v) = self.request_rx.accept(&rx.frame) {
+    fn frame(&mut self, rx: &Received) {
+        if let Some(v) = self.request_rx.accept(rx) {
             self.request_n = v[sig::unit_brake_command::ELECTRIC_REQUEST].max(0.0) * 1000.0;
-        } else if let Some(v) = self.motion.accept(&rx.frame) {
+        } else if let Some(v) = self.motion.accept(rx) {
             self.v_kmh = v[sig::vehicle_motion::SPEED];
         }
     }
 
-    fn on_tick(&mut self, k: Tick, out: &mut dyn FnMut(Frame)) {
-        let t = self.core.t_of(k);
-        let link = self.request_rx.on_tick();
-        let _ = self.motion.on_tick();
-        let failed = self.fail_at_s.is_some_and(|f| t + 1e-9 >= f);
+    fn step(&mut self, k: Tick, passed: Passed, out: &mut dyn FnMut(Frame)) {
+        let link = self.request_rx.judge(&self.core.live);
+        let _ = self.motion.judge(&self.core.live);
+        let failed = self.fail_at.is_some_and(|f| k >= f);
         let capacity = if failed {
             0.0
         } else {
@@ -122,11 +122,14 @@ impl Role for Tcu {
             State::Ok | State::Derated => self.request_n.min(capacity),
             State::Fault | State::Off => 0.0,
         };
-        // A failed converter gives nothing at once; a healthy one follows its response.
+        // A failed converter gives nothing at once; a healthy one follows its response, over
+        // every tick that passed.
         if failed {
             self.achieved.set(0.0);
         } else {
-            self.achieved.step(target);
+            for _ in 0..passed.ticks {
+                self.achieved.step(target);
+            }
         }
         let f = self.feedback(capacity);
         out(f);
@@ -135,7 +138,7 @@ impl Role for Tcu {
             _ if link == Link::Lost => (NodeState::Degraded, fault_bits::REQUEST_LOST),
             _ => (NodeState::Operational, 0),
         };
-        self.core.heartbeat(t, state, bits, out);
+        self.core.heartbeat(k, passed, state, bits, out);
     }
 
     fn safe_state(&mut self, out: &mut dyn FnMut(Frame)) {
@@ -173,10 +176,7 @@ mod tests {
 
     fn tcu(fail_at_s: Option<f64>) -> Lockstep {
         let cfg = config();
-        Lockstep::new(
-            vec![Box::new(Tcu::new(&cfg, 2, fail_at_s).unwrap())],
-            cfg.tick_s,
-        )
+        Lockstep::new(vec![Box::new(Tcu::new(&cfg, 2, fail_at_s).unwrap())])
     }
 
     #[test]

@@ -5,6 +5,7 @@
 //! Distance and time count from the brake application: the first BrakeCommand with a level.
 //! Before it the train runs at v0, as the paper's stop starts there.
 
+use super::liveness::Passed;
 use super::role::{NodeConfig, NodeError, Received, Role, RoleCore, RoleId, Tick, role_core};
 use super::{Cause, Heartbeat, Link, NodeState, Watched, fault_bits, ids, sum_counts};
 use crate::model::Model;
@@ -38,9 +39,8 @@ pub struct Vehicle {
     msg: &'static MessageDef,
     timeout_ticks: u32,
     motion: Motion,
-    applied_at: Option<f64>,
-    ticks_applied: u32,
-    last_t: f64,
+    /// The tick the brake application was handed over at: motion counts from it.
+    applied_at: Option<Tick>,
     tick_s: f64,
     a_total: f64,
     standstill: bool,
@@ -87,9 +87,10 @@ impl Vehicle {
         let hb = Heartbeat::new(
             ids::node_status(RoleId::Vehicle),
             "NodeStatus of the vehicle",
+            cfg,
         )?;
         Ok(Self {
-            core: RoleCore::new(RoleId::Vehicle, Some(hb), cfg.tick_s),
+            core: RoleCore::new(RoleId::Vehicle, Some(hb), cfg),
             model: cfg.model.clone(),
             cmd: Watched::new(
                 ids::message(Some(sig::brake_command::FIRST_ID), "BrakeCommand")?,
@@ -101,8 +102,6 @@ impl Vehicle {
             timeout_ticks: cfg.timeout_ticks,
             motion: Motion::new(cfg.v0_kmh / 3.6),
             applied_at: None,
-            ticks_applied: 0,
-            last_t: 0.0,
             tick_s: cfg.tick_s,
             a_total: 0.0,
             standstill: false,
@@ -111,8 +110,8 @@ impl Vehicle {
         })
     }
 
-    /// When the brake was applied (the vehicle's t = 0), s on the node's clock.
-    pub fn applied_at(&self) -> Option<f64> {
+    /// The tick the brake was applied at (the vehicle's t = 0).
+    pub fn applied_at(&self) -> Option<Tick> {
         self.applied_at
     }
 
@@ -139,13 +138,14 @@ impl Vehicle {
     /// Each car's pneumatic force from its unit's command; emergency pressure where it is lost.
     fn pneumatic_forces(&mut self, k: Tick, v_kmh: f64) -> u16 {
         let mut faults = 0;
-        let applied = self.applied_at.is_some();
+        // Ticks of motion so far, this one included.
+        let moving = self.applied_at.map_or(0, |a| k.0 + 1 - a.0.min(k.0));
         let a_eb = self.model.curves.target(BrakeLevel::Emergency, v_kmh);
         for u in &mut self.units {
-            let link = u.rx.on_tick();
+            let link = u.rx.judge(&self.core.live);
             // Lost, or never heard of since the application: emergency pressure on its cars.
             let emergency = link == Link::Lost
-                || (applied && link == Link::Waiting && self.ticks_applied > self.timeout_ticks);
+                || (link == Link::Waiting && moving > u64::from(self.timeout_ticks));
             if emergency != u.emergency {
                 let first_car = u.first + 1;
                 self.core.event(
@@ -176,10 +176,28 @@ impl Vehicle {
         faults
     }
 
+    /// Eqns 3-5 over `ticks` ticks of the tick, with the forces of this tick.
+    fn integrate(&mut self, k: Tick, ticks: u64) {
+        let force: f64 = self.electric.iter().chain(&self.pneumatic).sum();
+        let m = self.model.total_mass_dyn_kg;
+        for _ in 0..ticks {
+            if self.standstill {
+                return;
+            }
+            let v_kmh = self.motion.v * 3.6;
+            self.a_total = force / m + self.model.resistance.decel(v_kmh, self.motion.x, m);
+            if let Advance::Stopped { .. } = self.motion.advance(self.a_total, self.tick_s) {
+                self.standstill = true;
+                let x_m = self.motion.x;
+                self.core.event(k, Cause::Standstill { x_m });
+            }
+        }
+    }
+
     fn electric_forces(&mut self) -> u16 {
         let mut faults = 0;
         for m in &mut self.motors {
-            let link = m.rx.on_tick();
+            let link = m.rx.judge(&self.core.live);
             if link != Link::Fresh {
                 m.achieved_n = 0.0;
                 if link == Link::Lost {
@@ -197,52 +215,37 @@ impl Vehicle {
 impl Role for Vehicle {
     role_core!();
 
-    fn on_frame(&mut self, rx: &Received) {
+    fn frame(&mut self, rx: &Received) {
         let f = &rx.frame;
-        if let Some(v) = self.cmd.accept(f) {
+        if let Some(v) = self.cmd.accept(rx) {
             let level = frame::level_from_code(v[sig::brake_command::LEVEL]);
             if self.applied_at.is_none() && level != BrakeLevel::Release {
-                self.applied_at = Some(rx.t_s);
+                self.applied_at = Some(rx.k);
                 self.core.event(rx.k, Cause::BrakeApplied { level });
             }
         } else if let Some(u) = self.units.iter_mut().find(|u| u.rx.msg.id == f.id) {
-            if let Some(v) = u.rx.accept(f) {
+            if let Some(v) = u.rx.accept(rx) {
                 use sig::unit_brake_command as ub;
                 for (slot, p) in u.pressure.iter_mut().enumerate() {
                     *p = v.get(ub::PRESSURE_CAR1 + slot).copied().unwrap_or(0.0);
                 }
             }
         } else if let Some(m) = self.motors.iter_mut().find(|m| m.rx.msg.id == f.id)
-            && let Some(v) = m.rx.accept(f)
+            && let Some(v) = m.rx.accept(rx)
         {
             m.achieved_n = v[sig::electric_brake_feedback::FORCE_ACHIEVED] * 1000.0;
         }
     }
 
-    fn on_tick(&mut self, k: Tick, out: &mut dyn FnMut(Frame)) {
-        let t = self.core.t_of(k);
-        let _ = self.cmd.on_tick();
+    fn step(&mut self, k: Tick, passed: Passed, out: &mut dyn FnMut(Frame)) {
+        let _ = self.cmd.judge(&self.core.live);
         let v_kmh = self.motion.v * 3.6;
-        let applied = self.applied_at.is_some();
-        if applied {
-            self.ticks_applied = self.ticks_applied.saturating_add(1);
-        }
         let faults = self.pneumatic_forces(k, v_kmh) | self.electric_forces();
-        let dt = if self.ticks_applied <= 1 {
-            self.tick_s
-        } else {
-            t - self.last_t
-        };
-        self.last_t = t;
-        if applied && !self.standstill {
-            let force: f64 = self.electric.iter().chain(&self.pneumatic).sum();
-            let m = self.model.total_mass_dyn_kg;
-            self.a_total = force / m + self.model.resistance.decel(v_kmh, self.motion.x, m);
-            if let Advance::Stopped { .. } = self.motion.advance(self.a_total, dt) {
-                self.standstill = true;
-                let x_m = self.motion.x;
-                self.core.event(k, Cause::Standstill { x_m });
-            }
+        if let Some(applied) = self.applied_at {
+            // Every tick that passed since the application is integrated with the forces known
+            // now, a tick at a time, as if each had come on time.
+            let ticks = passed.ticks.min(k.0 + 1 - applied.0.min(k.0));
+            self.integrate(k, ticks);
         }
         let f = self.motion_frame();
         out(f);
@@ -251,7 +254,7 @@ impl Role for Vehicle {
         } else {
             NodeState::Operational
         };
-        self.core.heartbeat(t, state, faults, out);
+        self.core.heartbeat(k, passed, state, faults, out);
     }
 
     fn safe_state(&mut self, out: &mut dyn FnMut(Frame)) {

@@ -1,7 +1,13 @@
-//! A watched source: the E2E receiver of one message with the node's timeout rule.
+//! A watched source: the E2E receiver of one message with the node's timeout rule, judged in
+//! the receiver's alive ticks ([`Liveness`]).
+//!
+//! **The rule.** A source is lost when no valid frame of it has been stamped for more than N of
+//! its cycles of alive ticks (N = `--timeout-ticks`; a cycle is a tick for the tick-driven
+//! messages, the DBC's cycle time for the others). It is armed by its first valid frame.
 
-use super::role::NodeConfig;
-use crate::wire::frame::{self, Frame};
+use super::liveness::Liveness;
+use super::role::{NodeConfig, Received, Tick};
+use crate::wire::frame;
 use crate::wire::{MessageDef, e2e};
 
 /// Whether a watched source is sending.
@@ -14,38 +20,45 @@ pub enum Link {
     Lost,
 }
 
-/// An E2E receiver with the node's timeout rule: armed by the first valid frame.
 #[derive(Debug, Clone)]
 pub struct Watched {
     pub msg: &'static MessageDef,
     rx: e2e::Receiver,
-    seen: bool,
+    /// The stamp of the last valid frame.
+    last: Option<Tick>,
+    /// Silent for more than this many alive ticks: lost.
+    timeout: u64,
+    lost: bool,
+    timed_out: u64,
 }
 
 impl Watched {
-    /// A message sent every tick: lost after `timeout_ticks` ticks without a valid frame.
+    /// A message sent every tick: lost after more than `timeout_ticks` ticks without one.
     pub fn new(msg: &'static MessageDef, cfg: &NodeConfig) -> Self {
-        Self::with_timeout(msg, cfg, cfg.timeout_ticks)
+        Self::with_timeout(msg, cfg, u64::from(cfg.timeout_ticks))
     }
 
-    /// A message with a cycle of its own (the DBC's): lost after `timeout_ticks` of *its* cycles.
+    /// A message with a cycle of its own (the DBC's): lost after more than `timeout_ticks` of
+    /// *its* cycles.
     pub fn per_cycle(msg: &'static MessageDef, cfg: &NodeConfig) -> Self {
-        let cycle_ticks = (f64::from(msg.cycle_ms) / 1000.0 / cfg.tick_s)
-            .ceil()
-            .max(1.0) as u32;
-        Self::with_timeout(msg, cfg, cfg.timeout_ticks.saturating_mul(cycle_ticks))
+        let cycle = cfg.cycle_ticks(msg.cycle_ms);
+        Self::with_timeout(msg, cfg, u64::from(cfg.timeout_ticks).saturating_mul(cycle))
     }
 
-    pub fn with_timeout(msg: &'static MessageDef, cfg: &NodeConfig, ticks: u32) -> Self {
+    fn with_timeout(msg: &'static MessageDef, cfg: &NodeConfig, ticks: u64) -> Self {
         Self {
             msg,
-            rx: e2e::Receiver::new(msg.e2e_data_id.unwrap_or(0), cfg.max_lost, ticks.max(1)),
-            seen: false,
+            rx: e2e::Receiver::new(msg.e2e_data_id.unwrap_or(0), cfg.max_lost),
+            last: None,
+            timeout: ticks.max(1),
+            lost: false,
+            timed_out: 0,
         }
     }
 
-    /// The frame's values if it may be acted on.
-    pub fn accept(&mut self, f: &Frame) -> Option<[f64; 8]> {
+    /// The frame's values if it is this source's and may be acted on.
+    pub fn accept(&mut self, rx: &Received) -> Option<[f64; 8]> {
+        let f = &rx.frame;
         if f.id != self.msg.id {
             return None;
         }
@@ -53,24 +66,28 @@ impl Watched {
             return None;
         }
         let v = frame::values(self.msg, f)?;
-        self.seen = true;
+        self.last = Some(self.last.map_or(rx.at, |l| l.max(rx.at)));
         Some(v)
     }
 
-    /// Once a tick, after the tick's frames.
-    pub fn on_tick(&mut self) -> Link {
-        if !self.seen {
+    /// Judged once a tick, after the tick's frames.
+    pub fn judge(&mut self, live: &Liveness) -> Link {
+        let Some(last) = self.last else {
             return Link::Waiting;
+        };
+        let lost = live.since(last) > self.timeout;
+        if lost && !self.lost {
+            self.timed_out += 1;
         }
-        if self.rx.on_cycle() {
-            Link::Lost
-        } else {
-            Link::Fresh
-        }
+        self.lost = lost;
+        if lost { Link::Lost } else { Link::Fresh }
     }
 
+    /// The E2E counts, with the times this source was lost.
     pub fn counts(&self) -> e2e::Counts {
-        self.rx.counts()
+        let mut c = self.rx.counts();
+        c.timed_out += self.timed_out;
+        c
     }
 }
 

@@ -69,7 +69,10 @@ pub struct LatencyStats {
     buckets: Vec<u64>,
     pub count: u64,
     pub max_us: f64,
+    /// Ticks missed: expired while the task was late, and handled in the catch-up of a later one.
     pub missed: u64,
+    /// Ticks woken later than half a period.
+    pub late: u64,
 }
 
 const BUCKETS: usize = 20_001;
@@ -81,6 +84,7 @@ impl Default for LatencyStats {
             count: 0,
             max_us: 0.0,
             missed: 0,
+            late: 0,
         }
     }
 }
@@ -102,6 +106,7 @@ impl LatencyStats {
         self.count += o.count;
         self.max_us = self.max_us.max(o.max_us);
         self.missed += o.missed;
+        self.late += o.late;
     }
 
     /// The q-quantile (0..1), µs, to the µs bucket (the last bucket is ≥ 20 ms).
@@ -226,7 +231,11 @@ impl Ticker {
                         let now = mono_ns();
                         let due = self.epoch.mono_ns
                             + self.period.as_nanos() as i128 * i128::from(self.k);
-                        self.stats.record((now - due) as f64 / 1000.0);
+                        let late_us = (now - due) as f64 / 1000.0;
+                        self.stats.record(late_us);
+                        if late_us > self.period.as_secs_f64() * 0.5e6 {
+                            self.stats.late += 1;
+                        }
                         self.stats.missed += n - 1;
                         return Ok(Tick {
                             k: self.k,

@@ -1,7 +1,7 @@
 //! How to run the node: the bus, the clock, the plan of roles, the timeouts and the outputs.
 
 use super::clock::ClockKind;
-use crate::node::plan::{Plan, RoleSet};
+use crate::node::plan::{Plan, RoleSet, StallSpec};
 use crate::node::role::{DEFAULT_MAX_LOST, DEFAULT_TIMEOUT_TICKS};
 use crate::node::scenario::Scenario;
 use crate::wire::candump::LogFrame;
@@ -33,6 +33,12 @@ pub struct RunOptions {
     pub tcu_time_constant_s: f64,
     /// Real clock only: run the tick threads SCHED_FIFO at this priority, memory locked.
     pub rt_priority: Option<i32>,
+    /// Roles that miss their ticks for a while (`--stall`).
+    pub stalls: Vec<StallSpec>,
+    /// Every role misses ticks at random: (probability, seed) (`--miss-ticks`).
+    pub miss_ticks: Option<(f64, u64)>,
+    /// Refuse a run in which any tick was missed (`--require-realtime`).
+    pub require_realtime: bool,
 }
 
 impl RunOptions {
@@ -58,6 +64,9 @@ impl RunOptions {
             max_lost: DEFAULT_MAX_LOST,
             tcu_time_constant_s: 0.0,
             rt_priority: None,
+            stalls: Vec::new(),
+            miss_ticks: None,
+            require_realtime: false,
         }
     }
 }

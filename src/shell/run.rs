@@ -7,7 +7,7 @@ use super::bus::{Port, PortStats, VirtualBus};
 use super::clock::{ClockKind, Epoch, LatencyStats};
 use super::log::CandumpLog;
 use super::options::{BusChoice, RunOptions};
-use super::task::{TaskReport, TaskSetup, role_task};
+use super::task::{Jitter, Lateness, TaskReport, TaskSetup, role_task};
 use crate::model::{Model, trace};
 use crate::node::monitor::Monitor;
 use crate::node::plan::PlanError;
@@ -71,7 +71,33 @@ pub struct RunReport {
     pub monitor: PortStats,
     pub e2e: e2e::Counts,
     pub tasks: Vec<TaskReport>,
+    /// Role ticks missed (handled late, in a catch-up), over every role.
     pub missed_ticks: u64,
+    /// Role ticks woken later than half a period.
+    pub late_ticks: u64,
+    /// Role ticks in all.
+    pub role_ticks: u64,
+}
+
+impl RunReport {
+    /// Whether every role handled every tick on time (no tick missed).
+    pub fn kept_real_time(&self) -> bool {
+        self.missed_ticks == 0
+    }
+
+    /// The one line that says this run did not keep real time, if it did not.
+    pub fn realtime_warning(&self) -> Option<String> {
+        if self.kept_real_time() {
+            return None;
+        }
+        let all = self.role_ticks + self.missed_ticks;
+        Some(format!(
+            "WARNING: THIS RUN DID NOT KEEP REAL TIME: {} of {all} role ticks missed ({:.2} %), {} woken late by more than half a tick; the roles caught up, but a rig's unit would have been answered late",
+            self.missed_ticks,
+            100.0 * self.missed_ticks as f64 / all.max(1) as f64,
+            self.late_ticks
+        ))
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -199,6 +225,23 @@ impl Watching {
     }
 }
 
+/// When a role's task is made late: the stalls that hold it, and the seeded jitter.
+fn lateness(cfg: &NodeConfig, opts: &RunOptions, role: RoleId, stream: u64) -> Lateness {
+    let stalls = opts
+        .stalls
+        .iter()
+        .filter(|s| s.holds(role))
+        .map(|s| (cfg.tick_at(s.at_s), cfg.tick_at(s.at_s + s.ms / 1000.0)))
+        .collect();
+    let jitter = opts.miss_ticks.map(|(p, seed)| Jitter {
+        p,
+        seed,
+        // Never as many in a row as the timeout: that would be a sender silent for N cycles.
+        max_run: opts.timeout_ticks.saturating_sub(1),
+    });
+    Lateness::new(stalls, jitter, stream)
+}
+
 fn node_config(model: &Arc<Model>, opts: &RunOptions) -> NodeConfig {
     NodeConfig {
         timeout_ticks: opts.timeout_ticks,
@@ -245,13 +288,15 @@ pub async fn run(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, RunEr
     };
     let (stop_tx, stop_rx) = watch::channel(Stop::Run);
     let mut handles = Vec::new();
-    for ((role, silent_at), port) in roles.into_iter().zip(ports) {
+    let cfg = node_config(&model, &opts);
+    for (i, ((role, silent_at), port)) in roles.into_iter().zip(ports).enumerate() {
         let span = tracing::info_span!("role", name = %role.id());
         let setup = TaskSetup {
             epoch,
             tick: Duration::from_secs_f64(opts.tick_s),
             stop: stop_rx.clone(),
-            silent_at,
+            silent_at: silent_at.map(|t| cfg.tick_at(t)),
+            lateness: lateness(&cfg, &opts, role.id(), i as u64),
         };
         handles.push(tokio::spawn(role_task(role, port, setup).instrument(span)));
     }
@@ -328,6 +373,8 @@ fn report(model: &Model, w: Watching, tasks: Vec<TaskReport>, wall_s: f64) -> Ru
         columns: trace::columns(cars),
         rows: w.mon.into_rows(),
         missed_ticks: latency.missed,
+        late_ticks: latency.late,
+        role_ticks: tasks.iter().map(|t| t.ticks).sum(),
         latency,
         ports,
         monitor: w.port.stats,

@@ -1,5 +1,7 @@
 //! One role's tokio task: wait for the tick, hand the role the frames received before it, let
-//! it step, send what it produced, and log its new events.
+//! it step, send what it produced, and log its new events. It can also be made late on purpose
+//! (`--stall`, `--miss-ticks`): a late task neither reads nor ticks, as on a host that stalls,
+//! and its next tick catches up.
 
 use super::bus::{Port, PortStats, Stamped};
 use super::clock::{ClockKind, Epoch, LatencyStats, Ticker};
@@ -19,13 +21,65 @@ pub struct TaskReport {
     pub error: Option<String>,
 }
 
+/// Seeded lateness: each tick is missed with probability `p`, never more than `max_run` in a row.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Jitter {
+    pub p: f64,
+    pub seed: u64,
+    pub max_run: u32,
+}
+
+/// splitmix64: a tiny, well-known generator, enough to draw missed ticks reproducibly.
+fn splitmix(state: &mut u64) -> u64 {
+    *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    let mut z = *state;
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// When a role's task is late on purpose.
+#[derive(Debug, Clone, Default)]
+pub struct Lateness {
+    /// Ticks missed: `[from, to)`.
+    pub stalls: Vec<(Tick, Tick)>,
+    pub jitter: Option<Jitter>,
+    state: u64,
+    run: u32,
+}
+
+impl Lateness {
+    pub fn new(stalls: Vec<(Tick, Tick)>, jitter: Option<Jitter>, stream: u64) -> Self {
+        let state = jitter.map_or(0, |j| j.seed ^ stream.wrapping_mul(0xD6E8_FEB8_6659_FD93));
+        Self {
+            stalls,
+            jitter,
+            state,
+            run: 0,
+        }
+    }
+
+    /// Whether tick `k` is missed.
+    fn misses(&mut self, k: Tick) -> bool {
+        if self.stalls.iter().any(|(a, b)| k >= *a && k < *b) {
+            return true;
+        }
+        let Some(j) = self.jitter else { return false };
+        let draw = (splitmix(&mut self.state) >> 11) as f64 / (1u64 << 53) as f64;
+        let miss = draw < j.p && self.run < j.max_run;
+        self.run = if miss { self.run + 1 } else { 0 };
+        miss
+    }
+}
+
 /// What a task is given besides its role and port.
 pub struct TaskSetup {
     pub epoch: Epoch,
     pub tick: Duration,
     pub stop: watch::Receiver<Stop>,
-    /// The role falls silent from this node time on (a fault injection).
-    pub silent_at: Option<f64>,
+    /// The role falls silent from this tick on (a fault injection).
+    pub silent_at: Option<Tick>,
+    pub lateness: Lateness,
 }
 
 struct Loop {
@@ -36,13 +90,25 @@ struct Loop {
     logged: usize,
     bus_off_seen: u64,
     silenced: bool,
+    tick_us: u64,
 }
 
 impl Loop {
-    /// Hands over the frames sent before tick `k` (at `t`). On the virtual clock a frame stamped
-    /// at this very tick waits for the next one, so that the outcome does not depend on the
-    /// tasks' order.
-    fn receive(&mut self, epoch: &Epoch, k: Tick, t: f64) {
+    /// The tick a frame is stamped with: its sender's on the virtual bus (stamped at its tick's
+    /// time), the one it arrived in on SocketCAN, never after the tick being handled.
+    fn stamp(&self, epoch: &Epoch, s: &Stamped, k: Tick) -> Tick {
+        let us = (s.t_s.max(0.0) * 1e6).round() as u64;
+        let at = match epoch.kind {
+            ClockKind::Virtual => (us + self.tick_us / 2) / self.tick_us,
+            ClockKind::Real => us / self.tick_us,
+        };
+        Tick(at.min(k.0))
+    }
+
+    /// Hands over the frames received before tick `k`. On the virtual clock a frame stamped at
+    /// this very tick waits for the next one, so that the outcome does not depend on the tasks'
+    /// order.
+    fn receive(&mut self, epoch: &Epoch, k: Tick) {
         let gate = epoch.kind == ClockKind::Virtual;
         loop {
             let s = match self.pending.take() {
@@ -52,20 +118,22 @@ impl Loop {
                     None => break,
                 },
             };
-            if gate && s.t_s >= t - 1e-9 {
+            let at = self.stamp(epoch, &s, Tick(u64::MAX));
+            if gate && at >= k {
                 self.pending = Some(s);
                 break;
             }
+            let at = at.min(k);
             self.role.on_frame(&Received {
                 k,
-                t_s: s.t_s,
+                at,
                 frame: s.frame,
             });
         }
         if self.port.stats.bus_off > self.bus_off_seen {
             self.bus_off_seen = self.port.stats.bus_off;
             tracing::warn!(
-                t,
+                k = k.0,
                 "bus-off error frame: reporting BUS_ERROR in the heartbeat"
             );
             self.role.on_bus_off(k);
@@ -108,6 +176,7 @@ pub async fn role_task(role: Box<dyn Role>, port: Port, mut s: TaskSetup) -> Tas
         logged: 0,
         bus_off_seen: 0,
         silenced: false,
+        tick_us: (s.tick.as_micros() as u64).max(1),
     };
     let mut ticker = match Ticker::new(s.epoch, s.tick) {
         Ok(t) => t,
@@ -134,18 +203,21 @@ pub async fn role_task(role: Box<dyn Role>, port: Port, mut s: TaskSetup) -> Tas
                 break;
             }
         };
-        let (k, t) = (Tick(tk.k), tk.t_s);
-        last_t = t;
-        ticks += 1;
-        l.receive(&s.epoch, k, t);
-        if s.silent_at.is_some_and(|at| t + 1e-9 >= at) {
+        let k = Tick(tk.k);
+        if s.lateness.misses(k) {
+            ticker.stats.missed += 1;
+            continue;
+        }
+        (last_t, ticks) = (tk.t_s, ticks + 1);
+        l.receive(&s.epoch, k);
+        if s.silent_at.is_some_and(|at| k >= at) {
             if !l.silenced {
                 l.silenced = true;
-                tracing::warn!(t, "fault injection: falls silent");
+                tracing::warn!(k = k.0, "fault injection: falls silent");
             }
             continue;
         }
-        l.step(k, t).await;
+        l.step(k, tk.t_s).await;
         if *s.stop.borrow() != Stop::Run {
             break;
         }

@@ -3,8 +3,8 @@
 //! the CRC in byte 0, a 4-bit alive counter 0..14 in the low nibble of byte 1.
 //!
 //! [`Receiver`] is the pure receiving state machine, one per message a node receives. It
-//! classifies every frame and counts each class; it never reads a clock (call `on_cycle` once per
-//! receive cycle).
+//! classifies every frame and counts each class; it never reads a clock. Timeouts are judged by
+//! the node (`node::watched`), which adds them to these counts.
 
 use crc::{CRC_8_GSM_A, Crc};
 use serde::Serialize;
@@ -50,7 +50,7 @@ pub enum Class {
     },
     /// CRC mismatch: corruption, or a frame protected under another Data ID (masquerade).
     CrcOrDataId,
-    /// No valid frame for the timeout (delay, deletion); reported by `on_cycle`.
+    /// No valid frame for the timeout (delay, deletion); judged and counted by the node.
     TimedOut,
 }
 
@@ -116,28 +116,25 @@ pub struct Receiver {
     data_id: u16,
     /// Frames lost in a row that still let the next one through (AUTOSAR MaxDeltaCounter − 1).
     max_lost: u8,
-    timeout_cycles: u32,
     last: Option<u8>,
-    since_valid: u32,
     counts: Counts,
 }
 
 impl Receiver {
-    pub fn new(data_id: u16, max_lost: u8, timeout_cycles: u32) -> Self {
+    /// The receiver of one message; its timeout is the node's to judge (`node::Watched`).
+    pub fn new(data_id: u16, max_lost: u8) -> Self {
         Self {
             data_id,
             max_lost,
-            timeout_cycles,
             last: None,
-            since_valid: 0,
             counts: Counts::default(),
         }
     }
 
-    /// A receiver that only classifies and counts (a log's decoder): no timeout, and a counter
-    /// gap of one frame still accepted, as the node's receivers do by default.
+    /// A receiver that only classifies and counts (a log's decoder), a counter gap of one
+    /// frame still accepted, as the node's receivers do by default.
     pub fn classifier(data_id: u16) -> Self {
-        Self::new(data_id, 1, u32::MAX)
+        Self::new(data_id, 1)
     }
 
     pub fn counts(&self) -> Counts {
@@ -153,9 +150,6 @@ impl Receiver {
             Class::OutOfSequence { lost } => lost <= self.max_lost,
             _ => false,
         };
-        if accept {
-            self.since_valid = 0;
-        }
         Verdict { class, accept }
     }
 
@@ -175,15 +169,6 @@ impl Receiver {
             1 => Class::Ok,
             d => Class::OutOfSequence { lost: d - 1 },
         }
-    }
-
-    /// Once per receive cycle. Returns true while timed out; counts each timeout once.
-    pub fn on_cycle(&mut self) -> bool {
-        self.since_valid = self.since_valid.saturating_add(1);
-        if self.since_valid == self.timeout_cycles {
-            self.counts.add(Class::TimedOut);
-        }
-        self.since_valid >= self.timeout_cycles
     }
 }
 
@@ -228,7 +213,7 @@ mod tests {
 
     #[test]
     fn classes_and_counter_wrap() {
-        let mut r = Receiver::new(0x1100, 1, 3);
+        let mut r = Receiver::new(0x1100, 1);
         assert_eq!(r.on_frame(&frame(0x1100, 13)).class, Class::Ok);
         assert_eq!(r.on_frame(&frame(0x1100, 14)).class, Class::Ok);
         assert_eq!(
@@ -269,19 +254,6 @@ mod tests {
     }
 
     #[test]
-    fn timeout_after_n_cycles_counted_once() {
-        let mut r = Receiver::new(1, 1, 3);
-        r.on_frame(&frame(1, 0));
-        assert!(!r.on_cycle());
-        assert!(!r.on_cycle());
-        assert!(r.on_cycle());
-        assert!(r.on_cycle());
-        assert_eq!(r.counts().timed_out, 1);
-        r.on_frame(&frame(1, 1));
-        assert!(!r.on_cycle());
-    }
-
-    #[test]
     fn every_single_bit_flip_is_detected() {
         for len in 2..=8usize {
             let mut p = [0u8; 8];
@@ -292,7 +264,7 @@ mod tests {
             for bit in 0..len * 8 {
                 let mut q = p;
                 q[bit / 8] ^= 1 << (bit % 8);
-                let mut r = Receiver::new(0x1234, 1, 3);
+                let mut r = Receiver::new(0x1234, 1);
                 assert_eq!(
                     r.on_frame(&q[..len]).class,
                     Class::CrcOrDataId,

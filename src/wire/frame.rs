@@ -163,7 +163,7 @@ mod tests {
     fn built_frames_pass_the_receiver_and_count_up() {
         let m = MessageDef::by_id(bc::FIRST_ID).unwrap();
         let mut tx = TxCounters::default();
-        let mut rx = e2e::Receiver::new(m.e2e_data_id.unwrap(), 1, 3);
+        let mut rx = e2e::Receiver::new(m.e2e_data_id.unwrap(), 1);
         for _ in 0..40 {
             let mut v = [0.0; bc::SIGNALS];
             v[bc::LEVEL] = 8.0;
