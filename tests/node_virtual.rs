@@ -374,3 +374,157 @@ fn run_rejects_bad_node_options_with_exit_2() {
         assert!(err.contains(needle), "{args:?}: {err}");
     }
 }
+
+/// The causes of a run's events that are safety reactions: all but the application and the
+/// standstill.
+fn safety_events(report: &serde_json::Value) -> Vec<String> {
+    report["roles"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .flat_map(|r| {
+            r["events"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(move |e| format!("{} {}", r["name"], e["cause"]))
+        })
+        .filter(|e| !e.ends_with("\"brake_applied\"") && !e.ends_with("\"standstill\""))
+        .collect()
+}
+
+fn validation_7n(more: &[&str]) -> serde_json::Value {
+    let mut a = vec![
+        "run",
+        "--preset",
+        "validation-4m4t",
+        "--level",
+        "7N",
+        "--v0",
+        "100",
+        "--json",
+    ];
+    a.extend_from_slice(more);
+    json(&a)
+}
+
+#[test]
+fn a_fifth_of_every_roles_ticks_missed_changes_neither_the_stop_nor_the_safety_state() {
+    let sim = json(&[
+        "simulate",
+        "--preset",
+        "validation-4m4t",
+        "--level",
+        "7N",
+        "--v0",
+        "100",
+        "--json",
+    ]);
+    let sim = sim["stop_distance_m"].as_f64().unwrap();
+    for seed in ["1", "42"] {
+        let j = validation_7n(&["--miss-ticks", &format!("0.2:{seed}")]);
+        assert_eq!(j["stopped"], true);
+        let d = j["stop_distance_m"].as_f64().unwrap();
+        // The bound: within 0.5 % of simulate (the on-time node is at +0.13 %).
+        assert!(
+            ((d - sim) / sim).abs() < 0.005,
+            "seed {seed}: {d} m vs simulate {sim} m"
+        );
+        assert_eq!(safety_events(&j), Vec::<String>::new(), "seed {seed}");
+        let missed = j["missed_ticks"].as_u64().unwrap();
+        let all = missed
+            + j["roles"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|r| r["ticks"].as_u64().unwrap())
+                .sum::<u64>();
+        let share = missed as f64 / all as f64;
+        assert!(
+            (0.15..0.25).contains(&share),
+            "{missed} of {all} ticks missed"
+        );
+        assert_eq!(j["kept_real_time"], false);
+    }
+}
+
+#[test]
+fn a_stalled_sender_gets_its_reaction_and_a_stalled_receiver_none() {
+    // The CCU stalls for 100 ms (10 ticks, more than the 3-tick timeout): every EBCU latches EB
+    // as documented, and the CCU itself, late but not deaf, reports nothing.
+    let j = validation_7n(&["--stall", "ccu@5s:100"]);
+    let ev = safety_events(&j);
+    for u in 1..=4 {
+        assert!(
+            ev.contains(&format!("\"EBCU{u:02}\" \"command_lost\"")),
+            "{ev:?}"
+        );
+    }
+    assert!(!ev.iter().any(|e| e.starts_with("\"CCU\"")), "{ev:?}");
+    let eb = events(role(&j, "EBCU01"), "command_lost");
+    let t = eb[0]["t_s"].as_f64().unwrap();
+    // Silent from 5.00 s: lost at the fourth tick without a BrakeCommand.
+    assert!((t - 5.03).abs() < 1e-9, "latched at {t} s");
+    // EBCU01 stalls as long: its TCU and the vehicle react to its silence, it does not react.
+    let j = validation_7n(&["--stall", "ebcu:1@5s:100"]);
+    let ev = safety_events(&j);
+    assert!(!ev.iter().any(|e| e.starts_with("\"EBCU01\"")), "{ev:?}");
+    assert!(
+        ev.contains(&"\"TCU02\" \"request_lost\"".to_string()),
+        "{ev:?}"
+    );
+    assert!(
+        ev.contains(&"\"vehicle\" \"unit_command_lost\"".to_string()),
+        "{ev:?}"
+    );
+}
+
+#[test]
+fn a_whole_host_stall_is_an_overrun_and_no_source_is_lost() {
+    let clean = validation_7n(&[]);
+    let j = validation_7n(&["--stall", "all@5s:200"]);
+    assert_eq!(safety_events(&j), Vec::<String>::new());
+    for r in j["roles"].as_array().unwrap() {
+        assert_eq!(r["missed_ticks"], 20, "{r}");
+        assert_eq!(r["host_stalls"], 1, "{r}");
+        assert_eq!(r["dead_ticks"], 20, "{r}");
+    }
+    let (a, b) = (
+        clean["stop_distance_m"].as_f64().unwrap(),
+        j["stop_distance_m"].as_f64().unwrap(),
+    );
+    // Every role steps the 20 ticks it missed with what it knew: the stop barely moves.
+    assert!(((b - a) / a).abs() < 0.005, "{b} m vs {a} m");
+}
+
+#[test]
+fn require_realtime_refuses_a_run_that_missed_ticks() {
+    let base = [
+        "run",
+        "--preset",
+        "validation-4m4t",
+        "--level",
+        "7N",
+        "--v0",
+        "100",
+        "--require-realtime",
+    ];
+    let o = run(&base);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let mut late = base.to_vec();
+    late.extend(["--stall", "vehicle@3s:50"]);
+    let o = run(&late);
+    let (out, err) = (
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr),
+    );
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("--require-realtime: WARNING: THIS RUN DID NOT KEEP REAL TIME: 5 of"),
+        "{err}"
+    );
+    assert!(
+        out.contains("WARNING: THIS RUN DID NOT KEEP REAL TIME"),
+        "the report says it too: {out}"
+    );
+}

@@ -489,4 +489,53 @@ mod tests {
             "{before:?} → {after:?}"
         );
     }
+
+    /// The frames of one tick for unit 1's EBCU: the train command and the vehicle's motion.
+    fn inputs(tx: &mut crate::wire::frame::TxCounters, level: BrakeLevel, kmh: f64) -> [Frame; 2] {
+        let bc = MessageDef::by_id(sig::brake_command::FIRST_ID).unwrap();
+        let vm = MessageDef::by_id(sig::vehicle_motion::FIRST_ID).unwrap();
+        let mut v = [0.0; 8];
+        v[sig::brake_command::LEVEL] = frame::level_code(level);
+        let c = frame::build(bc, &v, tx);
+        let mut v = [0.0; 8];
+        v[sig::vehicle_motion::SPEED] = kmh;
+        [c, frame::build(vm, &v, tx)]
+    }
+
+    proptest::proptest! {
+        /// A late EBCU steps its response over every tick that passed: after any pattern of
+        /// missed ticks (runs of up to 12, far past the timeout: a late receiver finds the
+        /// frames that waited for it) it is where the one stepped tick by tick is, to the bit,
+        /// as long as its inputs held while it was late (a catch-up applies the last ones).
+        #[test]
+        fn missed_ticks_give_the_response_of_ticks_stepped_one_by_one(
+            awake in proptest::collection::vec(proptest::bool::weighted(0.6), 200),
+        ) {
+            let cfg = config();
+            let (mut a, mut b) = (Ebcu::new(&cfg, 1).unwrap(), Ebcu::new(&cfg, 1).unwrap());
+            let mut tx = crate::wire::frame::TxCounters::default();
+            let mut queued: Vec<Received> = Vec::new();
+            let mut run = 0;
+            let mut sink = |_f: Frame| {};
+            for (i, up) in awake.iter().enumerate() {
+                let k = Tick(i as u64 + 1);
+                for f in inputs(&mut tx, BrakeLevel::Service(7), 150.0) {
+                    let rx = Received { k, at: Tick(k.0 - 1), frame: f };
+                    a.on_frame(&rx);
+                    queued.push(rx);
+                }
+                a.on_tick(k, &mut sink);
+                run = if *up || run == 12 { 0 } else { run + 1 };
+                if run == 0 {
+                    for rx in queued.drain(..) {
+                        b.on_frame(&Received { k, ..rx });
+                    }
+                    b.on_tick(k, &mut sink);
+                    proptest::prop_assert_eq!(a.response.output().to_bits(), b.response.output().to_bits());
+                    proptest::prop_assert_eq!(&a.buf.pressure, &b.buf.pressure);
+                }
+            }
+            proptest::prop_assert!(b.events().is_empty(), "{:?}", b.events());
+        }
+    }
 }

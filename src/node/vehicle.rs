@@ -220,7 +220,9 @@ impl Role for Vehicle {
         if let Some(v) = self.cmd.accept(rx) {
             let level = frame::level_from_code(v[sig::brake_command::LEVEL]);
             if self.applied_at.is_none() && level != BrakeLevel::Release {
-                self.applied_at = Some(rx.k);
+                // The tick it would have been handed at on time: a late vehicle still moves
+                // from the application on.
+                self.applied_at = Some(Tick(rx.at.0 + 1).min(rx.k));
                 self.core.event(rx.k, Cause::BrakeApplied { level });
             }
         } else if let Some(u) = self.units.iter_mut().find(|u| u.rx.msg.id == f.id) {
@@ -350,5 +352,122 @@ mod tests {
             "EB pressure on unit 1: {before} → {}",
             decel(&b)
         );
+    }
+
+    /// Every role of the train misses ticks at random (seeded), never `timeout_ticks` in a
+    /// row: the stop stays where the on-time train stops, and no safety reaction fires.
+    #[test]
+    fn the_train_catches_up_after_any_pattern_of_missed_ticks() {
+        let cfg = config();
+        let stop = |miss: f64, seed: u64| {
+            let mut b = bus(
+                &cfg,
+                RoleSet::ALL,
+                Scenario::constant(BrakeLevel::Service(7), 600.0),
+            );
+            let mut state = seed;
+            let mut runs = [0u32; 8];
+            let mut x = None;
+            while b.tick().0 < 20_000 && x.is_none() {
+                b.step_where(
+                    |i| {
+                        // A small LCG is enough to draw the pattern.
+                        state = state
+                            .wrapping_mul(6364136223846793005)
+                            .wrapping_add(1442695040888963407);
+                        let draw = (state >> 33) as f64 / (1u64 << 31) as f64;
+                        let run = &mut runs[i % 8];
+                        let late = draw < miss && *run < cfg.timeout_ticks - 1;
+                        *run = if late { *run + 1 } else { 0 };
+                        !late
+                    },
+                    |_, _| true,
+                );
+                if let Some(v) = last(&b, vm::FIRST_ID)
+                    && v[vm::STANDSTILL] == vm::Standstill::Standstill.phys()
+                {
+                    x = Some(v[vm::DISTANCE]);
+                }
+            }
+            let safety = b
+                .roles
+                .iter()
+                .flat_map(|r| r.events())
+                .filter(|e| {
+                    !matches!(
+                        e.cause,
+                        Cause::BrakeApplied { .. } | Cause::Standstill { .. }
+                    )
+                })
+                .count();
+            let missed: u64 = b.roles.iter().map(|r| r.report().ticks_missed).sum();
+            (x.expect("a standstill"), safety, missed)
+        };
+        let (x0, safety, missed) = stop(0.0, 1);
+        assert_eq!((safety, missed), (0, 0));
+        for seed in [1, 2, 3] {
+            let (x, safety, missed) = stop(0.2, seed);
+            assert!(missed > 5_000, "{missed} ticks missed");
+            assert_eq!(
+                safety, 0,
+                "seed {seed}: a safety reaction the bus did not cause"
+            );
+            // The bound: within 0.5 % of the on-time stop.
+            assert!((x - x0).abs() < 0.005 * x0, "seed {seed}: {x} m vs {x0} m");
+        }
+    }
+
+    /// The vehicle integrates every tick that passed: late or on time, the same forces give
+    /// the same motion, to the bit.
+    #[test]
+    fn a_late_vehicle_integrates_the_ticks_it_missed() {
+        let cfg = config();
+        let mut tx = crate::wire::frame::TxCounters::default();
+        let (mut a, mut b) = (Vehicle::new(&cfg).unwrap(), Vehicle::new(&cfg).unwrap());
+        let msg = |id| MessageDef::by_id(id).unwrap();
+        let mut cmd = [0.0; 8];
+        cmd[sig::brake_command::LEVEL] = frame::level_code(BrakeLevel::Service(7));
+        let mut unit = [0.0; 8];
+        for p in 0..4 {
+            unit[sig::unit_brake_command::PRESSURE_CAR1 + p] = 150.0;
+        }
+        let mut fb = [0.0; 8];
+        fb[sig::electric_brake_feedback::FORCE_ACHIEVED] = 40.0;
+        let mut queued = Vec::new();
+        let mut sink = |_f: Frame| {};
+        for i in 1..=400u64 {
+            let k = Tick(i);
+            let mut frames = vec![frame::build(
+                msg(sig::brake_command::FIRST_ID),
+                &cmd,
+                &mut tx,
+            )];
+            for id in &sig::unit_brake_command::IDS[..2] {
+                frames.push(frame::build(msg(*id), &unit, &mut tx));
+            }
+            for id in &sig::electric_brake_feedback::IDS[1..4] {
+                frames.push(frame::build(msg(*id), &fb, &mut tx));
+            }
+            for f in frames {
+                let rx = Received {
+                    k,
+                    at: Tick(i - 1),
+                    frame: f,
+                };
+                a.on_frame(&rx);
+                queued.push(rx);
+            }
+            a.on_tick(k, &mut sink);
+            // B wakes every 7th tick only: far past any timeout, and no frame is lost.
+            if i % 7 == 0 {
+                for rx in queued.drain(..) {
+                    b.on_frame(&Received { k, ..rx });
+                }
+                b.on_tick(k, &mut sink);
+                assert_eq!(a.motion().0.to_bits(), b.motion().0.to_bits(), "tick {i}");
+                assert_eq!(a.motion().1.to_bits(), b.motion().1.to_bits(), "tick {i}");
+            }
+        }
+        assert!(a.motion().1 > 10.0, "it moved: {:?}", a.motion());
     }
 }
