@@ -5,8 +5,14 @@
 # boots it, and brings back the guest's output, exit status and captures (then checks the
 # captures with cantools on the host). Downloads are cached in .cache/vm (git ignores .cache).
 #
+# The guest runs with one vCPU and `-icount shift=0,sleep=off,align=off`: its clock follows the
+# instructions it executes (1 ns each), not the host's wall clock, so a busy host slows the run
+# down but cannot make the node in the guest late. What this proves and does not: README, "The
+# vcan suite".
+#
 # Environment: EMU_BRAKE_VM_TIMEOUT (s, default 1500), EMU_BRAKE_VM_MODULES (a folder of the four
-# .ko files, to use instead of the kernel package's).
+# .ko files, to use instead of the kernel package's), EMU_BRAKE_VM_HOGS (CPU hogs to run on the
+# host while the guest runs, default 0: the suite must pass with them).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 top=$PWD
@@ -108,7 +114,7 @@ if [ \$rc -eq 0 ]; then
 fi
 if [ \$rc -eq 0 ]; then
   cd /tmp
-  EMU_BRAKE_VCAN=vcan0 EMU_BRAKE_VCAN_OUT=/out RUST_BACKTRACE=1 $suite --ignored --test-threads=1
+  EMU_BRAKE_VCAN=vcan0 EMU_BRAKE_VCAN_OUT=/out EMU_BRAKE_VCAN_ICOUNT=1 RUST_BACKTRACE=1 $suite --ignored --test-threads=1
   rc=\$?
 fi
 echo "EMU-VCAN-EXIT \$rc"
@@ -127,11 +133,22 @@ echo "vm-test: initramfs $(du -h "$cache/initrd.gz" | cut -f1), kernel $kver; bo
 
 # 5. Boot, and bring back what the guest printed.
 console="$cache/console.log"
+hogs=${EMU_BRAKE_VM_HOGS:-0}
+[[ "$hogs" =~ ^[0-9]+$ ]] || die "EMU_BRAKE_VM_HOGS=$hogs: expected a number of CPU hogs"
+hog_pids=()
+for _ in $(seq 1 "$hogs"); do
+  sh -c 'while :; do :; done' &
+  hog_pids+=($!)
+done
+trap '[ ${#hog_pids[@]} -eq 0 ] || kill "${hog_pids[@]}" 2>/dev/null' EXIT
+[ "$hogs" -eq 0 ] || echo "vm-test: $hogs CPU hogs running on the host" >&2
 start=$(date +%s)
-timeout "${EMU_BRAKE_VM_TIMEOUT:-1500}" qemu-system-x86_64 -accel tcg -smp 2 -m 1536 -nographic -no-reboot \
+timeout "${EMU_BRAKE_VM_TIMEOUT:-1500}" qemu-system-x86_64 -accel tcg -icount shift=0,sleep=off,align=off \
+  -smp 1 -m 1536 -nographic -no-reboot \
   -kernel "$vmlinuz" -initrd "$cache/initrd.gz" -append "console=ttyS0 quiet panic=-1" \
   < /dev/null > "$console" 2>&1 || true
-echo "vm-test: guest ran $(( $(date +%s) - start )) s" >&2
+echo "vm-test: guest ran $(( $(date +%s) - start )) s (host wall time)" >&2
+[ ${#hog_pids[@]} -eq 0 ] || kill "${hog_pids[@]}" 2>/dev/null || true
 tr -d '\r' < "$console" | sed -n '/EMU-VCAN-EXIT/q;p' | grep -v '^\[' || true
 grep -a 'EMU-VCAN-ERROR' "$console" | tr -d '\r' >&2 || true
 code=$(tr -d '\r' < "$console" | awk '/^EMU-VCAN-EXIT/ {print $2}')

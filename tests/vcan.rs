@@ -67,7 +67,41 @@ fn node(args: &[&str]) -> serde_json::Value {
         "node failed: {}",
         String::from_utf8_lossy(&o.stderr)
     );
-    serde_json::from_slice(&o.stdout).unwrap()
+    let j: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    timing(&j);
+    j
+}
+
+/// Says how the run kept time. In the QEMU guest with -icount (`scripts/vm-test.sh` sets
+/// `EMU_BRAKE_VCAN_ICOUNT=1`) the guest's clock follows its own instructions, so a busy host
+/// cannot make it late: there every tick must be on time. On a host's own vcan0 the host's load
+/// decides, and the rules for late ticks keep the results right; it is only said.
+fn timing(j: &serde_json::Value) {
+    let l = &j["latency_us"];
+    eprintln!(
+        "node timing: wake p50 {} µs, p99 {} µs, max {} µs; {} ticks missed, {} late",
+        l["p50"], l["p99"], l["max"], j["missed_ticks"], j["late_ticks"]
+    );
+    if std::env::var_os("EMU_BRAKE_VCAN_ICOUNT").is_some() {
+        assert_eq!(j["missed_ticks"], 0, "the icount guest missed ticks: {j}");
+    }
+}
+
+/// Every event of a run that is a safety reaction (all but the application and the standstill).
+fn safety_events(j: &serde_json::Value) -> Vec<String> {
+    j["roles"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .flat_map(|r| {
+            r["events"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(move |e| format!("{} {}", r["name"], e["cause"]))
+        })
+        .filter(|e| !e.ends_with("\"brake_applied\"") && !e.ends_with("\"standstill\""))
+        .collect()
 }
 
 fn spawn_node(args: &[&str]) -> Child {
@@ -77,7 +111,9 @@ fn spawn_node(args: &[&str]) -> Child {
 fn finish(c: Child) -> serde_json::Value {
     let o = c.wait_with_output().unwrap();
     assert!(o.status.success(), "node failed");
-    serde_json::from_slice(&o.stdout).unwrap()
+    let j: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    timing(&j);
+    j
 }
 
 fn simulate_distance(v0: &str) -> f64 {
@@ -99,6 +135,11 @@ fn node_on_vcan_stops_like_simulate_and_its_capture_decodes() {
     stop_tool(busload);
     stop_tool(candump);
     assert_eq!(all["stopped"], true, "{all}");
+    assert_eq!(
+        safety_events(&all),
+        Vec::<String>::new(),
+        "a clean run reacts to nothing"
+    );
     let d = all["stop_distance_m"].as_f64().unwrap();
     let sim = simulate_distance("120");
     // On a real clock the loop's delays vary by a tick (measured −0.08 %); 1 % is the bound.
