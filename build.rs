@@ -271,6 +271,19 @@ fn signal_def(dbc: &Dbc, m: &can_dbc::Message, s: &can_dbc::Signal) -> String {
     )
 }
 
+/// The nodes that receive any of a message's signals (`Vector__XXX`, nobody, left out).
+fn receivers(m: &can_dbc::Message) -> Vec<String> {
+    let mut out: Vec<String> = Vec::new();
+    for s in &m.signals {
+        for r in &s.receivers {
+            if r != "Vector__XXX" && !out.contains(r) {
+                out.push(r.clone());
+            }
+        }
+    }
+    out
+}
+
 /// The `MESSAGES` table: each message's signals as a const, and its row.
 fn message_table(out: &mut String, dbc: &Dbc) {
     let mut messages = String::new();
@@ -294,10 +307,11 @@ fn message_table(out: &mut String, dbc: &Dbc) {
         let _ = writeln!(out, "const SIGNALS_{mi}: &[SignalDef] = &[\n{sigs}];");
         let _ = writeln!(
             messages,
-            "    MessageDef {{ id: {id:#05x}, name: {:?}, dlc: {}, transmitter: {:?}, cycle_ms: {cycle}, tick_multiple: {tick}, e2e_data_id: {data_id}, comment: {:?}, signals: SIGNALS_{mi} }},",
+            "    MessageDef {{ id: {id:#05x}, name: {:?}, dlc: {}, transmitter: {:?}, receivers: &{:?}, cycle_ms: {cycle}, tick_multiple: {tick}, e2e_data_id: {data_id}, comment: {:?}, signals: SIGNALS_{mi} }},",
             m.name,
             m.size,
             m.transmitter.clone().unwrap_or_default(),
+            receivers(m),
             comment,
         );
     }

@@ -375,8 +375,8 @@ fn run_rejects_bad_node_options_with_exit_2() {
     }
 }
 
-/// The causes of a run's events that are safety reactions: all but the application and the
-/// standstill.
+/// The causes of a run's events that are safety reactions: all but the application, the
+/// standstill and an EB latched because the handle asked for it.
 fn safety_events(report: &serde_json::Value) -> Vec<String> {
     report["roles"]
         .as_array()
@@ -387,6 +387,7 @@ fn safety_events(report: &serde_json::Value) -> Vec<String> {
                 .as_array()
                 .unwrap()
                 .iter()
+                .filter(|e| e["why"] != "Handle")
                 .map(move |e| format!("{} {}", r["name"], e["cause"]))
         })
         .filter(|e| !e.ends_with("\"brake_applied\"") && !e.ends_with("\"standstill\""))

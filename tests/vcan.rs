@@ -87,7 +87,8 @@ fn timing(j: &serde_json::Value) {
     }
 }
 
-/// Every event of a run that is a safety reaction (all but the application and the standstill).
+/// Every event of a run that is a safety reaction: all but the application, the standstill
+/// and an EB latched because the handle asked for it.
 fn safety_events(j: &serde_json::Value) -> Vec<String> {
     j["roles"]
         .as_array()
@@ -98,6 +99,7 @@ fn safety_events(j: &serde_json::Value) -> Vec<String> {
                 .as_array()
                 .unwrap()
                 .iter()
+                .filter(|e| e["why"] != "Handle")
                 .map(move |e| format!("{} {}", r["name"], e["cause"]))
         })
         .filter(|e| !e.ends_with("\"brake_applied\"") && !e.ends_with("\"standstill\""))

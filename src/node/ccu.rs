@@ -212,6 +212,14 @@ impl Role for Ccu {
         self.core.safe_heartbeat(0, out);
     }
 
+    fn rx_ids(&self) -> Vec<u32> {
+        [&self.driver, &self.motion]
+            .into_iter()
+            .chain(self.nodes.iter().map(|n| &n.rx))
+            .map(|w| w.msg.id)
+            .collect()
+    }
+
     fn e2e(&self) -> e2e::Counts {
         sum_counts(
             [&self.driver, &self.motion]

@@ -369,6 +369,14 @@ impl Role for Ebcu {
         self.core.safe_heartbeat(self.faults, out);
     }
 
+    fn rx_ids(&self) -> Vec<u32> {
+        [&self.cmd, &self.motion]
+            .into_iter()
+            .chain(self.motors.iter().map(|m| &m.fb))
+            .map(|w| w.msg.id)
+            .collect()
+    }
+
     fn e2e(&self) -> e2e::Counts {
         sum_counts(
             self.motors

@@ -355,4 +355,45 @@ mod tests {
         assert!(e.to_string().contains("car 99 does not exist"), "{e}");
         assert!(FaultSpec::parse("tcu:2@1").unwrap().check(&c).is_ok());
     }
+
+    #[test]
+    fn every_role_receives_only_what_the_dbc_says_its_node_receives() {
+        use crate::config::Params;
+        use crate::wire::MessageDef;
+        let p = Params {
+            consist: Consist::parse("TMM+MMT+TMM+MMT+TMM+MMT+TMM+MMT").unwrap(),
+            ..Default::default()
+        };
+        let cfg = NodeConfig::new(std::sync::Arc::new(p.model().unwrap()), 0.01, 300.0);
+        let plan = Plan {
+            roles: RoleSet::ALL,
+            units: None,
+            scenario: Scenario::emergency(60.0),
+            faults: Vec::new(),
+        };
+        let roles = plan.build(&cfg).unwrap();
+        assert_eq!(roles.len(), 1 + 1 + 8 + 16 + 1);
+        let mut total = 0;
+        for (r, _) in &roles {
+            let node = r.id().dbc_node();
+            for id in r.rx_ids() {
+                let m = MessageDef::by_id(id).unwrap();
+                assert!(
+                    m.receivers.contains(&node),
+                    "{} receives {} but the DBC lists {:?}",
+                    r.id(),
+                    m.name,
+                    m.receivers
+                );
+                total += 1;
+            }
+        }
+        // A TCU hears its unit's command and the motion: not the 100-odd IDs of a 24-car bus.
+        let tcu = roles
+            .iter()
+            .find(|(r, _)| r.id() == RoleId::Tcu(2))
+            .unwrap();
+        assert_eq!(tcu.0.rx_ids().len(), 2);
+        assert!(total < 120, "{total}");
+    }
 }

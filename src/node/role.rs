@@ -50,6 +50,19 @@ impl fmt::Display for RoleId {
     }
 }
 
+impl RoleId {
+    /// Its node (`BU_`) in the DBC.
+    pub fn dbc_node(self) -> &'static str {
+        match self {
+            RoleId::Driver => "DriverDesk",
+            RoleId::Ccu => "CCU",
+            RoleId::Ebcu(_) => "EBCU",
+            RoleId::Tcu(_) => "TCU",
+            RoleId::Vehicle => "Vehicle",
+        }
+    }
+}
+
 impl Serialize for RoleId {
     fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
         s.collect_str(self)
@@ -278,6 +291,8 @@ pub trait Role: Send {
     fn safe_state(&mut self, out: &mut dyn FnMut(Frame));
     /// Every receiver's E2E counts, added up.
     fn e2e(&self) -> e2e::Counts;
+    /// The IDs it receives: its port's filter (on SocketCAN, `CAN_RAW_FILTER` in the kernel).
+    fn rx_ids(&self) -> Vec<u32>;
 
     fn on_frame(&mut self, rx: &Received) {
         self.core_mut().live.saw(rx.at);

@@ -149,6 +149,10 @@ impl Role for Tcu {
         self.core.safe_heartbeat(0, out);
     }
 
+    fn rx_ids(&self) -> Vec<u32> {
+        vec![self.request_rx.msg.id, self.motion.msg.id]
+    }
+
     fn e2e(&self) -> e2e::Counts {
         sum_counts([&self.request_rx, &self.motion])
     }

@@ -265,6 +265,15 @@ impl Role for Vehicle {
         self.core.safe_heartbeat(0, out);
     }
 
+    fn rx_ids(&self) -> Vec<u32> {
+        [&self.cmd]
+            .into_iter()
+            .chain(self.units.iter().map(|u| &u.rx))
+            .chain(self.motors.iter().map(|m| &m.rx))
+            .map(|w| w.msg.id)
+            .collect()
+    }
+
     fn e2e(&self) -> e2e::Counts {
         sum_counts(
             [&self.cmd]

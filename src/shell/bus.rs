@@ -86,15 +86,36 @@ enum Backend {
 
 pub struct Port {
     backend: Backend,
+    /// The IDs this port receives (`None`: every frame), by ID. On SocketCAN the kernel applies
+    /// the same filter (`CAN_RAW_FILTER`); the virtual bus applies it here, so that both deliver
+    /// the same frames.
+    filter: Option<Vec<bool>>,
     pub stats: PortStats,
+}
+
+/// Every 11-bit ID.
+const IDS: usize = 1 << 11;
+
+fn filter_of(ids: Option<&[u32]>) -> Option<Vec<bool>> {
+    ids.map(|ids| {
+        let mut f = vec![false; IDS];
+        for id in ids {
+            if let Some(x) = f.get_mut(*id as usize) {
+                *x = true;
+            }
+        }
+        f
+    })
 }
 
 static NEXT_ID: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(1);
 
 impl Port {
-    /// A port on the virtual bus; with `echo` it also receives its own frames.
-    pub fn virtual_port(bus: &VirtualBus, echo: bool) -> Self {
+    /// A port on the virtual bus; with `echo` it also receives its own frames; with `ids` only
+    /// those.
+    pub fn virtual_port(bus: &VirtualBus, echo: bool, ids: Option<&[u32]>) -> Self {
         Self {
+            filter: filter_of(ids),
             backend: Backend::Virtual {
                 id: NEXT_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
                 tx: bus.tx.clone(),
@@ -105,13 +126,26 @@ impl Port {
         }
     }
 
-    /// A socket on a SocketCAN interface, with error frames enabled. Loopback stays on (the
-    /// kernel default), so other sockets on this host, the monitor among them, see our frames.
-    pub fn socketcan(iface: &str) -> io::Result<Self> {
+    /// A socket on a SocketCAN interface, with error frames enabled, and with `ids` only those
+    /// data frames, filtered in the kernel. Loopback stays on (the kernel default), so other
+    /// sockets on this host, the monitor among them, see our frames.
+    pub fn socketcan(iface: &str, ids: Option<&[u32]>) -> io::Result<Self> {
+        use nix::libc::{CAN_EFF_FLAG, CAN_RTR_FLAG, CAN_SFF_MASK};
         use socketcan::SocketOptions;
         let s = socketcan::tokio::CanSocket::open(iface)?;
         s.set_error_filter_accept_all()?;
+        if let Some(ids) = ids {
+            // The whole 11-bit ID, and no extended or remote frame that shares its bits.
+            let mask = CAN_SFF_MASK | CAN_EFF_FLAG | CAN_RTR_FLAG;
+            let filters: Vec<(u32, u32)> = ids.iter().map(|id| (*id, mask)).collect();
+            if filters.is_empty() {
+                s.set_filter_drop_all()?;
+            } else {
+                s.set_filters(&filters)?;
+            }
+        }
         Ok(Self {
+            filter: filter_of(ids),
             backend: Backend::Can(s),
             stats: PortStats::default(),
         })
@@ -163,6 +197,7 @@ impl Port {
             match &mut self.backend {
                 Backend::Virtual { id, rx, echo, .. } => match rx.try_recv() {
                     Ok(s) if s.from == *id && !*echo => continue,
+                    Ok(s) if !passes(&self.filter, s.frame.id) => continue,
                     Ok(s) => {
                         self.stats.received += 1;
                         return Some(s);
@@ -195,6 +230,7 @@ impl Port {
             match &mut self.backend {
                 Backend::Virtual { id, rx, echo, .. } => match rx.recv().await {
                     Ok(s) if s.from == *id && !*echo => continue,
+                    Ok(s) if !passes(&self.filter, s.frame.id) => continue,
                     Ok(s) => {
                         self.stats.received += 1;
                         return Some(s);
@@ -252,6 +288,12 @@ impl Port {
     }
 }
 
+fn passes(filter: &Option<Vec<bool>>, id: u32) -> bool {
+    filter
+        .as_ref()
+        .is_none_or(|f| f.get(id as usize).copied().unwrap_or(false))
+}
+
 fn to_socketcan(f: &Frame) -> Option<socketcan::CanFrame> {
     use embedded_can::Frame as _;
     let id = embedded_can::StandardId::new(f.id as u16)?;
@@ -269,9 +311,10 @@ mod tests {
     #[tokio::test]
     async fn every_other_port_sees_every_frame_in_one_order() {
         let bus = VirtualBus::new();
-        let mut a = Port::virtual_port(&bus, false);
-        let mut b = Port::virtual_port(&bus, false);
-        let mut c = Port::virtual_port(&bus, true);
+        let mut a = Port::virtual_port(&bus, false, None);
+        let mut b = Port::virtual_port(&bus, false, None);
+        let mut c = Port::virtual_port(&bus, true, None);
+        let mut d = Port::virtual_port(&bus, false, Some(&[3, 9]));
         a.send(0.0, f(1)).await;
         b.send(0.0, f(2)).await;
         a.send(0.0, f(3)).await;
@@ -283,12 +326,14 @@ mod tests {
         assert_eq!(ids(&mut a), vec![2]);
         assert_eq!(ids(&mut b), vec![1, 3]);
         assert_eq!(ids(&mut c), vec![1, 2, 3]);
+        assert_eq!(ids(&mut d), vec![3], "a filtered port gets only its IDs");
+        assert_eq!(d.stats.received, 1);
         assert_eq!(a.stats.sent, 2);
     }
 
     #[test]
     fn socketcan_is_refused_cleanly_without_can_in_the_kernel() {
         // Here (no AF_CAN) this is an error, not a panic; on a CAN host, no such interface.
-        assert!(Port::socketcan("emu-no-such0").is_err());
+        assert!(Port::socketcan("emu-no-such0", None).is_err());
     }
 }

@@ -133,10 +133,15 @@ pub fn run_blocking(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, Ru
     rt.block_on(run(model, opts))
 }
 
-fn open_port(bus: &BusChoice, vbus: &VirtualBus, echo: bool) -> Result<Port, RunError> {
+fn open_port(
+    bus: &BusChoice,
+    vbus: &VirtualBus,
+    echo: bool,
+    ids: Option<&[u32]>,
+) -> Result<Port, RunError> {
     match bus {
-        BusChoice::Virtual => Ok(Port::virtual_port(vbus, echo)),
-        BusChoice::Iface(i) => Port::socketcan(i).map_err(|source| RunError::Bus {
+        BusChoice::Virtual => Ok(Port::virtual_port(vbus, echo, ids)),
+        BusChoice::Iface(i) => Port::socketcan(i, ids).map_err(|source| RunError::Bus {
             iface: i.clone(),
             source,
         }),
@@ -261,12 +266,13 @@ pub async fn run(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, RunEr
     let wall = std::time::Instant::now();
     let vbus = VirtualBus::new();
     let roles = opts.plan.build(&node_config(&model, &opts))?;
-    let mon_port = open_port(&opts.bus, &vbus, true)?;
+    // The monitor sees every frame; each role only the IDs it receives.
+    let mon_port = open_port(&opts.bus, &vbus, true, None)?;
     let mut ports = Vec::new();
-    for _ in &roles {
-        ports.push(open_port(&opts.bus, &vbus, false)?);
+    for (role, _) in &roles {
+        ports.push(open_port(&opts.bus, &vbus, false, Some(&role.rx_ids()))?);
     }
-    let inject_port = open_port(&opts.bus, &vbus, false)?;
+    let inject_port = open_port(&opts.bus, &vbus, false, Some(&[]))?;
     let epoch = Epoch::now(opts.clock);
     let log = match &opts.candump {
         Some(p) => {

@@ -33,6 +33,8 @@ pub struct MessageDef {
     pub name: &'static str,
     pub dlc: u8,
     pub transmitter: &'static str,
+    /// The nodes (`BU_`) that receive any of its signals.
+    pub receivers: &'static [&'static str],
     /// `GenMsgCycleTime` at the default 10 ms tick.
     pub cycle_ms: u32,
     /// Sent every N ticks (`EmuTickMultiple`); 0 = a fixed `cycle_ms`.
