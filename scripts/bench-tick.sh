@@ -1,72 +1,83 @@
 #!/usr/bin/env bash
 # A report, not a test: the node's tick wake latency at 1 ms and 10 ms, side by side with
-# cyclictest (Debian's rt-tests) at the same period for the same time, and the virtual clock's
-# speed. Usage: scripts/bench-tick.sh [SECONDS]   (default 10 s per measurement)
+# cyclictest (Debian's rt-tests) at the same period, *interleaved*: short alternating slices of
+# each over the same minutes, so that both see the same host. Gives the ratio of the p99s, the max
+# as seen by both, the node's missed ticks in ppm of all role ticks against cyclictest's wakes
+# later than one period, and the virtual clock's speed beside `simulate`'s.
+# Usage: scripts/bench-tick.sh [SLICE_SECONDS] [ROUNDS]   (default 5 s × 6 rounds per period)
 # Writes target/bench/tick-latency.md and prints it.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-secs=${1:-10}
+slice=${1:-5}
+rounds=${2:-6}
 if ! command -v cyclictest >/dev/null 2>&1; then
   echo "bench-tick: installing rt-tests (cyclictest)" >&2
   apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq rt-tests >/dev/null
 fi
 cargo build --release -q
 bin=target/release/emu-brake
-mkdir -p target/bench
+mkdir -p target/bench/slices
 out=target/bench/tick-latency.md
+rm -f target/bench/slices/*
+for ms in 1 10; do
+  us=$((ms * 1000))
+  for r in $(seq 1 "$rounds"); do
+    echo "bench-tick: ${ms} ms, round $r of $rounds" >&2
+    RUST_LOG=error "$bin" run --bus virtual --clock real --tick-ms "$ms" --preset paper-tm-mmt --level 1N \
+      --v0 300 --t-max "$slice" --rt-priority 80 --json > "target/bench/slices/node-$ms-$r.json"
+    cyclictest -m -p 80 -i "$us" -D "$slice" -q -h 20000 > "target/bench/slices/cyc-$ms-$r.txt" 2>/dev/null || true
+  done
+done
 {
-  echo "# Tick wake latency ($(date -u +%F), $(nproc) cores, kernel $(uname -r))"
+  echo "# Tick wake latency, interleaved ($(date -u +%F), $(nproc) cores, kernel $(uname -r))"
   echo
-  echo "Each row: ${secs} s. emu-brake: every role's tick (real clock, virtual bus, paper-tm-mmt:"
-  echo "driver, CCU, 2 EBCUs, 3 TCUs, vehicle on 2 tokio workers; --rt-priority 80: SCHED_FIFO 80, mlockall)."
-  echo "cyclictest:"
-  echo "\`cyclictest -m -p 80 -i PERIOD -D ${secs}\` (one thread, SCHED_FIFO 80, mlockall)."
+  echo "Per period: ${rounds} rounds of a ${slice} s node run, then a ${slice} s cyclictest run, alternating."
+  echo "emu-brake: every role's tick (real clock, virtual bus, paper-tm-mmt: driver, CCU, 2 EBCUs,"
+  echo "3 TCUs, vehicle; --rt-priority 80: SCHED_FIFO 80, mlockall). cyclictest: \`cyclictest -m -p 80"
+  echo "-i PERIOD\` (one thread, SCHED_FIFO 80, mlockall)."
   echo
-  echo "| period | measure | ticks | p50 µs | p99 µs | max µs | missed |"
-  echo "| --- | --- | --- | --- | --- | --- | --- |"
-  for ms in 1 10; do
-    us=$((ms * 1000))
-    j=$(RUST_LOG=error "$bin" run --bus virtual --clock real --tick-ms "$ms" --preset paper-tm-mmt --level 1N \
-        --v0 300 --t-max "$secs" --rt-priority 80 --json)
-    python3 - "$ms" "$j" <<'PY'
-import json, sys
-ms, j = sys.argv[1], json.loads(sys.argv[2])
-l = j["latency_us"]
-print(f"| {ms} ms | emu-brake | {l['ticks']} | {l['p50']:.0f} | {l['p99']:.0f} | {l['max']:.0f} | {j['missed_ticks']} |")
-PY
-    hist=$(mktemp)
-    cyclictest -m -p 80 -i "$us" -D "$secs" -q -h 20000 > "$hist" 2>/dev/null || true
-    python3 - "$ms" "$hist" <<'PY'
-import sys
-ms, path = sys.argv[1], sys.argv[2]
-counts, mx = {}, None
-for line in open(path):
-    parts = line.split()
-    if len(parts) == 2 and parts[0].isdigit():
-        counts[int(parts[0])] = int(parts[1])
-    elif line.startswith("# Max Latencies:"):
-        mx = int(line.split(":")[1].split()[0])
-n = sum(counts.values())
-def q(p):
-    acc, target = 0, p * n
-    for k in sorted(counts):
-        acc += counts[k]
-        if acc >= target:
+  python3 - "$rounds" <<'PY'
+import glob, json, sys
+rounds = int(sys.argv[1])
+def quant(hist, q):
+    n = sum(hist.values())
+    acc = 0
+    for k in sorted(hist):
+        acc += hist[k]
+        if acc >= q * n:
             return k
     return float("nan")
-if n == 0:
-    print(f"| {ms} ms | cyclictest | 0 | - | - | - | (cyclictest did not run: needs root for -p 80 and -m) |")
-else:
-    print(f"| {ms} ms | cyclictest | {n} | {q(0.5)} | {q(0.99)} | {mx} | |")
+print("| period | measure | wakes | p50 µs | p99 µs | max µs | late > 1 period (ppm) | p50 ratio | p99 ratio |")
+print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+for ms in (1, 10):
+    node, cyc, nmax, cmax, missed, nticks = {}, {}, 0.0, 0, 0, 0
+    for r in range(1, rounds + 1):
+        j = json.load(open(f"target/bench/slices/node-{ms}-{r}.json"))
+        for us, c in j["latency_hist_us"]:
+            node[us] = node.get(us, 0) + c
+        nmax = max(nmax, j["latency_us"]["max"])
+        missed += j["missed_ticks"]
+        nticks += j["missed_ticks"] + sum(x["ticks"] for x in j["roles"])
+        for line in open(f"target/bench/slices/cyc-{ms}-{r}.txt"):
+            p = line.split()
+            if len(p) == 2 and p[0].isdigit():
+                cyc[int(p[0])] = cyc.get(int(p[0]), 0) + int(p[1])
+            elif line.startswith("# Max Latencies:"):
+                cmax = max(cmax, int(line.split(":")[1].split()[0]))
+    if not cyc:
+        print(f"| {ms} ms | cyclictest | 0 | - | - | - | - | - | (cyclictest did not run: it needs root for -p 80 and -m) |")
+        continue
+    cn = sum(cyc.values())
+    clate = sum(c for us, c in cyc.items() if us >= ms * 1000)
+    n50, n99, c50, c99 = quant(node, .5), quant(node, .99), quant(cyc, .5), quant(cyc, .99)
+    print(f"| {ms} ms | emu-brake | {nticks} | {n50} | {n99} | {nmax:.0f} | {1e6 * missed / max(nticks, 1):.0f} (missed ticks) | {n50 / max(c50, 1):.2f} | {n99 / max(c99, 1):.2f} |")
+    print(f"| {ms} ms | cyclictest | {cn} | {c50} | {c99} | {cmax} | {1e6 * clate / cn:.0f} | | |")
 PY
-    rm -f "$hist"
-  done
   echo
-  speed=$("$bin" demo --out-dir target/bench/demo --json | python3 -c '
+  sim=$( { /usr/bin/time -f %e "$bin" simulate --preset paper-tm-mmt > /dev/null; } 2>&1 )
+  node=$("$bin" demo --out-dir target/bench/demo --json | python3 -c '
 import json, sys
 d = json.load(sys.stdin)
-x, t, w = d["virtual_speedup"], d["node"]["stop_time_s"], d["node"]["wall_s"]
-print(f"{x:.0f}x ({t:.1f} s of train time in {w:.3f} s of wall time)")
-')
-  echo "Virtual clock (\`emu-brake demo\`: all roles, EB from 300 km/h): ${speed}."
+print(f"{d["node"]["wall_s"]:.3f} {d["virtual_speedup"]:.0f}")')
+  echo "Virtual clock: \`demo\` (all roles, EB from 300 km/h) $(echo "$node" | cut -d' ' -f1) s of wall time ($(echo "$node" | cut -d' ' -f2)× real time) against \`simulate\`'s ${sim} s for the same stop."
 } | tee "$out"

@@ -36,7 +36,7 @@ elif python3 -c 'import socket; socket.socket(socket.AF_CAN, socket.SOCK_RAW, so
   out=target/vcan-out
   rm -rf "$out"
   EMU_BRAKE_VCAN=vcan0 EMU_BRAKE_VCAN_OUT="$PWD/$out" \
-    cargo test --locked --release --test vcan -- --ignored --test-threads=1
+    cargo test --locked --release --test vcan -- --ignored --test-threads=1 --nocapture
   scripts/check-capture.sh "$out"
 else
   echo "this kernel has no usable vcan0: running the vcan suite in a QEMU guest"

@@ -114,7 +114,7 @@ if [ \$rc -eq 0 ]; then
 fi
 if [ \$rc -eq 0 ]; then
   cd /tmp
-  EMU_BRAKE_VCAN=vcan0 EMU_BRAKE_VCAN_OUT=/out EMU_BRAKE_VCAN_ICOUNT=1 RUST_BACKTRACE=1 $suite --ignored --test-threads=1
+  EMU_BRAKE_VCAN=vcan0 EMU_BRAKE_VCAN_OUT=/out EMU_BRAKE_VCAN_ICOUNT=1 RUST_BACKTRACE=1 $suite --ignored --test-threads=1 --nocapture
   rc=\$?
 fi
 echo "EMU-VCAN-EXIT \$rc"

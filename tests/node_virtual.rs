@@ -375,26 +375,8 @@ fn run_rejects_bad_node_options_with_exit_2() {
     }
 }
 
-/// The causes of a run's events that are safety reactions: all but the application, the
-/// standstill and an EB latched because the handle asked for it.
-fn safety_events(report: &serde_json::Value) -> Vec<String> {
-    report["roles"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .flat_map(|r| {
-            r["events"]
-                .as_array()
-                .unwrap()
-                .iter()
-                .filter(|e| e["why"] != "Handle")
-                .map(move |e| format!("{} {}", r["name"], e["cause"]))
-        })
-        .filter(|e| !e.ends_with("\"brake_applied\"") && !e.ends_with("\"standstill\""))
-        .collect()
-}
-
-fn validation_7n(more: &[&str]) -> serde_json::Value {
+/// `run` of validation-4m4t at 7N from 100 km/h, with more arguments.
+fn validation_7n_args<'a>(more: &[&'a str]) -> Vec<&'a str> {
     let mut a = vec![
         "run",
         "--preset",
@@ -403,24 +385,22 @@ fn validation_7n(more: &[&str]) -> serde_json::Value {
         "7N",
         "--v0",
         "100",
-        "--json",
     ];
     a.extend_from_slice(more);
+    a
+}
+
+fn validation_7n(more: &[&str]) -> serde_json::Value {
+    let mut a = validation_7n_args(more);
+    a.push("--json");
     json(&a)
 }
 
 #[test]
 fn a_fifth_of_every_roles_ticks_missed_changes_neither_the_stop_nor_the_safety_state() {
-    let sim = json(&[
-        "simulate",
-        "--preset",
-        "validation-4m4t",
-        "--level",
-        "7N",
-        "--v0",
-        "100",
-        "--json",
-    ]);
+    let mut args = validation_7n_args(&["--json"]);
+    args[0] = "simulate";
+    let sim = json(&args);
     let sim = sim["stop_distance_m"].as_f64().unwrap();
     for seed in ["1", "42"] {
         let j = validation_7n(&["--miss-ticks", &format!("0.2:{seed}")]);
@@ -500,19 +480,10 @@ fn a_whole_host_stall_is_an_overrun_and_no_source_is_lost() {
 
 #[test]
 fn require_realtime_refuses_a_run_that_missed_ticks() {
-    let base = [
-        "run",
-        "--preset",
-        "validation-4m4t",
-        "--level",
-        "7N",
-        "--v0",
-        "100",
-        "--require-realtime",
-    ];
+    let base = validation_7n_args(&["--require-realtime"]);
     let o = run(&base);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let mut late = base.to_vec();
+    let mut late = base.clone();
     late.extend(["--stall", "vehicle@3s:50"]);
     let o = run(&late);
     let (out, err) = (

@@ -87,25 +87,6 @@ fn timing(j: &serde_json::Value) {
     }
 }
 
-/// Every event of a run that is a safety reaction: all but the application, the standstill
-/// and an EB latched because the handle asked for it.
-fn safety_events(j: &serde_json::Value) -> Vec<String> {
-    j["roles"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .flat_map(|r| {
-            r["events"]
-                .as_array()
-                .unwrap()
-                .iter()
-                .filter(|e| e["why"] != "Handle")
-                .map(move |e| format!("{} {}", r["name"], e["cause"]))
-        })
-        .filter(|e| !e.ends_with("\"brake_applied\"") && !e.ends_with("\"standstill\""))
-        .collect()
-}
-
 fn spawn_node(args: &[&str]) -> Child {
     node_command(args).stdout(Stdio::piped()).spawn().unwrap()
 }

@@ -94,6 +94,7 @@ pub fn node_report_json(r: &RunReport) -> serde_json::Value {
             "max": r.latency.max_us,
             "ticks": r.latency.count,
         },
+        "latency_hist_us": r.latency.sparse(),
         "missed_ticks": r.missed_ticks,
         "late_ticks": r.late_ticks,
         "kept_real_time": r.kept_real_time(),

@@ -96,6 +96,27 @@ fn fault_role(name: &str, index: Option<usize>) -> Result<RoleId, &'static str> 
     }
 }
 
+/// `TIME[s]`: node time from 0 to a day, s.
+fn node_time(t: &str) -> Result<f64, &'static str> {
+    let t: f64 = t
+        .trim_end_matches('s')
+        .parse()
+        .map_err(|_| "the time is not a number of seconds")?;
+    if t.is_finite() && (0.0..=86_400.0).contains(&t) {
+        Ok(t)
+    } else {
+        Err("the time is from 0 to 86400 s")
+    }
+}
+
+/// `ROLE[:INDEX]`.
+fn role_of(who: &str) -> Result<RoleId, &'static str> {
+    match who.split_once(':') {
+        Some((n, i)) => fault_role(n, Some(i.parse().map_err(|_| "the index is not a number")?)),
+        None => fault_role(who, None),
+    }
+}
+
 impl FaultSpec {
     /// `ROLE[:INDEX]@TIME[s][:silent|:fault]`, e.g. `tcu:3@20s` (the TCU of car 3 reports FAULT
     /// from 20 s on node time), `ccu@20s` (the CCU falls silent), `ebcu:2@5s:silent`.
@@ -111,24 +132,8 @@ impl FaultSpec {
             Some((t, m)) => (t, Some(m)),
             None => (rest, None),
         };
-        let at_s: f64 = time
-            .trim_end_matches('s')
-            .parse()
-            .map_err(|_| bad("the time is not a number of seconds"))?;
-        if !(at_s.is_finite() && at_s >= 0.0) {
-            return Err(bad("the time must be ≥ 0"));
-        }
-        let (name, index) = match who.split_once(':') {
-            Some((n, i)) => (
-                n,
-                Some(
-                    i.parse::<usize>()
-                        .map_err(|_| bad("the index is not a number"))?,
-                ),
-            ),
-            None => (who, None),
-        };
-        let role = fault_role(name, index).map_err(bad)?;
+        let at_s = node_time(time).map_err(bad)?;
+        let role = role_of(who).map_err(bad)?;
         let mode = match (mode, role) {
             (Some("silent"), _) => FaultMode::Silent,
             (Some("fault"), RoleId::Tcu(_)) => FaultMode::Fault,
@@ -185,33 +190,17 @@ impl StallSpec {
         };
         let (who, rest) = s.split_once('@').ok_or_else(|| bad("no `@TIME`"))?;
         let (time, ms) = rest.split_once(':').ok_or_else(|| bad("no `:MS`"))?;
-        let at_s: f64 = time
-            .trim_end_matches('s')
-            .parse()
-            .map_err(|_| bad("the time is not a number of seconds"))?;
+        let at_s = node_time(time).map_err(bad)?;
         let ms: f64 = ms
             .parse()
             .map_err(|_| bad("the stall is not a number of milliseconds"))?;
-        let fine = |x: f64, lo: f64, hi: f64| x.is_finite() && x >= lo && x <= hi;
-        if !(fine(at_s, 0.0, 86_400.0) && fine(ms, 1e-3, 600_000.0)) {
-            return Err(bad(
-                "the time must be from 0 to 86400 s and the stall from 0.001 to 600000 ms",
-            ));
+        if !(ms.is_finite() && (1e-3..=600_000.0).contains(&ms)) {
+            return Err(bad("the stall is from 0.001 to 600000 ms"));
         }
         let who = if who.eq_ignore_ascii_case("all") {
             None
         } else {
-            let (name, index) = match who.split_once(':') {
-                Some((n, i)) => (
-                    n,
-                    Some(
-                        i.parse::<usize>()
-                            .map_err(|_| bad("the index is not a number"))?,
-                    ),
-                ),
-                None => (who, None),
-            };
-            Some(fault_role(name, index).map_err(bad)?)
+            Some(role_of(who).map_err(bad)?)
         };
         Ok(Self { who, at_s, ms })
     }

@@ -109,6 +109,16 @@ impl LatencyStats {
         self.late += o.late;
     }
 
+    /// The histogram's non-empty buckets: (µs, wakes).
+    pub fn sparse(&self) -> Vec<(usize, u64)> {
+        self.buckets
+            .iter()
+            .enumerate()
+            .filter(|(_, c)| **c > 0)
+            .map(|(us, c)| (us, *c))
+            .collect()
+    }
+
     /// The q-quantile (0..1), µs, to the µs bucket (the last bucket is ≥ 20 ms).
     pub fn quantile(&self, q: f64) -> f64 {
         if self.count == 0 {

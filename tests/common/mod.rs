@@ -73,3 +73,22 @@ pub fn last_decoded<'a>(decoded: &'a str, name: &str) -> &'a str {
         .rfind(|l| l.contains(&needle))
         .unwrap_or_else(|| panic!("no {name} in the capture"))
 }
+
+/// A run's events that are safety reactions, as "ROLE cause": all but the application, the
+/// standstill and an EB latched because the handle asked for it.
+pub fn safety_events(report: &serde_json::Value) -> Vec<String> {
+    report["roles"]
+        .as_array()
+        .expect("roles")
+        .iter()
+        .flat_map(|r| {
+            r["events"]
+                .as_array()
+                .expect("events")
+                .iter()
+                .filter(|e| e["why"] != "Handle")
+                .map(move |e| format!("{} {}", r["name"], e["cause"]))
+        })
+        .filter(|e| !e.ends_with("\"brake_applied\"") && !e.ends_with("\"standstill\""))
+        .collect()
+}

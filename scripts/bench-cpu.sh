@@ -1,0 +1,57 @@
+#!/usr/bin/env bash
+# A report, not a test: the node's CPU per second of node time, and the frames each role
+# receives per tick, for three trains at a 10 ms tick, natively on the virtual bus: on the
+# virtual clock (the whole run as fast as it goes) and on the real clock (what a rig's host pays).
+# With OLD=path/to/an/earlier/emu-brake the two builds run interleaved, run for run, and the
+# report gives the ratio. Usage: [OLD=…] scripts/bench-cpu.sh [REAL_SECONDS] [REPEATS]
+# Writes target/bench/cpu.md and prints it.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+real_s=${1:-10}
+repeats=${2:-3}
+cargo build --release -q
+new=target/release/emu-brake
+mkdir -p target/bench
+python3 - "$new" "${OLD:-}" "$real_s" "$repeats" <<'PY' | tee target/bench/cpu.md
+import json, os, resource, subprocess, sys
+new, old, real_s, repeats = sys.argv[1], sys.argv[2], float(sys.argv[3]), int(sys.argv[4])
+trains = [
+    ("paper-tm-mmt, EB from 120 km/h", ["--preset", "paper-tm-mmt", "--level", "EB", "--v0", "120"]),
+    ("validation-4m4t, 7N from 100 km/h", ["--preset", "validation-4m4t", "--level", "7N", "--v0", "100"]),
+    ("TMM+MMT ×4 (24 cars), EB from 120 km/h", ["--preset", "paper-tm-mmt", "--consist", "TMM+MMT+TMM+MMT+TMM+MMT+TMM+MMT", "--level", "EB", "--v0", "120"]),
+]
+def run(binary, args):
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    out = subprocess.run([binary, "run", "--json"] + args, capture_output=True, text=True,
+                         env=dict(os.environ, RUST_LOG="error"), check=True).stdout
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    j = json.loads(out)
+    node_s = j["node_time_s"]
+    per_tick = {r["name"]: r["port"]["received"] / max(r["ticks"], 1) for r in j["roles"]}
+    return cpu / max(node_s, 1e-9), per_tick, j["frames"]["received"]
+bins = [("new", new)] + ([("old", old)] if old else [])
+print("# CPU per second of node time, and frames received per role per tick")
+print()
+print(f"`emu-brake run --bus virtual`, 10 ms tick; each figure the median of {repeats} runs"
+      + (", the two builds interleaved run for run." if old else "."))
+print(f"Real clock: {real_s:.0f} s of node time (`--t-max`). CPU = user + sys of the process.")
+print()
+print("| train | clock | build | CPU ms per node s | ratio new/old | received per role per tick (min–max) | received |")
+print("| --- | --- | --- | --- | --- | --- | --- |")
+for name, args in trains:
+    for clock, extra in (("virtual", []), ("real", ["--clock", "real", "--t-max", str(real_s)])):
+        results = {label: [] for label, _ in bins}
+        for _ in range(repeats):
+            for label, b in bins:
+                results[label].append(run(b, args + extra))
+        med = {}
+        for label, _ in bins:
+            rs = sorted(results[label], key=lambda r: r[0])
+            med[label] = rs[len(rs) // 2]
+        for label, _ in bins:
+            cpu, per_tick, received = med[label]
+            ratio = f"{med['new'][0] / med['old'][0]:.2f}" if old and label == "new" else ""
+            lo, hi = min(per_tick.values()), max(per_tick.values())
+            print(f"| {name} | {clock} | {label} | {cpu * 1000:.1f} | {ratio} | {lo:.1f}–{hi:.1f} | {received} |")
+PY
