@@ -78,6 +78,7 @@ PY
   node=$("$bin" demo --out-dir target/bench/demo --json | python3 -c '
 import json, sys
 d = json.load(sys.stdin)
-print(f"{d["node"]["wall_s"]:.3f} {d["virtual_speedup"]:.0f}")')
+w, x = d["node"]["wall_s"], d["virtual_speedup"]
+print(f"{w:.3f} {x:.0f}")')
   echo "Virtual clock: \`demo\` (all roles, EB from 300 km/h) $(echo "$node" | cut -d' ' -f1) s of wall time ($(echo "$node" | cut -d' ' -f2)× real time) against \`simulate\`'s ${sim} s for the same stop."
 } | tee "$out"

@@ -10,6 +10,7 @@ use crate::model::consist::CarKind;
 ///
 /// Each motor car is asked for an equal share of min(ΣFEC, ΣF); trailers are asked for 0.
 /// `capacity[j]` is car j's electric capacity (0 for a trailer).
+#[inline]
 pub fn electric_request(kinds: &[CarKind], demand: &[f64], capacity: &[f64], request: &mut [f64]) {
     let mut total_demand = 0.0;
     let mut total_capacity = 0.0;
@@ -33,6 +34,7 @@ pub fn electric_request(kinds: &[CarKind], demand: &[f64], capacity: &[f64], req
 
 /// Eqn (9) with the achieved electric force in place of the capacity. Writes each car's
 /// pneumatic force in N. `electric[j]` is the electric force car j achieved (0 for a trailer).
+#[inline]
 pub fn pneumatic(kinds: &[CarKind], demand: &[f64], electric: &[f64], pneumatic: &mut [f64]) {
     let (mut d_all, mut d_motor, mut d_trailer, mut e_all) = (0.0, 0.0, 0.0, 0.0);
     let mut motors = 0usize;

@@ -76,6 +76,7 @@ impl UnitBuffers {
     }
 
     /// The buffers of the cars `r` (a unit's range in the train), or `None` past the end.
+    #[inline]
     pub fn unit(&mut self, r: std::ops::Range<usize>) -> Option<UnitForces<'_>> {
         Some(UnitForces {
             capacity: self.capacity.get(r.clone())?,
@@ -103,6 +104,7 @@ impl UnitBuffers {
 }
 
 /// Eqn 6: each car's demand is its dynamic mass times the (braking) deceleration.
+#[inline]
 pub fn demand(mass_kg: &[f64], a: f64, out: &mut [f64]) {
     let a = a.max(0.0);
     for (d, m) in out.iter_mut().zip(mass_kg) {
@@ -111,6 +113,9 @@ pub fn demand(mass_kg: &[f64], a: f64, out: &mut [f64]) {
 }
 
 /// One step of eqns 6-10 for one unit.
+// Inlined into each caller, so that its loops fuse with the caller's (measured: a 24-car stop
+// 20 % slower behind a call).
+#[inline(always)]
 pub fn step(
     cars: UnitCars<'_>,
     cmd: UnitCommand,
@@ -119,8 +124,14 @@ pub fn step(
     f: UnitForces<'_>,
 ) {
     demand(cars.mass_kg, cmd.a, f.demand);
-    demand(cars.mass_kg, cmd.a_ahead, f.demand_ahead);
-    blending::electric_request(cars.kinds, f.demand_ahead, f.capacity, f.request);
+    // Offline the request is planned for this very step: no second pass over the cars.
+    let planned: &[f64] = if cmd.a_ahead.to_bits() == cmd.a.to_bits() {
+        f.demand
+    } else {
+        demand(cars.mass_kg, cmd.a_ahead, f.demand_ahead);
+        f.demand_ahead
+    };
+    blending::electric_request(cars.kinds, planned, f.capacity, f.request);
     if source == Electric::AsRequested {
         for ((e, q), c) in f.electric.iter_mut().zip(f.request.iter()).zip(f.capacity) {
             *e = q.min(*c);
