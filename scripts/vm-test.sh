@@ -98,6 +98,15 @@ done
 mkdir -p "$root$top/scripts"
 cp scripts/scenario-4n-7n-eb.log "$root$top/scripts/"
 for m in can can-raw can-dev vcan; do cp "${modpath[$m]}" "$root/lib/can/$m.ko"; done
+# The guest's job: the vcan suite, or (EMU_BRAKE_VM_BENCH=1) the CPU-per-tick report's runs.
+if [ "${EMU_BRAKE_VM_BENCH:-}" = 1 ]; then
+  v24=TMM+MMT+TMM+MMT+TMM+MMT+TMM+MMT
+  guest_job="$emu run --bus vcan0 --preset paper-tm-mmt --level EB --v0 120 --json > /out/bench-paper.json && \
+$emu run --bus vcan0 --preset validation-4m4t --level 7N --v0 100 --json > /out/bench-validation.json && \
+$emu run --bus vcan0 --preset paper-tm-mmt --consist $v24 --level EB --v0 120 --json > /out/bench-24cars.json"
+else
+  guest_job="EMU_BRAKE_VCAN=vcan0 EMU_BRAKE_VCAN_OUT=/out EMU_BRAKE_VCAN_ICOUNT=1 RUST_BACKTRACE=1 $suite --ignored --test-threads=1 --nocapture"
+fi
 cat > "$root/init" <<INIT
 #!/bin/busybox sh
 /bin/busybox --install -s /bin
@@ -114,7 +123,7 @@ if [ \$rc -eq 0 ]; then
 fi
 if [ \$rc -eq 0 ]; then
   cd /tmp
-  EMU_BRAKE_VCAN=vcan0 EMU_BRAKE_VCAN_OUT=/out EMU_BRAKE_VCAN_ICOUNT=1 RUST_BACKTRACE=1 $suite --ignored --test-threads=1 --nocapture
+  $guest_job
   rc=\$?
 fi
 echo "EMU-VCAN-EXIT \$rc"
@@ -163,6 +172,18 @@ for b in "$out"/*.gz.b64; do
   [ -f "$b" ] || continue
   base64 -d "$b" | gunzip > "${b%.gz.b64}" && rm -f "$b"
 done
-[ "$code" -eq 0 ] || die "the vcan suite failed in the guest (exit $code): see above and $console"
+[ "$code" -eq 0 ] || die "the guest's job failed (exit $code): see above and $console"
+if [ "${EMU_BRAKE_VM_BENCH:-}" = 1 ]; then
+  python3 - "$out" <<'PY'
+import json, sys
+print("| train (icount guest, vcan0, 10 ms tick) | wake p50 µs | wake p99 µs | missed | received | sent | CPU ms per node s |")
+print("| --- | --- | --- | --- | --- | --- | --- |")
+for name in ("paper", "validation", "24cars"):
+    j = json.load(open(f"{sys.argv[1]}/bench-{name}.json"))
+    l, f = j["latency_us"], j["frames"]
+    print(f"| {name} | {l['p50']:.0f} | {l['p99']:.0f} | {j['missed_ticks']} | {f['received']} | {f['sent']} | {j['cpu_ms_per_node_s']:.1f} |")
+PY
+  exit 0
+fi
 scripts/check-capture.sh "$out"
 echo "vm-test: the vcan suite passed on vcan0 in the guest (kernel $kver)"

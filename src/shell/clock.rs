@@ -63,6 +63,20 @@ impl Epoch {
     }
 }
 
+/// The process's CPU time so far, user and system, s (getrusage).
+pub fn process_cpu_s() -> f64 {
+    let mut u = std::mem::MaybeUninit::<nix::libc::rusage>::zeroed();
+    // SAFETY: getrusage writes a whole rusage into the buffer it is given, which lives here.
+    let r = unsafe { nix::libc::getrusage(nix::libc::RUSAGE_SELF, u.as_mut_ptr()) };
+    if r != 0 {
+        return 0.0;
+    }
+    // SAFETY: initialised by the successful call above (and zeroed before it).
+    let u = unsafe { u.assume_init() };
+    let s = |t: nix::libc::timeval| t.tv_sec as f64 + t.tv_usec as f64 / 1e6;
+    s(u.ru_utime) + s(u.ru_stime)
+}
+
 /// Wake latencies in µs: a fixed histogram, so recording never allocates.
 #[derive(Debug, Clone)]
 pub struct LatencyStats {

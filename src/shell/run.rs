@@ -63,6 +63,8 @@ pub struct RunReport {
     /// Node time at the end.
     pub node_time_s: f64,
     pub wall_s: f64,
+    /// CPU (user + system) the run took, s.
+    pub cpu_s: f64,
     /// Columns as `simulate --csv`; one row per VehicleMotion frame from the application on.
     pub columns: Vec<String>,
     pub rows: Vec<Vec<f64>>,
@@ -264,6 +266,7 @@ pub async fn run(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, RunEr
         ));
     }
     let wall = std::time::Instant::now();
+    let cpu0 = super::clock::process_cpu_s();
     let vbus = VirtualBus::new();
     let roles = opts.plan.build(&node_config(&model, &opts))?;
     // The monitor sees every frame; each role only the IDs it receives.
@@ -334,7 +337,9 @@ pub async fn run(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, RunEr
         log.finish()
             .map_err(|source| RunError::Candump { path, source })?;
     }
-    Ok(report(&model, w, tasks, wall.elapsed().as_secs_f64()))
+    let mut r = report(&model, w, tasks, wall.elapsed().as_secs_f64());
+    r.cpu_s = super::clock::process_cpu_s() - cpu0;
+    Ok(r)
 }
 
 fn failed_task(e: &tokio::task::JoinError) -> TaskReport {
@@ -376,6 +381,7 @@ fn report(model: &Model, w: Watching, tasks: Vec<TaskReport>, wall_s: f64) -> Ru
         applied_at_s,
         node_time_s: w.node_time,
         wall_s,
+        cpu_s: 0.0,
         columns: trace::columns(cars),
         rows: w.mon.into_rows(),
         missed_ticks: latency.missed,
