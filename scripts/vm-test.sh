@@ -126,6 +126,7 @@ if [ \$rc -eq 0 ]; then
   $guest_job
   rc=\$?
 fi
+echo
 echo "EMU-VCAN-EXIT \$rc"
 for f in /out/*; do
   [ -f "\$f" ] || continue

@@ -77,6 +77,10 @@ pub struct NodeArgs {
     /// Exit 1 if any tick was missed: the run did not keep real time.
     #[arg(long)]
     pub require_realtime: bool,
+    /// Real clock: `per-role` (a timer each) or `shared` (one timer for the process, its ticks
+    /// handed to every role's task).
+    #[arg(long, default_value = "per-role")]
+    pub tick_source: String,
     /// Print the report as JSON.
     #[arg(long)]
     pub json: bool,
@@ -219,6 +223,16 @@ pub fn node_options(p: &Params, a: &NodeArgs) -> Result<RunOptions> {
         .collect::<Result<Vec<_>>>()?;
     o.miss_ticks = a.miss_ticks.as_deref().map(parse_miss_ticks).transpose()?;
     o.require_realtime = a.require_realtime;
+    o.shared_tick = match a.tick_source.as_str() {
+        "per-role" => false,
+        "shared" => true,
+        other => {
+            return Err(InputError(format!(
+                "--tick-source `{other}`: expected per-role or shared"
+            ))
+            .into());
+        }
+    };
     Ok(o)
 }
 

@@ -77,6 +77,17 @@ pub fn process_cpu_s() -> f64 {
     s(u.ru_utime) + s(u.ru_stime)
 }
 
+/// Records the wake latency and lateness of tick `k` seen now, `n` ticks after the last wake.
+fn record_real(stats: &mut LatencyStats, epoch: &Epoch, period: Duration, k: u64, n: u64) {
+    let due = epoch.mono_ns + period.as_nanos() as i128 * i128::from(k);
+    let late_us = (mono_ns() - due) as f64 / 1000.0;
+    stats.record(late_us);
+    if late_us > period.as_secs_f64() * 0.5e6 {
+        stats.late += 1;
+    }
+    stats.missed += n - 1;
+}
+
 /// Wake latencies in µs: a fixed histogram, so recording never allocates.
 #[derive(Debug, Clone)]
 pub struct LatencyStats {
@@ -178,6 +189,8 @@ impl AsFd for Timer {
 enum Inner {
     Virtual,
     Real(AsyncFd<Timer>),
+    /// Ticks handed out by one clock task of the process (`--tick-source shared`).
+    Shared(tokio::sync::watch::Receiver<u64>),
 }
 
 pub struct Ticker {
@@ -224,6 +237,22 @@ impl Ticker {
         })
     }
 
+    /// A ticker that follows the ticks a process's one clock task publishes (the real clock's
+    /// `k`): one timer for every role instead of one each.
+    pub fn shared(
+        epoch: Epoch,
+        period: Duration,
+        ticks: tokio::sync::watch::Receiver<u64>,
+    ) -> Self {
+        Self {
+            epoch,
+            period,
+            k: 0,
+            inner: Inner::Shared(ticks),
+            stats: LatencyStats::default(),
+        }
+    }
+
     pub fn period_s(&self) -> f64 {
         self.period.as_secs_f64()
     }
@@ -234,7 +263,7 @@ impl Ticker {
 
     /// Waits for the next tick.
     pub async fn tick(&mut self) -> io::Result<Tick> {
-        match &self.inner {
+        match &mut self.inner {
             Inner::Virtual => {
                 self.k += 1;
                 tokio::time::sleep_until(self.epoch.tokio + self.period * self.k as u32).await;
@@ -252,15 +281,7 @@ impl Ticker {
                     Ok(8) => {
                         let n = u64::from_ne_bytes(buf).max(1);
                         self.k += n;
-                        let now = mono_ns();
-                        let due = self.epoch.mono_ns
-                            + self.period.as_nanos() as i128 * i128::from(self.k);
-                        let late_us = (now - due) as f64 / 1000.0;
-                        self.stats.record(late_us);
-                        if late_us > self.period.as_secs_f64() * 0.5e6 {
-                            self.stats.late += 1;
-                        }
-                        self.stats.missed += n - 1;
+                        record_real(&mut self.stats, &self.epoch, self.period, self.k, n);
                         return Ok(Tick {
                             k: self.k,
                             t_s: self.t_of(self.k),
@@ -273,6 +294,22 @@ impl Ticker {
                         continue;
                     }
                     Err(e) => return Err(e.into()),
+                }
+            },
+            Inner::Shared(rx) => loop {
+                rx.changed()
+                    .await
+                    .map_err(|_| io::Error::other("the process's clock task stopped"))?;
+                let k = *rx.borrow_and_update();
+                if k > self.k {
+                    let n = k - self.k;
+                    self.k = k;
+                    record_real(&mut self.stats, &self.epoch, self.period, k, n);
+                    return Ok(Tick {
+                        k,
+                        t_s: self.t_of(k),
+                        missed: n - 1,
+                    });
                 }
             },
         }

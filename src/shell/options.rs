@@ -39,6 +39,9 @@ pub struct RunOptions {
     pub miss_ticks: Option<(f64, u64)>,
     /// Refuse a run in which any tick was missed (`--require-realtime`).
     pub require_realtime: bool,
+    /// Real clock: one timer for the process, its ticks handed to every role's task, instead of
+    /// one timer a role (`--tick-source shared`).
+    pub shared_tick: bool,
 }
 
 impl RunOptions {
@@ -67,6 +70,7 @@ impl RunOptions {
             stalls: Vec::new(),
             miss_ticks: None,
             require_realtime: false,
+            shared_tick: false,
         }
     }
 }

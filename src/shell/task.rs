@@ -79,6 +79,8 @@ pub struct TaskSetup {
     pub stop: watch::Receiver<Stop>,
     /// The role falls silent from this tick on (a fault injection).
     pub silent_at: Option<Tick>,
+    /// The process's one clock (`--tick-source shared`), instead of a timer of the task's own.
+    pub shared: Option<watch::Receiver<u64>>,
     pub lateness: Lateness,
 }
 
@@ -178,7 +180,11 @@ pub async fn role_task(role: Box<dyn Role>, port: Port, mut s: TaskSetup) -> Tas
         silenced: false,
         tick_us: (s.tick.as_micros() as u64).max(1),
     };
-    let mut ticker = match Ticker::new(s.epoch, s.tick) {
+    let ticker = match s.shared.take() {
+        Some(rx) => Ok(Ticker::shared(s.epoch, s.tick, rx)),
+        None => Ticker::new(s.epoch, s.tick),
+    };
+    let mut ticker = match ticker {
         Ok(t) => t,
         Err(e) => {
             return report(
