@@ -10,5 +10,6 @@ pub mod clock;
 pub mod log;
 pub mod options;
 mod realtime;
+pub mod report;
 pub mod run;
 pub mod task;

@@ -7,6 +7,7 @@ use super::bus::{Port, PortStats, VirtualBus};
 use super::clock::{ClockKind, Epoch, LatencyStats};
 use super::log::CandumpLog;
 use super::options::{BusChoice, RunOptions};
+pub use super::report::RunReport;
 use super::task::{Jitter, Lateness, TaskReport, TaskSetup, role_task};
 use crate::model::{Model, trace};
 use crate::node::monitor::Monitor;
@@ -46,59 +47,6 @@ impl From<PlanError> for RunError {
             PlanError::Usage(m) => RunError::Usage(m),
             PlanError::Node(n) => RunError::Node(n),
         }
-    }
-}
-
-/// The run, as the frames tell it.
-#[derive(Debug, Clone)]
-pub struct RunReport {
-    pub consist: String,
-    pub cars: usize,
-    pub stopped: bool,
-    pub shutdown: bool,
-    pub stop_distance_m: f64,
-    pub stop_time_s: f64,
-    /// Node time of the first BrakeCommand with a level (t = 0 of the trace).
-    pub applied_at_s: Option<f64>,
-    /// Node time at the end.
-    pub node_time_s: f64,
-    pub wall_s: f64,
-    /// CPU (user + system) the run took, s.
-    pub cpu_s: f64,
-    /// Columns as `simulate --csv`; one row per VehicleMotion frame from the application on.
-    pub columns: Vec<String>,
-    pub rows: Vec<Vec<f64>>,
-    pub latency: LatencyStats,
-    pub ports: PortStats,
-    pub monitor: PortStats,
-    pub e2e: e2e::Counts,
-    pub tasks: Vec<TaskReport>,
-    /// Role ticks missed (handled late, in a catch-up), over every role.
-    pub missed_ticks: u64,
-    /// Role ticks woken later than half a period.
-    pub late_ticks: u64,
-    /// Role ticks in all.
-    pub role_ticks: u64,
-}
-
-impl RunReport {
-    /// Whether every role handled every tick on time (no tick missed).
-    pub fn kept_real_time(&self) -> bool {
-        self.missed_ticks == 0
-    }
-
-    /// The one line that says this run did not keep real time, if it did not.
-    pub fn realtime_warning(&self) -> Option<String> {
-        if self.kept_real_time() {
-            return None;
-        }
-        let all = self.role_ticks + self.missed_ticks;
-        Some(format!(
-            "WARNING: THIS RUN DID NOT KEEP REAL TIME: {} of {all} role ticks missed ({:.2} %), {} woken late by more than half a tick; the roles caught up, but a rig's unit would have been answered late",
-            self.missed_ticks,
-            100.0 * self.missed_ticks as f64 / all.max(1) as f64,
-            self.late_ticks
-        ))
     }
 }
 
@@ -205,6 +153,19 @@ impl Watching {
         self.mon.on(s.t_s, &s.frame);
     }
 
+    /// The last frames (a safe state among them) still go to the log, which is then closed.
+    fn drain(&mut self, epoch: Epoch) -> Result<(), RunError> {
+        while let Some(s) = self.port.try_recv(epoch.elapsed_s()) {
+            self.on(&s);
+        }
+        if let Some(log) = self.log.take() {
+            let path = log.path().display().to_string();
+            log.finish()
+                .map_err(|source| RunError::Candump { path, source })?;
+        }
+        Ok(())
+    }
+
     /// Until standstill plus the hold, the time limit, or a signal.
     async fn until_the_end(&mut self, epoch: Epoch, opts: &RunOptions) {
         let deadline = epoch.tokio + Duration::from_secs_f64(opts.t_max_s);
@@ -230,6 +191,24 @@ impl Watching {
             }
         }
     }
+}
+
+/// The candump log, if asked for: stamped with the Unix time on a real clock.
+fn open_log(opts: &RunOptions, epoch: &Epoch) -> Result<Option<CandumpLog>, RunError> {
+    let Some(p) = &opts.candump else {
+        return Ok(None);
+    };
+    let base_s = if opts.clock == ClockKind::Real {
+        epoch.unix_s
+    } else {
+        0.0
+    };
+    CandumpLog::create(p, &opts.log_iface, base_s)
+        .map(Some)
+        .map_err(|source| RunError::Candump {
+            path: p.display().to_string(),
+            source,
+        })
 }
 
 /// The process's one clock task: a real ticker whose ticks every role's task follows.
@@ -301,24 +280,7 @@ pub async fn run(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, RunEr
     }
     let inject_port = open_port(&opts.bus, &vbus, false, Some(&[]))?;
     let epoch = Epoch::now(opts.clock);
-    let log = match &opts.candump {
-        Some(p) => {
-            let base_s = if opts.clock == ClockKind::Real {
-                epoch.unix_s
-            } else {
-                0.0
-            };
-            Some(
-                CandumpLog::create(p, &opts.log_iface, base_s).map_err(|source| {
-                    RunError::Candump {
-                        path: p.display().to_string(),
-                        source,
-                    }
-                })?,
-            )
-        }
-        None => None,
-    };
+    let log = open_log(&opts, &epoch)?;
     let (stop_tx, stop_rx) = watch::channel(Stop::Run);
     let mut handles = Vec::new();
     let cfg = node_config(&model, &opts);
@@ -356,15 +318,7 @@ pub async fn run(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, RunEr
         tasks.push(h.await.unwrap_or_else(|e| failed_task(&e)));
     }
     let _ = injector.await;
-    // The last frames (a safe state among them) still go to the log.
-    while let Some(s) = w.port.try_recv(epoch.elapsed_s()) {
-        w.on(&s);
-    }
-    if let Some(log) = w.log.take() {
-        let path = log.path().display().to_string();
-        log.finish()
-            .map_err(|source| RunError::Candump { path, source })?;
-    }
+    w.drain(epoch)?;
     let mut r = report(&model, w, tasks, wall.elapsed().as_secs_f64());
     r.cpu_s = super::clock::process_cpu_s() - cpu0;
     Ok(r)

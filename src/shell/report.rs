@@ -1,0 +1,59 @@
+//! The report of a run, as the frames tell it: the stop, the trace, the timing and the counts.
+
+use super::bus::PortStats;
+use super::clock::LatencyStats;
+use super::task::TaskReport;
+use crate::wire::e2e;
+
+/// The run, as the frames tell it.
+#[derive(Debug, Clone)]
+pub struct RunReport {
+    pub consist: String,
+    pub cars: usize,
+    pub stopped: bool,
+    pub shutdown: bool,
+    pub stop_distance_m: f64,
+    pub stop_time_s: f64,
+    /// Node time of the first BrakeCommand with a level (t = 0 of the trace).
+    pub applied_at_s: Option<f64>,
+    /// Node time at the end.
+    pub node_time_s: f64,
+    pub wall_s: f64,
+    /// CPU (user + system) the run took, s.
+    pub cpu_s: f64,
+    /// Columns as `simulate --csv`; one row per VehicleMotion frame from the application on.
+    pub columns: Vec<String>,
+    pub rows: Vec<Vec<f64>>,
+    pub latency: LatencyStats,
+    pub ports: PortStats,
+    pub monitor: PortStats,
+    pub e2e: e2e::Counts,
+    pub tasks: Vec<TaskReport>,
+    /// Role ticks missed (handled late, in a catch-up), over every role.
+    pub missed_ticks: u64,
+    /// Role ticks woken later than half a period.
+    pub late_ticks: u64,
+    /// Role ticks in all.
+    pub role_ticks: u64,
+}
+
+impl RunReport {
+    /// Whether every role handled every tick on time (no tick missed).
+    pub fn kept_real_time(&self) -> bool {
+        self.missed_ticks == 0
+    }
+
+    /// The one line that says this run did not keep real time, if it did not.
+    pub fn realtime_warning(&self) -> Option<String> {
+        if self.kept_real_time() {
+            return None;
+        }
+        let all = self.role_ticks + self.missed_ticks;
+        Some(format!(
+            "WARNING: THIS RUN DID NOT KEEP REAL TIME: {} of {all} role ticks missed ({:.2} %), {} woken late by more than half a tick; the roles caught up, but a rig's unit would have been answered late",
+            self.missed_ticks,
+            100.0 * self.missed_ticks as f64 / all.max(1) as f64,
+            self.late_ticks
+        ))
+    }
+}
