@@ -81,6 +81,10 @@ pub struct NodeArgs {
     /// handed to every role's task).
     #[arg(long, default_value = "per-role")]
     pub tick_source: String,
+    /// Real clock: `aligned` (every role's timer at the tick's start) or `staggered` (role i of n
+    /// at i/n of the tick).
+    #[arg(long, default_value = "aligned")]
+    pub phases: String,
     /// Print the report as JSON.
     #[arg(long)]
     pub json: bool,
@@ -231,6 +235,15 @@ pub fn node_options(p: &Params, a: &NodeArgs) -> Result<RunOptions> {
                 "--tick-source `{other}`: expected per-role or shared"
             ))
             .into());
+        }
+    };
+    o.staggered = match a.phases.as_str() {
+        "aligned" => false,
+        "staggered" => true,
+        other => {
+            return Err(
+                InputError(format!("--phases `{other}`: expected aligned or staggered")).into(),
+            );
         }
     };
     Ok(o)

@@ -78,8 +78,15 @@ pub fn process_cpu_s() -> f64 {
 }
 
 /// Records the wake latency and lateness of tick `k` seen now, `n` ticks after the last wake.
-fn record_real(stats: &mut LatencyStats, epoch: &Epoch, period: Duration, k: u64, n: u64) {
-    let due = epoch.mono_ns + period.as_nanos() as i128 * i128::from(k);
+fn record_real(
+    stats: &mut LatencyStats,
+    epoch: &Epoch,
+    period: Duration,
+    phase: Duration,
+    k: u64,
+    n: u64,
+) {
+    let due = epoch.mono_ns + period.as_nanos() as i128 * i128::from(k) + phase.as_nanos() as i128;
     let late_us = (mono_ns() - due) as f64 / 1000.0;
     stats.record(late_us);
     if late_us > period.as_secs_f64() * 0.5e6 {
@@ -196,6 +203,8 @@ enum Inner {
 pub struct Ticker {
     epoch: Epoch,
     period: Duration,
+    /// Each tick k is due at epoch + k·period + phase (real clock only).
+    phase: Duration,
     k: u64,
     inner: Inner,
     pub stats: LatencyStats,
@@ -203,6 +212,11 @@ pub struct Ticker {
 
 impl Ticker {
     pub fn new(epoch: Epoch, period: Duration) -> io::Result<Self> {
+        Self::with_phase(epoch, period, Duration::ZERO)
+    }
+
+    /// A real ticker whose ticks come `phase` after the schedule's (the virtual clock has none).
+    pub fn with_phase(epoch: Epoch, period: Duration, phase: Duration) -> io::Result<Self> {
         let inner = match epoch.kind {
             ClockKind::Virtual => Inner::Virtual,
             ClockKind::Real => {
@@ -210,7 +224,7 @@ impl Ticker {
                     TimerClock::CLOCK_MONOTONIC,
                     TimerFlags::TFD_NONBLOCK | TimerFlags::TFD_CLOEXEC,
                 )?;
-                let first = epoch.mono_ns + period.as_nanos() as i128;
+                let first = epoch.mono_ns + period.as_nanos() as i128 + phase.as_nanos() as i128;
                 let first = TimeSpec::new(
                     (first / 1_000_000_000) as i64,
                     (first % 1_000_000_000) as i64,
@@ -231,6 +245,11 @@ impl Ticker {
         Ok(Self {
             epoch,
             period,
+            phase: if epoch.kind == ClockKind::Real {
+                phase
+            } else {
+                Duration::ZERO
+            },
             k: 0,
             inner,
             stats: LatencyStats::default(),
@@ -248,6 +267,7 @@ impl Ticker {
             epoch,
             period,
             k: 0,
+            phase: Duration::ZERO,
             inner: Inner::Shared(ticks),
             stats: LatencyStats::default(),
         }
@@ -281,7 +301,14 @@ impl Ticker {
                     Ok(8) => {
                         let n = u64::from_ne_bytes(buf).max(1);
                         self.k += n;
-                        record_real(&mut self.stats, &self.epoch, self.period, self.k, n);
+                        record_real(
+                            &mut self.stats,
+                            &self.epoch,
+                            self.period,
+                            self.phase,
+                            self.k,
+                            n,
+                        );
                         return Ok(Tick {
                             k: self.k,
                             t_s: self.t_of(self.k),
@@ -304,7 +331,7 @@ impl Ticker {
                 if k > self.k {
                     let n = k - self.k;
                     self.k = k;
-                    record_real(&mut self.stats, &self.epoch, self.period, k, n);
+                    record_real(&mut self.stats, &self.epoch, self.period, self.phase, k, n);
                     return Ok(Tick {
                         k,
                         t_s: self.t_of(k),

@@ -42,6 +42,9 @@ pub struct RunOptions {
     /// Real clock: one timer for the process, its ticks handed to every role's task, instead of
     /// one timer a role (`--tick-source shared`).
     pub shared_tick: bool,
+    /// Real clock: the roles' timers spread over the tick (role i of n at i/n of it) instead of
+    /// all at its start (`--phases staggered`).
+    pub staggered: bool,
 }
 
 impl RunOptions {
@@ -71,6 +74,7 @@ impl RunOptions {
             miss_ticks: None,
             require_realtime: false,
             shared_tick: false,
+            staggered: false,
         }
     }
 }

@@ -287,7 +287,14 @@ pub async fn run(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, RunEr
     let shared = (opts.shared_tick && opts.clock == ClockKind::Real)
         .then(|| spawn_clock(epoch, Duration::from_secs_f64(opts.tick_s), stop_rx.clone()))
         .transpose()?;
+    let n = roles.len() as u32;
     for (i, ((role, silent_at), port)) in roles.into_iter().zip(ports).enumerate() {
+        let tick = Duration::from_secs_f64(opts.tick_s);
+        let phase = if opts.staggered {
+            tick * i as u32 / n.max(1)
+        } else {
+            Duration::ZERO
+        };
         let span = tracing::info_span!("role", name = %role.id());
         let setup = TaskSetup {
             epoch,
@@ -295,6 +302,7 @@ pub async fn run(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, RunEr
             stop: stop_rx.clone(),
             silent_at: silent_at.map(|t| cfg.tick_at(t)),
             shared: shared.clone(),
+            phase,
             lateness: lateness(&cfg, &opts, role.id(), i as u64),
         };
         handles.push(tokio::spawn(role_task(role, port, setup).instrument(span)));

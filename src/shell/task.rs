@@ -81,6 +81,8 @@ pub struct TaskSetup {
     pub silent_at: Option<Tick>,
     /// The process's one clock (`--tick-source shared`), instead of a timer of the task's own.
     pub shared: Option<watch::Receiver<u64>>,
+    /// Its timer's offset in the tick (`--phases staggered`).
+    pub phase: Duration,
     pub lateness: Lateness,
 }
 
@@ -182,7 +184,7 @@ pub async fn role_task(role: Box<dyn Role>, port: Port, mut s: TaskSetup) -> Tas
     };
     let ticker = match s.shared.take() {
         Some(rx) => Ok(Ticker::shared(s.epoch, s.tick, rx)),
-        None => Ticker::new(s.epoch, s.tick),
+        None => Ticker::with_phase(s.epoch, s.tick, s.phase),
     };
     let mut ticker = match ticker {
         Ok(t) => t,
