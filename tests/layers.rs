@@ -8,6 +8,10 @@ fn sources(dir: &str) -> Vec<(PathBuf, String)> {
     fn walk(p: &Path, out: &mut Vec<(PathBuf, String)>) {
         for e in std::fs::read_dir(p).expect("a source folder") {
             let p = e.expect("an entry").path();
+            // Unit tests in their own files (`node/tests/`) may build fixtures from the schema.
+            if p.is_dir() && p.file_name().is_some_and(|n| n == "tests") {
+                continue;
+            }
             if p.is_dir() {
                 walk(&p, out);
             } else if p.extension().is_some_and(|x| x == "rs") {
