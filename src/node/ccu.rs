@@ -88,11 +88,6 @@ impl Ccu {
         }
     }
 
-    /// Why EB is latched, if it is.
-    pub fn latched(&self) -> Option<Latch> {
-        self.latched
-    }
-
     fn missing_any(&self) -> bool {
         self.nodes.iter().any(|n| n.missing || n.faulty)
     }

@@ -152,15 +152,6 @@ impl Ebcu {
         }
     }
 
-    pub fn eb_latched_locally(&self) -> bool {
-        self.local_eb
-    }
-
-    /// Each car's cylinder pressure as last commanded, kPa.
-    pub fn pressures(&self) -> &[f64] {
-        &self.buf.pressure
-    }
-
     fn unit_frame(&mut self, electric_share_kn: f64) -> Frame {
         use sig::unit_brake_command as ub;
         let mut v = [0.0; ub::SIGNALS];

@@ -273,10 +273,6 @@ impl Ticker {
         }
     }
 
-    pub fn period_s(&self) -> f64 {
-        self.period.as_secs_f64()
-    }
-
     fn t_of(&self, k: u64) -> f64 {
         k as f64 * self.period.as_secs_f64()
     }
