@@ -85,6 +85,9 @@ pub struct NodeArgs {
     /// at i/n of the tick).
     #[arg(long, default_value = "aligned")]
     pub phases: String,
+    /// Real clock: the tokio worker threads the roles run on (1 to 64).
+    #[arg(long, default_value_t = 2)]
+    pub workers: usize,
     /// Print the report as JSON.
     #[arg(long)]
     pub json: bool,
@@ -237,6 +240,10 @@ pub fn node_options(p: &Params, a: &NodeArgs) -> Result<RunOptions> {
             .into());
         }
     };
+    if !(1..=64).contains(&a.workers) {
+        return Err(InputError(format!("--workers {}: expected 1 to 64", a.workers)).into());
+    }
+    o.workers = a.workers;
     o.staggered = match a.phases.as_str() {
         "aligned" => false,
         "staggered" => true,

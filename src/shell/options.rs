@@ -45,6 +45,8 @@ pub struct RunOptions {
     /// Real clock: the roles' timers spread over the tick (role i of n at i/n of it) instead of
     /// all at its start (`--phases staggered`).
     pub staggered: bool,
+    /// Real clock: the runtime's worker threads (`--workers`).
+    pub workers: usize,
 }
 
 impl RunOptions {
@@ -75,6 +77,7 @@ impl RunOptions {
             require_realtime: false,
             shared_tick: false,
             staggered: false,
+            workers: 2,
         }
     }
 }

@@ -67,7 +67,7 @@ pub fn run_blocking(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, Ru
             .build(),
         ClockKind::Real => {
             let mut b = tokio::runtime::Builder::new_multi_thread();
-            b.worker_threads(2).enable_all();
+            b.worker_threads(opts.workers.max(1)).enable_all();
             if let Some(prio) = opts.rt_priority {
                 super::realtime::setup(prio)?;
                 b.on_thread_start(move || {
