@@ -359,6 +359,19 @@ fn run_rejects_bad_node_options_with_exit_2() {
         (vec!["run", "--fault", "tcu:9@3"], "car 9 does not exist"),
         (vec!["run", "--fault", "ebcu:3@3"], "unit 3 does not exist"),
         (vec!["run", "--units", "3"], "unit 3 does not exist"),
+        (vec!["run", "--units", "1,1"], "unit 1 is listed twice"),
+        (vec!["run", "--roles", ""], "no role"),
+        (
+            vec!["run", "--hold", "nan"],
+            "--hold NaN: expected 0 to 60 s",
+        ),
+        (
+            vec!["run", "--hold", "inf"],
+            "--hold inf: expected 0 to 60 s",
+        ),
+        (vec!["run", "--stall", "ccu@1"], "--stall"),
+        (vec!["run", "--miss-ticks", "0.9"], "--miss-ticks"),
+        (vec!["run", "--workers", "0"], "--workers 0"),
         (
             vec!["run", "--bus", "vcan0", "--clock", "virtual"],
             "--clock virtual",

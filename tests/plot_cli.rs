@@ -94,4 +94,26 @@ fn bad_plot_inputs_exit_2() {
     ]);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("header"));
+    // An infinite value (and a range that overflows) once made plot spin forever: now refused,
+    // naming the row and the column.
+    for (name, value) in [("inf.csv", "inf"), ("huge.csv", "-1.7e309")] {
+        let p = dir.path().join(name);
+        std::fs::write(
+            &p,
+            format!("t_s,v_kmh,x_m,a_ref_mps2,a_mps2,a_total_mps2,car1_feb_kn,car1_fab_kn,car1_pbc_kpa\n0.01,100,0.3,1.2,0,0.02,0,0,29\n0.02,{value},0.5,1.2,0,0.02,0,0,29\n"),
+        )
+        .unwrap();
+        let o = run(&[
+            "plot",
+            p.to_str().unwrap(),
+            "--out",
+            dir.path().join("i.svg").to_str().unwrap(),
+        ]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(
+            err.contains("row 3 column v_kmh is not a finite number"),
+            "{err}"
+        );
+    }
 }

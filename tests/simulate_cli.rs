@@ -279,6 +279,11 @@ fn bad_inputs_exit_2_and_name_the_problem() {
         &["36 cars", "at most 32"],
     );
     input_error(&["simulate", "--level", "9N"], &["9N", "brake level"]);
+    // An unbounded file is refused at its limit, not read until the kernel kills the process.
+    input_error(
+        &["simulate", "--config", "/dev/zero"],
+        &["/dev/zero", "larger than 4 MiB"],
+    );
     input_error(&["simulate", "--v0", "-10"], &["run.v0_kmh", "-10"]);
     let neg = write(&dir, "neg.toml", "[mass]\ntrailer_t = -48.0\n");
     input_error(

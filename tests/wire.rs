@@ -162,6 +162,8 @@ fn decode_marks_each_e2e_failure_and_shows_unknown_ids() {
     push(5, true, id, 5); // corrupted
     push(6, false, id ^ 0x0100, 6); // masquerade: wrong Data ID
     lines.push_str("(0.000007) vcan0 7AB#DEAD\n");
+    // A 29-bit ID with DriverCommand's low bits: not DriverCommand, and not shown as one.
+    lines.push_str("(0.000008) vcan0 00000080#00\n");
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("bad.log");
     std::fs::write(&path, &lines).unwrap();
@@ -176,6 +178,7 @@ fn decode_marks_each_e2e_failure_and_shows_unknown_ids() {
     assert!(l[4].contains("E2E-FAIL:crc_or_data_id"), "{out}");
     assert!(l[5].contains("E2E-FAIL:crc_or_data_id"), "{out}");
     assert!(l[6].contains("7AB#DEAD UNKNOWN"), "{out}");
+    assert!(l[7].contains("vcan0 00000080#00 UNKNOWN"), "{out}");
     let row = out
         .lines()
         .find(|r| r.starts_with("BrakeCommand "))

@@ -56,6 +56,14 @@ impl Trace {
             let row: Result<Vec<f64>, _> = rec.iter().map(str::parse::<f64>).collect();
             let row =
                 row.map_err(|_| err(format!("row {} has a field that is not a number", i + 2)))?;
+            // An infinite or NaN value has no place on an axis (and once hung the drawing).
+            if let Some(c) = row.iter().position(|x| !x.is_finite()) {
+                let name = header.get(c).map_or("?", String::as_str);
+                return Err(err(format!(
+                    "row {} column {name} is not a finite number",
+                    i + 2
+                )));
+            }
             if row.len() != header.len() {
                 return Err(err(format!(
                     "row {} has {} fields, the header {}",

@@ -114,8 +114,7 @@ pub struct ScenarioArgs {
 }
 
 pub fn read_scenario(path: &Path) -> Result<Scenario> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| InputError(format!("cannot read scenario `{}`: {e}", path.display())))?;
+    let text = super::params::read_bounded(path, "scenario")?;
     emu_brake::config::scenario::parse(&text)
         .with_context(|| format!("in scenario `{}`", path.display()))
 }
@@ -161,6 +160,24 @@ fn plan(p: &Params, a: &NodeArgs) -> Result<Plan> {
         Some(r) => RoleSet::parse(r).map_err(usage)?,
         None => RoleSet::ALL,
     };
+    if roles == RoleSet::NONE {
+        return Err(InputError(format!(
+            "--roles `{}`: no role; expected a list of driver, ccu, ebcu, tcu, vehicle",
+            a.roles.as_deref().unwrap_or("")
+        ))
+        .into());
+    }
+    if let Some(units) = &a.units
+        && let Some(u) = units
+            .iter()
+            .enumerate()
+            .find_map(|(i, u)| units[..i].contains(u).then_some(u))
+    {
+        return Err(InputError(format!(
+            "--units: unit {u} is listed twice; a unit's EBCU runs once"
+        ))
+        .into());
+    }
     let scenario = match &a.scenario {
         Some(path) => read_scenario(path)?,
         None => Scenario::constant(p.run.level, p.run.t_max_s),
@@ -217,7 +234,10 @@ pub fn node_options(p: &Params, a: &NodeArgs) -> Result<RunOptions> {
     });
     o.bus = bus;
     o.clock = clock;
-    o.hold_s = a.hold.clamp(0.0, 60.0);
+    if !(a.hold.is_finite() && (0.0..=60.0).contains(&a.hold)) {
+        return Err(InputError(format!("--hold {}: expected 0 to 60 s", a.hold)).into());
+    }
+    o.hold_s = a.hold;
     o.inject = inject;
     o.candump = a.candump.clone();
     o.timeout_ticks = a.timeout_ticks;

@@ -35,9 +35,32 @@ pub struct ParamArgs {
     pub t_max: Option<f64>,
 }
 
+/// The largest parameter or scenario file read, bytes: a parameter file is a few kB; this stops
+/// `--config /dev/zero` from reading until the kernel kills the process.
+pub const MAX_FILE_BYTES: u64 = 4 << 20;
+
+/// A text file of at most [`MAX_FILE_BYTES`], or an error naming it and what was wrong.
+pub fn read_bounded(path: &Path, what: &str) -> Result<String> {
+    use std::io::Read;
+    let f = std::fs::File::open(path)
+        .map_err(|e| InputError(format!("cannot read {what} `{}`: {e}", path.display())))?;
+    let mut text = String::new();
+    f.take(MAX_FILE_BYTES + 1)
+        .read_to_string(&mut text)
+        .map_err(|e| InputError(format!("cannot read {what} `{}`: {e}", path.display())))?;
+    if text.len() as u64 > MAX_FILE_BYTES {
+        return Err(InputError(format!(
+            "{what} `{}` is larger than {} MiB: expected a text file of parameters",
+            path.display(),
+            MAX_FILE_BYTES >> 20
+        ))
+        .into());
+    }
+    Ok(text)
+}
+
 pub fn read_params_file(path: &Path) -> Result<Params> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| InputError(format!("cannot read config file `{}`: {e}", path.display())))?;
+    let text = read_bounded(path, "config file")?;
     let json = path
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("json"));

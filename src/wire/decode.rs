@@ -25,7 +25,12 @@ impl Decoder {
         if let Some(t) = f.time_us {
             let _ = write!(out, "({}.{:06}) ", t / 1_000_000, t % 1_000_000);
         }
-        let _ = write!(out, "{} {:03X}#", f.iface, f.id);
+        // candump's own spelling: 3 hex digits for an 11-bit ID, 8 for a 29-bit one.
+        let _ = if f.extended {
+            write!(out, "{} {:08X}#", f.iface, f.id)
+        } else {
+            write!(out, "{} {:03X}#", f.iface, f.id)
+        };
         for b in &f.data {
             let _ = write!(out, "{b:02X}");
         }
