@@ -134,11 +134,6 @@ impl NodeConfig {
             feedback_delay_ticks: FEEDBACK_DELAY_TICKS,
         }
     }
-
-    /// Node time of tick `k`, s.
-    pub fn t_of(&self, k: Tick) -> f64 {
-        k.0 as f64 * self.tick_s
-    }
 }
 
 /// A frame handed to a role: the tick it is handed at, and the tick it is stamped with on the

@@ -110,11 +110,6 @@ impl Vehicle {
         })
     }
 
-    /// The tick the brake was applied at (the vehicle's t = 0).
-    pub fn applied_at(&self) -> Option<Tick> {
-        self.applied_at
-    }
-
     /// Speed, km/h, and distance since the application, m.
     pub fn motion(&self) -> (f64, f64) {
         (self.motion.v * 3.6, self.motion.x)
