@@ -38,16 +38,17 @@ pub struct NodeArgs {
     /// The driver's timeline (TOML). Default: the run's level from t = 0.
     #[arg(long)]
     pub scenario: Option<PathBuf>,
-    /// Frames to put on the bus at their log times (a candump -L log), as canplayer would.
+    /// Frames to put on the bus at their log times (candump -L, ASC or BLF), as canplayer would.
     #[arg(long)]
     pub inject: Option<PathBuf>,
     /// Fail a role: ROLE[:INDEX]@TIME[s][:silent|:fault], e.g. tcu:3@20s, ccu@20s. Repeatable.
     #[arg(long)]
     pub fault: Vec<String>,
-    /// Write every frame on the bus to this candump -L log.
+    /// Write every frame on the bus to this capture; the extension gives the format: .log
+    /// (candump -L), .asc (Vector ASC) or .blf (Vector BLF).
     #[arg(long)]
     pub candump: Option<PathBuf>,
-    /// The interface name in the candump log. Default: the bus's, `vcan0` for the virtual bus.
+    /// The interface name in a candump log. Default: the bus's, `vcan0` for the virtual bus.
     #[arg(long)]
     pub log_iface: Option<String>,
     /// The per-step trace from the frames (the columns of `simulate --csv`).
@@ -141,13 +142,14 @@ fn bus_and_clock(a: &NodeArgs) -> Result<(BusChoice, ClockKind)> {
     Ok((bus, clock))
 }
 
-/// The frames of `--inject`, their times counted from the log's first frame, as canplayer
-/// replays.
+/// The frames of `--inject` (candump, ASC or BLF), their times counted from the log's first
+/// frame, as canplayer replays.
 fn read_inject(path: &Path) -> Result<Vec<LogFrame>> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| InputError(format!("cannot read `{}`: {e}", path.display())))?;
-    let mut frames = emu_brake::wire::candump::parse(&text)
-        .map_err(|e| InputError(format!("`{}`: {e}", path.display())))?;
+    let frames = emu_brake::shell::capture::CaptureReader::open(path)
+        .map_err(|e| InputError(e.to_string()))?;
+    let mut frames = frames
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| InputError(e.to_string()))?;
     let t0 = frames.first().and_then(|f| f.time_us).unwrap_or(0);
     for f in &mut frames {
         f.time_us = f.time_us.map(|t| t.saturating_sub(t0));
@@ -280,6 +282,7 @@ pub fn node_options(p: &Params, a: &NodeArgs) -> Result<RunOptions> {
 pub fn run_error(e: RunError) -> anyhow::Error {
     match e {
         RunError::Usage(m) => InputError(m).into(),
+        RunError::Capture(c) => InputError(c.to_string()).into(),
         other => other.into(),
     }
 }

@@ -1,7 +1,7 @@
 //! `decode`, `busload` and `dbc`: the wire's tools.
 
 use super::{InputError, check_tick_ms, print_json};
-use anyhow::{Context, Result};
+use anyhow::Result;
 use clap::Args;
 use emu_brake::config::ConfigError;
 use emu_brake::model::consist::Consist;
@@ -13,7 +13,8 @@ pub struct DecodeArgs {
     /// The DBC to decode with; it must be the one this binary was built from.
     #[arg(long)]
     pub dbc: Option<PathBuf>,
-    /// The log, or `-` for standard input.
+    /// The log: candump -L (.log), Vector ASC (.asc) or BLF (.blf); `-` for a candump log on
+    /// standard input.
     #[arg(default_value = "-")]
     pub log: String,
 }
@@ -40,7 +41,7 @@ pub struct DbcArgs {
 }
 
 pub fn decode(a: DecodeArgs) -> Result<()> {
-    use emu_brake::wire::candump;
+    use emu_brake::shell::capture::CaptureReader;
     use emu_brake::wire::decode::Decoder;
     if let Some(path) = &a.dbc {
         let text = std::fs::read_to_string(path)
@@ -53,19 +54,23 @@ pub fn decode(a: DecodeArgs) -> Result<()> {
             .into());
         }
     }
-    let text = if a.log == "-" {
-        std::io::read_to_string(std::io::stdin()).context("reading standard input")?
-    } else {
-        std::fs::read_to_string(&a.log)
-            .map_err(|e| InputError(format!("cannot read log `{}`: {e}", a.log)))?
-    };
-    let frames = candump::parse(&text).map_err(|e| InputError(e.to_string()))?;
+    let reader =
+        CaptureReader::open(std::path::Path::new(&a.log)).map_err(|e| InputError(e.to_string()))?;
     let mut d = Decoder::new();
     let mut out = std::io::stdout().lock();
     let mut line = String::with_capacity(128);
-    for f in &frames {
-        d.line(f, &mut line);
+    let mut frames = reader;
+    for f in frames.by_ref() {
+        let f = f.map_err(|e| InputError(e.to_string()))?;
+        d.line(&f, &mut line);
         writeln!(out, "{line}")?;
+    }
+    if frames.skipped() > 0 {
+        writeln!(
+            out,
+            "({} entries that are not classic CAN data frames skipped: error frames, remote or CAN FD frames, other objects)",
+            frames.skipped()
+        )?;
     }
     writeln!(out)?;
     write!(out, "{}", d.summary())?;

@@ -1,63 +1,48 @@
-//! The candump -L log of every frame on the bus, written as the frames come.
+//! The capture of every frame on the bus, written as the frames come, in the format of the
+//! file's extension (candump -L, ASC or BLF).
 
 use super::bus::Stamped;
-use crate::wire::candump::{self, LogFrame};
-use std::io::Write;
-use std::path::{Path, PathBuf};
+use super::capture::{CaptureError, CaptureWriter};
+use crate::wire::candump::LogFrame;
+use std::path::Path;
 
-pub struct CandumpLog {
-    w: std::io::BufWriter<std::fs::File>,
-    path: PathBuf,
-    line: String,
-    iface: String,
+pub struct BusLog {
+    w: CaptureWriter,
+    frame: LogFrame,
     /// Added to the node time of a frame: the Unix time of the epoch on a real clock.
     base_s: f64,
-    error: Option<std::io::Error>,
 }
 
-impl CandumpLog {
-    pub fn create(path: &Path, iface: &str, base_s: f64) -> std::io::Result<Self> {
+impl BusLog {
+    pub fn create(path: &Path, iface: &str, base_s: f64) -> Result<Self, CaptureError> {
         Ok(Self {
-            w: std::io::BufWriter::new(std::fs::File::create(path)?),
-            path: path.to_path_buf(),
-            line: String::with_capacity(64),
-            iface: iface.to_string(),
+            w: CaptureWriter::create(path)?,
+            frame: LogFrame {
+                time_us: None,
+                iface: iface.to_string(),
+                id: 0,
+                extended: false,
+                data: Vec::with_capacity(8),
+            },
             base_s,
-            error: None,
         })
     }
 
     pub fn path(&self) -> &Path {
-        &self.path
+        self.w.path()
     }
 
-    /// Writes one frame; the first write error is kept for `finish`.
     pub fn write(&mut self, s: &Stamped) {
-        self.line.clear();
-        let t_us = ((self.base_s + s.t_s) * 1e6).round().max(0.0) as u64;
-        candump::write_line(
-            &mut self.line,
-            &LogFrame {
-                time_us: Some(t_us),
-                iface: self.iface.clone(),
-                id: s.frame.id,
-                extended: false,
-                data: s.frame.payload().to_vec(),
-            },
-        );
-        if let Err(e) = self.w.write_all(self.line.as_bytes()) {
-            self.error.get_or_insert(e);
-        }
+        let f = &mut self.frame;
+        f.time_us = Some(((self.base_s + s.t_s) * 1e6).round().max(0.0) as u64);
+        f.id = s.frame.id;
+        f.data.clear();
+        f.data.extend_from_slice(s.frame.payload());
+        self.w.write(&self.frame);
     }
 
-    /// Flushes, and gives the first error of the whole log.
-    pub fn finish(mut self) -> std::io::Result<()> {
-        if let Err(e) = self.w.flush() {
-            self.error.get_or_insert(e);
-        }
-        match self.error {
-            Some(e) => Err(e),
-            None => Ok(()),
-        }
+    /// Closes the file, and gives the first error of the whole log.
+    pub fn finish(self) -> std::io::Result<()> {
+        self.w.finish()
     }
 }

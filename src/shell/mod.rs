@@ -1,11 +1,12 @@
 //! The I/O shell of the node: bus ports (the in-process virtual bus, SocketCAN), the tick clocks
-//! (real timerfd, virtual paused tokio time), one tokio task a role, the candump log, and the
+//! (real timerfd, virtual paused tokio time), one tokio task a role, the captures (candump, ASC, BLF), and the
 //! orchestration of a run.
 //!
 //! **Architecture invariant: the shell moves frames and time, nothing else.** Every decision is
 //! the roles' (`node`); a task only hands its role the frames that arrived and the tick.
 
 pub mod bus;
+pub mod capture;
 pub mod clock;
 pub mod log;
 pub mod options;

@@ -5,7 +5,7 @@
 
 use super::bus::{Port, PortStats, VirtualBus};
 use super::clock::{ClockKind, Epoch, LatencyStats};
-use super::log::CandumpLog;
+use super::log::BusLog;
 use super::options::{BusChoice, RunOptions};
 pub use super::report::RunReport;
 use super::task::{Jitter, Lateness, TaskReport, TaskSetup, role_task};
@@ -30,11 +30,13 @@ pub enum RunError {
         iface: String,
         source: std::io::Error,
     },
-    #[error("candump file `{path}`: {source}")]
+    #[error("capture file `{path}`: {source}")]
     Candump {
         path: String,
         source: std::io::Error,
     },
+    #[error(transparent)]
+    Capture(#[from] super::capture::CaptureError),
     #[error("runtime: {0}")]
     Runtime(std::io::Error),
     #[error("{0}")]
@@ -138,7 +140,7 @@ fn spawn_injector(
 /// What the monitor saw by the end.
 struct Watching {
     mon: Monitor,
-    log: Option<CandumpLog>,
+    log: Option<BusLog>,
     port: Port,
     shutdown: bool,
     node_time: f64,
@@ -194,7 +196,7 @@ impl Watching {
 }
 
 /// The candump log, if asked for: stamped with the Unix time on a real clock.
-fn open_log(opts: &RunOptions, epoch: &Epoch) -> Result<Option<CandumpLog>, RunError> {
+fn open_log(opts: &RunOptions, epoch: &Epoch) -> Result<Option<BusLog>, RunError> {
     let Some(p) = &opts.candump else {
         return Ok(None);
     };
@@ -203,12 +205,9 @@ fn open_log(opts: &RunOptions, epoch: &Epoch) -> Result<Option<CandumpLog>, RunE
     } else {
         0.0
     };
-    CandumpLog::create(p, &opts.log_iface, base_s)
+    BusLog::create(p, &opts.log_iface, base_s)
         .map(Some)
-        .map_err(|source| RunError::Candump {
-            path: p.display().to_string(),
-            source,
-        })
+        .map_err(RunError::Capture)
 }
 
 /// The process's one clock task: a real ticker whose ticks every role's task follows.

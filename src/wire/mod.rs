@@ -1,9 +1,12 @@
 //! The wire: the message tables generated from `dbc/emu_brake.dbc`, the signal codec over them,
-//! AUTOSAR E2E Profile 1 protection, and candump logs.
+//! AUTOSAR E2E Profile 1 protection, and the logs (candump, ASC, BLF).
 
+pub mod asc;
+pub mod blf;
 pub mod busload;
 pub mod candump;
 pub mod check;
+pub mod clockdate;
 pub mod codec;
 pub mod decode;
 pub mod e2e;

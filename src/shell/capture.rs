@@ -1,0 +1,318 @@
+//! Captures on disk: candump -L (`.log`), Vector ASC (`.asc`) and BLF (`.blf`), chosen by the
+//! file's extension. The reader streams (a line, or a 64 KiB chunk, at a time), so that memory
+//! stays flat for a log of any size; the writer writes frames as they come.
+
+use crate::wire::candump::{self, LogFrame};
+use crate::wire::{asc, blf};
+use std::fs::File;
+use std::io::{BufRead, BufReader, BufWriter, Read, Seek, Write};
+use std::path::{Path, PathBuf};
+use thiserror::Error;
+
+/// The longest line a text log may have; a longer one is not a log (`/dev/zero`, a binary).
+const MAX_LINE: u64 = 4096;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LogFormat {
+    Candump,
+    Asc,
+    Blf,
+}
+
+#[derive(Debug, Error)]
+pub enum CaptureError {
+    #[error(
+        "`{path}`: the extension `{ext}` is not a log format; expected .log (candump -L), .asc (Vector ASC) or .blf (Vector BLF)"
+    )]
+    Extension { path: String, ext: String },
+    #[error("cannot open `{path}`: {source}")]
+    Open {
+        path: String,
+        source: std::io::Error,
+    },
+    #[error("reading `{path}`: {source}")]
+    Read {
+        path: String,
+        source: std::io::Error,
+    },
+    #[error("`{path}`: {msg}")]
+    Format { path: String, msg: String },
+}
+
+impl LogFormat {
+    /// From the extension; `-` (standard input) is a candump log.
+    pub fn from_path(path: &Path) -> Result<Self, CaptureError> {
+        let ext = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .unwrap_or("")
+            .to_ascii_lowercase();
+        match ext.as_str() {
+            "log" | "txt" | "candump" => Ok(Self::Candump),
+            "asc" => Ok(Self::Asc),
+            "blf" => Ok(Self::Blf),
+            _ if path == Path::new("-") => Ok(Self::Candump),
+            _ => Err(CaptureError::Extension {
+                path: path.display().to_string(),
+                ext,
+            }),
+        }
+    }
+}
+
+enum Source {
+    Text {
+        r: Box<dyn BufRead>,
+        line: String,
+        n: usize,
+        asc: Option<asc::Reader>,
+    },
+    Blf {
+        r: Box<dyn Read>,
+        d: blf::Decoder,
+        chunk: Vec<u8>,
+        done: bool,
+    },
+}
+
+/// The frames of a capture, one at a time.
+pub struct CaptureReader {
+    path: String,
+    src: Source,
+    failed: bool,
+}
+
+impl CaptureReader {
+    pub fn open(path: &Path) -> Result<Self, CaptureError> {
+        let format = LogFormat::from_path(path)?;
+        let name = path.display().to_string();
+        let input: Box<dyn Read> = if path == Path::new("-") {
+            Box::new(std::io::stdin())
+        } else {
+            Box::new(File::open(path).map_err(|source| CaptureError::Open {
+                path: name.clone(),
+                source,
+            })?)
+        };
+        Ok(Self::from_reader(name, format, input))
+    }
+
+    pub fn from_reader(path: String, format: LogFormat, input: Box<dyn Read>) -> Self {
+        let src = match format {
+            LogFormat::Blf => Source::Blf {
+                r: input,
+                d: blf::Decoder::new(),
+                chunk: vec![0; 64 * 1024],
+                done: false,
+            },
+            f => Source::Text {
+                r: Box::new(BufReader::with_capacity(64 * 1024, input)),
+                line: String::new(),
+                n: 0,
+                asc: (f == LogFormat::Asc).then(asc::Reader::new),
+            },
+        };
+        Self {
+            path,
+            src,
+            failed: false,
+        }
+    }
+
+    /// Objects or lines that are not classic CAN frames (ASC error frames, BLF's other objects).
+    pub fn skipped(&self) -> u64 {
+        match &self.src {
+            Source::Text { asc, .. } => asc.as_ref().map_or(0, |a| a.skipped),
+            Source::Blf { d, .. } => d.skipped,
+        }
+    }
+
+    fn format_error(&self, msg: String) -> CaptureError {
+        CaptureError::Format {
+            path: self.path.clone(),
+            msg,
+        }
+    }
+
+    fn read_error(&self, source: std::io::Error) -> CaptureError {
+        CaptureError::Read {
+            path: self.path.clone(),
+            source,
+        }
+    }
+
+    fn next_text(&mut self) -> Result<Option<LogFrame>, CaptureError> {
+        loop {
+            let Source::Text { r, line, n, asc } = &mut self.src else {
+                return Ok(None);
+            };
+            line.clear();
+            let got = r.by_ref().take(MAX_LINE).read_line(line);
+            *n += 1;
+            let no = *n;
+            match got {
+                Ok(0) => return Ok(None),
+                Ok(len) if len as u64 >= MAX_LINE && !line.ends_with('\n') => {
+                    return Err(self.format_error(format!(
+                        "line {no} is longer than {MAX_LINE} bytes: not a CAN log"
+                    )));
+                }
+                Ok(_) => {}
+                Err(e) => return Err(self.read_error(e)),
+            }
+            let parsed = match asc {
+                Some(a) => a.line(line).map_err(|e| e.to_string()),
+                None => candump::parse_line(no, line).map_err(|e| e.to_string()),
+            };
+            match parsed {
+                Ok(Some(f)) => return Ok(Some(f)),
+                Ok(None) => {}
+                Err(msg) => return Err(self.format_error(msg)),
+            }
+        }
+    }
+
+    fn next_blf(&mut self) -> Result<Option<LogFrame>, CaptureError> {
+        loop {
+            let Source::Blf { r, d, chunk, done } = &mut self.src else {
+                return Ok(None);
+            };
+            match d.next_frame() {
+                Ok(Some(f)) => return Ok(Some(f)),
+                Ok(None) if *done => {
+                    let end = d.finish();
+                    return end
+                        .map(|_| None)
+                        .map_err(|e| self.format_error(e.to_string()));
+                }
+                Ok(None) => {}
+                Err(e) => return Err(self.format_error(e.to_string())),
+            }
+            match r.read(chunk) {
+                Ok(0) => *done = true,
+                Ok(k) => d.feed(chunk.get(..k).unwrap_or(&[])),
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+                Err(e) => return Err(self.read_error(e)),
+            }
+        }
+    }
+}
+
+impl Iterator for CaptureReader {
+    type Item = Result<LogFrame, CaptureError>;
+
+    fn next(&mut self) -> Option<Self::Item> {
+        if self.failed {
+            return None;
+        }
+        let r = match self.src {
+            Source::Text { .. } => self.next_text(),
+            Source::Blf { .. } => self.next_blf(),
+        };
+        self.failed = r.is_err();
+        r.transpose()
+    }
+}
+
+/// A capture being written, frame by frame; the first write error is kept for `finish`.
+pub struct CaptureWriter {
+    w: BufWriter<File>,
+    path: PathBuf,
+    format: LogFormat,
+    text: String,
+    bytes: Vec<u8>,
+    asc_start: Option<u64>,
+    blf: blf::Encoder,
+    error: Option<std::io::Error>,
+}
+
+impl CaptureWriter {
+    pub fn create(path: &Path) -> Result<Self, CaptureError> {
+        let format = LogFormat::from_path(path)?;
+        let open = |source| CaptureError::Open {
+            path: path.display().to_string(),
+            source,
+        };
+        let mut w = BufWriter::new(File::create(path).map_err(open)?);
+        let blf = blf::Encoder::new();
+        if format == LogFormat::Blf {
+            // A placeholder, written over with the counts and times at the end.
+            w.write_all(&blf.header()).map_err(open)?;
+        }
+        Ok(Self {
+            w,
+            path: path.to_path_buf(),
+            format,
+            text: String::with_capacity(128),
+            bytes: Vec::new(),
+            asc_start: None,
+            blf,
+            error: None,
+        })
+    }
+
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    pub fn write(&mut self, f: &LogFrame) {
+        self.text.clear();
+        self.bytes.clear();
+        match self.format {
+            LogFormat::Candump => candump::write_line(&mut self.text, f),
+            LogFormat::Asc => {
+                let start = match self.asc_start {
+                    Some(s) => s,
+                    None => {
+                        let s = asc::write_header(&mut self.text, f.time_us.unwrap_or(0));
+                        *self.asc_start.insert(s)
+                    }
+                };
+                asc::write_line(&mut self.text, start, f);
+            }
+            LogFormat::Blf => self.blf.push(f, &mut self.bytes),
+        }
+        let r = self
+            .w
+            .write_all(self.text.as_bytes())
+            .and_then(|_| self.w.write_all(&self.bytes));
+        if let Err(e) = r {
+            self.error.get_or_insert(e);
+        }
+    }
+
+    fn close(&mut self) -> std::io::Result<()> {
+        match self.format {
+            LogFormat::Candump => {}
+            LogFormat::Asc => {
+                let mut s = String::new();
+                if self.asc_start.is_none() {
+                    asc::write_header(&mut s, 0);
+                }
+                asc::write_footer(&mut s);
+                self.w.write_all(s.as_bytes())?;
+            }
+            LogFormat::Blf => {
+                let mut tail = Vec::new();
+                let header = self.blf.finish(&mut tail);
+                self.w.write_all(&tail)?;
+                self.w.flush()?;
+                let f = self.w.get_mut();
+                f.rewind()?;
+                f.write_all(&header)?;
+            }
+        }
+        self.w.flush()
+    }
+
+    /// Closes the file, and gives the first error of the whole capture.
+    pub fn finish(mut self) -> std::io::Result<()> {
+        if let Err(e) = self.close() {
+            self.error.get_or_insert(e);
+        }
+        match self.error {
+            Some(e) => Err(e),
+            None => Ok(()),
+        }
+    }
+}

@@ -1,0 +1,256 @@
+//! Vector ASC logs, as CANoe and python-can write them: a header with the measurement's start
+//! (`date …`, to the millisecond), then one line per frame, its time counted from that start.
+//!
+//! The pitfalls of other converters, and what this module does about them:
+//! - The start has only milliseconds. The writer takes the start as the first frame's time cut to
+//!   the millisecond, so that start + offset gives back every µs.
+//! - python-can writes `date` as the file's creation time and `Begin Triggerblock` as the first
+//!   frame's: the reader takes the trigger block's date when there is one.
+//! - Dates are read and written as UTC (python-can writes local time; on a UTC host the two
+//!   agree).
+//! - `timestamps relative` means each time counts from the previous event; `absolute` (what
+//!   everyone writes) from the start.
+//! - Channels count from 1 in the file; a frame read from channel N gets the interface `canN-1`,
+//!   python-can's numbering.
+
+use super::candump::LogFrame;
+use super::clockdate;
+use std::fmt::Write as _;
+use thiserror::Error;
+
+#[derive(Debug, Clone, PartialEq, Error)]
+#[error("ASC line {line}: {why}: `{text}`")]
+pub struct AscError {
+    pub line: usize,
+    pub why: &'static str,
+    pub text: String,
+}
+
+/// The header for a log whose first frame is at `first_us` (µs since the Unix epoch, or since
+/// the run's start on a virtual clock); gives the start, in µs, that line times count from.
+pub fn write_header(out: &mut String, first_us: u64) -> u64 {
+    let start_us = first_us / 1000 * 1000;
+    let date = clockdate::asc_date(start_us);
+    let _ = writeln!(out, "date {date}");
+    out.push_str("base hex  timestamps absolute\n");
+    out.push_str("internal events logged\n");
+    out.push_str("// version 9.0.0\n");
+    let _ = writeln!(out, "Begin Triggerblock {date}");
+    let _ = writeln!(out, "{:>11} Start of measurement", time(0));
+    start_us
+}
+
+fn time(rel_us: u64) -> String {
+    format!("{}.{:06}", rel_us / 1_000_000, rel_us % 1_000_000)
+}
+
+/// One frame, its time `t_us` on the same clock as the header's start.
+pub fn write_line(out: &mut String, start_us: u64, f: &LogFrame) {
+    let id = if f.extended {
+        format!("{:X}x", f.id)
+    } else {
+        format!("{:X}", f.id)
+    };
+    let t = f.time_us.unwrap_or(start_us).saturating_sub(start_us);
+    let _ = write!(out, "{:>11} 1  {id:<15} Rx   d {:X}", time(t), f.data.len());
+    for b in &f.data {
+        let _ = write!(out, " {b:02X}");
+    }
+    out.push('\n');
+}
+
+pub fn write_footer(out: &mut String) {
+    out.push_str("End TriggerBlock\n");
+}
+
+/// Reads a log line by line; lines that are not classic CAN frames (error frames, CAN FD,
+/// statistics, comments) are counted in `skipped`.
+#[derive(Debug, Default)]
+pub struct Reader {
+    start_us: u64,
+    hex: bool,
+    deltas: bool,
+    last_us: u64,
+    pub skipped: u64,
+    line: usize,
+}
+
+impl Reader {
+    pub fn new() -> Self {
+        Self {
+            hex: true,
+            ..Self::default()
+        }
+    }
+
+    pub fn line(&mut self, text: &str) -> Result<Option<LogFrame>, AscError> {
+        self.line += 1;
+        let err = |why| AscError {
+            line: self.line,
+            why,
+            text: text.to_string(),
+        };
+        let t = text.trim();
+        let lower = t.to_ascii_lowercase();
+        if let Some(d) = lower.strip_prefix("date ") {
+            self.start_us = clockdate::parse_asc_date(d).ok_or_else(|| err("bad date"))?;
+            self.last_us = self.start_us;
+            return Ok(None);
+        }
+        if let Some(d) = lower.strip_prefix("begin triggerblock") {
+            if let Some(us) = clockdate::parse_asc_date(d.trim()) {
+                self.start_us = us;
+                self.last_us = us;
+            }
+            return Ok(None);
+        }
+        if let Some(b) = lower.strip_prefix("base ") {
+            self.hex = !b.starts_with("dec");
+            self.deltas = b.contains("timestamps relative");
+            return Ok(None);
+        }
+        let mut parts = t.split_whitespace();
+        let Some(rel) = parts.next().and_then(parse_time) else {
+            return Ok(None);
+        };
+        let abs = if self.deltas {
+            self.last_us + rel
+        } else {
+            self.start_us + rel
+        };
+        self.last_us = abs;
+        let Some(channel) = parts.next().and_then(|c| c.parse::<u32>().ok()) else {
+            self.skipped += u64::from(!lower.contains("start of measurement"));
+            return Ok(None);
+        };
+        let fields: Vec<&str> = parts.collect();
+        let (Some(id_s), Some(dir), Some(kind)) = (fields.first(), fields.get(1), fields.get(2))
+        else {
+            self.skipped += 1;
+            return Ok(None);
+        };
+        if !matches!(*dir, "Rx" | "Tx") || *kind != "d" {
+            // Remote frames and error frames carry no data to decode.
+            self.skipped += 1;
+            return Ok(None);
+        }
+        let radix = if self.hex { 16 } else { 10 };
+        let (id_s, extended) = match id_s.strip_suffix(['x', 'X']) {
+            Some(s) => (s, true),
+            None => (*id_s, false),
+        };
+        let id = u32::from_str_radix(id_s, radix).map_err(|_| err("bad ID"))?;
+        let dlc = fields
+            .get(3)
+            .and_then(|d| usize::from_str_radix(d, radix).ok())
+            .filter(|d| *d <= 8)
+            .ok_or_else(|| err("bad DLC (0 to 8)"))?;
+        let data: Option<Vec<u8>> = (0..dlc)
+            .map(|i| {
+                fields
+                    .get(4 + i)
+                    .and_then(|b| u8::from_str_radix(b, radix).ok())
+            })
+            .collect();
+        let data = data.ok_or_else(|| err("fewer data bytes than the DLC"))?;
+        if id > if extended { 0x1FFF_FFFF } else { 0x7FF } {
+            return Err(err("ID out of range"));
+        }
+        Ok(Some(LogFrame {
+            time_us: Some(abs),
+            iface: format!("can{}", channel.saturating_sub(1)),
+            id,
+            extended,
+            data,
+        }))
+    }
+}
+
+/// `12.345678` → µs, from the digits (a float would lose the µs of a Unix time); more than 6
+/// decimals round to the µs.
+fn parse_time(s: &str) -> Option<u64> {
+    let (sec, frac) = s.split_once('.')?;
+    if sec.is_empty() || frac.is_empty() || frac.len() > 9 {
+        return None;
+    }
+    if !sec.bytes().chain(frac.bytes()).all(|b| b.is_ascii_digit()) {
+        return None;
+    }
+    let sec: u64 = sec.parse().ok()?;
+    let ns: u64 = format!("{frac:0<9}").parse().ok()?;
+    sec.checked_mul(1_000_000)?.checked_add((ns + 500) / 1000)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn frame(t: u64, id: u32, ext: bool, data: &[u8]) -> LogFrame {
+        LogFrame {
+            time_us: Some(t),
+            iface: "can0".into(),
+            id,
+            extended: ext,
+            data: data.to_vec(),
+        }
+    }
+
+    #[test]
+    fn round_trip_keeps_every_microsecond() {
+        let frames = [
+            frame(1_765_765_800_123_457, 0x80, false, &[0x12, 0x34, 0x56]),
+            frame(1_765_765_800_133_458, 0x1ABCDEF, true, &[]),
+            frame(
+                1_765_765_860_000_001,
+                0x7FF,
+                false,
+                &[1, 2, 3, 4, 5, 6, 7, 8],
+            ),
+        ];
+        let mut s = String::new();
+        let start = write_header(&mut s, 1_765_765_800_123_457);
+        assert_eq!(start, 1_765_765_800_123_000);
+        for f in &frames {
+            write_line(&mut s, start, f);
+        }
+        write_footer(&mut s);
+        assert!(s.contains("date Mon Dec 15 02:30:00.123 am 2025"), "{s}");
+        assert!(
+            s.contains("   0.000457 1  80              Rx   d 3 12 34 56\n"),
+            "{s}"
+        );
+        let mut r = Reader::new();
+        let back: Vec<LogFrame> = s.lines().filter_map(|l| r.line(l).unwrap()).collect();
+        assert_eq!(back, frames);
+        assert_eq!(r.skipped, 0);
+    }
+
+    #[test]
+    fn canoe_lines_errors_and_deltas() {
+        let mut r = Reader::new();
+        for l in [
+            "date Tue Dec 15 02:30:00.000 pm 2026",
+            "base dec  timestamps relative",
+            "   1.500000 1  128             Rx   d 2 1 255  Length = 0 BitCount = 0",
+            "   0.250000 2  ErrorFrame",
+        ] {
+            let _ = r.line(l).unwrap();
+        }
+        assert_eq!(r.skipped, 1);
+        let f = r
+            .line("   0.250000 1  256x            Tx   d 1 7")
+            .unwrap()
+            .unwrap();
+        assert_eq!((f.id, f.extended, f.data.clone()), (256, true, vec![7]));
+        // 2026-12-15 14:30 UTC, then 1.5 + 0.25 + 0.25 s of deltas.
+        assert_eq!(f.time_us, Some(1_797_345_000_000_000 + 2_000_000));
+        for bad in [
+            "   0.1 1  80 Rx d 9 1",
+            "   0.1 1  80 Rx d 3 1 2",
+            "   0.1 1  800 Rx d 0",
+        ] {
+            let mut r = Reader::new();
+            assert!(r.line(bad).is_err(), "{bad}");
+        }
+    }
+}

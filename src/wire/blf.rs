@@ -1,0 +1,413 @@
+//! Vector BLF logs, sans I/O: an `Encoder` that turns frames into the file's bytes, and a
+//! `Decoder` fed with the file's bytes in any chunks. The layout follows python-can 4.6.1's
+//! reader and writer (which follow T. Lorenz's vector_blf): a 144-byte `LOGG` header, then
+//! `LOBJ` log containers of zlib-compressed objects, each CAN frame a CAN_MESSAGE object with its
+//! time in ns since the header's start.
+//!
+//! The pitfalls, and what this module does about them:
+//! - The header's start is a SYSTEMTIME, to the millisecond. The encoder takes the first frame's
+//!   time cut to the millisecond, so start + offset gives back every µs.
+//! - Before 1990 (a virtual clock's times from 0) the start is written as zeros, which readers
+//!   take as 0: the encoder then counts offsets from 0 itself. python-can 4.6.1's writer does not:
+//!   it counts from the first frame and loses that frame's time.
+//! - Channels count from 1; a frame read from channel N gets the interface `canN-1`.
+//! - An object may run on into the next container: the decoder keeps the tail.
+
+use super::candump::LogFrame;
+use super::clockdate::{self, Civil};
+use flate2::Compression;
+use flate2::write::{ZlibDecoder, ZlibEncoder};
+use std::io::Write;
+use thiserror::Error;
+
+const HEADER_SIZE: usize = 144;
+const CAN_MESSAGE: u32 = 1;
+const LOG_CONTAINER: u32 = 10;
+const CAN_MESSAGE2: u32 = 86;
+const CAN_MSG_EXT: u32 = 0x8000_0000;
+const TIME_TEN_MICS: u32 = 1;
+const TIME_ONE_NANS: u32 = 2;
+/// Uncompressed bytes per container, as python-can and Vector's tools write them.
+const CONTAINER: usize = 128 * 1024;
+/// A container that inflates beyond this is refused (a zip bomb, or garbage).
+const MAX_INFLATED: usize = 16 * 1024 * 1024;
+/// Before 1990-01-01 a time is not a Unix time, and the start is written as zeros.
+const UNIX_1990_US: u64 = 631_152_000_000_000;
+
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum BlfError {
+    #[error("BLF: not a BLF file (no LOGG signature)")]
+    NotBlf,
+    #[error("BLF: at byte {at}: {why}")]
+    Bad { at: u64, why: &'static str },
+    #[error("BLF: the file ends inside an object ({0} bytes left over)")]
+    Truncated(usize),
+}
+
+fn u16_at(b: &[u8], i: usize) -> Option<u16> {
+    Some(u16::from_le_bytes(b.get(i..i + 2)?.try_into().ok()?))
+}
+fn u32_at(b: &[u8], i: usize) -> Option<u32> {
+    Some(u32::from_le_bytes(b.get(i..i + 4)?.try_into().ok()?))
+}
+fn u64_at(b: &[u8], i: usize) -> Option<u64> {
+    Some(u64::from_le_bytes(b.get(i..i + 8)?.try_into().ok()?))
+}
+
+fn systemtime(us: Option<u64>) -> [u16; 8] {
+    match us {
+        Some(us) if us >= UNIX_1990_US => {
+            let c = clockdate::civil(us);
+            [
+                c.year as u16,
+                c.month as u16,
+                c.weekday as u16,
+                c.day as u16,
+                c.hour as u16,
+                c.minute as u16,
+                c.second as u16,
+                c.ms as u16,
+            ]
+        }
+        _ => [0; 8],
+    }
+}
+
+fn from_systemtime(s: [u16; 8]) -> u64 {
+    let [year, month, weekday, day, hour, minute, second, ms] = s.map(u32::from);
+    clockdate::from_civil(&Civil {
+        year: i64::from(year),
+        month,
+        day,
+        weekday,
+        hour,
+        minute,
+        second,
+        ms,
+    })
+    .unwrap_or(0)
+}
+
+/// Frames in, the file's bytes out: `header()` first (a placeholder), then what `push` and
+/// `finish` give, then the header that `finish` returns written over the placeholder.
+#[derive(Debug, Default)]
+pub struct Encoder {
+    start_us: Option<u64>,
+    stop_us: Option<u64>,
+    objects: Vec<u8>,
+    count: u32,
+    uncompressed: u64,
+    written: u64,
+}
+
+impl Encoder {
+    pub fn new() -> Self {
+        Self {
+            uncompressed: HEADER_SIZE as u64,
+            written: HEADER_SIZE as u64,
+            ..Self::default()
+        }
+    }
+
+    pub fn header(&self) -> [u8; HEADER_SIZE] {
+        let mut h = [0u8; HEADER_SIZE];
+        h[..4].copy_from_slice(b"LOGG");
+        h[4..8].copy_from_slice(&(HEADER_SIZE as u32).to_le_bytes());
+        // Application 5 and BLF version 2.6.8.1: python-can's values, which Vector's tools open.
+        h[8..16].copy_from_slice(&[5, 0, 0, 0, 2, 6, 8, 1]);
+        h[16..24].copy_from_slice(&self.written.to_le_bytes());
+        h[24..32].copy_from_slice(&self.uncompressed.to_le_bytes());
+        h[32..36].copy_from_slice(&self.count.to_le_bytes());
+        let times = systemtime(self.start_us)
+            .into_iter()
+            .chain(systemtime(self.stop_us));
+        for (i, v) in times.enumerate() {
+            let at = 40 + 2 * i;
+            h[at..at + 2].copy_from_slice(&v.to_le_bytes());
+        }
+        h
+    }
+
+    pub fn push(&mut self, f: &LogFrame, out: &mut Vec<u8>) {
+        let t = f.time_us.unwrap_or(0);
+        let start = *self.start_us.get_or_insert(if t >= UNIX_1990_US {
+            t / 1000 * 1000
+        } else {
+            0
+        });
+        self.stop_us = Some(t);
+        let ns = t.saturating_sub(start).saturating_mul(1000);
+        let o = &mut self.objects;
+        o.extend_from_slice(b"LOBJ");
+        o.extend_from_slice(&32u16.to_le_bytes());
+        o.extend_from_slice(&1u16.to_le_bytes());
+        o.extend_from_slice(&48u32.to_le_bytes());
+        o.extend_from_slice(&CAN_MESSAGE.to_le_bytes());
+        o.extend_from_slice(&TIME_ONE_NANS.to_le_bytes());
+        o.extend_from_slice(&[0; 4]);
+        o.extend_from_slice(&ns.to_le_bytes());
+        o.extend_from_slice(&1u16.to_le_bytes());
+        // Flags 0: received (python-can's is_rx), not remote.
+        o.push(0);
+        o.push(f.data.len().min(8) as u8);
+        let id = if f.extended { f.id | CAN_MSG_EXT } else { f.id };
+        o.extend_from_slice(&id.to_le_bytes());
+        let mut data = [0u8; 8];
+        for (d, s) in data.iter_mut().zip(&f.data) {
+            *d = *s;
+        }
+        o.extend_from_slice(&data);
+        self.count += 1;
+        if self.objects.len() >= CONTAINER {
+            self.flush(out);
+        }
+    }
+
+    fn flush(&mut self, out: &mut Vec<u8>) {
+        while !self.objects.is_empty() {
+            let n = self.objects.len().min(CONTAINER);
+            let chunk: Vec<u8> = self.objects.drain(..n).collect();
+            let mut z = ZlibEncoder::new(Vec::new(), Compression::default());
+            // Writing into a Vec cannot fail.
+            let _ = z.write_all(&chunk);
+            let data = z.finish().unwrap_or_default();
+            let size = 32 + data.len();
+            out.extend_from_slice(b"LOBJ");
+            out.extend_from_slice(&16u16.to_le_bytes());
+            out.extend_from_slice(&1u16.to_le_bytes());
+            out.extend_from_slice(&(size as u32).to_le_bytes());
+            out.extend_from_slice(&LOG_CONTAINER.to_le_bytes());
+            out.extend_from_slice(&2u16.to_le_bytes());
+            out.extend_from_slice(&[0; 6]);
+            out.extend_from_slice(&(n as u32).to_le_bytes());
+            out.extend_from_slice(&[0; 4]);
+            out.extend_from_slice(&data);
+            out.extend(std::iter::repeat_n(0u8, size % 4));
+            self.written += (size + size % 4) as u64;
+            self.uncompressed += 32 + n as u64;
+        }
+    }
+
+    /// The last container into `out`; gives the final header for the file's first 144 bytes.
+    pub fn finish(&mut self, out: &mut Vec<u8>) -> [u8; HEADER_SIZE] {
+        self.flush(out);
+        self.header()
+    }
+}
+
+/// The file's bytes in, frames out. Objects that are not CAN frames are counted in `skipped`.
+#[derive(Debug, Default)]
+pub struct Decoder {
+    raw: Vec<u8>,
+    raw_pos: usize,
+    /// Bytes of the file consumed before `raw`, for error positions.
+    raw_base: u64,
+    inner: Vec<u8>,
+    inner_pos: usize,
+    start_us: Option<u64>,
+    pub skipped: u64,
+}
+
+impl Decoder {
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    pub fn feed(&mut self, bytes: &[u8]) {
+        if self.raw_pos > 0 && self.raw_pos * 2 >= self.raw.len() {
+            self.raw_base += self.raw_pos as u64;
+            self.raw.drain(..self.raw_pos);
+            self.raw_pos = 0;
+        }
+        self.raw.extend_from_slice(bytes);
+    }
+
+    /// The next frame; `Ok(None)` when more bytes are needed.
+    pub fn next_frame(&mut self) -> Result<Option<LogFrame>, BlfError> {
+        loop {
+            if self.start_us.is_none() && !self.header()? {
+                return Ok(None);
+            }
+            if let Some(f) = self.inner_object()? {
+                return Ok(Some(f));
+            }
+            if !self.outer_object()? {
+                return Ok(None);
+            }
+        }
+    }
+
+    /// At the end of the file: bytes left over mean it was cut short.
+    pub fn finish(&self) -> Result<(), BlfError> {
+        let left = self.raw.len() - self.raw_pos + self.inner.len() - self.inner_pos;
+        match (self.start_us, left) {
+            (None, _) => Err(BlfError::NotBlf),
+            (_, 0) => Ok(()),
+            (_, n) => Err(BlfError::Truncated(n)),
+        }
+    }
+
+    fn header(&mut self) -> Result<bool, BlfError> {
+        let b = &self.raw[self.raw_pos..];
+        if b.len() >= 4 && &b[..4] != b"LOGG" {
+            return Err(BlfError::NotBlf);
+        }
+        let Some(size) = u32_at(b, 4).map(|s| s as usize) else {
+            return Ok(false);
+        };
+        if size < 72 {
+            return Err(BlfError::Bad {
+                at: 4,
+                why: "header size under 72 bytes",
+            });
+        }
+        if b.len() < size {
+            return Ok(false);
+        }
+        let mut st = [0u16; 8];
+        for (i, v) in st.iter_mut().enumerate() {
+            *v = u16_at(b, 40 + 2 * i).unwrap_or(0);
+        }
+        self.start_us = Some(from_systemtime(st));
+        self.raw_pos += size;
+        Ok(true)
+    }
+
+    /// One top-level object: a container's contents go to the inner stream.
+    fn outer_object(&mut self) -> Result<bool, BlfError> {
+        let at = self.raw_base + self.raw_pos as u64;
+        let b = &self.raw[self.raw_pos..];
+        let Some((size, kind)) = object_head(b, at)? else {
+            return Ok(false);
+        };
+        let padded = size + size % 4;
+        if b.len() < size {
+            return Ok(false);
+        }
+        let body = &b[..size];
+        if kind == LOG_CONTAINER {
+            let method = u16_at(body, 16).unwrap_or(0);
+            let payload = body.get(32..).unwrap_or(&[]);
+            let data = match method {
+                0 => payload.to_vec(),
+                2 => inflate(payload).ok_or(BlfError::Bad {
+                    at,
+                    why: "a container that does not inflate, or inflates beyond 16 MiB",
+                })?,
+                _ => {
+                    return Err(BlfError::Bad {
+                        at,
+                        why: "unknown compression method",
+                    });
+                }
+            };
+            if self.inner_pos > 0 {
+                self.inner.drain(..self.inner_pos);
+                self.inner_pos = 0;
+            }
+            self.inner.extend_from_slice(&data);
+        } else {
+            // An object outside any container: read it as the inner stream would.
+            self.inner.extend_from_slice(body);
+        }
+        self.raw_pos += padded.min(b.len());
+        Ok(true)
+    }
+
+    fn inner_object(&mut self) -> Result<Option<LogFrame>, BlfError> {
+        loop {
+            let b = &self.inner[self.inner_pos..];
+            // Padding between objects: the next `LOBJ` is within 8 bytes, as python-can finds it.
+            let skip = (0..b.len().min(8)).find(|&i| b[i..].starts_with(b"LOBJ"));
+            let Some(skip) = skip else {
+                if b.len() >= 8 {
+                    return Err(BlfError::Bad {
+                        at: self.raw_base + self.raw_pos as u64,
+                        why: "no object where one should start, inside a container",
+                    });
+                }
+                return Ok(None);
+            };
+            let b = &b[skip..];
+            let Some((size, kind)) = object_head(b, 0)? else {
+                return Ok(None);
+            };
+            if b.len() < size {
+                return Ok(None);
+            }
+            let frame = self.can_object(&b[..size], kind);
+            self.inner_pos += skip + size;
+            match frame {
+                Some(f) => return Ok(Some(f)),
+                None => self.skipped += 1,
+            }
+        }
+    }
+
+    fn can_object(&self, b: &[u8], kind: u32) -> Option<LogFrame> {
+        if kind != CAN_MESSAGE && kind != CAN_MESSAGE2 {
+            return None;
+        }
+        let header_size = usize::from(u16_at(b, 4)?);
+        let version = u16_at(b, 6)?;
+        let flags = u32_at(b, 16)?;
+        let ts = u64_at(b, 24)?;
+        if version != 1 && version != 2 {
+            return None;
+        }
+        let m = b.get(header_size..)?;
+        let channel = u16_at(m, 0)?;
+        let dlc = usize::from(*m.get(3)?).min(8);
+        let id = u32_at(m, 4)?;
+        let data = m.get(8..8 + dlc)?.to_vec();
+        let us = if flags == TIME_TEN_MICS {
+            ts.saturating_mul(10)
+        } else {
+            (ts + 500) / 1000
+        };
+        Some(LogFrame {
+            time_us: Some(self.start_us.unwrap_or(0).saturating_add(us)),
+            iface: format!("can{}", channel.saturating_sub(1)),
+            id: id & 0x1FFF_FFFF,
+            extended: id & CAN_MSG_EXT != 0,
+            data,
+        })
+    }
+}
+
+/// `LOBJ`, header size, version, object size, type: the size and type, `None` if incomplete.
+fn object_head(b: &[u8], at: u64) -> Result<Option<(usize, u32)>, BlfError> {
+    if b.len() < 16 {
+        return Ok(None);
+    }
+    if &b[..4] != b"LOBJ" {
+        return Err(BlfError::Bad {
+            at,
+            why: "no LOBJ signature",
+        });
+    }
+    let size = u32_at(b, 8).unwrap_or(0) as usize;
+    let kind = u32_at(b, 12).unwrap_or(0);
+    if !(16..=MAX_INFLATED).contains(&size) {
+        return Err(BlfError::Bad {
+            at,
+            why: "an object size under 16 bytes or over 16 MiB",
+        });
+    }
+    Ok(Some((size, kind)))
+}
+
+/// Inflates in slices, so that a container that would grow beyond the limit stops early.
+fn inflate(z: &[u8]) -> Option<Vec<u8>> {
+    let mut d = ZlibDecoder::new(Vec::new());
+    for chunk in z.chunks(4096) {
+        d.write_all(chunk).ok()?;
+        if d.get_ref().len() > MAX_INFLATED {
+            return None;
+        }
+    }
+    d.finish().ok()
+}
+
+#[cfg(test)]
+mod tests;
