@@ -1,7 +1,9 @@
 //! What an engineer reads off runs: the paper's Table 3 validation, the EN 14531-1 mean-value
-//! cross-check, sweeps over consists, levels, speeds and loads, and the Fig. 4 plot.
+//! cross-check, sweeps over consists, levels, speeds and loads, the Fig. 4 plot, and the verdicts
+//! of a scenario's expectations.
 
 pub mod en14531;
 pub mod plot;
 pub mod sweep;
 pub mod validation;
+pub mod verdict;

@@ -6,6 +6,7 @@ mod demo;
 mod node;
 mod output;
 mod params;
+mod scenario;
 mod simulate;
 mod wire;
 
@@ -14,7 +15,8 @@ use anyhow::Result;
 use clap::{Parser, Subcommand};
 use demo::DemoArgs;
 use emu_brake::config::ConfigError;
-use node::{RunArgs, ScenarioArgs};
+use node::RunArgs;
+use scenario::ScenarioArgs;
 use simulate::{ConfigArgs, SimulateArgs, ValidateArgs};
 use std::io::Write;
 use wire::{BusloadArgs, DbcArgs, DecodeArgs};
@@ -116,7 +118,7 @@ pub fn main() -> Result<()> {
         Command::Dbc(a) => wire::dbc(a),
         Command::Run(a) => node::node_run(*a),
         Command::Demo(a) => demo::demo(a),
-        Command::Scenario(a) => node::scenario(a),
+        Command::Scenario(a) => scenario::scenario(a),
         Command::Plot(a) => analysis::plot(a),
         Command::Sweep(a) => analysis::sweep(a),
     }

@@ -3,18 +3,16 @@
 use super::output::{node_report_json, print_node_report, write_rows};
 use super::params::{ParamArgs, resolve};
 use super::{InputError, check_tick_ms, print_json};
-use anyhow::{Context, Result};
+use anyhow::Result;
 use clap::Args;
+use emu_brake::analysis::verdict::{self, Expectation};
 use emu_brake::config::Params;
-use emu_brake::node::driver::Driver;
 use emu_brake::node::plan::{FaultSpec, Plan, PlanError, RoleSet, StallSpec};
 use emu_brake::node::scenario::Scenario;
 use emu_brake::shell::clock::ClockKind;
 use emu_brake::shell::options::{BusChoice, RunOptions};
 use emu_brake::shell::run::{RunError, run_blocking};
-use emu_brake::wire::candump::{LogFrame, write_line};
-use emu_brake::wire::frame::TxCounters;
-use emu_brake::wire::sig;
+use emu_brake::wire::candump::LogFrame;
 use std::path::{Path, PathBuf};
 
 #[derive(Args)]
@@ -35,9 +33,13 @@ pub struct NodeArgs {
     /// `real` or `virtual`. Default: virtual on the virtual bus, real on an interface.
     #[arg(long)]
     pub clock: Option<String>,
-    /// The driver's timeline (TOML). Default: the run's level from t = 0.
+    /// The driver's timeline (TOML), with its faults and expectations. Default: the run's level
+    /// from t = 0.
     #[arg(long)]
     pub scenario: Option<PathBuf>,
+    /// Write the scenario's verdicts as a JUnit XML report (needs --scenario with [[expect]]s).
+    #[arg(long)]
+    pub junit: Option<PathBuf>,
     /// Frames to put on the bus at their log times (candump -L, ASC or BLF), as canplayer would.
     #[arg(long)]
     pub inject: Option<PathBuf>,
@@ -102,24 +104,6 @@ pub struct RunArgs {
     pub node: NodeArgs,
 }
 
-#[derive(Args)]
-pub struct ScenarioArgs {
-    /// The timeline (TOML): `end_s` and `[[step]]`s of `t_s` and `level`.
-    pub file: PathBuf,
-    /// The candump -L log to write.
-    #[arg(long)]
-    pub to_candump: PathBuf,
-    /// The interface name in the log.
-    #[arg(long, default_value = "vcan0")]
-    pub iface: String,
-}
-
-pub fn read_scenario(path: &Path) -> Result<Scenario> {
-    let text = super::params::read_bounded(path, "scenario")?;
-    emu_brake::config::scenario::parse(&text)
-        .with_context(|| format!("in scenario `{}`", path.display()))
-}
-
 fn usage(e: PlanError) -> anyhow::Error {
     InputError(e.to_string()).into()
 }
@@ -157,7 +141,7 @@ fn read_inject(path: &Path) -> Result<Vec<LogFrame>> {
     Ok(frames)
 }
 
-fn plan(p: &Params, a: &NodeArgs) -> Result<Plan> {
+fn plan(p: &Params, a: &NodeArgs) -> Result<(Plan, Vec<Expectation>)> {
     let roles = match &a.roles {
         Some(r) => RoleSet::parse(r).map_err(usage)?,
         None => RoleSet::ALL,
@@ -180,21 +164,33 @@ fn plan(p: &Params, a: &NodeArgs) -> Result<Plan> {
         ))
         .into());
     }
-    let scenario = match &a.scenario {
-        Some(path) => read_scenario(path)?,
-        None => Scenario::constant(p.run.level, p.run.t_max_s),
+    let (scenario, mut faults, expect) = match &a.scenario {
+        Some(path) => {
+            let f = super::scenario::read_scenario(path)?;
+            (f.scenario, f.faults, f.expect)
+        }
+        None => (
+            Scenario::constant(p.run.level, p.run.t_max_s),
+            Vec::new(),
+            Vec::new(),
+        ),
     };
-    let faults = a
-        .fault
-        .iter()
-        .map(|f| FaultSpec::parse(f).map_err(usage))
-        .collect::<Result<Vec<_>>>()?;
-    Ok(Plan {
+    if a.junit.is_some() && expect.is_empty() {
+        return Err(InputError(
+            "--junit: no expectation to report; give a --scenario with [[expect]] entries".into(),
+        )
+        .into());
+    }
+    for f in &a.fault {
+        faults.push(FaultSpec::parse(f).map_err(usage)?);
+    }
+    let plan = Plan {
         roles,
         units: a.units.clone(),
         scenario,
         faults,
-    })
+    };
+    Ok((plan, expect))
 }
 
 /// `P[:SEED]`: a share of ticks from 0 to 0.5, and a seed (default 1).
@@ -213,7 +209,8 @@ fn parse_miss_ticks(s: &str) -> Result<(f64, u64)> {
     Ok((p, seed))
 }
 
-pub fn node_options(p: &Params, a: &NodeArgs) -> Result<RunOptions> {
+/// The run's options, and the scenario's expectations to judge it by.
+pub fn node_options(p: &Params, a: &NodeArgs) -> Result<(RunOptions, Vec<Expectation>)> {
     check_tick_ms(a.tick_ms)?;
     if !(0.0..=10.0).contains(&a.tcu_tau) {
         return Err(InputError(format!("--tcu-tau {}: expected 0 to 10 s", a.tcu_tau)).into());
@@ -226,7 +223,7 @@ pub fn node_options(p: &Params, a: &NodeArgs) -> Result<RunOptions> {
         Some(path) => read_inject(path)?,
         None => Vec::new(),
     };
-    let plan = plan(p, a)?;
+    let (plan, expect) = plan(p, a)?;
     let tick_s = a.tick_ms / 1000.0;
     let mut o = RunOptions::virtual_run(plan.scenario.clone(), tick_s, p.run.v0_kmh, p.run.t_max_s);
     o.plan = plan;
@@ -266,6 +263,11 @@ pub fn node_options(p: &Params, a: &NodeArgs) -> Result<RunOptions> {
         return Err(InputError(format!("--workers {}: expected 1 to 64", a.workers)).into());
     }
     o.workers = a.workers;
+    o.keep_ids = if expect.is_empty() {
+        Vec::new()
+    } else {
+        verdict::watched_ids(&expect)
+    };
     o.staggered = match a.phases.as_str() {
         "aligned" => false,
         "staggered" => true,
@@ -275,7 +277,7 @@ pub fn node_options(p: &Params, a: &NodeArgs) -> Result<RunOptions> {
             );
         }
     };
-    Ok(o)
+    Ok((o, expect))
 }
 
 /// A run's error: a usage error exits 2 like every input error.
@@ -290,15 +292,24 @@ pub fn run_error(e: RunError) -> anyhow::Error {
 pub fn node_run(a: RunArgs) -> Result<()> {
     let p = resolve(&a.params)?;
     let model = std::sync::Arc::new(p.model()?);
-    let opts = node_options(&p, &a.node)?;
+    let (opts, expect) = node_options(&p, &a.node)?;
+    let first_fault_s = opts.plan.faults.iter().map(|f| f.at_s).reduce(f64::min);
     let report = run_blocking(model, opts).map_err(run_error)?;
     if let Some(path) = &a.node.csv {
         write_rows(path, &report.columns, &report.rows)?;
     }
+    let verdicts = judged(&report, &expect, first_fault_s);
     if a.node.json {
-        print_json(&node_report_json(&report))?;
+        let mut j = node_report_json(&report);
+        if !expect.is_empty() {
+            j["verdicts"] = serde_json::to_value(&verdicts)?;
+        }
+        print_json(&j)?;
     } else {
         print_node_report(&report)?;
+        if !expect.is_empty() {
+            super::scenario::print(&verdicts)?;
+        }
     }
     if report.tasks.iter().any(|t| t.error.is_some()) {
         anyhow::bail!("a role failed (see its ERROR line)");
@@ -308,37 +319,36 @@ pub fn node_run(a: RunArgs) -> Result<()> {
     {
         anyhow::bail!("--require-realtime: {w}");
     }
+    if let (Some(path), Some(file)) = (&a.node.junit, &a.node.scenario) {
+        let suite = file
+            .file_stem()
+            .map_or("scenario".into(), |s| s.to_string_lossy());
+        let wall = std::time::Duration::from_secs_f64(report.wall_s.max(0.0));
+        super::scenario::write_junit(path, &suite, &verdicts, wall)?;
+    }
+    if verdicts.iter().any(|v| !v.pass) {
+        anyhow::bail!("the scenario's expectations were not all met (see the FAIL verdicts)");
+    }
     Ok(())
 }
 
-pub fn scenario(a: ScenarioArgs) -> Result<()> {
-    let s = read_scenario(&a.file)?;
-    let msg = emu_brake::node::ids::message(Some(sig::driver_command::FIRST_ID), "DriverCommand")?;
-    let mut tx = TxCounters::default();
-    let cycle = f64::from(msg.cycle_ms) / 1000.0;
-    let mut text = String::new();
-    let n = (s.end_s / cycle).floor() as u64;
-    for k in 0..=n {
-        let t = k as f64 * cycle;
-        let f = Driver::command(msg, s.at(t), &mut tx);
-        write_line(
-            &mut text,
-            &LogFrame {
-                time_us: Some((t * 1e6).round() as u64),
-                iface: a.iface.clone(),
-                id: f.id,
-                extended: false,
-                data: f.payload().to_vec(),
-            },
-        );
+fn judged(
+    report: &emu_brake::shell::run::RunReport,
+    expect: &[Expectation],
+    first_fault_s: Option<f64>,
+) -> Vec<verdict::Verdict> {
+    if expect.is_empty() {
+        return Vec::new();
     }
-    std::fs::write(&a.to_candump, text)
-        .map_err(|e| InputError(format!("cannot write `{}`: {e}", a.to_candump.display())))?;
-    eprintln!(
-        "wrote {} DriverCommand frames ({} ms apart) to {}",
-        n + 1,
-        cycle * 1000.0,
-        a.to_candump.display()
-    );
-    Ok(())
+    let events = report.events();
+    let ev = verdict::Evidence {
+        stopped: report.stopped,
+        stop_distance_m: report.stop_distance_m,
+        stop_time_s: report.stop_time_s,
+        e2e: &report.e2e,
+        events: &events,
+        first_fault_s,
+        frames: &report.kept,
+    };
+    verdict::judge(expect, &ev)
 }

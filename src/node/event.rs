@@ -52,6 +52,54 @@ pub enum Cause {
     Standstill { x_m: f64 },
 }
 
+impl Cause {
+    /// The names of the causes that are safety reactions, as the report's `cause` spells them.
+    pub const SAFETY_NAMES: [&'static str; 10] = [
+        "bus_off",
+        "eb_latched",
+        "driver_lost",
+        "node_missing",
+        "node_fault",
+        "command_lost",
+        "feedback_lost",
+        "converter_fault",
+        "request_lost",
+        "unit_command_lost",
+    ];
+
+    /// The report's `cause`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Cause::BusOff => "bus_off",
+            Cause::EbLatched { .. } => "eb_latched",
+            Cause::EbReleased => "eb_released",
+            Cause::DriverLost => "driver_lost",
+            Cause::NodeMissing { .. } => "node_missing",
+            Cause::NodeFault { .. } => "node_fault",
+            Cause::CommandLost => "command_lost",
+            Cause::LocalEbReleased => "local_eb_released",
+            Cause::FeedbackLost { .. } => "feedback_lost",
+            Cause::ConverterFault => "converter_fault",
+            Cause::RequestLost => "request_lost",
+            Cause::BrakeApplied { .. } => "brake_applied",
+            Cause::UnitCommandLost { .. } => "unit_command_lost",
+            Cause::Standstill { .. } => "standstill",
+        }
+    }
+
+    /// A reaction to a failure: not the driver's own EB, not a recovery, not the motion's
+    /// milestones.
+    pub fn is_safety(&self) -> bool {
+        match self {
+            Cause::EbLatched { why } => *why != Latch::Handle,
+            Cause::NodeMissing { missing, .. } => *missing,
+            Cause::NodeFault { faulty, .. } => *faulty,
+            Cause::UnitCommandLost { lost, .. } => *lost,
+            c => Self::SAFETY_NAMES.contains(&c.name()),
+        }
+    }
+}
+
 impl fmt::Display for Cause {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
@@ -107,5 +155,57 @@ pub struct RoleEvent {
 impl fmt::Display for RoleEvent {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(f, "t={:.2} s: {}", self.t_s, self.cause)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::curves::BrakeLevel;
+
+    #[test]
+    fn names_are_the_reports_and_safety_is_a_reaction() {
+        let all = [
+            Cause::BusOff,
+            Cause::EbLatched { why: Latch::Handle },
+            Cause::EbLatched {
+                why: Latch::DriverLost,
+            },
+            Cause::EbReleased,
+            Cause::DriverLost,
+            Cause::NodeMissing {
+                node: RoleId::Ccu,
+                missing: true,
+            },
+            Cause::NodeFault {
+                node: RoleId::Tcu(2),
+                faulty: false,
+            },
+            Cause::CommandLost,
+            Cause::LocalEbReleased,
+            Cause::FeedbackLost { car: 2 },
+            Cause::ConverterFault,
+            Cause::RequestLost,
+            Cause::BrakeApplied {
+                level: BrakeLevel::Emergency,
+            },
+            Cause::UnitCommandLost {
+                first_car: 1,
+                lost: true,
+            },
+            Cause::Standstill { x_m: 1.0 },
+        ];
+        for c in all {
+            let v = serde_json::to_value(c).unwrap();
+            assert_eq!(v["cause"], c.name(), "{c:?}");
+        }
+        let safety: Vec<bool> = all.iter().map(Cause::is_safety).collect();
+        assert_eq!(
+            safety,
+            [
+                true, false, true, false, true, true, false, true, false, true, true, true, false,
+                true, false
+            ]
+        );
     }
 }

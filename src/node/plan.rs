@@ -256,7 +256,11 @@ impl Plan {
         let mut roles: Vec<PlannedRole> = Vec::new();
         if self.roles.driver {
             let d = Driver::new(self.scenario.clone(), cfg)?;
-            roles.push((Box::new(d), self.silent(RoleId::Driver)));
+            // The timeline's end is where the desk falls silent, as a log replayed by canplayer
+            // ends: the two must agree.
+            let end = self.scenario.end_s;
+            let silent = self.silent(RoleId::Driver).map_or(end, |t| t.min(end));
+            roles.push((Box::new(d), Some(silent)));
         }
         if self.roles.ccu {
             roles.push((Box::new(Ccu::new(cfg)?), self.silent(RoleId::Ccu)));

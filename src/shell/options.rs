@@ -47,6 +47,9 @@ pub struct RunOptions {
     pub staggered: bool,
     /// Real clock: the runtime's worker threads (`--workers`).
     pub workers: usize,
+    /// Keep every frame of these IDs seen on the bus, with its node time, for the report
+    /// (what a scenario's expectations are judged on).
+    pub keep_ids: Vec<u32>,
 }
 
 impl RunOptions {
@@ -78,6 +81,7 @@ impl RunOptions {
             shared_tick: false,
             staggered: false,
             workers: 2,
+            keep_ids: Vec::new(),
         }
     }
 }

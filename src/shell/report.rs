@@ -35,9 +35,22 @@ pub struct RunReport {
     pub late_ticks: u64,
     /// Role ticks in all.
     pub role_ticks: u64,
+    /// The frames of `RunOptions::keep_ids`, with their node times.
+    pub kept: Vec<(f64, crate::wire::frame::Frame)>,
 }
 
 impl RunReport {
+    /// Every role's events, in time order.
+    pub fn events(&self) -> Vec<crate::node::RoleEvent> {
+        let mut all: Vec<_> = self
+            .tasks
+            .iter()
+            .flat_map(|t| t.role.events.iter().copied())
+            .collect();
+        all.sort_by(|a, b| a.t_s.total_cmp(&b.t_s));
+        all
+    }
+
     /// Whether every role handled every tick on time (no tick missed).
     pub fn kept_real_time(&self) -> bool {
         self.missed_ticks == 0

@@ -144,6 +144,8 @@ struct Watching {
     port: Port,
     shutdown: bool,
     node_time: f64,
+    keep_ids: Vec<u32>,
+    kept: Vec<(f64, Frame)>,
 }
 
 impl Watching {
@@ -153,6 +155,9 @@ impl Watching {
         }
         self.node_time = s.t_s;
         self.mon.on(s.t_s, &s.frame);
+        if self.keep_ids.contains(&s.frame.id) {
+            self.kept.push((s.t_s, s.frame));
+        }
     }
 
     /// The last frames (a safe state among them) still go to the log, which is then closed.
@@ -313,6 +318,8 @@ pub async fn run(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, RunEr
         port: mon_port,
         shutdown: false,
         node_time: 0.0,
+        keep_ids: opts.keep_ids.clone(),
+        kept: Vec::new(),
     };
     w.until_the_end(epoch, &opts).await;
     let _ = stop_tx.send(if w.shutdown {
@@ -381,5 +388,6 @@ fn report(model: &Model, w: Watching, tasks: Vec<TaskReport>, wall_s: f64) -> Ru
         monitor: w.port.stats,
         e2e: e2e_total,
         tasks,
+        kept: w.kept,
     }
 }

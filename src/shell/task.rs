@@ -221,7 +221,10 @@ pub async fn role_task(role: Box<dyn Role>, port: Port, mut s: TaskSetup) -> Tas
         if s.silent_at.is_some_and(|at| k >= at) {
             if !l.silenced {
                 l.silenced = true;
-                tracing::warn!(k = k.0, "fault injection: falls silent");
+                tracing::info!(
+                    k = k.0,
+                    "falls silent as planned (a --fault, or the driver at the timeline's end)"
+                );
             }
             continue;
         }

@@ -83,31 +83,41 @@ impl Reader {
         }
     }
 
-    pub fn line(&mut self, text: &str) -> Result<Option<LogFrame>, AscError> {
-        self.line += 1;
-        let err = |why| AscError {
-            line: self.line,
-            why,
-            text: text.to_string(),
-        };
-        let t = text.trim();
-        let lower = t.to_ascii_lowercase();
+    /// The header's lines: the start, the base and the time mode. Gives whether it was one.
+    fn header(&mut self, lower: &str) -> Option<Result<(), &'static str>> {
         if let Some(d) = lower.strip_prefix("date ") {
-            self.start_us = clockdate::parse_asc_date(d).ok_or_else(|| err("bad date"))?;
-            self.last_us = self.start_us;
-            return Ok(None);
+            let Some(us) = clockdate::parse_asc_date(d) else {
+                return Some(Err("bad date"));
+            };
+            self.start_us = us;
+            self.last_us = us;
+            return Some(Ok(()));
         }
         if let Some(d) = lower.strip_prefix("begin triggerblock") {
             if let Some(us) = clockdate::parse_asc_date(d.trim()) {
                 self.start_us = us;
                 self.last_us = us;
             }
-            return Ok(None);
+            return Some(Ok(()));
         }
-        if let Some(b) = lower.strip_prefix("base ") {
-            self.hex = !b.starts_with("dec");
-            self.deltas = b.contains("timestamps relative");
-            return Ok(None);
+        let b = lower.strip_prefix("base ")?;
+        self.hex = !b.starts_with("dec");
+        self.deltas = b.contains("timestamps relative");
+        Some(Ok(()))
+    }
+
+    pub fn line(&mut self, text: &str) -> Result<Option<LogFrame>, AscError> {
+        self.line += 1;
+        let line = self.line;
+        let err = |why| AscError {
+            line,
+            why,
+            text: text.to_string(),
+        };
+        let t = text.trim();
+        let lower = t.to_ascii_lowercase();
+        if let Some(h) = self.header(&lower) {
+            return h.map(|_| None).map_err(err);
         }
         let mut parts = t.split_whitespace();
         let Some(rel) = parts.next().and_then(parse_time) else {

@@ -15,8 +15,7 @@
 
 use super::candump::LogFrame;
 use super::clockdate::{self, Civil};
-use flate2::Compression;
-use flate2::write::{ZlibDecoder, ZlibEncoder};
+use flate2::write::ZlibDecoder;
 use std::io::Write;
 use thiserror::Error;
 
@@ -88,113 +87,6 @@ fn from_systemtime(s: [u16; 8]) -> u64 {
     .unwrap_or(0)
 }
 
-/// Frames in, the file's bytes out: `header()` first (a placeholder), then what `push` and
-/// `finish` give, then the header that `finish` returns written over the placeholder.
-#[derive(Debug, Default)]
-pub struct Encoder {
-    start_us: Option<u64>,
-    stop_us: Option<u64>,
-    objects: Vec<u8>,
-    count: u32,
-    uncompressed: u64,
-    written: u64,
-}
-
-impl Encoder {
-    pub fn new() -> Self {
-        Self {
-            uncompressed: HEADER_SIZE as u64,
-            written: HEADER_SIZE as u64,
-            ..Self::default()
-        }
-    }
-
-    pub fn header(&self) -> [u8; HEADER_SIZE] {
-        let mut h = [0u8; HEADER_SIZE];
-        h[..4].copy_from_slice(b"LOGG");
-        h[4..8].copy_from_slice(&(HEADER_SIZE as u32).to_le_bytes());
-        // Application 5 and BLF version 2.6.8.1: python-can's values, which Vector's tools open.
-        h[8..16].copy_from_slice(&[5, 0, 0, 0, 2, 6, 8, 1]);
-        h[16..24].copy_from_slice(&self.written.to_le_bytes());
-        h[24..32].copy_from_slice(&self.uncompressed.to_le_bytes());
-        h[32..36].copy_from_slice(&self.count.to_le_bytes());
-        let times = systemtime(self.start_us)
-            .into_iter()
-            .chain(systemtime(self.stop_us));
-        for (i, v) in times.enumerate() {
-            let at = 40 + 2 * i;
-            h[at..at + 2].copy_from_slice(&v.to_le_bytes());
-        }
-        h
-    }
-
-    pub fn push(&mut self, f: &LogFrame, out: &mut Vec<u8>) {
-        let t = f.time_us.unwrap_or(0);
-        let start = *self.start_us.get_or_insert(if t >= UNIX_1990_US {
-            t / 1000 * 1000
-        } else {
-            0
-        });
-        self.stop_us = Some(t);
-        let ns = t.saturating_sub(start).saturating_mul(1000);
-        let o = &mut self.objects;
-        o.extend_from_slice(b"LOBJ");
-        o.extend_from_slice(&32u16.to_le_bytes());
-        o.extend_from_slice(&1u16.to_le_bytes());
-        o.extend_from_slice(&48u32.to_le_bytes());
-        o.extend_from_slice(&CAN_MESSAGE.to_le_bytes());
-        o.extend_from_slice(&TIME_ONE_NANS.to_le_bytes());
-        o.extend_from_slice(&[0; 4]);
-        o.extend_from_slice(&ns.to_le_bytes());
-        o.extend_from_slice(&1u16.to_le_bytes());
-        // Flags 0: received (python-can's is_rx), not remote.
-        o.push(0);
-        o.push(f.data.len().min(8) as u8);
-        let id = if f.extended { f.id | CAN_MSG_EXT } else { f.id };
-        o.extend_from_slice(&id.to_le_bytes());
-        let mut data = [0u8; 8];
-        for (d, s) in data.iter_mut().zip(&f.data) {
-            *d = *s;
-        }
-        o.extend_from_slice(&data);
-        self.count += 1;
-        if self.objects.len() >= CONTAINER {
-            self.flush(out);
-        }
-    }
-
-    fn flush(&mut self, out: &mut Vec<u8>) {
-        while !self.objects.is_empty() {
-            let n = self.objects.len().min(CONTAINER);
-            let chunk: Vec<u8> = self.objects.drain(..n).collect();
-            let mut z = ZlibEncoder::new(Vec::new(), Compression::default());
-            // Writing into a Vec cannot fail.
-            let _ = z.write_all(&chunk);
-            let data = z.finish().unwrap_or_default();
-            let size = 32 + data.len();
-            out.extend_from_slice(b"LOBJ");
-            out.extend_from_slice(&16u16.to_le_bytes());
-            out.extend_from_slice(&1u16.to_le_bytes());
-            out.extend_from_slice(&(size as u32).to_le_bytes());
-            out.extend_from_slice(&LOG_CONTAINER.to_le_bytes());
-            out.extend_from_slice(&2u16.to_le_bytes());
-            out.extend_from_slice(&[0; 6]);
-            out.extend_from_slice(&(n as u32).to_le_bytes());
-            out.extend_from_slice(&[0; 4]);
-            out.extend_from_slice(&data);
-            out.extend(std::iter::repeat_n(0u8, size % 4));
-            self.written += (size + size % 4) as u64;
-            self.uncompressed += 32 + n as u64;
-        }
-    }
-
-    /// The last container into `out`; gives the final header for the file's first 144 bytes.
-    pub fn finish(&mut self, out: &mut Vec<u8>) -> [u8; HEADER_SIZE] {
-        self.flush(out);
-        self.header()
-    }
-}
-
 /// The file's bytes in, frames out. Objects that are not CAN frames are counted in `skipped`.
 #[derive(Debug, Default)]
 pub struct Decoder {
@@ -205,6 +97,8 @@ pub struct Decoder {
     inner: Vec<u8>,
     inner_pos: usize,
     start_us: Option<u64>,
+    /// Padding after the last object still to come (it may arrive in the next chunk).
+    pad: usize,
     pub skipped: u64,
 }
 
@@ -275,6 +169,12 @@ impl Decoder {
 
     /// One top-level object: a container's contents go to the inner stream.
     fn outer_object(&mut self) -> Result<bool, BlfError> {
+        let k = self.pad.min(self.raw.len() - self.raw_pos);
+        self.raw_pos += k;
+        self.pad -= k;
+        if self.pad > 0 {
+            return Ok(false);
+        }
         let at = self.raw_base + self.raw_pos as u64;
         let b = &self.raw[self.raw_pos..];
         let Some((size, kind)) = object_head(b, at)? else {
@@ -310,7 +210,9 @@ impl Decoder {
             // An object outside any container: read it as the inner stream would.
             self.inner.extend_from_slice(body);
         }
-        self.raw_pos += padded.min(b.len());
+        let took = padded.min(b.len());
+        self.pad = padded - took;
+        self.raw_pos += took;
         Ok(true)
     }
 
@@ -409,5 +311,8 @@ fn inflate(z: &[u8]) -> Option<Vec<u8>> {
     d.finish().ok()
 }
 
+mod encoder;
 #[cfg(test)]
 mod tests;
+
+pub use encoder::Encoder;

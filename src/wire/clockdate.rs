@@ -95,7 +95,11 @@ fn leap(y: i64) -> bool {
 /// `Tue Dec 15 02:30:00.123 am 2026`, CANoe's spelling.
 pub fn asc_date(us: u64) -> String {
     let c = civil(us);
-    let h12 = if c.hour.is_multiple_of(12) { 12 } else { c.hour % 12 };
+    let h12 = if c.hour.is_multiple_of(12) {
+        12
+    } else {
+        c.hour % 12
+    };
     format!(
         "{} {} {:02} {h12:02}:{:02}:{:02}.{:03} {} {}",
         DAYS.get(c.weekday as usize).unwrap_or(&"Sun"),

@@ -8,7 +8,7 @@ fn frames(n: u64, t0: u64) -> Vec<LogFrame> {
             id: if i % 5 == 0 {
                 0x1ABC_DEF0
             } else {
-                0x100 + (i % 40) as u32
+                0x5A0 + (i % 40) as u32
             },
             extended: i % 5 == 0,
             data: (0..(i % 9) as u8).collect(),
@@ -55,8 +55,13 @@ fn round_trip_from_zero_and_from_a_unix_time() {
         assert_eq!(decode(&file, 1 << 16).unwrap(), fs);
         assert_eq!(decode(&file, 777).unwrap(), fs);
     }
-    let small = frames(3, 1_797_345_000_123_457);
-    assert_eq!(decode(&encode(&small), 1).unwrap(), small);
+    // Every padding length, fed in chunks that end inside the padding.
+    for n in 1..9 {
+        let small = frames(n, 1_797_345_000_123_457);
+        for chunk in 1..6 {
+            assert_eq!(decode(&encode(&small), chunk).unwrap(), small, "{n} frames");
+        }
+    }
     assert!(decode(&encode(&[]), 5).unwrap().is_empty());
 }
 

@@ -1,0 +1,257 @@
+//! Expectations that a scenario carries, and the verdicts on a run: what a rig's test module
+//! asks of the bus. `Check` is one expectation's shape as the scenario file spells it; `judge`
+//! holds them against the frames that were on the bus and the roles' report.
+//!
+//! **Every verdict is measured, never assumed:** a check that finds nothing to measure (no frame
+//! of its signal, no event to time from) fails and says so.
+
+mod judge;
+
+pub use judge::{Evidence, judge, watched_ids};
+
+use crate::node::event::Cause;
+use crate::wire::{MessageDef, SignalDef};
+use serde::{Deserialize, Serialize};
+
+/// A moment of the run that a latency is timed from.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum Moment {
+    /// `fault` (the first planned fault), `driver_silent` (the last DriverCommand on the bus),
+    /// `loop_open` (the first DriverCommand with the loop open) or `application` (the first
+    /// BrakeCommand with a level).
+    Named(String),
+    /// A node time, s.
+    At(f64),
+}
+
+pub const MOMENTS: [&str; 4] = ["fault", "driver_silent", "loop_open", "application"];
+
+/// A signal's value: a number in its physical unit, or a name from its value table.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum Value {
+    Number(f64),
+    Name(String),
+}
+
+/// The E2E rejection classes, as the report counts them; `any` is their sum.
+pub const E2E_CLASSES: [&str; 6] = [
+    "any",
+    "repeated",
+    "out_of_sequence",
+    "lost_frames",
+    "crc_or_data_id",
+    "timed_out",
+];
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Check {
+    /// The stop distance, m, from the brake application.
+    StopDistance { min_m: f64, max_m: f64 },
+    /// The stop time, s, from the brake application.
+    StopTime { min_s: f64, max_s: f64 },
+    /// EB latched (BrakeCommand.EbLatched on the bus, or an EBCU's own latch) within `within_ms`
+    /// of `after`.
+    EbLatched { after: Moment, within_ms: f64 },
+    /// A signal reaches a value (at least or at most) within `within_ms` of `after`.
+    Reaches {
+        signal: String,
+        #[serde(default)]
+        at_least: Option<f64>,
+        #[serde(default)]
+        at_most: Option<f64>,
+        after: Moment,
+        within_ms: f64,
+    },
+    /// At most `max` E2E rejections of a class over every role.
+    E2e {
+        class: String,
+        #[serde(default)]
+        max: u64,
+    },
+    /// No safety event other than the `allowed` causes; each `required` cause at least once.
+    SafetyEvents {
+        #[serde(default)]
+        allowed: Vec<String>,
+        #[serde(default)]
+        required: Vec<String>,
+    },
+    /// Every frame of a signal in the window is `equals`, or within `min`..`max`.
+    Signal {
+        signal: String,
+        #[serde(default)]
+        equals: Option<Value>,
+        #[serde(default)]
+        min: Option<f64>,
+        #[serde(default)]
+        max: Option<f64>,
+        #[serde(default)]
+        from_s: f64,
+        #[serde(default)]
+        to_s: Option<f64>,
+    },
+}
+
+/// One `[[expect]]`: its name in the verdicts and the JUnit report, and the check.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Expectation {
+    pub name: String,
+    pub check: Check,
+}
+
+/// One expectation's outcome.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Verdict {
+    pub name: String,
+    pub pass: bool,
+    pub expected: String,
+    pub measured: String,
+}
+
+/// A message and one of its signals, by the DBC's names: `CarBrakeStatus_03.CylinderPressure`.
+pub fn signal_by_name(
+    name: &str,
+) -> Result<(&'static MessageDef, usize, &'static SignalDef), String> {
+    let (m, s) = name.split_once('.').ok_or_else(|| {
+        format!("`{name}`: expected MESSAGE.SIGNAL as the DBC names them, e.g. BrakeCommand.Level")
+    })?;
+    let msg = MessageDef::by_name(m).ok_or_else(|| {
+        format!("`{name}`: the DBC has no message `{m}` (e.g. BrakeCommand, CarBrakeStatus_03)")
+    })?;
+    let (i, sig) = msg
+        .signals
+        .iter()
+        .enumerate()
+        .find(|(_, x)| x.name == s)
+        .ok_or_else(|| {
+            let names: Vec<&str> = msg.signals.iter().map(|x| x.name).collect();
+            format!(
+                "`{name}`: {m} has no signal `{s}`; it has {}",
+                names.join(", ")
+            )
+        })?;
+    Ok((msg, i, sig))
+}
+
+/// A value in a signal's physical unit: a number, or a name of its value table.
+pub fn value_of(sig: &SignalDef, v: &Value) -> Result<f64, String> {
+    match v {
+        Value::Number(x) if x.is_finite() => Ok(*x),
+        Value::Number(x) => Err(format!("{x} is not a finite number")),
+        Value::Name(n) => sig
+            .choices
+            .iter()
+            .find(|(_, c)| c.eq_ignore_ascii_case(n))
+            .map(|(raw, _)| *raw as f64 * sig.factor + sig.offset)
+            .ok_or_else(|| {
+                let names: Vec<&str> = sig.choices.iter().map(|(_, c)| *c).collect();
+                format!(
+                    "`{n}` is not a value of {}; expected a number or one of {}",
+                    sig.name,
+                    if names.is_empty() {
+                        "(no value table)".into()
+                    } else {
+                        names.join(", ")
+                    }
+                )
+            }),
+    }
+}
+
+fn finite_range(lo: f64, hi: f64, what: &str) -> Result<(), String> {
+    if lo.is_finite() && hi.is_finite() && lo <= hi {
+        Ok(())
+    } else {
+        Err(format!(
+            "{what}: expected finite bounds with min ≤ max, got {lo} and {hi}"
+        ))
+    }
+}
+
+fn moment_ok(m: &Moment) -> Result<(), String> {
+    match m {
+        Moment::Named(n) if MOMENTS.contains(&n.as_str()) => Ok(()),
+        Moment::Named(n) => Err(format!(
+            "after = `{n}`: expected one of {} or a node time in s",
+            MOMENTS.join(", ")
+        )),
+        Moment::At(t) if t.is_finite() && *t >= 0.0 => Ok(()),
+        Moment::At(t) => Err(format!("after = {t}: expected a node time ≥ 0 s")),
+    }
+}
+
+fn within_ok(ms: f64) -> Result<(), String> {
+    if ms.is_finite() && (0.0..=3_600_000.0).contains(&ms) {
+        Ok(())
+    } else {
+        Err(format!("within_ms = {ms}: expected 0 to 3600000"))
+    }
+}
+
+impl Check {
+    /// Checks the expectation itself: names that exist, ranges that can be met.
+    pub fn validate(&self) -> Result<(), String> {
+        match self {
+            Check::StopDistance { min_m, max_m } => finite_range(*min_m, *max_m, "min_m/max_m"),
+            Check::StopTime { min_s, max_s } => finite_range(*min_s, *max_s, "min_s/max_s"),
+            Check::EbLatched { after, within_ms } => {
+                moment_ok(after)?;
+                within_ok(*within_ms)
+            }
+            Check::Reaches {
+                signal,
+                at_least,
+                at_most,
+                after,
+                within_ms,
+            } => {
+                signal_by_name(signal)?;
+                moment_ok(after)?;
+                within_ok(*within_ms)?;
+                match (at_least, at_most) {
+                    (Some(x), None) | (None, Some(x)) if x.is_finite() => Ok(()),
+                    _ => Err("expected exactly one of at_least and at_most, finite".into()),
+                }
+            }
+            Check::E2e { class, .. } if E2E_CLASSES.contains(&class.as_str()) => Ok(()),
+            Check::E2e { class, .. } => Err(format!(
+                "class = `{class}`: expected one of {}",
+                E2E_CLASSES.join(", ")
+            )),
+            Check::SafetyEvents { allowed, required } => {
+                for c in allowed.iter().chain(required) {
+                    if !Cause::SAFETY_NAMES.contains(&c.as_str()) {
+                        return Err(format!(
+                            "`{c}` is not a safety event; expected one of {}",
+                            Cause::SAFETY_NAMES.join(", ")
+                        ));
+                    }
+                }
+                Ok(())
+            }
+            Check::Signal {
+                signal,
+                equals,
+                min,
+                max,
+                from_s,
+                to_s,
+            } => {
+                let (_, _, sig) = signal_by_name(signal)?;
+                let to = to_s.unwrap_or(f64::MAX);
+                if !(from_s.is_finite() && *from_s >= 0.0 && to > *from_s && !to.is_nan()) {
+                    return Err(format!(
+                        "from_s/to_s: expected 0 ≤ from_s < to_s, got {from_s} and {to}"
+                    ));
+                }
+                match (equals, min, max) {
+                    (Some(v), None, None) => value_of(sig, v).map(|_| ()),
+                    (None, Some(lo), Some(hi)) => finite_range(*lo, *hi, "min/max"),
+                    _ => Err("expected either equals, or both min and max".into()),
+                }
+            }
+        }
+    }
+}
