@@ -3,6 +3,7 @@
 
 mod analysis;
 mod demo;
+mod diff;
 mod node;
 mod output;
 mod params;
@@ -42,8 +43,10 @@ enum Command {
     Presets,
     /// Compare the paper's Table 3 field tests with the simulation.
     Validate(ValidateArgs),
-    /// Decode a candump log (-L or screen format) to physical values, checking E2E.
+    /// Decode a capture (candump -L or screen format, ASC, BLF) to physical values, checking E2E.
     Decode(DecodeArgs),
+    /// Compare two captures (candump -L, ASC or BLF) signal by signal with the DBC.
+    Diff(diff::DiffArgs),
     /// Bus load of a consist from the DBC's cycle times (worst-case bit stuffing).
     Busload(BusloadArgs),
     /// Show or check the DBC.
@@ -114,6 +117,7 @@ pub fn main() -> Result<()> {
         }
         Command::Validate(a) => simulate::validate(a),
         Command::Decode(a) => wire::decode(a),
+        Command::Diff(a) => diff::diff(a),
         Command::Busload(a) => wire::busload(a),
         Command::Dbc(a) => wire::dbc(a),
         Command::Run(a) => node::node_run(*a),

@@ -1,0 +1,224 @@
+//! Two captures compared signal by signal, as the DBC decodes them: what a brake engineer asks
+//! after changing a parameter (which signals moved, where, and by how much).
+//!
+//! Frames are paired by ID (a message instance) in time order: a frame of A and one of B within
+//! the time tolerance of each other are the same sample; a frame with no partner is a frame only
+//! in A or only in B. Times count from each capture's first frame, so that a capture on the
+//! real clock compares with one on the virtual clock. The E2E CRC and counter are not compared:
+//! they differ between any two runs that send the same values at another moment.
+
+use crate::wire::frame::Frame;
+use crate::wire::{MessageDef, SignalDef, codec};
+use serde::Serialize;
+use std::collections::BTreeMap;
+
+/// A frame of a capture: µs since the capture's first frame.
+pub type Sample = (u64, Frame);
+
+#[derive(Debug, Clone)]
+pub struct DiffOptions {
+    /// (pattern, tolerance): a pattern is `Message.Signal`, `Family.Signal` (every instance),
+    /// `Signal` (in any message) or `*`. The first that matches wins; otherwise 0.
+    pub tolerances: Vec<(String, f64)>,
+    pub time_tolerance_us: u64,
+    pub from_us: u64,
+    pub to_us: u64,
+}
+
+/// One signal of one message instance, over the paired frames.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SignalDiff {
+    pub signal: String,
+    pub tolerance: f64,
+    pub compared: u64,
+    pub out_of_tolerance: u64,
+    /// The first sample out of tolerance: (t s, A, B).
+    pub first: Option<(f64, f64, f64)>,
+    /// The largest difference, and when.
+    pub max_diff: f64,
+    pub max_at_s: f64,
+}
+
+/// A message instance's frames with no partner.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Unpaired {
+    pub message: String,
+    pub only_in_a: u64,
+    pub only_in_b: u64,
+    /// The first frame with no partner, s.
+    pub first_s: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DiffReport {
+    pub frames_a: u64,
+    pub frames_b: u64,
+    /// Signals that differ, by their first divergence (unpaired frames count from their time).
+    pub signals: Vec<SignalDiff>,
+    pub unpaired: Vec<Unpaired>,
+    /// Frames that are not in the DBC, or do not decode, in either capture.
+    pub unknown: u64,
+    pub signals_compared: u64,
+}
+
+impl DiffReport {
+    pub fn within_tolerance(&self) -> bool {
+        self.signals.is_empty() && self.unpaired.is_empty()
+    }
+}
+
+/// Whether a tolerance pattern names this signal of this message.
+fn matches(pattern: &str, msg: &MessageDef, sig: &SignalDef) -> bool {
+    match pattern.split_once('.') {
+        Some((m, s)) => s == sig.name && (m == msg.name || m == msg.family()),
+        None => pattern == "*" || pattern == sig.name,
+    }
+}
+
+fn tolerance(o: &DiffOptions, msg: &MessageDef, sig: &SignalDef) -> f64 {
+    o.tolerances
+        .iter()
+        .find(|(p, _)| matches(p, msg, sig))
+        .map_or(0.0, |(_, t)| *t)
+}
+
+fn compared(sig: &SignalDef) -> bool {
+    !sig.name.starts_with("E2E_")
+}
+
+fn by_id(frames: &[Sample], o: &DiffOptions) -> BTreeMap<u32, Vec<Sample>> {
+    let mut m: BTreeMap<u32, Vec<Sample>> = BTreeMap::new();
+    for s in frames
+        .iter()
+        .filter(|(t, _)| *t >= o.from_us && *t <= o.to_us)
+    {
+        m.entry(s.1.id).or_default().push(*s);
+    }
+    m
+}
+
+struct Pairing {
+    pairs: Vec<(u64, Frame, Frame)>,
+    only_a: Vec<u64>,
+    only_b: Vec<u64>,
+}
+
+/// In time order: a pair within the tolerance, else the earlier frame has no partner.
+fn pair(a: &[Sample], b: &[Sample], tol: u64) -> Pairing {
+    let mut p = Pairing {
+        pairs: Vec::new(),
+        only_a: Vec::new(),
+        only_b: Vec::new(),
+    };
+    let (mut i, mut j) = (0, 0);
+    while i < a.len() || j < b.len() {
+        match (a.get(i), b.get(j)) {
+            (Some(x), Some(y)) if x.0.abs_diff(y.0) <= tol => {
+                p.pairs.push((x.0, x.1, y.1));
+                i += 1;
+                j += 1;
+            }
+            (Some(x), Some(y)) if x.0 < y.0 => {
+                p.only_a.push(x.0);
+                i += 1;
+            }
+            (Some(_), Some(y)) => {
+                p.only_b.push(y.0);
+                j += 1;
+            }
+            (Some(x), None) => {
+                p.only_a.push(x.0);
+                i += 1;
+            }
+            (None, Some(y)) => {
+                p.only_b.push(y.0);
+                j += 1;
+            }
+            (None, None) => break,
+        }
+    }
+    p
+}
+
+fn value(sig: &SignalDef, f: &Frame) -> f64 {
+    codec::to_phys(sig, codec::get_raw(f.payload(), sig))
+}
+
+fn signal_diffs(msg: &MessageDef, p: &Pairing, o: &DiffOptions, out: &mut DiffReport) {
+    for sig in msg.signals.iter().filter(|s| compared(s)) {
+        out.signals_compared += 1;
+        let tol = tolerance(o, msg, sig);
+        let mut d = SignalDiff {
+            signal: format!("{}.{}", msg.name, sig.name),
+            tolerance: tol,
+            compared: 0,
+            out_of_tolerance: 0,
+            first: None,
+            max_diff: 0.0,
+            max_at_s: 0.0,
+        };
+        for (t, fa, fb) in &p.pairs {
+            let (va, vb) = (value(sig, fa), value(sig, fb));
+            let diff = (va - vb).abs();
+            d.compared += 1;
+            let t_s = *t as f64 / 1e6;
+            if diff > d.max_diff {
+                d.max_diff = diff;
+                d.max_at_s = t_s;
+            }
+            // Half a raw step of slack: the same value on the wire is never a difference.
+            if diff > tol + sig.factor.abs() / 2.0 {
+                d.out_of_tolerance += 1;
+                d.first.get_or_insert((t_s, va, vb));
+            }
+        }
+        if d.out_of_tolerance > 0 {
+            out.signals.push(d);
+        }
+    }
+}
+
+/// Compares two captures.
+pub fn compare(a: &[Sample], b: &[Sample], o: &DiffOptions) -> DiffReport {
+    let (ma, mb) = (by_id(a, o), by_id(b, o));
+    let mut out = DiffReport {
+        frames_a: ma.values().map(|v| v.len() as u64).sum(),
+        frames_b: mb.values().map(|v| v.len() as u64).sum(),
+        signals: Vec::new(),
+        unpaired: Vec::new(),
+        unknown: 0,
+        signals_compared: 0,
+    };
+    let mut ids: Vec<u32> = ma.keys().chain(mb.keys()).copied().collect();
+    ids.sort_unstable();
+    ids.dedup();
+    let empty = Vec::new();
+    for id in ids {
+        let (fa, fb) = (ma.get(&id).unwrap_or(&empty), mb.get(&id).unwrap_or(&empty));
+        let Some(msg) = MessageDef::by_id(id) else {
+            out.unknown += (fa.len() + fb.len()) as u64;
+            continue;
+        };
+        let p = pair(fa, fb, o.time_tolerance_us);
+        if !p.only_a.is_empty() || !p.only_b.is_empty() {
+            let first = [p.only_a.first(), p.only_b.first()]
+                .into_iter()
+                .flatten()
+                .min();
+            out.unpaired.push(Unpaired {
+                message: msg.name.to_string(),
+                only_in_a: p.only_a.len() as u64,
+                only_in_b: p.only_b.len() as u64,
+                first_s: first.map_or(0.0, |t| *t as f64 / 1e6),
+            });
+        }
+        signal_diffs(msg, &p, o, &mut out);
+    }
+    let first = |d: &SignalDiff| d.first.map_or(f64::INFINITY, |f| f.0);
+    out.signals.sort_by(|x, y| first(x).total_cmp(&first(y)));
+    out.unpaired.sort_by(|x, y| x.first_s.total_cmp(&y.first_s));
+    out
+}
+
+#[cfg(test)]
+mod tests;
