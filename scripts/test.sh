@@ -5,14 +5,16 @@ cd "$(dirname "$0")/.."
 source scripts/bootstrap.sh
 export PATH="$HOME/.cargo/bin:$PATH"
 
-# cantools, pinned, in a virtual environment of the project's own (tests/wire.rs uses it).
-CANTOOLS_VERSION=45.1.0
+# cantools, python-can and pytest, pinned (tests/python/requirements.txt), in a virtual
+# environment of the project's own (tests/wire.rs uses cantools; tests/python/ the others).
 venv=.cache/venv
-if ! "$venv/bin/python" -c "import cantools, sys; sys.exit(cantools.__version__ != '$CANTOOLS_VERSION')" 2>/dev/null; then
-  echo "== python venv with cantools==$CANTOOLS_VERSION"
+pins=tests/python/requirements.txt
+if ! cmp -s "$pins" "$venv/.pins" 2>/dev/null || ! "$venv/bin/python" -c 'import cantools, can, pytest' 2>/dev/null; then
+  echo "== python venv with $(tr '\n' ' ' < "$pins")"
   rm -rf "$venv"
   python3 -m venv "$venv"
-  "$venv/bin/pip" install -q "cantools==$CANTOOLS_VERSION"
+  "$venv/bin/pip" install -q -r "$pins"
+  cp "$pins" "$venv/.pins"
 fi
 export EMU_BRAKE_PYTHON="$PWD/$venv/bin/python"
 
@@ -24,6 +26,8 @@ echo "== cargo clippy --all-targets -- -D warnings"
 cargo clippy --locked --all-targets -- -D warnings
 echo "== cargo test"
 cargo test --locked --release
+echo "== python: python-can 4.6.1 against the node's ASC and BLF; a rig's pytest over JUnit"
+EMU_BRAKE_BIN="$PWD/target/release/emu-brake" "$venv/bin/python" -m pytest -q tests/python
 
 # The vcan suite on a real SocketCAN interface: directly where the kernel has CAN and vcan0 is
 # there or can be made, otherwise in a QEMU guest. No silent skip: only EMU_BRAKE_SKIP_VCAN=1

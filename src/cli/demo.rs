@@ -59,7 +59,7 @@ pub fn demo(a: DemoArgs) -> Result<()> {
         p.run.v0_kmh,
         p.run.t_max_s,
     );
-    opts.candump = Some(candump.clone());
+    opts.captures = vec![candump.clone()];
     let node = emu_brake::shell::run::run_blocking(model.clone(), opts)?;
     write_rows(&node_csv, &node.columns, &node.rows)?;
     write_rows(&sim_csv, &node.columns, &sim_rows)?;

@@ -47,9 +47,10 @@ pub struct NodeArgs {
     #[arg(long)]
     pub fault: Vec<String>,
     /// Write every frame on the bus to this capture; the extension gives the format: .log
-    /// (candump -L), .asc (Vector ASC) or .blf (Vector BLF).
+    /// (candump -L), .asc (Vector ASC) or .blf (Vector BLF). Repeatable: `--candump run.log
+    /// --candump run.blf` writes both of the same run.
     #[arg(long)]
-    pub candump: Option<PathBuf>,
+    pub candump: Vec<PathBuf>,
     /// The interface name in a candump log. Default: the bus's, `vcan0` for the virtual bus.
     #[arg(long)]
     pub log_iface: Option<String>,
@@ -238,7 +239,7 @@ pub fn node_options(p: &Params, a: &NodeArgs) -> Result<(RunOptions, Vec<Expecta
     }
     o.hold_s = a.hold;
     o.inject = inject;
-    o.candump = a.candump.clone();
+    o.captures = a.candump.clone();
     o.timeout_ticks = a.timeout_ticks;
     o.tcu_time_constant_s = a.tcu_tau;
     o.rt_priority = a.rt_priority;

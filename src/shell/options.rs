@@ -25,7 +25,8 @@ pub struct RunOptions {
     pub hold_s: f64,
     /// Frames to put on the bus at their log time (s since the start), as canplayer would.
     pub inject: Vec<LogFrame>,
-    pub candump: Option<PathBuf>,
+    /// Captures of every frame on the bus, each in the format of its extension.
+    pub captures: Vec<PathBuf>,
     /// The interface name written in the candump log.
     pub log_iface: String,
     pub timeout_ticks: u32,
@@ -69,7 +70,7 @@ impl RunOptions {
             t_max_s,
             hold_s: 0.5,
             inject: Vec::new(),
-            candump: None,
+            captures: Vec::new(),
             log_iface: "vcan0".into(),
             timeout_ticks: DEFAULT_TIMEOUT_TICKS,
             max_lost: DEFAULT_MAX_LOST,

@@ -1,5 +1,5 @@
 //! A run of the node: its ports, one task a role, frame injection, the monitor (this module's
-//! own port) feeding the candump log and the trace builder, and the end of the run at
+//! own port) feeding the captures and the trace builder, and the end of the run at
 //! standstill, at the time limit, or on Ctrl-C/SIGTERM (after which every role puts its safe
 //! state on the bus).
 
@@ -140,7 +140,7 @@ fn spawn_injector(
 /// What the monitor saw by the end.
 struct Watching {
     mon: Monitor,
-    log: Option<BusLog>,
+    logs: Vec<BusLog>,
     port: Port,
     shutdown: bool,
     node_time: f64,
@@ -150,7 +150,7 @@ struct Watching {
 
 impl Watching {
     fn on(&mut self, s: &super::bus::Stamped) {
-        if let Some(log) = &mut self.log {
+        for log in &mut self.logs {
             log.write(s);
         }
         self.node_time = s.t_s;
@@ -165,7 +165,7 @@ impl Watching {
         while let Some(s) = self.port.try_recv(epoch.elapsed_s()) {
             self.on(&s);
         }
-        if let Some(log) = self.log.take() {
+        for log in std::mem::take(&mut self.logs) {
             let path = log.path().display().to_string();
             log.finish()
                 .map_err(|source| RunError::Candump { path, source })?;
@@ -200,19 +200,17 @@ impl Watching {
     }
 }
 
-/// The candump log, if asked for: stamped with the Unix time on a real clock.
-fn open_log(opts: &RunOptions, epoch: &Epoch) -> Result<Option<BusLog>, RunError> {
-    let Some(p) = &opts.candump else {
-        return Ok(None);
-    };
+/// The captures asked for: stamped with the Unix time on a real clock.
+fn open_logs(opts: &RunOptions, epoch: &Epoch) -> Result<Vec<BusLog>, RunError> {
     let base_s = if opts.clock == ClockKind::Real {
         epoch.unix_s
     } else {
         0.0
     };
-    BusLog::create(p, &opts.log_iface, base_s)
-        .map(Some)
-        .map_err(RunError::Capture)
+    opts.captures
+        .iter()
+        .map(|p| BusLog::create(p, &opts.log_iface, base_s).map_err(RunError::Capture))
+        .collect()
 }
 
 /// The process's one clock task: a real ticker whose ticks every role's task follows.
@@ -284,7 +282,7 @@ pub async fn run(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, RunEr
     }
     let inject_port = open_port(&opts.bus, &vbus, false, Some(&[]))?;
     let epoch = Epoch::now(opts.clock);
-    let log = open_log(&opts, &epoch)?;
+    let logs = open_logs(&opts, &epoch)?;
     let (stop_tx, stop_rx) = watch::channel(Stop::Run);
     let mut handles = Vec::new();
     let cfg = node_config(&model, &opts);
@@ -314,7 +312,7 @@ pub async fn run(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, RunEr
     let injector = spawn_injector(&opts, inject_port, epoch, stop_rx.clone());
     let mut w = Watching {
         mon: Monitor::new(model.clone(), opts.v0_kmh),
-        log,
+        logs,
         port: mon_port,
         shutdown: false,
         node_time: 0.0,

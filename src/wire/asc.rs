@@ -6,6 +6,8 @@
 //!   the millisecond, so that start + offset gives back every µs.
 //! - python-can writes `date` as the file's creation time and `Begin Triggerblock` as the first
 //!   frame's: the reader takes the trigger block's date when there is one.
+//! - python-can 4.6.1 writes the date's milliseconds without zero padding (`40.10` for 10 ms,
+//!   which its own reader takes as 100 ms): up to three digits are read as a count of ms.
 //! - Dates are read and written as UTC (python-can writes local time; on a UTC host the two
 //!   agree).
 //! - `timestamps relative` means each time counts from the previous event; `absolute` (what

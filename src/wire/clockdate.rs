@@ -140,9 +140,12 @@ pub fn parse_asc_date(s: &str) -> Option<u64> {
     };
     let mut hms = hms.split(':').map(|x| x.parse::<u32>().ok());
     let (mut hour, minute, second) = (hms.next()??, hms.next()??, hms.next()??);
-    let ms: u32 = format!("{:0<3}", frac.get(..3.min(frac.len()))?)
-        .parse()
-        .ok()?;
+    // Three digits are CANoe's milliseconds; python-can 4.6.1 writes them without padding
+    // (`40.10` for 10 ms), so up to three digits are a count of ms, as both writers mean it.
+    let ms: u32 = match frac.len() {
+        1..=3 => frac.parse().ok()?,
+        _ => frac.get(..3)?.parse().ok()?,
+    };
     let (ampm, year) = match (t.get(3), t.get(4)) {
         (Some(p), Some(y)) => (Some(p.to_ascii_lowercase()), y),
         (Some(y), None) => (None, y),
@@ -178,6 +181,9 @@ mod tests {
         assert_eq!(asc_date(us), "Tue Dec 15 02:30:00.123 pm 2026");
         assert_eq!(parse_asc_date(&asc_date(us)), Some(us));
         assert_eq!(parse_asc_date("Tue Dec 15 14:30:00.123 2026"), Some(us));
+        let ten_ms = parse_asc_date("Tue Dec 15 14:30:00.010 2026");
+        assert_eq!(parse_asc_date("Tue Dec 15 14:30:00.10 2026"), ten_ms);
+        assert_eq!(parse_asc_date("Tue Dec 15 14:30:00.123456 2026"), Some(us));
         assert_eq!(parse_asc_date("di dez 15 02:30:00.123 pm 2026"), Some(us));
         assert_eq!(
             parse_asc_date("Thu Feb 29 01:00:00 2024").map(|u| u > 0),

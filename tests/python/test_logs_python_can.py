@@ -1,0 +1,80 @@
+"""The node's ASC and BLF captures against python-can 4.6.1's readers and writers.
+
+The same run writes a candump log, an ASC and a BLF (`--candump` three times); python-can must
+find in each the same frames (count, IDs, data, timestamps to the µs), and emu-brake must read
+what python-can's writers made.
+"""
+
+import os
+import re
+
+import can
+import pytest
+
+os.environ["TZ"] = "UTC"  # python-can writes ASC dates in local time
+
+
+def frames(reader):
+    return [
+        (round(m.timestamp * 1e6), m.arbitration_id, m.is_extended_id, bytes(m.data))
+        for m in reader
+        if not m.is_error_frame
+    ]
+
+
+@pytest.fixture(scope="module")
+def capture(emu_brake, tmp_path_factory):
+    d = tmp_path_factory.mktemp("cap")
+    paths = {ext: d / f"run.{ext}" for ext in ("log", "asc", "blf")}
+    args = ["run", "--preset", "paper-tm-mmt", "--v0", "120", "--level", "7N"]
+    for p in paths.values():
+        args += ["--candump", p]
+    emu_brake(*args)
+    return paths
+
+
+def test_python_can_reads_the_nodes_asc_and_blf_as_its_candump_log(capture):
+    ref = frames(can.CanutilsLogReader(capture["log"]))
+    assert len(ref) > 20_000
+    # ASC times count from the measurement's start (the header's date): absolute, not relative.
+    asc = frames(can.ASCReader(capture["asc"], relative_timestamp=False))
+    blf = frames(can.BLFReader(capture["blf"]))
+    for name, got in (("asc", asc), ("blf", blf)):
+        assert len(got) == len(ref), name
+        bad = [(a, b) for a, b in zip(ref, got) if a != b]
+        assert not bad, f"{name}: {len(bad)} frames differ, first {bad[0]}"
+
+
+def decoded(emu_brake, path):
+    """(µs, ID, extended, data) of every frame `emu-brake decode` prints."""
+    out = emu_brake("decode", path).stdout
+    got = []
+    for line in out.splitlines():
+        m = re.match(r"\((\d+)\.(\d{6})\) \S+ ([0-9A-F]+)#([0-9A-F]*)", line)
+        if m:
+            t = int(m[1]) * 1_000_000 + int(m[2])
+            got.append((t, int(m[3], 16), len(m[3]) == 8, bytes.fromhex(m[4])))
+    return got
+
+
+# A Unix time, as a rig's capture has: python-can's BLF writer counts offsets from its first
+# frame but writes the start as zeros before 1990, which loses the first frame's time.
+BASE_S = 1_765_000_000
+
+
+def test_emu_brake_reads_what_python_cans_writers_made(emu_brake, capture, tmp_path):
+    msgs = list(can.CanutilsLogReader(capture["log"]))
+    for m in msgs:
+        m.timestamp += BASE_S
+        m.channel = 0
+    expect = [(round(m.timestamp * 1e6), m.arbitration_id, m.is_extended_id, bytes(m.data)) for m in msgs]
+    for ext, writer in (("asc", can.ASCWriter), ("blf", can.BLFWriter)):
+        path = tmp_path / f"py.{ext}"
+        w = writer(path)
+        for m in msgs:
+            w.on_message_received(m)
+        w.stop()
+        got = decoded(emu_brake, path)
+        assert len(got) == len(expect), ext
+        bad = [(a, b) for a, b in zip(expect, got) if a != b]
+        assert not bad, f"{ext}: {len(bad)} frames differ, first {bad[0]}"
