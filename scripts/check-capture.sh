@@ -21,3 +21,18 @@ if target/release/emu-brake decode "$cap" | grep -q 'E2E-FAIL\|UNKNOWN\|MALFORME
   exit 1
 fi
 echo "check-capture: cantools decoded all $frames frames of $cap; every protected frame passes E2E"
+# The scenarios' JUnit reports from vcan0, read with Python's own XML parser.
+n=0
+for x in "$out"/verdicts-*.xml; do
+  [ -f "$x" ] || continue
+  "$py" - "$x" <<'PY'
+import sys, xml.etree.ElementTree as ET
+root = ET.parse(sys.argv[1]).getroot()
+cases = list(root.iter("testcase"))
+failed = [c.get("name") for c in cases if c.find("failure") is not None]
+assert cases and not failed, f"{sys.argv[1]}: {len(cases)} cases, failed: {failed}"
+print(f"check-capture: {sys.argv[1].rsplit('/', 1)[-1]}: {len(cases)} expectations, all PASS")
+PY
+  n=$((n + 1))
+done
+[ "$n" -eq 3 ] || { echo "check-capture: $n JUnit reports from the vcan suite, expected 3" >&2; exit 1; }

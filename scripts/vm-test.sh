@@ -96,7 +96,7 @@ for p in "$ipbin" "$(command -v candump)" "$(command -v cansend)" "$(command -v 
   copy "$p"
 done
 mkdir -p "$root$top/scripts"
-cp scripts/scenario-4n-7n-eb.log "$root$top/scripts/"
+cp scripts/scenario-4n-7n-eb.log scripts/scenario-*.toml "$root$top/scripts/"
 for m in can can-raw can-dev vcan; do cp "${modpath[$m]}" "$root/lib/can/$m.ko"; done
 # The guest's job: the vcan suite, or (EMU_BRAKE_VM_BENCH=1) the CPU-per-tick report's runs.
 if [ "${EMU_BRAKE_VM_BENCH:-}" = 1 ]; then

@@ -343,3 +343,43 @@ fn injected_bad_frames_and_a_bus_off_error_frame_change_nothing_and_are_counted(
         "{f}"
     );
 }
+
+#[test]
+#[ignore = "needs a vcan interface: scripts/test.sh runs it (directly or in the QEMU guest)"]
+fn the_shipped_scenarios_meet_their_expectations_on_vcan() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    for (name, n) in [("4n-7n-eb", 7), ("tcu-lost", 6), ("driver-silent", 5)] {
+        let scenario = root.join(format!("scripts/scenario-{name}.toml"));
+        let junit = out_dir().join(format!("verdicts-{name}.xml"));
+        let o = node_command(&[
+            "--v0",
+            "120",
+            "--scenario",
+            scenario.to_str().unwrap(),
+            "--junit",
+            junit.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+        let j: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap_or_default();
+        let verdicts = j["verdicts"].as_array().cloned().unwrap_or_default();
+        for v in &verdicts {
+            eprintln!(
+                "{name}: {} {}: {}",
+                if v["pass"] == true { "PASS" } else { "FAIL" },
+                v["name"],
+                v["measured"]
+            );
+        }
+        assert!(
+            o.status.success(),
+            "{name}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        timing(&j);
+        assert_eq!(verdicts.len(), n, "{name}");
+        let xml = std::fs::read_to_string(&junit).unwrap();
+        let r = quick_junit::Report::deserialize_from_str(&xml).unwrap();
+        assert_eq!((r.tests, r.failures), (n, 0), "{name}");
+    }
+}
