@@ -255,3 +255,6 @@ impl Check {
         }
     }
 }
+
+#[cfg(test)]
+mod tests;
