@@ -7,6 +7,8 @@ set -euo pipefail
 need_apt=()
 command -v cc >/dev/null 2>&1 || need_apt+=(build-essential)
 command -v python3 >/dev/null 2>&1 || need_apt+=(python3)
+# tmux: the monitor's screen tests (tests/monitor_tui.rs) run it in a detached session.
+command -v tmux >/dev/null 2>&1 || need_apt+=(tmux)
 python3 -c 'import venv, ensurepip' >/dev/null 2>&1 || need_apt+=(python3-venv)
 command -v curl >/dev/null 2>&1 || { command -v cargo >/dev/null 2>&1 || need_apt+=(curl ca-certificates); }
 

@@ -2,6 +2,7 @@
 //! cross-check, sweeps over consists, levels, speeds and loads, the Fig. 4 plot, and the verdicts
 //! of a scenario's expectations.
 
+pub mod busview;
 pub mod diff;
 pub mod en14531;
 pub mod plot;

@@ -4,6 +4,7 @@
 mod analysis;
 mod demo;
 mod diff;
+mod monitor;
 mod node;
 mod output;
 mod params;
@@ -47,6 +48,8 @@ enum Command {
     Decode(DecodeArgs),
     /// Compare two captures (candump -L, ASC or BLF) signal by signal with the DBC.
     Diff(diff::DiffArgs),
+    /// Watch the train on the bus: live from a SocketCAN interface, or a capture replayed.
+    Monitor(monitor::MonitorArgs),
     /// Bus load of a consist from the DBC's cycle times (worst-case bit stuffing).
     Busload(BusloadArgs),
     /// Show or check the DBC.
@@ -118,6 +121,7 @@ pub fn main() -> Result<()> {
         Command::Validate(a) => simulate::validate(a),
         Command::Decode(a) => wire::decode(a),
         Command::Diff(a) => diff::diff(a),
+        Command::Monitor(a) => monitor::monitor(a),
         Command::Busload(a) => wire::busload(a),
         Command::Dbc(a) => wire::dbc(a),
         Command::Run(a) => node::node_run(*a),
