@@ -230,6 +230,36 @@ fn garbage_a_signal_and_the_end_leave_a_sane_terminal() {
         "0",
         "the terminal was left in the alternate screen"
     );
+    // The terminal goes away (its tmux is killed): the monitor ends too, it does not spin on.
+    tmux(&[
+        "gone",
+        "new-session",
+        "-d",
+        "-s",
+        "gone",
+        "-x",
+        "80",
+        "-y",
+        "24",
+        &cmd,
+    ]);
+    std::thread::sleep(Duration::from_millis(800));
+    let shell = tmux(&["gone", "display-message", "-p", "-t", "gone", "#{pane_pid}"]);
+    let child = Command::new("pgrep")
+        .args(["-P", shell.trim()])
+        .output()
+        .unwrap();
+    let pid = String::from_utf8_lossy(&child.stdout).trim().to_string();
+    assert!(!pid.is_empty(), "the monitor runs in the pane");
+    let _ = tmux(&["gone", "kill-server"]);
+    let start = Instant::now();
+    while Path::new(&format!("/proc/{pid}")).exists() && start.elapsed() < Duration::from_secs(5) {
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    assert!(
+        !Path::new(&format!("/proc/{pid}")).exists(),
+        "the monitor outlived its terminal"
+    );
     // Off a terminal the monitor says what to do instead.
     let o = run(&["monitor", log.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2));

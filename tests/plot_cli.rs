@@ -117,3 +117,52 @@ fn bad_plot_inputs_exit_2() {
         );
     }
 }
+
+#[test]
+fn a_capture_plots_from_its_frames_with_its_events_marked() {
+    let dir = tempfile::tempdir().unwrap();
+    let cap = dir.path().join("ccu.blf");
+    ok_stdout(&[
+        "run",
+        "--preset",
+        "paper-tm-mmt",
+        "--v0",
+        "120",
+        "--level",
+        "7N",
+        "--fault",
+        "ccu@10s",
+        "--candump",
+        cap.to_str().unwrap(),
+    ]);
+    let png = dir.path().join("ccu.png");
+    let o = run(&[
+        "plot",
+        cap.to_str().unwrap(),
+        "--out",
+        png.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(png_size(&png), (1600, 1200));
+    let svg = dir.path().join("ccu.svg");
+    ok_stdout(&[
+        "plot",
+        cap.to_str().unwrap(),
+        "--out",
+        svg.to_str().unwrap(),
+    ]);
+    let text = std::fs::read_to_string(&svg).unwrap();
+    assert!(text.contains("CCU missing"), "the lost node is marked");
+    assert!(text.contains("EBCU01: BrakeCommand lost, EB latched there"));
+    // A capture with no brake application has nothing to plot.
+    let idle = dir.path().join("idle.log");
+    std::fs::write(&idle, "(0.010000) vcan0 7FF#00\n").unwrap();
+    let o = run(&[
+        "plot",
+        idle.to_str().unwrap(),
+        "--out",
+        png.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("nothing was braked"));
+}

@@ -27,6 +27,8 @@ pub struct Trace {
     pub rows: Vec<Vec<f64>>,
     /// Per car, `T` or `M` when known (for the legend).
     pub kinds: Vec<char>,
+    /// Events to mark, at their trace times (s from the application): faults, EB, lost nodes.
+    pub marks: Vec<(f64, String)>,
 }
 
 impl Trace {
@@ -78,6 +80,7 @@ impl Trace {
             cars,
             rows,
             kinds: Vec::new(),
+            marks: Vec::new(),
         })
     }
 }
@@ -104,6 +107,8 @@ fn panel<DB: DrawingBackend>(
     y_label: &str,
     series: &[Series],
     t_max: f64,
+    marks: &[(f64, String)],
+    labelled: bool,
 ) -> Result<(), String> {
     let y_max = series
         .iter()
@@ -143,6 +148,35 @@ fn panel<DB: DrawingBackend>(
             .map_err(|e| e.to_string())?
             .label(label.as_str())
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(w)));
+    }
+    // Events as dashed red lines, named in the first panel.
+    let (lo, hi) = (y_min - 0.03 * span, y_max + 0.08 * span);
+    for (k, (t, what)) in marks.iter().enumerate() {
+        let red = RGBColor(200, 0, 0);
+        // Dashes of our own: plotters' DashedLineSeries spills out of the panel on bitmaps.
+        let d = (hi - lo) / 40.0;
+        chart
+            .draw_series((0..40).map(|k| {
+                let y0 = lo + f64::from(k) * d;
+                PathElement::new(vec![(*t, y0), (*t, y0 + 0.6 * d)], red.stroke_width(1))
+            }))
+            .map_err(|e| e.to_string())?;
+        if labelled {
+            let y = hi - (0.07 + 0.07 * (k % 6) as f64) * (hi - lo);
+            // Near the right edge the name goes to the left of its line.
+            let x = if *t > 0.7 * t_max {
+                *t - 0.3 * t_max
+            } else {
+                *t
+            };
+            chart
+                .draw_series(std::iter::once(Text::new(
+                    format!(" {what}"),
+                    (x, y),
+                    ("sans-serif", 12).into_font().color(&red),
+                )))
+                .map_err(|e| e.to_string())?;
+        }
     }
     if series.len() > 1 {
         chart
@@ -248,8 +282,8 @@ fn draw<DB: DrawingBackend>(
             vec![("x".into(), col(&trace.rows, layout::col::X), BLACK)],
         ),
     ];
-    for (area, (t, y, s)) in panels.iter().zip(spec.iter()) {
-        panel(area, t, y, s, t_max)?;
+    for (i, (area, (t, y, s))) in panels.iter().zip(spec.iter()).enumerate() {
+        panel(area, t, y, s, t_max, &trace.marks, i == 0)?;
     }
     root.present().map_err(|e| e.to_string())
 }

@@ -12,7 +12,8 @@ use std::path::{Path, PathBuf};
 pub struct PlotArgs {
     #[command(flatten)]
     pub params: ParamArgs,
-    /// A CSV from `simulate --csv` or `run --csv` to draw instead of running.
+    /// A CSV from `simulate --csv` or `run --csv`, or a capture (.log, .asc, .blf) to draw
+    /// from its frames, instead of running.
     pub csv_in: Option<PathBuf>,
     /// The figure: FILE.png or FILE.svg.
     #[arg(long)]
@@ -64,6 +65,9 @@ pub fn plot(a: PlotArgs) -> Result<()> {
         .into());
     }
     let (trace, title) = match &a.csv_in {
+        Some(path) if emu_brake::shell::capture::LogFormat::from_path(path).is_ok() => {
+            capture_trace(path)?
+        }
         Some(path) => {
             let text = std::fs::read_to_string(path)
                 .map_err(|e| InputError(format!("cannot read CSV `{}`: {e}", path.display())))?;
@@ -90,6 +94,7 @@ pub fn plot(a: PlotArgs) -> Result<()> {
                     cars: model.consist.cars(),
                     rows,
                     kinds,
+                    marks: Vec::new(),
                 },
                 title,
             )
@@ -102,6 +107,62 @@ pub fn plot(a: PlotArgs) -> Result<()> {
     })?;
     eprintln!("wrote {} ({}×{})", a.out.display(), a.width, a.height);
     Ok(())
+}
+
+/// Fig. 4 from a capture's frames alone, with its events marked.
+fn capture_trace(path: &Path) -> Result<(emu_brake::analysis::plot::Trace, String)> {
+    use emu_brake::analysis::busview::BusView;
+    let curves = emu_brake::config::presets::load("paper-tm-mmt")?
+        .model()?
+        .curves;
+    let mut view = BusView::new(Some(curves));
+    let reader = emu_brake::shell::capture::CaptureReader::open(path)
+        .map_err(|e| InputError(e.to_string()))?;
+    for f in reader {
+        let f = f.map_err(|e| InputError(e.to_string()))?;
+        view.on_frame(
+            f.time_us.unwrap_or(0) as f64 / 1e6,
+            f.id,
+            f.extended,
+            &f.data,
+        );
+    }
+    // Missing nodes are found when the bus has moved on; look once more at the end.
+    let _ = view.summary();
+    let t0 = view.applied_at.ok_or_else(|| {
+        InputError(format!(
+            "`{}`: no BrakeCommand with a level: nothing was braked to plot",
+            path.display()
+        ))
+    })?;
+    let kinds = view
+        .cars
+        .iter()
+        .map(|c| c.as_ref().map_or('?', |c| if c.motor { 'M' } else { 'T' }))
+        .collect();
+    let marks = view
+        .marks
+        .iter()
+        .filter(|m| {
+            m.t_s >= t0 && !m.what.starts_with("applied") && !m.what.starts_with("standstill")
+        })
+        .map(|m| (m.t_s - t0, m.what.clone()))
+        .collect();
+    let consist = view.consist().unwrap_or_default();
+    // A car first heard after the application has no columns in the rows before: zeros.
+    let width = emu_brake::model::trace::columns(view.cars.len()).len();
+    let mut rows = std::mem::take(&mut view.rows);
+    for r in &mut rows {
+        r.resize(width, 0.0);
+    }
+    let trace = emu_brake::analysis::plot::Trace {
+        cars: view.cars.len(),
+        rows,
+        kinds,
+        marks,
+    };
+    let title = format!("{}: {consist}, from the frames", path.display());
+    Ok((trace, title))
 }
 
 /// Progress of `n` stops: a bar on a terminal; elsewhere a line at every tenth, so that a log

@@ -3,6 +3,7 @@
 
 mod source;
 mod ui;
+mod watchdog;
 
 use super::InputError;
 use anyhow::Result;
@@ -137,6 +138,8 @@ fn run_tui(a: &MonitorArgs, model: &Model, view: &mut BusView, src: &mut Source)
         let c = emu_brake::model::consist::Consist::parse(&v.consist()?).ok()?;
         Some(emu_brake::wire::busload::bus_load(&c, 10.0, a.bitrate).load_pct)
     };
+    let done = Arc::new(AtomicBool::new(false));
+    watchdog::spawn(stop.clone(), done.clone());
     let mut term = ratatui::try_init()?;
     let mut k = Keys {
         quit: false,
@@ -191,6 +194,7 @@ fn run_tui(a: &MonitorArgs, model: &Model, view: &mut BusView, src: &mut Source)
             break Ok(());
         }
     };
+    done.store(true, Ordering::Relaxed);
     ratatui::restore();
     result
 }

@@ -209,7 +209,7 @@ fn nodes(f: &mut Frame, area: Rect, view: &mut BusView) {
                 };
                 Line::from(vec![
                     Span::raw(format!("{name:<8}")),
-                    Span::styled(format!("{state:<7}"), style),
+                    Span::styled(format!("{state:<9}"), style),
                     Span::raw(format!("{:>4.1}s{bits}", now - n.last_s)),
                 ])
             }
