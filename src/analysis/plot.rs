@@ -149,8 +149,33 @@ fn panel<DB: DrawingBackend>(
             .label(label.as_str())
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(w)));
     }
-    // Events as dashed red lines, named in the first panel.
     let (lo, hi) = (y_min - 0.03 * span, y_max + 0.08 * span);
+    draw_marks(&mut chart, marks, (lo, hi), t_max, labelled)?;
+    if series.len() > 1 {
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 12))
+            .draw()
+            .map_err(|e| e.to_string())?;
+    }
+    Ok(())
+}
+
+/// Events as dashed red lines, named in the first panel.
+fn draw_marks<DB: DrawingBackend>(
+    chart: &mut ChartContext<
+        '_,
+        DB,
+        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+    >,
+    marks: &[(f64, String)],
+    (lo, hi): (f64, f64),
+    t_max: f64,
+    labelled: bool,
+) -> Result<(), String> {
     for (k, (t, what)) in marks.iter().enumerate() {
         let red = RGBColor(200, 0, 0);
         // Dashes of our own: plotters' DashedLineSeries spills out of the panel on bitmaps.
@@ -177,16 +202,6 @@ fn panel<DB: DrawingBackend>(
                 )))
                 .map_err(|e| e.to_string())?;
         }
-    }
-    if series.len() > 1 {
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 12))
-            .draw()
-            .map_err(|e| e.to_string())?;
     }
     Ok(())
 }
