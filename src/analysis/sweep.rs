@@ -31,10 +31,25 @@ impl Grid {
     }
 }
 
-/// `TM+MMT,TMM+M+M+MMT` (consists are separated by commas; `[0,1]` forms need no comma inside a
-/// list entry, so write them as letters here).
+/// `TM+MMT,TMM+M+M+MMT` or `[0,1]+[1,1,0],TM`: consists separated by the commas that are not
+/// inside a code array's brackets.
 pub fn parse_consists(s: &str) -> Result<Vec<Consist>, ConfigError> {
-    s.split(',')
+    let mut parts = Vec::new();
+    let (mut depth, mut start) = (0i32, 0);
+    for (i, ch) in s.char_indices() {
+        match ch {
+            '[' => depth += 1,
+            ']' => depth -= 1,
+            ',' if depth == 0 => {
+                parts.push(&s[start..i]);
+                start = i + 1;
+            }
+            _ => {}
+        }
+    }
+    parts.push(&s[start..]);
+    parts
+        .into_iter()
         .map(|c| Consist::parse(c).map_err(ConfigError::from))
         .collect()
 }
@@ -195,6 +210,17 @@ pub fn run(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn code_arrays_keep_their_commas() {
+        let c = parse_consists("[0,1]+[1,1,0],TM").unwrap();
+        assert_eq!(c.len(), 2);
+        assert_eq!(
+            (c[0].to_string(), c[1].to_string()),
+            ("TM+MMT".into(), "TM".into())
+        );
+        assert!(parse_consists("[0,1").is_err());
+    }
 
     #[test]
     fn grid_syntax() {

@@ -228,6 +228,14 @@ pub fn node_options(p: &Params, a: &NodeArgs) -> Result<(RunOptions, Vec<Expecta
     let tick_s = a.tick_ms / 1000.0;
     let mut o = RunOptions::virtual_run(plan.scenario.clone(), tick_s, p.run.v0_kmh, p.run.t_max_s);
     o.plan = plan;
+    if let Some(i) = &a.log_iface
+        && (i.is_empty() || i.len() > 15 || !i.chars().all(|c| c.is_ascii_graphic() && c != '#'))
+    {
+        return Err(InputError(format!(
+            "--log-iface `{i}`: expected an interface name of 1 to 15 printable characters without spaces or '#' (a candump log's field)"
+        ))
+        .into());
+    }
     o.log_iface = a.log_iface.clone().unwrap_or_else(|| match &bus {
         BusChoice::Virtual => "vcan0".into(),
         BusChoice::Iface(i) => i.clone(),
@@ -291,6 +299,12 @@ pub fn run_error(e: RunError) -> anyhow::Error {
 }
 
 pub fn node_run(a: RunArgs) -> Result<()> {
+    if a.params.level.is_some() && a.node.scenario.is_some() {
+        return Err(InputError(
+            "--level and --scenario: the scenario's steps give the level; leave out --level".into(),
+        )
+        .into());
+    }
     let p = resolve(&a.params)?;
     let model = std::sync::Arc::new(p.model()?);
     let (opts, expect) = node_options(&p, &a.node)?;

@@ -115,6 +115,18 @@ pub fn busload(a: BusloadArgs) -> Result<()> {
         "{:<22} {:>5} {:>4} {:>8} {:>9.1} {:>10.0} {:>7.2}",
         "total", "", "", "", l.frames_per_s, l.bits_per_s, l.load_pct
     )?;
+    if l.load_pct > 100.0 {
+        writeln!(
+            out,
+            "OVERLOAD: {:.0} % of {} bit/s; this bus cannot carry the consist at a {} ms tick (raise --bitrate or --tick-ms)",
+            l.load_pct, l.bitrate, l.tick_ms
+        )?;
+    } else if l.load_pct > 50.0 {
+        writeln!(
+            out,
+            "note: above 50 %, more than a CAN bus is usually loaded to"
+        )?;
+    }
     Ok(())
 }
 

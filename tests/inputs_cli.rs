@@ -1,0 +1,81 @@
+//! Inputs that were accepted and made no sense (issue 15's list), now refused by name or said.
+
+mod common;
+use common::*;
+
+fn refused(args: &[&str], says: &str) {
+    let o = run(args);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+    assert!(err.contains(says), "{args:?}: {err}");
+}
+
+#[test]
+fn a_log_iface_that_its_own_decode_would_reject_is_refused() {
+    refused(&["run", "--log-iface", "my if"], "--log-iface `my if`");
+    refused(&["run", "--log-iface", ""], "--log-iface");
+    refused(&["run", "--log-iface", "a#b"], "'#'");
+    // A good name goes into the log, and decode reads it back.
+    let d = tempfile::tempdir().unwrap();
+    let log = d.path().join("x.log");
+    ok_stdout(&[
+        "run",
+        "--v0",
+        "40",
+        "--log-iface",
+        "rig_can1",
+        "--candump",
+        log.to_str().unwrap(),
+    ]);
+    let out = ok_stdout(&["decode", log.to_str().unwrap()]);
+    assert!(
+        out.lines().next().unwrap().contains(" rig_can1 "),
+        "{}",
+        out.lines().next().unwrap()
+    );
+}
+
+#[test]
+fn a_level_beside_a_scenario_is_refused_not_ignored() {
+    let s = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/scripts/scenario-tcu-lost.toml"
+    );
+    refused(
+        &["run", "--level", "7N", "--scenario", s],
+        "--level and --scenario",
+    );
+}
+
+#[test]
+fn sweep_takes_code_arrays_with_their_commas() {
+    let out = ok_stdout(&[
+        "sweep",
+        "--consists",
+        "[0,1]+[1,1,0],TM",
+        "--levels",
+        "EB",
+        "--v0",
+        "100",
+    ]);
+    let rows: Vec<&str> = out.lines().skip(1).collect();
+    assert_eq!(rows.len(), 2, "{out}");
+    assert!(
+        rows[0].starts_with("TM+MMT,EB,100") && rows[1].starts_with("TM,EB,100"),
+        "{out}"
+    );
+}
+
+#[test]
+fn busload_says_when_the_bus_cannot_carry_the_train() {
+    let out = ok_stdout(&[
+        "busload",
+        "--consist",
+        "TMM+MMT+TMM+MMT+TMM+MMT+TMM+MMT",
+        "--tick-ms",
+        "1",
+    ]);
+    assert!(out.contains("OVERLOAD: 652 %"), "{out}");
+    let out = ok_stdout(&["busload", "--consist", "TM+MMT"]);
+    assert!(!out.contains("OVERLOAD"), "{out}");
+}
