@@ -68,7 +68,7 @@ fn the_train_comes_from_the_frames_and_forged_frames_do_not_enter() {
     v.on_frame(100.6, 0x7FF, false, &[1, 2, 3]);
     v.on_frame(100.6, 0x2000_0040, true, &[0; 8]);
     v.on_frame(100.6, 0x1234_5678, true, &[0; 8]);
-    v.on_frame(99.0, 0x100, false, &[]);
+    v.on_frame(99.0, sig::brake_command::FIRST_ID, false, &[]);
     assert_eq!((v.error_frames, v.bus_off), (1, 1));
     assert!(v.summary().contains("train: TM (2 cars in 1 units)"));
 }
