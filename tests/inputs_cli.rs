@@ -79,3 +79,35 @@ fn busload_says_when_the_bus_cannot_carry_the_train() {
     let out = ok_stdout(&["busload", "--consist", "TM+MMT"]);
     assert!(!out.contains("OVERLOAD"), "{out}");
 }
+
+#[test]
+fn simulate_stops_at_its_time_limit_not_a_step_past_it() {
+    let d = tempfile::tempdir().unwrap();
+    let csv = d.path().join("t.csv");
+    let out = ok_stdout(&[
+        "simulate",
+        "--t-max",
+        "0.015",
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(out.contains("time limit 0.015 s"), "{out}");
+    let (_, rows) = read_csv(&csv);
+    assert_eq!(
+        rows.last().map(|r| r[0]),
+        Some(0.01),
+        "the last step at or before 0.015 s"
+    );
+    let (_, rows) = {
+        ok_stdout(&[
+            "simulate",
+            "--t-max",
+            "0.03",
+            "--csv",
+            csv.to_str().unwrap(),
+        ]);
+        read_csv(&csv)
+    };
+    assert_eq!(rows.len(), 3);
+    refused(&["simulate", "--t-max", "0.005"], "run.t_max_s");
+}

@@ -51,6 +51,13 @@ impl Params {
         positive("run.v0_kmh", r.v0_kmh, 500.0, " km/h")?;
         range("run.dt_s", r.dt_s, 1e-4, 0.1, " s")?;
         positive("run.t_max_s", r.t_max_s, 86_400.0, " s")?;
+        if r.t_max_s < r.dt_s {
+            return Err(FieldError::new(
+                "run.t_max_s",
+                r.t_max_s,
+                format!("at least one step, run.dt_s = {} s", r.dt_s),
+            ));
+        }
 
         let m = &self.mass;
         positive("mass.motor_t", m.motor_t, 200.0, " t")?;

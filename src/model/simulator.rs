@@ -128,7 +128,8 @@ impl<'m> Simulator<'m> {
         if let Advance::Stopped { after_s } = self.motion.advance(self.a_total, dt) {
             self.t = t_prev + after_s;
             self.state = State::Stopped;
-        } else if self.t >= self.spec.t_max_s {
+        } else if self.t + dt > self.spec.t_max_s + 1e-9 * dt {
+            // The last step that ends at or before t_max: the run never goes past its limit.
             self.state = State::TimeLimit;
         }
 
