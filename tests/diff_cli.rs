@@ -4,22 +4,9 @@ mod common;
 use common::*;
 use std::path::Path;
 
+/// The capture's path as the text `diff` takes.
 fn capture(dir: &Path, name: &str, more: &[&str]) -> String {
-    let p = dir.join(name).to_str().unwrap().to_string();
-    let mut args = vec![
-        "run",
-        "--preset",
-        "paper-tm-mmt",
-        "--v0",
-        "120",
-        "--level",
-        "7N",
-        "--candump",
-        &p,
-    ];
-    args.extend_from_slice(more);
-    ok_stdout(&args);
-    p
+    capture_7n(dir, name, more).to_string_lossy().into_owned()
 }
 
 #[test]

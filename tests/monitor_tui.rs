@@ -3,7 +3,7 @@
 
 mod common;
 use common::*;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 use std::time::{Duration, Instant};
 
@@ -16,25 +16,6 @@ fn tmux(args: &[&str]) -> String {
         .output()
         .expect("tmux (scripts/bootstrap.sh installs it)");
     String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
-/// A capture of the paper's train, 7N from 120 km/h, with more run options.
-fn capture(dir: &Path, name: &str, more: &[&str]) -> PathBuf {
-    let p = dir.join(name);
-    let mut args = vec![
-        "run",
-        "--preset",
-        "paper-tm-mmt",
-        "--v0",
-        "120",
-        "--level",
-        "7N",
-        "--candump",
-        p.to_str().unwrap(),
-    ];
-    args.extend_from_slice(more);
-    ok_stdout(&args);
-    p
 }
 
 /// The monitor on `log` in a `w`×`h` terminal, once the screen shows `until`.
@@ -56,12 +37,15 @@ fn screen(session: &str, log: &Path, w: u16, h: u16, more: &str, until: &str) ->
     ]);
     let start = Instant::now();
     let mut text = String::new();
+    // A capture can catch a screen half drawn: the text counts once two in a row agree.
+    let mut last = String::new();
     while start.elapsed() < Duration::from_secs(30) {
         text = tmux(&[session, "capture-pane", "-p", "-t", session]);
-        if text.contains(until) {
+        if text.contains(until) && text == last {
             break;
         }
-        std::thread::sleep(Duration::from_millis(100));
+        last = text.clone();
+        std::thread::sleep(Duration::from_millis(150));
     }
     let _ = tmux(&[session, "kill-server"]);
     assert!(
@@ -131,7 +115,7 @@ fn the_demo_replayed_shows_the_train_its_pressures_the_level_and_the_stop() {
 #[test]
 fn a_tcu_fault_shows_fault_and_no_electric_force_and_a_silent_ccu_shows_missing_and_eb() {
     let d = tempfile::tempdir().unwrap();
-    let tcu = capture(d.path(), "tcu.log", &["--fault", "tcu:3@10s"]);
+    let tcu = capture_7n(d.path(), "tcu.log", &["--fault", "tcu:3@10s"]);
     let s = screen("tcu", &tcu, 120, 40, "--pause-at 15", "PAUSED");
     assert!(
         s.contains("car 3 M FAULT") && s.contains("TCU03   FAULT"),
@@ -142,7 +126,7 @@ fn a_tcu_fault_shows_fault_and_no_electric_force_and_a_silent_ccu_shows_missing_
         car_value(&s, 4, "FEB") > 10.0,
         "car 4 still brakes electrically:\n{s}"
     );
-    let ccu = capture(d.path(), "ccu.log", &["--fault", "ccu@10s"]);
+    let ccu = capture_7n(d.path(), "ccu.log", &["--fault", "ccu@10s"]);
     let s = screen("ccu", &ccu, 80, 24, "", "END OF CAPTURE");
     assert!(s.contains("CCU     MISSING"), "{s}");
     assert!(s.contains("EB LATCHED"), "{s}");
@@ -269,7 +253,7 @@ fn garbage_a_signal_and_the_end_leave_a_sane_terminal() {
 #[test]
 fn once_summarises_a_capture_for_ci_logs() {
     let d = tempfile::tempdir().unwrap();
-    let ccu = capture(d.path(), "ccu.log", &["--fault", "ccu@10s"]);
+    let ccu = capture_7n(d.path(), "ccu.log", &["--fault", "ccu@10s"]);
     let s = ok_stdout(&["monitor", ccu.to_str().unwrap(), "--once"]);
     assert!(s.contains("train: TM+MMT (5 cars in 2 units)"), "{s}");
     assert!(s.contains("stop: standstill at"), "{s}");

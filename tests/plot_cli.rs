@@ -121,20 +121,7 @@ fn bad_plot_inputs_exit_2() {
 #[test]
 fn a_capture_plots_from_its_frames_with_its_events_marked() {
     let dir = tempfile::tempdir().unwrap();
-    let cap = dir.path().join("ccu.blf");
-    ok_stdout(&[
-        "run",
-        "--preset",
-        "paper-tm-mmt",
-        "--v0",
-        "120",
-        "--level",
-        "7N",
-        "--fault",
-        "ccu@10s",
-        "--candump",
-        cap.to_str().unwrap(),
-    ]);
+    let cap = capture_7n(dir.path(), "ccu.blf", &["--fault", "ccu@10s"]);
     let png = dir.path().join("ccu.png");
     let o = run(&[
         "plot",

@@ -68,7 +68,7 @@ impl DiffReport {
 }
 
 /// Whether a tolerance pattern names this signal of this message.
-fn matches(pattern: &str, msg: &MessageDef, sig: &SignalDef) -> bool {
+pub fn matches(pattern: &str, msg: &MessageDef, sig: &SignalDef) -> bool {
     match pattern.split_once('.') {
         Some((m, s)) => s == sig.name && (m == msg.name || m == msg.family()),
         None => pattern == "*" || pattern == sig.name,

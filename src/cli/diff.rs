@@ -3,7 +3,7 @@
 use super::{InputError, print_json};
 use anyhow::Result;
 use clap::Args;
-use emu_brake::analysis::diff::{DiffOptions, DiffReport, Sample, compare};
+use emu_brake::analysis::diff::{DiffOptions, DiffReport, Sample, compare, matches};
 use emu_brake::shell::capture::CaptureReader;
 use emu_brake::wire::MessageDef;
 use emu_brake::wire::frame::Frame;
@@ -63,13 +63,9 @@ fn tolerance(spec: &str) -> Result<(String, f64)> {
     if !(v.is_finite() && v >= 0.0) {
         return Err(bad("the value must be finite and ≥ 0").into());
     }
-    let known = pat == "*"
-        || emu_brake::wire::MESSAGES.iter().any(|m| {
-            m.signals.iter().any(|s| match pat.split_once('.') {
-                Some((mm, ss)) => ss == s.name && (mm == m.name || mm == m.family()),
-                None => pat == s.name,
-            })
-        });
+    let known = emu_brake::wire::MESSAGES
+        .iter()
+        .any(|m| m.signals.iter().any(|s| matches(pat, m, s)));
     if !known {
         return Err(
             bad("no such signal in the DBC (MESSAGE.SIGNAL, FAMILY.SIGNAL, SIGNAL or *)").into(),

@@ -31,7 +31,7 @@ pub enum RunError {
         source: std::io::Error,
     },
     #[error("capture file `{path}`: {source}")]
-    Candump {
+    CaptureWrite {
         path: String,
         source: std::io::Error,
     },
@@ -168,7 +168,7 @@ impl Watching {
         for log in std::mem::take(&mut self.logs) {
             let path = log.path().display().to_string();
             log.finish()
-                .map_err(|source| RunError::Candump { path, source })?;
+                .map_err(|source| RunError::CaptureWrite { path, source })?;
         }
         Ok(())
     }

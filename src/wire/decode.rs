@@ -48,9 +48,8 @@ impl Decoder {
         }
         let _ = write!(out, " {}", msg.name);
         for (s, v) in msg.signals.iter().zip(vals.iter()) {
-            let raw = codec::to_raw(s, *v);
-            let _ = match s.choices.iter().find(|(r, _)| *r == raw) {
-                Some((_, name)) => write!(out, " {}={name}", s.name),
+            let _ = match s.value_name(*v) {
+                Some(name) => write!(out, " {}={name}", s.name),
                 None if s.unit.is_empty() => write!(out, " {}={v}", s.name),
                 None => write!(out, " {}={v} {}", s.name, s.unit),
             };

@@ -56,6 +56,17 @@ pub mod sig {
 }
 pub use sig::{DBC_TEXT, MESSAGES};
 
+impl SignalDef {
+    /// The `VAL_` table's name of a physical value, if the table has one for it.
+    pub fn value_name(&self, phys: f64) -> Option<&'static str> {
+        let raw = codec::to_raw(self, phys);
+        self.choices
+            .iter()
+            .find(|(r, _)| *r == raw)
+            .map(|(_, n)| *n)
+    }
+}
+
 impl MessageDef {
     pub fn by_id(id: u32) -> Option<&'static MessageDef> {
         MESSAGES.iter().find(|m| m.id == id)

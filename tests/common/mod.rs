@@ -1,7 +1,7 @@
 //! Helpers for tests that drive the real `emu-brake` binary.
 #![allow(dead_code)]
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 pub fn bin() -> Command {
@@ -91,4 +91,24 @@ pub fn safety_events(report: &serde_json::Value) -> Vec<String> {
         })
         .filter(|e| !e.ends_with("\"brake_applied\"") && !e.ends_with("\"standstill\""))
         .collect()
+}
+
+/// A candump/ASC/BLF capture (by `name`'s extension) in `dir` of the paper's train, 7N from
+/// 120 km/h on the virtual bus, with more run options (a `--fault`).
+pub fn capture_7n(dir: &Path, name: &str, more: &[&str]) -> PathBuf {
+    let p = dir.join(name);
+    let mut args = vec![
+        "run",
+        "--preset",
+        "paper-tm-mmt",
+        "--v0",
+        "120",
+        "--level",
+        "7N",
+        "--candump",
+        p.to_str().expect("a UTF-8 path"),
+    ];
+    args.extend_from_slice(more);
+    ok_stdout(&args);
+    p
 }

@@ -13,7 +13,7 @@ pub use nodes::{NodeView, Presence};
 
 use crate::model::curves::{BrakeCurves, BrakeLevel};
 use crate::wire::frame::{self, Frame};
-use crate::wire::{MessageDef, SignalDef, busload, e2e, sig};
+use crate::wire::{MessageDef, busload, e2e, sig};
 use std::collections::{BTreeMap, VecDeque};
 
 /// SocketCAN's error-frame flag and its bus-off class, as candump logs them.
@@ -89,14 +89,9 @@ pub struct BusView {
     curves: Option<BrakeCurves>,
 }
 
-/// A signal's value-table name for a value, if it has one.
-pub fn choice(s: &SignalDef, v: f64) -> Option<&'static str> {
-    let raw = crate::wire::codec::to_raw(s, v);
-    s.choices.iter().find(|(r, _)| *r == raw).map(|(_, n)| *n)
-}
-
-fn sig_of(msg: &MessageDef, i: usize) -> Option<&'static SignalDef> {
-    MessageDef::by_id(msg.id)?.signals.get(i)
+/// Signal `i` of a message, by its value-table name.
+fn named(msg: &MessageDef, v: &[f64; 8], i: usize) -> Option<&'static str> {
+    msg.signals.get(i)?.value_name(*v.get(i)?)
 }
 
 impl BusView {
@@ -193,8 +188,7 @@ impl BusView {
         match msg.family() {
             "DriverCommand" => {
                 use sig::driver_command as dc;
-                self.command.handle =
-                    sig_of(msg, dc::BRAKE_HANDLE).and_then(|s| choice(s, v[dc::BRAKE_HANDLE]));
+                self.command.handle = named(msg, v, dc::BRAKE_HANDLE);
                 self.command.loop_closed = v[dc::EMERGENCY_LOOP] >= 1.0;
                 self.seen_node(t, msg.id, None, 0);
             }
@@ -209,7 +203,7 @@ impl BusView {
             }
             "ElectricBrakeFeedback" => {
                 use sig::electric_brake_feedback as fb;
-                let state = sig_of(msg, fb::STATE).and_then(|s| choice(s, v[fb::STATE]));
+                let state = named(msg, v, fb::STATE);
                 let car = self.car(index(fb::FIRST_ID));
                 car.motor = true;
                 car.tcu_state = state;
@@ -217,7 +211,7 @@ impl BusView {
             "VehicleMotion" => self.on_motion(t, v),
             "NodeStatus" => {
                 use sig::node_status as ns;
-                let state = sig_of(msg, ns::STATE).and_then(|s| choice(s, v[ns::STATE]));
+                let state = named(msg, v, ns::STATE);
                 self.seen_node(t, msg.id, state, v[ns::FAULT_BITS] as u16);
             }
             _ => {}
@@ -234,9 +228,9 @@ impl BusView {
     fn on_command(&mut self, t: f64, msg: &'static MessageDef, v: &[f64; 8]) {
         use sig::brake_command as bc;
         let c = &mut self.command;
-        c.level = sig_of(msg, bc::LEVEL).and_then(|s| choice(s, v[bc::LEVEL]));
+        c.level = named(msg, v, bc::LEVEL);
         c.level_code = v[bc::LEVEL];
-        c.mode = sig_of(msg, bc::MODE).and_then(|s| choice(s, v[bc::MODE]));
+        c.mode = named(msg, v, bc::MODE);
         let latched = v[bc::EB_LATCHED] >= 1.0;
         let newly = latched && !c.eb_latched;
         c.eb_latched = latched;

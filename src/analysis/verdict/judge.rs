@@ -152,20 +152,17 @@ fn describe(m: &Moment) -> String {
     }
 }
 
-fn reaches(ev: &Evidence, c: &Check) -> (bool, String, String) {
-    let Check::Reaches {
-        signal,
-        at_least,
-        at_most,
-        after,
-        within_ms,
-    } = c
-    else {
-        return (false, String::new(), String::new());
-    };
+fn reaches(
+    ev: &Evidence,
+    signal: &str,
+    at_least: Option<f64>,
+    at_most: Option<f64>,
+    after: &Moment,
+    within_ms: f64,
+) -> (bool, String, String) {
     let (cond, bound) = match (at_least, at_most) {
-        (Some(x), _) => ("≥", *x),
-        (_, Some(x)) => ("≤", *x),
+        (Some(x), _) => ("≥", x),
+        (_, Some(x)) => ("≤", x),
         _ => ("≥", f64::NAN),
     };
     let expected = format!(
@@ -193,7 +190,7 @@ fn reaches(ev: &Evidence, c: &Check) -> (bool, String, String) {
         if meets(v) {
             let ms = (t - t0) * 1000.0;
             return (
-                ms <= *within_ms,
+                ms <= within_ms,
                 expected,
                 format!("{v} {} {ms:.1} ms after {from}", s.unit),
             );
@@ -271,18 +268,15 @@ fn safety(ev: &Evidence, allowed: &[String], required: &[String]) -> (bool, Stri
     (stray.is_empty() && missing.is_empty(), expected, got)
 }
 
-fn signal(ev: &Evidence, c: &Check) -> (bool, String, String) {
-    let Check::Signal {
-        signal,
-        equals,
-        min,
-        max,
-        from_s,
-        to_s,
-    } = c
-    else {
-        return (false, String::new(), String::new());
-    };
+fn signal(
+    ev: &Evidence,
+    signal: &str,
+    equals: Option<&super::Value>,
+    range: (Option<f64>, Option<f64>),
+    from_s: f64,
+    to_s: Option<f64>,
+) -> (bool, String, String) {
+    let (min, max) = range;
     let to = to_s.unwrap_or(f64::INFINITY);
     let window = match to_s {
         Some(t) => format!("from {from_s} s to {t} s"),
@@ -302,13 +296,13 @@ fn signal(ev: &Evidence, c: &Check) -> (bool, String, String) {
                 format!("{signal} = {} {window}", shown(v)),
             )
         }
-        (None, Some(lo), Some(hi)) => (*lo, *hi, format!("{signal} in {lo} .. {hi} {window}")),
+        (None, Some(lo), Some(hi)) => (lo, hi, format!("{signal} in {lo} .. {hi} {window}")),
         _ => (f64::NAN, f64::NAN, String::new()),
     };
     let mut n = 0u64;
     let (mut vmin, mut vmax) = (f64::INFINITY, f64::NEG_INFINITY);
     let mut first_bad: Option<(f64, f64)> = None;
-    for (t, v) in samples(ev, m, s).filter(|(t, _)| *t >= *from_s && *t <= to) {
+    for (t, v) in samples(ev, m, s).filter(|(t, _)| *t >= from_s && *t <= to) {
         n += 1;
         vmin = vmin.min(v);
         vmax = vmax.max(v);
@@ -338,9 +332,8 @@ fn shown(v: &super::Value) -> String {
 
 /// A value with its unit, or its value-table name if it has one.
 fn label(s: &SignalDef, v: f64) -> String {
-    let raw = codec::to_raw(s, v);
-    match s.choices.iter().find(|(r, _)| *r == raw) {
-        Some((_, n)) => (*n).to_string(),
+    match s.value_name(v) {
+        Some(n) => n.to_string(),
         None if s.unit.is_empty() => v.to_string(),
         None => format!("{v} {}", s.unit),
     }
@@ -355,10 +348,23 @@ pub fn judge(expects: &[Expectation], ev: &Evidence) -> Vec<Verdict> {
                 Check::StopDistance { min_m, max_m } => stop(ev, true, *min_m, *max_m),
                 Check::StopTime { min_s, max_s } => stop(ev, false, *min_s, *max_s),
                 Check::EbLatched { after, within_ms } => eb_latched(ev, after, *within_ms),
-                c @ Check::Reaches { .. } => reaches(ev, c),
+                Check::Reaches {
+                    signal,
+                    at_least,
+                    at_most,
+                    after,
+                    within_ms,
+                } => reaches(ev, signal, *at_least, *at_most, after, *within_ms),
                 Check::E2e { class, max } => e2e(ev, class, *max),
                 Check::SafetyEvents { allowed, required } => safety(ev, allowed, required),
-                c @ Check::Signal { .. } => signal(ev, c),
+                Check::Signal {
+                    signal: name,
+                    equals,
+                    min,
+                    max,
+                    from_s,
+                    to_s,
+                } => signal(ev, name, equals.as_ref(), (*min, *max), *from_s, *to_s),
             };
             Verdict {
                 name: e.name.clone(),
