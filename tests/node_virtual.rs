@@ -226,7 +226,9 @@ fn bad_frames_change_nothing_and_are_counted() {
     assert_eq!(rows, clean_rows);
     // Each is counted in its class by the three BrakeCommand receivers (two EBCUs, the vehicle).
     let r = &j["e2e_rejections"];
-    assert_eq!(r["repeated"], 3, "{r}");
+    // The replay carries the counter just acted on with other content: a conflict, which
+    // the guards tell apart from a plain repeat of the same frame.
+    assert_eq!(r["conflicting"], 3, "{r}");
     assert_eq!(r["crc_or_data_id"], 6, "{r}");
     assert_eq!(r["out_of_sequence"], 0, "{r}");
     assert_eq!(clean["e2e_rejections"]["repeated"], 0);

@@ -109,6 +109,8 @@ pub fn node_report_json(r: &RunReport) -> serde_json::Value {
             "out_of_sequence": r.e2e.out_of_sequence,
             "lost_frames": r.e2e.lost_frames,
             "crc_or_data_id": r.e2e.crc_or_data_id,
+            "implausible": r.e2e.implausible,
+            "conflicting": r.e2e.conflicting,
             "timed_out": r.e2e.timed_out,
         },
         "e2e_ok": r.e2e.ok,
@@ -159,12 +161,14 @@ pub fn print_node_report(r: &RunReport) -> Result<()> {
     )?;
     writeln!(
         out,
-        "E2E: ok {}, rejected: repeated {}, out of sequence {} ({} frames lost), CRC/Data ID {}, timeouts {}",
+        "E2E: ok {}, rejected: repeated {}, out of sequence {} ({} frames lost), CRC/Data ID {}, implausible {}, conflicting {}, timeouts {}",
         r.e2e.ok,
         r.e2e.repeated,
         r.e2e.out_of_sequence,
         r.e2e.lost_frames,
         r.e2e.crc_or_data_id,
+        r.e2e.implausible,
+        r.e2e.conflicting,
         r.e2e.timed_out
     )?;
     if let Some(w) = r.realtime_warning() {

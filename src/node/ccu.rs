@@ -207,11 +207,10 @@ impl Role for Ccu {
         self.core.safe_heartbeat(0, out);
     }
 
-    fn rx_ids(&self) -> Vec<u32> {
+    fn receivers(&self) -> Vec<&Watched> {
         [&self.driver, &self.motion]
             .into_iter()
             .chain(self.nodes.iter().map(|n| &n.rx))
-            .map(|w| w.msg.id)
             .collect()
     }
 

@@ -70,9 +70,6 @@ impl Role for Driver {
         }
     }
     fn safe_state(&mut self, _out: &mut dyn FnMut(Frame)) {}
-    fn rx_ids(&self) -> Vec<u32> {
-        Vec::new()
-    }
     fn e2e(&self) -> e2e::Counts {
         e2e::Counts::default()
     }

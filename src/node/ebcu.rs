@@ -360,11 +360,10 @@ impl Role for Ebcu {
         self.core.safe_heartbeat(self.faults, out);
     }
 
-    fn rx_ids(&self) -> Vec<u32> {
+    fn receivers(&self) -> Vec<&Watched> {
         [&self.cmd, &self.motion]
             .into_iter()
             .chain(self.motors.iter().map(|m| &m.fb))
-            .map(|w| w.msg.id)
             .collect()
     }
 

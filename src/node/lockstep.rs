@@ -7,6 +7,9 @@
 use super::role::{Received, Role, Tick};
 use crate::wire::frame::Frame;
 
+/// The tick the lockstep bus stamps its frames' bus time with, µs (the roles here run at it).
+pub const LOCKSTEP_TICK_US: u64 = 10_000;
+
 /// A frame on the lockstep bus, with the index of the role that sent it (`None`: injected).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Sent {
@@ -64,9 +67,8 @@ impl Lockstep {
             for s in self.bus.iter().filter(|s| s.from != Some(i)) {
                 if keep(i, s) {
                     q.push(Received {
-                        k,
-                        at,
-                        frame: s.frame,
+                        forged: s.from.is_none(),
+                        ..Received::at_tick(k, at, s.frame, LOCKSTEP_TICK_US)
                     });
                 }
             }

@@ -28,5 +28,7 @@ pub mod watched;
 
 pub use event::{Cause, Latch, RoleEvent};
 pub use heartbeat::{Heartbeat, NodeState, fault_bits};
-pub use role::{NodeConfig, NodeError, Received, Role, RoleCore, RoleId, RoleReport, Tick};
+pub use role::{
+    Intrusion, NodeConfig, NodeError, Received, Role, RoleCore, RoleId, RoleReport, Tick,
+};
 pub use watched::{Link, Watched, sum_counts};

@@ -1,14 +1,15 @@
 //! The run as the frames tell it: a pure trace builder that is fed every frame on the bus and
 //! rebuilds the per-car trace in the `simulate --csv` layout (one row a VehicleMotion frame from
 //! the brake application on), the application and the standstill. It judges frames with the same
-//! E2E receivers as the roles, so a forged or replayed frame does not enter the trace.
+//! guards as the roles, so a forged or replayed frame does not enter the trace or the report.
 
 use super::role::DEFAULT_MAX_LOST;
 use crate::model::Model;
 use crate::model::curves::BrakeLevel;
 use crate::model::trace;
 use crate::wire::frame::{self, Frame};
-use crate::wire::{MESSAGES, MessageDef, e2e, sig};
+use crate::wire::guard::Guard;
+use crate::wire::{MESSAGES, MessageDef, sig};
 use std::sync::Arc;
 
 pub struct Monitor {
@@ -20,12 +21,14 @@ pub struct Monitor {
     standstill_at: Option<(f64, f64)>,
     last_v: f64,
     rows: Vec<Vec<f64>>,
-    /// One receiver a protected message, by its index in `MESSAGES`.
-    rx: Vec<Option<e2e::Receiver>>,
+    /// One guard a protected message, by its index in `MESSAGES` (stamps in µs).
+    rx: Vec<Option<Guard>>,
+    forged_acted: u64,
 }
 
 impl Monitor {
-    pub fn new(model: Arc<Model>, v0_kmh: f64) -> Self {
+    /// The monitor of a node that runs at a tick of `tick_s`.
+    pub fn new(model: Arc<Model>, v0_kmh: f64, tick_s: f64) -> Self {
         let cars = model.consist.cars();
         Self {
             feb_kn: vec![0.0; cars],
@@ -38,10 +41,12 @@ impl Monitor {
             rx: MESSAGES
                 .iter()
                 .map(|m| {
+                    let cycle_us = (m.cycle_at(tick_s * 1e3) * 1e3).round() as u64;
                     m.e2e_data_id
-                        .map(|id| e2e::Receiver::new(id, DEFAULT_MAX_LOST))
+                        .map(|id| Guard::new(id, DEFAULT_MAX_LOST, cycle_us))
                 })
                 .collect(),
+            forged_acted: 0,
             model,
         }
     }
@@ -64,23 +69,39 @@ impl Monitor {
         self.rows
     }
 
-    /// The frame's values, if it is a message of the DBC that passes its E2E check.
-    fn values(&mut self, f: &Frame) -> Option<(&'static MessageDef, [f64; 8])> {
-        let i = MESSAGES.iter().position(|m| m.id == f.id)?;
-        let msg = MESSAGES.get(i)?;
-        if let Some(Some(rx)) = self.rx.get_mut(i)
-            && !rx.on_frame(f.payload()).accept
-        {
-            return None;
-        }
-        Some((msg, frame::values(msg, f)?))
+    /// Forged frames that entered the trace (the bus's knowledge); must stay zero.
+    pub fn forged_acted(&self) -> u64 {
+        self.forged_acted
     }
 
-    /// A frame seen on the bus at node time `t_s`.
-    pub fn on(&mut self, t_s: f64, f: &Frame) {
-        let Some((msg, v)) = self.values(f) else {
+    /// The frame to act on, its time and its values: a message of the DBC that its guard
+    /// passes (while contested, the frame this one confirms).
+    fn values(
+        &mut self,
+        t_s: f64,
+        f: &Frame,
+        forged: bool,
+    ) -> Option<(&'static MessageDef, f64, Frame, [f64; 8])> {
+        let i = MESSAGES.iter().position(|m| m.id == f.id)?;
+        let msg = MESSAGES.get(i)?;
+        let (t_s, f) = match self.rx.get_mut(i) {
+            Some(Some(g)) => {
+                let t_us = (t_s.max(0.0) * 1e6).round() as u64;
+                let h = g.on_frame(msg, f, forged, t_us, true)?;
+                self.forged_acted += u64::from(h.forged);
+                (h.at as f64 / 1e6, h.frame)
+            }
+            _ => (t_s, *f),
+        };
+        Some((msg, t_s, f, frame::values(msg, &f)?))
+    }
+
+    /// A frame seen on the bus at node time `t_s`; `forged`: the bus knows it was injected.
+    pub fn on(&mut self, t_s: f64, f: &Frame, forged: bool) {
+        let Some((msg, t_s, f, v)) = self.values(t_s, f, forged) else {
             return;
         };
+        let f = &f;
         let index = |base: u32| (f.id - base) as usize;
         match msg.family() {
             "BrakeCommand" => {

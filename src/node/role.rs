@@ -4,6 +4,7 @@
 use super::event::{Cause, RoleEvent};
 use super::heartbeat::{Heartbeat, fault_bits};
 use super::liveness::{Liveness, Passed};
+use super::watched::Watched;
 use crate::model::Model;
 use crate::wire::e2e;
 use crate::wire::frame::{Frame, TxCounters};
@@ -143,6 +144,24 @@ pub struct Received {
     pub k: Tick,
     pub at: Tick,
     pub frame: Frame,
+    /// Its bus time, µs: the receivers' guards judge a sender's cadence in it.
+    pub t_us: u64,
+    /// The bus's knowledge that this frame is not its ID's genuine sender's (an injection):
+    /// only counted, never used to judge it.
+    pub forged: bool,
+}
+
+impl Received {
+    /// A genuine frame stamped at tick `at` of `tick_us` (lockstep, tests).
+    pub fn at_tick(k: Tick, at: Tick, frame: Frame, tick_us: u64) -> Self {
+        Self {
+            k,
+            at,
+            frame,
+            t_us: at.0 * tick_us,
+            forged: false,
+        }
+    }
 }
 
 /// What a role tells at the end of a run.
@@ -164,6 +183,22 @@ pub struct RoleReport {
     pub ticks_dead: u64,
     /// Runs of dead ticks.
     pub host_stalls: u64,
+    /// Forged frames this role acted on (the virtual bus knows each frame's true sender).
+    pub forged_acted: u64,
+    /// The IDs it received foreign frames on: bad CRC, implausible, conflicting.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub intrusions: Vec<Intrusion>,
+}
+
+/// Foreign frames on one ID, as one receiver saw them: a babbler, an impostor, corruption.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Intrusion {
+    pub id: u32,
+    pub message: &'static str,
+    pub frames: u64,
+    /// Bus time of the first and the last, s.
+    pub since_s: f64,
+    pub last_s: f64,
 }
 
 impl RoleReport {
@@ -177,6 +212,8 @@ impl RoleReport {
             ticks_missed: 0,
             ticks_dead: 0,
             host_stalls: 0,
+            forged_acted: 0,
+            intrusions: Vec::new(),
         }
     }
 }
@@ -286,8 +323,14 @@ pub trait Role: Send {
     fn safe_state(&mut self, out: &mut dyn FnMut(Frame));
     /// Every receiver's E2E counts, added up.
     fn e2e(&self) -> e2e::Counts;
+    /// Its receivers (at the start and the end of a run only: this allocates).
+    fn receivers(&self) -> Vec<&Watched> {
+        Vec::new()
+    }
     /// The IDs it receives: its port's filter (on SocketCAN, `CAN_RAW_FILTER` in the kernel).
-    fn rx_ids(&self) -> Vec<u32>;
+    fn rx_ids(&self) -> Vec<u32> {
+        self.receivers().iter().map(|w| w.msg.id).collect()
+    }
 
     fn on_frame(&mut self, rx: &Received) {
         self.core_mut().live.saw(rx.at);
@@ -326,6 +369,19 @@ pub trait Role: Send {
         r.ticks_missed = missed;
         r.ticks_dead = dead;
         r.host_stalls = stalls;
+        for w in self.receivers() {
+            r.forged_acted += w.forged_acted();
+            let f = w.foreign();
+            if let Some(first) = f.first {
+                r.intrusions.push(Intrusion {
+                    id: w.msg.id,
+                    message: w.msg.name,
+                    frames: f.frames,
+                    since_s: first as f64 / 1e6,
+                    last_s: f.last as f64 / 1e6,
+                });
+            }
+        }
         self.finish_report(&mut r);
         r
     }

@@ -149,8 +149,8 @@ impl Role for Tcu {
         self.core.safe_heartbeat(0, out);
     }
 
-    fn rx_ids(&self) -> Vec<u32> {
-        vec![self.request_rx.msg.id, self.motion.msg.id]
+    fn receivers(&self) -> Vec<&Watched> {
+        vec![&self.request_rx, &self.motion]
     }
 
     fn e2e(&self) -> e2e::Counts {

@@ -260,12 +260,11 @@ impl Role for Vehicle {
         self.core.safe_heartbeat(0, out);
     }
 
-    fn rx_ids(&self) -> Vec<u32> {
+    fn receivers(&self) -> Vec<&Watched> {
         [&self.cmd]
             .into_iter()
             .chain(self.units.iter().map(|u| &u.rx))
             .chain(self.motors.iter().map(|m| &m.rx))
-            .map(|w| w.msg.id)
             .collect()
     }
 

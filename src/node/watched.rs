@@ -8,6 +8,7 @@
 use super::liveness::Liveness;
 use super::role::{NodeConfig, Received, Tick};
 use crate::wire::frame;
+use crate::wire::guard::{Foreign, Guard};
 use crate::wire::{MessageDef, e2e};
 
 /// Whether a watched source is sending.
@@ -23,7 +24,7 @@ pub enum Link {
 #[derive(Debug, Clone)]
 pub struct Watched {
     pub msg: &'static MessageDef,
-    rx: e2e::Receiver,
+    guard: Guard,
     /// The stamp of the last valid frame.
     last: Option<Tick>,
     /// Silent for more than this many alive ticks: lost.
@@ -35,20 +36,26 @@ pub struct Watched {
 impl Watched {
     /// A message sent every tick: lost after more than `timeout_ticks` ticks without one.
     pub fn new(msg: &'static MessageDef, cfg: &NodeConfig) -> Self {
-        Self::with_timeout(msg, cfg, u64::from(cfg.timeout_ticks))
+        Self::with_timeout(msg, cfg, u64::from(cfg.timeout_ticks), 1)
     }
 
     /// A message with a cycle of its own (the DBC's): lost after more than `timeout_ticks` of
     /// *its* cycles.
     pub fn per_cycle(msg: &'static MessageDef, cfg: &NodeConfig) -> Self {
         let cycle = cfg.cycle_ticks(msg.cycle_ms);
-        Self::with_timeout(msg, cfg, u64::from(cfg.timeout_ticks).saturating_mul(cycle))
+        Self::with_timeout(
+            msg,
+            cfg,
+            u64::from(cfg.timeout_ticks).saturating_mul(cycle),
+            cycle,
+        )
     }
 
-    fn with_timeout(msg: &'static MessageDef, cfg: &NodeConfig, ticks: u64) -> Self {
+    fn with_timeout(msg: &'static MessageDef, cfg: &NodeConfig, ticks: u64, cycle: u64) -> Self {
+        let cycle_us = cycle.saturating_mul(cfg.tick_us());
         Self {
             msg,
-            rx: e2e::Receiver::new(msg.e2e_data_id.unwrap_or(0), cfg.max_lost),
+            guard: Guard::new(msg.e2e_data_id.unwrap_or(0), cfg.max_lost, cycle_us),
             last: None,
             timeout: ticks.max(1),
             lost: false,
@@ -62,10 +69,14 @@ impl Watched {
         if f.id != self.msg.id {
             return None;
         }
-        if self.msg.e2e_data_id.is_some() && !self.rx.on_frame(f.payload()).accept {
-            return None;
-        }
-        let v = frame::values(self.msg, f)?;
+        let f = if self.msg.e2e_data_id.is_some() {
+            self.guard
+                .on_frame(self.msg, f, rx.forged, rx.t_us, true)?
+                .frame
+        } else {
+            *f
+        };
+        let v = frame::values(self.msg, &f)?;
         self.last = Some(self.last.map_or(rx.at, |l| l.max(rx.at)));
         Some(v)
     }
@@ -85,9 +96,20 @@ impl Watched {
 
     /// The E2E counts, with the times this source was lost.
     pub fn counts(&self) -> e2e::Counts {
-        let mut c = self.rx.counts();
+        let mut c = self.guard.counts();
         c.timed_out += self.timed_out;
         c
+    }
+}
+
+impl Watched {
+    /// The frames on this ID that were not its sender's (bad CRC, implausible, conflicting).
+    pub fn foreign(&self) -> Foreign {
+        self.guard.foreign()
+    }
+    /// Forged frames acted on (the bus's knowledge); must stay zero.
+    pub fn forged_acted(&self) -> u64 {
+        self.guard.forged_acted()
     }
 }
 

@@ -20,6 +20,8 @@ pub struct Stamped {
     pub t_s: f64,
     pub frame: Frame,
     from: usize,
+    /// Sent by an injector's port, not by a role: the bus's knowledge of the true sender.
+    pub forged: bool,
 }
 
 /// What a port counted.
@@ -91,6 +93,8 @@ pub struct Port {
     /// the same frames.
     filter: Option<Vec<bool>>,
     pub stats: PortStats,
+    /// What this port sends is an injection (counted as forged by the receivers).
+    forged: bool,
 }
 
 /// Every 11-bit ID.
@@ -123,7 +127,14 @@ impl Port {
                 echo,
             },
             stats: PortStats::default(),
+            forged: false,
         }
+    }
+
+    /// Marks what this port sends as injected: the receivers count any of it they act on.
+    pub fn injector(mut self) -> Self {
+        self.forged = true;
+        self
     }
 
     /// A socket on a SocketCAN interface, with error frames enabled, and with `ids` only those
@@ -148,6 +159,7 @@ impl Port {
             filter: filter_of(ids),
             backend: Backend::Can(s),
             stats: PortStats::default(),
+            forged: false,
         })
     }
 
@@ -160,6 +172,7 @@ impl Port {
                     t_s,
                     frame: f,
                     from: *id,
+                    forged: self.forged,
                 });
                 self.stats.sent += 1;
             }
@@ -215,6 +228,7 @@ impl Port {
                                 t_s: now_s,
                                 frame,
                                 from: 0,
+                                forged: false,
                             });
                         }
                     }
@@ -248,6 +262,7 @@ impl Port {
                                 t_s: now(),
                                 frame,
                                 from: 0,
+                                forged: false,
                             });
                         }
                     }

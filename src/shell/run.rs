@@ -154,7 +154,7 @@ impl Watching {
             log.write(s);
         }
         self.node_time = s.t_s;
-        self.mon.on(s.t_s, &s.frame);
+        self.mon.on(s.t_s, &s.frame, s.forged);
         if self.keep_ids.contains(&s.frame.id) {
             self.kept.push((s.t_s, s.frame));
         }
@@ -280,7 +280,7 @@ pub async fn run(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, RunEr
     for (role, _) in &roles {
         ports.push(open_port(&opts.bus, &vbus, false, Some(&role.rx_ids()))?);
     }
-    let inject_port = open_port(&opts.bus, &vbus, false, Some(&[]))?;
+    let inject_port = open_port(&opts.bus, &vbus, false, Some(&[]))?.injector();
     let epoch = Epoch::now(opts.clock);
     let logs = open_logs(&opts, &epoch)?;
     let (stop_tx, stop_rx) = watch::channel(Stop::Run);
@@ -311,7 +311,7 @@ pub async fn run(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, RunEr
     }
     let injector = spawn_injector(&opts, inject_port, epoch, stop_rx.clone());
     let mut w = Watching {
-        mon: Monitor::new(model.clone(), opts.v0_kmh),
+        mon: Monitor::new(model.clone(), opts.v0_kmh, opts.tick_s),
         logs,
         port: mon_port,
         shutdown: false,

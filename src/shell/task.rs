@@ -132,6 +132,8 @@ impl Loop {
                 k,
                 at,
                 frame: s.frame,
+                t_us: (s.t_s.max(0.0) * 1e6).round() as u64,
+                forged: s.forged,
             });
         }
         if self.port.stats.bus_off > self.bus_off_seen {

@@ -50,6 +50,11 @@ pub enum Class {
     },
     /// CRC mismatch: corruption, or a frame protected under another Data ID (masquerade).
     CrcOrDataId,
+    /// CRC right, content impossible by the DBC (length, reserved bits, a range): insertion.
+    Implausible,
+    /// Two different frames for one place in the sequence: one of them is an impostor, and
+    /// neither is acted on (masquerade, insertion).
+    Conflicting,
     /// No valid frame for the timeout (delay, deletion); judged and counted by the node.
     TimedOut,
 }
@@ -61,6 +66,8 @@ impl Class {
             Class::Repeated => "repeated",
             Class::OutOfSequence { .. } => "out_of_sequence",
             Class::CrcOrDataId => "crc_or_data_id",
+            Class::Implausible => "implausible",
+            Class::Conflicting => "conflicting",
             Class::TimedOut => "timed_out",
         }
     }
@@ -74,6 +81,8 @@ pub struct Counts {
     pub out_of_sequence: u64,
     pub lost_frames: u64,
     pub crc_or_data_id: u64,
+    pub implausible: u64,
+    pub conflicting: u64,
     pub timed_out: u64,
 }
 
@@ -87,6 +96,8 @@ impl Counts {
                 self.lost_frames += u64::from(lost);
             }
             Class::CrcOrDataId => self.crc_or_data_id += 1,
+            Class::Implausible => self.implausible += 1,
+            Class::Conflicting => self.conflicting += 1,
             Class::TimedOut => self.timed_out += 1,
         }
     }
@@ -96,11 +107,17 @@ impl Counts {
         self.out_of_sequence += o.out_of_sequence;
         self.lost_frames += o.lost_frames;
         self.crc_or_data_id += o.crc_or_data_id;
+        self.implausible += o.implausible;
+        self.conflicting += o.conflicting;
         self.timed_out += o.timed_out;
     }
 
     pub fn rejected(&self) -> u64 {
-        self.repeated + self.out_of_sequence + self.crc_or_data_id
+        self.repeated
+            + self.out_of_sequence
+            + self.crc_or_data_id
+            + self.implausible
+            + self.conflicting
     }
 }
 

@@ -11,6 +11,8 @@ pub mod codec;
 pub mod decode;
 pub mod e2e;
 pub mod frame;
+pub mod guard;
+pub mod plausible;
 
 /// A signal as the DBC defines it (little endian, `phys = raw·factor + offset`).
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -214,8 +214,10 @@ fn e2e(ev: &Evidence, class: &str, max: u64) -> (bool, String, String) {
         "out_of_sequence" => c.out_of_sequence,
         "lost_frames" => c.lost_frames,
         "crc_or_data_id" => c.crc_or_data_id,
+        "implausible" => c.implausible,
+        "conflicting" => c.conflicting,
         "timed_out" => c.timed_out,
-        _ => c.repeated + c.out_of_sequence + c.crc_or_data_id + c.timed_out,
+        _ => c.rejected() + c.timed_out,
     };
     (
         n <= max,

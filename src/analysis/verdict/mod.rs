@@ -36,12 +36,14 @@ pub enum Value {
 }
 
 /// The E2E rejection classes, as the report counts them; `any` is their sum.
-pub const E2E_CLASSES: [&str; 6] = [
+pub const E2E_CLASSES: [&str; 8] = [
     "any",
     "repeated",
     "out_of_sequence",
     "lost_frames",
     "crc_or_data_id",
+    "implausible",
+    "conflicting",
     "timed_out",
 ];
 

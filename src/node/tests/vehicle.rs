@@ -172,11 +172,7 @@ fn a_late_vehicle_integrates_the_ticks_it_missed() {
             frames.push(frame::build(msg(*id), &fb, &mut tx));
         }
         for f in frames {
-            let rx = Received {
-                k,
-                at: Tick(i - 1),
-                frame: f,
-            };
+            let rx = Received::at_tick(k, Tick(i - 1), f, 10_000);
             a.on_frame(&rx);
             queued.push(rx);
         }

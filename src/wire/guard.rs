@@ -1,0 +1,287 @@
+//! The receiver a safety message needs on a bus where anyone may send: E2E Profile 1, the DBC's
+//! plausibility, and a sequence that follows the genuine sender.
+//!
+//! **Why more than Profile 1.** A node babbling random data on a safety ID gets 1 frame in 256
+//! through the CRC. A receiver that takes whatever passes the CRC next in line (the plain
+//! [`e2e::Receiver`](super::e2e::Receiver)) then follows the impostor's counter and rejects the
+//! genuine stream until it times out, and may act on the impostor's data. The guard:
+//! - checks the DBC's plausibility ([`plausible`]) after the CRC;
+//! - moves its sequence only on frames it acts on, so an impostor does not drag it along;
+//! - treats two different frames for one place in the sequence as a conflict: neither is acted
+//!   on (the genuine stream loses one frame, which the counter window absorbs);
+//! - while the ID is *contested* (a foreign frame — bad CRC, implausible, conflicting — among
+//!   the last [`CALM_FRAMES`] frames), acts on a frame only when its successor in the sequence
+//!   arrives. An impostor's frame then needs an impostor's successor, and in between the
+//!   genuine frame for the same place arrives and makes a conflict. The price is one cycle of
+//!   latency while contested, and none otherwise;
+//! - re-synchronises after a counter jump only on two frames in a row.
+//!
+//! Who really sent a frame is the caller's knowledge (the virtual bus has it): the guard is
+//! told, and counts the forged frames it acted on, which must stay zero.
+
+use super::e2e::{self, COUNTER_MODULO, Class, Counts};
+use super::frame::Frame;
+use super::{MessageDef, plausible};
+
+const RECENT: usize = 4;
+
+/// Valid in-sequence frames after the last foreign one before the ID is calm again.
+pub const CALM_FRAMES: u32 = 16;
+
+/// A frame the guard may act on, with what its caller said about it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Held {
+    pub counter: u8,
+    pub frame: Frame,
+    /// The bus's knowledge: this frame did not come from the message's genuine sender.
+    pub forged: bool,
+    /// The caller's stamp (a tick, or µs).
+    pub at: u64,
+}
+
+/// The frames on this ID that were not the genuine sender's, as far as the guard can tell.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Foreign {
+    pub frames: u64,
+    pub first: Option<u64>,
+    pub last: u64,
+}
+
+#[derive(Debug, Clone)]
+pub struct Guard {
+    data_id: u16,
+    max_lost: u8,
+    /// The least stamp difference between a frame and its successor: the genuine sender sends
+    /// one a cycle, so this is most of a cycle.
+    min_gap: u64,
+    /// The last frame acted on.
+    acted: Option<Held>,
+    /// A frame waiting for its successor (contested only).
+    pending: Option<Held>,
+    /// The last CRC-valid, plausible frames not acted on (counter, stamp): out of the window,
+    /// or in a conflict. A frame that follows one of them, at a later stamp, is back in line.
+    recent: [Option<(u8, u64)>; RECENT],
+    next_recent: usize,
+    /// A place in the sequence two frames have claimed: nothing more is taken for it.
+    disputed: Option<u8>,
+    calm: u32,
+    counts: Counts,
+    foreign: Foreign,
+    forged_acted: u64,
+}
+
+fn step(from: u8, to: u8) -> u8 {
+    (to + COUNTER_MODULO - from % COUNTER_MODULO) % COUNTER_MODULO
+}
+
+impl Guard {
+    /// The guard of one message; stamps will come in some unit (µs, ticks) in which the
+    /// genuine sender's cycle is `cycle`.
+    pub fn new(data_id: u16, max_lost: u8, cycle: u64) -> Self {
+        Self {
+            data_id,
+            max_lost,
+            min_gap: (cycle * 3 / 4).max(1),
+            acted: None,
+            pending: None,
+            recent: [None; RECENT],
+            next_recent: 0,
+            disputed: None,
+            // Calm from the start: the first frames act at once.
+            calm: CALM_FRAMES,
+            counts: Counts::default(),
+            foreign: Foreign::default(),
+            forged_acted: 0,
+        }
+    }
+
+    pub fn counts(&self) -> Counts {
+        self.counts
+    }
+    pub fn foreign(&self) -> Foreign {
+        self.foreign
+    }
+    pub fn forged_acted(&self) -> u64 {
+        self.forged_acted
+    }
+    pub fn contested(&self) -> bool {
+        self.calm < CALM_FRAMES
+    }
+    /// The last frame acted on (for the caller's own plausibility against history).
+    pub fn last_acted(&self) -> Option<&Frame> {
+        self.acted.as_ref().map(|h| &h.frame)
+    }
+
+    /// Judges one frame of `msg`; `plausible` is the caller's own verdict on its content
+    /// (history, the model). Gives the frame to act on now, if any: this one, or while
+    /// contested the one it confirms.
+    pub fn on_frame(
+        &mut self,
+        msg: &MessageDef,
+        f: &Frame,
+        forged: bool,
+        at: u64,
+        plausible: bool,
+    ) -> Option<Held> {
+        let payload = f.payload();
+        let (Some(&crc), Some(&b1)) = (payload.first(), payload.get(1)) else {
+            return self.reject(Class::CrcOrDataId, at);
+        };
+        let counter = b1 & 0x0F;
+        if crc != e2e::crc(self.data_id, payload) || counter >= COUNTER_MODULO {
+            return self.reject(Class::CrcOrDataId, at);
+        }
+        if !plausible || plausible::check(msg, payload).is_err() {
+            return self.reject(Class::Implausible, at);
+        }
+        let cand = Held {
+            counter,
+            frame: *f,
+            forged,
+            at,
+        };
+        if self.disputed == Some(counter) {
+            self.remember(&cand);
+            return self.reject(Class::Conflicting, at);
+        }
+        match self.pending.take() {
+            Some(p) => self.after_pending(p, cand),
+            None => self.in_sequence(cand),
+        }
+    }
+
+    fn reject(&mut self, class: Class, at: u64) -> Option<Held> {
+        self.counts.add(class);
+        self.foreign.frames += 1;
+        self.foreign.first.get_or_insert(at);
+        self.foreign.last = at;
+        self.calm = 0;
+        None
+    }
+
+    fn in_window(&self, counter: u8) -> bool {
+        self.acted
+            .is_none_or(|a| (1..=1 + self.max_lost).contains(&step(a.counter, counter)))
+    }
+
+    /// A frame with nothing pending: the next in line, a repeat, or out of the window.
+    fn in_sequence(&mut self, cand: Held) -> Option<Held> {
+        let Some(a) = self.acted else {
+            self.counts.add(Class::Ok);
+            return self.take(cand);
+        };
+        match step(a.counter, cand.counter) {
+            0 if a.frame == cand.frame => {
+                self.counts.add(Class::Repeated);
+                None
+            }
+            // The same place with other data: the acted one may be the impostor's; the
+            // sequence stays, and this one is not acted on.
+            0 => self.conflict(&a, &cand),
+            d if d <= 1 + self.max_lost => {
+                self.counts.add(if d == 1 {
+                    Class::Ok
+                } else {
+                    Class::OutOfSequence { lost: d - 1 }
+                });
+                self.take(cand)
+            }
+            d => {
+                if self.resyncs(&cand) {
+                    self.counts.add(Class::Ok);
+                    return self.take(cand);
+                }
+                self.counts.add(Class::OutOfSequence { lost: d - 1 });
+                self.remember(&cand);
+                None
+            }
+        }
+    }
+
+    /// A frame after one that waits for its successor. The successor must come at a later
+    /// stamp: the genuine sender sends one frame a cycle, so a "successor" in the same tick is
+    /// an impostor's.
+    fn after_pending(&mut self, p: Held, cand: Held) -> Option<Held> {
+        match step(p.counter, cand.counter) {
+            0 if p.frame == cand.frame => {
+                self.counts.add(Class::Repeated);
+                self.pending = Some(p);
+                None
+            }
+            1 if cand.at >= p.at + self.min_gap => {
+                self.counts.add(Class::Ok);
+                self.act(p);
+                self.take(cand).or(Some(p))
+            }
+            1 => {
+                self.pending = Some(p);
+                self.remember(&cand);
+                self.reject(Class::Conflicting, cand.at)
+            }
+            // Another frame for the place the waiting one claims: one of them is an impostor.
+            0 => self.conflict(&p, &cand),
+            _ if self.resyncs(&cand) => {
+                self.counts.add(Class::Ok);
+                self.remember(&p);
+                self.take(cand)
+            }
+            _ if self.in_window(cand.counter) => self.conflict(&p, &cand),
+            d => {
+                self.counts.add(Class::OutOfSequence { lost: d - 1 });
+                self.remember(&cand);
+                self.pending = Some(p);
+                None
+            }
+        }
+    }
+
+    /// Two frames in a row, at later stamps, after a jump or a conflict: the sender restarted,
+    /// lost many, or had an impostor on its place.
+    fn resyncs(&self, cand: &Held) -> bool {
+        self.recent
+            .iter()
+            .flatten()
+            .any(|&(c, at)| step(c, cand.counter) == 1 && cand.at >= at + self.min_gap)
+    }
+
+    fn remember(&mut self, h: &Held) {
+        if let Some(slot) = self.recent.get_mut(self.next_recent % RECENT) {
+            *slot = Some((h.counter, h.at));
+        }
+        self.next_recent = (self.next_recent + 1) % RECENT;
+    }
+
+    /// Neither of two frames for one place is acted on; both are remembered, so that the
+    /// genuine one's successor brings the sequence back.
+    fn conflict(&mut self, a: &Held, b: &Held) -> Option<Held> {
+        self.disputed = Some(b.counter);
+        self.remember(a);
+        self.remember(b);
+        self.reject(Class::Conflicting, b.at)
+    }
+
+    /// Acts on a frame now if the ID is calm; holds it for its successor if contested.
+    fn take(&mut self, cand: Held) -> Option<Held> {
+        if self.contested() {
+            self.calm += 1;
+            self.pending = Some(cand);
+            None
+        } else {
+            self.act(cand);
+            Some(cand)
+        }
+    }
+
+    fn act(&mut self, h: Held) {
+        // The line is established again: what was remembered before it is stale.
+        self.recent = [None; RECENT];
+        self.disputed = None;
+        if h.forged {
+            self.forged_acted += 1;
+        }
+        self.acted = Some(h);
+    }
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,142 @@
+use super::*;
+use crate::wire::e2e::protect;
+
+fn ubc() -> &'static MessageDef {
+    MessageDef::by_name("UnitBrakeCommand_02").unwrap()
+}
+
+fn genuine(counter: u8, fill: u8) -> Frame {
+    let m = ubc();
+    let mut p = [fill; 8];
+    protect(m.e2e_data_id.unwrap(), counter, &mut p);
+    Frame::from_parts(m.id, &p).unwrap()
+}
+
+fn feed(g: &mut Guard, f: &Frame, forged: bool) -> Option<Held> {
+    feed_at(g, f, forged, u64::from(f.data[1] & 0x0F) + 100)
+}
+
+fn feed_at(g: &mut Guard, f: &Frame, forged: bool, at: u64) -> Option<Held> {
+    g.on_frame(ubc(), f, forged, at, true)
+}
+
+#[test]
+fn a_calm_stream_acts_at_once_and_a_jump_needs_two_in_a_row() {
+    let mut g = Guard::new(ubc().e2e_data_id.unwrap(), 1, 1);
+    assert!(feed(&mut g, &genuine(3, 1), false).is_some());
+    assert!(feed(&mut g, &genuine(3, 1), false).is_none(), "a repeat");
+    assert!(feed(&mut g, &genuine(5, 2), false).is_some(), "one lost");
+    assert!(feed(&mut g, &genuine(10, 3), false).is_none(), "a jump");
+    let h = feed(&mut g, &genuine(11, 4), false).expect("two in a row");
+    assert_eq!(h.counter, 11);
+    let c = g.counts();
+    assert_eq!((c.ok, c.repeated, c.out_of_sequence), (2, 1, 2));
+    assert!(!g.contested());
+}
+
+#[test]
+fn an_impostor_that_passes_the_crc_makes_a_conflict_and_is_never_acted_on() {
+    let mut g = Guard::new(ubc().e2e_data_id.unwrap(), 1, 1);
+    assert!(feed(&mut g, &genuine(0, 1), false).is_some());
+    // A foreign frame (bad CRC) makes the ID contested.
+    let mut bad = genuine(1, 9);
+    bad.data[0] ^= 0xFF;
+    assert!(feed(&mut g, &bad, true).is_none());
+    assert!(g.contested());
+    // Genuine 1 waits for its successor.
+    assert!(feed(&mut g, &genuine(1, 2), false).is_none());
+    // The impostor's 2 confirms genuine 1 (genuine data acted on), and waits in turn...
+    let h = feed(&mut g, &genuine(2, 0xEE), true).expect("genuine 1 confirmed");
+    assert_eq!((h.counter, h.forged), (1, false));
+    // ...until the genuine 2 arrives: a conflict, neither is acted on.
+    assert!(feed(&mut g, &genuine(2, 3), false).is_none());
+    assert_eq!(g.counts().conflicting, 1);
+    // The genuine stream goes on: 3 waits (one frame lost), 4 confirms it.
+    assert!(feed(&mut g, &genuine(3, 4), false).is_none());
+    let h = feed(&mut g, &genuine(4, 5), false).unwrap();
+    assert_eq!(h.counter, 3);
+    assert_eq!(g.forged_acted(), 0);
+    assert_eq!(g.foreign().frames, 2);
+}
+
+#[test]
+fn an_impostor_first_in_its_slot_conflicts_with_the_genuine_frame() {
+    let mut g = Guard::new(ubc().e2e_data_id.unwrap(), 1, 1);
+    let mut bad = genuine(0, 0);
+    bad.data[3] ^= 1;
+    feed(&mut g, &bad, true);
+    feed(&mut g, &genuine(0, 1), false);
+    assert_eq!(feed(&mut g, &genuine(1, 1), false).map(|h| h.counter), Some(0));
+    // Genuine 1 waits; genuine 2 confirms it and waits.
+    assert_eq!(feed(&mut g, &genuine(2, 1), false).map(|h| h.counter), Some(1));
+    // The impostor claims 3 before the genuine 3: it waits, and the genuine 3 conflicts.
+    assert_eq!(feed(&mut g, &genuine(3, 0x77), true).map(|h| h.counter), Some(2));
+    assert!(feed(&mut g, &genuine(3, 1), false).is_none());
+    assert_eq!(g.counts().conflicting, 1);
+    assert_eq!(g.forged_acted(), 0);
+}
+
+/// A tiny xorshift, so that the test needs no seed crate and is the same everywhere.
+struct Xs(u64);
+impl Xs {
+    fn next(&mut self) -> u64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        self.0
+    }
+}
+
+/// A genuine stream of `n` frames, one a tick, with ten random frames a tick around it.
+/// Gives (forged frames acted on, genuine frames acted on, the longest run of ticks without
+/// an act, CRC rejections).
+fn babble(seed: u64, n: u32) -> (u64, u64, u32, u64) {
+    let mut g = Guard::new(ubc().e2e_data_id.unwrap(), 1, 1);
+    let mut rng = Xs(seed);
+    let (mut acted, mut gap, mut worst_gap) = (0u64, 0u32, 0u32);
+    for i in 0..n {
+        let counter = (i % 15) as u8;
+        let genuine_at = rng.next() % 11;
+        for j in 0..11 {
+            let forged = j != genuine_at;
+            let f = if forged {
+                Frame::from_parts(ubc().id, &rng.next().to_le_bytes()).unwrap()
+            } else {
+                genuine(counter, (i % 251) as u8)
+            };
+            if let Some(h) = feed_at(&mut g, &f, forged, u64::from(i)) {
+                acted += u64::from(!h.forged);
+                gap = 0;
+            }
+        }
+        gap += 1;
+        worst_gap = worst_gap.max(gap);
+    }
+    (g.forged_acted(), acted, worst_gap, g.counts().crc_or_data_id)
+}
+
+#[test]
+fn a_random_babbler_ten_times_the_genuine_rate_takes_over_nothing() {
+    // UnitBrakeCommand uses all 64 bits at full range: only the CRC and the sequence defend it.
+    let n = 200_000;
+    let (forged, acted, worst_gap, crc) = babble(0x9E37_79B9_7F4A_7C15, n);
+    assert_eq!(forged, 0);
+    assert!(acted as f64 > 0.99 * f64::from(n), "{acted} of {n}");
+    assert!(worst_gap <= 3, "the genuine stream stalled for {worst_gap} ticks");
+    assert!(crc > 1_900_000);
+}
+
+/// The long form (`cargo test --release -- --ignored`): 40 seeds, 8 M genuine frames and
+/// 80 M random ones.
+#[test]
+#[ignore]
+fn a_random_babbler_over_80_million_frames() {
+    let mut worst = 0;
+    for seed in 1..=40u64 {
+        let (forged, acted, gap, _) = babble(seed.wrapping_mul(0x2545_F491_4F6C_DD1D), 200_000);
+        assert_eq!(forged, 0, "seed {seed}");
+        assert!(acted > 198_000, "seed {seed}: {acted}");
+        worst = worst.max(gap);
+    }
+    assert!(worst <= 3, "the genuine stream stalled for {worst} ticks");
+}

@@ -1,0 +1,178 @@
+//! Plausibility by the DBC: what a frame of a message can hold at all, whatever its CRC says.
+//!
+//! An 8-bit CRC lets 1 in 256 random frames through, so the receiver asks more of a frame than
+//! its CRC: the DBC's length, zero in every bit no signal uses, and every signal within the
+//! DBC's range (a level code 9..15 or a state 5..7 is no message of ours). The fraction of
+//! random payloads that pass is [`pass_fraction`]; the threat campaign's residual probability
+//! is built on it.
+
+use super::MessageDef;
+use super::codec::{get_raw, to_phys};
+use thiserror::Error;
+
+#[derive(Debug, Clone, Copy, PartialEq, Error)]
+pub enum Implausible {
+    #[error("{message}: {len} bytes, the DBC says {dlc}")]
+    Length {
+        message: &'static str,
+        len: usize,
+        dlc: u8,
+    },
+    #[error("{message}: bits no signal uses are set (mask {mask:#018x})")]
+    Reserved { message: &'static str, mask: u64 },
+    #[error("{message}.{signal} = {value}, outside the DBC's [{min}, {max}]")]
+    Range {
+        message: &'static str,
+        signal: &'static str,
+        value: f64,
+        min: f64,
+        max: f64,
+    },
+}
+
+fn mask(len: u32) -> u64 {
+    if len >= 64 { u64::MAX } else { (1u64 << len) - 1 }
+}
+
+/// The bits of the first `dlc` bytes that no signal of `msg` uses.
+pub fn reserved_mask(msg: &MessageDef) -> u64 {
+    let used = msg
+        .signals
+        .iter()
+        .fold(0u64, |m, s| m | mask(s.len).checked_shl(s.start).unwrap_or(0));
+    mask(u32::from(msg.dlc) * 8) & !used
+}
+
+/// Whether `payload` could be a frame of `msg`.
+pub fn check(msg: &MessageDef, payload: &[u8]) -> Result<(), Implausible> {
+    if payload.len() != usize::from(msg.dlc) {
+        return Err(Implausible::Length {
+            message: msg.name,
+            len: payload.len(),
+            dlc: msg.dlc,
+        });
+    }
+    let mut buf = [0u8; 8];
+    for (b, p) in buf.iter_mut().zip(payload) {
+        *b = *p;
+    }
+    let set = u64::from_le_bytes(buf) & reserved_mask(msg);
+    if set != 0 {
+        return Err(Implausible::Reserved {
+            message: msg.name,
+            mask: set,
+        });
+    }
+    for s in msg.signals {
+        let value = to_phys(s, get_raw(payload, s));
+        // Half an LSB of slack: the range is physical, the value a rounded raw.
+        let slack = s.factor.abs() / 2.0;
+        if value < s.min - slack || value > s.max + slack {
+            return Err(Implausible::Range {
+                message: msg.name,
+                signal: s.name,
+                value,
+                min: s.min,
+                max: s.max,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// The fraction of uniformly random payloads of the DBC's length that pass [`check`]
+/// (the E2E CRC and counter aside: they are the receiver's own factors).
+pub fn pass_fraction(msg: &MessageDef) -> f64 {
+    let reserved = f64::from(reserved_mask(msg).count_ones());
+    msg.signals
+        .iter()
+        .filter(|s| !matches!(s.name, "E2E_CRC" | "E2E_Counter"))
+        .map(|s| {
+            let raws = (0..=mask(s.len).min(1 << 20) as i64)
+                .filter(|r| {
+                    let raw = if s.signed && s.len < 64 && r & (1 << (s.len - 1)) != 0 {
+                        r | !(mask(s.len) as i64)
+                    } else {
+                        *r
+                    };
+                    let v = to_phys(s, raw);
+                    let slack = s.factor.abs() / 2.0;
+                    v >= s.min - slack && v <= s.max + slack
+                })
+                .count();
+            raws as f64 / (mask(s.len).min(1 << 20) + 1) as f64
+        })
+        .product::<f64>()
+        * 0.5f64.powf(reserved)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::wire::{e2e, sig};
+
+    fn msg(name: &str) -> &'static MessageDef {
+        MessageDef::by_name(name).unwrap()
+    }
+
+    #[test]
+    fn reserved_bits_follow_the_dbc() {
+        // BrakeCommand: 19 of 24 bits used; bits 19..23 reserved.
+        assert_eq!(reserved_mask(msg("BrakeCommand")), 0x00F8_0000);
+        // UnitBrakeCommand uses all 64.
+        assert_eq!(reserved_mask(msg("UnitBrakeCommand_01")), 0);
+        assert_eq!(reserved_mask(msg("VehicleMotion")).count_ones(), 3);
+    }
+
+    #[test]
+    fn a_level_code_past_eb_or_a_reserved_bit_is_implausible() {
+        let m = msg("BrakeCommand");
+        let mut p = [0u8, 0x00, 0x00];
+        assert_eq!(check(m, &p), Ok(()));
+        p[1] = 0x90; // Level 9
+        assert!(matches!(
+            check(m, &p),
+            Err(Implausible::Range { signal: "Level", .. })
+        ));
+        p[1] = 0x80; // Level 8 = EB
+        p[2] = 0x08; // bit 19
+        assert!(matches!(check(m, &p), Err(Implausible::Reserved { .. })));
+        assert!(matches!(
+            check(m, &p[..2]),
+            Err(Implausible::Length { len: 2, .. })
+        ));
+    }
+
+    #[test]
+    fn every_frame_the_node_makes_is_plausible() {
+        let m = msg("BrakeCommand");
+        for level in 0..=8 {
+            let mut p = [0u8, (level << 4) as u8, 0x01 | (2 << 1)];
+            e2e::protect(m.e2e_data_id.unwrap(), 3, &mut p);
+            assert_eq!(check(m, &p), Ok(()), "level {level}");
+        }
+        assert_eq!(sig::brake_command::FIRST_ID, m.id);
+    }
+
+    #[test]
+    fn the_pass_fraction_is_what_random_payloads_show() {
+        let m = msg("BrakeCommand");
+        // Level 9 of 16, Mode and EbLatched all valid, 5 reserved bits.
+        let want = 9.0 / 16.0 / 32.0;
+        assert!((pass_fraction(m) - want).abs() < 1e-12);
+        let mut state = 0x1234_5678_u32;
+        let mut pass = 0;
+        let n = 200_000;
+        for _ in 0..n {
+            state ^= state << 13;
+            state ^= state >> 17;
+            state ^= state << 5;
+            let b = state.to_le_bytes();
+            if check(m, &b[..3]).is_ok() {
+                pass += 1;
+            }
+        }
+        let measured = f64::from(pass) / f64::from(n);
+        assert!((measured - want).abs() < 0.002, "{measured} vs {want}");
+    }
+}
