@@ -12,6 +12,7 @@ use emu_brake::node::scenario::Scenario;
 use emu_brake::shell::clock::ClockKind;
 use emu_brake::shell::options::{BusChoice, RunOptions};
 use emu_brake::shell::run::{RunError, run_blocking};
+use emu_brake::wire::babble::BabbleSpec;
 use emu_brake::wire::candump::LogFrame;
 use std::path::{Path, PathBuf};
 
@@ -43,6 +44,14 @@ pub struct NodeArgs {
     /// Frames to put on the bus at their log times (candump -L, ASC or BLF), as canplayer would.
     #[arg(long)]
     pub inject: Option<PathBuf>,
+    /// A babbling idiot: seeded random data on one ID, MESSAGE[:RATE][@FROM], e.g.
+    /// BrakeCommand:1000@2s (a DBC message or an 11-bit ID; 1 000 frames/s from 0 s by default).
+    /// Repeatable.
+    #[arg(long)]
+    pub babble: Vec<String>,
+    /// The babblers' seed (babbler i uses SEED + i).
+    #[arg(long, default_value_t = 1)]
+    pub babble_seed: u64,
     /// Fail a role: ROLE[:INDEX]@TIME[s][:silent|:fault], e.g. tcu:3@20s, ccu@20s. Repeatable.
     #[arg(long)]
     pub fault: Vec<String>,
@@ -210,6 +219,13 @@ fn parse_miss_ticks(s: &str) -> Result<(f64, u64)> {
     Ok((p, seed))
 }
 
+fn babblers(a: &NodeArgs) -> Result<Vec<BabbleSpec>> {
+    a.babble
+        .iter()
+        .map(|b| BabbleSpec::parse(b).map_err(|e| InputError(e.to_string()).into()))
+        .collect()
+}
+
 /// The run's options, and the scenario's expectations to judge it by.
 pub fn node_options(p: &Params, a: &NodeArgs) -> Result<(RunOptions, Vec<Expectation>)> {
     check_tick_ms(a.tick_ms)?;
@@ -247,6 +263,8 @@ pub fn node_options(p: &Params, a: &NodeArgs) -> Result<(RunOptions, Vec<Expecta
     }
     o.hold_s = a.hold;
     o.inject = inject;
+    o.babblers = babblers(a)?;
+    o.babble_seed = a.babble_seed;
     o.captures = a.candump.clone();
     o.timeout_ticks = a.timeout_ticks;
     o.tcu_time_constant_s = a.tcu_tau;

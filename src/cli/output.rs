@@ -74,6 +74,8 @@ pub fn node_report_json(r: &RunReport) -> serde_json::Value {
                 "events": t.role.events,
                 "missing_at_end": t.role.missing_at_end,
                 "faulty_at_end": t.role.faulty_at_end,
+                "forged_acted": t.role.forged_acted,
+                "intrusions": t.role.intrusions,
                 "port": t.port,
                 "error": t.error,
             })
@@ -114,8 +116,24 @@ pub fn node_report_json(r: &RunReport) -> serde_json::Value {
             "timed_out": r.e2e.timed_out,
         },
         "e2e_ok": r.e2e.ok,
+        "forged_acted": r.forged_acted,
+        "intrusions": r.intrusions,
         "roles": roles,
     })
+}
+
+fn e2e_line(c: &emu_brake::wire::e2e::Counts) -> String {
+    format!(
+        "E2E: ok {}, rejected: repeated {}, out of sequence {} ({} frames lost), CRC/Data ID {}, implausible {}, conflicting {}, timeouts {}",
+        c.ok,
+        c.repeated,
+        c.out_of_sequence,
+        c.lost_frames,
+        c.crc_or_data_id,
+        c.implausible,
+        c.conflicting,
+        c.timed_out
+    )
 }
 
 pub fn print_node_report(r: &RunReport) -> Result<()> {
@@ -159,18 +177,10 @@ pub fn print_node_report(r: &RunReport) -> Result<()> {
         r.ports.rx_lost,
         r.ports.error_frames
     )?;
-    writeln!(
-        out,
-        "E2E: ok {}, rejected: repeated {}, out of sequence {} ({} frames lost), CRC/Data ID {}, implausible {}, conflicting {}, timeouts {}",
-        r.e2e.ok,
-        r.e2e.repeated,
-        r.e2e.out_of_sequence,
-        r.e2e.lost_frames,
-        r.e2e.crc_or_data_id,
-        r.e2e.implausible,
-        r.e2e.conflicting,
-        r.e2e.timed_out
-    )?;
+    writeln!(out, "{}", e2e_line(&r.e2e))?;
+    for l in r.intrusion_lines() {
+        writeln!(out, "{l}")?;
+    }
     if let Some(w) = r.realtime_warning() {
         writeln!(out, "{w}")?;
     }

@@ -69,6 +69,24 @@ impl Monitor {
         self.rows
     }
 
+    /// The IDs with foreign frames on the bus (bad CRC, implausible, conflicting), in ID order.
+    pub fn intrusions(&self) -> Vec<super::Intrusion> {
+        MESSAGES
+            .iter()
+            .zip(&self.rx)
+            .filter_map(|(m, g)| {
+                let f = g.as_ref()?.foreign();
+                Some(super::Intrusion {
+                    id: m.id,
+                    message: m.name,
+                    frames: f.frames,
+                    since_s: f.first? as f64 / 1e6,
+                    last_s: f.last as f64 / 1e6,
+                })
+            })
+            .collect()
+    }
+
     /// Forged frames that entered the trace (the bus's knowledge); must stay zero.
     pub fn forged_acted(&self) -> u64 {
         self.forged_acted

@@ -4,6 +4,7 @@ use super::clock::ClockKind;
 use crate::node::plan::{Plan, RoleSet, StallSpec};
 use crate::node::role::{DEFAULT_MAX_LOST, DEFAULT_TIMEOUT_TICKS};
 use crate::node::scenario::Scenario;
+use crate::wire::babble::BabbleSpec;
 use crate::wire::candump::LogFrame;
 use std::path::PathBuf;
 
@@ -25,6 +26,9 @@ pub struct RunOptions {
     pub hold_s: f64,
     /// Frames to put on the bus at their log time (s since the start), as canplayer would.
     pub inject: Vec<LogFrame>,
+    /// Babbling idiots: seeded random data on an ID at a rate (`--babble`).
+    pub babblers: Vec<BabbleSpec>,
+    pub babble_seed: u64,
     /// Captures of every frame on the bus, each in the format of its extension.
     pub captures: Vec<PathBuf>,
     /// The interface name written in the candump log.
@@ -70,6 +74,8 @@ impl RunOptions {
             t_max_s,
             hold_s: 0.5,
             inject: Vec::new(),
+            babblers: Vec::new(),
+            babble_seed: 1,
             captures: Vec::new(),
             log_iface: "vcan0".into(),
             timeout_ticks: DEFAULT_TIMEOUT_TICKS,

@@ -37,6 +37,11 @@ pub struct RunReport {
     pub role_ticks: u64,
     /// The frames of `RunOptions::keep_ids`, with their node times.
     pub kept: Vec<(f64, crate::wire::frame::Frame)>,
+    /// Forged frames acted on, by any role or by the report's monitor (the virtual bus knows
+    /// each frame's true sender); must be zero.
+    pub forged_acted: u64,
+    /// The IDs the bus carried foreign frames on, as the monitor saw them.
+    pub intrusions: Vec<crate::node::Intrusion>,
 }
 
 impl RunReport {
@@ -49,6 +54,28 @@ impl RunReport {
             .collect();
         all.sort_by(|a, b| a.t_s.total_cmp(&b.t_s));
         all
+    }
+
+    /// The lines that say which IDs carried foreign frames, and whether any forged one was
+    /// acted on.
+    pub fn intrusion_lines(&self) -> Vec<String> {
+        let mut out: Vec<String> = self
+            .intrusions
+            .iter()
+            .map(|i| {
+                format!(
+                    "foreign frames on {:#05x} {}: {} from {:.3} s to {:.3} s (bad CRC, implausible or conflicting; none acted on unless said below)",
+                    i.id, i.message, i.frames, i.since_s, i.last_s
+                )
+            })
+            .collect();
+        if self.forged_acted > 0 {
+            out.push(format!(
+                "FORGED FRAMES ACTED ON: {} (roles and report together)",
+                self.forged_acted
+            ));
+        }
+        out
     }
 
     /// Whether every role handled every tick on time (no tick missed).

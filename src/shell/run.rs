@@ -115,28 +115,6 @@ async fn shutdown_signal() {
     }
 }
 
-/// Puts the injected frames on the bus at their log times, as canplayer would.
-fn spawn_injector(
-    opts: &RunOptions,
-    mut port: Port,
-    epoch: Epoch,
-    mut stop: watch::Receiver<Stop>,
-) -> tokio::task::JoinHandle<()> {
-    let inject = opts.inject.clone();
-    tokio::spawn(async move {
-        for f in &inject {
-            let t = f.time_us.unwrap_or(0) as f64 / 1e6;
-            tokio::select! {
-                _ = stop.changed() => return,
-                _ = tokio::time::sleep_until(epoch.tokio + Duration::from_secs_f64(t)) => {}
-            }
-            if let Some(fr) = Frame::from_parts(f.id, &f.data) {
-                port.send(t, fr).await;
-            }
-        }
-    })
-}
-
 /// What the monitor saw by the end.
 struct Watching {
     mon: Monitor,
@@ -309,7 +287,7 @@ pub async fn run(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, RunEr
         };
         handles.push(tokio::spawn(role_task(role, port, setup).instrument(span)));
     }
-    let injector = spawn_injector(&opts, inject_port, epoch, stop_rx.clone());
+    let injector = super::inject::spawn_injector(&opts, inject_port, epoch, stop_rx.clone());
     let mut w = Watching {
         mon: Monitor::new(model.clone(), opts.v0_kmh, opts.tick_s),
         logs,
@@ -365,6 +343,9 @@ fn report(model: &Model, w: Watching, tasks: Vec<TaskReport>, wall_s: f64) -> Ru
         }
     };
     let cars = model.consist.cars();
+    let forged_acted =
+        w.mon.forged_acted() + tasks.iter().map(|t| t.role.forged_acted).sum::<u64>();
+    let intrusions = w.mon.intrusions();
     RunReport {
         consist: model.consist.to_string(),
         cars,
@@ -385,6 +366,8 @@ fn report(model: &Model, w: Watching, tasks: Vec<TaskReport>, wall_s: f64) -> Ru
         ports,
         monitor: w.port.stats,
         e2e: e2e_total,
+        forged_acted,
+        intrusions,
         tasks,
         kept: w.kept,
     }

@@ -2,6 +2,7 @@
 //! AUTOSAR E2E Profile 1 protection, and the logs (candump, ASC, BLF).
 
 pub mod asc;
+pub mod babble;
 pub mod blf;
 pub mod busload;
 pub mod candump;

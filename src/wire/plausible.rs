@@ -31,15 +31,18 @@ pub enum Implausible {
 }
 
 fn mask(len: u32) -> u64 {
-    if len >= 64 { u64::MAX } else { (1u64 << len) - 1 }
+    if len >= 64 {
+        u64::MAX
+    } else {
+        (1u64 << len) - 1
+    }
 }
 
 /// The bits of the first `dlc` bytes that no signal of `msg` uses.
 pub fn reserved_mask(msg: &MessageDef) -> u64 {
-    let used = msg
-        .signals
-        .iter()
-        .fold(0u64, |m, s| m | mask(s.len).checked_shl(s.start).unwrap_or(0));
+    let used = msg.signals.iter().fold(0u64, |m, s| {
+        m | mask(s.len).checked_shl(s.start).unwrap_or(0)
+    });
     mask(u32::from(msg.dlc) * 8) & !used
 }
 
@@ -132,7 +135,10 @@ mod tests {
         p[1] = 0x90; // Level 9
         assert!(matches!(
             check(m, &p),
-            Err(Implausible::Range { signal: "Level", .. })
+            Err(Implausible::Range {
+                signal: "Level",
+                ..
+            })
         ));
         p[1] = 0x80; // Level 8 = EB
         p[2] = 0x08; // bit 19

@@ -156,3 +156,22 @@ proptest::proptest! {
         proptest::prop_assert!(b.events().is_empty(), "{:?}", b.events());
     }
 }
+
+#[test]
+fn a_forged_frame_that_passes_every_check_is_counted_as_acted_on() {
+    // The count must be able to say "not zero": a perfect copy of the CCU's BrakeCommand put
+    // on the bus by someone else, in the original's place, is acted on.
+    let mut b = train_at(BrakeLevel::Service(7), 200);
+    let id = sig::brake_command::FIRST_ID;
+    let copy = b
+        .frames()
+        .iter()
+        .find(|s| s.from == Some(CCU) && s.frame.id == id)
+        .map(|s| s.frame)
+        .unwrap();
+    assert_eq!(b.roles[EBCU01].report().forged_acted, 0);
+    b.inject(copy);
+    b.step_with(|_, s| !(s.from == Some(CCU) && s.frame.id == id));
+    assert_eq!(b.roles[EBCU01].report().forged_acted, 1);
+    assert_eq!(b.roles[EBCU02].report().forged_acted, 1);
+}

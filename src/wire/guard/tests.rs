@@ -66,11 +66,20 @@ fn an_impostor_first_in_its_slot_conflicts_with_the_genuine_frame() {
     bad.data[3] ^= 1;
     feed(&mut g, &bad, true);
     feed(&mut g, &genuine(0, 1), false);
-    assert_eq!(feed(&mut g, &genuine(1, 1), false).map(|h| h.counter), Some(0));
+    assert_eq!(
+        feed(&mut g, &genuine(1, 1), false).map(|h| h.counter),
+        Some(0)
+    );
     // Genuine 1 waits; genuine 2 confirms it and waits.
-    assert_eq!(feed(&mut g, &genuine(2, 1), false).map(|h| h.counter), Some(1));
+    assert_eq!(
+        feed(&mut g, &genuine(2, 1), false).map(|h| h.counter),
+        Some(1)
+    );
     // The impostor claims 3 before the genuine 3: it waits, and the genuine 3 conflicts.
-    assert_eq!(feed(&mut g, &genuine(3, 0x77), true).map(|h| h.counter), Some(2));
+    assert_eq!(
+        feed(&mut g, &genuine(3, 0x77), true).map(|h| h.counter),
+        Some(2)
+    );
     assert!(feed(&mut g, &genuine(3, 1), false).is_none());
     assert_eq!(g.counts().conflicting, 1);
     assert_eq!(g.forged_acted(), 0);
@@ -112,7 +121,12 @@ fn babble(seed: u64, n: u32) -> (u64, u64, u32, u64) {
         gap += 1;
         worst_gap = worst_gap.max(gap);
     }
-    (g.forged_acted(), acted, worst_gap, g.counts().crc_or_data_id)
+    (
+        g.forged_acted(),
+        acted,
+        worst_gap,
+        g.counts().crc_or_data_id,
+    )
 }
 
 #[test]
@@ -122,7 +136,10 @@ fn a_random_babbler_ten_times_the_genuine_rate_takes_over_nothing() {
     let (forged, acted, worst_gap, crc) = babble(0x9E37_79B9_7F4A_7C15, n);
     assert_eq!(forged, 0);
     assert!(acted as f64 > 0.99 * f64::from(n), "{acted} of {n}");
-    assert!(worst_gap <= 3, "the genuine stream stalled for {worst_gap} ticks");
+    assert!(
+        worst_gap <= 3,
+        "the genuine stream stalled for {worst_gap} ticks"
+    );
     assert!(crc > 1_900_000);
 }
 

@@ -1,0 +1,114 @@
+//! Issue 15: a babbling idiot takes over nothing and stops nothing. Seeded random data at
+//! 1 000 frames/s on each safety ID in turn, for 60 s of node time, during a 7N stop from
+//! 100 km/h (validation-4m4t) on the virtual bus.
+
+mod common;
+
+use common::{json, safety_events};
+
+const SAFETY_IDS: [&str; 5] = [
+    "DriverCommand",
+    "BrakeCommand",
+    "UnitBrakeCommand_02",
+    "ElectricBrakeFeedback_02",
+    "VehicleMotion",
+];
+
+fn stop(more: &[&str]) -> serde_json::Value {
+    let mut args = vec![
+        "run",
+        "--preset",
+        "validation-4m4t",
+        "--v0",
+        "100",
+        "--level",
+        "7N",
+        "--hold",
+        "35",
+        "--json",
+    ];
+    args.extend_from_slice(more);
+    json(&args)
+}
+
+fn check_babbler(id: &str, seed: &str, clean: &serde_json::Value) {
+    let j = stop(&["--babble", id, "--babble-seed", seed]);
+    let what = format!("babbler on {id}, seed {seed}");
+    assert!(j["node_time_s"].as_f64().unwrap() >= 60.0, "{what}: {j}");
+    // No forged frame acted on, by any role or by the report.
+    assert_eq!(j["forged_acted"], 0, "{what}");
+    for r in j["roles"].as_array().unwrap() {
+        assert_eq!(r["forged_acted"], 0, "{what}: {}", r["name"]);
+    }
+    // The genuine stream keeps working: no timeout, no safety reaction, the same stop.
+    assert_eq!(j["e2e_rejections"]["timed_out"], 0, "{what}");
+    assert!(
+        safety_events(&j).is_empty(),
+        "{what}: {:?}",
+        safety_events(&j)
+    );
+    assert_eq!(j["stopped"], true, "{what}");
+    let (x, x0) = (
+        j["stop_distance_m"].as_f64().unwrap(),
+        clean["stop_distance_m"].as_f64().unwrap(),
+    );
+    assert!((x - x0).abs() <= 0.005 * x0, "{what}: {x} m against {x0} m");
+    // The babbler is diagnosed: its ID, how many frames, since when.
+    let i = j["intrusions"].as_array().unwrap();
+    assert_eq!(i.len(), 1, "{what}: {i:?}");
+    assert_eq!(i[0]["message"], id);
+    assert!(i[0]["frames"].as_u64().unwrap() >= 60_000, "{what}: {i:?}");
+    assert!(i[0]["since_s"].as_f64().unwrap() < 0.01, "{what}: {i:?}");
+}
+
+#[test]
+fn a_babbler_on_each_safety_id_takes_over_nothing_and_stops_nothing() {
+    let clean = stop(&[]);
+    assert!(clean["intrusions"].as_array().unwrap().is_empty());
+    for id in SAFETY_IDS {
+        check_babbler(id, "1", &clean);
+    }
+}
+
+#[test]
+fn the_report_says_which_id_was_babbled_on() {
+    let out = common::ok_stdout(&[
+        "run",
+        "--preset",
+        "validation-4m4t",
+        "--v0",
+        "100",
+        "--level",
+        "7N",
+        "--babble",
+        "BrakeCommand:500@2s",
+    ]);
+    assert!(
+        out.contains("foreign frames on 0x100 BrakeCommand:") && out.contains("from 2.000 s"),
+        "{out}"
+    );
+    assert!(!out.contains("FORGED FRAMES ACTED ON"), "{out}");
+}
+
+#[test]
+fn a_bad_babble_spec_is_refused_by_name() {
+    let o = common::run(&["run", "--babble", "BrakeCommand:0"]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        e.contains("--babble `BrakeCommand:0`") && e.contains("1 to 10000"),
+        "{e}"
+    );
+}
+
+/// The long form: ten seeds an ID (`cargo test --release -- --ignored`).
+#[test]
+#[ignore]
+fn ten_seeds_on_each_safety_id() {
+    let clean = stop(&[]);
+    for seed in 2..=11 {
+        for id in SAFETY_IDS {
+            check_babbler(id, &seed.to_string(), &clean);
+        }
+    }
+}
