@@ -10,6 +10,7 @@ mod output;
 mod params;
 mod scenario;
 mod simulate;
+mod threats;
 mod wire;
 
 use analysis::{PlotArgs, SweepArgs};
@@ -66,6 +67,8 @@ enum Command {
     Plot(PlotArgs),
     /// Run a grid of stops (consists × levels × speeds × loads) on every core.
     Sweep(SweepArgs),
+    /// The EN 50159 campaign: seven threats against each protected message, on the virtual bus.
+    Threats(threats::ThreatsArgs),
 }
 
 /// A problem with what the user gave us (exit code 2), as opposed to a failure of ours.
@@ -129,6 +132,7 @@ pub fn main() -> Result<()> {
         Command::Scenario(a) => scenario::scenario(a),
         Command::Plot(a) => analysis::plot(a),
         Command::Sweep(a) => analysis::sweep(a),
+        Command::Threats(a) => threats::threats(a),
     }
 }
 

@@ -3,7 +3,7 @@
 //! the brake application on), the application and the standstill. It judges frames with the same
 //! guards as the roles, so a forged or replayed frame does not enter the trace or the report.
 
-use super::role::DEFAULT_MAX_LOST;
+use super::role::{DEFAULT_MAX_LOST, DEFAULT_TIMEOUT_TICKS};
 use crate::model::Model;
 use crate::model::curves::BrakeLevel;
 use crate::model::trace;
@@ -21,9 +21,16 @@ pub struct Monitor {
     standstill_at: Option<(f64, f64)>,
     last_v: f64,
     rows: Vec<Vec<f64>>,
-    /// One guard a protected message, by its index in `MESSAGES` (stamps in µs).
-    rx: Vec<Option<Guard>>,
+    /// One guard a protected message, by its index in `MESSAGES` (stamps in µs), with its
+    /// cycle and when its sender was last heard, µs.
+    rx: Vec<Option<(Guard, u64, Option<u64>)>>,
     forged_acted: u64,
+    /// Bus time in which the bus carried frames, µs: each gap between two frames counts for a
+    /// tick at most, so that a monitor that stalled does not take its own lateness for the
+    /// senders' silence (the roles' `Liveness`, in bus time).
+    alive_us: u64,
+    last_us: Option<u64>,
+    tick_us: u64,
 }
 
 impl Monitor {
@@ -42,11 +49,19 @@ impl Monitor {
                 .iter()
                 .map(|m| {
                     let cycle_us = (m.cycle_at(tick_s * 1e3) * 1e3).round() as u64;
-                    m.e2e_data_id
-                        .map(|id| Guard::new(id, DEFAULT_MAX_LOST, cycle_us))
+                    m.e2e_data_id.map(|id| {
+                        (
+                            Guard::new(id, DEFAULT_MAX_LOST, cycle_us),
+                            cycle_us.max(1),
+                            None,
+                        )
+                    })
                 })
                 .collect(),
             forged_acted: 0,
+            alive_us: 0,
+            last_us: None,
+            tick_us: ((tick_s * 1e6).round() as u64).max(1),
             model,
         }
     }
@@ -75,7 +90,7 @@ impl Monitor {
             .iter()
             .zip(&self.rx)
             .filter_map(|(m, g)| {
-                let f = g.as_ref()?.foreign();
+                let f = g.as_ref()?.0.foreign();
                 Some(super::Intrusion {
                     id: m.id,
                     message: m.name,
@@ -100,12 +115,25 @@ impl Monitor {
         f: &Frame,
         forged: bool,
     ) -> Option<(&'static MessageDef, f64, Frame, [f64; 8])> {
+        let t_us = (t_s.max(0.0) * 1e6).round() as u64;
+        let gap = self.last_us.map_or(0, |l| t_us.saturating_sub(l));
+        self.alive_us += gap.min(self.tick_us);
+        self.last_us = Some(t_us);
+        let alive = self.alive_us;
         let i = MESSAGES.iter().position(|m| m.id == f.id)?;
         let msg = MESSAGES.get(i)?;
         let (t_s, f) = match self.rx.get_mut(i) {
-            Some(Some(g)) => {
-                let t_us = (t_s.max(0.0) * 1e6).round() as u64;
-                let h = g.on_frame(msg, f, forged, t_us, true)?;
+            Some(Some((g, cycle, heard))) => {
+                // The roles' timeout rule: a sender silent (while the bus was alive) for more
+                // than the default timeout must come back with a counter that moved on.
+                let silent = heard.map(|h| alive.saturating_sub(h) / *cycle);
+                g.silent_for(silent.filter(|s| *s > u64::from(DEFAULT_TIMEOUT_TICKS)));
+                let before = g.in_line();
+                let h = g.on_frame(msg, f, forged, t_us, true);
+                if g.in_line() > before {
+                    *heard = Some(alive);
+                }
+                let h = h?;
                 self.forged_acted += u64::from(h.forged);
                 (h.at as f64 / 1e6, h.frame)
             }

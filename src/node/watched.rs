@@ -31,6 +31,7 @@ pub struct Watched {
     timeout: u64,
     lost: bool,
     timed_out: u64,
+    cycle_ticks: u64,
 }
 
 impl Watched {
@@ -60,25 +61,34 @@ impl Watched {
             timeout: ticks.max(1),
             lost: false,
             timed_out: 0,
+            cycle_ticks: cycle.max(1),
         }
     }
 
-    /// The frame's values if it is this source's and may be acted on.
+    /// The frame's values if it is this source's and may be acted on (while the ID is
+    /// contested, the frame it confirms). A frame taken into the line counts as a sign of life
+    /// even while it waits for its successor.
     pub fn accept(&mut self, rx: &Received) -> Option<[f64; 8]> {
         let f = &rx.frame;
         if f.id != self.msg.id {
             return None;
         }
         let f = if self.msg.e2e_data_id.is_some() {
-            self.guard
-                .on_frame(self.msg, f, rx.forged, rx.t_us, true)?
-                .frame
+            let before = self.guard.in_line();
+            let h = self.guard.on_frame(self.msg, f, rx.forged, rx.t_us, true);
+            if self.guard.in_line() > before {
+                self.heard(rx.at);
+            }
+            h?.frame
         } else {
+            self.heard(rx.at);
             *f
         };
-        let v = frame::values(self.msg, &f)?;
-        self.last = Some(self.last.map_or(rx.at, |l| l.max(rx.at)));
-        Some(v)
+        frame::values(self.msg, &f)
+    }
+
+    fn heard(&mut self, at: Tick) {
+        self.last = Some(self.last.map_or(at, |l| l.max(at)));
     }
 
     /// Judged once a tick, after the tick's frames.
@@ -86,7 +96,14 @@ impl Watched {
         let Some(last) = self.last else {
             return Link::Waiting;
         };
-        let lost = live.since(last) > self.timeout;
+        let silent = live.since(last);
+        let lost = silent > self.timeout;
+        // Past the liveness window the alive ticks are not known: count every tick.
+        let cycles = match silent {
+            u64::MAX => live.last().0.saturating_sub(last.0),
+            s => s,
+        } / self.cycle_ticks;
+        self.guard.silent_for(lost.then_some(cycles));
         if lost && !self.lost {
             self.timed_out += 1;
         }

@@ -10,8 +10,10 @@
 //! bounded number of times, then the frame is dropped and counted.
 
 use crate::wire::frame::Frame;
+use crate::wire::threat::Attacker;
 use serde::Serialize;
 use std::io;
+use std::sync::{Arc, Mutex};
 use tokio::sync::broadcast;
 
 /// A frame with the node-clock time it was sent (virtual) or received (SocketCAN), s.
@@ -56,10 +58,11 @@ impl PortStats {
 pub const TX_RETRIES: u32 = 3;
 const VIRTUAL_CAPACITY: usize = 1 << 16;
 
-/// The in-process bus.
+/// The in-process bus, with a man in the middle on it if a threat run asks for one.
 #[derive(Debug, Clone)]
 pub struct VirtualBus {
     tx: broadcast::Sender<Stamped>,
+    attacker: Option<Arc<Mutex<Attacker>>>,
 }
 
 impl Default for VirtualBus {
@@ -72,6 +75,15 @@ impl VirtualBus {
     pub fn new() -> Self {
         Self {
             tx: broadcast::channel(VIRTUAL_CAPACITY).0,
+            attacker: None,
+        }
+    }
+
+    /// A bus on which every frame sent passes through `attacker` (EN 50159's threats).
+    pub fn with_attacker(attacker: Attacker) -> Self {
+        Self {
+            attacker: Some(Arc::new(Mutex::new(attacker))),
+            ..Self::new()
         }
     }
 }
@@ -82,6 +94,7 @@ enum Backend {
         tx: broadcast::Sender<Stamped>,
         rx: broadcast::Receiver<Stamped>,
         echo: bool,
+        attacker: Option<Arc<Mutex<Attacker>>>,
     },
     Can(socketcan::tokio::CanSocket),
 }
@@ -125,6 +138,7 @@ impl Port {
                 tx: bus.tx.clone(),
                 rx: bus.tx.subscribe(),
                 echo,
+                attacker: bus.attacker.clone(),
             },
             stats: PortStats::default(),
             forged: false,
@@ -166,14 +180,29 @@ impl Port {
     /// Sends a frame stamped `t_s`, retrying a full queue at most `TX_RETRIES` times.
     pub async fn send(&mut self, t_s: f64, f: Frame) {
         match &mut self.backend {
-            Backend::Virtual { id, tx, .. } => {
-                // A broadcast send only fails with no receiver at all: nobody to deliver to.
-                let _ = tx.send(Stamped {
+            Backend::Virtual {
+                id, tx, attacker, ..
+            } => {
+                // What the man in the middle made comes from no port: its sender hears it too.
+                let own = self.forged;
+                let stamped = |t_s: f64, frame: Frame, forged: bool| Stamped {
                     t_s,
-                    frame: f,
-                    from: *id,
-                    forged: self.forged,
-                });
+                    frame,
+                    from: if forged && !own { 0 } else { *id },
+                    forged,
+                };
+                // A broadcast send only fails with no receiver at all: nobody to deliver to.
+                match attacker.as_ref().and_then(|a| a.lock().ok()) {
+                    Some(mut a) => {
+                        let t_us = (t_s.max(0.0) * 1e6).round() as u64;
+                        for (t, fr, forged) in a.on_send(t_us, f, self.forged) {
+                            let _ = tx.send(stamped(*t as f64 / 1e6, *fr, *forged));
+                        }
+                    }
+                    None => {
+                        let _ = tx.send(stamped(t_s, f, self.forged));
+                    }
+                }
                 self.stats.sent += 1;
             }
             Backend::Can(s) => {

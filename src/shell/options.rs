@@ -6,6 +6,7 @@ use crate::node::role::{DEFAULT_MAX_LOST, DEFAULT_TIMEOUT_TICKS};
 use crate::node::scenario::Scenario;
 use crate::wire::babble::BabbleSpec;
 use crate::wire::candump::LogFrame;
+use crate::wire::threat::Attack;
 use std::path::PathBuf;
 
 #[derive(Debug, Clone)]
@@ -29,6 +30,8 @@ pub struct RunOptions {
     /// Babbling idiots: seeded random data on an ID at a rate (`--babble`).
     pub babblers: Vec<BabbleSpec>,
     pub babble_seed: u64,
+    /// A man in the middle on the virtual bus (the threat campaign).
+    pub attack: Option<Attack>,
     /// Captures of every frame on the bus, each in the format of its extension.
     pub captures: Vec<PathBuf>,
     /// The interface name written in the candump log.
@@ -76,6 +79,7 @@ impl RunOptions {
             inject: Vec::new(),
             babblers: Vec::new(),
             babble_seed: 1,
+            attack: None,
             captures: Vec::new(),
             log_iface: "vcan0".into(),
             timeout_ticks: DEFAULT_TIMEOUT_TICKS,

@@ -241,6 +241,21 @@ fn node_config(model: &Arc<Model>, opts: &RunOptions) -> NodeConfig {
     }
 }
 
+/// The in-process bus, with the threat run's man in the middle if it asks for one.
+fn virtual_bus(opts: &RunOptions) -> Result<VirtualBus, RunError> {
+    Ok(match (&opts.attack, &opts.bus) {
+        (Some(a), BusChoice::Virtual) => {
+            VirtualBus::with_attacker(crate::wire::threat::Attacker::new(*a))
+        }
+        (Some(_), BusChoice::Iface(_)) => {
+            return Err(RunError::Usage(
+                "a threat run needs the virtual bus: only it can stand in the middle".into(),
+            ));
+        }
+        (None, _) => VirtualBus::new(),
+    })
+}
+
 /// Runs the node until standstill (plus `hold_s`), the time limit, or a shutdown signal.
 pub async fn run(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, RunError> {
     if opts.clock == ClockKind::Virtual && matches!(opts.bus, BusChoice::Iface(_)) {
@@ -250,7 +265,7 @@ pub async fn run(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, RunEr
     }
     let wall = std::time::Instant::now();
     let cpu0 = super::clock::process_cpu_s();
-    let vbus = VirtualBus::new();
+    let vbus = virtual_bus(&opts)?;
     let roles = opts.plan.build(&node_config(&model, &opts))?;
     // The monitor sees every frame; each role only the IDs it receives.
     let mon_port = open_port(&opts.bus, &vbus, true, None)?;

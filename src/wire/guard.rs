@@ -64,10 +64,16 @@ pub struct Guard {
     next_recent: usize,
     /// A place in the sequence two frames have claimed: nothing more is taken for it.
     disputed: Option<u8>,
+    /// The source has been silent this many of its cycles (its receiver judged it lost): a
+    /// frame that comes back must show a counter that moved on with the silence.
+    silence: Option<u64>,
     calm: u32,
     counts: Counts,
     foreign: Foreign,
     forged_acted: u64,
+    /// Frames taken into the line (acted on, or waiting for a successor): the sender's signs
+    /// of life, which a timeout judges.
+    in_line: u64,
 }
 
 fn step(from: u8, to: u8) -> u8 {
@@ -87,11 +93,13 @@ impl Guard {
             recent: [None; RECENT],
             next_recent: 0,
             disputed: None,
+            silence: None,
             // Calm from the start: the first frames act at once.
             calm: CALM_FRAMES,
             counts: Counts::default(),
             foreign: Foreign::default(),
             forged_acted: 0,
+            in_line: 0,
         }
     }
 
@@ -103,6 +111,11 @@ impl Guard {
     }
     pub fn forged_acted(&self) -> u64 {
         self.forged_acted
+    }
+    /// Frames taken into the line so far: one more after a call means the sender was heard,
+    /// even while its frame waits for a successor.
+    pub fn in_line(&self) -> u64 {
+        self.in_line
     }
     pub fn contested(&self) -> bool {
         self.calm < CALM_FRAMES
@@ -144,10 +157,38 @@ impl Guard {
             self.remember(&cand);
             return self.reject(Class::Conflicting, at);
         }
+        if self.stale(counter) {
+            // Not remembered: a delayed stream must not re-synchronise on itself.
+            self.counts.add(Class::OutOfSequence { lost: 0 });
+            return None;
+        }
         match self.pending.take() {
             Some(p) => self.after_pending(p, cand),
             None => self.in_sequence(cand),
         }
+    }
+
+    /// The source is silent for `cycles` of its cycles (its receiver's judgement, in the ticks
+    /// the bus was alive), or not (`None`).
+    pub fn silent_for(&mut self, cycles: Option<u64>) {
+        self.silence = cycles;
+    }
+
+    /// After a silence of g cycles, a frame whose counter moved on by other than g ± 1 (mod 15)
+    /// is a delayed one (EN 50159 delay): the genuine sender kept counting while it was not
+    /// heard. One that fits ends the silence. The price: a sender that restarted its counter
+    /// is not taken back until its counter happens to fit (at most 15 cycles).
+    fn stale(&mut self, counter: u8) -> bool {
+        let (Some(g), Some(a)) = (self.silence, self.acted) else {
+            return false;
+        };
+        let g = (g % u64::from(COUNTER_MODULO)) as i16;
+        let off = (i16::from(step(a.counter, counter)) - g).rem_euclid(15);
+        if off <= 1 || off >= 14 {
+            self.silence = None;
+            return false;
+        }
+        true
     }
 
     fn reject(&mut self, class: Class, at: u64) -> Option<Held> {
@@ -208,12 +249,17 @@ impl Guard {
                 self.pending = Some(p);
                 None
             }
-            1 if cand.at >= p.at + self.min_gap => {
-                self.counts.add(Class::Ok);
+            // Its successor, or the next after a frame or two lost, a cycle or more later.
+            d if (1..=1 + self.max_lost).contains(&d) && cand.at >= p.at + self.min_gap => {
+                self.counts.add(if d == 1 {
+                    Class::Ok
+                } else {
+                    Class::OutOfSequence { lost: d - 1 }
+                });
                 self.act(p);
                 self.take(cand).or(Some(p))
             }
-            1 => {
+            d if (1..=1 + self.max_lost).contains(&d) => {
                 self.pending = Some(p);
                 self.remember(&cand);
                 self.reject(Class::Conflicting, cand.at)
@@ -262,6 +308,7 @@ impl Guard {
 
     /// Acts on a frame now if the ID is calm; holds it for its successor if contested.
     fn take(&mut self, cand: Held) -> Option<Held> {
+        self.in_line += 1;
         if self.contested() {
             self.calm += 1;
             self.pending = Some(cand);

@@ -14,6 +14,7 @@ pub mod e2e;
 pub mod frame;
 pub mod guard;
 pub mod plausible;
+pub mod threat;
 
 /// A signal as the DBC defines it (little endian, `phys = raw·factor + offset`).
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -97,8 +97,8 @@ impl Xs {
 }
 
 /// A genuine stream of `n` frames, one a tick, with ten random frames a tick around it.
-/// Gives (forged frames acted on, genuine frames acted on, the longest run of ticks without
-/// an act, CRC rejections).
+/// Gives (forged frames acted on, genuine frames acted on, the longest run of ticks in which
+/// the sender was not heard — what the timeout judges —, CRC rejections).
 fn babble(seed: u64, n: u32) -> (u64, u64, u32, u64) {
     let mut g = Guard::new(ubc().e2e_data_id.unwrap(), 1, 1);
     let mut rng = Xs(seed);
@@ -113,8 +113,11 @@ fn babble(seed: u64, n: u32) -> (u64, u64, u32, u64) {
             } else {
                 genuine(counter, (i % 251) as u8)
             };
+            let before = g.in_line();
             if let Some(h) = feed_at(&mut g, &f, forged, u64::from(i)) {
                 acted += u64::from(!h.forged);
+            }
+            if g.in_line() > before {
                 gap = 0;
             }
         }
@@ -156,4 +159,48 @@ fn a_random_babbler_over_80_million_frames() {
         worst = worst.max(gap);
     }
     assert!(worst <= 3, "the genuine stream stalled for {worst} ticks");
+}
+
+#[test]
+fn after_a_silence_a_delayed_stream_is_not_taken_back() {
+    let mut g = Guard::new(ubc().e2e_data_id.unwrap(), 1, 1);
+    for c in 0..5 {
+        assert!(feed_at(&mut g, &genuine(c, 1), false, u64::from(c)).is_some());
+    }
+    // Silent for 6 cycles: the genuine sender is at 4 + 6 = 10 by now.
+    g.silent_for(Some(6));
+    // The held frames 5, 6, 7 come late, as a delay attacker gives them: refused, even in pairs.
+    for (c, at) in [(5, 11), (6, 12), (7, 13)] {
+        assert!(feed_at(&mut g, &genuine(c, 1), true, at).is_none(), "{c}");
+    }
+    // The current frame fits the silence (10 ± 1) and its successor brings the stream back.
+    assert!(feed_at(&mut g, &genuine(11, 1), false, 14).is_none());
+    assert_eq!(
+        feed_at(&mut g, &genuine(12, 1), false, 15).map(|h| h.counter),
+        Some(12)
+    );
+    assert_eq!(g.forged_acted(), 0);
+}
+
+#[test]
+fn every_other_frame_corrupted_still_leaves_a_stream() {
+    let mut g = Guard::new(ubc().e2e_data_id.unwrap(), 1, 1);
+    let (mut last_act, mut last_heard) = (0, 0);
+    for i in 0..200u64 {
+        let mut f = genuine((i % 15) as u8, 1);
+        if i % 2 == 1 {
+            f.data[2] ^= 4;
+        }
+        let before = g.in_line();
+        if feed_at(&mut g, &f, false, i).is_some() {
+            // Contested: each good frame waits for the next good one, two ticks on.
+            assert!(i - last_act <= 4, "{i}: {last_act}");
+            last_act = i;
+        }
+        if g.in_line() > before {
+            assert!(i - last_heard <= 2, "{i}: {last_heard}");
+            last_heard = i;
+        }
+    }
+    assert!(last_act >= 196);
 }

@@ -1,0 +1,265 @@
+//! `threats`: the EN 50159 campaign. Each of the seven threats against each protected message
+//! family in turn, by a man in the middle on the virtual bus during a stop; a row each: the
+//! defence that caught it, the reaction and its latency, the stop against a clean one, and the
+//! forged frames acted on (the virtual bus knows each frame's true sender).
+
+use super::node::run_error;
+use super::params::{ParamArgs, resolve};
+use super::{InputError, print_json};
+use anyhow::Result;
+use clap::Args;
+use emu_brake::model::consist::CarKind;
+use emu_brake::node::role::DEFAULT_TIMEOUT_TICKS;
+use emu_brake::node::scenario::Scenario;
+use emu_brake::shell::options::RunOptions;
+use emu_brake::shell::report::RunReport;
+use emu_brake::shell::run::run_blocking;
+use emu_brake::wire::threat::{Attack, Threat};
+use emu_brake::wire::{MessageDef, e2e, sig};
+use serde::Serialize;
+use std::io::Write;
+use std::sync::Arc;
+
+#[derive(Args)]
+pub struct ThreatsArgs {
+    #[command(flatten)]
+    pub params: ParamArgs,
+    /// When each attack starts, s of node time (it lasts 2 s).
+    #[arg(long, default_value_t = 5.0)]
+    pub at: f64,
+    /// Print the matrix as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// One protected family, by the instance attacked and the message masqueraded as it.
+struct Target {
+    msg: &'static MessageDef,
+    source: &'static MessageDef,
+}
+
+#[derive(Debug, Serialize)]
+struct Row {
+    threat: Threat,
+    message: &'static str,
+    /// Which checks rejected frames: counter, timeout, CRC/Data ID, plausibility, sequence.
+    defences: Vec<&'static str>,
+    /// Safety reactions that the clean stop does not have.
+    reactions: Vec<String>,
+    /// Ticks from the attack's start to the first of them.
+    latency_ticks: Option<u64>,
+    stop_m: f64,
+    clean_m: f64,
+    delta_pct: f64,
+    forged_acted: u64,
+}
+
+fn msg(id: u32) -> Result<&'static MessageDef> {
+    MessageDef::by_id(id).ok_or_else(|| anyhow::anyhow!("the DBC has no message {id:#x}"))
+}
+
+/// The six protected families, each at its first instance in this train, and a message of
+/// the same length to masquerade as it.
+fn targets(kinds: &[CarKind]) -> Result<Vec<Target>> {
+    let motor = kinds.iter().position(|k| *k == CarKind::Motor).unwrap_or(0);
+    let feedback = sig::electric_brake_feedback::IDS
+        .get(motor)
+        .copied()
+        .unwrap_or(sig::electric_brake_feedback::FIRST_ID);
+    let status = sig::car_brake_status::IDS
+        .get(motor)
+        .copied()
+        .unwrap_or(sig::car_brake_status::FIRST_ID);
+    let pairs = [
+        (sig::driver_command::FIRST_ID, sig::brake_command::FIRST_ID),
+        (sig::brake_command::FIRST_ID, sig::driver_command::FIRST_ID),
+        (
+            sig::unit_brake_command::FIRST_ID,
+            sig::vehicle_motion::FIRST_ID,
+        ),
+        (feedback, status),
+        (
+            sig::vehicle_motion::FIRST_ID,
+            sig::unit_brake_command::FIRST_ID,
+        ),
+        (sig::node_status::EBCU_IDS[0], sig::node_status::CCU_ID),
+    ];
+    pairs
+        .iter()
+        .map(|(t, s)| {
+            Ok(Target {
+                msg: msg(*t)?,
+                source: msg(*s)?,
+            })
+        })
+        .collect()
+}
+
+fn attack(threat: Threat, t: &Target, at_s: f64, tick_s: f64, seed: u64) -> Attack {
+    let cycle_us = (t.msg.cycle_at(tick_s * 1e3) * 1e3).round() as u64;
+    let timeout_us = u64::from(DEFAULT_TIMEOUT_TICKS) * cycle_us;
+    let from_us = (at_s * 1e6).round() as u64;
+    // Deletion: a burst past the timeout; the others for 2 s.
+    let len_us = match threat {
+        Threat::Deletion => timeout_us + 2 * cycle_us,
+        _ => 2_000_000,
+    };
+    Attack {
+        threat,
+        target: t.msg.id,
+        from_us,
+        until_us: from_us + len_us,
+        source: t.source.id,
+        delay_us: timeout_us + 3 * cycle_us,
+        seed,
+    }
+}
+
+/// The checks whose counts rose over the clean run's.
+fn defences(c: &e2e::Counts, clean: &e2e::Counts) -> Vec<&'static str> {
+    let rose = |a: u64, b: u64| a > b;
+    [
+        (
+            rose(
+                c.repeated + c.out_of_sequence,
+                clean.repeated + clean.out_of_sequence,
+            ),
+            "counter",
+        ),
+        (rose(c.timed_out, clean.timed_out), "timeout"),
+        (rose(c.crc_or_data_id, clean.crc_or_data_id), "CRC/Data ID"),
+        (rose(c.implausible, clean.implausible), "plausibility"),
+        (rose(c.conflicting, clean.conflicting), "sequence"),
+    ]
+    .into_iter()
+    .filter_map(|(on, name)| on.then_some(name))
+    .collect()
+}
+
+fn row(
+    threat: Threat,
+    t: &Target,
+    a: &Attack,
+    r: &RunReport,
+    clean: &RunReport,
+    tick_s: f64,
+) -> Row {
+    let from_s = a.from_us as f64 / 1e6;
+    let base: Vec<String> = clean
+        .events()
+        .iter()
+        .filter(|e| e.cause.is_safety())
+        .map(|e| format!("{} {}", e.role, e.cause.name()))
+        .collect();
+    let new: Vec<_> = r
+        .events()
+        .into_iter()
+        .filter(|e| {
+            e.cause.is_safety() && !base.contains(&format!("{} {}", e.role, e.cause.name()))
+        })
+        .collect();
+    let mut reactions: Vec<String> = new
+        .iter()
+        .map(|e| format!("{} {}", e.role, e.cause.name()))
+        .collect();
+    reactions.dedup();
+    Row {
+        threat,
+        message: t.msg.name,
+        defences: defences(&r.e2e, &clean.e2e),
+        latency_ticks: new
+            .first()
+            .map(|e| ((e.t_s - from_s).max(0.0) / tick_s).round() as u64),
+        reactions,
+        stop_m: r.stop_distance_m,
+        clean_m: clean.stop_distance_m,
+        delta_pct: 100.0 * (r.stop_distance_m - clean.stop_distance_m) / clean.stop_distance_m,
+        forged_acted: r.forged_acted,
+    }
+}
+
+pub fn threats(a: ThreatsArgs) -> Result<()> {
+    let p = resolve(&a.params)?;
+    if !(a.at.is_finite() && a.at >= 0.0 && a.at + 2.0 < p.run.t_max_s) {
+        return Err(InputError(format!(
+            "--at {}: expected 0 s or later, with 2 s of attack before --t-max {} s",
+            a.at, p.run.t_max_s
+        ))
+        .into());
+    }
+    let model = Arc::new(p.model()?);
+    let tick_s = 0.01;
+    let options = |attack: Option<Attack>| {
+        let mut o = RunOptions::virtual_run(
+            Scenario::constant(p.run.level, p.run.t_max_s),
+            tick_s,
+            p.run.v0_kmh,
+            p.run.t_max_s,
+        );
+        o.attack = attack;
+        o
+    };
+    let clean = run_blocking(model.clone(), options(None)).map_err(run_error)?;
+    let targets = targets(model.consist.kinds())?;
+    let mut rows = Vec::new();
+    let progress = !a.json && std::io::IsTerminal::is_terminal(&std::io::stderr());
+    for (i, threat) in Threat::ALL.into_iter().enumerate() {
+        for (j, t) in targets.iter().enumerate() {
+            let att = attack(threat, t, a.at, tick_s, (i * 16 + j) as u64 + 1);
+            let r = run_blocking(model.clone(), options(Some(att))).map_err(run_error)?;
+            rows.push(row(threat, t, &att, &r, &clean, tick_s));
+            if progress {
+                eprint!(
+                    "\rthreats: {} of {}",
+                    rows.len(),
+                    Threat::ALL.len() * targets.len()
+                );
+            }
+        }
+    }
+    if a.json {
+        return print_json(&rows);
+    }
+    if progress {
+        eprintln!();
+    }
+    print_matrix(&rows, &clean)
+}
+
+fn print_matrix(rows: &[Row], clean: &RunReport) -> Result<()> {
+    let mut out = std::io::stdout().lock();
+    writeln!(
+        out,
+        "EN 50159 threats, each 2 s long from the attack start, against a clean stop of {:.1} m",
+        clean.stop_distance_m
+    )?;
+    writeln!(
+        out,
+        "| threat | message | caught by | reaction (latency, ticks) | stop, m (Δ %) | forged acted on |"
+    )?;
+    writeln!(out, "| --- | --- | --- | --- | --- | --- |")?;
+    for r in rows {
+        let reaction = match (&r.reactions[..], r.latency_ticks) {
+            ([], _) => "none".to_string(),
+            (x, Some(l)) => format!("{} ({l})", x.join(", ")),
+            (x, None) => x.join(", "),
+        };
+        let caught = if r.defences.is_empty() {
+            "-".to_string()
+        } else {
+            r.defences.join(", ")
+        };
+        writeln!(
+            out,
+            "| {} | {} | {caught} | {reaction} | {:.1} ({:+.2}) | {} |",
+            r.threat.name(),
+            r.message,
+            r.stop_m,
+            r.delta_pct,
+            r.forged_acted
+        )?;
+    }
+    let forged: u64 = rows.iter().map(|r| r.forged_acted).sum();
+    writeln!(out, "forged frames acted on, in all: {forged}")?;
+    Ok(())
+}
