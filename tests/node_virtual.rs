@@ -473,6 +473,10 @@ fn a_stalled_sender_gets_its_reaction_and_a_stalled_receiver_none() {
         ev.contains(&"\"vehicle\" \"unit_command_lost\"".to_string()),
         "{ev:?}"
     );
+    // And it is taken back when it sends again: its counters skipped what it did not send,
+    // so its receivers tell it from a delayed stream (issue 15).
+    let back = events(role(&j, "vehicle"), "unit_command_lost");
+    assert!(back.iter().any(|e| e["lost"] == false), "{back:?}");
 }
 
 #[test]

@@ -39,9 +39,14 @@ impl Cadence {
     /// Whether a tick of the cadence is in the `passed.ticks` ticks up to `k`: a late tick
     /// still sends what fell due while it was late, once.
     pub fn due(self, k: Tick, passed: Passed) -> bool {
+        self.count(k, passed) > 0
+    }
+
+    /// How many ticks of the cadence are in the `passed.ticks` ticks up to `k`.
+    pub fn count(self, k: Tick, passed: Passed) -> u64 {
         let n = self.0.max(1);
         let upto = |x: u64| if x == 0 { 0 } else { (x - 1) / n + 1 };
-        upto(k.0) > upto(k.0.saturating_sub(passed.ticks))
+        upto(k.0) - upto(k.0.saturating_sub(passed.ticks))
     }
 }
 

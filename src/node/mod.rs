@@ -20,6 +20,7 @@ pub mod liveness;
 pub mod lockstep;
 pub mod monitor;
 pub mod plan;
+pub mod report;
 pub mod role;
 pub mod scenario;
 pub mod tcu;

@@ -4,6 +4,7 @@
 use super::event::{Cause, RoleEvent};
 use super::heartbeat::{Heartbeat, fault_bits};
 use super::liveness::{Liveness, Passed};
+pub use super::report::{Intrusion, RoleReport};
 use super::watched::Watched;
 use crate::model::Model;
 use crate::wire::e2e;
@@ -164,60 +165,6 @@ impl Received {
     }
 }
 
-/// What a role tells at the end of a run.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct RoleReport {
-    pub role: RoleId,
-    pub e2e: e2e::Counts,
-    /// State changes, with their tick: a lost command, an EB latch, a fault.
-    pub events: Vec<RoleEvent>,
-    /// CCU: the nodes whose heartbeat is missing at the end of the run.
-    #[serde(skip_serializing_if = "Vec::is_empty")]
-    pub missing_at_end: Vec<RoleId>,
-    /// CCU: the nodes that report FAULT at the end of the run.
-    #[serde(skip_serializing_if = "Vec::is_empty")]
-    pub faulty_at_end: Vec<RoleId>,
-    /// Ticks this role handled late, in the catch-up of a later tick.
-    pub ticks_missed: u64,
-    /// Of those, the ticks with no frame on the bus either: the whole host stalled.
-    pub ticks_dead: u64,
-    /// Runs of dead ticks.
-    pub host_stalls: u64,
-    /// Forged frames this role acted on (the virtual bus knows each frame's true sender).
-    pub forged_acted: u64,
-    /// The IDs it received foreign frames on: bad CRC, implausible, conflicting.
-    #[serde(skip_serializing_if = "Vec::is_empty")]
-    pub intrusions: Vec<Intrusion>,
-}
-
-/// Foreign frames on one ID, as one receiver saw them: a babbler, an impostor, corruption.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Intrusion {
-    pub id: u32,
-    pub message: &'static str,
-    pub frames: u64,
-    /// Bus time of the first and the last, s.
-    pub since_s: f64,
-    pub last_s: f64,
-}
-
-impl RoleReport {
-    pub fn new(role: RoleId, e2e: e2e::Counts, events: Vec<RoleEvent>) -> Self {
-        Self {
-            role,
-            e2e,
-            events,
-            missing_at_end: Vec::new(),
-            faulty_at_end: Vec::new(),
-            ticks_missed: 0,
-            ticks_dead: 0,
-            host_stalls: 0,
-            forged_acted: 0,
-            intrusions: Vec::new(),
-        }
-    }
-}
-
 /// The part every role shares: who it is, its heartbeat, its alive counters, its events, and
 /// which ticks the bus was alive in.
 #[derive(Debug, Clone)]
@@ -276,6 +223,21 @@ impl RoleCore {
             out(hb.frame(state, faults | self.pending, &mut self.tx));
             self.pending = 0;
         }
+    }
+
+    /// A late tick sends once what fell due while it was late; the alive counters skip the
+    /// frames that were not sent, one a missed cycle of each message.
+    fn skip_missed(&mut self, k: Tick, passed: Passed) {
+        let tick_us = ((self.tick_s * 1e6).round() as u64).max(1);
+        self.tx.catch_up(|m| {
+            let cycle = match m.tick_multiple {
+                0 => (u64::from(m.cycle_ms) * 1000).div_ceil(tick_us).max(1),
+                n => u64::from(n),
+            };
+            super::heartbeat::Cadence(cycle)
+                .count(k, passed)
+                .saturating_sub(1)
+        });
     }
 
     /// The SAFE_STATE heartbeat, at once.
@@ -345,6 +307,9 @@ pub trait Role: Send {
         }
         if passed.dead > 0 {
             core.pending |= fault_bits::TICK_OVERRUN;
+        }
+        if passed.ticks > 1 {
+            core.skip_missed(k, passed);
         }
         self.step(k, passed, out);
     }

@@ -68,19 +68,37 @@ pub struct TxCounters([u8; ID_SPACE]);
 
 impl Default for TxCounters {
     fn default() -> Self {
-        Self([0; ID_SPACE])
+        Self([UNUSED; ID_SPACE])
     }
 }
+
+/// A counter never used: its message is not this sender's.
+const UNUSED: u8 = 0xFF;
 
 impl TxCounters {
     fn take(&mut self, id: u32) -> u8 {
         match self.0.get_mut(id as usize) {
             Some(c) => {
-                let now = *c;
+                let now = if *c == UNUSED { 0 } else { *c };
                 *c = e2e::next_counter(now);
                 now
             }
             None => 0,
+        }
+    }
+
+    /// A sender that was late skips the counters of the frames it did not send (`skip(msg)`
+    /// of them, a message it sends): the counter counts its cycles, so that a receiver can
+    /// tell a sender back from a silence (its counter moved on) from a delayed stream (it did
+    /// not).
+    pub fn catch_up(&mut self, skip: impl Fn(&MessageDef) -> u64) {
+        for m in super::MESSAGES {
+            if let Some(c) = self.0.get_mut(m.id as usize)
+                && *c != UNUSED
+            {
+                let n = (skip(m) % u64::from(e2e::COUNTER_MODULO)) as u8;
+                *c = (*c + n) % e2e::COUNTER_MODULO;
+            }
         }
     }
 }

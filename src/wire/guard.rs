@@ -54,6 +54,7 @@ pub struct Guard {
     /// The least stamp difference between a frame and its successor: the genuine sender sends
     /// one a cycle, so this is most of a cycle.
     min_gap: u64,
+    cycle: u64,
     /// The last frame acted on.
     acted: Option<Held>,
     /// A frame waiting for its successor (contested only).
@@ -67,6 +68,8 @@ pub struct Guard {
     /// The source has been silent this many of its cycles (its receiver judged it lost): a
     /// frame that comes back must show a counter that moved on with the silence.
     silence: Option<u64>,
+    /// Back from a silence: only two frames in a row, a cycle apart, bring the sender back.
+    rejoin: bool,
     calm: u32,
     counts: Counts,
     foreign: Foreign,
@@ -88,12 +91,14 @@ impl Guard {
             data_id,
             max_lost,
             min_gap: (cycle * 3 / 4).max(1),
+            cycle: cycle.max(1),
             acted: None,
             pending: None,
             recent: [None; RECENT],
             next_recent: 0,
             disputed: None,
             silence: None,
+            rejoin: false,
             // Calm from the start: the first frames act at once.
             calm: CALM_FRAMES,
             counts: Counts::default(),
@@ -157,10 +162,8 @@ impl Guard {
             self.remember(&cand);
             return self.reject(Class::Conflicting, at);
         }
-        if self.stale(counter) {
-            // Not remembered: a delayed stream must not re-synchronise on itself.
-            self.counts.add(Class::OutOfSequence { lost: 0 });
-            return None;
+        if self.silence.is_some() || self.rejoin {
+            return self.rejoin(cand);
         }
         match self.pending.take() {
             Some(p) => self.after_pending(p, cand),
@@ -178,17 +181,35 @@ impl Guard {
     /// is a delayed one (EN 50159 delay): the genuine sender kept counting while it was not
     /// heard. One that fits ends the silence. The price: a sender that restarted its counter
     /// is not taken back until its counter happens to fit (at most 15 cycles).
-    fn stale(&mut self, counter: u8) -> bool {
+    fn stale(&self, counter: u8) -> bool {
         let (Some(g), Some(a)) = (self.silence, self.acted) else {
             return false;
         };
         let g = (g % u64::from(COUNTER_MODULO)) as i16;
         let off = (i16::from(step(a.counter, counter)) - g).rem_euclid(15);
-        if off <= 1 || off >= 14 {
-            self.silence = None;
-            return false;
+        !(off <= 1 || off >= 14)
+    }
+
+    /// A frame after a silence. One whose counter did not move on with the silence is a
+    /// delayed one, and is not remembered: a delayed stream must not re-synchronise on itself.
+    /// One that did is half of a pair: the next in line, a cycle later, brings the sender back
+    /// (a frame one cycle stale may fit the silence's ± 1, and its successor in the same burst
+    /// comes too soon).
+    fn rejoin(&mut self, cand: Held) -> Option<Held> {
+        if self.stale(cand.counter) {
+            self.counts.add(Class::OutOfSequence { lost: 0 });
+            return None;
         }
-        true
+        self.silence = None;
+        if self.resyncs(&cand) {
+            self.rejoin = false;
+            self.counts.add(Class::Ok);
+            return self.take(cand);
+        }
+        self.rejoin = true;
+        self.counts.add(Class::OutOfSequence { lost: 0 });
+        self.remember(&cand);
+        None
     }
 
     fn reject(&mut self, class: Class, at: u64) -> Option<Held> {
@@ -198,6 +219,23 @@ impl Guard {
         self.foreign.last = at;
         self.calm = 0;
         None
+    }
+
+    /// Whether `cand`'s counter moved on from `from`'s by as many cycles as their stamps are
+    /// apart (± 1): a sender back from being late skips the counters of what it did not send.
+    fn timely(&self, from: &Held, cand: &Held) -> bool {
+        if cand.at <= from.at {
+            return false;
+        }
+        let e = ((cand.at - from.at + self.cycle / 2) / self.cycle) % u64::from(COUNTER_MODULO);
+        let off = (i16::from(step(from.counter, cand.counter)) - e as i16).rem_euclid(15);
+        off <= 1 || off >= 14
+    }
+
+    /// In the counter window of the last frame acted on, or as far on as the time since it.
+    fn follows(&self, from: &Held, cand: &Held) -> bool {
+        let d = step(from.counter, cand.counter);
+        d != 0 && (d <= 1 + self.max_lost || self.timely(from, cand))
     }
 
     fn in_window(&self, counter: u8) -> bool {
@@ -219,7 +257,7 @@ impl Guard {
             // The same place with other data: the acted one may be the impostor's; the
             // sequence stays, and this one is not acted on.
             0 => self.conflict(&a, &cand),
-            d if d <= 1 + self.max_lost => {
+            d if self.follows(&a, &cand) => {
                 self.counts.add(if d == 1 {
                     Class::Ok
                 } else {
@@ -250,7 +288,7 @@ impl Guard {
                 None
             }
             // Its successor, or the next after a frame or two lost, a cycle or more later.
-            d if (1..=1 + self.max_lost).contains(&d) && cand.at >= p.at + self.min_gap => {
+            d if self.follows(&p, &cand) && cand.at >= p.at + self.min_gap => {
                 self.counts.add(if d == 1 {
                     Class::Ok
                 } else {
@@ -259,7 +297,7 @@ impl Guard {
                 self.act(p);
                 self.take(cand).or(Some(p))
             }
-            d if (1..=1 + self.max_lost).contains(&d) => {
+            d if (1..=1 + self.max_lost).contains(&d) && cand.at < p.at + self.min_gap => {
                 self.pending = Some(p);
                 self.remember(&cand);
                 self.reject(Class::Conflicting, cand.at)

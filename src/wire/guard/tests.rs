@@ -26,11 +26,18 @@ fn a_calm_stream_acts_at_once_and_a_jump_needs_two_in_a_row() {
     assert!(feed(&mut g, &genuine(3, 1), false).is_some());
     assert!(feed(&mut g, &genuine(3, 1), false).is_none(), "a repeat");
     assert!(feed(&mut g, &genuine(5, 2), false).is_some(), "one lost");
-    assert!(feed(&mut g, &genuine(10, 3), false).is_none(), "a jump");
-    let h = feed(&mut g, &genuine(11, 4), false).expect("two in a row");
+    // A jump of five one cycle after: the sender did not send for five cycles, or restarted.
+    assert!(
+        feed_at(&mut g, &genuine(10, 3), false, 106).is_none(),
+        "a jump"
+    );
+    let h = feed_at(&mut g, &genuine(11, 4), false, 107).expect("two in a row");
     assert_eq!(h.counter, 11);
+    // A jump of four four cycles after: a sender back from being late, at once.
+    let h = feed_at(&mut g, &genuine(0, 4), false, 111).expect("as far on as the time");
+    assert_eq!(h.counter, 0);
     let c = g.counts();
-    assert_eq!((c.ok, c.repeated, c.out_of_sequence), (2, 1, 2));
+    assert_eq!((c.ok, c.repeated, c.out_of_sequence), (2, 1, 3));
     assert!(!g.contested());
 }
 
