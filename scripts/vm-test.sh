@@ -91,7 +91,7 @@ copy() {
     cp -Ln "$lib" "$root$lib"
   done
 }
-for p in "$ipbin" "$(command -v candump)" "$(command -v cansend)" "$(command -v canplayer)" \
+for p in "$ipbin" "$(command -v candump)" "$(command -v cansend)" "$(command -v canplayer)" "$(command -v cangen)" \
          "$(command -v canbusload)" "$emu" "$suite"; do
   copy "$p"
 done

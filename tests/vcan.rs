@@ -295,7 +295,12 @@ fn injected_bad_frames_and_a_bus_off_error_frame_change_nothing_and_are_counted(
     );
     let r = &report["e2e_rejections"];
     let crc = r["crc_or_data_id"].as_u64().unwrap();
-    let seq = r["repeated"].as_u64().unwrap() + r["out_of_sequence"].as_u64().unwrap();
+    // A replay is a repeat, out of sequence, or (the counter just acted on, other content) a
+    // conflict.
+    let seq = ["repeated", "out_of_sequence", "conflicting"]
+        .iter()
+        .map(|c| r[*c].as_u64().unwrap())
+        .sum::<u64>();
     // Two EBCUs and the vehicle receive BrakeCommand.
     assert!(
         crc >= 3,
@@ -383,3 +388,6 @@ fn the_shipped_scenarios_meet_their_expectations_on_vcan() {
         assert_eq!((r.tests, r.failures), (n, 0), "{name}");
     }
 }
+
+#[path = "vcan/threats.rs"]
+mod threats;

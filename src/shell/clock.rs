@@ -77,6 +77,17 @@ pub fn process_cpu_s() -> f64 {
     s(u.ru_utime) + s(u.ru_stime)
 }
 
+/// The process's resident memory, kB (Linux's /proc/self/statm; 0 where there is none).
+pub fn process_rss_kb() -> u64 {
+    let pages = std::fs::read_to_string("/proc/self/statm")
+        .ok()
+        .and_then(|s| s.split_whitespace().nth(1)?.parse::<u64>().ok())
+        .unwrap_or(0);
+    // SAFETY: sysconf only reads a system constant.
+    let page = unsafe { nix::libc::sysconf(nix::libc::_SC_PAGESIZE) };
+    pages * u64::try_from(page).unwrap_or(4096) / 1024
+}
+
 /// Records the wake latency and lateness of tick `k` seen now, `n` ticks after the last wake.
 fn record_real(
     stats: &mut LatencyStats,

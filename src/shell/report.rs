@@ -21,6 +21,8 @@ pub struct RunReport {
     pub wall_s: f64,
     /// CPU (user + system) the run took, s.
     pub cpu_s: f64,
+    /// The process's resident memory at the start and at the end of the run, kB.
+    pub rss_kb: (u64, u64),
     /// Columns as `simulate --csv`; one row per VehicleMotion frame from the application on.
     pub columns: Vec<String>,
     pub rows: Vec<Vec<f64>>,

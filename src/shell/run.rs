@@ -265,6 +265,7 @@ pub async fn run(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, RunEr
     }
     let wall = std::time::Instant::now();
     let cpu0 = super::clock::process_cpu_s();
+    let rss0 = super::clock::process_rss_kb();
     let vbus = virtual_bus(&opts)?;
     let roles = opts.plan.build(&node_config(&model, &opts))?;
     // The monitor sees every frame; each role only the IDs it receives.
@@ -326,6 +327,7 @@ pub async fn run(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, RunEr
     w.drain(epoch)?;
     let mut r = report(&model, w, tasks, wall.elapsed().as_secs_f64());
     r.cpu_s = super::clock::process_cpu_s() - cpu0;
+    r.rss_kb = (rss0, super::clock::process_rss_kb());
     Ok(r)
 }
 
@@ -372,6 +374,7 @@ fn report(model: &Model, w: Watching, tasks: Vec<TaskReport>, wall_s: f64) -> Ru
         node_time_s: w.node_time,
         wall_s,
         cpu_s: 0.0,
+        rss_kb: (0, 0),
         columns: trace::columns(cars),
         rows: w.mon.into_rows(),
         missed_ticks: latency.missed,
