@@ -101,7 +101,7 @@ fn frames_to_every_role(n: u64) {
         bus.inject(frame(rng));
         i += 1;
         // Ten foreign frames a tick, among the roles' own.
-        if i % 10 == 0 {
+        if i.is_multiple_of(10) {
             bus.step();
         }
     });
