@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The soak (issue 15): the node on the real clock at a 1 ms tick, one 7N stop from 100 km/h
-# (validation-4m4t) after another for MINUTES (default 60), each with a seeded babbler at
+# (validation-4m4t) after another for MINUTES (default 60), timeouts of 30 ms, each with a seeded babbler at
 # 1 000 frames/s on one of the five safety IDs in turn and a log of bad frames injected. A
 # report, not a test: it prints, for each application, the stop against the first, the missed
 # and late ticks, the E2E classes, the forged frames acted on and the process's memory at the
@@ -18,7 +18,9 @@ out=${SOAK_OUT:-$top/target/soak}
 mkdir -p "$out"
 rm -f "$out"/run-*.json "$out"/run-*.err
 cargo build --release --locked -q
-emu=$top/target/release/emu-brake
+# Its own copy: a rebuild during a long soak does not change the binary under test.
+cp "$top/target/release/emu-brake" "$out/emu-brake"
+emu=$out/emu-brake
 
 # Bad frames every few seconds: a corrupted BrakeCommand, a replayed DriverCommand, an unknown
 # ID, a 29-bit frame and an error frame (bus-off).
@@ -38,7 +40,9 @@ while :; do
   if [ "$i" -gt 0 ] && python3 -c "import sys; sys.exit(0 if $now >= $end else 1)"; then break; fi
   i=$((i + 1))
   id=${ids[$(((i - 1) % ${#ids[@]}))]}
-  if ! "$emu" run --clock real --tick-ms 1 --preset validation-4m4t --v0 100 --level 7N \
+  # Timeouts of 30 ms, as the default 10 ms tick's 3 cycles: 3 ticks of 1 ms is shorter than a
+  # time-sharing host's stalls (a rig would set it in ms).
+  if ! "$emu" run --clock real --tick-ms 1 --timeout-ticks 30 --preset validation-4m4t --v0 100 --level 7N \
       --babble "$id:1000@1" --babble-seed "$i" --inject "$inject" --json \
       > "$out/run-$i.json" 2> "$out/run-$i.err"; then
     failed=$((failed + 1))
@@ -63,7 +67,7 @@ for k in range(1, n + 1):
 if not rows:
     print("soak: no run finished"); sys.exit(1)
 x0 = rows[0][1]["stop_distance_m"]
-print(f"soak: {len(rows)} applications in {minutes} min, real clock, 1 ms tick, validation-4m4t 7N from 100 km/h")
+print(f"soak: {len(rows)} applications in {minutes} min, real clock, 1 ms tick, 30 ms timeouts, validation-4m4t 7N from 100 km/h")
 print("| # | babbler on | stop, m | vs first, % | missed ticks | late ticks | E2E rejected | timeouts | forged acted | RSS start → end, kB |")
 print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
 ids = ["BrakeCommand", "DriverCommand", "UnitBrakeCommand_02", "ElectricBrakeFeedback_02", "VehicleMotion"]

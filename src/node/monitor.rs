@@ -127,7 +127,7 @@ impl Monitor {
                 // The roles' timeout rule: a sender silent (while the bus was alive) for more
                 // than the default timeout must come back with a counter that moved on.
                 let silent = heard.map(|h| alive.saturating_sub(h) / *cycle);
-                g.silent_for(silent.filter(|s| *s > u64::from(DEFAULT_TIMEOUT_TICKS)));
+                g.set_silent(silent.is_some_and(|s| s > u64::from(DEFAULT_TIMEOUT_TICKS)));
                 let before = g.in_line();
                 let h = g.on_frame(msg, f, forged, t_us, true);
                 if g.in_line() > before {

@@ -31,7 +31,6 @@ pub struct Watched {
     timeout: u64,
     lost: bool,
     timed_out: u64,
-    cycle_ticks: u64,
 }
 
 impl Watched {
@@ -61,7 +60,6 @@ impl Watched {
             timeout: ticks.max(1),
             lost: false,
             timed_out: 0,
-            cycle_ticks: cycle.max(1),
         }
     }
 
@@ -96,14 +94,8 @@ impl Watched {
         let Some(last) = self.last else {
             return Link::Waiting;
         };
-        let silent = live.since(last);
-        let lost = silent > self.timeout;
-        // Past the liveness window the alive ticks are not known: count every tick.
-        let cycles = match silent {
-            u64::MAX => live.last().0.saturating_sub(last.0),
-            s => s,
-        } / self.cycle_ticks;
-        self.guard.silent_for(lost.then_some(cycles));
+        let lost = live.since(last) > self.timeout;
+        self.guard.set_silent(lost);
         if lost && !self.lost {
             self.timed_out += 1;
         }

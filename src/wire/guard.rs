@@ -65,9 +65,9 @@ pub struct Guard {
     next_recent: usize,
     /// A place in the sequence two frames have claimed: nothing more is taken for it.
     disputed: Option<u8>,
-    /// The source has been silent this many of its cycles (its receiver judged it lost): a
-    /// frame that comes back must show a counter that moved on with the silence.
-    silence: Option<u64>,
+    /// The source is judged lost by its receiver: a frame that comes back must show a counter
+    /// that moved on with the time.
+    silence: bool,
     /// Back from a silence: only two frames in a row, a cycle apart, bring the sender back.
     rejoin: bool,
     calm: u32,
@@ -97,7 +97,7 @@ impl Guard {
             recent: [None; RECENT],
             next_recent: 0,
             disputed: None,
-            silence: None,
+            silence: false,
             rejoin: false,
             // Calm from the start: the first frames act at once.
             calm: CALM_FRAMES,
@@ -162,7 +162,7 @@ impl Guard {
             self.remember(&cand);
             return self.reject(Class::Conflicting, at);
         }
-        if self.silence.is_some() || self.rejoin {
+        if self.silence || self.rejoin {
             return self.rejoin(cand);
         }
         match self.pending.take() {
@@ -171,36 +171,33 @@ impl Guard {
         }
     }
 
-    /// The source is silent for `cycles` of its cycles (its receiver's judgement, in the ticks
-    /// the bus was alive), or not (`None`).
-    pub fn silent_for(&mut self, cycles: Option<u64>) {
-        self.silence = cycles;
+    /// Whether the source is judged silent (lost) by its receiver's timeout.
+    pub fn set_silent(&mut self, silent: bool) {
+        self.silence = silent;
     }
 
-    /// After a silence of g cycles, a frame whose counter moved on by other than g ± 1 (mod 15)
-    /// is a delayed one (EN 50159 delay): the genuine sender kept counting while it was not
-    /// heard. One that fits ends the silence. The price: a sender that restarted its counter
-    /// is not taken back until its counter happens to fit (at most 15 cycles).
-    fn stale(&self, counter: u8) -> bool {
-        let (Some(g), Some(a)) = (self.silence, self.acted) else {
-            return false;
-        };
-        let g = (g % u64::from(COUNTER_MODULO)) as i16;
-        let off = (i16::from(step(a.counter, counter)) - g).rem_euclid(15);
-        !(off <= 1 || off >= 14)
+    /// After a silence, a frame whose counter did not move on by as many cycles as its stamp
+    /// is past the last frame acted on (± 1, mod 15) is a delayed one (EN 50159 delay): the
+    /// genuine sender kept counting, and skips the counters of what it did not send. The
+    /// price: a sender that restarted its counter is not taken back until it happens to fit
+    /// (at most 15 cycles).
+    fn stale(&self, cand: &Held) -> bool {
+        match (self.silence, &self.acted) {
+            (true, Some(a)) => !self.timely(a, cand),
+            _ => false,
+        }
     }
 
-    /// A frame after a silence. One whose counter did not move on with the silence is a
-    /// delayed one, and is not remembered: a delayed stream must not re-synchronise on itself.
-    /// One that did is half of a pair: the next in line, a cycle later, brings the sender back
-    /// (a frame one cycle stale may fit the silence's ± 1, and its successor in the same burst
-    /// comes too soon).
+    /// A frame after a silence. One whose counter did not move on with the time is a delayed
+    /// one, and is not remembered: a delayed stream must not re-synchronise on itself. One that
+    /// did is half of a pair: the next in line, a cycle later, brings the sender back (a frame
+    /// one cycle stale may fit the ± 1, and its successor in the same burst comes too soon).
     fn rejoin(&mut self, cand: Held) -> Option<Held> {
-        if self.stale(cand.counter) {
+        if self.stale(&cand) {
             self.counts.add(Class::OutOfSequence { lost: 0 });
             return None;
         }
-        self.silence = None;
+        self.silence = false;
         if self.resyncs(&cand) {
             self.rejoin = false;
             self.counts.add(Class::Ok);

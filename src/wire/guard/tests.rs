@@ -174,17 +174,18 @@ fn after_a_silence_a_delayed_stream_is_not_taken_back() {
     for c in 0..5 {
         assert!(feed_at(&mut g, &genuine(c, 1), false, u64::from(c)).is_some());
     }
-    // Silent for 6 cycles: the genuine sender is at 4 + 6 = 10 by now.
-    g.silent_for(Some(6));
+    // Judged lost after cycle 4.
+    g.set_silent(true);
     // The held frames 5, 6, 7 come late, as a delay attacker gives them: refused, even in pairs.
     for (c, at) in [(5, 11), (6, 12), (7, 13)] {
         assert!(feed_at(&mut g, &genuine(c, 1), true, at).is_none(), "{c}");
     }
-    // The current frame fits the silence (10 ± 1) and its successor brings the stream back.
-    assert!(feed_at(&mut g, &genuine(11, 1), false, 14).is_none());
+    // The current frame's counter moved on with the time (4 + 10 at 14), and its successor
+    // brings the stream back.
+    assert!(feed_at(&mut g, &genuine(14, 1), false, 14).is_none());
     assert_eq!(
-        feed_at(&mut g, &genuine(12, 1), false, 15).map(|h| h.counter),
-        Some(12)
+        feed_at(&mut g, &genuine(0, 1), false, 15).map(|h| h.counter),
+        Some(0)
     );
     assert_eq!(g.forged_acted(), 0);
 }
