@@ -46,3 +46,8 @@ else
   echo "this kernel has no usable vcan0: running the vcan suite in a QEMU guest"
   scripts/vm-test.sh
 fi
+
+# The soak's short form: a report (the node on the real clock at a 1 ms tick, babblers and bad
+# frames); it fails only on a panic, a failed run or a forged frame acted on.
+echo "== soak, 60 s (scripts/soak.sh 60 for the hour)"
+SOAK_OUT="$PWD/target/soak-ci" scripts/soak.sh 1

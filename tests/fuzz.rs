@@ -276,8 +276,18 @@ fn fuzz_toml_parsers() {
 
 #[test]
 #[ignore = "the long form: 10 million inputs a target"]
-fn fuzz_ten_million_each() {
+fn fuzz_ten_million_frames() {
     frames_to_every_role(10_000_000);
+}
+
+#[test]
+#[ignore = "the long form: 10 million inputs a target"]
+fn fuzz_ten_million_log_lines_and_files() {
     log_readers(10_000_000);
+}
+
+#[test]
+#[ignore = "the long form: 10 million inputs a target"]
+fn fuzz_ten_million_toml_files() {
     toml_parsers(10_000_000);
 }
