@@ -47,6 +47,8 @@ pub fn demo(a: DemoArgs) -> Result<()> {
         .map_err(|e| InputError(format!("cannot create `{}`: {e}", a.out_dir.display())))?;
     let p = presets::load("paper-tm-mmt")?;
     let model = std::sync::Arc::new(p.model()?);
+    emu_brake::config::wirefit::check(&model, p.run.spec())
+        .map_err(emu_brake::config::ConfigError::from)?;
     let spec = p.run.spec();
     // The offline reference, every step kept.
     let (sim, sim_rows) = trace_rows(&model, spec);

@@ -10,10 +10,9 @@ use emu_brake::config::Params;
 use emu_brake::node::plan::{FaultSpec, Plan, PlanError, RoleSet, StallSpec};
 use emu_brake::node::scenario::Scenario;
 use emu_brake::shell::clock::ClockKind;
-use emu_brake::shell::options::{BusChoice, RunOptions};
+use emu_brake::shell::options::{BusChoice, InjectLog, RunOptions};
 use emu_brake::shell::run::{RunError, run_blocking};
 use emu_brake::wire::babble::BabbleSpec;
-use emu_brake::wire::candump::LogFrame;
 use std::path::{Path, PathBuf};
 
 #[derive(Args)]
@@ -136,19 +135,21 @@ fn bus_and_clock(a: &NodeArgs) -> Result<(BusChoice, ClockKind)> {
     Ok((bus, clock))
 }
 
-/// The frames of `--inject` (candump, ASC or BLF), their times counted from the log's first
-/// frame, as canplayer replays.
-fn read_inject(path: &Path) -> Result<Vec<LogFrame>> {
+/// `--inject` (candump, ASC or BLF), read through once here to refuse a bad file before the
+/// run (in constant memory), and again as the run goes; its times count from its first frame,
+/// as canplayer replays.
+fn read_inject(path: &Path) -> Result<InjectLog> {
     let frames = emu_brake::shell::capture::CaptureReader::open(path)
         .map_err(|e| InputError(e.to_string()))?;
-    let mut frames = frames
-        .collect::<Result<Vec<_>, _>>()
-        .map_err(|e| InputError(e.to_string()))?;
-    let t0 = frames.first().and_then(|f| f.time_us).unwrap_or(0);
-    for f in &mut frames {
-        f.time_us = f.time_us.map(|t| t.saturating_sub(t0));
+    let mut t0_us = None;
+    for f in frames {
+        let f = f.map_err(|e| InputError(e.to_string()))?;
+        t0_us = t0_us.or(Some(f.time_us.unwrap_or(0)));
     }
-    Ok(frames)
+    Ok(InjectLog {
+        path: path.to_path_buf(),
+        t0_us: t0_us.unwrap_or(0),
+    })
 }
 
 fn plan(p: &Params, a: &NodeArgs) -> Result<(Plan, Vec<Expectation>)> {
@@ -236,10 +237,7 @@ pub fn node_options(p: &Params, a: &NodeArgs) -> Result<(RunOptions, Vec<Expecta
         return Err(InputError("--timeout-ticks 0: expected at least 1".into()).into());
     }
     let (bus, clock) = bus_and_clock(a)?;
-    let inject = match &a.inject {
-        Some(path) => read_inject(path)?,
-        None => Vec::new(),
-    };
+    let inject = a.inject.as_deref().map(read_inject).transpose()?;
     let (plan, expect) = plan(p, a)?;
     let tick_s = a.tick_ms / 1000.0;
     let mut o = RunOptions::virtual_run(plan.scenario.clone(), tick_s, p.run.v0_kmh, p.run.t_max_s);
@@ -325,6 +323,8 @@ pub fn node_run(a: RunArgs) -> Result<()> {
     }
     let p = resolve(&a.params)?;
     let model = std::sync::Arc::new(p.model()?);
+    emu_brake::config::wirefit::check(&model, p.run.spec())
+        .map_err(emu_brake::config::ConfigError::from)?;
     let (opts, expect) = node_options(&p, &a.node)?;
     let first_fault_s = opts.plan.faults.iter().map(|f| f.at_s).reduce(f64::min);
     let report = run_blocking(model, opts).map_err(run_error)?;

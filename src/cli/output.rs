@@ -92,6 +92,7 @@ pub fn node_report_json(r: &RunReport) -> serde_json::Value {
         "wall_s": r.wall_s,
         "cpu_s": r.cpu_s,
         "rss_kb": { "start": r.rss_kb.0, "end": r.rss_kb.1 },
+        "injected": r.injected,
         "cpu_ms_per_node_s": 1000.0 * r.cpu_s / r.node_time_s.max(1e-9),
         "latency_us": {
             "p50": r.latency.quantile(0.5),

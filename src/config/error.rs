@@ -18,4 +18,6 @@ pub enum ConfigError {
     UnknownPreset { name: String, known: String },
     #[error(transparent)]
     Level(#[from] LevelError),
+    #[error(transparent)]
+    WireFit(#[from] super::wirefit::WireFitError),
 }

@@ -11,6 +11,7 @@ pub mod presets;
 mod resolve;
 pub mod scenario;
 mod validate;
+pub mod wirefit;
 
 pub use error::ConfigError;
 pub use params::Params;

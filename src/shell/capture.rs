@@ -62,13 +62,13 @@ impl LogFormat {
 
 enum Source {
     Text {
-        r: Box<dyn BufRead>,
+        r: Box<dyn BufRead + Send>,
         line: String,
         n: usize,
         asc: Option<asc::Reader>,
     },
     Blf {
-        r: Box<dyn Read>,
+        r: Box<dyn Read + Send>,
         d: blf::Decoder,
         chunk: Vec<u8>,
         done: bool,
@@ -86,7 +86,7 @@ impl CaptureReader {
     pub fn open(path: &Path) -> Result<Self, CaptureError> {
         let format = LogFormat::from_path(path)?;
         let name = path.display().to_string();
-        let input: Box<dyn Read> = if path == Path::new("-") {
+        let input: Box<dyn Read + Send> = if path == Path::new("-") {
             Box::new(std::io::stdin())
         } else {
             Box::new(File::open(path).map_err(|source| CaptureError::Open {
@@ -97,7 +97,7 @@ impl CaptureReader {
         Ok(Self::from_reader(name, format, input))
     }
 
-    pub fn from_reader(path: String, format: LogFormat, input: Box<dyn Read>) -> Self {
+    pub fn from_reader(path: String, format: LogFormat, input: Box<dyn Read + Send>) -> Self {
         let src = match format {
             LogFormat::Blf => Source::Blf {
                 r: input,

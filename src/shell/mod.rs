@@ -8,7 +8,7 @@
 pub mod bus;
 pub mod capture;
 pub mod clock;
-mod inject;
+pub mod inject;
 pub mod log;
 pub mod options;
 mod realtime;

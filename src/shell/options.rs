@@ -5,7 +5,6 @@ use crate::node::plan::{Plan, RoleSet, StallSpec};
 use crate::node::role::{DEFAULT_MAX_LOST, DEFAULT_TIMEOUT_TICKS};
 use crate::node::scenario::Scenario;
 use crate::wire::babble::BabbleSpec;
-use crate::wire::candump::LogFrame;
 use crate::wire::threat::Attack;
 use std::path::PathBuf;
 
@@ -13,6 +12,13 @@ use std::path::PathBuf;
 pub enum BusChoice {
     Virtual,
     Iface(String),
+}
+
+/// `--inject`: the capture, and the time of its first frame, µs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct InjectLog {
+    pub path: PathBuf,
+    pub t0_us: u64,
 }
 
 #[derive(Debug, Clone)]
@@ -25,8 +31,9 @@ pub struct RunOptions {
     pub t_max_s: f64,
     /// How long to keep running after standstill, s.
     pub hold_s: f64,
-    /// Frames to put on the bus at their log time (s since the start), as canplayer would.
-    pub inject: Vec<LogFrame>,
+    /// A capture whose frames go on the bus at their log times, counted from `t0_us`, as
+    /// canplayer would; read as the run goes, so that memory stays flat for any size.
+    pub inject: Option<InjectLog>,
     /// Babbling idiots: seeded random data on an ID at a rate (`--babble`).
     pub babblers: Vec<BabbleSpec>,
     pub babble_seed: u64,
@@ -76,7 +83,7 @@ impl RunOptions {
             v0_kmh,
             t_max_s,
             hold_s: 0.5,
-            inject: Vec::new(),
+            inject: None,
             babblers: Vec::new(),
             babble_seed: 1,
             attack: None,

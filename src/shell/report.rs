@@ -23,6 +23,8 @@ pub struct RunReport {
     pub cpu_s: f64,
     /// The process's resident memory at the start and at the end of the run, kB.
     pub rss_kb: (u64, u64),
+    /// What `--inject` put on the bus, and the error and 29-bit frames it could not.
+    pub injected: super::inject::InjectStats,
     /// Columns as `simulate --csv`; one row per VehicleMotion frame from the application on.
     pub columns: Vec<String>,
     pub rows: Vec<Vec<f64>>,
@@ -71,6 +73,13 @@ impl RunReport {
                 )
             })
             .collect();
+        let i = self.injected;
+        if i.error_frames + i.extended > 0 {
+            out.push(format!(
+                "inject: {} frames sent; not carried by a bus of 11-bit data frames, counted: {} error frames, {} 29-bit frames",
+                i.sent, i.error_frames, i.extended
+            ));
+        }
         if self.forged_acted > 0 {
             out.push(format!(
                 "FORGED FRAMES ACTED ON: {} (roles and report together)",

@@ -323,11 +323,12 @@ pub async fn run(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, RunEr
     for h in handles {
         tasks.push(h.await.unwrap_or_else(|e| failed_task(&e)));
     }
-    let _ = injector.await;
+    let injected = injector.await.unwrap_or_default();
     w.drain(epoch)?;
     let mut r = report(&model, w, tasks, wall.elapsed().as_secs_f64());
     r.cpu_s = super::clock::process_cpu_s() - cpu0;
     r.rss_kb = (rss0, super::clock::process_rss_kb());
+    r.injected = injected;
     Ok(r)
 }
 
@@ -375,6 +376,7 @@ fn report(model: &Model, w: Watching, tasks: Vec<TaskReport>, wall_s: f64) -> Ru
         wall_s,
         cpu_s: 0.0,
         rss_kb: (0, 0),
+        injected: Default::default(),
         columns: trace::columns(cars),
         rows: w.mon.into_rows(),
         missed_ticks: latency.missed,
