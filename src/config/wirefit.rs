@@ -46,26 +46,34 @@ fn peaks(model: &Model, spec: RunSpec) -> Peaks {
     p
 }
 
+/// `value` of `signal` within `(min, max)`, or the error that names the parameters behind it.
+fn fit(
+    parameters: &'static str,
+    signal: &'static str,
+    value: f64,
+    (min, max): (f64, f64),
+    unit: &'static str,
+    when: &str,
+) -> Result<(), WireFitError> {
+    if value <= max + 1e-9 && value >= min - 1e-9 {
+        return Ok(());
+    }
+    Err(WireFitError {
+        parameters,
+        signal,
+        value,
+        min,
+        max,
+        unit,
+        when: when.to_string(),
+    })
+}
+
 /// Checks the run's level, 7N and EB from `spec`'s speed — and EB on air alone, which the EBCU
 /// applies when it loses its command — against the ranges of the signals that carry them.
 pub fn check(model: &Model, spec: RunSpec) -> Result<(), WireFitError> {
     use sig::unit_brake_command as ub;
     use sig::vehicle_motion as vm;
-    let fit = |parameters, signal, value: f64, (min, max): (f64, f64), unit, when: &str| {
-        if value <= max + 1e-9 && value >= min - 1e-9 {
-            Ok(())
-        } else {
-            Err(WireFitError {
-                parameters,
-                signal,
-                value,
-                min,
-                max,
-                unit,
-                when: when.to_string(),
-            })
-        }
-    };
     let kn = model.electric.max_force_kn;
     let range = (ub::min::ELECTRIC_REQUEST, ub::max::ELECTRIC_REQUEST);
     fit(
