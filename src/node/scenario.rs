@@ -87,12 +87,49 @@ impl Scenario {
     }
 
     /// The handle and loop at `t`, to the µs; before the first step: released, loop closed.
+    /// The steps are in time order (validated), so this is a binary search: a log of a long
+    /// timeline is linear in its frames (it was quadratic).
     pub fn at(&self, t: f64) -> (BrakeLevel, bool) {
         let us = |t: f64| (t * 1e6).round() as i64;
-        self.steps
-            .iter()
-            .take_while(|s| us(s.t_s) <= us(t))
-            .last()
+        let n = self.steps.partition_point(|s| us(s.t_s) <= us(t));
+        n.checked_sub(1)
+            .and_then(|i| self.steps.get(i))
             .map_or((BrakeLevel::Release, true), |s| (s.level, s.loop_closed))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    proptest::proptest! {
+        /// The binary search gives what a scan of the steps gives, at and between the steps.
+        #[test]
+        fn at_is_the_last_step_at_or_before_t(
+            gaps in proptest::collection::vec(0u32..3_000, 0..60),
+            probes in proptest::collection::vec(0u32..200_000, 1..40),
+        ) {
+            let mut t = 0.0;
+            let steps: Vec<Step> = gaps
+                .iter()
+                .enumerate()
+                .map(|(i, g)| {
+                    t += f64::from(*g) / 1000.0;
+                    Step { t_s: t, level: BrakeLevel::Service((i % 7 + 1) as u8), loop_closed: i % 5 != 0 }
+                })
+                .collect();
+            let s = Scenario { description: String::new(), end_s: t + 1.0, steps };
+            let us = |t: f64| (t * 1e6).round() as i64;
+            for p in probes {
+                let t = f64::from(p) / 1000.0;
+                let scan = s
+                    .steps
+                    .iter()
+                    .take_while(|x| us(x.t_s) <= us(t))
+                    .last()
+                    .map_or((BrakeLevel::Release, true), |x| (x.level, x.loop_closed));
+                proptest::prop_assert_eq!(s.at(t), scan, "t = {}", t);
+            }
+        }
     }
 }
