@@ -101,12 +101,29 @@ pub fn plot(a: PlotArgs) -> Result<()> {
         }
     };
     let title = a.title.unwrap_or(title);
-    render(&trace, &title, &a.out, a.width, a.height).map_err(|e| match e {
-        emu_brake::analysis::plot::PlotError::Draw { .. } => anyhow::Error::from(e),
+    let ext = a.out.extension().and_then(|e| e.to_str()).unwrap_or("");
+    let file = emu_brake::shell::atomic::AtomicFile::create_with_suffix(&a.out, &format!(".{ext}"))
+        .map_err(|e| InputError(format!("cannot create `{}`: {e}", a.out.display())))?;
+    render(&trace, &title, file.working_path(), a.width, a.height).map_err(|e| match e {
+        emu_brake::analysis::plot::PlotError::Draw { why, .. } => {
+            anyhow::anyhow!("cannot write `{}`: {}", a.out.display(), os_error(&why))
+        }
         other => anyhow::Error::from(InputError(other.to_string())),
     })?;
+    super::output::commit(file)?;
     eprintln!("wrote {} ({}×{})", a.out.display(), a.width, a.height);
     Ok(())
+}
+
+/// The OS error inside an image encoder's debug text ("… Os { code: 28, … }"), said as the OS
+/// says it; the text itself when there is none.
+fn os_error(why: &str) -> String {
+    why.split("code: ")
+        .nth(1)
+        .and_then(|r| r.split(|c: char| !c.is_ascii_digit()).next())
+        .and_then(|c| c.parse().ok())
+        .map(|c| std::io::Error::from_raw_os_error(c).to_string())
+        .unwrap_or_else(|| why.to_string())
 }
 
 /// Fig. 4 from a capture's frames alone, with its events marked.
@@ -229,11 +246,11 @@ fn write_sweep(
     cars: usize,
     rows: &[emu_brake::analysis::sweep::Row],
 ) -> Result<()> {
-    let sink: Box<dyn std::io::Write> = match out {
-        Some(path) => Box::new(std::io::BufWriter::new(
-            std::fs::File::create(path)
-                .map_err(|e| InputError(format!("cannot create `{}`: {e}", path.display())))?,
-        )),
+    let mut file = out
+        .map(|path| super::output::create(path, "sweep CSV"))
+        .transpose()?;
+    let sink: Box<dyn std::io::Write + '_> = match file.as_mut() {
+        Some(f) => Box::new(std::io::BufWriter::new(f.file())),
         None => Box::new(std::io::stdout().lock()),
     };
     let mut w = csv::Writer::from_writer(sink);
@@ -256,7 +273,8 @@ fn write_sweep(
         w.write_record(&rec)?;
     }
     w.flush()?;
-    Ok(())
+    drop(w);
+    file.map_or(Ok(()), super::output::commit)
 }
 
 pub fn sweep(a: SweepArgs) -> Result<()> {

@@ -81,6 +81,23 @@ pub fn is_input_error(e: &anyhow::Error) -> bool {
         .any(|c| c.is::<ConfigError>() || c.is::<InputError>())
 }
 
+/// The error and its causes, each said once: a message that already quotes its cause (as
+/// "bus `x`: No such device") is not followed by the cause again.
+pub fn chain_once(e: &anyhow::Error) -> String {
+    let mut msg = String::new();
+    for c in e.chain() {
+        let s = c.to_string();
+        if msg.contains(&s) {
+            continue;
+        }
+        if !msg.is_empty() {
+            msg.push_str(": ");
+        }
+        msg.push_str(&s);
+    }
+    msg
+}
+
 /// The reader of our output went away (`| head`): stop quietly, as a filter should.
 pub fn is_broken_pipe(e: &anyhow::Error) -> bool {
     e.chain().any(|c| {

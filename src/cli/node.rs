@@ -307,10 +307,12 @@ pub fn node_options(p: &Params, a: &NodeArgs) -> Result<(RunOptions, Vec<Expecta
 
 /// A run's error: a usage error exits 2 like every input error.
 pub fn run_error(e: RunError) -> anyhow::Error {
-    match e {
-        RunError::Usage(m) => InputError(m).into(),
+    match &e {
+        RunError::Usage(m) => InputError(m.clone()).into(),
         RunError::Capture(c) => InputError(c.to_string()).into(),
-        other => other.into(),
+        // The interface the user named cannot be opened (none such, or not CAN).
+        RunError::Bus { .. } => InputError(e.to_string()).into(),
+        _ => e.into(),
     }
 }
 

@@ -5,15 +5,29 @@ use super::InputError;
 use anyhow::{Context, Result};
 use emu_brake::model::Model;
 use emu_brake::model::simulator::{self, Outcome, RunSpec};
+use emu_brake::shell::atomic::AtomicFile;
 use emu_brake::shell::run::RunReport;
 use serde_json::json;
 use std::io::Write;
 use std::path::Path;
 
+/// An output file of the user's choosing, written whole or not at all (`shell::atomic`): a
+/// path that cannot be created is the user's error (exit 2), a write that fails the system's
+/// (exit 1), each naming the file.
+pub fn create(path: &Path, what: &str) -> Result<AtomicFile> {
+    AtomicFile::create(path)
+        .map_err(|e| InputError(format!("cannot create {what} `{}`: {e}", path.display())).into())
+}
+
+/// Puts the file under its name (its writer flushed and dropped before).
+pub fn commit(file: AtomicFile) -> Result<()> {
+    let name = file.path().display().to_string();
+    file.commit().with_context(|| format!("writing `{name}`"))
+}
+
 pub fn write_csv(model: &Model, spec: RunSpec, path: &Path) -> Result<Outcome> {
-    let file = std::fs::File::create(path)
-        .map_err(|e| InputError(format!("cannot create CSV file `{}`: {e}", path.display())))?;
-    let mut w = csv::Writer::from_writer(std::io::BufWriter::new(file));
+    let mut file = create(path, "CSV file")?;
+    let mut w = csv::Writer::from_writer(std::io::BufWriter::new(file.file()));
     w.write_record(simulator::csv_columns(model.consist.cars()))?;
     let mut err: Option<csv::Error> = None;
     let mut row: Vec<f64> = Vec::new();
@@ -31,20 +45,24 @@ pub fn write_csv(model: &Model, spec: RunSpec, path: &Path) -> Result<Outcome> {
     }
     w.flush()
         .with_context(|| format!("writing `{}`", path.display()))?;
+    drop(w);
+    commit(file)?;
     Ok(outcome)
 }
 
 pub fn write_rows(path: &Path, columns: &[String], rows: &[Vec<f64>]) -> Result<()> {
-    let file = std::fs::File::create(path)
-        .map_err(|e| InputError(format!("cannot create CSV file `{}`: {e}", path.display())))?;
-    let mut w = csv::Writer::from_writer(std::io::BufWriter::new(file));
-    w.write_record(columns)?;
-    for r in rows {
-        w.write_record(r.iter().map(|x| x.to_string()))?;
-    }
-    w.flush()
-        .with_context(|| format!("writing `{}`", path.display()))?;
-    Ok(())
+    let mut file = create(path, "CSV file")?;
+    let mut w = csv::Writer::from_writer(std::io::BufWriter::new(file.file()));
+    let written = (|| -> Result<()> {
+        w.write_record(columns)?;
+        for r in rows {
+            w.write_record(r.iter().map(|x| x.to_string()))?;
+        }
+        Ok(w.flush()?)
+    })();
+    written.with_context(|| format!("writing `{}`", path.display()))?;
+    drop(w);
+    commit(file)
 }
 
 /// Every step of a run as `simulate --csv` rows.

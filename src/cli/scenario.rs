@@ -2,7 +2,6 @@
 //! verdicts of its expectations: a PASS or FAIL line each, and the JUnit report that CI servers
 //! read (testsuite = the scenario, testcase = an expectation).
 
-use super::InputError;
 use anyhow::{Context, Result};
 use clap::Args;
 use emu_brake::analysis::verdict::Verdict;
@@ -79,9 +78,18 @@ pub fn junit_xml(suite: &str, verdicts: &[Verdict], wall: Duration) -> Result<St
 
 pub fn write_junit(path: &Path, suite: &str, verdicts: &[Verdict], wall: Duration) -> Result<()> {
     let xml = junit_xml(suite, verdicts, wall)?;
-    std::fs::write(path, xml)
-        .map_err(|e| InputError(format!("cannot write JUnit file `{}`: {e}", path.display())))?;
-    Ok(())
+    write_whole(path, "JUnit file", xml.as_bytes())
+}
+
+/// A file of the user's naming, whole or not at all (exit 2 if it cannot be created, 1 if the
+/// system fails the write).
+fn write_whole(path: &Path, what: &str, bytes: &[u8]) -> Result<()> {
+    use std::io::Write;
+    let mut f = super::output::create(path, what)?;
+    f.file()
+        .write_all(bytes)
+        .with_context(|| format!("writing `{}`", path.display()))?;
+    super::output::commit(f)
 }
 
 #[derive(Args)]
@@ -123,8 +131,7 @@ pub fn scenario(a: ScenarioArgs) -> Result<()> {
             },
         );
     }
-    std::fs::write(&a.to_candump, text)
-        .map_err(|e| InputError(format!("cannot write `{}`: {e}", a.to_candump.display())))?;
+    write_whole(&a.to_candump, "candump log", text.as_bytes())?;
     eprintln!(
         "wrote {} DriverCommand frames ({} ms apart) to {}",
         n + 1,

@@ -234,7 +234,7 @@ impl Default for Cylinder {
 impl Params {
     /// Parses a parameter file. Unknown keys and wrong types are errors that name the key.
     pub fn from_toml(text: &str) -> Result<Self, ConfigError> {
-        let p: Params = toml::from_str(text)?;
+        let p: Params = toml::from_str(text).map_err(|e| ConfigError::toml(text, &e))?;
         p.validate()?;
         Ok(p)
     }

@@ -64,7 +64,7 @@ fn expectation(i: usize, mut t: toml::Table) -> Result<Expectation, ConfigError>
 
 /// Parses and validates a scenario. Unknown keys and wrong types are errors that name the key.
 pub fn parse_file(text: &str) -> Result<ScenarioFile, ConfigError> {
-    let raw: Raw = toml::from_str(text)?;
+    let raw: Raw = toml::from_str(text).map_err(|e| ConfigError::toml(text, &e))?;
     let scenario = Scenario {
         description: raw.description,
         end_s: raw.end_s,

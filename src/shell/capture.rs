@@ -217,6 +217,8 @@ impl Iterator for CaptureReader {
 /// A capture being written, frame by frame; the first write error is kept for `finish`.
 pub struct CaptureWriter {
     w: BufWriter<File>,
+    /// The capture appears under its name only when complete (`super::atomic`).
+    file: super::atomic::AtomicFile,
     path: PathBuf,
     format: LogFormat,
     text: String,
@@ -233,7 +235,8 @@ impl CaptureWriter {
             path: path.display().to_string(),
             source,
         };
-        let mut w = BufWriter::new(File::create(path).map_err(open)?);
+        let mut file = super::atomic::AtomicFile::create(path).map_err(open)?;
+        let mut w = BufWriter::new(file.file().try_clone().map_err(open)?);
         let blf = blf::Encoder::new();
         if format == LogFormat::Blf {
             // A placeholder, written over with the counts and times at the end.
@@ -241,6 +244,7 @@ impl CaptureWriter {
         }
         Ok(Self {
             w,
+            file,
             path: path.to_path_buf(),
             format,
             text: String::with_capacity(128),
@@ -312,7 +316,7 @@ impl CaptureWriter {
         }
         match self.error {
             Some(e) => Err(e),
-            None => Ok(()),
+            None => self.file.commit(),
         }
     }
 }
