@@ -157,3 +157,125 @@ fn injected_error_and_29_bit_frames_are_counted_not_dropped_silently() {
     assert_eq!(j["injected"]["extended"], 1);
     assert_eq!(j["injected"]["sent"], 1);
 }
+
+#[test]
+fn options_that_would_be_ignored_are_refused() {
+    refused(
+        &["run", "--fault", "tcu:2@1s", "--roles", "ccu,vehicle"],
+        "--fault TCU02: that role does not run in this process",
+    );
+    refused(
+        &["run", "--units", "2", "--fault", "ebcu:1@1s"],
+        "--fault EBCU01",
+    );
+    let d = tempfile::tempdir().unwrap();
+    let csv = d.path().join("t.csv");
+    ok_stdout(&["simulate", "--csv", csv.to_str().unwrap()]);
+    let png = d.path().join("t.png");
+    refused(
+        &[
+            "plot",
+            csv.to_str().unwrap(),
+            "--preset",
+            "r1",
+            "--out",
+            png.to_str().unwrap(),
+        ],
+        "--preset with",
+    );
+}
+
+#[test]
+fn messages_name_the_field_once_in_plain_numbers() {
+    refused(&["simulate", "--v0", "1e308"], "`run.v0_kmh` = 1e308:");
+    let d = tempfile::tempdir().unwrap();
+    let cfg = d.path().join("b.toml");
+    std::fs::write(&cfg, "[mass]\nmotor_t = \"heavy\"\n").unwrap();
+    let o = run(&["simulate", "--config", cfg.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        err.contains("`[mass] motor_t`, line 2: invalid type"),
+        "{err}"
+    );
+    assert_eq!(err.matches("invalid type").count(), 1, "said once: {err}");
+    let s = d.path().join("s.toml");
+    std::fs::write(
+        &s,
+        "end_s = 10\n[[step]]\nt_s = 0\nlevel = \"7N\"\n[[step]]\nt_s = 1\nlevl = \"REL\"\n",
+    )
+    .unwrap();
+    refused(
+        &["run", "--scenario", s.to_str().unwrap()],
+        "`step[1] levl`, line 7",
+    );
+    let o = run(&["run", "--bus", ""]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert_eq!(err.matches("os error").count(), 1, "said once: {err}");
+}
+
+#[test]
+fn one_exit_code_rule_for_output_files() {
+    // A path that cannot be created is the user's (2), named; nothing is left behind.
+    let d = tempfile::tempdir().unwrap();
+    let missing = d.path().join("no/such");
+    let p = |f: &str| missing.join(f).to_str().unwrap().to_string();
+    let scen = format!(
+        "{}/scripts/scenario-tcu-lost.toml",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    for args in [
+        vec!["simulate".to_string(), "--csv".into(), p("x.csv")],
+        vec!["plot".into(), "--out".into(), p("x.png")],
+        vec![
+            "run".into(),
+            "--v0".into(),
+            "40".into(),
+            "--candump".into(),
+            p("x.log"),
+        ],
+        vec![
+            "run".into(),
+            "--v0".into(),
+            "40".into(),
+            "--csv".into(),
+            p("x.csv"),
+        ],
+        vec![
+            "scenario".into(),
+            scen.clone(),
+            "--to-candump".into(),
+            p("x.log"),
+        ],
+    ] {
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        refused(&args, "no/such/x.");
+    }
+    // A write the system fails (a full disk) is the system's (1), naming the file.
+    for args in [
+        vec!["simulate", "--csv", "/dev/full"],
+        vec!["scenario", scen.as_str(), "--to-candump", "/dev/full"],
+        vec!["run", "--v0", "40", "--csv", "/dev/full"],
+    ] {
+        let o = run(&args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {err}");
+        assert!(
+            err.contains("`/dev/full`") && err.contains("No space left"),
+            "{err}"
+        );
+    }
+    // The output appears whole, and no temporary file stays beside it.
+    let csv = d.path().join("t.csv");
+    ok_stdout(&["simulate", "--csv", csv.to_str().unwrap()]);
+    let names: Vec<_> = std::fs::read_dir(d.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(
+        names,
+        ["t.csv"],
+        "nothing else, and no folder made for the refused paths"
+    );
+}

@@ -64,13 +64,19 @@ pub fn plot(a: PlotArgs) -> Result<()> {
         ))
         .into());
     }
+    if let (Some(path), Some(opt)) = (&a.csv_in, a.params.given()) {
+        return Err(InputError(format!(
+            "{opt} with `{}`: a CSV or capture carries its own run; leave out the run's options",
+            path.display()
+        ))
+        .into());
+    }
     let (trace, title) = match &a.csv_in {
         Some(path) if emu_brake::shell::capture::LogFormat::from_path(path).is_ok() => {
             capture_trace(path)?
         }
         Some(path) => {
-            let text = std::fs::read_to_string(path)
-                .map_err(|e| InputError(format!("cannot read CSV `{}`: {e}", path.display())))?;
+            let text = super::params::read_at_most(path, "CSV", 1 << 30, "a trace CSV")?;
             let t = Trace::from_csv(&path.display().to_string(), &text)
                 .map_err(|e| InputError(e.to_string()))?;
             let title = format!("{} ({} cars)", path.display(), t.cars);
@@ -188,6 +194,10 @@ struct Progress {
     bar: indicatif::ProgressBar,
     n: usize,
     done: std::sync::atomic::AtomicUsize,
+    t0: std::time::Instant,
+    /// Off a terminal: the last progress line, ms after the start.
+    said_ms: std::sync::atomic::AtomicU64,
+    warned: std::sync::atomic::AtomicBool,
 }
 
 impl Progress {
@@ -208,15 +218,38 @@ impl Progress {
             bar,
             n,
             done: std::sync::atomic::AtomicUsize::new(0),
+            t0: std::time::Instant::now(),
+            said_ms: std::sync::atomic::AtomicU64::new(0),
+            warned: std::sync::atomic::AtomicBool::new(false),
         }
     }
 
+    /// One stop done. Off a terminal, a line every tenth of the grid or every 30 s, with the
+    /// time left; on or off one, a warning once a grid turns out to need more than ten minutes.
     fn inc(&self) {
+        use std::sync::atomic::Ordering::Relaxed;
         self.bar.inc(1);
-        let done = self.done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+        let done = self.done.fetch_add(1, Relaxed) + 1;
+        let ms = self.t0.elapsed().as_millis() as u64;
+        let left_s = (self.n - done.min(self.n)) as f64 * ms as f64 / 1e3 / done as f64;
+        if ms > 2_000 && left_s > 600.0 && !self.warned.swap(true, Relaxed) {
+            self.bar.suspend(|| {
+                eprintln!(
+                    "sweep: WARNING: at {:.0} stops/s this grid of {} stops takes about {:.1} h more; Ctrl-C stops it",
+                    done as f64 * 1e3 / ms as f64,
+                    self.n,
+                    left_s / 3_600.0
+                )
+            });
+        }
         let tenth = self.n.div_ceil(10).max(1);
-        if self.bar.is_hidden() && done.is_multiple_of(tenth) && done < self.n {
-            eprintln!("sweep: {done} of {} stops done", self.n);
+        let due = done.is_multiple_of(tenth) || ms >= self.said_ms.load(Relaxed) + 30_000;
+        if self.bar.is_hidden() && due && done < self.n {
+            self.said_ms.store(ms, Relaxed);
+            eprintln!(
+                "sweep: {done} of {} stops done, about {left_s:.0} s left",
+                self.n
+            );
         }
     }
 }

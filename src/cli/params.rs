@@ -41,22 +41,44 @@ pub const MAX_FILE_BYTES: u64 = 4 << 20;
 
 /// A text file of at most [`MAX_FILE_BYTES`], or an error naming it and what was wrong.
 pub fn read_bounded(path: &Path, what: &str) -> Result<String> {
+    read_at_most(path, what, MAX_FILE_BYTES, "a text file of parameters")
+}
+
+/// A text file of at most `limit` bytes (`expected`: what such a file is), or an error naming it.
+pub fn read_at_most(path: &Path, what: &str, limit: u64, expected: &str) -> Result<String> {
     use std::io::Read;
     let f = std::fs::File::open(path)
         .map_err(|e| InputError(format!("cannot read {what} `{}`: {e}", path.display())))?;
     let mut text = String::new();
-    f.take(MAX_FILE_BYTES + 1)
+    f.take(limit + 1)
         .read_to_string(&mut text)
         .map_err(|e| InputError(format!("cannot read {what} `{}`: {e}", path.display())))?;
-    if text.len() as u64 > MAX_FILE_BYTES {
+    if text.len() as u64 > limit {
         return Err(InputError(format!(
-            "{what} `{}` is larger than {} MiB: expected a text file of parameters",
+            "{what} `{}` is larger than {} MiB: expected {expected}",
             path.display(),
-            MAX_FILE_BYTES >> 20
+            limit >> 20
         ))
         .into());
     }
     Ok(text)
+}
+
+impl ParamArgs {
+    /// The first parameter option given, if any (for a command that would ignore them).
+    pub fn given(&self) -> Option<&'static str> {
+        [
+            (self.preset.is_some(), "--preset"),
+            (self.config.is_some(), "--config"),
+            (self.consist.is_some(), "--consist"),
+            (self.level.is_some(), "--level"),
+            (self.v0.is_some(), "--v0"),
+            (self.dt.is_some(), "--dt"),
+            (self.t_max.is_some(), "--t-max"),
+        ]
+        .into_iter()
+        .find_map(|(on, name)| on.then_some(name))
+    }
 }
 
 pub fn read_params_file(path: &Path) -> Result<Params> {

@@ -40,6 +40,15 @@ pub enum ConsistError {
     },
 }
 
+/// A number as a person reads it: 1e308, not its 309 digits.
+fn compact(s: String) -> String {
+    let digits = s.chars().filter(char::is_ascii_digit).count();
+    match s.parse::<f64>() {
+        Ok(v) if digits > 15 && v.is_finite() => format!("{v:e}"),
+        _ => s,
+    }
+}
+
 /// A parameter that parsed but is not physically acceptable.
 #[derive(Debug, Clone, PartialEq, Error)]
 #[error("config field `{field}` = {value}: expected {expected}")]
@@ -57,7 +66,7 @@ impl FieldError {
     ) -> Self {
         Self {
             field: field.into(),
-            value: value.to_string(),
+            value: compact(value.to_string()),
             expected: expected.into(),
         }
     }

@@ -291,6 +291,16 @@ impl Plan {
         if self.roles.vehicle {
             roles.push((Box::new(Vehicle::new(cfg)?), self.silent(RoleId::Vehicle)));
         }
+        if let Some(f) = self
+            .faults
+            .iter()
+            .find(|f| !roles.iter().any(|(r, _)| r.id() == f.role))
+        {
+            return Err(PlanError::Usage(format!(
+                "--fault {}: that role does not run in this process (see --roles and --units); a fault is injected into a role that runs here",
+                f.role
+            )));
+        }
         Ok(roles)
     }
 }
