@@ -279,3 +279,22 @@ fn one_exit_code_rule_for_output_files() {
         "nothing else, and no folder made for the refused paths"
     );
 }
+
+#[test]
+fn a_file_takes_a_level_in_exactly_its_documented_spelling() {
+    let d = tempfile::tempdir().unwrap();
+    let cfg = d.path().join("l.toml");
+    std::fs::write(&cfg, "[run]\nlevel = \"7n\"\n").unwrap();
+    refused(
+        &["simulate", "--config", cfg.to_str().unwrap()],
+        "`[run] level`, line 2: level `7n`: expected exactly one of",
+    );
+    let s = d.path().join("s.toml");
+    std::fs::write(&s, "end_s = 10\n[[step]]\nt_s = 0\nlevel = \"eb\"\n").unwrap();
+    refused(
+        &["run", "--scenario", s.to_str().unwrap()],
+        "`step[0] level`",
+    );
+    // The command line stays as forgiving as it was.
+    ok_stdout(&["simulate", "--level", "7n"]);
+}

@@ -69,10 +69,18 @@ impl Serialize for BrakeLevel {
     }
 }
 
+/// In a file, exactly the documented spelling (`REL`, `1N` … `7N`, `EB`): one shape, one
+/// meaning. The command line's `--level` also takes `7n` or ` EB `.
 impl<'de> Deserialize<'de> for BrakeLevel {
     fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
         let s = String::deserialize(d)?;
-        BrakeLevel::parse(&s).map_err(serde::de::Error::custom)
+        let level = BrakeLevel::parse(&s).map_err(serde::de::Error::custom)?;
+        if level.to_string() != s {
+            return Err(serde::de::Error::custom(format!(
+                "level `{s}`: expected exactly one of REL, 1N, 2N, 3N, 4N, 5N, 6N, 7N, EB (this is `{level}`)"
+            )));
+        }
+        Ok(level)
     }
 }
 
