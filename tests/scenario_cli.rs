@@ -149,3 +149,50 @@ fn a_scenario_ends_where_its_log_ends() {
     );
     assert!((da - db).abs() < 0.01 * da, "{da} vs {db}");
 }
+
+#[test]
+fn a_long_timeline_becomes_a_log_step_for_step() {
+    // Issue 15: 16 000 steps took more than 60 s (a scan of the steps for every frame).
+    let d = tempfile::tempdir().unwrap();
+    let mut toml = String::from("description = \"16 000 steps\"\nend_s = 330.0\n");
+    let names = ["REL", "3N", "7N"];
+    for i in 0..16_000 {
+        toml.push_str(&format!(
+            "[[step]]\nt_s = {:.2}\nlevel = \"{}\"\n",
+            i as f64 * 0.02,
+            names[i % 3]
+        ));
+    }
+    let s = d.path().join("long.toml");
+    std::fs::write(&s, toml).unwrap();
+    let log = d.path().join("long.log");
+    let o = common::run(&[
+        "scenario",
+        s.to_str().unwrap(),
+        "--to-candump",
+        log.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(&log).unwrap();
+    assert_eq!(text.lines().count(), 16_501);
+    // Frame i is 20 ms after frame i−1, and carries step i's level (handle code 0, 3, 7).
+    let decoded = common::ok_stdout(&["decode", log.to_str().unwrap()]);
+    let handles: Vec<&str> = decoded
+        .lines()
+        .filter(|l| l.contains("BrakeHandle="))
+        .take(6)
+        .map(|l| {
+            l.split("BrakeHandle=")
+                .nth(1)
+                .unwrap()
+                .split_whitespace()
+                .next()
+                .unwrap()
+        })
+        .collect();
+    assert_eq!(
+        handles,
+        ["REL", "3N", "7N", "REL", "3N", "7N"],
+        "{decoded:.400}"
+    );
+}

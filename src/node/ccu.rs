@@ -258,13 +258,14 @@ mod tests {
 
     #[test]
     fn the_handle_becomes_the_train_command_and_eb_latches() {
+        // The guards take a first frame with its successor: the desk's second, at tick 3.
         let mut b = desk_and_ccu(BrakeLevel::Service(5));
-        b.run(3);
+        b.run(5);
         let v = last(&b, bc::FIRST_ID).unwrap();
         assert_eq!(v[bc::LEVEL], frame::level_code(BrakeLevel::Service(5)));
         assert_eq!(v[bc::EB_LATCHED], bc::EbLatched::No.phys());
         let mut b = desk_and_ccu(BrakeLevel::Emergency);
-        b.run(3);
+        b.run(5);
         let v = last(&b, bc::FIRST_ID).unwrap();
         assert_eq!(v[bc::LEVEL], frame::level_code(BrakeLevel::Emergency));
         assert_eq!(v[bc::EB_LATCHED], bc::EbLatched::Yes.phys());

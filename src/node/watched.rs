@@ -25,8 +25,9 @@ pub enum Link {
 pub struct Watched {
     pub msg: &'static MessageDef,
     guard: Guard,
-    /// The stamp of the last valid frame.
-    last: Option<Tick>,
+    /// The stamp of the last frame acted on, and of the one waiting for its successor.
+    acted: Option<Tick>,
+    waiting: Option<Tick>,
     /// Silent for more than this many alive ticks: lost.
     timeout: u64,
     lost: bool,
@@ -56,7 +57,8 @@ impl Watched {
         Self {
             msg,
             guard: Guard::new(msg.e2e_data_id.unwrap_or(0), cfg.max_lost, cycle_us),
-            last: None,
+            acted: None,
+            waiting: None,
             timeout: ticks.max(1),
             lost: false,
             timed_out: 0,
@@ -74,24 +76,32 @@ impl Watched {
         let f = if self.msg.e2e_data_id.is_some() {
             let before = self.guard.in_line();
             let h = self.guard.on_frame(self.msg, f, rx.forged, rx.t_us, true);
-            if self.guard.in_line() > before {
-                self.heard(rx.at);
+            if h.is_some() {
+                self.acted = Some(self.acted.map_or(rx.at, |l| l.max(rx.at)));
+            }
+            if !self.guard.waiting() {
+                self.waiting = None;
+            } else if self.guard.in_line() > before {
+                self.waiting = Some(rx.at);
             }
             h?.frame
         } else {
-            self.heard(rx.at);
+            self.acted = Some(self.acted.map_or(rx.at, |l| l.max(rx.at)));
             *f
         };
         frame::values(self.msg, &f)
     }
 
-    fn heard(&mut self, at: Tick) {
-        self.last = Some(self.last.map_or(at, |l| l.max(at)));
+    /// The stamp of the sender's last sign of life: a frame acted on, or one that waits for
+    /// its successor (a waiting frame that a conflict drops is no sign: a replayed stream that
+    /// conflicts with the genuine one every cycle lets the source time out).
+    fn last(&self) -> Option<Tick> {
+        self.acted.max(self.waiting)
     }
 
     /// Judged once a tick, after the tick's frames.
     pub fn judge(&mut self, live: &Liveness) -> Link {
-        let Some(last) = self.last else {
+        let Some(last) = self.last() else {
             return Link::Waiting;
         };
         let lost = live.since(last) > self.timeout;

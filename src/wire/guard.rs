@@ -25,6 +25,9 @@ use super::{MessageDef, plausible};
 
 const RECENT: usize = 4;
 
+/// Cycles without a frame taken before a second sequence may replace the line.
+const RESYNC_QUIET_CYCLES: u64 = 3;
+
 /// Valid in-sequence frames after the last foreign one before the ID is calm again.
 pub const CALM_FRAMES: u32 = 16;
 
@@ -77,6 +80,8 @@ pub struct Guard {
     /// Frames taken into the line (acted on, or waiting for a successor): the sender's signs
     /// of life, which a timeout judges.
     in_line: u64,
+    /// The stamp of the last frame taken into the line.
+    taken_at: Option<u64>,
 }
 
 fn step(from: u8, to: u8) -> u8 {
@@ -99,12 +104,14 @@ impl Guard {
             disputed: None,
             silence: false,
             rejoin: false,
-            // Calm from the start: the first frames act at once.
-            calm: CALM_FRAMES,
+            // Contested from the start: the first frame acts only with its successor, so that
+            // an impostor that speaks before the genuine sender is not taken as the line.
+            calm: 0,
             counts: Counts::default(),
             foreign: Foreign::default(),
             forged_acted: 0,
             in_line: 0,
+            taken_at: None,
         }
     }
 
@@ -121,6 +128,10 @@ impl Guard {
     /// even while its frame waits for a successor.
     pub fn in_line(&self) -> u64 {
         self.in_line
+    }
+    /// Whether a frame waits for its successor.
+    pub fn waiting(&self) -> bool {
+        self.pending.is_some()
     }
     pub fn contested(&self) -> bool {
         self.calm < CALM_FRAMES
@@ -249,6 +260,12 @@ impl Guard {
         match step(a.counter, cand.counter) {
             0 if a.frame == cand.frame => {
                 self.counts.add(Class::Repeated);
+                // The genuine sender's own frame, byte for byte, after a copy that came first:
+                // what was acted on is what the sender sent.
+                if a.forged && !cand.forged {
+                    self.forged_acted = self.forged_acted.saturating_sub(1);
+                    self.acted = Some(Held { forged: false, ..a });
+                }
                 None
             }
             // The same place with other data: the acted one may be the impostor's; the
@@ -281,7 +298,10 @@ impl Guard {
         match step(p.counter, cand.counter) {
             0 if p.frame == cand.frame => {
                 self.counts.add(Class::Repeated);
-                self.pending = Some(p);
+                self.pending = Some(Held {
+                    forged: p.forged && cand.forged,
+                    ..p
+                });
                 None
             }
             // Its successor, or the next after a frame or two lost, a cycle or more later.
@@ -319,10 +339,17 @@ impl Guard {
     /// Two frames in a row, at later stamps, after a jump or a conflict: the sender restarted,
     /// lost many, or had an impostor on its place.
     fn resyncs(&self, cand: &Held) -> bool {
-        self.recent
-            .iter()
-            .flatten()
-            .any(|&(c, at)| step(c, cand.counter) == 1 && cand.at >= at + self.min_gap)
+        // Only a line that has gone quiet is given up: while the sender's line is alive, a
+        // second sequence on its ID is an impostor's (a replayed recording), not a restart.
+        let quiet = self
+            .taken_at
+            .is_none_or(|t| cand.at >= t + RESYNC_QUIET_CYCLES * self.cycle);
+        quiet
+            && self
+                .recent
+                .iter()
+                .flatten()
+                .any(|&(c, at)| step(c, cand.counter) == 1 && cand.at >= at + self.min_gap)
     }
 
     fn remember(&mut self, h: &Held) {
@@ -344,6 +371,7 @@ impl Guard {
     /// Acts on a frame now if the ID is calm; holds it for its successor if contested.
     fn take(&mut self, cand: Held) -> Option<Held> {
         self.in_line += 1;
+        self.taken_at = Some(cand.at);
         if self.contested() {
             self.calm += 1;
             self.pending = Some(cand);

@@ -143,7 +143,10 @@ proptest::proptest! {
                 queued.push(rx);
             }
             a.on_tick(k, &mut sink);
-            run = if *up || run == 12 { 0 } else { run + 1 };
+            // Awake through the guards' start (a first frame waits for its successor): from
+            // then on the inputs hold.
+            let up = *up || i < 20;
+            run = if up || run == 12 { 0 } else { run + 1 };
             if run == 0 {
                 for rx in queued.drain(..) {
                     b.on_frame(&Received { k, ..rx });

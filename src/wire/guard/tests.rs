@@ -20,31 +20,67 @@ fn feed_at(g: &mut Guard, f: &Frame, forged: bool, at: u64) -> Option<Held> {
     g.on_frame(ubc(), f, forged, at, true)
 }
 
+/// A guard that has seen a clean stream long enough to be calm, its last frame acted on
+/// `counter` at stamp `at` (the start is contested: a first frame waits for its successor).
+fn started(counter: u8, at: u64) -> Guard {
+    let mut g = Guard::new(ubc().e2e_data_id.unwrap(), 1, 1);
+    for j in 0..=u64::from(CALM_FRAMES) + 1 {
+        let back = u64::from(CALM_FRAMES) + 1 - j;
+        let c = ((u64::from(counter) + 15 * 4 - back) % 15) as u8;
+        feed_at(&mut g, &genuine(c, 1), false, at - back);
+    }
+    assert!(!g.contested());
+    assert_eq!(g.last_acted().map(|f| f.data[1] & 15), Some(counter));
+    g
+}
+
+#[test]
+fn a_first_frame_waits_for_its_successor() {
+    let mut g = Guard::new(ubc().e2e_data_id.unwrap(), 1, 1);
+    assert!(g.contested());
+    assert!(feed_at(&mut g, &genuine(7, 1), false, 10).is_none());
+    assert_eq!(
+        feed_at(&mut g, &genuine(8, 1), false, 11).map(|h| h.counter),
+        Some(7)
+    );
+    // An impostor that speaks first is not taken as the line: the genuine frame conflicts.
+    let mut g = Guard::new(ubc().e2e_data_id.unwrap(), 1, 1);
+    assert!(feed_at(&mut g, &genuine(0, 0xEE), true, 10).is_none());
+    assert!(feed_at(&mut g, &genuine(0, 1), false, 10).is_none());
+    assert_eq!(g.counts().conflicting, 1);
+    assert_eq!(g.forged_acted(), 0);
+}
+
 #[test]
 fn a_calm_stream_acts_at_once_and_a_jump_needs_two_in_a_row() {
-    let mut g = Guard::new(ubc().e2e_data_id.unwrap(), 1, 1);
+    let mut g = started(2, 102);
     assert!(feed(&mut g, &genuine(3, 1), false).is_some());
     assert!(feed(&mut g, &genuine(3, 1), false).is_none(), "a repeat");
     assert!(feed(&mut g, &genuine(5, 2), false).is_some(), "one lost");
-    // A jump of five one cycle after: the sender did not send for five cycles, or restarted.
+    // A jump of five one cycle after, while the line is alive: a second sequence, not taken.
     assert!(
         feed_at(&mut g, &genuine(10, 3), false, 106).is_none(),
         "a jump"
     );
-    let h = feed_at(&mut g, &genuine(11, 4), false, 107).expect("two in a row");
-    assert_eq!(h.counter, 11);
+    assert!(
+        feed_at(&mut g, &genuine(11, 3), false, 107).is_none(),
+        "nor its next"
+    );
+    // A restart: quiet for a while, then a counter from 0, two in a row.
+    assert!(feed_at(&mut g, &genuine(0, 3), false, 112).is_none());
+    let h = feed_at(&mut g, &genuine(1, 4), false, 113).expect("two in a row");
+    assert_eq!(h.counter, 1);
     // A jump of four four cycles after: a sender back from being late, at once.
-    let h = feed_at(&mut g, &genuine(0, 4), false, 111).expect("as far on as the time");
-    assert_eq!(h.counter, 0);
+    let h = feed_at(&mut g, &genuine(5, 4), false, 117).expect("as far on as the time");
+    assert_eq!(h.counter, 5);
     let c = g.counts();
-    assert_eq!((c.ok, c.repeated, c.out_of_sequence), (2, 1, 3));
+    assert_eq!((c.repeated, c.out_of_sequence), (1, 5));
     assert!(!g.contested());
 }
 
 #[test]
 fn an_impostor_that_passes_the_crc_makes_a_conflict_and_is_never_acted_on() {
-    let mut g = Guard::new(ubc().e2e_data_id.unwrap(), 1, 1);
-    assert!(feed(&mut g, &genuine(0, 1), false).is_some());
+    let mut g = started(0, 100);
     // A foreign frame (bad CRC) makes the ID contested.
     let mut bad = genuine(1, 9);
     bad.data[0] ^= 0xFF;
@@ -170,21 +206,22 @@ fn a_random_babbler_over_80_million_frames() {
 
 #[test]
 fn after_a_silence_a_delayed_stream_is_not_taken_back() {
-    let mut g = Guard::new(ubc().e2e_data_id.unwrap(), 1, 1);
-    for c in 0..5 {
-        assert!(feed_at(&mut g, &genuine(c, 1), false, u64::from(c)).is_some());
-    }
+    let mut g = started(4, 4 + 100);
+    let shift = |at: u64| at + 100;
     // Judged lost after cycle 4.
     g.set_silent(true);
     // The held frames 5, 6, 7 come late, as a delay attacker gives them: refused, even in pairs.
     for (c, at) in [(5, 11), (6, 12), (7, 13)] {
-        assert!(feed_at(&mut g, &genuine(c, 1), true, at).is_none(), "{c}");
+        assert!(
+            feed_at(&mut g, &genuine(c, 1), true, shift(at)).is_none(),
+            "{c}"
+        );
     }
     // The current frame's counter moved on with the time (4 + 10 at 14), and its successor
     // brings the stream back.
-    assert!(feed_at(&mut g, &genuine(14, 1), false, 14).is_none());
+    assert!(feed_at(&mut g, &genuine(14, 1), false, shift(14)).is_none());
     assert_eq!(
-        feed_at(&mut g, &genuine(0, 1), false, 15).map(|h| h.counter),
+        feed_at(&mut g, &genuine(0, 1), false, shift(15)).map(|h| h.counter),
         Some(0)
     );
     assert_eq!(g.forged_acted(), 0);
@@ -211,4 +248,47 @@ fn every_other_frame_corrupted_still_leaves_a_stream() {
         }
     }
     assert!(last_act >= 196);
+}
+
+/// A recording of another run replayed on the ID: a second stream of authentic frames, at the
+/// same rate, its counters in any phase with the genuine ones.
+fn replay(offset: u8, seed: u64) -> (u64, u64, u64) {
+    let mut g = Guard::new(ubc().e2e_data_id.unwrap(), 1, 1);
+    let mut rng = Xs(seed);
+    let mut genuine_acted = 0;
+    for i in 0..3_000u64 {
+        let gc = (i % 15) as u8;
+        let rc = ((i + u64::from(offset)) % 15) as u8;
+        let mut frames = [
+            (genuine(gc, 1 + (i % 7) as u8), false),
+            (genuine(rc, 0xC0 + (i % 5) as u8), true),
+        ];
+        if rng.next() % 2 == 0 {
+            frames.swap(0, 1);
+        }
+        for (f, forged) in frames {
+            if let Some(h) = feed_at(&mut g, &f, forged, i) {
+                genuine_acted += u64::from(!h.forged);
+            }
+        }
+    }
+    (g.forged_acted(), genuine_acted, g.counts().conflicting)
+}
+
+/// A replayed recording whose counters run 0 or 2…12 places from the genuine ones is never
+/// followed (the two streams conflict, or the second is out of the window and the line is
+/// alive). **Not yet for 13, 14 and 1 places** (the replay one or two behind or one ahead):
+/// which frame confirms which then depends on the order in the tick, and the replay is
+/// followed (issue 15's note: the fix is to settle a tick's frames together).
+#[test]
+fn a_replayed_recording_is_not_followed_outside_one_place_of_the_genuine() {
+    for offset in (0..=12).filter(|o| *o != 1) {
+        for seed in 1..4 {
+            let (forged, genuine, conflicts) = replay(offset, seed);
+            assert_eq!(
+                forged, 0,
+                "offset {offset} seed {seed}: {genuine} genuine, {conflicts} conflicts"
+            );
+        }
+    }
 }
