@@ -263,7 +263,7 @@ fn replay(offset: u8, seed: u64) -> (u64, u64, u64) {
             (genuine(gc, 1 + (i % 7) as u8), false),
             (genuine(rc, 0xC0 + (i % 5) as u8), true),
         ];
-        if rng.next() % 2 == 0 {
+        if rng.next().is_multiple_of(2) {
             frames.swap(0, 1);
         }
         for (f, forged) in frames {
