@@ -276,10 +276,10 @@ fn replay(offset: u8, seed: u64) -> (u64, u64, u64) {
 }
 
 /// A replayed recording whose counters run 0 or 2…12 places from the genuine ones is never
-/// followed (the two streams conflict, or the second is out of the window and the line is
-/// alive). **Not yet for 13, 14 and 1 places** (the replay one or two behind or one ahead):
-/// which frame confirms which then depends on the order in the tick, and the replay is
-/// followed (issue 15's note: the fix is to settle a tick's frames together).
+/// followed (the two streams conflict, or the second is out of the window of a live line).
+/// **Not yet one place ahead, or one or two behind**: the replay's frame for a place can be
+/// confirmed by the replay's next before the genuine frame for that place conflicts with it
+/// (issue 15's note: the fix is to settle a tick's frames together before any is acted on).
 #[test]
 fn a_replayed_recording_is_not_followed_outside_one_place_of_the_genuine() {
     for offset in (0..=12).filter(|o| *o != 1) {
