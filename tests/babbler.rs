@@ -15,18 +15,7 @@ const SAFETY_IDS: [&str; 5] = [
 ];
 
 fn stop(more: &[&str]) -> serde_json::Value {
-    let mut args = vec![
-        "run",
-        "--preset",
-        "validation-4m4t",
-        "--v0",
-        "100",
-        "--level",
-        "7N",
-        "--hold",
-        "35",
-        "--json",
-    ];
+    let mut args = common::validation_7n_args("run", &["--hold", "35", "--json"]);
     args.extend_from_slice(more);
     json(&args)
 }
@@ -72,17 +61,10 @@ fn a_babbler_on_each_safety_id_takes_over_nothing_and_stops_nothing() {
 
 #[test]
 fn the_report_says_which_id_was_babbled_on() {
-    let out = common::ok_stdout(&[
+    let out = common::ok_stdout(&common::validation_7n_args(
         "run",
-        "--preset",
-        "validation-4m4t",
-        "--v0",
-        "100",
-        "--level",
-        "7N",
-        "--babble",
-        "BrakeCommand:500@2s",
-    ]);
+        &["--babble", "BrakeCommand:500@2s"],
+    ));
     assert!(
         out.contains("foreign frames on 0x100 BrakeCommand:") && out.contains("from 2.000 s"),
         "{out}"

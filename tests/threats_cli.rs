@@ -7,16 +7,7 @@ use common::json;
 
 #[test]
 fn every_threat_is_caught_and_no_forged_frame_is_acted_on() {
-    let rows = json(&[
-        "threats",
-        "--preset",
-        "validation-4m4t",
-        "--v0",
-        "100",
-        "--level",
-        "7N",
-        "--json",
-    ]);
+    let rows = json(&common::validation_7n_args("threats", &["--json"]));
     let rows = rows.as_array().unwrap();
     assert_eq!(rows.len(), 7 * 6);
     for r in rows {
@@ -64,15 +55,7 @@ fn every_threat_is_caught_and_no_forged_frame_is_acted_on() {
 
 #[test]
 fn the_matrix_is_printed_as_a_table() {
-    let out = common::ok_stdout(&[
-        "threats",
-        "--preset",
-        "validation-4m4t",
-        "--v0",
-        "100",
-        "--level",
-        "7N",
-    ]);
+    let out = common::ok_stdout(&common::validation_7n_args("threats", &[]));
     assert!(out.contains("| threat | message | caught by |"), "{out}");
     assert_eq!(
         out.lines()

@@ -32,7 +32,7 @@ pub enum CodecError {
     },
 }
 
-fn mask(len: u32) -> u64 {
+pub(crate) fn mask(len: u32) -> u64 {
     if len >= 64 {
         u64::MAX
     } else {

@@ -7,7 +7,7 @@
 //! is built on it.
 
 use super::MessageDef;
-use super::codec::{get_raw, to_phys};
+use super::codec::{get_raw, mask, to_phys};
 use thiserror::Error;
 
 #[derive(Debug, Clone, Copy, PartialEq, Error)]
@@ -28,14 +28,6 @@ pub enum Implausible {
         min: f64,
         max: f64,
     },
-}
-
-fn mask(len: u32) -> u64 {
-    if len >= 64 {
-        u64::MAX
-    } else {
-        (1u64 << len) - 1
-    }
 }
 
 /// The bits of the first `dlc` bytes that no signal of `msg` uses.

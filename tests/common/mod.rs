@@ -112,3 +112,21 @@ pub fn capture_7n(dir: &Path, name: &str, more: &[&str]) -> PathBuf {
     ok_stdout(&args);
     p
 }
+
+/// The issue 15 stop: validation-4m4t at 7N from 100 km/h.
+pub const VALIDATION_7N: [&str; 6] = [
+    "--preset",
+    "validation-4m4t",
+    "--v0",
+    "100",
+    "--level",
+    "7N",
+];
+
+/// `cmd`, the issue 15 stop, then `more`.
+pub fn validation_7n_args<'a>(cmd: &'a str, more: &[&'a str]) -> Vec<&'a str> {
+    let mut v = vec![cmd];
+    v.extend_from_slice(&VALIDATION_7N);
+    v.extend_from_slice(more);
+    v
+}
