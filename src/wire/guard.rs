@@ -22,6 +22,9 @@
 use super::e2e::{self, COUNTER_MODULO, Class, Counts};
 use super::frame::Frame;
 use super::{MessageDef, plausible};
+pub use held::{Foreign, Held};
+
+mod held;
 
 const RECENT: usize = 4;
 
@@ -30,25 +33,6 @@ const RESYNC_QUIET_CYCLES: u64 = 3;
 
 /// Valid in-sequence frames after the last foreign one before the ID is calm again.
 pub const CALM_FRAMES: u32 = 16;
-
-/// A frame the guard may act on, with what its caller said about it.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Held {
-    pub counter: u8,
-    pub frame: Frame,
-    /// The bus's knowledge: this frame did not come from the message's genuine sender.
-    pub forged: bool,
-    /// The caller's stamp (a tick, or µs).
-    pub at: u64,
-}
-
-/// The frames on this ID that were not the genuine sender's, as far as the guard can tell.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub struct Foreign {
-    pub frames: u64,
-    pub first: Option<u64>,
-    pub last: u64,
-}
 
 #[derive(Debug, Clone)]
 pub struct Guard {
@@ -240,6 +224,20 @@ impl Guard {
         off <= 1 || off >= 14
     }
 
+    /// Whether `cand` confirms the waiting `p`: its successor, or — frames lost between them —
+    /// exactly as many counters on as cycles on. A sender that was late skips counters, and an
+    /// impostor's frame in a place it left must not be confirmed by the sender's next frame:
+    /// the impostor's counter does not fit that frame's time exactly.
+    fn confirms(&self, p: &Held, cand: &Held) -> bool {
+        let d = step(p.counter, cand.counter);
+        if d == 1 {
+            return true;
+        }
+        let e = ((cand.at.saturating_sub(p.at) + self.cycle / 2) / self.cycle)
+            % u64::from(COUNTER_MODULO);
+        d >= 2 && u64::from(d) == e
+    }
+
     /// In the counter window of the last frame acted on, or as far on as the time since it.
     fn follows(&self, from: &Held, cand: &Held) -> bool {
         let d = step(from.counter, cand.counter);
@@ -305,7 +303,7 @@ impl Guard {
                 None
             }
             // Its successor, or the next after a frame or two lost, a cycle or more later.
-            d if self.follows(&p, &cand) && cand.at >= p.at + self.min_gap => {
+            d if self.confirms(&p, &cand) && cand.at >= p.at + self.min_gap => {
                 self.counts.add(if d == 1 {
                     Class::Ok
                 } else {
