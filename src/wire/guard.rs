@@ -88,9 +88,10 @@ impl Guard {
             disputed: None,
             silence: false,
             rejoin: false,
-            // Contested from the start: the first frame acts only with its successor, so that
-            // an impostor that speaks before the genuine sender is not taken as the line.
-            calm: 0,
+            // Calm from the start: on SocketCAN the stamps are arrival times, and a contested
+            // start (a first frame waiting ¾ of a cycle for its successor) let the receivers'
+            // wake jitter reject genuine successors as too soon (false timeouts on vcan0).
+            calm: CALM_FRAMES,
             counts: Counts::default(),
             foreign: Foreign::default(),
             forged_acted: 0,
