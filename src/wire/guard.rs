@@ -225,20 +225,6 @@ impl Guard {
         off <= 1 || off >= 14
     }
 
-    /// Whether `cand` confirms the waiting `p`: its successor, or — frames lost between them —
-    /// exactly as many counters on as cycles on. A sender that was late skips counters, and an
-    /// impostor's frame in a place it left must not be confirmed by the sender's next frame:
-    /// the impostor's counter does not fit that frame's time exactly.
-    fn confirms(&self, p: &Held, cand: &Held) -> bool {
-        let d = step(p.counter, cand.counter);
-        if d == 1 {
-            return true;
-        }
-        let e = ((cand.at.saturating_sub(p.at) + self.cycle / 2) / self.cycle)
-            % u64::from(COUNTER_MODULO);
-        d >= 2 && u64::from(d) == e
-    }
-
     /// In the counter window of the last frame acted on, or as far on as the time since it.
     fn follows(&self, from: &Held, cand: &Held) -> bool {
         let d = step(from.counter, cand.counter);
@@ -304,7 +290,7 @@ impl Guard {
                 None
             }
             // Its successor, or the next after a frame or two lost, a cycle or more later.
-            d if self.confirms(&p, &cand) && cand.at >= p.at + self.min_gap => {
+            d if self.follows(&p, &cand) && cand.at >= p.at + self.min_gap => {
                 self.counts.add(if d == 1 {
                     Class::Ok
                 } else {
