@@ -24,7 +24,6 @@ pub struct Monitor {
     /// One guard a protected message, by its index in `MESSAGES` (stamps in µs), with its
     /// cycle and when its sender was last heard, µs.
     rx: Vec<Option<(Guard, u64, Option<u64>)>>,
-    forged_acted: u64,
     /// Bus time in which the bus carried frames, µs: each gap between two frames counts for a
     /// tick at most, so that a monitor that stalled does not take its own lateness for the
     /// senders' silence (the roles' `Liveness`, in bus time).
@@ -58,7 +57,6 @@ impl Monitor {
                     })
                 })
                 .collect(),
-            forged_acted: 0,
             alive_us: 0,
             last_us: None,
             tick_us: ((tick_s * 1e6).round() as u64).max(1),
@@ -102,9 +100,15 @@ impl Monitor {
             .collect()
     }
 
-    /// Forged frames that entered the trace (the bus's knowledge); must stay zero.
+    /// Forged frames that entered the trace (the bus's knowledge); must stay zero. The guards
+    /// count them: a forged copy taken before the genuine frame, byte for byte the same, is
+    /// not one (the trace holds what the sender sent).
     pub fn forged_acted(&self) -> u64 {
-        self.forged_acted
+        self.rx
+            .iter()
+            .flatten()
+            .map(|(g, _, _)| g.forged_acted())
+            .sum()
     }
 
     /// The frame to act on, its time and its values: a message of the DBC that its guard
@@ -134,7 +138,6 @@ impl Monitor {
                     *heard = Some(alive);
                 }
                 let h = h?;
-                self.forged_acted += u64::from(h.forged);
                 (h.at as f64 / 1e6, h.frame)
             }
             _ => (t_s, *f),

@@ -14,6 +14,14 @@
 //!   arrives. An impostor's frame then needs an impostor's successor, and in between the
 //!   genuine frame for the same place arrives and makes a conflict. The price is one cycle of
 //!   latency while contested, and none otherwise;
+//! - keeps the sender's schedule ([`schedule`]): a sender is late, never early, so a frame
+//!   that comes more than half a cycle before its place is due (a recording replayed a place
+//!   or two ahead) is held, confirms nothing, and gives way to a frame in its time;
+//! - acts on a held frame only if it lies between the last frame acted on and its successor
+//!   ([`plausible::between`]): a late sender leaves places unsent, and a random frame that
+//!   fills one with the right CRC and counter lands between its neighbours with p ≈ 1/16 a
+//!   signal;
+//! - closes every place two frames claimed in a conflict for [`DISPUTE_CYCLES`] cycles;
 //! - re-synchronises after a counter jump only on two frames in a row.
 //!
 //! Who really sent a frame is the caller's knowledge (the virtual bus has it): the guard is
@@ -23,13 +31,21 @@ use super::e2e::{self, COUNTER_MODULO, Class, Counts};
 use super::frame::Frame;
 use super::{MessageDef, plausible};
 pub use held::{Foreign, Held};
+use schedule::Schedule;
 
+mod early;
 mod held;
+mod rejoin;
+mod schedule;
 
 const RECENT: usize = 4;
 
 /// Cycles without a frame taken before a second sequence may replace the line.
 const RESYNC_QUIET_CYCLES: u64 = 3;
+
+/// Cycles for which a place two frames claimed stays closed: long enough that a recording
+/// replayed a place behind cannot take the place whose genuine frame it conflicted with.
+const DISPUTE_CYCLES: u64 = 3;
 
 /// Valid in-sequence frames after the last foreign one before the ID is calm again.
 pub const CALM_FRAMES: u32 = 16;
@@ -50,8 +66,10 @@ pub struct Guard {
     /// or in a conflict. A frame that follows one of them, at a later stamp, is back in line.
     recent: [Option<(u8, u64)>; RECENT],
     next_recent: usize,
-    /// A place in the sequence two frames have claimed: nothing more is taken for it.
-    disputed: Option<u8>,
+    /// The places in the sequence that frames in a conflict claimed, by counter, with the
+    /// stamp of the conflict: nothing more is taken for them until the last frame acted on
+    /// moves on, or [`DISPUTE_CYCLES`] pass.
+    disputed: [Option<u64>; COUNTER_MODULO as usize],
     /// The source is judged lost by its receiver: a frame that comes back must show a counter
     /// that moved on with the time.
     silence: bool,
@@ -66,6 +84,10 @@ pub struct Guard {
     in_line: u64,
     /// The stamp of the last frame taken into the line.
     taken_at: Option<u64>,
+    /// When the sender's frames can come.
+    schedule: Schedule,
+    /// The waiting frame came before its place was due.
+    pending_early: bool,
 }
 
 fn step(from: u8, to: u8) -> u8 {
@@ -85,7 +107,7 @@ impl Guard {
             pending: None,
             recent: [None; RECENT],
             next_recent: 0,
-            disputed: None,
+            disputed: [None; COUNTER_MODULO as usize],
             silence: false,
             rejoin: false,
             // Calm from the start: on SocketCAN the stamps are arrival times, and a contested
@@ -97,6 +119,8 @@ impl Guard {
             forged_acted: 0,
             in_line: 0,
             taken_at: None,
+            schedule: Schedule::new(cycle),
+            pending_early: false,
         }
     }
 
@@ -154,7 +178,7 @@ impl Guard {
             forged,
             at,
         };
-        if self.disputed == Some(counter) {
+        if self.is_disputed(counter, at) {
             self.remember(&cand);
             return self.reject(Class::Conflicting, at);
         }
@@ -162,7 +186,8 @@ impl Guard {
             return self.rejoin(cand);
         }
         match self.pending.take() {
-            Some(p) => self.after_pending(p, cand),
+            Some(p) if self.pending_early => self.after_early(msg, p, cand),
+            Some(p) => self.after_pending(msg, p, cand),
             None => self.in_sequence(cand),
         }
     }
@@ -172,39 +197,6 @@ impl Guard {
         self.silence = silent;
     }
 
-    /// After a silence, a frame whose counter did not move on by as many cycles as its stamp
-    /// is past the last frame acted on (± 1, mod 15) is a delayed one (EN 50159 delay): the
-    /// genuine sender kept counting, and skips the counters of what it did not send. The
-    /// price: a sender that restarted its counter is not taken back until it happens to fit
-    /// (at most 15 cycles).
-    fn stale(&self, cand: &Held) -> bool {
-        match (self.silence, &self.acted) {
-            (true, Some(a)) => !self.timely(a, cand),
-            _ => false,
-        }
-    }
-
-    /// A frame after a silence. One whose counter did not move on with the time is a delayed
-    /// one, and is not remembered: a delayed stream must not re-synchronise on itself. One that
-    /// did is half of a pair: the next in line, a cycle later, brings the sender back (a frame
-    /// one cycle stale may fit the ± 1, and its successor in the same burst comes too soon).
-    fn rejoin(&mut self, cand: Held) -> Option<Held> {
-        if self.stale(&cand) {
-            self.counts.add(Class::OutOfSequence { lost: 0 });
-            return None;
-        }
-        self.silence = false;
-        if self.resyncs(&cand) {
-            self.rejoin = false;
-            self.counts.add(Class::Ok);
-            return self.take(cand);
-        }
-        self.rejoin = true;
-        self.counts.add(Class::OutOfSequence { lost: 0 });
-        self.remember(&cand);
-        None
-    }
-
     fn reject(&mut self, class: Class, at: u64) -> Option<Held> {
         self.counts.add(class);
         self.foreign.frames += 1;
@@ -212,17 +204,6 @@ impl Guard {
         self.foreign.last = at;
         self.calm = 0;
         None
-    }
-
-    /// Whether `cand`'s counter moved on from `from`'s by as many cycles as their stamps are
-    /// apart (± 1): a sender back from being late skips the counters of what it did not send.
-    fn timely(&self, from: &Held, cand: &Held) -> bool {
-        if cand.at <= from.at {
-            return false;
-        }
-        let e = ((cand.at - from.at + self.cycle / 2) / self.cycle) % u64::from(COUNTER_MODULO);
-        let off = (i16::from(step(from.counter, cand.counter)) - e as i16).rem_euclid(15);
-        off <= 1 || off >= 14
     }
 
     /// In the counter window of the last frame acted on, or as far on as the time since it.
@@ -266,8 +247,7 @@ impl Guard {
             }
             d => {
                 if self.resyncs(&cand) {
-                    self.counts.add(Class::Ok);
-                    return self.take(cand);
+                    return self.resync(cand);
                 }
                 self.counts.add(Class::OutOfSequence { lost: d - 1 });
                 self.remember(&cand);
@@ -279,7 +259,7 @@ impl Guard {
     /// A frame after one that waits for its successor. The successor must come at a later
     /// stamp: the genuine sender sends one frame a cycle, so a "successor" in the same tick is
     /// an impostor's.
-    fn after_pending(&mut self, p: Held, cand: Held) -> Option<Held> {
+    fn after_pending(&mut self, msg: &MessageDef, p: Held, cand: Held) -> Option<Held> {
         match step(p.counter, cand.counter) {
             0 if p.frame == cand.frame => {
                 self.counts.add(Class::Repeated);
@@ -290,7 +270,10 @@ impl Guard {
                 None
             }
             // Its successor, or the next after a frame or two lost, a cycle or more later.
-            d if self.follows(&p, &cand) && cand.at >= p.at + self.min_gap => {
+            d if self.follows(&p, &cand) && self.in_time(&p, &cand) => {
+                if !self.between(msg, &p, &cand) {
+                    return self.drop_pending(p, cand, Class::Implausible);
+                }
                 self.counts.add(if d == 1 {
                     Class::Ok
                 } else {
@@ -299,7 +282,7 @@ impl Guard {
                 self.act(p);
                 self.take(cand).or(Some(p))
             }
-            d if (1..=1 + self.max_lost).contains(&d) && cand.at < p.at + self.min_gap => {
+            d if (1..=1 + self.max_lost).contains(&d) => {
                 self.pending = Some(p);
                 self.remember(&cand);
                 self.reject(Class::Conflicting, cand.at)
@@ -307,9 +290,8 @@ impl Guard {
             // Another frame for the place the waiting one claims: one of them is an impostor.
             0 => self.conflict(&p, &cand),
             _ if self.resyncs(&cand) => {
-                self.counts.add(Class::Ok);
                 self.remember(&p);
-                self.take(cand)
+                self.resync(cand)
             }
             _ if self.in_window(cand.counter) => self.conflict(&p, &cand),
             d => {
@@ -337,6 +319,13 @@ impl Guard {
                 .any(|&(c, at)| step(c, cand.counter) == 1 && cand.at >= at + self.min_gap)
     }
 
+    /// A new sequence: the sender restarted, on a phase of its own.
+    fn resync(&mut self, cand: Held) -> Option<Held> {
+        self.counts.add(Class::Ok);
+        self.schedule = Schedule::new(self.cycle);
+        self.take(cand)
+    }
+
     fn remember(&mut self, h: &Held) {
         if let Some(slot) = self.recent.get_mut(self.next_recent % RECENT) {
             *slot = Some((h.counter, h.at));
@@ -344,22 +333,39 @@ impl Guard {
         self.next_recent = (self.next_recent + 1) % RECENT;
     }
 
+    fn is_disputed(&self, counter: u8, at: u64) -> bool {
+        self.disputed
+            .get(usize::from(counter))
+            .copied()
+            .flatten()
+            .is_some_and(|t| at < t.saturating_add(DISPUTE_CYCLES * self.cycle))
+    }
+
     /// Neither of two frames for one place is acted on; both are remembered, so that the
     /// genuine one's successor brings the sequence back.
     fn conflict(&mut self, a: &Held, b: &Held) -> Option<Held> {
-        self.disputed = Some(b.counter);
+        for c in [a.counter, b.counter] {
+            if let Some(d) = self.disputed.get_mut(usize::from(c)) {
+                *d = Some(b.at);
+            }
+        }
         self.remember(a);
         self.remember(b);
         self.reject(Class::Conflicting, b.at)
     }
 
-    /// Acts on a frame now if the ID is calm; holds it for its successor if contested.
+    /// Acts on a frame now if the ID is calm and the frame came in its time; holds it for its
+    /// successor if contested, or if it came before its place was due.
     fn take(&mut self, cand: Held) -> Option<Held> {
         self.in_line += 1;
         self.taken_at = Some(cand.at);
-        if self.contested() {
+        let (contested, early) = (self.contested(), self.early(&cand));
+        if contested {
             self.calm += 1;
+        }
+        if contested || early {
             self.pending = Some(cand);
+            self.pending_early = early;
             None
         } else {
             self.act(cand);
@@ -370,7 +376,10 @@ impl Guard {
     fn act(&mut self, h: Held) {
         // The line is established again: what was remembered before it is stale.
         self.recent = [None; RECENT];
-        self.disputed = None;
+        self.disputed = [None; COUNTER_MODULO as usize];
+        self.pending_early = false;
+        self.schedule
+            .on_act(self.acted.map(|a| step(a.counter, h.counter)), h.at);
         if h.forged {
             self.forged_acted += 1;
         }

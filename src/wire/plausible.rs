@@ -75,6 +75,28 @@ pub fn check(msg: &MessageDef, payload: &[u8]) -> Result<(), Implausible> {
     Ok(())
 }
 
+/// Whether every signal of `mid` lies between its values in `before` and `after`, within
+/// 1/32 of the signal's range (a flag or a code exactly between). A genuine stream moves
+/// smoothly or steps once, so its frame between two others is between them; a random payload
+/// in the place of a frame the sender did not send (it was late) lands there with about
+/// 1/16 a signal. The E2E fields are the guard's own.
+pub fn between(msg: &MessageDef, before: &[u8], mid: &[u8], after: &[u8]) -> bool {
+    msg.signals
+        .iter()
+        .filter(|s| !matches!(s.name, "E2E_CRC" | "E2E_Counter"))
+        .all(|s| {
+            let span = ((s.max - s.min) / s.factor.abs()).round();
+            let slack = if span.is_finite() {
+                span as i64 / 32
+            } else {
+                0
+            };
+            let (a, b) = (get_raw(before, s), get_raw(after, s));
+            let v = get_raw(mid, s);
+            v >= a.min(b) - slack && v <= a.max(b) + slack
+        })
+}
+
 /// The fraction of uniformly random payloads of the DBC's length that pass [`check`]
 /// (the E2E CRC and counter aside: they are the receiver's own factors).
 pub fn pass_fraction(msg: &MessageDef) -> f64 {
@@ -150,6 +172,34 @@ mod tests {
             assert_eq!(check(m, &p), Ok(()), "level {level}");
         }
         assert_eq!(sig::brake_command::FIRST_ID, m.id);
+    }
+
+    #[test]
+    fn a_frame_between_its_neighbours_passes_and_a_random_one_rarely() {
+        let m = msg("UnitBrakeCommand_02");
+        let frame = |kn: f64, kpa: f64| {
+            let mut p = [0u8; 8];
+            crate::wire::codec::encode(m, &[0.0, 0.0, kn, kpa, kpa, kpa, kpa], &mut p).unwrap();
+            p
+        };
+        let (a, b) = (frame(100.0, 200.0), frame(120.0, 180.0));
+        assert!(between(m, &a, &frame(110.0, 190.0), &b));
+        assert!(between(m, &a, &b, &b), "a step");
+        assert!(between(m, &a, &frame(95.0, 205.0), &b), "a small overshoot");
+        assert!(!between(m, &a, &frame(110.0, 300.0), &b));
+        let mut state = 0x2545_F491_u32;
+        let mut pass = 0;
+        for _ in 0..100_000 {
+            let mut r = [0u8; 8];
+            for b in &mut r {
+                state ^= state << 13;
+                state ^= state >> 17;
+                state ^= state << 5;
+                *b = state as u8;
+            }
+            pass += u32::from(between(m, &a, &r, &b));
+        }
+        assert!(pass < 5, "{pass} random frames between");
     }
 
     #[test]

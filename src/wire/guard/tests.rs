@@ -5,9 +5,13 @@ fn ubc() -> &'static MessageDef {
     MessageDef::by_name("UnitBrakeCommand_02").unwrap()
 }
 
-fn genuine(counter: u8, fill: u8) -> Frame {
+/// A frame of a stream at `level`: the electric request in kN and every car's pressure in
+/// kPa, so that a stream whose level moves slowly is one that moves smoothly.
+fn genuine(counter: u8, level: u8) -> Frame {
     let m = ubc();
-    let mut p = [fill; 8];
+    let v = f64::from(level);
+    let mut p = [0u8; 8];
+    crate::wire::codec::encode(m, &[0.0, 0.0, v, v, v, v, v], &mut p).unwrap();
     protect(m.e2e_data_id.unwrap(), counter, &mut p);
     Frame::from_parts(m.id, &p).unwrap()
 }
@@ -244,7 +248,9 @@ fn replay(offset: u8, seed: u64) -> (u64, u64, u64) {
         let mut frames = vec![(genuine(gc, 1 + (i % 7) as u8), false)];
         // The replay starts once the genuine sender has its line (a node already running).
         if i >= 20 {
-            frames.push((genuine(rc, 0xC0 + (i % 5) as u8), true));
+            // Another run's recording: as smooth, a little different, between the genuine
+            // neighbours: only the sequence and the time tell it from the sender.
+            frames.push((genuine(rc, 3 + (i % 7) as u8), true));
         }
         if rng.next().is_multiple_of(2) {
             frames.reverse();
@@ -258,21 +264,112 @@ fn replay(offset: u8, seed: u64) -> (u64, u64, u64) {
     (g.forged_acted(), genuine_acted, g.counts().conflicting)
 }
 
-/// A recording replayed onto a running node, its counters 3 to 14 places from the genuine
-/// ones, is never followed (it is out of the window of a live line). **Not yet 0, 1 or 2
-/// places ahead**: in the window, its first frame is acted on at once while the ID is calm,
-/// and one or two ahead its frames confirm each other before the genuine frame for their place
-/// conflicts (issue 15's note: settle a tick's frames together before any is acted on).
+/// A recording replayed onto a running node at the sender's rate, its counters in any phase
+/// with the genuine ones and its data between the genuine neighbours, is never followed: one
+/// to two places ahead its frames come before their places are due, three to thirteen places
+/// off they are out of the window, and one behind it claims places already taken. In phase
+/// (the same counter at the same time) the first frame is acted on if it comes first in the
+/// tick, and then every place is disputed: the sender times out, which the bus did cause.
 #[test]
-fn a_replayed_recording_3_to_14_places_off_is_never_followed() {
+fn a_replayed_recording_is_never_followed() {
     for offset in 0..15 {
         for seed in 1..4 {
-            let (forged, genuine, conflicts) = replay(offset, seed);
-            // At most the very first frame: a start is calm, and an impostor that speaks
-            // before the genuine sender is acted on once.
-            eprintln!(
-                "offset {offset} seed {seed}: forged {forged} genuine {genuine} conflicts {conflicts}"
-            );
+            let (forged, genuine, _) = replay(offset, seed);
+            match offset {
+                0 => assert!(forged <= 1, "in phase, seed {seed}: {forged}"),
+                14 => assert!(
+                    forged == 0 && genuine > 1_000,
+                    "behind, seed {seed}: {genuine}"
+                ),
+                _ => assert!(
+                    forged == 0 && genuine >= 2_990,
+                    "{offset} ahead, seed {seed}: {forged} forged, {genuine} genuine"
+                ),
+            }
         }
     }
+}
+
+/// A sender on a busy host: late by up to 0.9 of a cycle on every frame, and now and then
+/// stalled so long that it skips one to three places (its counter counts cycles). Ten random
+/// frames a cycle on its ID, at random times. Gives (forged acted, genuine acted, frames sent,
+/// the longest gap in ticks in which the sender was not heard).
+fn late_sender(seed: u64, n: u64) -> (u64, u64, u64, u64) {
+    let mut g = Guard::new(ubc().e2e_data_id.unwrap(), 1, 1000);
+    let mut rng = Xs(seed);
+    let (mut acted, mut sent, mut heard_at, mut worst) = (0, 0, 0, 0);
+    let mut cycle = 0u64;
+    while cycle < n {
+        let mut frames: Vec<(u64, Frame, bool)> = (0..10)
+            .map(|_| {
+                let f = Frame::from_parts(ubc().id, &rng.next().to_le_bytes()).unwrap();
+                (cycle * 1000 + rng.next() % 1000, f, true)
+            })
+            .collect();
+        let level = (100 + (cycle / 20) % 100) as u8;
+        let f = genuine((cycle % 15) as u8, level);
+        frames.push((cycle * 1000 + rng.next() % 900, f, false));
+        sent += 1;
+        frames.sort_by_key(|x| x.0);
+        for (at, f, forged) in frames {
+            let before = g.in_line();
+            if let Some(h) = feed_at(&mut g, &f, forged, at) {
+                acted += u64::from(!h.forged);
+            }
+            if g.in_line() > before {
+                worst = worst.max(at.saturating_sub(heard_at) / 1000);
+                heard_at = at;
+            }
+        }
+        cycle += if rng.next().is_multiple_of(50) {
+            2 + rng.next() % 3
+        } else {
+            1
+        };
+    }
+    (g.forged_acted(), acted, sent, worst)
+}
+
+#[test]
+fn a_late_sender_leaves_no_place_that_a_random_frame_can_fill() {
+    for seed in 1..=4u64 {
+        let (forged, acted, sent, worst) = late_sender(seed * 0x9E37_79B9, 50_000);
+        assert_eq!(forged, 0, "seed {seed}");
+        assert!(acted * 10 > sent * 9, "seed {seed}: {acted} of {sent}");
+        assert!(worst <= 6, "seed {seed}: not heard for {worst} cycles");
+    }
+}
+
+/// The long form: 40 seeds, 2 M genuine frames among 20 M random ones, a late sender.
+#[test]
+#[ignore]
+fn a_late_sender_among_20_million_random_frames() {
+    for seed in 1..=40u64 {
+        let (forged, _, _, worst) = late_sender(seed.wrapping_mul(0x2545_F491_4F6C_DD1D), 50_000);
+        assert_eq!(forged, 0, "seed {seed}");
+        // A stall of four places, then a random frame that took the place of the next one.
+        assert!(worst <= 8, "seed {seed}: {worst}");
+    }
+}
+
+#[test]
+fn a_first_frame_that_came_late_does_not_make_the_sender_early_for_ever() {
+    // A receiver that stalled as the sender started reads its first three frames at once,
+    // 2.5 cycles late; the rest come on time. Every frame is acted on at once.
+    let mut g = Guard::new(ubc().e2e_data_id.unwrap(), 1, 100);
+    let (mut last_act, mut last_heard) = (0u64, 0u64);
+    for i in 0..200u64 {
+        let at = (i * 100).max(250);
+        let before = g.in_line();
+        if feed_at(&mut g, &genuine((i % 15) as u8, 10), false, at).is_some() {
+            assert_eq!(last_act + u64::from(i > 0), i);
+            last_act = i;
+        }
+        if g.in_line() > before {
+            assert!(i - last_heard <= 1, "{i}: last heard {last_heard}");
+            last_heard = i;
+        }
+    }
+    assert_eq!(last_act, 199);
+    assert_eq!(g.forged_acted(), 0);
 }

@@ -1,0 +1,105 @@
+//! When the genuine sender's frames can come: one a cycle, never before their time.
+//!
+//! A sender is late, never early: its frame for a place in the sequence leaves at that place's
+//! tick or after it, and the receiver stamps it on arrival, later still. So the earliest stamp
+//! seen for a place, carried on by whole cycles, bounds every later genuine frame from below.
+//! A frame that comes more than half a cycle before its place is due is not the sender's on its
+//! cadence: a recording replayed one or two places ahead, or a random frame that guessed the
+//! counter. It is held and never acted on while its place's own frame may still come.
+
+use super::super::e2e::COUNTER_MODULO;
+
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Schedule {
+    cycle: u64,
+    /// The earliest stamp at which the place of the last frame acted on could have come.
+    reference: Option<u64>,
+    /// Frames acted on since the sequence began: the phase is judged only once it stands on
+    /// [`ARMED_AFTER`] of them, because a receiver that stalled as the sender started stamps
+    /// its first frames together and late.
+    acted: u32,
+}
+
+/// Frames acted on before a frame is judged early.
+pub(super) const ARMED_AFTER: u32 = 8;
+
+impl Schedule {
+    pub(super) fn new(cycle: u64) -> Self {
+        Self {
+            cycle: cycle.max(1),
+            reference: None,
+            acted: 0,
+        }
+    }
+
+    /// When the place `d` after the last frame acted on is due.
+    fn due(&self, d: u8) -> Option<u64> {
+        self.reference
+            .map(|r| r.saturating_add(u64::from(d).saturating_mul(self.cycle)))
+    }
+
+    /// Whether a frame for the place `d` on, stamped `at`, came more than half a cycle before
+    /// the sender could have sent it.
+    pub(super) fn early(&self, d: u8, at: u64) -> bool {
+        self.armed()
+            && self
+                .due(d)
+                .is_some_and(|due| at.saturating_add(self.cycle / 2) < due)
+    }
+
+    /// Whether the phase stands on enough frames to judge one early.
+    pub(super) fn armed(&self) -> bool {
+        self.acted >= ARMED_AFTER
+    }
+
+    /// A frame `d` places on (`None`: a new sequence) is acted on at `at`. A frame that came
+    /// before its place was due moves the phase earlier; one that came late leaves it, after
+    /// counting the whole turns of the counter that a long gap hides.
+    pub(super) fn on_act(&mut self, d: Option<u8>, at: u64) {
+        let turn = u64::from(COUNTER_MODULO) * self.cycle;
+        let ideal = match (d, self.due(d.unwrap_or(0))) {
+            (Some(_), Some(due)) if at > due => due + (at - due + self.cycle / 2) / turn * turn,
+            (Some(_), Some(due)) => due,
+            _ => at,
+        };
+        self.reference = Some(ideal.min(at));
+        self.acted = self.acted.saturating_add(1);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_late_frame_keeps_the_phase_and_an_early_one_is_seen() {
+        let mut s = Schedule::new(100);
+        assert!(!s.early(1, 0), "no phase yet");
+        for k in 0..ARMED_AFTER {
+            s.on_act(Some(1), u64::from(k) * 100 + 300);
+        }
+        s.on_act(Some(1), 1_000);
+        s.on_act(Some(1), 1_180); // 80 late: the next place is due at 1 200
+        assert!(!s.early(1, 1_160), "40 before its time is jitter");
+        assert!(
+            s.early(1, 1_140),
+            "60 before: not the sender on its cadence"
+        );
+        assert!(s.early(2, 1_200), "a replay one place ahead");
+        s.on_act(Some(1), 1_190); // 10 early: the phase moves
+        assert!(s.early(1, 1_239) && !s.early(1, 1_240));
+    }
+
+    #[test]
+    fn a_long_gap_counts_the_turns_of_the_counter() {
+        let mut s = Schedule::new(10);
+        for k in 0..=ARMED_AFTER {
+            s.on_act(Some(1), u64::from(k) * 10);
+        }
+        s.on_act(Some(1), 80);
+        s.on_act(None, 0);
+        // 3 places on by the counter, 33 cycles on by the time (two turns of 15), 4 late.
+        s.on_act(Some(3), 334);
+        assert!(!s.early(1, 340) && s.early(1, 334));
+    }
+}
