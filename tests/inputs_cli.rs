@@ -117,12 +117,11 @@ fn a_parameter_set_the_wire_cannot_carry_is_refused_by_run() {
     // Issue 15: 200 t cars (inside the README's ranges) need cylinders beyond PressureCar's
     // 1 023 kPa; `run` stopped 17 % longer than `simulate`, exit 0.
     let d = tempfile::tempdir().unwrap();
-    let cfg = d.path().join("heavy.toml");
-    std::fs::write(
-        &cfg,
+    let cfg = write_file(
+        d.path(),
+        "heavy.toml",
         "[mass]\nmotor_t = 200.0\ntrailer_t = 200.0\ngamma = 1.0\n",
-    )
-    .unwrap();
+    );
     let c = cfg.to_str().unwrap();
     for args in [
         vec!["run", "--config", c, "--level", "7N", "--v0", "120"],
@@ -140,12 +139,11 @@ fn a_parameter_set_the_wire_cannot_carry_is_refused_by_run() {
 #[test]
 fn injected_error_and_29_bit_frames_are_counted_not_dropped_silently() {
     let d = tempfile::tempdir().unwrap();
-    let log = d.path().join("e.log");
-    std::fs::write(
-        &log,
+    let log = write_file(
+        d.path(),
+        "e.log",
         "(0.010000) vcan0 20000040#0000000000000000\n(0.020000) vcan0 00000080#00\n(0.030000) vcan0 7AB#DEADBEEF\n",
-    )
-    .unwrap();
+    );
     let l = log.to_str().unwrap();
     let out = ok_stdout(&["run", "--bus", "virtual", "--v0", "100", "--inject", l]);
     assert!(

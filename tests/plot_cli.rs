@@ -52,13 +52,12 @@ fn a_csv_from_simulate_or_run_plots_and_svg_has_the_panels() {
         csv.to_str().unwrap(),
     ]);
     let svg = dir.path().join("run.svg");
-    let o = run(&[
+    ok_stdout(&[
         "plot",
         csv.to_str().unwrap(),
         "--out",
         svg.to_str().unwrap(),
     ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let text = std::fs::read_to_string(&svg).unwrap();
     assert!(text.starts_with("<svg"));
     for label in [

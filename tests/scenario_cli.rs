@@ -94,12 +94,11 @@ fn a_wrong_expectation_fails_by_name_with_exit_1_and_a_junit_failure() {
 #[test]
 fn a_bad_expectation_is_refused_before_the_run() {
     let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("bad.toml");
-    std::fs::write(
-        &path,
+    let path = write_file(
+        dir.path(),
+        "bad.toml",
         "end_s = 5.0\n[[step]]\nt_s = 0.0\nlevel = \"EB\"\n[[expect]]\nkind = \"signal\"\nsignal = \"BrakeCommand.Levle\"\nequals = \"EB\"\n",
-    )
-    .unwrap();
+    );
     let o = run(&["run", "--scenario", path.to_str().unwrap()]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
@@ -166,13 +165,12 @@ fn a_long_timeline_becomes_a_log_step_for_step() {
     let s = d.path().join("long.toml");
     std::fs::write(&s, toml).unwrap();
     let log = d.path().join("long.log");
-    let o = common::run(&[
+    common::ok_stdout(&[
         "scenario",
         s.to_str().unwrap(),
         "--to-candump",
         log.to_str().unwrap(),
     ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let text = std::fs::read_to_string(&log).unwrap();
     assert_eq!(text.lines().count(), 16_501);
     // Frame i is 20 ms after frame i−1, and carries step i's level (handle code 0, 3, 7).

@@ -261,26 +261,13 @@ impl Guard {
     /// an impostor's.
     fn after_pending(&mut self, msg: &MessageDef, p: Held, cand: Held) -> Option<Held> {
         match step(p.counter, cand.counter) {
-            0 if p.frame == cand.frame => {
-                self.counts.add(Class::Repeated);
-                self.pending = Some(Held {
-                    forged: p.forged && cand.forged,
-                    ..p
-                });
-                None
-            }
+            0 if p.frame == cand.frame => self.repeat_pending(p, cand),
             // Its successor, or the next after a frame or two lost, a cycle or more later.
             d if self.follows(&p, &cand) && self.in_time(&p, &cand) => {
                 if !self.between(msg, &p, &cand) {
                     return self.drop_pending(p, cand, Class::Implausible);
                 }
-                self.counts.add(if d == 1 {
-                    Class::Ok
-                } else {
-                    Class::OutOfSequence { lost: d - 1 }
-                });
-                self.act(p);
-                self.take(cand).or(Some(p))
+                self.confirm(p, cand, d)
             }
             d if (1..=1 + self.max_lost).contains(&d) => {
                 self.pending = Some(p);
@@ -317,6 +304,28 @@ impl Guard {
                 .iter()
                 .flatten()
                 .any(|&(c, at)| step(c, cand.counter) == 1 && cand.at >= at + self.min_gap)
+    }
+
+    /// The waiting frame again, byte for byte: it stays waiting, forged only if both copies
+    /// were.
+    fn repeat_pending(&mut self, p: Held, cand: Held) -> Option<Held> {
+        self.counts.add(Class::Repeated);
+        self.pending = Some(Held {
+            forged: p.forged && cand.forged,
+            ..p
+        });
+        None
+    }
+
+    /// `cand`, `d` places on, confirms the waiting `p`: `p` is acted on, and `cand` taken.
+    fn confirm(&mut self, p: Held, cand: Held, d: u8) -> Option<Held> {
+        self.counts.add(if d == 1 {
+            Class::Ok
+        } else {
+            Class::OutOfSequence { lost: d - 1 }
+        });
+        self.act(p);
+        self.take(cand).or(Some(p))
     }
 
     /// A new sequence: the sender restarted, on a phase of its own.

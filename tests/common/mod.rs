@@ -15,6 +15,13 @@ pub fn run(args: &[&str]) -> Output {
         .expect("the emu-brake binary runs")
 }
 
+/// Writes `text` to `name` in `dir` and gives its path: an input file for a test.
+pub fn write_file(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let path = dir.join(name);
+    std::fs::write(&path, text).expect("the test's input file is written");
+    path
+}
+
 pub fn ok_stdout(args: &[&str]) -> String {
     let o = run(args);
     assert!(

@@ -14,12 +14,7 @@ impl Guard {
     pub(super) fn after_early(&mut self, msg: &MessageDef, p: Held, cand: Held) -> Option<Held> {
         let d = step(p.counter, cand.counter);
         if d == 0 && p.frame == cand.frame {
-            self.counts.add(Class::Repeated);
-            self.pending = Some(Held {
-                forged: p.forged && cand.forged,
-                ..p
-            });
-            return None;
+            return self.repeat_pending(p, cand);
         }
         if self.early(&cand) {
             self.pending = Some(p);
@@ -27,9 +22,7 @@ impl Guard {
             return self.reject(Class::Conflicting, cand.at);
         }
         if d == 1 && self.between(msg, &p, &cand) {
-            self.counts.add(Class::Ok);
-            self.act(p);
-            return self.take(cand).or(Some(p));
+            return self.confirm(p, cand, 1);
         }
         self.drop_pending(p, cand, Class::Conflicting)
     }

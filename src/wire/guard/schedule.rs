@@ -57,10 +57,10 @@ impl Schedule {
     /// counting the whole turns of the counter that a long gap hides.
     pub(super) fn on_act(&mut self, d: Option<u8>, at: u64) {
         let turn = u64::from(COUNTER_MODULO) * self.cycle;
-        let ideal = match (d, self.due(d.unwrap_or(0))) {
-            (Some(_), Some(due)) if at > due => due + (at - due + self.cycle / 2) / turn * turn,
-            (Some(_), Some(due)) => due,
-            _ => at,
+        let ideal = match d.and_then(|d| self.due(d)) {
+            Some(due) if at > due => due + (at - due + self.cycle / 2) / turn * turn,
+            Some(due) => due,
+            None => at,
         };
         self.reference = Some(ideal.min(at));
         self.acted = self.acted.saturating_add(1);

@@ -238,7 +238,7 @@ fn every_other_frame_corrupted_still_leaves_a_stream() {
 
 /// A recording of another run replayed on the ID: a second stream of authentic frames, at the
 /// same rate, its counters in any phase with the genuine ones.
-fn replay(offset: u8, seed: u64) -> (u64, u64, u64) {
+fn replay(offset: u8, seed: u64) -> (u64, u64) {
     let mut g = Guard::new(ubc().e2e_data_id.unwrap(), 1, 1);
     let mut rng = Xs(seed);
     let mut genuine_acted = 0;
@@ -261,7 +261,7 @@ fn replay(offset: u8, seed: u64) -> (u64, u64, u64) {
             }
         }
     }
-    (g.forged_acted(), genuine_acted, g.counts().conflicting)
+    (g.forged_acted(), genuine_acted)
 }
 
 /// A recording replayed onto a running node at the sender's rate, its counters in any phase
@@ -274,7 +274,7 @@ fn replay(offset: u8, seed: u64) -> (u64, u64, u64) {
 fn a_replayed_recording_is_never_followed() {
     for offset in 0..15 {
         for seed in 1..4 {
-            let (forged, genuine, _) = replay(offset, seed);
+            let (forged, genuine) = replay(offset, seed);
             match offset {
                 0 => assert!(forged <= 1, "in phase, seed {seed}: {forged}"),
                 14 => assert!(
