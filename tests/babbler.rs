@@ -94,3 +94,37 @@ fn ten_seeds_on_each_safety_id() {
         }
     }
 }
+
+/// A recording of another run replayed onto the node from its start, a tick ahead of the
+/// genuine senders (`demo`'s capture, injected into a run from another speed): the same IDs,
+/// valid CRCs and counters, byte for byte the senders' frames until the two runs part. No
+/// forged frame is acted on: the first frame of a line waits for its successor, a second copy
+/// makes the ID contested, and a frame for the place of one delivered in the same tick undoes
+/// it. The receivers lose their sources and go to their safe reactions (the bus did cause
+/// it), and the report says that the stop it saw is not to be trusted for time.
+#[test]
+fn a_recording_replayed_from_the_start_steers_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("dm");
+    common::ok_stdout(&["demo", "--out-dir", out.to_str().unwrap()]);
+    let log = out.join("demo.candump.log");
+    let j = json(&[
+        "run",
+        "--v0",
+        "100",
+        "--inject",
+        log.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(j["forged_acted"], 0, "{}", j["roles"]);
+    for r in j["roles"].as_array().unwrap() {
+        assert_eq!(r["forged_acted"], 0, "{}", r["name"]);
+    }
+    assert_eq!(j["stopped"], true);
+    assert_eq!(j["stop_contested"], true);
+    assert!(j["e2e_rejections"]["conflicting"].as_u64().unwrap() > 10_000);
+    assert!(
+        !safety_events(&j).is_empty(),
+        "the receivers went to their safe reactions"
+    );
+}

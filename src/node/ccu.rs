@@ -147,31 +147,61 @@ impl Ccu {
     }
 }
 
+impl Ccu {
+    fn on_driver(&mut self, v: &[f64; 8]) {
+        use sig::driver_command as dc;
+        self.handle = frame::level_from_code(v[dc::BRAKE_HANDLE]);
+        self.loop_closed =
+            dc::EmergencyLoop::from_phys(v[dc::EMERGENCY_LOOP]) == Some(dc::EmergencyLoop::Closed);
+        self.driver_seen = true;
+        self.driver_ok = true;
+    }
+
+    fn on_motion(&mut self, v: &[f64; 8]) {
+        use sig::vehicle_motion as vm;
+        self.standstill =
+            vm::Standstill::from_phys(v[vm::STANDSTILL]) == Some(vm::Standstill::Standstill);
+    }
+
+    /// Node `i`'s status, handed at tick `k`.
+    fn on_status(&mut self, i: usize, v: &[f64; 8], k: Tick) {
+        let faulty = NodeState::from_phys(v[sig::node_status::STATE]) == Some(NodeState::Fault);
+        if let Some(n) = self.nodes.get_mut(i)
+            && faulty != n.faulty
+        {
+            n.faulty = faulty;
+            let node = n.node;
+            self.core.event(k, Cause::NodeFault { node, faulty });
+        }
+    }
+}
+
 impl Role for Ccu {
     role_core!();
 
     fn frame(&mut self, rx: &Received) {
         let f = &rx.frame;
-        if let Some(v) = self.driver.accept(rx) {
-            use sig::driver_command as dc;
-            self.handle = frame::level_from_code(v[dc::BRAKE_HANDLE]);
-            self.loop_closed = dc::EmergencyLoop::from_phys(v[dc::EMERGENCY_LOOP])
-                == Some(dc::EmergencyLoop::Closed);
-            self.driver_seen = true;
-            self.driver_ok = true;
-        } else if let Some(v) = self.motion.accept(rx) {
-            use sig::vehicle_motion as vm;
-            self.standstill =
-                vm::Standstill::from_phys(v[vm::STANDSTILL]) == Some(vm::Standstill::Standstill);
-        } else if let Some(n) = self.nodes.iter_mut().find(|n| n.rx.msg.id == f.id)
-            && let Some(v) = n.rx.accept(rx)
+        if let Some(d) = self.driver.accept(rx) {
+            self.on_driver(&d.v);
+        } else if let Some(d) = self.motion.accept(rx) {
+            self.on_motion(&d.v);
+        } else if let Some(i) = self.nodes.iter().position(|n| n.rx.msg.id == f.id)
+            && let Some(d) = self.nodes.get_mut(i).and_then(|n| n.rx.accept(rx))
         {
-            let state = NodeState::from_phys(v[sig::node_status::STATE]);
-            let faulty = state == Some(NodeState::Fault);
-            if faulty != n.faulty {
-                let node = n.node;
-                n.faulty = faulty;
-                self.core.event(rx.k, Cause::NodeFault { node, faulty });
+            self.on_status(i, &d.v, rx.k);
+        }
+    }
+
+    fn settle(&mut self, k: Tick) {
+        if let Some(d) = self.driver.settle() {
+            self.on_driver(&d.v);
+        }
+        if let Some(d) = self.motion.settle() {
+            self.on_motion(&d.v);
+        }
+        for i in 0..self.nodes.len() {
+            if let Some(d) = self.nodes.get_mut(i).and_then(|n| n.rx.settle()) {
+                self.on_status(i, &d.v, k);
             }
         }
     }

@@ -10,6 +10,7 @@
 //! is taken to have achieved it: the wire cannot tell the two apart. When the request the TCU is
 //! carrying out now is below what it last reported, the lower one is blended.
 
+use super::feedback::MotorCar;
 use super::heartbeat::Cadence;
 use super::liveness::Passed;
 use super::role::{NodeConfig, NodeError, Received, Role, RoleCore, RoleId, Tick, role_core};
@@ -25,15 +26,6 @@ use std::sync::Arc;
 
 /// ElectricBrakeFeedback.ForceAchieved's resolution, N, and a hair for the rounding.
 const FEEDBACK_LSB_N: f64 = sig::electric_brake_feedback::lsb::FORCE_ACHIEVED * 1000.0 + 1e-6;
-
-struct MotorCar {
-    /// Index within the unit.
-    slot: usize,
-    fb: Watched,
-    achieved_n: f64,
-    capacity_n: f64,
-    link: Link,
-}
 
 pub struct Ebcu {
     core: RoleCore,
@@ -283,32 +275,48 @@ impl Ebcu {
     }
 }
 
+impl Ebcu {
+    fn on_command(&mut self, v: &[f64; 8]) {
+        use sig::brake_command as bc;
+        self.level = frame::level_from_code(v[bc::LEVEL]);
+        self.cmd_latched = bc::EbLatched::from_phys(v[bc::EB_LATCHED]) == Some(bc::EbLatched::Yes);
+    }
+
+    fn on_motion(&mut self, v: &[f64; 8]) {
+        use sig::vehicle_motion as vm;
+        self.v_kmh = v[vm::SPEED];
+        self.standstill =
+            vm::Standstill::from_phys(v[vm::STANDSTILL]) == Some(vm::Standstill::Standstill);
+    }
+}
+
 impl Role for Ebcu {
     role_core!();
 
     fn frame(&mut self, rx: &Received) {
         let f = &rx.frame;
-        if let Some(v) = self.cmd.accept(rx) {
-            use sig::brake_command as bc;
-            self.level = frame::level_from_code(v[bc::LEVEL]);
-            self.cmd_latched =
-                bc::EbLatched::from_phys(v[bc::EB_LATCHED]) == Some(bc::EbLatched::Yes);
-        } else if let Some(v) = self.motion.accept(rx) {
-            use sig::vehicle_motion as vm;
-            self.v_kmh = v[vm::SPEED];
-            self.standstill =
-                vm::Standstill::from_phys(v[vm::STANDSTILL]) == Some(vm::Standstill::Standstill);
+        if let Some(d) = self.cmd.accept(rx) {
+            self.on_command(&d.v);
+        } else if let Some(d) = self.motion.accept(rx) {
+            self.on_motion(&d.v);
         } else if let Some(m) = self.motors.iter_mut().find(|m| m.fb.msg.id == f.id)
-            && let Some(v) = m.fb.accept(rx)
+            && let Some(d) = m.fb.accept(rx)
         {
-            use sig::electric_brake_feedback as fb;
-            let ok = fb::State::from_phys(v[fb::STATE]) != Some(fb::State::Fault);
-            m.achieved_n = if ok {
-                v[fb::FORCE_ACHIEVED] * 1000.0
-            } else {
-                0.0
-            };
-            m.capacity_n = if ok { v[fb::CAPACITY] * 1000.0 } else { 0.0 };
+            m.on_feedback(&d.v);
+        }
+    }
+
+    fn settle(&mut self, _k: Tick) {
+        if let Some(d) = self.cmd.settle() {
+            self.on_command(&d.v);
+        }
+        if let Some(d) = self.motion.settle() {
+            self.on_motion(&d.v);
+        }
+        for m in &mut self.motors {
+            if let Some(d) = m.fb.settle() {
+                m.on_feedback(&d.v);
+            }
         }
     }
 

@@ -14,6 +14,7 @@ pub mod ccu;
 pub mod driver;
 pub mod ebcu;
 pub mod event;
+mod feedback;
 pub mod heartbeat;
 pub mod ids;
 pub mod liveness;
@@ -32,4 +33,4 @@ pub use heartbeat::{Heartbeat, NodeState, fault_bits};
 pub use role::{
     Intrusion, NodeConfig, NodeError, Received, Role, RoleCore, RoleId, RoleReport, Tick,
 };
-pub use watched::{Link, Watched, sum_counts};
+pub use watched::{Delivered, Link, Watched, sum_counts};

@@ -30,6 +30,9 @@ pub struct Monitor {
     alive_us: u64,
     last_us: Option<u64>,
     tick_us: u64,
+    /// The guards that hold a calm frame to the end of its tick, in the order the frames came:
+    /// they are acted on, in that order, when a frame of a later tick comes (or at the end).
+    settling: Vec<usize>,
 }
 
 impl Monitor {
@@ -60,6 +63,7 @@ impl Monitor {
             alive_us: 0,
             last_us: None,
             tick_us: ((tick_s * 1e6).round() as u64).max(1),
+            settling: Vec::with_capacity(MESSAGES.len()),
             model,
         }
     }
@@ -111,22 +115,21 @@ impl Monitor {
             .sum()
     }
 
-    /// The frame to act on, its time and its values: a message of the DBC that its guard
+    /// The frame to act on now, its time and its values: a message of the DBC that its guard
     /// passes (while contested, the frame this one confirms).
     fn values(
         &mut self,
-        t_s: f64,
+        t_us: u64,
         f: &Frame,
         forged: bool,
-    ) -> Option<(&'static MessageDef, f64, Frame, [f64; 8])> {
-        let t_us = (t_s.max(0.0) * 1e6).round() as u64;
+    ) -> Option<(&'static MessageDef, u64, Frame, [f64; 8])> {
         let gap = self.last_us.map_or(0, |l| t_us.saturating_sub(l));
         self.alive_us += gap.min(self.tick_us);
         self.last_us = Some(t_us);
         let alive = self.alive_us;
         let i = MESSAGES.iter().position(|m| m.id == f.id)?;
         let msg = MESSAGES.get(i)?;
-        let (t_s, f) = match self.rx.get_mut(i) {
+        let (at, f) = match self.rx.get_mut(i) {
             Some(Some((g, cycle, heard))) => {
                 // The roles' timeout rule: a sender silent (while the bus was alive) for more
                 // than the default timeout must come back with a counter that moved on.
@@ -137,20 +140,51 @@ impl Monitor {
                 if g.in_line() > before {
                     *heard = Some(alive);
                 }
+                if g.settling() && !self.settling.contains(&i) {
+                    self.settling.push(i);
+                }
                 let h = h?;
-                (h.at as f64 / 1e6, h.frame)
+                (h.at, h.frame)
             }
-            _ => (t_s, *f),
+            _ => (t_us, *f),
         };
-        Some((msg, t_s, f, frame::values(msg, &f)?))
+        Some((msg, at, f, frame::values(msg, &f)?))
     }
 
     /// A frame seen on the bus at node time `t_s`; `forged`: the bus knows it was injected.
     pub fn on(&mut self, t_s: f64, f: &Frame, forged: bool) {
-        let Some((msg, t_s, f, v)) = self.values(t_s, f, forged) else {
-            return;
-        };
-        let f = &f;
+        let t_us = (t_s.max(0.0) * 1e6).round() as u64;
+        // A frame of a later tick ends the last one (on SocketCAN the stamps are arrival times,
+        // so a tick's frames differ by µs).
+        if self
+            .last_us
+            .is_some_and(|l| t_us / self.tick_us > l / self.tick_us)
+        {
+            self.settle();
+        }
+        if let Some((msg, at, f, v)) = self.values(t_us, f, forged) {
+            self.apply(msg, at as f64 / 1e6, &f, &v);
+        }
+    }
+
+    /// The end of the bus's last tick: the calm frames that no twin undid enter the trace, in
+    /// the order they came. Call it once more after the last frame.
+    pub fn settle(&mut self) {
+        let mut settling = std::mem::take(&mut self.settling);
+        for &i in &settling {
+            let msg = MESSAGES.get(i);
+            let h = self.rx.get_mut(i).and_then(|g| g.as_mut()?.0.settle());
+            if let (Some(msg), Some(h)) = (msg, h)
+                && let Some(v) = frame::values(msg, &h.frame)
+            {
+                self.apply(msg, h.at as f64 / 1e6, &h.frame, &v);
+            }
+        }
+        settling.clear();
+        self.settling = settling;
+    }
+
+    fn apply(&mut self, msg: &MessageDef, t_s: f64, f: &Frame, v: &[f64; 8]) {
         let index = |base: u32| (f.id - base) as usize;
         match msg.family() {
             "BrakeCommand" => {
@@ -180,7 +214,7 @@ impl Monitor {
                     }
                 }
             }
-            "VehicleMotion" => self.on_motion(t_s, &v),
+            "VehicleMotion" => self.on_motion(t_s, v),
             _ => {}
         }
     }

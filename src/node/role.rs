@@ -278,6 +278,9 @@ pub trait Role: Send {
     fn core_mut(&mut self) -> &mut RoleCore;
     /// A frame from the bus, before the tick it is handed at.
     fn frame(&mut self, rx: &Received);
+    /// The end of the frames handed before tick `k`: what its receivers held to the end of
+    /// the tick ([`Watched::settle`]) is acted on now, before the step.
+    fn settle(&mut self, _k: Tick) {}
     /// Tick `k`, `passed.ticks` (≥ 1) after the last one handled: the role's control step over
     /// each of them, sending its frames for `k`.
     fn step(&mut self, k: Tick, passed: Passed, out: &mut dyn FnMut(Frame));
@@ -311,6 +314,7 @@ pub trait Role: Send {
         if passed.ticks > 1 {
             core.skip_missed(k, passed);
         }
+        self.settle(k);
         self.step(k, passed, out);
     }
     fn id(&self) -> RoleId {

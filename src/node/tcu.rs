@@ -97,14 +97,29 @@ impl Tcu {
     }
 }
 
+impl Tcu {
+    fn on_request(&mut self, v: &[f64; 8]) {
+        self.request_n = v[sig::unit_brake_command::ELECTRIC_REQUEST].max(0.0) * 1000.0;
+    }
+}
+
 impl Role for Tcu {
     role_core!();
 
     fn frame(&mut self, rx: &Received) {
-        if let Some(v) = self.request_rx.accept(rx) {
-            self.request_n = v[sig::unit_brake_command::ELECTRIC_REQUEST].max(0.0) * 1000.0;
-        } else if let Some(v) = self.motion.accept(rx) {
-            self.v_kmh = v[sig::vehicle_motion::SPEED];
+        if let Some(d) = self.request_rx.accept(rx) {
+            self.on_request(&d.v);
+        } else if let Some(d) = self.motion.accept(rx) {
+            self.v_kmh = d.v[sig::vehicle_motion::SPEED];
+        }
+    }
+
+    fn settle(&mut self, _k: Tick) {
+        if let Some(d) = self.request_rx.settle() {
+            self.on_request(&d.v);
+        }
+        if let Some(d) = self.motion.settle() {
+            self.v_kmh = d.v[sig::vehicle_motion::SPEED];
         }
     }
 

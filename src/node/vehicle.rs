@@ -7,7 +7,7 @@
 
 use super::liveness::Passed;
 use super::role::{NodeConfig, NodeError, Received, Role, RoleCore, RoleId, Tick, role_core};
-use super::{Cause, Heartbeat, Link, NodeState, Watched, fault_bits, ids, sum_counts};
+use super::{Cause, Delivered, Heartbeat, Link, NodeState, Watched, fault_bits, ids, sum_counts};
 use crate::model::Model;
 use crate::model::consist::CarKind;
 use crate::model::curves::BrakeLevel;
@@ -207,30 +207,59 @@ impl Vehicle {
     }
 }
 
+impl UnitIn {
+    fn on_command(&mut self, v: &[f64; 8]) {
+        use sig::unit_brake_command as ub;
+        for (slot, p) in self.pressure.iter_mut().enumerate() {
+            *p = v.get(ub::PRESSURE_CAR1 + slot).copied().unwrap_or(0.0);
+        }
+    }
+}
+
+impl Vehicle {
+    /// The BrakeCommand, handed at tick `k`.
+    fn on_command(&mut self, d: &Delivered, k: Tick) {
+        let level = frame::level_from_code(d.v[sig::brake_command::LEVEL]);
+        if self.applied_at.is_none() && level != BrakeLevel::Release {
+            // The tick it would have been handed at on time: a late vehicle still moves from
+            // the application on.
+            self.applied_at = Some(Tick(d.at.0 + 1).min(k));
+            self.core.event(k, Cause::BrakeApplied { level });
+        }
+    }
+}
+
 impl Role for Vehicle {
     role_core!();
 
     fn frame(&mut self, rx: &Received) {
         let f = &rx.frame;
-        if let Some(v) = self.cmd.accept(rx) {
-            let level = frame::level_from_code(v[sig::brake_command::LEVEL]);
-            if self.applied_at.is_none() && level != BrakeLevel::Release {
-                // The tick it would have been handed at on time: a late vehicle still moves
-                // from the application on.
-                self.applied_at = Some(Tick(rx.at.0 + 1).min(rx.k));
-                self.core.event(rx.k, Cause::BrakeApplied { level });
-            }
+        if let Some(d) = self.cmd.accept(rx) {
+            self.on_command(&d, rx.k);
         } else if let Some(u) = self.units.iter_mut().find(|u| u.rx.msg.id == f.id) {
-            if let Some(v) = u.rx.accept(rx) {
-                use sig::unit_brake_command as ub;
-                for (slot, p) in u.pressure.iter_mut().enumerate() {
-                    *p = v.get(ub::PRESSURE_CAR1 + slot).copied().unwrap_or(0.0);
-                }
+            if let Some(d) = u.rx.accept(rx) {
+                u.on_command(&d.v);
             }
         } else if let Some(m) = self.motors.iter_mut().find(|m| m.rx.msg.id == f.id)
-            && let Some(v) = m.rx.accept(rx)
+            && let Some(d) = m.rx.accept(rx)
         {
-            m.achieved_n = v[sig::electric_brake_feedback::FORCE_ACHIEVED] * 1000.0;
+            m.achieved_n = d.v[sig::electric_brake_feedback::FORCE_ACHIEVED] * 1000.0;
+        }
+    }
+
+    fn settle(&mut self, k: Tick) {
+        if let Some(d) = self.cmd.settle() {
+            self.on_command(&d, k);
+        }
+        for u in &mut self.units {
+            if let Some(d) = u.rx.settle() {
+                u.on_command(&d.v);
+            }
+        }
+        for m in &mut self.motors {
+            if let Some(d) = m.rx.settle() {
+                m.achieved_n = d.v[sig::electric_brake_feedback::FORCE_ACHIEVED] * 1000.0;
+            }
         }
     }
 

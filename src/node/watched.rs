@@ -8,7 +8,7 @@
 use super::liveness::Liveness;
 use super::role::{NodeConfig, Received, Tick};
 use crate::wire::frame;
-use crate::wire::guard::{Foreign, Guard};
+use crate::wire::guard::{Foreign, Guard, Held};
 use crate::wire::{MessageDef, e2e};
 
 /// Whether a watched source is sending.
@@ -21,6 +21,23 @@ pub enum Link {
     Lost,
 }
 
+/// A frame to act on: its values, and the tick stamped on the frame that let it act (its own,
+/// or while the ID is contested its successor's): a receiver on time acts on it at the next.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Delivered {
+    pub v: [f64; 8],
+    pub at: Tick,
+}
+
+impl Delivered {
+    fn of(msg: &MessageDef, f: &frame::Frame, at: Tick) -> Option<Self> {
+        Some(Self {
+            v: frame::values(msg, f)?,
+            at,
+        })
+    }
+}
+
 #[derive(Debug, Clone)]
 pub struct Watched {
     pub msg: &'static MessageDef,
@@ -28,6 +45,9 @@ pub struct Watched {
     /// The stamp of the last frame acted on, and of the one waiting for its successor.
     acted: Option<Tick>,
     waiting: Option<Tick>,
+    /// The tick each place in the sequence was last taken into the line at, by counter: a
+    /// frame delivered is stamped with the tick of the frame that let it act (`Held::by`).
+    taken: [Tick; e2e::COUNTER_MODULO as usize],
     /// Silent for more than this many alive ticks: lost.
     timeout: u64,
     lost: bool,
@@ -59,37 +79,55 @@ impl Watched {
             guard: Guard::new(msg.e2e_data_id.unwrap_or(0), cfg.max_lost, cycle_us),
             acted: None,
             waiting: None,
+            taken: [Tick(0); e2e::COUNTER_MODULO as usize],
             timeout: ticks.max(1),
             lost: false,
             timed_out: 0,
         }
     }
 
-    /// The frame's values if it is this source's and may be acted on (while the ID is
-    /// contested, the frame it confirms). A frame taken into the line counts as a sign of life
-    /// even while it waits for its successor.
-    pub fn accept(&mut self, rx: &Received) -> Option<[f64; 8]> {
+    /// The frame to act on now, if this is this source's and the guard has one: a frame acted
+    /// on is delivered at the end of its tick ([`Self::settle`]), or here when a later one
+    /// ends its tick early (a receiver that fell behind reads several cycles at once). A
+    /// frame taken into the line counts as a sign of life even while it waits.
+    pub fn accept(&mut self, rx: &Received) -> Option<Delivered> {
         let f = &rx.frame;
         if f.id != self.msg.id {
             return None;
         }
-        let f = if self.msg.e2e_data_id.is_some() {
-            let before = self.guard.in_line();
-            let h = self.guard.on_frame(self.msg, f, rx.forged, rx.t_us, true);
-            if h.is_some() {
-                self.acted = Some(self.acted.map_or(rx.at, |l| l.max(rx.at)));
-            }
-            if !self.guard.waiting() {
-                self.waiting = None;
-            } else if self.guard.in_line() > before {
-                self.waiting = Some(rx.at);
-            }
-            h?.frame
-        } else {
+        if self.msg.e2e_data_id.is_none() {
             self.acted = Some(self.acted.map_or(rx.at, |l| l.max(rx.at)));
-            *f
-        };
-        frame::values(self.msg, &f)
+            return Delivered::of(self.msg, f, rx.at);
+        }
+        let (before, acts) = (self.guard.in_line(), self.guard.acts());
+        let h = self.guard.on_frame(self.msg, f, rx.forged, rx.t_us, true);
+        if self.guard.in_line() > before
+            && let Some(c) = f.payload().get(1)
+            && let Some(t) = self.taken.get_mut(usize::from(c & 0x0F))
+        {
+            *t = rx.at;
+        }
+        if self.guard.acts() > acts {
+            self.acted = Some(self.acted.map_or(rx.at, |l| l.max(rx.at)));
+        }
+        if !self.guard.waiting() {
+            self.waiting = None;
+        } else if self.guard.in_line() > before {
+            self.waiting = Some(rx.at);
+        }
+        self.delivered(h?)
+    }
+
+    /// The end of the tick: the frame acted on in it, unless a twin (another frame for its
+    /// place in the same tick) undid it. Called once a tick, before the step.
+    pub fn settle(&mut self) -> Option<Delivered> {
+        let h = self.guard.settle()?;
+        self.delivered(h)
+    }
+
+    fn delivered(&self, h: Held) -> Option<Delivered> {
+        let at = self.taken.get(usize::from(h.by)).copied()?;
+        Delivered::of(self.msg, &h.frame, at)
     }
 
     /// The stamp of the sender's last sign of life: a frame acted on, or one that waits for

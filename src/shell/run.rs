@@ -143,6 +143,7 @@ impl Watching {
         while let Some(s) = self.port.try_recv(epoch.elapsed_s()) {
             self.on(&s);
         }
+        self.mon.settle();
         for log in std::mem::take(&mut self.logs) {
             let path = log.path().display().to_string();
             log.finish()

@@ -21,6 +21,8 @@
 //!   ([`plausible::between`]): a late sender leaves places unsent, and a random frame that
 //!   fills one with the right CRC and counter lands between its neighbours with p ≈ 1/16 a
 //!   signal;
+//! - delivers a frame it acted on at the end of its tick ([`settle`]): another frame for the
+//!   same place in that tick (a recording replayed in phase) undoes it;
 //! - closes every place two frames claimed in a conflict for [`DISPUTE_CYCLES`] cycles;
 //! - re-synchronises after a counter jump only on two frames in a row.
 //!
@@ -32,11 +34,14 @@ use super::frame::Frame;
 use super::{MessageDef, plausible};
 pub use held::{Foreign, Held};
 use schedule::Schedule;
+use settle::Settling;
 
+mod dispute;
 mod early;
 mod held;
 mod rejoin;
 mod schedule;
+mod settle;
 
 const RECENT: usize = 4;
 
@@ -88,6 +93,11 @@ pub struct Guard {
     schedule: Schedule,
     /// The waiting frame came before its place was due.
     pending_early: bool,
+    /// The last frame acted on, until the end of its tick: a twin undoes it.
+    settling: Option<Settling>,
+    /// A frame whose tick ended while another was judged: the caller's to act on now.
+    ready: Option<Held>,
+    acts: u64,
 }
 
 fn step(from: u8, to: u8) -> u8 {
@@ -121,6 +131,9 @@ impl Guard {
             taken_at: None,
             schedule: Schedule::new(cycle),
             pending_early: false,
+            settling: None,
+            ready: None,
+            acts: 0,
         }
     }
 
@@ -137,6 +150,10 @@ impl Guard {
     /// even while its frame waits for a successor.
     pub fn in_line(&self) -> u64 {
         self.in_line
+    }
+    /// Frames acted on so far (delivered, settling, or undone by a twin).
+    pub fn acts(&self) -> u64 {
+        self.acts
     }
     /// Whether a frame waits for its successor.
     pub fn waiting(&self) -> bool {
@@ -163,28 +180,42 @@ impl Guard {
     ) -> Option<Held> {
         let payload = f.payload();
         let (Some(&crc), Some(&b1)) = (payload.first(), payload.get(1)) else {
-            return self.reject(Class::CrcOrDataId, at);
+            self.reject(Class::CrcOrDataId, at);
+            return None;
         };
         let counter = b1 & 0x0F;
         if crc != e2e::crc(self.data_id, payload) || counter >= COUNTER_MODULO {
-            return self.reject(Class::CrcOrDataId, at);
+            self.reject(Class::CrcOrDataId, at);
+            return None;
         }
         if !plausible || plausible::check(msg, payload).is_err() {
-            return self.reject(Class::Implausible, at);
+            self.reject(Class::Implausible, at);
+            return None;
         }
         let cand = Held {
             counter,
             frame: *f,
             forged,
             at,
+            by: counter,
         };
+        if self.twin(&cand) {
+            return None;
+        }
         if self.is_disputed(counter, at) {
             self.remember(&cand);
-            return self.reject(Class::Conflicting, at);
+            self.reject(Class::Conflicting, at);
+            return None;
         }
         if self.silence || self.rejoin {
-            return self.rejoin(cand);
+            self.rejoin(cand);
+        } else {
+            self.judge(msg, cand);
         }
+        self.ready.take()
+    }
+
+    fn judge(&mut self, msg: &MessageDef, cand: Held) {
         match self.pending.take() {
             Some(p) if self.pending_early => self.after_early(msg, p, cand),
             Some(p) => self.after_pending(msg, p, cand),
@@ -197,13 +228,12 @@ impl Guard {
         self.silence = silent;
     }
 
-    fn reject(&mut self, class: Class, at: u64) -> Option<Held> {
+    fn reject(&mut self, class: Class, at: u64) {
         self.counts.add(class);
         self.foreign.frames += 1;
         self.foreign.first.get_or_insert(at);
         self.foreign.last = at;
         self.calm = 0;
-        None
     }
 
     /// In the counter window of the last frame acted on, or as far on as the time since it.
@@ -218,21 +248,20 @@ impl Guard {
     }
 
     /// A frame with nothing pending: the next in line, a repeat, or out of the window.
-    fn in_sequence(&mut self, cand: Held) -> Option<Held> {
+    fn in_sequence(&mut self, cand: Held) {
         let Some(a) = self.acted else {
             self.counts.add(Class::Ok);
             return self.take(cand);
         };
         match step(a.counter, cand.counter) {
             0 if a.frame == cand.frame => {
-                self.counts.add(Class::Repeated);
+                self.second_source(Class::Repeated);
                 // The genuine sender's own frame, byte for byte, after a copy that came first:
                 // what was acted on is what the sender sent.
                 if a.forged && !cand.forged {
                     self.forged_acted = self.forged_acted.saturating_sub(1);
                     self.acted = Some(Held { forged: false, ..a });
                 }
-                None
             }
             // The same place with other data: the acted one may be the impostor's; the
             // sequence stays, and this one is not acted on.
@@ -251,7 +280,6 @@ impl Guard {
                 }
                 self.counts.add(Class::OutOfSequence { lost: d - 1 });
                 self.remember(&cand);
-                None
             }
         }
     }
@@ -259,7 +287,7 @@ impl Guard {
     /// A frame after one that waits for its successor. The successor must come at a later
     /// stamp: the genuine sender sends one frame a cycle, so a "successor" in the same tick is
     /// an impostor's.
-    fn after_pending(&mut self, msg: &MessageDef, p: Held, cand: Held) -> Option<Held> {
+    fn after_pending(&mut self, msg: &MessageDef, p: Held, cand: Held) {
         match step(p.counter, cand.counter) {
             0 if p.frame == cand.frame => self.repeat_pending(p, cand),
             // Its successor, or the next after a frame or two lost, a cycle or more later.
@@ -272,7 +300,7 @@ impl Guard {
             d if (1..=1 + self.max_lost).contains(&d) => {
                 self.pending = Some(p);
                 self.remember(&cand);
-                self.reject(Class::Conflicting, cand.at)
+                self.reject(Class::Conflicting, cand.at);
             }
             // Another frame for the place the waiting one claims: one of them is an impostor.
             0 => self.conflict(&p, &cand),
@@ -285,104 +313,68 @@ impl Guard {
                 self.counts.add(Class::OutOfSequence { lost: d - 1 });
                 self.remember(&cand);
                 self.pending = Some(p);
-                None
             }
         }
     }
 
-    /// Two frames in a row, at later stamps, after a jump or a conflict: the sender restarted,
-    /// lost many, or had an impostor on its place.
-    fn resyncs(&self, cand: &Held) -> bool {
-        // Only a line that has gone quiet is given up: while the sender's line is alive, a
-        // second sequence on its ID is an impostor's (a replayed recording), not a restart.
-        let quiet = self
-            .taken_at
-            .is_none_or(|t| cand.at >= t + RESYNC_QUIET_CYCLES * self.cycle);
-        quiet
-            && self
-                .recent
-                .iter()
-                .flatten()
-                .any(|&(c, at)| step(c, cand.counter) == 1 && cand.at >= at + self.min_gap)
-    }
-
     /// The waiting frame again, byte for byte: it stays waiting, forged only if both copies
     /// were.
-    fn repeat_pending(&mut self, p: Held, cand: Held) -> Option<Held> {
-        self.counts.add(Class::Repeated);
+    fn repeat_pending(&mut self, p: Held, cand: Held) {
+        self.second_source(Class::Repeated);
         self.pending = Some(Held {
             forged: p.forged && cand.forged,
             ..p
         });
-        None
     }
 
     /// `cand`, `d` places on, confirms the waiting `p`: `p` is acted on, and `cand` taken.
-    fn confirm(&mut self, p: Held, cand: Held, d: u8) -> Option<Held> {
+    fn confirm(&mut self, p: Held, cand: Held, d: u8) {
         self.counts.add(if d == 1 {
             Class::Ok
         } else {
             Class::OutOfSequence { lost: d - 1 }
         });
-        self.act(p);
-        self.take(cand).or(Some(p))
+        self.act(Held {
+            by: cand.counter,
+            ..p
+        });
+        self.take(cand);
     }
 
-    /// A new sequence: the sender restarted, on a phase of its own.
-    fn resync(&mut self, cand: Held) -> Option<Held> {
-        self.counts.add(Class::Ok);
-        self.schedule = Schedule::new(self.cycle);
-        self.take(cand)
-    }
-
-    fn remember(&mut self, h: &Held) {
-        if let Some(slot) = self.recent.get_mut(self.next_recent % RECENT) {
-            *slot = Some((h.counter, h.at));
-        }
-        self.next_recent = (self.next_recent + 1) % RECENT;
-    }
-
-    fn is_disputed(&self, counter: u8, at: u64) -> bool {
-        self.disputed
-            .get(usize::from(counter))
-            .copied()
-            .flatten()
-            .is_some_and(|t| at < t.saturating_add(DISPUTE_CYCLES * self.cycle))
-    }
-
-    /// Neither of two frames for one place is acted on; both are remembered, so that the
-    /// genuine one's successor brings the sequence back.
-    fn conflict(&mut self, a: &Held, b: &Held) -> Option<Held> {
-        for c in [a.counter, b.counter] {
-            if let Some(d) = self.disputed.get_mut(usize::from(c)) {
-                *d = Some(b.at);
-            }
-        }
-        self.remember(a);
-        self.remember(b);
-        self.reject(Class::Conflicting, b.at)
-    }
-
-    /// Acts on a frame now if the ID is calm and the frame came in its time; holds it for its
-    /// successor if contested, or if it came before its place was due.
-    fn take(&mut self, cand: Held) -> Option<Held> {
+    /// Acts on a frame if the ID is calm and the frame came in its time (delivered at the end
+    /// of its tick); holds it for its successor if contested, or if it came before its place
+    /// was due.
+    fn take(&mut self, cand: Held) {
         self.in_line += 1;
         self.taken_at = Some(cand.at);
         let (contested, early) = (self.contested(), self.early(&cand));
         if contested {
             self.calm += 1;
         }
-        if contested || early {
+        // The first frame of a line waits for its successor too (AUTOSAR's E2E state machine
+        // asks for frames in a row before a link is valid): a recording that started before
+        // the sender would otherwise own the line, and its first frame be acted on.
+        if contested || early || self.acted.is_none() {
             self.pending = Some(cand);
             self.pending_early = early;
-            None
         } else {
             self.act(cand);
-            Some(cand)
         }
     }
 
+    /// Acts on `h`: the line moves on to it now, and it is delivered at the end of its tick,
+    /// unless a twin undoes it first ([`settle`]). A frame still settling is delivered now: its
+    /// tick is over (a receiver that fell behind reads several cycles at once).
     fn act(&mut self, h: Held) {
+        let before = Settling {
+            held: h,
+            acted: self.acted,
+            schedule: self.schedule,
+        };
+        self.acts += 1;
+        if let Some(s) = self.settling.replace(before) {
+            self.ready = Some(s.held);
+        }
         // The line is established again: what was remembered before it is stale.
         self.recent = [None; RECENT];
         self.disputed = [None; COUNTER_MODULO as usize];

@@ -11,7 +11,7 @@ impl Guard {
     /// place or an earlier one replaces it (a genuine sender is late, never early), and an
     /// early successor does not confirm it (a replayed recording a place or two ahead
     /// confirms only itself).
-    pub(super) fn after_early(&mut self, msg: &MessageDef, p: Held, cand: Held) -> Option<Held> {
+    pub(super) fn after_early(&mut self, msg: &MessageDef, p: Held, cand: Held) {
         let d = step(p.counter, cand.counter);
         if d == 0 && p.frame == cand.frame {
             return self.repeat_pending(p, cand);
@@ -29,7 +29,7 @@ impl Guard {
 
     /// The waiting frame was not the sender's: it is counted as `class`, and `cand` is judged
     /// against the line as if it had not come.
-    pub(super) fn drop_pending(&mut self, p: Held, cand: Held, class: Class) -> Option<Held> {
+    pub(super) fn drop_pending(&mut self, p: Held, cand: Held, class: Class) {
         self.pending_early = false;
         self.remember(&p);
         self.reject(class, p.at);
@@ -38,10 +38,14 @@ impl Guard {
 
     /// Whether `cand` may follow `p` by its time: not before its place is due (the sender's
     /// schedule, which arrival jitter does not fool), or without a schedule yet, most of a
-    /// cycle after `p`.
+    /// cycle after `p`. The first frame of a line is confirmed by any successor not before
+    /// it: on SocketCAN a receiver that woke late reads the sender's first frames in one
+    /// batch, at one stamp.
     pub(super) fn in_time(&self, p: &Held, cand: &Held) -> bool {
         if self.schedule.armed() {
             !self.early(cand)
+        } else if self.acted.is_none() {
+            cand.at >= p.at
         } else {
             cand.at >= p.at + self.min_gap
         }

@@ -11,6 +11,9 @@ pub struct Held {
     pub forged: bool,
     /// The caller's stamp (a tick, or µs).
     pub at: u64,
+    /// The counter of the frame on whose arrival it was acted on: itself, or while contested
+    /// its successor. A receiver that catches up acts on it as of that frame's tick.
+    pub by: u8,
 }
 
 /// The frames on this ID that were not the genuine sender's, as far as the guard can tell.

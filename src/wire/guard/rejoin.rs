@@ -1,6 +1,7 @@
-//! A sender back from a silence, and whether a counter moved on with the time.
+//! A sender back from a silence or restarted, and whether a counter moved on with the time.
 
-use super::{Guard, Held, step};
+use super::schedule::Schedule;
+use super::{Guard, Held, RESYNC_QUIET_CYCLES, step};
 use crate::wire::e2e::{COUNTER_MODULO, Class};
 
 impl Guard {
@@ -20,21 +21,21 @@ impl Guard {
     /// one, and is not remembered: a delayed stream must not re-synchronise on itself. One that
     /// did is half of a pair: the next in line, a cycle later, brings the sender back (a frame
     /// one cycle stale may fit the ± 1, and its successor in the same burst comes too soon).
-    pub(super) fn rejoin(&mut self, cand: Held) -> Option<Held> {
+    pub(super) fn rejoin(&mut self, cand: Held) {
         if self.stale(&cand) {
             self.counts.add(Class::OutOfSequence { lost: 0 });
-            return None;
+            return;
         }
         self.silence = false;
         if self.resyncs(&cand) {
             self.rejoin = false;
             self.counts.add(Class::Ok);
-            return self.take(cand);
+            self.take(cand);
+            return;
         }
         self.rejoin = true;
         self.counts.add(Class::OutOfSequence { lost: 0 });
         self.remember(&cand);
-        None
     }
 
     /// Whether `cand`'s counter moved on from `from`'s by as many cycles as their stamps are
@@ -46,5 +47,28 @@ impl Guard {
         let e = ((cand.at - from.at + self.cycle / 2) / self.cycle) % u64::from(COUNTER_MODULO);
         let off = (i16::from(step(from.counter, cand.counter)) - e as i16).rem_euclid(15);
         off <= 1 || off >= 14
+    }
+
+    /// Two frames in a row, at later stamps, after a jump or a conflict: the sender restarted,
+    /// lost many, or had an impostor on its place.
+    pub(super) fn resyncs(&self, cand: &Held) -> bool {
+        // Only a line that has gone quiet is given up: while the sender's line is alive, a
+        // second sequence on its ID is an impostor's (a replayed recording), not a restart.
+        let quiet = self
+            .taken_at
+            .is_none_or(|t| cand.at >= t + RESYNC_QUIET_CYCLES * self.cycle);
+        quiet
+            && self
+                .recent
+                .iter()
+                .flatten()
+                .any(|&(c, at)| step(c, cand.counter) == 1 && cand.at >= at + self.min_gap)
+    }
+
+    /// A new sequence: the sender restarted, on a phase of its own.
+    pub(super) fn resync(&mut self, cand: Held) {
+        self.counts.add(Class::Ok);
+        self.schedule = Schedule::new(self.cycle);
+        self.take(cand)
     }
 }

@@ -69,6 +69,8 @@ impl Schedule {
 
 #[cfg(test)]
 mod tests {
+    use super::super::Guard;
+    use super::super::tests::{feed_at, genuine, ubc};
     use super::*;
 
     #[test]
@@ -101,5 +103,27 @@ mod tests {
         // 3 places on by the counter, 33 cycles on by the time (two turns of 15), 4 late.
         s.on_act(Some(3), 334);
         assert!(!s.early(1, 340) && s.early(1, 334));
+    }
+
+    #[test]
+    fn a_first_frame_that_came_late_does_not_make_the_sender_early_for_ever() {
+        // A receiver that stalled as the sender started reads its first three frames at once,
+        // 2.5 cycles late; the rest come on time. Every frame is acted on at once.
+        let mut g = Guard::new(ubc().e2e_data_id.unwrap(), 1, 100);
+        let (mut last_act, mut last_heard) = (0u64, 0u64);
+        for i in 0..200u64 {
+            let at = (i * 100).max(250);
+            let before = g.in_line();
+            if feed_at(&mut g, &genuine((i % 15) as u8, 10), false, at).is_some() {
+                assert_eq!(last_act + u64::from(i > 0), i);
+                last_act = i;
+            }
+            if g.in_line() > before {
+                assert!(i - last_heard <= 1, "{i}: last heard {last_heard}");
+                last_heard = i;
+            }
+        }
+        assert_eq!(last_act, 199);
+        assert_eq!(g.forged_acted(), 0);
     }
 }

@@ -1,13 +1,13 @@
 use super::*;
 use crate::wire::e2e::protect;
 
-fn ubc() -> &'static MessageDef {
+pub(super) fn ubc() -> &'static MessageDef {
     MessageDef::by_name("UnitBrakeCommand_02").unwrap()
 }
 
 /// A frame of a stream at `level`: the electric request in kN and every car's pressure in
 /// kPa, so that a stream whose level moves slowly is one that moves smoothly.
-fn genuine(counter: u8, level: u8) -> Frame {
+pub(super) fn genuine(counter: u8, level: u8) -> Frame {
     let m = ubc();
     let v = f64::from(level);
     let mut p = [0u8; 8];
@@ -20,12 +20,14 @@ fn feed(g: &mut Guard, f: &Frame, forged: bool) -> Option<Held> {
     feed_at(g, f, forged, u64::from(f.data[1] & 0x0F) + 100)
 }
 
-fn feed_at(g: &mut Guard, f: &Frame, forged: bool, at: u64) -> Option<Held> {
-    g.on_frame(ubc(), f, forged, at, true)
+/// One frame in a tick of its own: what the guard delivers by the end of the tick.
+pub(super) fn feed_at(g: &mut Guard, f: &Frame, forged: bool, at: u64) -> Option<Held> {
+    let now = g.on_frame(ubc(), f, forged, at, true);
+    g.settle().or(now)
 }
 
 /// A guard that has seen a clean stream, its last frame acted on `counter` at stamp `at`.
-fn started(counter: u8, at: u64) -> Guard {
+pub(super) fn started(counter: u8, at: u64) -> Guard {
     let mut g = Guard::new(ubc().e2e_data_id.unwrap(), 1, 1);
     for j in 0..=u64::from(CALM_FRAMES) + 1 {
         let back = u64::from(CALM_FRAMES) + 1 - j;
@@ -38,18 +40,41 @@ fn started(counter: u8, at: u64) -> Guard {
 }
 
 #[test]
-fn a_calm_stream_acts_at_once_and_a_jump_needs_two_in_a_row() {
+fn a_calm_stream_acts_in_its_tick_and_a_second_copy_contests_it() {
     let mut g = started(2, 102);
-    assert!(feed(&mut g, &genuine(3, 1), false).is_some());
-    assert!(feed(&mut g, &genuine(3, 1), false).is_none(), "a repeat");
-    assert!(feed(&mut g, &genuine(5, 2), false).is_some(), "one lost");
+    assert_eq!(
+        feed(&mut g, &genuine(3, 1), false).map(|h| h.counter),
+        Some(3)
+    );
+    assert_eq!(
+        feed(&mut g, &genuine(5, 2), false).map(|h| h.counter),
+        Some(5),
+        "one lost"
+    );
+    // A sender's counter moves on every frame: a second copy means a second source.
+    assert!(feed(&mut g, &genuine(5, 2), false).is_none(), "a repeat");
+    assert!(g.contested());
+    assert!(
+        feed(&mut g, &genuine(6, 2), false).is_none(),
+        "waits for its successor"
+    );
+    assert_eq!(
+        feed(&mut g, &genuine(7, 2), false).map(|h| h.counter),
+        Some(6)
+    );
+    assert_eq!(g.counts().repeated, 1);
+}
+
+#[test]
+fn a_jump_needs_two_in_a_row() {
+    let mut g = started(2, 102);
     // A jump of five one cycle after, while the line is alive: a second sequence, not taken.
     assert!(
-        feed_at(&mut g, &genuine(10, 3), false, 106).is_none(),
+        feed_at(&mut g, &genuine(7, 3), false, 103).is_none(),
         "a jump"
     );
     assert!(
-        feed_at(&mut g, &genuine(11, 3), false, 107).is_none(),
+        feed_at(&mut g, &genuine(8, 3), false, 104).is_none(),
         "nor its next"
     );
     // A restart: quiet for a while, then a counter from 0, two in a row.
@@ -59,9 +84,8 @@ fn a_calm_stream_acts_at_once_and_a_jump_needs_two_in_a_row() {
     // A jump of four four cycles after: a sender back from being late, at once.
     let h = feed_at(&mut g, &genuine(5, 4), false, 117).expect("as far on as the time");
     assert_eq!(h.counter, 5);
-    let c = g.counts();
-    assert_eq!((c.repeated, c.out_of_sequence), (1, 5));
     assert!(!g.contested());
+    assert_eq!(g.forged_acted(), 0);
 }
 
 #[test]
@@ -143,12 +167,15 @@ fn babble(seed: u64, n: u32) -> (u64, u64, u32, u64) {
                 genuine(counter, (i % 251) as u8)
             };
             let before = g.in_line();
-            if let Some(h) = feed_at(&mut g, &f, forged, u64::from(i)) {
+            if let Some(h) = g.on_frame(ubc(), &f, forged, u64::from(i), true) {
                 acted += u64::from(!h.forged);
             }
             if g.in_line() > before {
                 gap = 0;
             }
+        }
+        if let Some(h) = g.settle() {
+            acted += u64::from(!h.forged);
         }
         gap += 1;
         worst_gap = worst_gap.max(gap);
@@ -256,9 +283,12 @@ fn replay(offset: u8, seed: u64) -> (u64, u64) {
             frames.reverse();
         }
         for (f, forged) in frames {
-            if let Some(h) = feed_at(&mut g, &f, forged, i) {
+            if let Some(h) = g.on_frame(ubc(), &f, forged, i, true) {
                 genuine_acted += u64::from(!h.forged);
             }
+        }
+        if let Some(h) = g.settle() {
+            genuine_acted += u64::from(!h.forged);
         }
     }
     (g.forged_acted(), genuine_acted)
@@ -266,25 +296,21 @@ fn replay(offset: u8, seed: u64) -> (u64, u64) {
 
 /// A recording replayed onto a running node at the sender's rate, its counters in any phase
 /// with the genuine ones and its data between the genuine neighbours, is never followed: one
-/// to two places ahead its frames come before their places are due, three to thirteen places
-/// off they are out of the window, and one behind it claims places already taken. In phase
-/// (the same counter at the same time) the first frame is acted on if it comes first in the
-/// tick, and then every place is disputed: the sender times out, which the bus did cause.
+/// to two places ahead its frames come before their places are due, and three to thirteen
+/// places off they are out of the window. In phase (the same counter in the same tick) and
+/// one place behind (a cycle late for the place the sender's frame took) it claims a place in
+/// the tick that place's frame is delivered: a twin, and neither is delivered. The sender then
+/// times out, which the bus did cause: safety before availability.
 #[test]
 fn a_replayed_recording_is_never_followed() {
     for offset in 0..15 {
         for seed in 1..4 {
             let (forged, genuine) = replay(offset, seed);
+            assert_eq!(forged, 0, "offset {offset}, seed {seed}");
             match offset {
-                0 => assert!(forged <= 1, "in phase, seed {seed}: {forged}"),
-                14 => assert!(
-                    forged == 0 && genuine > 1_000,
-                    "behind, seed {seed}: {genuine}"
-                ),
-                _ => assert!(
-                    forged == 0 && genuine >= 2_990,
-                    "{offset} ahead, seed {seed}: {forged} forged, {genuine} genuine"
-                ),
+                // The 20 frames before the replay starts, and nothing after.
+                0 | 14 => assert_eq!(genuine, 20, "offset {offset}, seed {seed}"),
+                _ => assert!(genuine >= 2_990, "{offset} ahead, seed {seed}: {genuine}"),
             }
         }
     }
@@ -313,13 +339,17 @@ fn late_sender(seed: u64, n: u64) -> (u64, u64, u64, u64) {
         frames.sort_by_key(|x| x.0);
         for (at, f, forged) in frames {
             let before = g.in_line();
-            if let Some(h) = feed_at(&mut g, &f, forged, at) {
+            if let Some(h) = g.on_frame(ubc(), &f, forged, at, true) {
                 acted += u64::from(!h.forged);
             }
             if g.in_line() > before {
                 worst = worst.max(at.saturating_sub(heard_at) / 1000);
                 heard_at = at;
             }
+        }
+        // The receiver's step, at the end of its tick of one cycle.
+        if let Some(h) = g.settle() {
+            acted += u64::from(!h.forged);
         }
         cycle += if rng.next().is_multiple_of(50) {
             2 + rng.next() % 3
@@ -350,26 +380,4 @@ fn a_late_sender_among_20_million_random_frames() {
         // A stall of four places, then a random frame that took the place of the next one.
         assert!(worst <= 8, "seed {seed}: {worst}");
     }
-}
-
-#[test]
-fn a_first_frame_that_came_late_does_not_make_the_sender_early_for_ever() {
-    // A receiver that stalled as the sender started reads its first three frames at once,
-    // 2.5 cycles late; the rest come on time. Every frame is acted on at once.
-    let mut g = Guard::new(ubc().e2e_data_id.unwrap(), 1, 100);
-    let (mut last_act, mut last_heard) = (0u64, 0u64);
-    for i in 0..200u64 {
-        let at = (i * 100).max(250);
-        let before = g.in_line();
-        if feed_at(&mut g, &genuine((i % 15) as u8, 10), false, at).is_some() {
-            assert_eq!(last_act + u64::from(i > 0), i);
-            last_act = i;
-        }
-        if g.in_line() > before {
-            assert!(i - last_heard <= 1, "{i}: last heard {last_heard}");
-            last_heard = i;
-        }
-    }
-    assert_eq!(last_act, 199);
-    assert_eq!(g.forged_acted(), 0);
 }

@@ -1,0 +1,129 @@
+//! A frame acted on is delivered at the end of its tick, and a twin undoes it.
+//!
+//! **Why.** A recording replayed in phase with the sender (the same counter in the same tick),
+//! or one place ahead of it, gives a place two authentic frames in one tick. Delivered on
+//! arrival, whichever came first steered the receiver, and half the time that was the
+//! recording's. Delivered at the end of the tick, the two meet as a conflict and neither is
+//! delivered. The genuine stream pays no latency: the receiver's step comes after the tick's
+//! frames anyway.
+
+use super::schedule::Schedule;
+use super::{Guard, Held};
+use crate::wire::e2e::Class;
+
+/// The last frame acted on, and the line as it was before it (restored if a twin undoes it).
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Settling {
+    pub(super) held: Held,
+    pub(super) acted: Option<Held>,
+    pub(super) schedule: Schedule,
+}
+
+impl Guard {
+    /// The end of the tick in which the caller's frames came: the frame acted on that no twin
+    /// undid, to act on now. Call it once a tick, after the tick's frames and before the step
+    /// that uses them.
+    pub fn settle(&mut self) -> Option<Held> {
+        self.settling.take().map(|s| s.held)
+    }
+
+    /// Whether a frame acted on waits for the end of its tick.
+    pub fn settling(&self) -> bool {
+        self.settling.is_some()
+    }
+
+    /// Whether `cand` is for the place of the frame still settling: the same frame again (a
+    /// repeat), or other data (a twin: one of the two is not the sender's, so neither is
+    /// delivered, and the line goes back to where it was before).
+    pub(super) fn twin(&mut self, cand: &Held) -> bool {
+        let Some(s) = self.settling else {
+            return false;
+        };
+        if s.held.counter != cand.counter {
+            return false;
+        }
+        if s.held.frame == cand.frame {
+            self.second_source(Class::Repeated);
+            // The sender's own frame, byte for byte, after a copy: what is delivered is what
+            // the sender sent.
+            if s.held.forged && !cand.forged {
+                self.forged_acted = self.forged_acted.saturating_sub(1);
+                let genuine = Held {
+                    forged: false,
+                    ..s.held
+                };
+                self.settling = Some(Settling { held: genuine, ..s });
+                self.acted = Some(genuine);
+            }
+            return true;
+        }
+        self.settling = None;
+        if s.held.forged {
+            self.forged_acted = self.forged_acted.saturating_sub(1);
+        }
+        self.acted = s.acted;
+        self.schedule = s.schedule;
+        self.conflict(&s.held, cand);
+        true
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::tests::{genuine, started, ubc};
+    use crate::wire::frame::Frame;
+    use crate::wire::guard::Guard;
+
+    fn tick(g: &mut Guard, frames: &[(Frame, bool)], at: u64) -> Vec<(u8, bool)> {
+        let mut out: Vec<_> = frames
+            .iter()
+            .filter_map(|(f, forged)| g.on_frame(ubc(), f, *forged, at, true))
+            .collect();
+        out.extend(g.settle());
+        out.iter().map(|h| (h.counter, h.forged)).collect()
+    }
+
+    #[test]
+    fn twins_in_one_tick_are_neither_delivered_whichever_comes_first() {
+        for forged_first in [false, true] {
+            let mut g = started(2, 102);
+            let mut frames = [(genuine(3, 1), false), (genuine(3, 9), true)];
+            if forged_first {
+                frames.reverse();
+            }
+            assert_eq!(
+                tick(&mut g, &frames, 103),
+                [],
+                "forged first: {forged_first}"
+            );
+            assert_eq!(g.forged_acted(), 0);
+            assert_eq!(g.counts().conflicting, 1);
+            // The line is where it was: the sender's next frame follows its last one.
+            assert_eq!(g.last_acted().map(|f| f.data[1] & 15), Some(2));
+        }
+    }
+
+    #[test]
+    fn a_copy_first_and_the_sender_after_it_in_one_tick_is_the_sender() {
+        let mut g = started(2, 102);
+        let f = genuine(3, 1);
+        assert_eq!(tick(&mut g, &[(f, true), (f, false)], 103), [(3, false)]);
+        assert_eq!(g.forged_acted(), 0);
+    }
+
+    /// A recording one place ahead of the sender that took the line while the ID was
+    /// contested: its frame confirmed by its own successor is undone by the sender's frame for
+    /// the same place, in the tick of the confirmation.
+    #[test]
+    fn a_confirmation_is_undone_by_a_twin_in_its_tick() {
+        let mut g = started(2, 102);
+        let mut bad = genuine(3, 1);
+        bad.data[0] ^= 1;
+        assert_eq!(tick(&mut g, &[(bad, true), (genuine(3, 5), true)], 103), []);
+        assert!(g.contested());
+        // The recording's 4 confirms its 3; the sender's 3 comes in the same tick.
+        let frames = [(genuine(4, 5), true), (genuine(3, 2), false)];
+        assert_eq!(tick(&mut g, &frames, 104), []);
+        assert_eq!(g.forged_acted(), 0);
+    }
+}
