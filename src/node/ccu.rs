@@ -193,14 +193,14 @@ impl Role for Ccu {
     }
 
     fn settle(&mut self, k: Tick) {
-        if let Some(d) = self.driver.settle() {
+        while let Some(d) = self.driver.settle() {
             self.on_driver(&d.v);
         }
-        if let Some(d) = self.motion.settle() {
+        while let Some(d) = self.motion.settle() {
             self.on_motion(&d.v);
         }
         for i in 0..self.nodes.len() {
-            if let Some(d) = self.nodes.get_mut(i).and_then(|n| n.rx.settle()) {
+            while let Some(d) = self.nodes.get_mut(i).and_then(|n| n.rx.settle()) {
                 self.on_status(i, &d.v, k);
             }
         }

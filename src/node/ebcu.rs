@@ -307,14 +307,14 @@ impl Role for Ebcu {
     }
 
     fn settle(&mut self, _k: Tick) {
-        if let Some(d) = self.cmd.settle() {
+        while let Some(d) = self.cmd.settle() {
             self.on_command(&d.v);
         }
-        if let Some(d) = self.motion.settle() {
+        while let Some(d) = self.motion.settle() {
             self.on_motion(&d.v);
         }
         for m in &mut self.motors {
-            if let Some(d) = m.fb.settle() {
+            while let Some(d) = m.fb.settle() {
                 m.on_feedback(&d.v);
             }
         }

@@ -172,12 +172,11 @@ impl Monitor {
     pub fn settle(&mut self) {
         let mut settling = std::mem::take(&mut self.settling);
         for &i in &settling {
-            let msg = MESSAGES.get(i);
-            let h = self.rx.get_mut(i).and_then(|g| g.as_mut()?.0.settle());
-            if let (Some(msg), Some(h)) = (msg, h)
-                && let Some(v) = frame::values(msg, &h.frame)
-            {
-                self.apply(msg, h.at as f64 / 1e6, &h.frame, &v);
+            let Some(msg) = MESSAGES.get(i) else { continue };
+            while let Some(h) = self.rx.get_mut(i).and_then(|g| g.as_mut()?.0.settle()) {
+                if let Some(v) = frame::values(msg, &h.frame) {
+                    self.apply(msg, h.at as f64 / 1e6, &h.frame, &v);
+                }
             }
         }
         settling.clear();

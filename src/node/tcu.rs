@@ -115,10 +115,10 @@ impl Role for Tcu {
     }
 
     fn settle(&mut self, _k: Tick) {
-        if let Some(d) = self.request_rx.settle() {
+        while let Some(d) = self.request_rx.settle() {
             self.on_request(&d.v);
         }
-        if let Some(d) = self.motion.settle() {
+        while let Some(d) = self.motion.settle() {
             self.v_kmh = d.v[sig::vehicle_motion::SPEED];
         }
     }

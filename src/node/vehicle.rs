@@ -248,16 +248,16 @@ impl Role for Vehicle {
     }
 
     fn settle(&mut self, k: Tick) {
-        if let Some(d) = self.cmd.settle() {
+        while let Some(d) = self.cmd.settle() {
             self.on_command(&d, k);
         }
         for u in &mut self.units {
-            if let Some(d) = u.rx.settle() {
+            while let Some(d) = u.rx.settle() {
                 u.on_command(&d.v);
             }
         }
         for m in &mut self.motors {
-            if let Some(d) = m.rx.settle() {
+            while let Some(d) = m.rx.settle() {
                 m.achieved_n = d.v[sig::electric_brake_feedback::FORCE_ACHIEVED] * 1000.0;
             }
         }

@@ -118,11 +118,16 @@ impl Watched {
         self.delivered(h?)
     }
 
-    /// The end of the tick: the frame acted on in it, unless a twin (another frame for its
-    /// place in the same tick) undid it. Called once a tick, before the step.
+    /// The end of the tick: the frames acted on in it, oldest first, but those a twin (another
+    /// frame for the same place in the tick) undid. Called until `None`, once a tick, before the
+    /// step.
     pub fn settle(&mut self) -> Option<Delivered> {
-        let h = self.guard.settle()?;
-        self.delivered(h)
+        while let Some(h) = self.guard.settle() {
+            if let Some(d) = self.delivered(h) {
+                return Some(d);
+            }
+        }
+        None
     }
 
     fn delivered(&self, h: Held) -> Option<Delivered> {

@@ -109,11 +109,11 @@ impl Loop {
         Tick(at.min(k.0))
     }
 
-    /// Hands over the frames received before tick `k`. On the virtual clock a frame stamped at
-    /// this very tick waits for the next one, so that the outcome does not depend on the tasks'
-    /// order.
+    /// Hands over the frames received before tick `k`. A frame stamped at this very tick waits
+    /// for the next one, so that the outcome does not depend on the tasks' order (on the real
+    /// clock, on which of two tasks woken at one instant ran first) and a tick's frames reach
+    /// the guards together (a twin in the same tick undoes a frame).
     fn receive(&mut self, epoch: &Epoch, k: Tick) {
-        let gate = epoch.kind == ClockKind::Virtual;
         loop {
             let s = match self.pending.take() {
                 Some(s) => s,
@@ -123,7 +123,7 @@ impl Loop {
                 },
             };
             let at = self.stamp(epoch, &s, Tick(u64::MAX));
-            if gate && at >= k {
+            if at >= k {
                 self.pending = Some(s);
                 break;
             }

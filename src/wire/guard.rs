@@ -34,7 +34,7 @@ use super::frame::Frame;
 use super::{MessageDef, plausible};
 pub use held::{Foreign, Held};
 use schedule::Schedule;
-use settle::Settling;
+use settle::{Queue, Settling};
 
 mod dispute;
 mod early;
@@ -93,8 +93,9 @@ pub struct Guard {
     schedule: Schedule,
     /// The waiting frame came before its place was due.
     pending_early: bool,
-    /// The last frame acted on, until the end of its tick: a twin undoes it.
-    settling: Option<Settling>,
+    /// The frames acted on in this tick (several, for a receiver that fell behind), until the
+    /// end of the tick: a twin undoes one, and every one acted on after it.
+    settling: Queue,
     /// A frame whose tick ended while another was judged: the caller's to act on now.
     ready: Option<Held>,
     acts: u64,
@@ -131,7 +132,7 @@ impl Guard {
             taken_at: None,
             schedule: Schedule::new(cycle),
             pending_early: false,
-            settling: None,
+            settling: Queue::default(),
             ready: None,
             acts: 0,
         }
@@ -363,8 +364,8 @@ impl Guard {
     }
 
     /// Acts on `h`: the line moves on to it now, and it is delivered at the end of its tick,
-    /// unless a twin undoes it first ([`settle`]). A frame still settling is delivered now: its
-    /// tick is over (a receiver that fell behind reads several cycles at once).
+    /// unless a twin undoes it first ([`settle`]). A receiver that fell behind further than
+    /// the queue holds is handed the oldest now.
     fn act(&mut self, h: Held) {
         let before = Settling {
             held: h,
@@ -372,7 +373,7 @@ impl Guard {
             schedule: self.schedule,
         };
         self.acts += 1;
-        if let Some(s) = self.settling.replace(before) {
+        if let Some(s) = self.settling.push(before) {
             self.ready = Some(s.held);
         }
         // The line is established again: what was remembered before it is stale.

@@ -11,7 +11,7 @@ use super::schedule::Schedule;
 use super::{Guard, Held};
 use crate::wire::e2e::Class;
 
-/// The last frame acted on, and the line as it was before it (restored if a twin undoes it).
+/// A frame acted on, and the line as it was before it (restored if a twin undoes it).
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Settling {
     pub(super) held: Held,
@@ -19,51 +19,108 @@ pub(super) struct Settling {
     pub(super) schedule: Schedule,
 }
 
+/// Frames acted on in a tick a receiver handles: a receiver that stalled reads several ticks'
+/// frames in one batch, and a recording's frame for a place may come before the sender's.
+const QUEUE: usize = 8;
+
+/// The frames acted on and not yet delivered, oldest first.
+#[derive(Debug, Clone, Default)]
+pub(super) struct Queue {
+    items: [Option<Settling>; QUEUE],
+    len: usize,
+}
+
+impl Queue {
+    /// Adds the newest; gives the oldest if the queue was full.
+    pub(super) fn push(&mut self, s: Settling) -> Option<Settling> {
+        let out = if self.len == QUEUE { self.pop() } else { None };
+        if let Some(slot) = self.items.get_mut(self.len) {
+            *slot = Some(s);
+            self.len += 1;
+        }
+        out
+    }
+
+    /// Takes the oldest.
+    fn pop(&mut self) -> Option<Settling> {
+        if self.len == 0 {
+            return None;
+        }
+        let first = self.items.first_mut()?.take();
+        self.items.rotate_left(1);
+        self.len -= 1;
+        first
+    }
+
+    fn position(&self, counter: u8) -> Option<usize> {
+        self.items
+            .iter()
+            .take(self.len)
+            .position(|s| s.is_some_and(|s| s.held.counter == counter))
+    }
+
+    fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+}
+
 impl Guard {
-    /// The end of the tick in which the caller's frames came: the frame acted on that no twin
-    /// undid, to act on now. Call it once a tick, after the tick's frames and before the step
-    /// that uses them.
+    /// The end of the tick in which the caller's frames came: the oldest frame acted on that
+    /// no twin undid, to act on now. Call it until it gives `None`, once a tick, after the
+    /// tick's frames and before the step that uses them.
     pub fn settle(&mut self) -> Option<Held> {
-        self.settling.take().map(|s| s.held)
+        self.settling.pop().map(|s| s.held)
     }
 
     /// Whether a frame acted on waits for the end of its tick.
     pub fn settling(&self) -> bool {
-        self.settling.is_some()
+        !self.settling.is_empty()
     }
 
-    /// Whether `cand` is for the place of the frame still settling: the same frame again (a
+    /// Whether `cand` is for the place of a frame still settling: the same frame again (a
     /// repeat), or other data (a twin: one of the two is not the sender's, so neither is
-    /// delivered, and the line goes back to where it was before).
+    /// delivered, nor any frame acted on after it, whose places are disputed too; the line
+    /// goes back to where it was before it).
     pub(super) fn twin(&mut self, cand: &Held) -> bool {
-        let Some(s) = self.settling else {
+        let Some(i) = self.settling.position(cand.counter) else {
             return false;
         };
-        if s.held.counter != cand.counter {
+        let newest = i + 1 == self.settling.len;
+        let Some(s) = self.settling.items.get_mut(i).and_then(|s| s.as_mut()) else {
             return false;
-        }
+        };
         if s.held.frame == cand.frame {
-            self.second_source(Class::Repeated);
             // The sender's own frame, byte for byte, after a copy: what is delivered is what
             // the sender sent.
             if s.held.forged && !cand.forged {
                 self.forged_acted = self.forged_acted.saturating_sub(1);
-                let genuine = Held {
-                    forged: false,
-                    ..s.held
-                };
-                self.settling = Some(Settling { held: genuine, ..s });
-                self.acted = Some(genuine);
+                s.held.forged = false;
+                if newest {
+                    self.acted = Some(s.held);
+                }
             }
+            self.second_source(Class::Repeated);
             return true;
         }
-        self.settling = None;
-        if s.held.forged {
-            self.forged_acted = self.forged_acted.saturating_sub(1);
+        let first = *s;
+        for later in self
+            .settling
+            .items
+            .iter_mut()
+            .skip(i)
+            .take(self.settling.len - i)
+        {
+            if let Some(l) = later.take() {
+                self.forged_acted = self.forged_acted.saturating_sub(u64::from(l.held.forged));
+                if let Some(d) = self.disputed.get_mut(usize::from(l.held.counter)) {
+                    *d = Some(cand.at);
+                }
+            }
         }
-        self.acted = s.acted;
-        self.schedule = s.schedule;
-        self.conflict(&s.held, cand);
+        self.settling.len = i;
+        self.acted = first.acted;
+        self.schedule = first.schedule;
+        self.conflict(&first.held, cand);
         true
     }
 }
@@ -79,7 +136,7 @@ mod tests {
             .iter()
             .filter_map(|(f, forged)| g.on_frame(ubc(), f, *forged, at, true))
             .collect();
-        out.extend(g.settle());
+        out.extend(std::iter::from_fn(|| g.settle()));
         out.iter().map(|h| (h.counter, h.forged)).collect()
     }
 
@@ -125,5 +182,32 @@ mod tests {
         let frames = [(genuine(4, 5), true), (genuine(3, 2), false)];
         assert_eq!(tick(&mut g, &frames, 104), []);
         assert_eq!(g.forged_acted(), 0);
+    }
+
+    /// A receiver that stalled reads three ticks in one batch, a recording's frames for them
+    /// first (its sender did not stall) or last: a twin undoes its frame and every frame acted
+    /// on after it, and their places stay closed.
+    #[test]
+    fn a_batch_of_ticks_after_a_stall_delivers_nothing_of_two_streams() {
+        for forged_first in [true, false] {
+            let mut g = started(2, 102);
+            let mut frames: Vec<(u64, Frame, bool)> = Vec::new();
+            for (c, at) in [(3, 103), (4, 104), (5, 105)] {
+                frames.push((at, genuine(c, 9), true));
+            }
+            for (c, at) in [(3, 103), (4, 104), (5, 105)] {
+                frames.push((at, genuine(c, 1), false));
+            }
+            if !forged_first {
+                frames.rotate_left(3);
+            }
+            let mut out: Vec<_> = frames
+                .iter()
+                .filter_map(|(at, f, forged)| g.on_frame(ubc(), f, *forged, *at, true))
+                .collect();
+            out.extend(std::iter::from_fn(|| g.settle()));
+            assert!(out.is_empty(), "forged first {forged_first}: {out:?}");
+            assert_eq!(g.forged_acted(), 0);
+        }
     }
 }

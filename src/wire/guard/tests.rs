@@ -22,8 +22,11 @@ fn feed(g: &mut Guard, f: &Frame, forged: bool) -> Option<Held> {
 
 /// One frame in a tick of its own: what the guard delivers by the end of the tick.
 pub(super) fn feed_at(g: &mut Guard, f: &Frame, forged: bool, at: u64) -> Option<Held> {
-    let now = g.on_frame(ubc(), f, forged, at, true);
-    g.settle().or(now)
+    let mut last = g.on_frame(ubc(), f, forged, at, true);
+    while let Some(h) = g.settle() {
+        last = Some(h);
+    }
+    last
 }
 
 /// A guard that has seen a clean stream, its last frame acted on `counter` at stamp `at`.
@@ -174,7 +177,7 @@ fn babble(seed: u64, n: u32) -> (u64, u64, u32, u64) {
                 gap = 0;
             }
         }
-        if let Some(h) = g.settle() {
+        while let Some(h) = g.settle() {
             acted += u64::from(!h.forged);
         }
         gap += 1;
@@ -287,7 +290,7 @@ fn replay(offset: u8, seed: u64) -> (u64, u64) {
                 genuine_acted += u64::from(!h.forged);
             }
         }
-        if let Some(h) = g.settle() {
+        while let Some(h) = g.settle() {
             genuine_acted += u64::from(!h.forged);
         }
     }
@@ -348,7 +351,7 @@ fn late_sender(seed: u64, n: u64) -> (u64, u64, u64, u64) {
             }
         }
         // The receiver's step, at the end of its tick of one cycle.
-        if let Some(h) = g.settle() {
+        while let Some(h) = g.settle() {
             acted += u64::from(!h.forged);
         }
         cycle += if rng.next().is_multiple_of(50) {
