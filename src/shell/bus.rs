@@ -128,6 +128,12 @@ fn filter_of(ids: Option<&[u32]>) -> Option<Vec<bool>> {
 static NEXT_ID: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(1);
 
 impl Port {
+    /// Whether its frames are stamped with their send time (the virtual bus) rather than with
+    /// the time they were read (SocketCAN).
+    pub fn stamps_sends(&self) -> bool {
+        matches!(self.backend, Backend::Virtual { .. })
+    }
+
     /// A port on the virtual bus; with `echo` it also receives its own frames; with `ids` only
     /// those.
     pub fn virtual_port(bus: &VirtualBus, echo: bool, ids: Option<&[u32]>) -> Self {
