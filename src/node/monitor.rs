@@ -171,6 +171,18 @@ impl Monitor {
     /// the order they came. Call it once more after the last frame.
     pub fn settle(&mut self) {
         let mut settling = std::mem::take(&mut self.settling);
+        // A row is the motion with the brake states of its own tick, whichever order the
+        // senders' frames came in (on the bus it is the tasks', or the ECUs', order).
+        let motion = |i: &usize| {
+            MESSAGES
+                .get(*i)
+                .is_some_and(|m| m.id == sig::vehicle_motion::FIRST_ID)
+        };
+        let last = settling.iter().position(motion);
+        if let Some(at) = last {
+            let i = settling.remove(at);
+            settling.push(i);
+        }
         for &i in &settling {
             let Some(msg) = MESSAGES.get(i) else { continue };
             while let Some(h) = self.rx.get_mut(i).and_then(|g| g.as_mut()?.0.settle()) {

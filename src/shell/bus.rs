@@ -239,8 +239,9 @@ impl Port {
         }
     }
 
-    /// The next frame already received, without waiting. `now_s` stamps SocketCAN frames.
-    pub fn try_recv(&mut self, now_s: f64) -> Option<Stamped> {
+    /// The next frame already received, without waiting. `now` stamps SocketCAN frames (only
+    /// they read the clock: a virtual frame carries its send time).
+    pub fn try_recv(&mut self, now: impl Fn() -> f64) -> Option<Stamped> {
         loop {
             match &mut self.backend {
                 Backend::Virtual { id, rx, echo, .. } => match rx.try_recv() {
@@ -260,7 +261,7 @@ impl Port {
                     Ok(f) => {
                         if let Some(frame) = self.classify(f) {
                             return Some(Stamped {
-                                t_s: now_s,
+                                t_s: now(),
                                 frame,
                                 from: 0,
                                 forged: false,
@@ -369,7 +370,7 @@ mod tests {
         b.send(0.0, f(2)).await;
         a.send(0.0, f(3)).await;
         let ids = |p: &mut Port| {
-            std::iter::from_fn(|| p.try_recv(0.0))
+            std::iter::from_fn(|| p.try_recv(|| 0.0))
                 .map(|s| s.frame.id)
                 .collect::<Vec<_>>()
         };

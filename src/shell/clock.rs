@@ -306,6 +306,10 @@ impl Ticker {
                 let mut buf = [0u8; 8];
                 match nix::unistd::read(fd.get_ref(), &mut buf) {
                     Ok(8) => {
+                        // The read took every expiration: the fd is not readable until the
+                        // next, so a second read to see EAGAIN would only cost a syscall a
+                        // tick. (Tokio keeps the readiness if the driver saw a newer event.)
+                        guard.clear_ready();
                         let n = u64::from_ne_bytes(buf).max(1);
                         self.k += n;
                         record_real(

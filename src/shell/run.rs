@@ -140,7 +140,7 @@ impl Watching {
 
     /// The last frames (a safe state among them) still go to the log, which is then closed.
     fn drain(&mut self, epoch: Epoch) -> Result<(), RunError> {
-        while let Some(s) = self.port.try_recv(epoch.elapsed_s()) {
+        while let Some(s) = self.port.try_recv(|| epoch.elapsed_s()) {
             self.on(&s);
         }
         self.mon.settle();
@@ -153,20 +153,27 @@ impl Watching {
     }
 
     /// Until standstill plus the hold, the time limit, or a signal.
-    async fn until_the_end(&mut self, epoch: Epoch, opts: &RunOptions) {
-        let deadline = epoch.tokio + Duration::from_secs_f64(opts.t_max_s);
+    /// Runs as a task of the runtime, not on the thread that blocks on the run: a frame woke
+    /// that thread across a futex, once for every role's send; and it reads what is waiting in
+    /// one go.
+    async fn until_the_end(&mut self, epoch: Epoch, t_max_s: f64, hold_s: f64) {
+        let deadline = epoch.tokio + Duration::from_secs_f64(t_max_s);
         let mut signal = std::pin::pin!(shutdown_signal());
         loop {
             tokio::select! {
                 s = self.port.recv(|| epoch.elapsed_s()) => {
                     let Some(s) = s else { break };
-                    self.on(&s);
-                    if self.mon.standstill_at().is_some_and(|(t, _)| s.t_s >= t + opts.hold_s) {
+                    if self.held_to_the_end(&s, hold_s) {
                         break;
+                    }
+                    while let Some(s) = self.port.try_recv(|| epoch.elapsed_s()) {
+                        if self.held_to_the_end(&s, hold_s) {
+                            return;
+                        }
                     }
                 }
                 _ = tokio::time::sleep_until(deadline) => {
-                    tracing::warn!(t_max_s = opts.t_max_s, "time limit reached before standstill");
+                    tracing::warn!(t_max_s, "time limit reached before standstill");
                     break;
                 }
                 _ = &mut signal => {
@@ -176,6 +183,16 @@ impl Watching {
                 }
             }
         }
+    }
+}
+
+impl Watching {
+    /// Takes a frame; whether the standstill has now been held for `hold_s`.
+    fn held_to_the_end(&mut self, s: &super::bus::Stamped, hold_s: f64) -> bool {
+        self.on(s);
+        self.mon
+            .standstill_at()
+            .is_some_and(|(t, _)| s.t_s >= t + hold_s)
     }
 }
 
@@ -314,7 +331,13 @@ pub async fn run(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, RunEr
         keep_ids: opts.keep_ids.clone(),
         kept: Vec::new(),
     };
-    w.until_the_end(epoch, &opts).await;
+    let (t_max_s, hold_s) = (opts.t_max_s, opts.hold_s);
+    let mut w = tokio::spawn(async move {
+        w.until_the_end(epoch, t_max_s, hold_s).await;
+        w
+    })
+    .await
+    .map_err(|e| RunError::Runtime(std::io::Error::other(format!("monitor task: {e}"))))?;
     let _ = stop_tx.send(if w.shutdown {
         Stop::Shutdown
     } else {

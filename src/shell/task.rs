@@ -120,7 +120,7 @@ impl Loop {
         loop {
             let s = match self.pending.take() {
                 Some(s) => s,
-                None => match self.port.try_recv(epoch.elapsed_s()) {
+                None => match self.port.try_recv(|| epoch.elapsed_s()) {
                     Some(s) => s,
                     None => break,
                 },

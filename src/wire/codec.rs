@@ -64,13 +64,23 @@ fn put(data: &mut u64, sig: &SignalDef, raw: i64) {
     *data |= ((raw as u64) & m) << sig.start;
 }
 
-/// The raw value of a signal in a payload (up to 8 bytes).
-pub fn get_raw(payload: &[u8], sig: &SignalDef) -> i64 {
+/// A payload (up to 8 bytes) as the little-endian word its signals' start bits count in.
+pub(crate) fn word(payload: &[u8]) -> u64 {
     let mut buf = [0u8; 8];
     for (b, p) in buf.iter_mut().zip(payload) {
         *b = *p;
     }
-    let v = (u64::from_le_bytes(buf) >> sig.start) & mask(sig.len);
+    u64::from_le_bytes(buf)
+}
+
+/// The raw value of a signal in a payload (up to 8 bytes).
+pub fn get_raw(payload: &[u8], sig: &SignalDef) -> i64 {
+    raw_in(word(payload), sig)
+}
+
+/// The raw value of a signal in a payload's [`word`]: a frame's signals are read from one.
+pub(crate) fn raw_in(word: u64, sig: &SignalDef) -> i64 {
+    let v = (word >> sig.start) & mask(sig.len);
     if sig.signed && sig.len < 64 && v & (1u64 << (sig.len - 1)) != 0 {
         (v | !mask(sig.len)) as i64
     } else {
@@ -126,11 +136,7 @@ fn pack(
         } else {
             x
         };
-        put(
-            &mut v,
-            sig,
-            to_raw(sig, x).clamp(to_raw(sig, sig.min), to_raw(sig, sig.max)),
-        );
+        put(&mut v, sig, to_raw(sig, x).clamp(sig.enc_min, sig.enc_max));
     }
     *out = v.to_le_bytes();
     Ok(usize::from(msg.dlc))
@@ -166,8 +172,9 @@ pub fn decode(msg: &MessageDef, payload: &[u8], values: &mut [f64]) -> Result<()
             expected: msg.signals.len(),
         });
     }
+    let w = word(payload);
     for (sig, v) in msg.signals.iter().zip(values.iter_mut()) {
-        *v = to_phys(sig, get_raw(payload, sig));
+        *v = to_phys(sig, raw_in(w, sig));
     }
     Ok(())
 }
@@ -178,6 +185,15 @@ mod tests {
 
     fn vm() -> &'static MessageDef {
         MessageDef::by_name("VehicleMotion").unwrap()
+    }
+
+    #[test]
+    fn the_encoders_clamp_is_min_and_max_rounded() {
+        for m in crate::wire::MESSAGES {
+            for s in m.signals {
+                assert_eq!((s.enc_min, s.enc_max), (to_raw(s, s.min), to_raw(s, s.max)));
+            }
+        }
     }
 
     #[test]

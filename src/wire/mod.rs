@@ -27,6 +27,13 @@ pub struct SignalDef {
     pub offset: f64,
     pub min: f64,
     pub max: f64,
+    /// The raws within [min, max], half an LSB of slack included (`build.rs` finds them with
+    /// the float test, so the check on every frame compares integers).
+    pub raw_min: i64,
+    pub raw_max: i64,
+    /// The raws the encoder writes for min and max (`codec::to_raw`), its clamp.
+    pub enc_min: i64,
+    pub enc_max: i64,
     pub unit: &'static str,
     /// `VAL_` table: raw value → name.
     pub choices: &'static [(i64, &'static str)],
@@ -39,6 +46,8 @@ pub struct MessageDef {
     pub id: u32,
     pub name: &'static str,
     pub dlc: u8,
+    /// The bits of the first `dlc` bytes that no signal uses (a plausible frame has them zero).
+    pub reserved: u64,
     pub transmitter: &'static str,
     /// The nodes (`BU_`) that receive any of its signals.
     pub receivers: &'static [&'static str],

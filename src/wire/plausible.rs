@@ -7,7 +7,7 @@
 //! is built on it.
 
 use super::MessageDef;
-use super::codec::{get_raw, mask, to_phys};
+use super::codec::{get_raw, mask, raw_in, to_phys, word};
 use thiserror::Error;
 
 #[derive(Debug, Clone, Copy, PartialEq, Error)]
@@ -47,11 +47,8 @@ pub fn check(msg: &MessageDef, payload: &[u8]) -> Result<(), Implausible> {
             dlc: msg.dlc,
         });
     }
-    let mut buf = [0u8; 8];
-    for (b, p) in buf.iter_mut().zip(payload) {
-        *b = *p;
-    }
-    let set = u64::from_le_bytes(buf) & reserved_mask(msg);
+    let w = word(payload);
+    let set = w & msg.reserved;
     if set != 0 {
         return Err(Implausible::Reserved {
             message: msg.name,
@@ -59,14 +56,12 @@ pub fn check(msg: &MessageDef, payload: &[u8]) -> Result<(), Implausible> {
         });
     }
     for s in msg.signals {
-        let value = to_phys(s, get_raw(payload, s));
-        // Half an LSB of slack: the range is physical, the value a rounded raw.
-        let slack = s.factor.abs() / 2.0;
-        if value < s.min - slack || value > s.max + slack {
+        let raw = raw_in(w, s);
+        if raw < s.raw_min || raw > s.raw_max {
             return Err(Implausible::Range {
                 message: msg.name,
                 signal: s.name,
-                value,
+                value: to_phys(s, raw),
                 min: s.min,
                 max: s.max,
             });
@@ -130,6 +125,60 @@ mod tests {
 
     fn msg(name: &str) -> &'static MessageDef {
         MessageDef::by_name(name).unwrap()
+    }
+
+    #[test]
+    fn raw_bounds_are_the_float_range_test() {
+        // The bounds come from build.rs; the test they replace is the DBC's physical range
+        // with half an LSB of slack. Every raw of every signal up to 20 bits, and the ends of
+        // wider ones.
+        for m in crate::wire::MESSAGES {
+            for s in m.signals {
+                let slack = s.factor.abs() / 2.0;
+                let float = |r: i64| {
+                    let v = to_phys(s, r);
+                    v >= s.min - slack && v <= s.max + slack
+                };
+                let (lo, hi) = if s.signed {
+                    (-(1i64 << (s.len - 1)), (1i64 << (s.len - 1)) - 1)
+                } else {
+                    (0, mask(s.len).min(i64::MAX as u64) as i64)
+                };
+                let raws: Vec<i64> = if s.len <= 20 {
+                    (lo..=hi).collect()
+                } else {
+                    [
+                        lo,
+                        lo + 1,
+                        s.raw_min - 1,
+                        s.raw_min,
+                        s.raw_max,
+                        s.raw_max + 1,
+                        hi - 1,
+                        hi,
+                    ]
+                    .into_iter()
+                    .filter(|r| (lo..=hi).contains(r))
+                    .collect()
+                };
+                for r in raws {
+                    assert_eq!(
+                        (s.raw_min..=s.raw_max).contains(&r),
+                        float(r),
+                        "{}.{} raw {r}",
+                        m.name,
+                        s.name
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_generated_reserved_bits_are_the_signals_complement() {
+        for m in crate::wire::MESSAGES {
+            assert_eq!(m.reserved, reserved_mask(m), "{}", m.name);
+        }
     }
 
     #[test]

@@ -23,18 +23,25 @@ pub(super) struct Settling {
 /// frames in one batch, and a recording's frame for a place may come before the sender's.
 const QUEUE: usize = 8;
 
-/// The frames acted on and not yet delivered, oldest first.
+/// The frames acted on and not yet delivered, oldest first: a ring, so that taking the oldest
+/// moves nothing (it is done for every frame every receiver acts on).
 #[derive(Debug, Clone, Default)]
 pub(super) struct Queue {
     items: [Option<Settling>; QUEUE],
+    head: usize,
     len: usize,
 }
 
 impl Queue {
+    fn slot(&self, i: usize) -> usize {
+        (self.head + i) % QUEUE
+    }
+
     /// Adds the newest; gives the oldest if the queue was full.
     pub(super) fn push(&mut self, s: Settling) -> Option<Settling> {
         let out = if self.len == QUEUE { self.pop() } else { None };
-        if let Some(slot) = self.items.get_mut(self.len) {
+        let at = self.slot(self.len);
+        if let Some(slot) = self.items.get_mut(at) {
             *slot = Some(s);
             self.len += 1;
         }
@@ -46,17 +53,35 @@ impl Queue {
         if self.len == 0 {
             return None;
         }
-        let first = self.items.first_mut()?.take();
-        self.items.rotate_left(1);
+        let first = self.items.get_mut(self.head)?.take();
+        self.head = (self.head + 1) % QUEUE;
         self.len -= 1;
         first
     }
 
+    /// The i-th oldest.
+    fn get_mut(&mut self, i: usize) -> Option<&mut Settling> {
+        let at = self.slot(i);
+        self.items.get_mut(at)?.as_mut()
+    }
+
     fn position(&self, counter: u8) -> Option<usize> {
-        self.items
-            .iter()
-            .take(self.len)
-            .position(|s| s.is_some_and(|s| s.held.counter == counter))
+        (0..self.len).position(|i| {
+            self.items
+                .get(self.slot(i))
+                .is_some_and(|s| s.is_some_and(|s| s.held.counter == counter))
+        })
+    }
+
+    /// Takes the i-th oldest and every newer one, oldest first.
+    fn split_off(&mut self, i: usize, mut each: impl FnMut(Settling)) {
+        for j in i..self.len {
+            let at = self.slot(j);
+            if let Some(l) = self.items.get_mut(at).and_then(Option::take) {
+                each(l);
+            }
+        }
+        self.len = self.len.min(i);
     }
 
     fn is_empty(&self) -> bool {
@@ -86,7 +111,7 @@ impl Guard {
             return false;
         };
         let newest = i + 1 == self.settling.len;
-        let Some(s) = self.settling.items.get_mut(i).and_then(|s| s.as_mut()) else {
+        let Some(s) = self.settling.get_mut(i) else {
             return false;
         };
         if s.held.frame == cand.frame {
@@ -103,21 +128,13 @@ impl Guard {
             return true;
         }
         let first = *s;
-        for later in self
-            .settling
-            .items
-            .iter_mut()
-            .skip(i)
-            .take(self.settling.len - i)
-        {
-            if let Some(l) = later.take() {
-                self.forged_acted = self.forged_acted.saturating_sub(u64::from(l.held.forged));
-                if let Some(d) = self.disputed.get_mut(usize::from(l.held.counter)) {
-                    *d = Some(cand.at);
-                }
+        let (forged_acted, disputed) = (&mut self.forged_acted, &mut self.disputed);
+        self.settling.split_off(i, |l| {
+            *forged_acted = forged_acted.saturating_sub(u64::from(l.held.forged));
+            if let Some(d) = disputed.get_mut(usize::from(l.held.counter)) {
+                *d = Some(cand.at);
             }
-        }
-        self.settling.len = i;
+        });
         self.acted = first.acted;
         self.schedule = first.schedule;
         self.conflict(&first.held, cand);
