@@ -1,5 +1,5 @@
 //! Generates the wire tables from `dbc/emu_brake.dbc` (parsed with can-dbc): every message, its
-//! signals, cycle times, E2E Data IDs and value tables. The codec in `src/protocol` packs and
+//! signals, cycle times, E2E Data IDs and value tables. The codec in `src/wire` packs and
 //! unpacks frames only through these tables, so the DBC is the one source of truth for the wire.
 
 use can_dbc::{
@@ -7,6 +7,10 @@ use can_dbc::{
     ValDescription, ValueDescription, ValueType,
 };
 use std::fmt::Write as _;
+
+// The raw limits the generated tables hold, computed by the very functions the codec uses.
+#[path = "src/wire/limits.rs"]
+mod limits;
 
 const DBC: &str = "dbc/emu_brake.dbc";
 
@@ -256,9 +260,10 @@ fn signal_def(dbc: &Dbc, m: &can_dbc::Message, s: &can_dbc::Signal) -> String {
         })
         .unwrap_or_default();
     let signed = s.value_type == ValueType::Signed;
+    let len = s.size as u32;
     let (raw_min, raw_max) =
-        raw_bounds(s.size, signed, s.factor, s.offset, num(&s.min), num(&s.max));
-    let enc = |phys: f64| to_raw(s.size, signed, s.factor, s.offset, phys);
+        limits::raw_bounds(len, signed, s.factor, s.offset, num(&s.min), num(&s.max));
+    let enc = |phys: f64| limits::to_raw(len, signed, s.factor, s.offset, phys);
     let (enc_min, enc_max) = (enc(num(&s.min)), enc(num(&s.max)));
     format!(
         "        SignalDef {{ name: {:?}, start: {}, len: {}, signed: {}, factor: {:?}, offset: {:?}, min: {:?}, max: {:?}, raw_min: {}, raw_max: {}, enc_min: {}, enc_max: {}, unit: {:?}, choices: &[{}], comment: {:?} }},\n",
@@ -282,74 +287,12 @@ fn signal_def(dbc: &Dbc, m: &can_dbc::Message, s: &can_dbc::Signal) -> String {
 
 /// The bits of the message's length that no signal uses (`plausible::reserved_mask`).
 fn reserved(m: &can_dbc::Message) -> u64 {
-    let used = m.signals.iter().fold(0u64, |acc, s| {
-        let bits = if s.size >= 64 {
-            u64::MAX
-        } else {
-            (1u64 << s.size) - 1
-        };
-        acc | bits.checked_shl(s.start_bit as u32).unwrap_or(0)
-    });
-    let all = if m.size >= 8 {
-        u64::MAX
-    } else {
-        (1u64 << (m.size * 8)) - 1
-    };
-    all & !used
-}
-
-/// `codec::to_raw`, the same operations: the raw the encoder writes for a physical value.
-fn to_raw(len: u64, signed: bool, factor: f64, offset: f64, phys: f64) -> i64 {
-    let raw = ((phys - offset) / factor).round();
-    let (lo, hi) = if signed {
-        (-(1i64 << (len - 1)), (1i64 << (len - 1)) - 1)
-    } else if len >= 63 {
-        (0, i64::MAX)
-    } else {
-        (0, (1i64 << len) - 1)
-    };
-    if raw.is_nan() {
-        return 0;
-    }
-    (raw as i64).clamp(lo, hi)
-}
-
-/// The raws whose physical value lies in [min, max] with half an LSB of slack, the very test
-/// `plausible::check` makes in floats (`raw·factor + offset` is monotone in the raw, so the
-/// raws that pass are one interval): found from the estimate and nudged by that test, so that
-/// a receiver compares integers. `(1, 0)` when none passes.
-fn raw_bounds(len: u64, signed: bool, factor: f64, offset: f64, min: f64, max: f64) -> (i64, i64) {
-    let (lo_bits, hi_bits) = if signed {
-        (-(1i64 << (len - 1)), (1i64 << (len - 1)) - 1)
-    } else if len >= 63 {
-        (0, i64::MAX)
-    } else {
-        (0, (1i64 << len) - 1)
-    };
-    let slack = factor.abs() / 2.0;
-    let passes = |r: i64| {
-        let v = r as f64 * factor + offset;
-        v >= min - slack && v <= max + slack
-    };
-    let (a, b) = (
-        (min - slack - offset) / factor,
-        (max + slack - offset) / factor,
-    );
-    let clamp = |x: f64| (x.round() as i64).clamp(lo_bits, hi_bits);
-    let (mut lo, mut hi) = (clamp(a.min(b)), clamp(a.max(b)));
-    while lo > lo_bits && passes(lo - 1) {
-        lo -= 1;
-    }
-    while lo <= hi && !passes(lo) {
-        lo += 1;
-    }
-    while hi < hi_bits && passes(hi + 1) {
-        hi += 1;
-    }
-    while hi >= lo && !passes(hi) {
-        hi -= 1;
-    }
-    if lo > hi { (1, 0) } else { (lo, hi) }
+    limits::reserved(
+        u32::try_from(m.size).unwrap_or(8),
+        m.signals
+            .iter()
+            .map(|s| (s.start_bit as u32, s.size as u32)),
+    )
 }
 
 /// The nodes that receive any of a message's signals (`Vector__XXX`, nobody, left out).

@@ -16,3 +16,4 @@ mod realtime;
 pub mod report;
 pub mod run;
 pub mod task;
+mod watching;

@@ -9,12 +9,12 @@ use super::log::BusLog;
 use super::options::{BusChoice, RunOptions};
 pub use super::report::RunReport;
 use super::task::{Jitter, Lateness, TaskReport, TaskSetup, role_task};
+use super::watching::Watching;
 use crate::model::{Model, trace};
 use crate::node::monitor::Monitor;
 use crate::node::plan::PlanError;
 use crate::node::{NodeConfig, NodeError, RoleId, RoleReport};
 use crate::wire::e2e;
-use crate::wire::frame::Frame;
 use std::sync::Arc;
 use std::time::Duration;
 use thiserror::Error;
@@ -97,102 +97,6 @@ fn open_port(
             iface: i.clone(),
             source,
         }),
-    }
-}
-
-async fn shutdown_signal() {
-    let term = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate());
-    match term {
-        Ok(mut term) => {
-            tokio::select! {
-                _ = tokio::signal::ctrl_c() => {}
-                _ = term.recv() => {}
-            }
-        }
-        Err(_) => {
-            let _ = tokio::signal::ctrl_c().await;
-        }
-    }
-}
-
-/// What the monitor saw by the end.
-struct Watching {
-    mon: Monitor,
-    logs: Vec<BusLog>,
-    port: Port,
-    shutdown: bool,
-    node_time: f64,
-    keep_ids: Vec<u32>,
-    kept: Vec<(f64, Frame)>,
-}
-
-impl Watching {
-    fn on(&mut self, s: &super::bus::Stamped) {
-        for log in &mut self.logs {
-            log.write(s);
-        }
-        self.node_time = s.t_s;
-        self.mon.on(s.t_s, &s.frame, s.forged);
-        if self.keep_ids.contains(&s.frame.id) {
-            self.kept.push((s.t_s, s.frame));
-        }
-    }
-
-    /// The last frames (a safe state among them) still go to the log, which is then closed.
-    fn drain(&mut self, epoch: Epoch) -> Result<(), RunError> {
-        while let Some(s) = self.port.try_recv(|| epoch.elapsed_s()) {
-            self.on(&s);
-        }
-        self.mon.settle();
-        for log in std::mem::take(&mut self.logs) {
-            let path = log.path().display().to_string();
-            log.finish()
-                .map_err(|source| RunError::CaptureWrite { path, source })?;
-        }
-        Ok(())
-    }
-
-    /// Until standstill plus the hold, the time limit, or a signal.
-    /// Runs as a task of the runtime, not on the thread that blocks on the run: a frame woke
-    /// that thread across a futex, once for every role's send; and it reads what is waiting in
-    /// one go.
-    async fn until_the_end(&mut self, epoch: Epoch, t_max_s: f64, hold_s: f64) {
-        let deadline = epoch.tokio + Duration::from_secs_f64(t_max_s);
-        let mut signal = std::pin::pin!(shutdown_signal());
-        loop {
-            tokio::select! {
-                s = self.port.recv(|| epoch.elapsed_s()) => {
-                    let Some(s) = s else { break };
-                    if self.held_to_the_end(&s, hold_s) {
-                        break;
-                    }
-                    while let Some(s) = self.port.try_recv(|| epoch.elapsed_s()) {
-                        if self.held_to_the_end(&s, hold_s) {
-                            return;
-                        }
-                    }
-                }
-                _ = tokio::time::sleep_until(deadline) => {
-                    tracing::warn!(t_max_s, "time limit reached before standstill");
-                    break;
-                }
-                _ = &mut signal => {
-                    tracing::info!("shutdown signal: putting the safe state on the bus");
-                    self.shutdown = true;
-                    break;
-                }
-            }
-        }
-    }
-}
-
-impl Watching {
-    /// Takes a frame; whether the standstill has now been held for `hold_s`.
-    fn held_to_the_end(&mut self, s: &super::bus::Stamped, hold_s: f64) -> bool {
-        self.on(s);
-        self.mon
-            .standstill_at()
-            .is_some_and(|(t, _)| s.t_s >= t + hold_s)
     }
 }
 

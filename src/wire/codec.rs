@@ -42,16 +42,7 @@ pub(crate) fn mask(len: u32) -> u64 {
 
 /// The raw integer for a physical value: round to nearest, clamped to the signal's bits.
 pub fn to_raw(sig: &SignalDef, phys: f64) -> i64 {
-    let raw = ((phys - sig.offset) / sig.factor).round();
-    let (lo, hi) = if sig.signed {
-        (-(1i64 << (sig.len - 1)), (1i64 << (sig.len - 1)) - 1)
-    } else {
-        (0, mask(sig.len).min(i64::MAX as u64) as i64)
-    };
-    if raw.is_nan() {
-        return 0;
-    }
-    (raw as i64).clamp(lo, hi)
+    super::limits::to_raw(sig.len, sig.signed, sig.factor, sig.offset, phys)
 }
 
 pub fn to_phys(sig: &SignalDef, raw: i64) -> f64 {

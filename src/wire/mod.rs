@@ -13,6 +13,7 @@ pub mod decode;
 pub mod e2e;
 pub mod frame;
 pub mod guard;
+pub mod limits;
 pub mod plausible;
 pub mod threat;
 

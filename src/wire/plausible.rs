@@ -32,10 +32,10 @@ pub enum Implausible {
 
 /// The bits of the first `dlc` bytes that no signal of `msg` uses.
 pub fn reserved_mask(msg: &MessageDef) -> u64 {
-    let used = msg.signals.iter().fold(0u64, |m, s| {
-        m | mask(s.len).checked_shl(s.start).unwrap_or(0)
-    });
-    mask(u32::from(msg.dlc) * 8) & !used
+    super::limits::reserved(
+        u32::from(msg.dlc),
+        msg.signals.iter().map(|s| (s.start, s.len)),
+    )
 }
 
 /// Whether `payload` could be a frame of `msg`.
@@ -177,7 +177,16 @@ mod tests {
     #[test]
     fn the_generated_reserved_bits_are_the_signals_complement() {
         for m in crate::wire::MESSAGES {
-            assert_eq!(m.reserved, reserved_mask(m), "{}", m.name);
+            // Bit by bit: set where no signal's [start, start + len) covers it.
+            let expected = (0..u32::from(m.dlc) * 8)
+                .filter(|b| {
+                    !m.signals
+                        .iter()
+                        .any(|s| (s.start..s.start + s.len).contains(b))
+                })
+                .fold(0u64, |acc, b| acc | 1 << b);
+            assert_eq!(m.reserved, expected, "{}", m.name);
+            assert_eq!(reserved_mask(m), expected, "{}", m.name);
         }
     }
 

@@ -1,0 +1,106 @@
+//! The run's own port: every frame on the bus goes to the captures and the trace builder, until
+//! the standstill has been held, the time limit, or a shutdown signal.
+
+use super::bus::Port;
+use super::clock::Epoch;
+use super::log::BusLog;
+use super::run::RunError;
+use crate::node::monitor::Monitor;
+use crate::wire::frame::Frame;
+use std::time::Duration;
+
+async fn shutdown_signal() {
+    let term = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate());
+    match term {
+        Ok(mut term) => {
+            tokio::select! {
+                _ = tokio::signal::ctrl_c() => {}
+                _ = term.recv() => {}
+            }
+        }
+        Err(_) => {
+            let _ = tokio::signal::ctrl_c().await;
+        }
+    }
+}
+
+/// What the monitor saw by the end.
+pub(super) struct Watching {
+    pub(super) mon: Monitor,
+    pub(super) logs: Vec<BusLog>,
+    pub(super) port: Port,
+    pub(super) shutdown: bool,
+    pub(super) node_time: f64,
+    pub(super) keep_ids: Vec<u32>,
+    pub(super) kept: Vec<(f64, Frame)>,
+}
+
+impl Watching {
+    fn on(&mut self, s: &super::bus::Stamped) {
+        for log in &mut self.logs {
+            log.write(s);
+        }
+        self.node_time = s.t_s;
+        self.mon.on(s.t_s, &s.frame, s.forged);
+        if self.keep_ids.contains(&s.frame.id) {
+            self.kept.push((s.t_s, s.frame));
+        }
+    }
+
+    /// The last frames (a safe state among them) still go to the log, which is then closed.
+    pub(super) fn drain(&mut self, epoch: Epoch) -> Result<(), RunError> {
+        while let Some(s) = self.port.try_recv(|| epoch.elapsed_s()) {
+            self.on(&s);
+        }
+        self.mon.settle();
+        for log in std::mem::take(&mut self.logs) {
+            let path = log.path().display().to_string();
+            log.finish()
+                .map_err(|source| RunError::CaptureWrite { path, source })?;
+        }
+        Ok(())
+    }
+
+    /// Until standstill plus the hold, the time limit, or a signal.
+    /// Runs as a task of the runtime, not on the thread that blocks on the run: a frame woke
+    /// that thread across a futex, once for every role's send; and it reads what is waiting in
+    /// one go.
+    pub(super) async fn until_the_end(&mut self, epoch: Epoch, t_max_s: f64, hold_s: f64) {
+        let deadline = epoch.tokio + Duration::from_secs_f64(t_max_s);
+        let mut signal = std::pin::pin!(shutdown_signal());
+        loop {
+            tokio::select! {
+                s = self.port.recv(|| epoch.elapsed_s()) => {
+                    let Some(s) = s else { break };
+                    if self.held_to_the_end(&s, hold_s) {
+                        break;
+                    }
+                    while let Some(s) = self.port.try_recv(|| epoch.elapsed_s()) {
+                        if self.held_to_the_end(&s, hold_s) {
+                            return;
+                        }
+                    }
+                }
+                _ = tokio::time::sleep_until(deadline) => {
+                    tracing::warn!(t_max_s, "time limit reached before standstill");
+                    break;
+                }
+                _ = &mut signal => {
+                    tracing::info!("shutdown signal: putting the safe state on the bus");
+                    self.shutdown = true;
+                    break;
+                }
+            }
+        }
+    }
+}
+
+impl Watching {
+    /// Takes a frame; whether the standstill has now been held for `hold_s`.
+    fn held_to_the_end(&mut self, s: &super::bus::Stamped, hold_s: f64) -> bool {
+        self.on(s);
+        self.mon
+            .standstill_at()
+            .is_some_and(|(t, _)| s.t_s >= t + hold_s)
+    }
+}
