@@ -311,10 +311,18 @@ fn receivers(m: &can_dbc::Message) -> Vec<String> {
 /// The `MESSAGES` table: each message's signals as a const, and its row.
 fn message_table(out: &mut String, dbc: &Dbc) {
     let mut messages = String::new();
+    let mut index = vec![u8::MAX; 2048];
     for (mi, m) in dbc.messages.iter().enumerate() {
         let MessageId::Standard(id) = m.id else {
             fail(format!("{}: only 11-bit IDs are used", m.name));
         };
+        match (index.get_mut(usize::from(id)), u8::try_from(mi)) {
+            (Some(slot), Ok(i)) if i < u8::MAX => *slot = i,
+            _ => fail(format!(
+                "{}: more than 254 messages, or an ID past 0x7FF",
+                m.name
+            )),
+        }
         let sigs: String = m.signals.iter().map(|s| signal_def(dbc, m, s)).collect();
         let comment = dbc
             .comments
@@ -342,7 +350,7 @@ fn message_table(out: &mut String, dbc: &Dbc) {
     }
     let _ = writeln!(
         out,
-        "\n/// Every message of the DBC, in file order.\npub static MESSAGES: &[MessageDef] = &[\n{messages}];"
+        "\n/// Every message of the DBC, in file order.\npub static MESSAGES: &[MessageDef] = &[\n{messages}];\n\n/// Each 11-bit ID's index in `MESSAGES` (255: none): a frame's message without a search.\npub static INDEX_BY_ID: [u8; 2048] = {index:?};"
     );
 }
 

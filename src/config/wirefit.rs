@@ -105,8 +105,18 @@ pub fn check(model: &Model, spec: RunSpec) -> Result<(), WireFitError> {
             "EB on air alone, as an EBCU that lost its command",
         ),
     ];
-    for (m, level, when) in cases {
-        let p = peaks(m, RunSpec { level, ..spec });
+    for (i, (m, level, when)) in cases.iter().enumerate() {
+        // A run at 7N or EB is the next case already: one stop less before every run.
+        if i == 0 && matches!(level, BrakeLevel::Service(7) | BrakeLevel::Emergency) {
+            continue;
+        }
+        let p = peaks(
+            m,
+            RunSpec {
+                level: *level,
+                ..spec
+            },
+        );
         let pressure = (ub::min::PRESSURE_CAR1, ub::max::PRESSURE_CAR1);
         fit(
             "[mass] and [cylinder] (with [curves])",

@@ -127,7 +127,7 @@ impl Monitor {
         self.alive_us += gap.min(self.tick_us);
         self.last_us = Some(t_us);
         let alive = self.alive_us;
-        let i = MESSAGES.iter().position(|m| m.id == f.id)?;
+        let i = MessageDef::index_of(f.id)?;
         let msg = MESSAGES.get(i)?;
         let (at, f) = match self.rx.get_mut(i) {
             Some(Some((g, cycle, heard))) => {

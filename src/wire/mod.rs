@@ -68,7 +68,7 @@ pub mod sig {
     use super::{MessageDef, SignalDef};
     include!(concat!(env!("OUT_DIR"), "/wire.rs"));
 }
-pub use sig::{DBC_TEXT, MESSAGES};
+pub use sig::{DBC_TEXT, INDEX_BY_ID, MESSAGES};
 
 impl SignalDef {
     /// The `VAL_` table's name of a physical value, if the table has one for it.
@@ -83,7 +83,12 @@ impl SignalDef {
 
 impl MessageDef {
     pub fn by_id(id: u32) -> Option<&'static MessageDef> {
-        MESSAGES.iter().find(|m| m.id == id)
+        MESSAGES.get(Self::index_of(id)?)
+    }
+    /// The message's index in `MESSAGES`.
+    pub fn index_of(id: u32) -> Option<usize> {
+        let i = *INDEX_BY_ID.get(usize::try_from(id).ok()?)?;
+        (i != u8::MAX).then_some(usize::from(i))
     }
     pub fn by_name(name: &str) -> Option<&'static MessageDef> {
         MESSAGES.iter().find(|m| m.name == name)
@@ -101,6 +106,20 @@ impl MessageDef {
             tick_ms * f64::from(self.tick_multiple)
         } else {
             f64::from(self.cycle_ms)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_generated_index_finds_what_a_search_finds() {
+        for id in 0..0x900 {
+            let searched = MESSAGES.iter().position(|m| m.id == id);
+            assert_eq!(MessageDef::index_of(id), searched, "{id:#x}");
+            assert_eq!(MessageDef::by_id(id).map(|m| m.id), searched.map(|_| id));
         }
     }
 }
