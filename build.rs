@@ -285,16 +285,6 @@ fn signal_def(dbc: &Dbc, m: &can_dbc::Message, s: &can_dbc::Signal) -> String {
     )
 }
 
-/// The bits of the message's length that no signal uses (`plausible::reserved_mask`).
-fn reserved(m: &can_dbc::Message) -> u64 {
-    limits::reserved(
-        u32::try_from(m.size).unwrap_or(8),
-        m.signals
-            .iter()
-            .map(|s| (s.start_bit as u32, s.size as u32)),
-    )
-}
-
 /// The nodes that receive any of a message's signals (`Vector__XXX`, nobody, left out).
 fn receivers(m: &can_dbc::Message) -> Vec<String> {
     let mut out: Vec<String> = Vec::new();
@@ -342,7 +332,12 @@ fn message_table(out: &mut String, dbc: &Dbc) {
             "    MessageDef {{ id: {id:#05x}, name: {:?}, dlc: {}, reserved: {:#018x}, transmitter: {:?}, receivers: &{:?}, cycle_ms: {cycle}, tick_multiple: {tick}, e2e_data_id: {data_id}, comment: {:?}, signals: SIGNALS_{mi} }},",
             m.name,
             m.size,
-            reserved(m),
+            limits::reserved(
+                m.size as u32,
+                m.signals
+                    .iter()
+                    .map(|s| (s.start_bit as u32, s.size as u32))
+            ),
             m.transmitter.clone().unwrap_or_default(),
             receivers(m),
             comment,

@@ -28,7 +28,7 @@ pub fn commit(file: AtomicFile) -> Result<()> {
 pub fn write_csv(model: &Model, spec: RunSpec, path: &Path) -> Result<Outcome> {
     let mut file = create(path, "CSV file")?;
     let mut w = csv::Writer::from_writer(std::io::BufWriter::new(file.file()));
-    w.write_record(simulator::csv_columns(model.consist.cars()))?;
+    w.write_record(simulator::csv_columns_of(model))?;
     let mut err: Option<csv::Error> = None;
     let mut row: Vec<f64> = Vec::new();
     let outcome = simulator::run(model, spec, |s| {

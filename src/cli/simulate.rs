@@ -1,11 +1,13 @@
 //! `simulate`, `config` and `validate`: the offline simulator and its parameters.
 
+use super::InputError;
 use super::output::write_csv;
 use super::params::{ParamArgs, base_params, resolve, source_name};
 use super::print_json;
 use anyhow::Result;
 use clap::Args;
 use emu_brake::analysis::validation;
+use emu_brake::config::params::{Params, Rail};
 use emu_brake::model::Model;
 use emu_brake::model::simulator::{self, Outcome, RunSpec};
 use serde_json::json;
@@ -22,6 +24,10 @@ pub struct SimulateArgs {
     /// Print one JSON object instead of the text summary.
     #[arg(long)]
     pub json: bool,
+    /// Brake on a rail of limited adhesion, with WSP: `dry`, `wet` or `low` (turns the
+    /// file's `[adhesion]` on with that line curve; README "Adhesion").
+    #[arg(long)]
+    pub rail: Option<String>,
 }
 
 #[derive(Args)]
@@ -45,8 +51,24 @@ pub struct ValidateArgs {
     pub json: bool,
 }
 
+/// `--rail`: the line curve of the adhesion model, which it turns on.
+fn with_rail(mut p: Params, rail: Option<&str>) -> Result<Params> {
+    let Some(r) = rail else { return Ok(p) };
+    p.adhesion.curve = match r.trim().to_ascii_lowercase().as_str() {
+        "dry" => Rail::Dry,
+        "wet" => Rail::Wet,
+        "low" => Rail::Low,
+        _ => {
+            return Err(InputError(format!("--rail `{r}`: expected dry, wet or low")).into());
+        }
+    };
+    p.adhesion.enabled = true;
+    p.adhesion.table = None;
+    Ok(p)
+}
+
 pub fn simulate(a: SimulateArgs) -> Result<()> {
-    let p = resolve(&a.params)?;
+    let p = with_rail(resolve(&a.params)?, a.rail.as_deref())?;
     let model = p.model()?;
     let spec = p.run.spec();
     let outcome = match &a.csv {
@@ -114,6 +136,7 @@ pub fn summary_json(name: &str, m: &Model, spec: RunSpec, o: &Outcome) -> serde_
         "final_v_kmh": o.final_v_kmh,
         "steps": o.steps,
         "cars": cars,
+        "adhesion": o.adhesion,
     })
 }
 
@@ -158,6 +181,20 @@ pub fn print_summary(name: &str, m: &Model, spec: RunSpec, o: &Outcome) -> Resul
             g(&o.peak_electric_kn),
             g(&o.peak_pneumatic_kn),
             g(&o.peak_pressure_kpa)
+        )?;
+    }
+    if let Some(s) = &o.adhesion {
+        let slid: Vec<String> = s
+            .slide_time_s
+            .iter()
+            .enumerate()
+            .map(|(i, t)| format!("car {} {t:.2} s", i + 1))
+            .collect();
+        writeln!(out, "adhesion: time in slide {}", slid.join(", "))?;
+        writeln!(
+            out,
+            "adhesion: {:+.1} m against the same stop without adhesion limits; largest force no car could take {:.1} kN",
+            s.distance_lost_m, s.peak_shortfall_kn
         )?;
     }
     Ok(())

@@ -5,6 +5,7 @@
 //! **Architecture invariant: the schema is not the model.** The core does not import this
 //! module; it takes the resolved values.
 
+mod adhesion;
 pub mod error;
 pub mod params;
 pub mod presets;

@@ -2,6 +2,7 @@
 //! section defaults to the `paper-tm-mmt` values, so a file needs only what differs. Unknown keys
 //! are errors. `Params::model` turns a validated file into the resolved [`Model`].
 
+pub use super::adhesion::{AdhesionParams, Rail, SectionParams};
 use super::error::ConfigError;
 use crate::model::consist::Consist;
 use crate::model::curves::{BrakeLevel, Curve};
@@ -25,6 +26,7 @@ pub struct Params {
     pub electric: ElectricBrake,
     pub cylinder: Cylinder,
     pub load: LoadParams,
+    pub adhesion: AdhesionParams,
 }
 
 /// The named passenger loads, as static mass added to every car, t.
@@ -163,6 +165,7 @@ impl Default for Params {
             electric: ElectricBrake::default(),
             cylinder: Cylinder::default(),
             load: LoadParams::default(),
+            adhesion: AdhesionParams::default(),
         }
     }
 }

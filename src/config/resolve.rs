@@ -35,6 +35,8 @@ impl Params {
                 *slot = o.mass_t;
             }
         }
+        // The weight on the rail has no rotating share: adhesion takes the static mass.
+        let base_mass_kg: Vec<f64> = mass_dyn_kg.iter().map(|x| (x + added_t) * 1000.0).collect();
         for x in &mut mass_dyn_kg {
             *x = (*x * (1.0 + m.gamma) + added_t) * 1000.0;
         }
@@ -80,6 +82,7 @@ impl Params {
             },
             electric: self.electric,
             cylinder: self.cylinder,
+            adhesion: self.adhesion.resolve(&self.consist, &base_mass_kg)?,
         })
     }
 }

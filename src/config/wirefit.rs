@@ -69,6 +69,48 @@ fn fit(
     })
 }
 
+/// The signals a stop's peaks travel in, each within its DBC range.
+fn fit_peaks(p: &Peaks, when: &str) -> Result<(), WireFitError> {
+    use sig::unit_brake_command as ub;
+    use sig::vehicle_motion as vm;
+    let pressure = (ub::min::PRESSURE_CAR1, ub::max::PRESSURE_CAR1);
+    fit(
+        "[mass] and [cylinder] (with [curves])",
+        "UnitBrakeCommand.PressureCar",
+        p.pressure_kpa,
+        pressure,
+        "kPa",
+        when,
+    )?;
+    let decel = (vm::min::DECELERATION, vm::max::DECELERATION);
+    fit(
+        "[curves], [mass] and [resistance]",
+        "VehicleMotion.Deceleration",
+        p.a_max,
+        decel,
+        "m/s²",
+        when,
+    )?;
+    fit(
+        "[curves], [mass] and [resistance]",
+        "VehicleMotion.Deceleration",
+        p.a_min,
+        decel,
+        "m/s²",
+        when,
+    )?;
+    let distance = (vm::min::DISTANCE, vm::max::DISTANCE);
+    fit(
+        "[run] v0_kmh and [curves]",
+        "VehicleMotion.Distance",
+        p.x_m,
+        distance,
+        "m",
+        when,
+    )?;
+    Ok(())
+}
+
 /// Checks the run's level, 7N and EB from `spec`'s speed — and EB on air alone, which the EBCU
 /// applies when it loses its command — against the ranges of the signals that carry them.
 pub fn check(model: &Model, spec: RunSpec) -> Result<(), WireFitError> {
@@ -110,48 +152,11 @@ pub fn check(model: &Model, spec: RunSpec) -> Result<(), WireFitError> {
         if i == 0 && matches!(level, BrakeLevel::Service(7) | BrakeLevel::Emergency) {
             continue;
         }
-        let p = peaks(
-            m,
-            RunSpec {
-                level: *level,
-                ..spec
-            },
-        );
-        let pressure = (ub::min::PRESSURE_CAR1, ub::max::PRESSURE_CAR1);
-        fit(
-            "[mass] and [cylinder] (with [curves])",
-            "UnitBrakeCommand.PressureCar",
-            p.pressure_kpa,
-            pressure,
-            "kPa",
-            when,
-        )?;
-        let decel = (vm::min::DECELERATION, vm::max::DECELERATION);
-        fit(
-            "[curves], [mass] and [resistance]",
-            "VehicleMotion.Deceleration",
-            p.a_max,
-            decel,
-            "m/s²",
-            when,
-        )?;
-        fit(
-            "[curves], [mass] and [resistance]",
-            "VehicleMotion.Deceleration",
-            p.a_min,
-            decel,
-            "m/s²",
-            when,
-        )?;
-        let distance = (vm::min::DISTANCE, vm::max::DISTANCE);
-        fit(
-            "[run] v0_kmh and [curves]",
-            "VehicleMotion.Distance",
-            p.x_m,
-            distance,
-            "m",
-            when,
-        )?;
+        let spec = RunSpec {
+            level: *level,
+            ..spec
+        };
+        fit_peaks(&peaks(m, spec), when)?;
     }
     Ok(())
 }

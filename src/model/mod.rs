@@ -7,12 +7,14 @@
 //! environment and knows nothing of the parameter file, the wire or tokio: time and inputs are
 //! arguments. `tests/layers.rs` checks it.
 
+pub mod adhesion;
 pub mod blending;
 pub mod consist;
 pub mod curves;
 pub mod cylinder;
 pub mod dynamics;
 pub mod error;
+pub mod grip;
 pub mod simulator;
 pub mod trace;
 pub mod traction;
@@ -37,4 +39,6 @@ pub struct Model {
     pub resistance: Resistance,
     pub electric: ElectricBrake,
     pub cylinder: Cylinder,
+    /// Wheel–rail adhesion and WSP; `None` (the default) is the paper's method, unlimited.
+    pub adhesion: Option<adhesion::Adhesion>,
 }

@@ -6,6 +6,7 @@ use super::Model;
 use super::consist::CarKind;
 use super::curves::BrakeLevel;
 use super::dynamics::{Advance, Motion, Response};
+use super::grip::{At, Grip};
 use super::trace;
 use super::unit::{self, Electric, UnitBuffers, UnitCars, UnitCommand};
 
@@ -33,6 +34,8 @@ pub struct Step<'a> {
     pub electric_n: &'a [f64],
     pub pneumatic_n: &'a [f64],
     pub pressure_kpa: &'a [f64],
+    /// Each car's adhesion this step, when the model has adhesion.
+    pub grip: Option<&'a Grip>,
 }
 
 impl Step<'_> {
@@ -53,12 +56,27 @@ impl Step<'_> {
             .zip(self.pressure_kpa)
             .map(|((e, f), p)| [e / 1000.0, f / 1000.0, *p]);
         trace::write_row(row, train, cars);
+        if let Some(g) = self.grip {
+            for (s, mu) in g.slide.iter().zip(&g.mu_used) {
+                row.extend([f64::from(u8::from(*s)), *mu]);
+            }
+        }
     }
 }
 
 /// The columns of `simulate --csv` (and `run --csv`, which rebuilds them from frames).
 pub fn csv_columns(cars: usize) -> Vec<String> {
     trace::columns(cars)
+}
+
+/// The columns of a run of `model`: with adhesion, each car's slide and adhesion used follow.
+pub fn csv_columns_of(model: &Model) -> Vec<String> {
+    let cars = model.consist.cars();
+    let mut h = trace::columns(cars);
+    if model.adhesion.is_some() {
+        h.extend(trace::adhesion_columns(cars));
+    }
+    h
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -82,6 +100,7 @@ pub struct Simulator<'m> {
     a: f64,
     a_total: f64,
     buf: UnitBuffers,
+    grip: Option<Grip>,
 }
 
 impl<'m> Simulator<'m> {
@@ -99,6 +118,7 @@ impl<'m> Simulator<'m> {
             a: 0.0,
             a_total: 0.0,
             buf: UnitBuffers::new(n),
+            grip: model.adhesion.as_ref().map(|_| Grip::new(n)),
         }
     }
 
@@ -121,7 +141,30 @@ impl<'m> Simulator<'m> {
 
         self.a_ref = m.curves.target(level, v_prev_kmh);
         self.a = self.response.step(self.a_ref);
-        self.a_total = self.a + m.resistance.decel(v_prev_kmh, x_prev, m.total_mass_dyn_kg);
+        // The forces come from this step's response at the speed the step starts from; with
+        // adhesion, what the rail takes of them is the deceleration (without, it is `a`).
+        self.unit_forces(v_prev);
+        let a_brake = match (&m.adhesion, &mut self.grip) {
+            (Some(adhesion), Some(grip)) => {
+                let at = At {
+                    v_kmh: v_prev_kmh,
+                    head_m: x_prev,
+                    dt_s: dt,
+                    braking: level.is_braking(),
+                };
+                let law = m.cylinder.linear();
+                grip.apply(
+                    adhesion,
+                    &m.consist,
+                    &law,
+                    at,
+                    &mut self.buf,
+                    m.total_mass_dyn_kg,
+                )
+            }
+            _ => self.a,
+        };
+        self.a_total = a_brake + m.resistance.decel(v_prev_kmh, x_prev, m.total_mass_dyn_kg);
 
         let t_prev = self.t;
         self.t = self.k as f64 * dt;
@@ -133,6 +176,27 @@ impl<'m> Simulator<'m> {
             self.state = State::TimeLimit;
         }
 
+        Some(Step {
+            k: self.k,
+            t_s: self.t,
+            v_kmh: self.motion.v * 3.6,
+            x_m: self.motion.x,
+            a_ref: self.a_ref,
+            a: self.a,
+            a_total: self.a_total,
+            demand_n: &self.buf.demand,
+            capacity_n: &self.buf.capacity,
+            electric_n: &self.buf.electric,
+            pneumatic_n: &self.buf.pneumatic,
+            pressure_kpa: &self.buf.pressure,
+            grip: self.grip.as_ref(),
+        })
+    }
+
+    /// Eqns 6-10 for every unit, the converters giving what they are asked.
+    fn unit_forces(&mut self, v_prev: f64) {
+        let m = self.model;
+        let level = self.spec.level;
         let cap = m.electric.capacity_for(level, v_prev);
         for (c, kind) in self.buf.capacity.iter_mut().zip(m.consist.kinds()) {
             *c = if *kind == CarKind::Motor { cap } else { 0.0 };
@@ -155,21 +219,6 @@ impl<'m> Simulator<'m> {
             };
             unit::step(cars, cmd, Electric::AsRequested, &law, forces);
         }
-
-        Some(Step {
-            k: self.k,
-            t_s: self.t,
-            v_kmh: self.motion.v * 3.6,
-            x_m: self.motion.x,
-            a_ref: self.a_ref,
-            a: self.a,
-            a_total: self.a_total,
-            demand_n: &self.buf.demand,
-            capacity_n: &self.buf.capacity,
-            electric_n: &self.buf.electric,
-            pneumatic_n: &self.buf.pneumatic,
-            pressure_kpa: &self.buf.pressure,
-        })
     }
 }
 
@@ -186,6 +235,30 @@ pub struct Outcome {
     pub peak_electric_kn: Vec<f64>,
     pub peak_pneumatic_kn: Vec<f64>,
     pub peak_pressure_kpa: Vec<f64>,
+    /// With adhesion: the slides and what they cost.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub adhesion: Option<SlideOutcome>,
+}
+
+/// What the rail's adhesion did to a stop.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct SlideOutcome {
+    /// Each car's time in slide, s.
+    pub slide_time_s: Vec<f64>,
+    /// This stop's distance less the same stop's without adhesion limits, m.
+    pub distance_lost_m: f64,
+    /// The largest force no car could take in one step, kN (0: every slide was covered).
+    pub peak_shortfall_kn: f64,
+}
+
+/// Where a run ends, m.
+fn stop_distance(model: &Model, spec: RunSpec) -> f64 {
+    let mut sim = Simulator::new(model, spec);
+    let mut x = 0.0;
+    while let Some(s) = sim.step() {
+        x = s.x_m;
+    }
+    x
 }
 
 /// Runs to standstill or the time limit, handing every step to `on_step`.
@@ -196,8 +269,13 @@ pub fn run(model: &Model, spec: RunSpec, mut on_step: impl FnMut(&Step<'_>)) -> 
     let mut peak_c = vec![0.0_f64; n];
     let mut sim = Simulator::new(model, spec);
     let (mut t, mut x, mut v, mut k) = (0.0, 0.0, spec.v0_kmh, 0);
+    let mut slides = model.adhesion.as_ref().map(|_| (vec![0.0; n], 0.0_f64));
     while let Some(s) = sim.step() {
         on_step(&s);
+        if let (Some((time, peak)), Some(g)) = (&mut slides, s.grip) {
+            time.clone_from_slice(&g.slide_s);
+            *peak = peak.max(g.shortfall_n / 1000.0);
+        }
         // One pass over the cars; forces stay in N until the end.
         for ((((pe, pp), pc), e), (p, c)) in peak_e
             .iter_mut()
@@ -227,6 +305,17 @@ pub fn run(model: &Model, spec: RunSpec, mut on_step: impl FnMut(&Step<'_>)) -> 
         peak_electric_kn: peak_e.iter().map(|f| f / 1000.0).collect(),
         peak_pneumatic_kn: peak_p.iter().map(|f| f / 1000.0).collect(),
         peak_pressure_kpa: peak_c,
+        adhesion: slides.map(|(slide_time_s, peak_shortfall_kn)| {
+            let unlimited = Model {
+                adhesion: None,
+                ..model.clone()
+            };
+            SlideOutcome {
+                slide_time_s,
+                distance_lost_m: x - stop_distance(&unlimited, spec),
+                peak_shortfall_kn,
+            }
+        }),
     }
 }
 
@@ -267,6 +356,7 @@ mod tests {
                 ..ElectricBrake::PAPER
             },
             cylinder: Cylinder::PAPER,
+            adhesion: None,
         }
     }
 

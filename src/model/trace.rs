@@ -53,6 +53,14 @@ pub fn columns(cars: usize) -> Vec<String> {
     h
 }
 
+/// The columns a run with adhesion adds after [`columns`]: each car's slide (0/1) and the
+/// adhesion it uses (its force over its braked weight).
+pub fn adhesion_columns(cars: usize) -> Vec<String> {
+    (1..=cars)
+        .flat_map(|n| [format!("car{n}_slide"), format!("car{n}_mu_used")])
+        .collect()
+}
+
 /// Fills `row` with the train's values, then each car's (FEB kN, FAB kN, pBC kPa).
 pub fn write_row(row: &mut Vec<f64>, train: [f64; 6], cars: impl Iterator<Item = [f64; 3]>) {
     row.clear();
