@@ -5,7 +5,10 @@
 pub mod busview;
 pub mod diff;
 pub mod en14531;
+pub mod mcplot;
+pub mod montecarlo;
 pub mod plot;
+pub mod slideplot;
 pub mod sweep;
 pub mod validation;
 pub mod verdict;

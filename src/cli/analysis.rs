@@ -3,6 +3,7 @@
 use super::InputError;
 use super::output::trace_rows;
 use super::params::{ParamArgs, base_params, resolve, source_name};
+use super::progress::Progress;
 use anyhow::Result;
 use clap::Args;
 use emu_brake::config::ConfigError;
@@ -188,72 +189,6 @@ fn capture_trace(path: &Path) -> Result<(emu_brake::analysis::plot::Trace, Strin
     Ok((trace, title))
 }
 
-/// Progress of `n` stops: a bar on a terminal; elsewhere a line at every tenth, so that a log
-/// of a long sweep shows it is alive.
-struct Progress {
-    bar: indicatif::ProgressBar,
-    n: usize,
-    done: std::sync::atomic::AtomicUsize,
-    t0: std::time::Instant,
-    /// Off a terminal: the last progress line, ms after the start.
-    said_ms: std::sync::atomic::AtomicU64,
-    warned: std::sync::atomic::AtomicBool,
-}
-
-impl Progress {
-    fn new(n: usize) -> Self {
-        use std::io::IsTerminal;
-        let bar = if std::io::stderr().is_terminal() {
-            let b = indicatif::ProgressBar::new(n as u64);
-            if let Ok(style) = indicatif::ProgressStyle::with_template(
-                "{elapsed_precise} [{bar:40}] {pos}/{len} stops, {per_sec}, {eta} left",
-            ) {
-                b.set_style(style);
-            }
-            b
-        } else {
-            indicatif::ProgressBar::hidden()
-        };
-        Self {
-            bar,
-            n,
-            done: std::sync::atomic::AtomicUsize::new(0),
-            t0: std::time::Instant::now(),
-            said_ms: std::sync::atomic::AtomicU64::new(0),
-            warned: std::sync::atomic::AtomicBool::new(false),
-        }
-    }
-
-    /// One stop done. Off a terminal, a line every tenth of the grid or every 30 s, with the
-    /// time left; on or off one, a warning once a grid turns out to need more than ten minutes.
-    fn inc(&self) {
-        use std::sync::atomic::Ordering::Relaxed;
-        self.bar.inc(1);
-        let done = self.done.fetch_add(1, Relaxed) + 1;
-        let ms = self.t0.elapsed().as_millis() as u64;
-        let left_s = (self.n - done.min(self.n)) as f64 * ms as f64 / 1e3 / done as f64;
-        if ms > 2_000 && left_s > 600.0 && !self.warned.swap(true, Relaxed) {
-            self.bar.suspend(|| {
-                eprintln!(
-                    "sweep: WARNING: at {:.0} stops/s this grid of {} stops takes about {:.1} h more; Ctrl-C stops it",
-                    done as f64 * 1e3 / ms as f64,
-                    self.n,
-                    left_s / 3_600.0
-                )
-            });
-        }
-        let tenth = self.n.div_ceil(10).max(1);
-        let due = done.is_multiple_of(tenth) || ms >= self.said_ms.load(Relaxed) + 30_000;
-        if self.bar.is_hidden() && due && done < self.n {
-            self.said_ms.store(ms, Relaxed);
-            eprintln!(
-                "sweep: {done} of {} stops done, about {left_s:.0} s left",
-                self.n
-            );
-        }
-    }
-}
-
 fn sweep_header(cars: usize) -> Vec<String> {
     let mut header: Vec<String> = [
         "consist",
@@ -333,7 +268,7 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
         grid.loads.len(),
         rayon::current_num_threads()
     );
-    let progress = Progress::new(n);
+    let progress = Progress::new("sweep", n);
     let t0 = std::time::Instant::now();
     let rows = sweep::run(&p, &grid, &|| progress.inc())?;
     progress.bar.finish_and_clear();

@@ -5,9 +5,11 @@ mod analysis;
 mod demo;
 mod diff;
 mod monitor;
+mod montecarlo;
 mod node;
 mod output;
 mod params;
+mod progress;
 mod scenario;
 mod simulate;
 mod threats;
@@ -67,6 +69,9 @@ enum Command {
     Plot(PlotArgs),
     /// Run a grid of stops (consists × levels × speeds × loads) on every core.
     Sweep(SweepArgs),
+    /// A seeded Monte-Carlo study of stopping distances on every core (`montecarlo merge`
+    /// joins a study's shards).
+    Montecarlo(montecarlo::MonteCarloArgs),
     /// The EN 50159 campaign: seven threats against each protected message, on the virtual bus.
     Threats(threats::ThreatsArgs),
 }
@@ -149,6 +154,7 @@ pub fn main() -> Result<()> {
         Command::Scenario(a) => scenario::scenario(a),
         Command::Plot(a) => analysis::plot(a),
         Command::Sweep(a) => analysis::sweep(a),
+        Command::Montecarlo(a) => montecarlo::montecarlo(a),
         Command::Threats(a) => threats::threats(a),
     }
 }

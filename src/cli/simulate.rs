@@ -28,6 +28,9 @@ pub struct SimulateArgs {
     /// file's `[adhesion]` on with that line curve; README "Adhesion").
     #[arg(long)]
     pub rail: Option<String>,
+    /// With adhesion on: draw each car's brake force against its adhesion limit (.png, .svg).
+    #[arg(long)]
+    pub adhesion_plot: Option<PathBuf>,
 }
 
 #[derive(Args)]
@@ -76,6 +79,15 @@ pub fn simulate(a: SimulateArgs) -> Result<()> {
         Some(path) => write_csv(&model, spec, path)?,
     };
     let name = source_name(&a.params, "paper-tm-mmt");
+    if let Some(path) = &a.adhesion_plot {
+        let title = format!(
+            "{name}: {}, {} from {} km/h, brake force against adhesion",
+            model.consist, spec.level, spec.v0_kmh
+        );
+        emu_brake::analysis::slideplot::render(&model, spec, &title, path)
+            .map_err(|e| InputError(format!("--adhesion-plot `{}`: {e}", path.display())))?;
+        eprintln!("wrote {}", path.display());
+    }
     let mv = emu_brake::analysis::en14531::mean_value(&model, &spec);
     if a.json {
         let mut j = summary_json(&name, &model, spec, &outcome);

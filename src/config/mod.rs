@@ -7,6 +7,7 @@
 
 mod adhesion;
 pub mod error;
+mod montecarlo;
 pub mod params;
 pub mod presets;
 mod resolve;

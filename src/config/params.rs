@@ -4,6 +4,7 @@
 
 pub use super::adhesion::{AdhesionParams, Rail, SectionParams};
 use super::error::ConfigError;
+pub use super::montecarlo::{Dist, MonteCarloParams};
 use crate::model::consist::Consist;
 use crate::model::curves::{BrakeLevel, Curve};
 use crate::model::cylinder::Cylinder;
@@ -27,6 +28,9 @@ pub struct Params {
     pub cylinder: Cylinder,
     pub load: LoadParams,
     pub adhesion: AdhesionParams,
+    /// The distributions of `emu-brake montecarlo`; empty unless a study is given.
+    #[serde(skip_serializing_if = "MonteCarloParams::is_empty")]
+    pub montecarlo: MonteCarloParams,
 }
 
 /// The named passenger loads, as static mass added to every car, t.
@@ -166,6 +170,7 @@ impl Default for Params {
             cylinder: Cylinder::default(),
             load: LoadParams::default(),
             adhesion: AdhesionParams::default(),
+            montecarlo: MonteCarloParams::default(),
         }
     }
 }
@@ -272,6 +277,14 @@ impl CurveParams {
             self.n5.as_ref(),
             self.n6.as_ref(),
         ]
+    }
+    /// Every level's deceleration times `k` (a Monte-Carlo draw of the curves' level).
+    pub fn scale(&mut self, k: f64) {
+        self.n7 = self.n7.scaled(k);
+        self.eb = self.eb.scaled(k);
+        for c in self.service_mut().into_iter().flatten() {
+            *c = c.scaled(k);
+        }
     }
     fn service_mut(&mut self) -> [&mut Option<Curve>; 6] {
         [

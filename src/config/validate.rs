@@ -43,6 +43,7 @@ impl Params {
         self.check_run_and_mass()?;
         self.check_resistance()?;
         self.check_brakes()?;
+        self.montecarlo.validate()?;
         Ok(())
     }
 

@@ -1,0 +1,382 @@
+//! `montecarlo`: a seeded study of stopping distances on every core, its shards, and the merge
+//! of shards into the report of one run.
+
+use super::InputError;
+use super::params::{ParamArgs, read_bounded, resolve, source_name};
+use super::progress::Progress;
+use anyhow::{Context, Result};
+use clap::{Args, Subcommand};
+use emu_brake::analysis::montecarlo::{self, Draw, Report, Sample, Study};
+use emu_brake::config::ConfigError;
+use emu_brake::config::params::MonteCarloParams;
+use serde_json::json;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+#[derive(Args)]
+#[command(args_conflicts_with_subcommands = true)]
+pub struct MonteCarloArgs {
+    #[command(subcommand)]
+    pub merge: Option<MergeCommand>,
+    #[command(flatten)]
+    pub run: StudyArgs,
+}
+
+#[derive(Subcommand)]
+pub enum MergeCommand {
+    /// Join the draws of a study's shards (their --out files) into the report of one run.
+    Merge(MergeArgs),
+}
+
+#[derive(Args)]
+pub struct StudyArgs {
+    #[command(flatten)]
+    pub params: ParamArgs,
+    /// A TOML file whose `[montecarlo]` gives the distributions (instead of the parameter
+    /// file's own section).
+    #[arg(long)]
+    pub study: Option<PathBuf>,
+    /// The number of draws.
+    #[arg(long, default_value_t = 1000)]
+    pub n: u64,
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Run only the I-th of N slices of the draws (`--shard 3/8`, I from 1).
+    #[arg(long)]
+    pub shard: Option<String>,
+    /// Write every draw, its parameters and its stop, to this CSV.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Draw the histogram and the cumulative distribution (.png or .svg).
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Args)]
+pub struct MergeArgs {
+    /// The shards' draw files.
+    #[arg(required = true)]
+    pub files: Vec<PathBuf>,
+    /// Write the joined draws to this CSV.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `I/N` with 1 ≤ I ≤ N ≤ 100 000: the 0-based slice and the count.
+fn parse_shard(s: &str) -> Result<(u64, u64)> {
+    let bad = || {
+        InputError(format!(
+            "--shard `{s}`: expected I/N with 1 ≤ I ≤ N ≤ 100000"
+        ))
+    };
+    let (i, n) = s.split_once('/').ok_or_else(bad)?;
+    let (i, n): (u64, u64) = (
+        i.trim().parse().map_err(|_| bad())?,
+        n.trim().parse().map_err(|_| bad())?,
+    );
+    if i == 0 || i > n || n > 100_000 {
+        return Err(bad().into());
+    }
+    Ok((i - 1, n))
+}
+
+fn study_section(path: &Path) -> Result<MonteCarloParams> {
+    #[derive(serde::Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct File {
+        montecarlo: MonteCarloParams,
+    }
+    let text = read_bounded(path, "study file")?;
+    let f: File = toml::from_str(&text).map_err(|e| ConfigError::toml(&text, &e))?;
+    f.montecarlo.validate().map_err(ConfigError::from)?;
+    Ok(f.montecarlo)
+}
+
+pub fn montecarlo(a: MonteCarloArgs) -> Result<()> {
+    match a.merge {
+        Some(MergeCommand::Merge(m)) => merge(m),
+        None => study(a.run),
+    }
+}
+
+fn study(a: StudyArgs) -> Result<()> {
+    let mut base = resolve(&a.params)?;
+    if let Some(path) = &a.study {
+        base.montecarlo = study_section(path)?;
+    }
+    if base.montecarlo.is_empty() {
+        return Err(InputError("no distributions: give `[montecarlo]` in the parameter file or --study FILE (README \"Monte-Carlo\")".into()).into());
+    }
+    if !(1..=100_000_000).contains(&a.n) {
+        return Err(InputError(format!("--n {}: expected 1 to 100000000 draws", a.n)).into());
+    }
+    let (shard, shards) = a
+        .shard
+        .as_deref()
+        .map(parse_shard)
+        .transpose()?
+        .unwrap_or((0, 1));
+    let s = Study {
+        base,
+        seed: a.seed,
+        n: a.n,
+    };
+    let range = montecarlo::shard(shard, shards, a.n);
+    // Draw 0 first: a distribution that draws an invalid parameter is named before the batch.
+    s.stop(range.start.min(a.n.saturating_sub(1)))?;
+    let count = range.end - range.start;
+    eprintln!(
+        "montecarlo: {count} stops (draws {}..{} of {}, seed {}) on {} threads",
+        range.start,
+        range.end,
+        a.n,
+        a.seed,
+        rayon::current_num_threads()
+    );
+    let progress = Progress::new("montecarlo", count as usize);
+    let t0 = std::time::Instant::now();
+    let samples = s.run(range.clone(), &|| progress.inc())?;
+    progress.bar.finish_and_clear();
+    let wall = t0.elapsed().as_secs_f64();
+    eprintln!(
+        "{count} stops in {wall:.2} s ({:.0} stops/s)",
+        count as f64 / wall.max(1e-9)
+    );
+    let head = Header {
+        study: s.fingerprint(),
+        seed: a.seed,
+        n: a.n,
+        shard: (shard + 1, shards),
+    };
+    if let Some(path) = &a.out {
+        write_draws(path, &head, &samples)?;
+    }
+    let name = format!(
+        "{} ({}), {} from {} km/h",
+        source_name(&a.params, "paper-tm-mmt"),
+        s.base.consist,
+        s.base.run.level,
+        s.base.run.v0_kmh
+    );
+    finish(&samples, &name, shards > 1, a.plot.as_deref(), a.json)
+}
+
+/// The first line of a draws file: which study, which slice.
+struct Header {
+    study: u64,
+    seed: u64,
+    n: u64,
+    shard: (u64, u64),
+}
+
+const COLUMNS: [&str; 11] = [
+    "draw",
+    "tau_s",
+    "t1_s",
+    "t2_s",
+    "curve_scale",
+    "mass_scale",
+    "mu",
+    "gradient_permille",
+    "stopped",
+    "stop_distance_m",
+    "stop_time_s",
+];
+
+fn write_draws(path: &Path, h: &Header, samples: &[Sample]) -> Result<()> {
+    let mut file = super::output::create(path, "draws CSV")?;
+    {
+        let mut out = std::io::BufWriter::new(file.file());
+        writeln!(
+            out,
+            "# emu-brake montecarlo study {:016x} seed {} n {} shard {}/{}",
+            h.study, h.seed, h.n, h.shard.0, h.shard.1
+        )?;
+        let mut w = csv::Writer::from_writer(out);
+        w.write_record(COLUMNS)?;
+        for s in samples {
+            let d = &s.draw;
+            w.write_record([
+                s.i.to_string(),
+                d.tau_s.to_string(),
+                d.t1_s.to_string(),
+                d.t2_s.to_string(),
+                d.curve_scale.to_string(),
+                d.mass_scale.to_string(),
+                d.mu.map(|m| m.to_string()).unwrap_or_default(),
+                d.gradient_permille.to_string(),
+                s.stopped.to_string(),
+                s.stop_distance_m.to_string(),
+                s.stop_time_s.to_string(),
+            ])?;
+        }
+        w.flush()?;
+    }
+    super::output::commit(file)
+}
+
+fn read_header(line: &str, path: &Path) -> Result<Header> {
+    let bad = || {
+        InputError(format!(
+            "`{}`: its first line is not a `montecarlo --out` header: {line:?}",
+            path.display()
+        ))
+    };
+    let w: Vec<&str> = line.split_whitespace().collect();
+    let (Some(study), Some(seed), Some(n), Some(shard)) = (w.get(4), w.get(6), w.get(8), w.get(10))
+    else {
+        return Err(bad().into());
+    };
+    let (i, k) = shard.split_once('/').ok_or_else(bad)?;
+    Ok(Header {
+        study: u64::from_str_radix(study, 16).map_err(|_| bad())?,
+        seed: seed.parse().map_err(|_| bad())?,
+        n: n.parse().map_err(|_| bad())?,
+        shard: (i.parse().map_err(|_| bad())?, k.parse().map_err(|_| bad())?),
+    })
+}
+
+fn read_draws(path: &Path) -> Result<(Header, Vec<Sample>)> {
+    let text = super::params::read_at_most(path, "draws CSV", 1 << 32, "a montecarlo --out file")?;
+    let (first, rest) = text.split_once('\n').unwrap_or((&text, ""));
+    let head = read_header(first, path)?;
+    let mut r = csv::Reader::from_reader(rest.as_bytes());
+    let mut out = Vec::new();
+    for (line, rec) in r.records().enumerate() {
+        let rec = rec.with_context(|| format!("`{}` line {}", path.display(), line + 3))?;
+        let f = |k: usize| -> Result<f64> {
+            let cell = rec.get(k).unwrap_or("");
+            cell.parse().map_err(|_| {
+                InputError(format!(
+                    "`{}` line {}: {} = {cell:?} is not a number",
+                    path.display(),
+                    line + 3,
+                    COLUMNS[k]
+                ))
+                .into()
+            })
+        };
+        let mu = rec
+            .get(6)
+            .filter(|c| !c.is_empty())
+            .map(|_| f(6))
+            .transpose()?;
+        out.push(Sample {
+            i: f(0)? as u64,
+            draw: Draw {
+                tau_s: f(1)?,
+                t1_s: f(2)?,
+                t2_s: f(3)?,
+                curve_scale: f(4)?,
+                mass_scale: f(5)?,
+                mu,
+                gradient_permille: f(7)?,
+            },
+            stopped: rec.get(8) == Some("true"),
+            stop_distance_m: f(9)?,
+            stop_time_s: f(10)?,
+        });
+    }
+    Ok((head, out))
+}
+
+fn merge(a: MergeArgs) -> Result<()> {
+    let mut all = Vec::new();
+    let mut first: Option<Header> = None;
+    for path in &a.files {
+        let (h, samples) = read_draws(path)?;
+        if let Some(f) = &first
+            && (f.study, f.seed, f.n) != (h.study, h.seed, h.n)
+        {
+            return Err(InputError(format!("`{}` is another study (study {:016x}, seed {}, n {}) than the first file's (study {:016x}, seed {}, n {})", path.display(), h.study, h.seed, h.n, f.study, f.seed, f.n)).into());
+        }
+        first.get_or_insert(h);
+        all.extend(samples);
+    }
+    let Some(h) = first else {
+        return Err(InputError("no files".into()).into());
+    };
+    all.sort_by_key(|s| s.i);
+    let dup = all.windows(2).find(|w| w[0].i == w[1].i).map(|w| w[0].i);
+    if let Some(i) = dup {
+        return Err(InputError(format!(
+            "draw {i} is in two of the files: a shard given twice?"
+        ))
+        .into());
+    }
+    if all.len() as u64 != h.n {
+        return Err(InputError(format!(
+            "the files hold {} of the study's {} draws: a shard is missing",
+            all.len(),
+            h.n
+        ))
+        .into());
+    }
+    if let Some(path) = &a.out {
+        write_draws(path, &Header { shard: (1, 1), ..h }, &all)?;
+    }
+    finish(
+        &all,
+        &format!("{} files merged", a.files.len()),
+        false,
+        a.plot.as_deref(),
+        a.json,
+    )
+}
+
+fn finish(
+    samples: &[Sample],
+    name: &str,
+    partial: bool,
+    plot: Option<&Path>,
+    json: bool,
+) -> Result<()> {
+    let r = montecarlo::report(samples).ok_or_else(|| InputError("no stops".into()))?;
+    if let Some(path) = plot {
+        let d: Vec<f64> = samples.iter().map(|s| s.stop_distance_m).collect();
+        emu_brake::analysis::mcplot::render(&d, &r, name, path)
+            .map_err(|e| anyhow::anyhow!("cannot write `{}`: {e}", path.display()))?;
+        eprintln!("wrote {}", path.display());
+    }
+    if json {
+        return super::print_json(&json!({ "study": name, "shard_only": partial, "report": r }));
+    }
+    print_report(&r, name, partial)
+}
+
+fn print_report(r: &Report, name: &str, partial: bool) -> Result<()> {
+    let mut out = std::io::stdout().lock();
+    let of = if partial {
+        " (this shard only: merge the shards for the study)"
+    } else {
+        ""
+    };
+    writeln!(out, "{name}: {} stops{of}, {} stopped", r.n, r.stopped)?;
+    writeln!(
+        out,
+        "stopping distance: mean {:.2} m, sd {:.2} m; p50 {:.2}, p90 {:.2}, p99 {:.2}, p99.9 {:.2} m",
+        r.mean_m, r.sd_m, r.p50_m, r.p90_m, r.p99_m, r.p999_m
+    )?;
+    let (w, d) = (&r.worst, &r.worst.draw);
+    let mu = d.mu.map(|m| format!(", mu {m:.3}")).unwrap_or_default();
+    writeln!(
+        out,
+        "worst: draw {}, {:.2} m in {:.2} s: tau {:.3} s, T1 {:.3} s, T2 {:.3} s, curves ×{:.3}, masses ×{:.3}{mu}, gradient {:+.2} ‰",
+        w.i,
+        w.stop_distance_m,
+        w.stop_time_s,
+        d.tau_s,
+        d.t1_s,
+        d.t2_s,
+        d.curve_scale,
+        d.mass_scale,
+        d.gradient_permille
+    )?;
+    Ok(())
+}
