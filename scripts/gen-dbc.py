@@ -56,12 +56,21 @@ MESSAGES = [
       ("Capacity", 24, 12, False, 0.1, 0, 0, 409.5, "kN", "Electric brake force available now", None),
       ("State", 36, 2, False, 1, 0, 0, 3, "", "Converter state",
        [(0, "OK"), (1, "DERATED"), (2, "FAULT"), (3, "OFF")])]),
+    ("RailAdhesion", 0x1C0, MAX_UNITS, 8, "Vehicle", "EBCU", ("tick", 10), True,
+     "The rail under unit UU's cars, from the vehicle (the HIL stand-in for wheels and rail), every 10 ticks, "
+     "only while the run models adhesion: each car's adhesion limit mu*m*g*s and whether its wheels slid in the "
+     "last cycle; car 1 = the unit's first car. Its EBCU blends within the limits (README, Adhesion).",
+     [CRC, CTR] + [(f"LimitCar{n}", 12 + 11 * (n - 1), 11, False, 0.2, 0, 0, 409.4, "kN",
+                    f"Adhesion limit of unit car {n}", None) for n in range(1, 5)] +
+     [("Slides", 56, 4, False, 1, 0, 0, 15, "", "Bit n-1 set: unit car n slid in the last cycle", None)]),
     ("CarBrakeStatus", 0x300, MAX_CARS, 5, "EBCU", "Vector__XXX", ("tick", 10), False,
      "Per-car brake status of car NN for inspection (not acted on), every 10 ticks.",
      [("ElectricForce", 0, 12, False, 0.1, 0, 0, 409.5, "kN", "Electric brake force FEB", None),
       ("PneumaticForce", 12, 12, False, 0.1, 0, 0, 409.5, "kN", "Pneumatic brake force FAB", None),
       ("CylinderPressure", 24, 10, False, 1, 0, 0, 1023, "kPa", "Brake cylinder pressure pBC", None),
-      ("Unit", 34, 4, False, 1, 1, 1, 16, "", "Unit the car belongs to", None)]),
+      ("Unit", 34, 4, False, 1, 1, 1, 16, "", "Unit the car belongs to", None),
+      ("Slide", 38, 1, False, 1, 0, 0, 1, "", "WSP active: the car's brake force is held at its adhesion limit",
+       [(0, "NO"), (1, "YES")])]),
 ]
 
 NODE_IDS = [("CCU", 0x01), ("Vehicle", 0x02)] + \

@@ -142,8 +142,9 @@ fn node_on_vcan_stops_like_simulate_and_its_capture_decodes() {
             && !decoded.contains("MALFORMED")
     );
 
-    // canbusload agrees with `emu-brake busload` for this consist within 10 %.
-    let expect = json(&[
+    // canbusload agrees with `emu-brake busload` for this consist within 10 %, less the
+    // RailAdhesion frames that only a run with adhesion sends.
+    let load = json(&[
         "busload",
         "--consist",
         "TM+MMT",
@@ -152,9 +153,15 @@ fn node_on_vcan_stops_like_simulate_and_its_capture_decodes() {
         "--bitrate",
         "1000000",
         "--json",
-    ])["load_pct"]
-        .as_f64()
-        .unwrap();
+    ]);
+    let rail: f64 = load["rows"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|r| r["family"] == "RailAdhesion")
+        .map(|r| r["load_pct"].as_f64().unwrap())
+        .sum();
+    let expect = load["load_pct"].as_f64().unwrap() - rail;
     let loads: Vec<f64> = std::fs::read_to_string(&busload_txt)
         .unwrap()
         .lines()
@@ -173,6 +180,51 @@ fn node_on_vcan_stops_like_simulate_and_its_capture_decodes() {
         "canbusload {median} % vs emu-brake busload {expect} %"
     );
     std::fs::write(out.join("node.json"), all.to_string()).unwrap();
+}
+
+/// Issue 14: a low rail. The vehicle sends each unit's adhesion limits and slides on vcan0,
+/// the EBCUs blend within them and say which cars their WSP holds, and the stop is
+/// `simulate`'s with the same adhesion.
+#[test]
+#[ignore = "needs a vcan interface: scripts/test.sh runs it (directly or in the QEMU guest)"]
+fn a_low_rail_puts_the_slides_on_vcan0_and_stops_like_simulate() {
+    let out = out_dir();
+    let cap = out.join("low-rail.log");
+    let candump = spawn_tool("candump", &["-L", &iface()], &cap);
+    let all = node(&["--level", "EB", "--v0", "40", "--rail", "low"]);
+    stop_tool(candump);
+    assert_eq!(all["stopped"], true, "{all}");
+    assert_eq!(safety_events(&all), Vec::<String>::new());
+    let d = all["stop_distance_m"].as_f64().unwrap();
+    let sim = json(&paper_eb("40", &["--rail", "low", "--json"]))["stop_distance_m"]
+        .as_f64()
+        .unwrap();
+    assert!(
+        ((d - sim) / sim).abs() < 0.005,
+        "vcan0 {d} m vs simulate {sim} m"
+    );
+    let text = std::fs::read_to_string(&cap).unwrap();
+    let decoded = {
+        let o = bin()
+            .args(["decode", cap.to_str().unwrap()])
+            .output()
+            .unwrap();
+        String::from_utf8(o.stdout).unwrap()
+    };
+    assert!(!decoded.contains("E2E-FAIL"), "{text:.300}");
+    assert!(
+        decoded
+            .lines()
+            .filter(|l| l.contains("RailAdhesion_01"))
+            .count()
+            > 20
+    );
+    assert!(
+        decoded
+            .lines()
+            .any(|l| l.contains("CarBrakeStatus_03") && l.contains("Slide=YES")),
+        "the slide state is on the bus"
+    );
 }
 
 #[test]

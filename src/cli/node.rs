@@ -111,6 +111,10 @@ pub struct RunArgs {
     pub params: ParamArgs,
     #[command(flatten)]
     pub node: NodeArgs,
+    /// Brake on a rail of limited adhesion: `dry`, `wet` or `low` (the vehicle limits each
+    /// car's force and sends RailAdhesion; the EBCUs blend within it; README "Adhesion").
+    #[arg(long)]
+    pub rail: Option<String>,
 }
 
 fn usage(e: PlanError) -> anyhow::Error {
@@ -323,7 +327,7 @@ pub fn node_run(a: RunArgs) -> Result<()> {
         )
         .into());
     }
-    let p = resolve(&a.params)?;
+    let p = super::simulate::with_rail(resolve(&a.params)?, a.rail.as_deref())?;
     let model = std::sync::Arc::new(p.model()?);
     emu_brake::config::wirefit::check(&model, p.run.spec())
         .map_err(emu_brake::config::ConfigError::from)?;

@@ -55,7 +55,7 @@ pub struct ValidateArgs {
 }
 
 /// `--rail`: the line curve of the adhesion model, which it turns on.
-fn with_rail(mut p: Params, rail: Option<&str>) -> Result<Params> {
+pub(super) fn with_rail(mut p: Params, rail: Option<&str>) -> Result<Params> {
     let Some(r) = rail else { return Ok(p) };
     p.adhesion.curve = match r.trim().to_ascii_lowercase().as_str() {
         "dry" => Rail::Dry,

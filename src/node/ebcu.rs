@@ -10,9 +10,10 @@
 //! is taken to have achieved it: the wire cannot tell the two apart. When the request the TCU is
 //! carrying out now is below what it last reported, the lower one is blended.
 
-use super::feedback::MotorCar;
+use super::feedback::{self, MotorCar};
 use super::heartbeat::Cadence;
 use super::liveness::Passed;
+use super::rail::RailIn;
 use super::role::{NodeConfig, NodeError, Received, Role, RoleCore, RoleId, Tick, role_core};
 use super::{Cause, Heartbeat, Link, NodeState, Watched, fault_bits, ids, sum_counts};
 use crate::model::Model;
@@ -23,9 +24,6 @@ use crate::model::unit::{self, Electric, UnitBuffers, UnitCars, UnitCommand};
 use crate::wire::frame::{self, Frame};
 use crate::wire::{MessageDef, e2e, sig};
 use std::sync::Arc;
-
-/// ElectricBrakeFeedback.ForceAchieved's resolution, N, and a hair for the rounding.
-const FEEDBACK_LSB_N: f64 = sig::electric_brake_feedback::lsb::FORCE_ACHIEVED * 1000.0 + 1e-6;
 
 pub struct Ebcu {
     core: RoleCore,
@@ -53,6 +51,8 @@ pub struct Ebcu {
     delay: usize,
     buf: UnitBuffers,
     faults: u16,
+    /// The rail's limits, when the run models adhesion.
+    rail: Option<RailIn>,
 }
 
 impl Ebcu {
@@ -131,6 +131,7 @@ impl Ebcu {
             delay: cfg.feedback_delay_ticks.clamp(0, 7),
             buf: UnitBuffers::new(u.len()),
             faults: 0,
+            rail: RailIn::for_unit(cfg, unit)?,
             model: cfg.model.clone(),
         })
     }
@@ -197,41 +198,6 @@ impl Ebcu {
         faults
     }
 
-    /// Fills each motor car's capacity and the electric force to blend with.
-    fn achieved_electric(&mut self, pneumatic_only: bool) {
-        // The request whose feedback arrives now, and the one the TCU is carrying out while this
-        // tick's pneumatic command applies: when that one is lower (a neighbour failed, the
-        // demand fell), the air must cover it now, not a loop delay later.
-        let slot = |back: u64| self.k.wrapping_sub(back) as usize % 8;
-        let asked = self
-            .sent
-            .get(slot(self.delay as u64))
-            .copied()
-            .unwrap_or(0.0);
-        let now_asked = if self.delay >= 2 {
-            self.sent.get(slot(1)).copied().unwrap_or(0.0)
-        } else {
-            f64::INFINITY
-        };
-        let b = &mut self.buf;
-        for c in b.capacity.iter_mut().chain(b.electric.iter_mut()) {
-            *c = 0.0;
-        }
-        for m in &self.motors {
-            if let (Some(c), Some(e)) = (b.capacity.get_mut(m.slot), b.electric.get_mut(m.slot)) {
-                *c = if pneumatic_only { 0.0 } else { m.capacity_n };
-                // Pneumatic only: the air takes the whole demand now, not after the TCU has ramped down.
-                *e = if pneumatic_only {
-                    0.0
-                } else if (m.achieved_n - asked).abs() <= FEEDBACK_LSB_N {
-                    asked.min(now_asked)
-                } else {
-                    m.achieved_n.min(now_asked)
-                };
-            }
-        }
-    }
-
     /// Eqns 1-2, then the unit step; returns each motor car's electric request, N.
     fn blend(&mut self) -> f64 {
         let level = self.level_in_force();
@@ -239,7 +205,14 @@ impl Ebcu {
         let a_ref = self.model.curves.target(level, self.v_kmh);
         let a = self.response.step(a_ref).max(0.0);
         let a_ahead = self.response.peek(self.delay, a_ref).max(0.0);
-        self.achieved_electric(pneumatic_only);
+        let (k, delay) = (self.k, self.delay);
+        feedback::achieved(
+            &self.motors,
+            &self.sent,
+            (k, delay),
+            pneumatic_only,
+            &mut self.buf,
+        );
         let cmd = UnitCommand {
             a,
             a_ahead,
@@ -251,11 +224,16 @@ impl Ebcu {
         };
         let law = self.model.cylinder.linear();
         unit::step(cars, cmd, Electric::Given, &law, self.buf.all());
+        let cap = match &mut self.rail {
+            Some(r) => r.apply(&self.kinds, &mut self.buf, &law, cmd.braking),
+            None => f64::INFINITY,
+        };
         self.motors
             .first()
             .and_then(|m| self.buf.request.get(m.slot))
             .copied()
             .unwrap_or(0.0)
+            .min(cap)
     }
 
     fn send_car_status(&mut self, k: Tick, passed: Passed, out: &mut dyn FnMut(Frame)) {
@@ -270,6 +248,8 @@ impl Ebcu {
             v[cs::PNEUMATIC_FORCE] = b.pneumatic.get(slot).copied().unwrap_or(0.0) / 1000.0;
             v[cs::CYLINDER_PRESSURE] = b.pressure.get(slot).copied().unwrap_or(0.0);
             v[cs::UNIT] = self.unit as f64;
+            let held = self.rail.as_ref().and_then(|r| r.held.get(slot).copied());
+            v[cs::SLIDE] = f64::from(u8::from(held.unwrap_or(false)));
             out(frame::build(msg, &v, &mut self.core.tx));
         }
     }
@@ -299,10 +279,14 @@ impl Role for Ebcu {
             self.on_command(&d.v);
         } else if let Some(d) = self.motion.accept(rx) {
             self.on_motion(&d.v);
-        } else if let Some(m) = self.motors.iter_mut().find(|m| m.fb.msg.id == f.id)
-            && let Some(d) = m.fb.accept(rx)
+        } else if let Some(m) = self.motors.iter_mut().find(|m| m.fb.msg.id == f.id) {
+            if let Some(d) = m.fb.accept(rx) {
+                m.on_feedback(&d.v);
+            }
+        } else if let Some(r) = &mut self.rail
+            && let Some(d) = r.rx.accept(rx)
         {
-            m.on_feedback(&d.v);
+            r.on_frame(&d.v);
         }
     }
 
@@ -316,6 +300,11 @@ impl Role for Ebcu {
         for m in &mut self.motors {
             while let Some(d) = m.fb.settle() {
                 m.on_feedback(&d.v);
+            }
+        }
+        if let Some(r) = &mut self.rail {
+            while let Some(d) = r.rx.settle() {
+                r.on_frame(&d.v);
             }
         }
     }
@@ -372,6 +361,7 @@ impl Role for Ebcu {
         [&self.cmd, &self.motion]
             .into_iter()
             .chain(self.motors.iter().map(|m| &m.fb))
+            .chain(self.rail.as_ref().map(|r| &r.rx))
             .collect()
     }
 
@@ -380,7 +370,8 @@ impl Role for Ebcu {
             self.motors
                 .iter()
                 .map(|m| &m.fb)
-                .chain([&self.cmd, &self.motion]),
+                .chain([&self.cmd, &self.motion])
+                .chain(self.rail.as_ref().map(|r| &r.rx)),
         )
     }
 }

@@ -18,6 +18,10 @@ pub fn feedback(car: usize) -> Option<u32> {
     nth(sig::electric_brake_feedback::IDS, car)
 }
 
+pub fn rail_adhesion(unit: usize) -> Option<u32> {
+    nth(sig::rail_adhesion::IDS, unit)
+}
+
 pub fn car_status(car: usize) -> Option<u32> {
     nth(sig::car_brake_status::IDS, car)
 }

@@ -21,6 +21,7 @@ pub mod liveness;
 pub mod lockstep;
 pub mod monitor;
 pub mod plan;
+mod rail;
 pub mod report;
 pub mod role;
 pub mod scenario;

@@ -6,6 +6,7 @@
 //! Before it the train runs at v0, as the paper's stop starts there.
 
 use super::liveness::Passed;
+use super::rail::RailOut;
 use super::role::{NodeConfig, NodeError, Received, Role, RoleCore, RoleId, Tick, role_core};
 use super::{Cause, Delivered, Heartbeat, Link, NodeState, Watched, fault_bits, ids, sum_counts};
 use crate::model::Model;
@@ -46,6 +47,8 @@ pub struct Vehicle {
     standstill: bool,
     electric: Vec<f64>,
     pneumatic: Vec<f64>,
+    /// The wheels on the rail, when the run models adhesion.
+    rail: Option<RailOut>,
 }
 
 impl Vehicle {
@@ -107,6 +110,17 @@ impl Vehicle {
             standstill: false,
             electric: vec![0.0; c.cars()],
             pneumatic: vec![0.0; c.cars()],
+            rail: cfg
+                .model
+                .adhesion
+                .clone()
+                .map(|a| -> Result<RailOut, NodeError> {
+                    let msgs = (1..=c.units().len())
+                        .map(|u| ids::message(ids::rail_adhesion(u), "RailAdhesion"))
+                        .collect::<Result<Vec<_>, _>>()?;
+                    Ok(RailOut::new(a, c, msgs))
+                })
+                .transpose()?,
         })
     }
 
@@ -267,6 +281,16 @@ impl Role for Vehicle {
         let _ = self.cmd.judge(&self.core.live);
         let v_kmh = self.motion.v * 3.6;
         let faults = self.pneumatic_forces(k, v_kmh) | self.electric_forces();
+        if let Some(r) = &mut self.rail {
+            let law = self.model.cylinder.linear();
+            r.take(
+                v_kmh,
+                self.motion.x,
+                &law,
+                &mut self.electric,
+                &mut self.pneumatic,
+            );
+        }
         if let Some(applied) = self.applied_at {
             // Every tick that passed since the application is integrated with the forces known
             // now, a tick at a time, as if each had come on time.
@@ -275,6 +299,9 @@ impl Role for Vehicle {
         }
         let f = self.motion_frame();
         out(f);
+        if let Some(r) = &mut self.rail {
+            r.send(k, passed, &mut self.core.tx, out);
+        }
         let state = if faults != 0 {
             NodeState::Degraded
         } else {

@@ -178,16 +178,11 @@ fn virtual_bus(opts: &RunOptions) -> Result<VirtualBus, RunError> {
     })
 }
 
-/// What a run cannot do: the virtual clock on a real bus, and (not yet) adhesion.
-fn usable(model: &Model, opts: &RunOptions) -> Result<(), RunError> {
+/// What a run cannot do: the virtual clock on a real bus.
+fn usable(opts: &RunOptions) -> Result<(), RunError> {
     if opts.clock == ClockKind::Virtual && matches!(opts.bus, BusChoice::Iface(_)) {
         return Err(RunError::Usage(
             "--clock virtual runs faster than real time and needs --bus virtual; a real interface needs --clock real".into(),
-        ));
-    }
-    if model.adhesion.is_some() {
-        return Err(RunError::Usage(
-            "[adhesion] is on: the node does not yet limit the forces to adhesion nor put slides on the bus (`simulate` does); turn it off for `run`".into(),
         ));
     }
     Ok(())
@@ -195,7 +190,7 @@ fn usable(model: &Model, opts: &RunOptions) -> Result<(), RunError> {
 
 /// Runs the node until standstill (plus `hold_s`), the time limit, or a shutdown signal.
 pub async fn run(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, RunError> {
-    usable(&model, &opts)?;
+    usable(&opts)?;
     let wall = std::time::Instant::now();
     let cpu0 = super::clock::process_cpu_s();
     let rss0 = super::clock::process_rss_kb();

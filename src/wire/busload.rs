@@ -18,7 +18,7 @@ pub fn is_active(m: &MessageDef, consist: &Consist) -> bool {
     let motor = |n: usize| consist.kinds().get(n.wrapping_sub(1)) == Some(&CarKind::Motor);
     let units = consist.units().len();
     match (m.family(), suffix) {
-        ("UnitBrakeCommand", Some(s)) => index(s).is_some_and(|u| u <= units),
+        ("UnitBrakeCommand" | "RailAdhesion", Some(s)) => index(s).is_some_and(|u| u <= units),
         ("ElectricBrakeFeedback", Some(s)) => index(s).is_some_and(motor),
         ("CarBrakeStatus", Some(s)) => index(s).is_some_and(|n| n <= consist.cars()),
         ("NodeStatus", Some(node)) => {

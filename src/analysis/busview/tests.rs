@@ -17,14 +17,14 @@ fn the_train_comes_from_the_frames_and_forged_frames_do_not_enter() {
             &mut v,
             t,
             "CarBrakeStatus_01",
-            &[0.0, 10.0, 120.0, 1.0],
+            &[0.0, 10.0, 120.0, 1.0, 0.0],
             &mut tx,
         );
         send(
             &mut v,
             t,
             "CarBrakeStatus_02",
-            &[50.0, 0.0, 29.0, 1.0],
+            &[50.0, 0.0, 29.0, 1.0, 0.0],
             &mut tx,
         );
         send(

@@ -1,7 +1,7 @@
 use super::*;
 use crate::wire::frame::{TxCounters, build};
 
-fn car(values: [f64; 4]) -> Frame {
+fn car(values: [f64; 5]) -> Frame {
     let m = MessageDef::by_name("CarBrakeStatus_01").unwrap();
     build(m, &values, &mut TxCounters::default())
 }
@@ -22,7 +22,7 @@ fn opts() -> DiffOptions {
 
 fn capture(pressure_at: impl Fn(u64) -> f64) -> Vec<Sample> {
     (0..100u64)
-        .map(|k| (k * 10_000, car([1.0, 2.0, pressure_at(k), 1.0])))
+        .map(|k| (k * 10_000, car([1.0, 2.0, pressure_at(k), 1.0, 0.0])))
         .collect()
 }
 
@@ -31,7 +31,7 @@ fn identical_captures_are_within_tolerance() {
     let a = capture(|k| k as f64);
     let r = compare(&a, &a, &opts());
     assert!(r.within_tolerance(), "{r:?}");
-    assert_eq!((r.frames_a, r.frames_b, r.signals_compared), (100, 100, 4));
+    assert_eq!((r.frames_a, r.frames_b, r.signals_compared), (100, 100, 5));
 }
 
 #[test]
