@@ -110,3 +110,27 @@ fn a_low_patch_slides_the_cars_that_cross_it_and_the_stop_follows_simulate() {
     );
     assert_eq!(node["forged_acted"], 0);
 }
+
+#[test]
+fn a_scenario_lays_a_low_patch_and_its_verdicts_see_the_slide() {
+    let out = ok_stdout(&[
+        "run",
+        "--preset",
+        "paper-tm-mmt",
+        "--v0",
+        "120",
+        "--scenario",
+        "scripts/scenario-low-patch.toml",
+    ]);
+    assert!(out.contains("verdict: PASS, 2 of 2"), "{out}");
+    let dir = tempfile::tempdir().unwrap();
+    let bad = write_file(
+        dir.path(),
+        "bad.toml",
+        "end_s = 10.0\n[[step]]\nt_s = 0.0\nlevel = \"EB\"\n[[adhesion.section]]\nfrom_m = 10.0\nto_m = 5.0\ncurve = \"low\"\n",
+    );
+    let o = common::run(&["run", "--scenario", bad.to_str().unwrap()]);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert!(e.contains("adhesion.section[0].to_m"), "{e}");
+}

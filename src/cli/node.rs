@@ -327,7 +327,15 @@ pub fn node_run(a: RunArgs) -> Result<()> {
         )
         .into());
     }
-    let p = super::simulate::with_rail(resolve(&a.params)?, a.rail.as_deref())?;
+    let mut p = super::simulate::with_rail(resolve(&a.params)?, a.rail.as_deref())?;
+    if let Some(path) = &a.node.scenario {
+        // A scenario's patches of rail turn adhesion on (on the set's line curve).
+        let patches = super::scenario::read_scenario(path)?.rail;
+        if !patches.is_empty() {
+            p.adhesion.enabled = true;
+            p.adhesion.section.extend(patches);
+        }
+    }
     let model = std::sync::Arc::new(p.model()?);
     emu_brake::config::wirefit::check(&model, p.run.spec())
         .map_err(emu_brake::config::ConfigError::from)?;

@@ -14,6 +14,8 @@ pub struct ScenarioFile {
     pub scenario: Scenario,
     pub faults: Vec<FaultSpec>,
     pub expect: Vec<Expectation>,
+    /// The rail's patches (`[[adhesion.section]]`), added to the parameter set's.
+    pub rail: Vec<super::params::SectionParams>,
 }
 
 #[derive(Deserialize)]
@@ -27,6 +29,16 @@ struct Raw {
     fault: Vec<String>,
     #[serde(default)]
     expect: Vec<toml::Table>,
+    #[serde(default)]
+    adhesion: Option<RailPatches>,
+}
+
+/// `[[adhesion.section]]` in a scenario: stretches of line with their own adhesion, as the
+/// parameter file writes them; they turn the run's `[adhesion]` on.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RailPatches {
+    section: Vec<super::params::SectionParams>,
 }
 
 fn expectation(i: usize, mut t: toml::Table) -> Result<Expectation, ConfigError> {
@@ -100,6 +112,7 @@ pub fn parse_file(text: &str) -> Result<ScenarioFile, ConfigError> {
         scenario,
         faults,
         expect,
+        rail: raw.adhesion.map(|a| a.section).unwrap_or_default(),
     })
 }
 
