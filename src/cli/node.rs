@@ -328,14 +328,7 @@ pub fn node_run(a: RunArgs) -> Result<()> {
         .into());
     }
     let mut p = super::simulate::with_rail(resolve(&a.params)?, a.rail.as_deref())?;
-    if let Some(path) = &a.node.scenario {
-        // A scenario's patches of rail turn adhesion on (on the set's line curve).
-        let patches = super::scenario::read_scenario(path)?.rail;
-        if !patches.is_empty() {
-            p.adhesion.enabled = true;
-            p.adhesion.section.extend(patches);
-        }
-    }
+    super::scenario::lay_patches(&mut p, a.node.scenario.as_deref())?;
     let model = std::sync::Arc::new(p.model()?);
     emu_brake::config::wirefit::check(&model, p.run.spec())
         .map_err(emu_brake::config::ConfigError::from)?;

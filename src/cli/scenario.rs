@@ -110,6 +110,17 @@ pub fn read_scenario(path: &Path) -> Result<ScenarioFile> {
         .with_context(|| format!("in scenario `{}`", path.display()))
 }
 
+/// A scenario's patches of rail, which turn adhesion on (on the parameter set's line curve).
+pub fn lay_patches(p: &mut emu_brake::config::Params, scenario: Option<&Path>) -> Result<()> {
+    let Some(path) = scenario else { return Ok(()) };
+    let patches = read_scenario(path)?.rail;
+    if !patches.is_empty() {
+        p.adhesion.enabled = true;
+        p.adhesion.section.extend(patches);
+    }
+    Ok(())
+}
+
 pub fn scenario(a: ScenarioArgs) -> Result<()> {
     let s = read_scenario(&a.file)?.scenario;
     let msg = emu_brake::node::ids::message(Some(sig::driver_command::FIRST_ID), "DriverCommand")?;
