@@ -126,6 +126,10 @@ fn a_wsp_that_loses_nothing_stops_as_the_adhesion_limit_allows() {
     let wsp = check_every_step(&on(paper(), Rail::Low, 1.0), spec, true);
     let limited = adhesion_limited_stop(&paper(), spec, 0.05);
     let err = (wsp.stop_distance_m - limited) / limited;
+    eprintln!(
+        "WSP η = 1: {} m, adhesion-limited {limited} m ({err:+.6})",
+        wsp.stop_distance_m
+    );
     assert!(
         err.abs() < 1e-3,
         "{} m against {limited} m ({err:+.5})",
