@@ -32,9 +32,7 @@ fn draw<DB: DrawingBackend>(
     title: &str,
 ) -> Result<(), String> {
     let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
-    root.fill(&WHITE).map_err(e)?;
-    let (top, body) = root.split_vertically(44);
-    top.titled(title, ("sans-serif", 24)).map_err(e)?;
+    let body = super::plot::titled(&root, title)?;
     let (left, right) = body.split_horizontally(body.dim_in_pixel().0 / 2);
     let (lo, hi, counts) = histogram(sorted);
     let w = (hi - lo) / BINS as f64;
@@ -124,27 +122,22 @@ fn cumulative<DB: DrawingBackend>(
 
 /// Writes the figure of `distances` (any order) and its report to `out` (.png or .svg).
 pub fn render(distances: &[f64], r: &Report, title: &str, out: &Path) -> Result<(), String> {
+    use super::plot::{Format, format_of};
     let mut sorted = distances.to_vec();
     sorted.sort_by(f64::total_cmp);
-    let _ =
-        plotters::style::register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular());
-    let ext = out
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(str::to_ascii_lowercase);
-    match ext.as_deref() {
-        Some("png") => draw(
-            BitMapBackend::new(out, (1600, 700)).into_drawing_area(),
+    let size = (1600, 700);
+    match format_of(out)? {
+        Format::Png => draw(
+            BitMapBackend::new(out, size).into_drawing_area(),
             &sorted,
             r,
             title,
         ),
-        Some("svg") => draw(
-            SVGBackend::new(out, (1600, 700)).into_drawing_area(),
+        Format::Svg => draw(
+            SVGBackend::new(out, size).into_drawing_area(),
             &sorted,
             r,
             title,
         ),
-        _ => Err(format!("{}: expected a .png or .svg name", out.display())),
     }
 }

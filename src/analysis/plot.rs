@@ -337,3 +337,38 @@ pub fn render(
     };
     r.map_err(|why| PlotError::Draw { path: name, why })
 }
+
+/// A figure's file type, by its name's extension; the compiled-in font is registered for it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Format {
+    Png,
+    Svg,
+}
+
+pub(crate) fn format_of(out: &Path) -> Result<Format, String> {
+    // Registering the same font twice is harmless; a failure means the compiled-in font is bad.
+    let _ =
+        plotters::style::register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular());
+    match out
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+        .as_deref()
+    {
+        Some("png") => Ok(Format::Png),
+        Some("svg") => Ok(Format::Svg),
+        _ => Err(format!("{}: expected a .png or .svg name", out.display())),
+    }
+}
+
+/// A white figure with its title on top; the area below it.
+pub(crate) fn titled<DB: DrawingBackend>(
+    root: &DrawingArea<DB, plotters::coord::Shift>,
+    title: &str,
+) -> Result<DrawingArea<DB, plotters::coord::Shift>, String> {
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let (top, body) = root.split_vertically(44);
+    top.titled(title, ("sans-serif", 24))
+        .map_err(|e| e.to_string())?;
+    Ok(body)
+}

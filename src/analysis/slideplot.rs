@@ -43,9 +43,7 @@ fn draw<DB: DrawingBackend>(
     title: &str,
 ) -> Result<(), String> {
     let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
-    root.fill(&WHITE).map_err(e)?;
-    let (top, body) = root.split_vertically(44);
-    top.titled(title, ("sans-serif", 24)).map_err(e)?;
+    let body = super::plot::titled(&root, title)?;
     let t_max = cars
         .iter()
         .flat_map(|c| c.rows.last().map(|r| r.0))
@@ -108,21 +106,16 @@ pub fn render(model: &Model, spec: RunSpec, title: &str, out: &Path) -> Result<(
     if model.adhesion.is_none() {
         return Err("adhesion is off: nothing to draw (--rail, or [adhesion] enabled)".into());
     }
+    use super::plot::{Format, format_of};
+    let format = format_of(out)?;
     let cars = cars(model, spec);
-    let _ =
-        plotters::style::register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular());
-    let ext = out
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(str::to_ascii_lowercase);
     let size = (1600, 300 * cars.len().div_ceil(2) as u32 + 44);
-    match ext.as_deref() {
-        Some("png") => draw(
+    match format {
+        Format::Png => draw(
             BitMapBackend::new(out, size).into_drawing_area(),
             &cars,
             title,
         ),
-        Some("svg") => draw(SVGBackend::new(out, size).into_drawing_area(), &cars, title),
-        _ => Err(format!("{}: expected a .png or .svg name", out.display())),
+        Format::Svg => draw(SVGBackend::new(out, size).into_drawing_area(), &cars, title),
     }
 }
