@@ -44,14 +44,8 @@ pub struct StudyArgs {
     /// Run only the I-th of N slices of the draws (`--shard 3/8`, I from 1).
     #[arg(long)]
     pub shard: Option<String>,
-    /// Write every draw, its parameters and its stop, to this CSV.
-    #[arg(long)]
-    pub out: Option<PathBuf>,
-    /// Draw the histogram and the cumulative distribution (.png or .svg).
-    #[arg(long)]
-    pub plot: Option<PathBuf>,
-    #[arg(long)]
-    pub json: bool,
+    #[command(flatten)]
+    pub to: Outputs,
 }
 
 #[derive(Args)]
@@ -59,9 +53,17 @@ pub struct MergeArgs {
     /// The shards' draw files.
     #[arg(required = true)]
     pub files: Vec<PathBuf>,
-    /// Write the joined draws to this CSV.
+    #[command(flatten)]
+    pub to: Outputs,
+}
+
+/// Where a study's draws, figure and report go (a run's and a merge's alike).
+#[derive(Args)]
+pub struct Outputs {
+    /// Write every draw, its parameters and its stop, to this CSV.
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Draw the histogram and the cumulative distribution (.png or .svg).
     #[arg(long)]
     pub plot: Option<PathBuf>,
     #[arg(long)]
@@ -154,7 +156,7 @@ fn study(a: StudyArgs) -> Result<()> {
         n: a.n,
         shard: (shard + 1, shards),
     };
-    if let Some(path) = &a.out {
+    if let Some(path) = &a.to.out {
         write_draws(path, &head, &samples)?;
     }
     let name = format!(
@@ -164,7 +166,7 @@ fn study(a: StudyArgs) -> Result<()> {
         s.base.run.level,
         s.base.run.v0_kmh
     );
-    finish(&samples, &name, shards > 1, a.plot.as_deref(), a.json)
+    finish(&samples, &name, shards > 1, a.to.plot.as_deref(), a.to.json)
 }
 
 /// The first line of a draws file: which study, which slice.
@@ -318,15 +320,15 @@ fn merge(a: MergeArgs) -> Result<()> {
         ))
         .into());
     }
-    if let Some(path) = &a.out {
+    if let Some(path) = &a.to.out {
         write_draws(path, &Header { shard: (1, 1), ..h }, &all)?;
     }
     finish(
         &all,
         &format!("{} files merged", a.files.len()),
         false,
-        a.plot.as_deref(),
-        a.json,
+        a.to.plot.as_deref(),
+        a.to.json,
     )
 }
 

@@ -205,11 +205,10 @@ impl Ebcu {
         let a_ref = self.model.curves.target(level, self.v_kmh);
         let a = self.response.step(a_ref).max(0.0);
         let a_ahead = self.response.peek(self.delay, a_ref).max(0.0);
-        let (k, delay) = (self.k, self.delay);
         feedback::achieved(
             &self.motors,
             &self.sent,
-            (k, delay),
+            (self.k, self.delay),
             pneumatic_only,
             &mut self.buf,
         );

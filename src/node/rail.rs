@@ -26,16 +26,28 @@ pub(super) struct RailOut {
     mu: Vec<f64>,
     limit_n: Vec<f64>,
     slid: Vec<bool>,
+    /// How far over its limit a car's force may read and still be at it, N.
+    slack_n: f64,
 }
 
 impl RailOut {
     pub(super) fn new(
         adhesion: Adhesion,
         consist: &Consist,
+        law: &PressureLaw,
         msgs: Vec<&'static MessageDef>,
     ) -> Self {
         let n = consist.cars();
+        // A force blended to the limit comes back through the wire's resolutions: a pressure
+        // to 1 kPa, the electric force to 0.1 kN, the limit itself to 0.2 kN. Within them it is
+        // the limit, not a slide.
+        let n_per_kpa = if law.kpa_per_n > 0.0 {
+            1.0 / law.kpa_per_n
+        } else {
+            0.0
+        };
         Self {
+            slack_n: n_per_kpa + 200.0,
             adhesion,
             msgs,
             units: consist.units().iter().map(|u| u.cars()).collect(),
@@ -51,22 +63,13 @@ impl RailOut {
         &mut self,
         v_kmh: f64,
         head_m: f64,
-        law: &PressureLaw,
         electric: &mut [f64],
         pneumatic: &mut [f64],
     ) {
         self.adhesion
             .limits(v_kmh, head_m, &mut self.mu, &mut self.limit_n);
         let eta = self.adhesion.wsp_efficiency;
-        // A force blended to the limit comes back through the wire's resolutions: a pressure
-        // to 1 kPa, the electric force to 0.1 kN, the limit itself to 0.2 kN. Within them it is
-        // the limit, not a slide.
-        let n_per_kpa = if law.kpa_per_n > 0.0 {
-            1.0 / law.kpa_per_n
-        } else {
-            0.0
-        };
-        let slack = n_per_kpa + 200.0;
+        let slack = self.slack_n;
         let cars = self.limit_n.iter().zip(self.slid.iter_mut());
         for ((e, p), (l, slid)) in electric.iter_mut().zip(pneumatic.iter_mut()).zip(cars) {
             if *e + *p > l + slack {

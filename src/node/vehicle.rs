@@ -118,7 +118,7 @@ impl Vehicle {
                     let msgs = (1..=c.units().len())
                         .map(|u| ids::message(ids::rail_adhesion(u), "RailAdhesion"))
                         .collect::<Result<Vec<_>, _>>()?;
-                    Ok(RailOut::new(a, c, msgs))
+                    Ok(RailOut::new(a, c, &cfg.model.cylinder.linear(), msgs))
                 })
                 .transpose()?,
         })
@@ -282,11 +282,9 @@ impl Role for Vehicle {
         let v_kmh = self.motion.v * 3.6;
         let faults = self.pneumatic_forces(k, v_kmh) | self.electric_forces();
         if let Some(r) = &mut self.rail {
-            let law = self.model.cylinder.linear();
             r.take(
                 v_kmh,
                 self.motion.x,
-                &law,
                 &mut self.electric,
                 &mut self.pneumatic,
             );
