@@ -100,10 +100,27 @@ cp scripts/scenario-4n-7n-eb.log scripts/scenario-*.toml "$root$top/scripts/"
 for m in can can-raw can-dev vcan; do cp "${modpath[$m]}" "$root/lib/can/$m.ko"; done
 # The guest's job: the vcan suite, or (EMU_BRAKE_VM_BENCH=1) the CPU-per-tick report's runs.
 if [ "${EMU_BRAKE_VM_BENCH:-}" = 1 ]; then
+  # Each build and wake path in turn, on the same guest: the default, `--phases staggered`, and
+  # (EMU_BRAKE_VM_OLD=path) an earlier build's default, each run timed (user + sys) by busybox.
   v24=TMM+MMT+TMM+MMT+TMM+MMT+TMM+MMT
-  guest_job="$emu run --bus vcan0 --preset paper-tm-mmt --level EB --v0 120 --json > /out/bench-paper.json && \
-$emu run --bus vcan0 --preset validation-4m4t --level 7N --v0 100 --json > /out/bench-validation.json && \
-$emu run --bus vcan0 --preset paper-tm-mmt --consist $v24 --level EB --v0 120 --json > /out/bench-24cars.json"
+  variants="new:$emu: staggered:$emu:--phases_staggered"
+  if [ -n "${EMU_BRAKE_VM_OLD:-}" ]; then
+    [ -x "$EMU_BRAKE_VM_OLD" ] || die "EMU_BRAKE_VM_OLD=$EMU_BRAKE_VM_OLD: expected an emu-brake binary"
+    mkdir -p "$root/old" && cp "$EMU_BRAKE_VM_OLD" "$root/old/emu-brake"
+    variants="$variants old:/old/emu-brake:"
+  fi
+  guest_job=""
+  for v in $variants; do
+    IFS=: read -r label bin extra <<< "$v"
+    extra=${extra//_/ }
+    for t in "paper:--preset paper-tm-mmt --level EB --v0 120" \
+             "validation:--preset validation-4m4t --level 7N --v0 100" \
+             "24cars:--preset paper-tm-mmt --consist $v24 --level EB --v0 120"; do
+      name=${t%%:*}
+      guest_job+="/bin/busybox time -p -o /out/bench-$label-$name.time $bin run --bus vcan0 ${t#*:} $extra --json > /out/bench-$label-$name.json && "
+    done
+  done
+  guest_job+="true"
 else
   guest_job="EMU_BRAKE_VCAN=vcan0 EMU_BRAKE_VCAN_OUT=/out EMU_BRAKE_VCAN_ICOUNT=1 RUST_BACKTRACE=1 $suite --ignored --test-threads=1 --nocapture"
 fi
@@ -176,13 +193,20 @@ done
 [ "$code" -eq 0 ] || die "the guest's job failed (exit $code): see above and $console"
 if [ "${EMU_BRAKE_VM_BENCH:-}" = 1 ]; then
   python3 - "$out" <<'PY'
-import json, sys
-print("| train (icount guest, vcan0, 10 ms tick) | wake p50 µs | wake p99 µs | missed | received | sent | CPU ms per node s |")
-print("| --- | --- | --- | --- | --- | --- | --- |")
+import glob, json, os, sys
+out = sys.argv[1]
+print("| train (icount guest, vcan0, 10 ms tick) | build | wake p50 µs | wake p99 µs | missed | received | sent | CPU ms per node s |")
+print("| --- | --- | --- | --- | --- | --- | --- | --- |")
 for name in ("paper", "validation", "24cars"):
-    j = json.load(open(f"{sys.argv[1]}/bench-{name}.json"))
-    l, f = j["latency_us"], j["frames"]
-    print(f"| {name} | {l['p50']:.0f} | {l['p99']:.0f} | {j['missed_ticks']} | {f['received']} | {f['sent']} | {j['cpu_ms_per_node_s']:.1f} |")
+    for label in ("new", "staggered", "old"):
+        path = f"{out}/bench-{label}-{name}.json"
+        if not os.path.exists(path):
+            continue
+        j = json.load(open(path))
+        times = dict(l.split() for l in open(path[:-5] + ".time") if len(l.split()) == 2)
+        cpu = float(times["user"]) + float(times["sys"])
+        l, f = j["latency_us"], j["frames"]
+        print(f"| {name} | {label} | {l['p50']:.0f} | {l['p99']:.0f} | {j['missed_ticks']} | {f['received']} | {f['sent']} | {cpu * 1000 / j['node_time_s']:.1f} |")
 PY
   exit 0
 fi

@@ -12,8 +12,32 @@ use crate::wire::guard::Guard;
 use crate::wire::{MESSAGES, MessageDef, sig};
 use std::sync::Arc;
 
+/// What the trace takes from a message, found once by its family's name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Kind {
+    Command,
+    Feedback,
+    UnitCommand,
+    Motion,
+    Other,
+}
+
+impl Kind {
+    fn of(m: &MessageDef) -> Self {
+        match m.family() {
+            "BrakeCommand" => Self::Command,
+            "ElectricBrakeFeedback" => Self::Feedback,
+            "UnitBrakeCommand" => Self::UnitCommand,
+            "VehicleMotion" => Self::Motion,
+            _ => Self::Other,
+        }
+    }
+}
+
 pub struct Monitor {
     model: Arc<Model>,
+    /// Each message's kind, by its index in `MESSAGES`.
+    kinds: Vec<Kind>,
     feb_kn: Vec<f64>,
     pbc_kpa: Vec<f64>,
     level: BrakeLevel,
@@ -60,6 +84,7 @@ impl Monitor {
                     })
                 })
                 .collect(),
+            kinds: MESSAGES.iter().map(Kind::of).collect(),
             alive_us: 0,
             last_us: None,
             tick_us: ((tick_s * 1e6).round() as u64).max(1),
@@ -122,7 +147,7 @@ impl Monitor {
         t_us: u64,
         f: &Frame,
         forged: bool,
-    ) -> Option<(&'static MessageDef, u64, Frame, [f64; 8])> {
+    ) -> Option<(usize, u64, Frame, [f64; 8])> {
         let gap = self.last_us.map_or(0, |l| t_us.saturating_sub(l));
         self.alive_us += gap.min(self.tick_us);
         self.last_us = Some(t_us);
@@ -148,12 +173,12 @@ impl Monitor {
             }
             _ => (t_us, *f),
         };
-        Some((msg, at, f, frame::values(msg, &f)?))
+        Some((i, at, f, frame::values(msg, &f)?))
     }
 
     /// A frame seen on the bus at node time `t_s`; `forged`: the bus knows it was injected.
     pub fn on(&mut self, t_s: f64, f: &Frame, forged: bool) {
-        let t_us = (t_s.max(0.0) * 1e6).round() as u64;
+        let t_us = crate::wire::us_of(t_s);
         // A frame of a later tick ends the last one (on SocketCAN the stamps are arrival times,
         // so a tick's frames differ by µs).
         if self
@@ -162,8 +187,8 @@ impl Monitor {
         {
             self.settle();
         }
-        if let Some((msg, at, f, v)) = self.values(t_us, f, forged) {
-            self.apply(msg, at as f64 / 1e6, &f, &v);
+        if let Some((i, at, f, v)) = self.values(t_us, f, forged) {
+            self.apply(i, at as f64 / 1e6, &f, &v);
         }
     }
 
@@ -187,7 +212,7 @@ impl Monitor {
             let Some(msg) = MESSAGES.get(i) else { continue };
             while let Some(h) = self.rx.get_mut(i).and_then(|g| g.as_mut()?.0.settle()) {
                 if let Some(v) = frame::values(msg, &h.frame) {
-                    self.apply(msg, h.at as f64 / 1e6, &h.frame, &v);
+                    self.apply(i, h.at as f64 / 1e6, &h.frame, &v);
                 }
             }
         }
@@ -195,16 +220,16 @@ impl Monitor {
         self.settling = settling;
     }
 
-    fn apply(&mut self, msg: &MessageDef, t_s: f64, f: &Frame, v: &[f64; 8]) {
+    fn apply(&mut self, i: usize, t_s: f64, f: &Frame, v: &[f64; 8]) {
         let index = |base: u32| (f.id - base) as usize;
-        match msg.family() {
-            "BrakeCommand" => {
+        match self.kinds.get(i).copied().unwrap_or(Kind::Other) {
+            Kind::Command => {
                 self.level = frame::level_from_code(v[sig::brake_command::LEVEL]);
                 if self.applied_at.is_none() && self.level != BrakeLevel::Release {
                     self.applied_at = Some(t_s);
                 }
             }
-            "ElectricBrakeFeedback" => {
+            Kind::Feedback => {
                 if let Some(x) = self
                     .feb_kn
                     .get_mut(index(sig::electric_brake_feedback::FIRST_ID))
@@ -212,7 +237,7 @@ impl Monitor {
                     *x = v[sig::electric_brake_feedback::FORCE_ACHIEVED];
                 }
             }
-            "UnitBrakeCommand" => {
+            Kind::UnitCommand => {
                 let u = index(sig::unit_brake_command::FIRST_ID);
                 if let Some(unit) = self.model.consist.units().get(u) {
                     for (slot, car) in unit.cars().enumerate() {
@@ -225,8 +250,8 @@ impl Monitor {
                     }
                 }
             }
-            "VehicleMotion" => self.on_motion(t_s, v),
-            _ => {}
+            Kind::Motion => self.on_motion(t_s, v),
+            Kind::Other => {}
         }
     }
 

@@ -104,7 +104,7 @@ impl NodeConfig {
 
     /// The first tick at or after node time `t_s` (times in files are converted once, here).
     pub fn tick_at(&self, t_s: f64) -> Tick {
-        let t_us = (t_s.max(0.0) * 1e6).round() as u64;
+        let t_us = crate::wire::us_of(t_s);
         Tick(t_us.div_ceil(self.tick_us()))
     }
 

@@ -1,27 +1,28 @@
 //! The bus, part of the I/O shell: one small port abstraction over our `embedded_can` frames with
 //! two backends.
 //!
-//! - **Virtual**: in-process, with a real bus's semantics: every port sees every frame, in one
-//!   global order (a broadcast channel); a sender does not receive its own frames unless its port
+//! - **Virtual**: in-process, with a real bus's semantics: every port sees the frames its filter
+//!   takes in one global order (`hub`); a sender does not receive its own frames unless its port
 //!   asks for them.
 //! - **SocketCAN** (`socketcan::tokio`), on any interface (vcan0, can0).
 //!
 //! Sending never blocks the tick: a full transmit queue (ENOBUFS, or WouldBlock) is retried a
 //! bounded number of times, then the frame is dropped and counted.
 
+use super::hub::{End, Hub};
 use crate::wire::frame::Frame;
 use crate::wire::threat::Attacker;
 use serde::Serialize;
+use std::collections::VecDeque;
 use std::io;
 use std::sync::{Arc, Mutex};
-use tokio::sync::broadcast;
 
 /// A frame with the node-clock time it was sent (virtual) or received (SocketCAN), s.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Stamped {
     pub t_s: f64,
     pub frame: Frame,
-    from: usize,
+    pub(super) from: usize,
     /// Sent by an injector's port, not by a role: the bus's knowledge of the true sender.
     pub forged: bool,
 }
@@ -56,12 +57,10 @@ impl PortStats {
 
 /// Retries of a full transmit queue before a frame is dropped.
 pub const TX_RETRIES: u32 = 3;
-const VIRTUAL_CAPACITY: usize = 1 << 16;
-
 /// The in-process bus, with a man in the middle on it if a threat run asks for one.
 #[derive(Debug, Clone)]
 pub struct VirtualBus {
-    tx: broadcast::Sender<Stamped>,
+    hub: Hub,
     attacker: Option<Arc<Mutex<Attacker>>>,
 }
 
@@ -74,7 +73,7 @@ impl Default for VirtualBus {
 impl VirtualBus {
     pub fn new() -> Self {
         Self {
-            tx: broadcast::channel(VIRTUAL_CAPACITY).0,
+            hub: Hub::default(),
             attacker: None,
         }
     }
@@ -91,9 +90,10 @@ impl VirtualBus {
 enum Backend {
     Virtual {
         id: usize,
-        tx: broadcast::Sender<Stamped>,
-        rx: broadcast::Receiver<Stamped>,
-        echo: bool,
+        hub: Hub,
+        end: End,
+        /// What the last look at the inbox took, not yet read.
+        taken: VecDeque<Stamped>,
         attacker: Option<Arc<Mutex<Attacker>>>,
     },
     Can(socketcan::tokio::CanSocket),
@@ -101,28 +101,9 @@ enum Backend {
 
 pub struct Port {
     backend: Backend,
-    /// The IDs this port receives (`None`: every frame), by ID. On SocketCAN the kernel applies
-    /// the same filter (`CAN_RAW_FILTER`); the virtual bus applies it here, so that both deliver
-    /// the same frames.
-    filter: Option<Vec<bool>>,
     pub stats: PortStats,
     /// What this port sends is an injection (counted as forged by the receivers).
     forged: bool,
-}
-
-/// Every 11-bit ID.
-const IDS: usize = 1 << 11;
-
-fn filter_of(ids: Option<&[u32]>) -> Option<Vec<bool>> {
-    ids.map(|ids| {
-        let mut f = vec![false; IDS];
-        for id in ids {
-            if let Some(x) = f.get_mut(*id as usize) {
-                *x = true;
-            }
-        }
-        f
-    })
 }
 
 static NEXT_ID: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(1);
@@ -135,15 +116,16 @@ impl Port {
     }
 
     /// A port on the virtual bus; with `echo` it also receives its own frames; with `ids` only
-    /// those.
+    /// those: the hub applies the filter that SocketCAN's kernel does (`CAN_RAW_FILTER`), so
+    /// that both deliver the same frames.
     pub fn virtual_port(bus: &VirtualBus, echo: bool, ids: Option<&[u32]>) -> Self {
+        let id = NEXT_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         Self {
-            filter: filter_of(ids),
             backend: Backend::Virtual {
-                id: NEXT_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
-                tx: bus.tx.clone(),
-                rx: bus.tx.subscribe(),
-                echo,
+                id,
+                hub: bus.hub.clone(),
+                end: bus.hub.attach(id, echo, ids),
+                taken: VecDeque::new(),
                 attacker: bus.attacker.clone(),
             },
             stats: PortStats::default(),
@@ -176,7 +158,6 @@ impl Port {
             }
         }
         Ok(Self {
-            filter: filter_of(ids),
             backend: Backend::Can(s),
             stats: PortStats::default(),
             forged: false,
@@ -187,7 +168,7 @@ impl Port {
     pub async fn send(&mut self, t_s: f64, f: Frame) {
         match &mut self.backend {
             Backend::Virtual {
-                id, tx, attacker, ..
+                id, hub, attacker, ..
             } => {
                 // What the man in the middle made comes from no port: its sender hears it too.
                 let own = self.forged;
@@ -197,16 +178,15 @@ impl Port {
                     from: if forged && !own { 0 } else { *id },
                     forged,
                 };
-                // A broadcast send only fails with no receiver at all: nobody to deliver to.
                 match attacker.as_ref().and_then(|a| a.lock().ok()) {
                     Some(mut a) => {
                         let t_us = (t_s.max(0.0) * 1e6).round() as u64;
                         for (t, fr, forged) in a.on_send(t_us, f, self.forged) {
-                            let _ = tx.send(stamped(*t as f64 / 1e6, *fr, *forged));
+                            hub.deliver(stamped(*t as f64 / 1e6, *fr, *forged));
                         }
                     }
                     None => {
-                        let _ = tx.send(stamped(t_s, f, self.forged));
+                        hub.deliver(stamped(t_s, f, self.forged));
                     }
                 }
                 self.stats.sent += 1;
@@ -244,19 +224,16 @@ impl Port {
     pub fn try_recv(&mut self, now: impl Fn() -> f64) -> Option<Stamped> {
         loop {
             match &mut self.backend {
-                Backend::Virtual { id, rx, echo, .. } => match rx.try_recv() {
-                    Ok(s) if s.from == *id && !*echo => continue,
-                    Ok(s) if !passes(&self.filter, s.frame.id) => continue,
-                    Ok(s) => {
+                Backend::Virtual { end, taken, .. } => {
+                    if taken.is_empty() {
+                        self.stats.rx_lost += end.take_all(taken);
+                    }
+                    let s = taken.pop_front();
+                    if s.is_some() {
                         self.stats.received += 1;
-                        return Some(s);
                     }
-                    Err(broadcast::error::TryRecvError::Lagged(n)) => {
-                        self.stats.rx_lost += n;
-                        continue;
-                    }
-                    Err(_) => return None,
-                },
+                    return s;
+                }
                 Backend::Can(s) => match s.try_read_frame() {
                     Ok(f) => {
                         if let Some(frame) = self.classify(f) {
@@ -278,19 +255,18 @@ impl Port {
     pub async fn recv(&mut self, now: impl Fn() -> f64) -> Option<Stamped> {
         loop {
             match &mut self.backend {
-                Backend::Virtual { id, rx, echo, .. } => match rx.recv().await {
-                    Ok(s) if s.from == *id && !*echo => continue,
-                    Ok(s) if !passes(&self.filter, s.frame.id) => continue,
-                    Ok(s) => {
-                        self.stats.received += 1;
-                        return Some(s);
+                Backend::Virtual { end, taken, .. } => {
+                    if taken.is_empty() {
+                        self.stats.rx_lost += end.take_all(taken);
                     }
-                    Err(broadcast::error::RecvError::Lagged(n)) => {
-                        self.stats.rx_lost += n;
-                        continue;
+                    match taken.pop_front() {
+                        Some(s) => {
+                            self.stats.received += 1;
+                            return Some(s);
+                        }
+                        None => end.ready().await,
                     }
-                    Err(broadcast::error::RecvError::Closed) => return None,
-                },
+                }
                 Backend::Can(s) => match s.read_frame().await {
                     Ok(f) => {
                         if let Some(frame) = self.classify(f) {
@@ -337,12 +313,6 @@ impl Port {
             }
         }
     }
-}
-
-fn passes(filter: &Option<Vec<bool>>, id: u32) -> bool {
-    filter
-        .as_ref()
-        .is_none_or(|f| f.get(id as usize).copied().unwrap_or(false))
 }
 
 fn to_socketcan(f: &Frame) -> Option<socketcan::CanFrame> {

@@ -14,6 +14,7 @@ use nix::time::{ClockId, clock_gettime};
 use serde::Serialize;
 use std::io;
 use std::os::fd::{AsFd, AsRawFd, BorrowedFd, RawFd};
+use std::pin::Pin;
 use std::time::Duration;
 use tokio::io::unix::AsyncFd;
 
@@ -205,7 +206,9 @@ impl AsFd for Timer {
 }
 
 enum Inner {
-    Virtual,
+    /// One timer entry for the whole run, moved on at every tick: a new `sleep_until` each
+    /// tick registered and dropped an entry in tokio's wheel, every role every tick.
+    Virtual(Pin<Box<tokio::time::Sleep>>),
     Real(AsyncFd<Timer>),
     /// Ticks handed out by one clock task of the process (`--tick-source shared`).
     Shared(tokio::sync::watch::Receiver<u64>),
@@ -229,7 +232,7 @@ impl Ticker {
     /// A real ticker whose ticks come `phase` after the schedule's (the virtual clock has none).
     pub fn with_phase(epoch: Epoch, period: Duration, phase: Duration) -> io::Result<Self> {
         let inner = match epoch.kind {
-            ClockKind::Virtual => Inner::Virtual,
+            ClockKind::Virtual => Inner::Virtual(Box::pin(tokio::time::sleep_until(epoch.tokio))),
             ClockKind::Real => {
                 let fd = TimerFd::new(
                     TimerClock::CLOCK_MONOTONIC,
@@ -291,9 +294,12 @@ impl Ticker {
     /// Waits for the next tick.
     pub async fn tick(&mut self) -> io::Result<Tick> {
         match &mut self.inner {
-            Inner::Virtual => {
+            Inner::Virtual(sleep) => {
                 self.k += 1;
-                tokio::time::sleep_until(self.epoch.tokio + self.period * self.k as u32).await;
+                sleep
+                    .as_mut()
+                    .reset(self.epoch.tokio + self.period * self.k as u32);
+                sleep.as_mut().await;
                 self.stats.record(0.0);
                 Ok(Tick {
                     k: self.k,

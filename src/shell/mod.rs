@@ -9,6 +9,7 @@ pub mod atomic;
 pub mod bus;
 pub mod capture;
 pub mod clock;
+mod hub;
 pub mod inject;
 pub mod log;
 pub mod options;

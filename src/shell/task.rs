@@ -101,7 +101,7 @@ impl Loop {
     /// The tick a frame is stamped with: its sender's on the virtual bus (stamped at its tick's
     /// time), the one it arrived in on SocketCAN, never after the tick being handled.
     fn stamp(&self, epoch: &Epoch, s: &Stamped, k: Tick) -> Tick {
-        let us = (s.t_s.max(0.0) * 1e6).round() as u64;
+        let us = crate::wire::us_of(s.t_s);
         let at = match epoch.kind {
             ClockKind::Virtual => (us + self.tick_us / 2) / self.tick_us,
             ClockKind::Real => us / self.tick_us,
@@ -135,7 +135,7 @@ impl Loop {
                 k,
                 at,
                 frame: s.frame,
-                t_us: (s.t_s.max(0.0) * 1e6).round() as u64,
+                t_us: crate::wire::us_of(s.t_s),
                 forged: s.forged,
             });
         }

@@ -66,7 +66,10 @@ impl Watching {
     /// that thread across a futex, once for every role's send; and it reads what is waiting in
     /// one go.
     pub(super) async fn until_the_end(&mut self, epoch: Epoch, t_max_s: f64, hold_s: f64) {
-        let deadline = epoch.tokio + Duration::from_secs_f64(t_max_s);
+        // One timer for the whole run: a `sleep_until` made anew in the loop registered and
+        // dropped a timer entry at every wake.
+        let deadline = tokio::time::sleep_until(epoch.tokio + Duration::from_secs_f64(t_max_s));
+        let mut deadline = std::pin::pin!(deadline);
         let mut signal = std::pin::pin!(shutdown_signal());
         loop {
             tokio::select! {
@@ -81,7 +84,7 @@ impl Watching {
                         }
                     }
                 }
-                _ = tokio::time::sleep_until(deadline) => {
+                _ = &mut deadline => {
                     tracing::warn!(t_max_s, "time limit reached before standstill");
                     break;
                 }

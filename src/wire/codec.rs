@@ -188,6 +188,38 @@ mod tests {
     }
 
     #[test]
+    fn the_codecs_round_is_f64_round_to_the_bit() {
+        use crate::wire::limits::round;
+        let halves = (-40..=40).map(|i| f64::from(i) + 0.5);
+        let edges = [
+            0.49999999999999994,
+            -0.49999999999999994,
+            4_503_599_627_370_495.5,
+            4_503_599_627_370_497.0,
+            -4_503_599_627_370_495.5,
+            1e300,
+            f64::MAX,
+            f64::MIN_POSITIVE,
+        ];
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let random = std::iter::repeat_with(move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            f64::from_bits(state)
+        });
+        for x in halves.chain(edges).chain(random.take(200_000)) {
+            let (a, b) = (round(x), x.round());
+            assert!(
+                a == b || (a.is_nan() && b.is_nan()),
+                "{x:e}: {a:e} against {b:e}"
+            );
+        }
+        assert!(round(f64::NAN).is_nan());
+        assert_eq!(round(f64::NEG_INFINITY), f64::NEG_INFINITY);
+    }
+
+    #[test]
     fn rounds_to_nearest_not_down() {
         let s = vm().signal("Speed").unwrap();
         assert_eq!(to_raw(s, 123.456), 12346);

@@ -16,9 +16,28 @@ pub fn bits(len: u32, signed: bool) -> (i64, i64) {
     }
 }
 
+/// `f64::round` (to nearest, halves away from zero) without the libm call that x86-64's baseline
+/// (no SSE4.1) makes of it on every frame's every signal. Exact: a float minus its truncation
+/// is its fraction, which a float always holds exactly.
+pub fn round(x: f64) -> f64 {
+    // From 2^52 on every float is a whole number; NaN and the infinities are their own too.
+    if x.is_nan() || x.abs() >= 4_503_599_627_370_496.0 {
+        return x;
+    }
+    let t = x as i64 as f64;
+    let fraction = x - t;
+    if fraction >= 0.5 {
+        t + 1.0
+    } else if fraction <= -0.5 {
+        t - 1.0
+    } else {
+        t
+    }
+}
+
 /// The raw the encoder writes for a physical value: round to nearest, clamped to the bits.
 pub fn to_raw(len: u32, signed: bool, factor: f64, offset: f64, phys: f64) -> i64 {
-    let raw = ((phys - offset) / factor).round();
+    let raw = round((phys - offset) / factor);
     if raw.is_nan() {
         return 0;
     }

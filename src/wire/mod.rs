@@ -110,6 +110,11 @@ impl MessageDef {
     }
 }
 
+/// A non-negative time in s as whole µs, rounded to nearest (a negative one is 0).
+pub fn us_of(t_s: f64) -> u64 {
+    limits::round(t_s.max(0.0) * 1e6) as u64
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

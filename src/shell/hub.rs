@@ -1,0 +1,160 @@
+//! The in-process bus's delivery, part of the I/O shell: every port has an inbox, and a frame
+//! sent is put only into the inboxes whose filter takes it, all of them under one lock, so that
+//! every port sees the frames in one global order, as on a real bus.
+//!
+//! A broadcast channel gave the same order, but every port read (and woke on) every frame on the
+//! bus and threw away what its filter did not take: that was a third of a virtual run's work.
+
+use super::bus::Stamped;
+use std::collections::VecDeque;
+use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
+use tokio::sync::Notify;
+
+/// Frames an inbox holds before the oldest are lost (a port that stopped reading).
+const CAPACITY: usize = 1 << 16;
+
+/// A lock whose holder panicked still guards whole values here (a queue, a list): go on with it.
+fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(PoisonError::into_inner)
+}
+
+#[derive(Debug, Default)]
+struct Queue {
+    frames: VecDeque<Stamped>,
+    lost: u64,
+}
+
+#[derive(Debug)]
+pub(super) struct Inbox {
+    port: usize,
+    echo: bool,
+    /// The IDs it takes (`None`: every frame).
+    ids: Option<Vec<u32>>,
+    queue: Mutex<Queue>,
+    ready: Notify,
+}
+
+impl Inbox {
+    fn push(&self, s: Stamped) {
+        {
+            let mut q = lock(&self.queue);
+            if q.frames.len() >= CAPACITY {
+                q.frames.pop_front();
+                q.lost += 1;
+            }
+            q.frames.push_back(s);
+        }
+        self.ready.notify_one();
+    }
+}
+
+/// Who takes what: the inboxes without a filter, and for each ID the inboxes that asked for it,
+/// so that a frame is offered only to its receivers.
+#[derive(Debug, Default)]
+struct Routes {
+    every: Vec<Arc<Inbox>>,
+    by_id: Vec<Vec<Arc<Inbox>>>,
+}
+
+impl Routes {
+    fn add(&mut self, inbox: &Arc<Inbox>) {
+        let Some(ids) = &inbox.ids else {
+            self.every.push(inbox.clone());
+            return;
+        };
+        for id in ids {
+            let id = *id as usize;
+            if self.by_id.len() <= id {
+                self.by_id.resize_with(id + 1, Vec::new);
+            }
+            if let Some(to) = self.by_id.get_mut(id) {
+                to.push(inbox.clone());
+            }
+        }
+    }
+
+    fn remove(&mut self, inbox: &Arc<Inbox>) {
+        let other = |i: &Arc<Inbox>| !Arc::ptr_eq(i, inbox);
+        self.every.retain(other);
+        for to in &mut self.by_id {
+            to.retain(other);
+        }
+    }
+}
+
+/// The inboxes of one bus.
+#[derive(Debug, Clone, Default)]
+pub(super) struct Hub {
+    routes: Arc<Mutex<Routes>>,
+}
+
+impl Hub {
+    /// A new port's inbox: it gets the frames sent from now on.
+    pub(super) fn attach(&self, port: usize, echo: bool, ids: Option<&[u32]>) -> End {
+        let mut ids = ids.map(<[u32]>::to_vec);
+        if let Some(ids) = &mut ids {
+            // An ID asked for twice would deliver its frames twice.
+            ids.sort_unstable();
+            ids.dedup();
+        }
+        let inbox = Arc::new(Inbox {
+            port,
+            echo,
+            ids,
+            queue: Mutex::new(Queue::default()),
+            ready: Notify::new(),
+        });
+        lock(&self.routes).add(&inbox);
+        End {
+            hub: self.clone(),
+            inbox,
+        }
+    }
+
+    /// Puts a frame into every inbox that takes it; the one lock over all of them is the bus's
+    /// arbitration: two senders' frames reach every port in the same order.
+    pub(super) fn deliver(&self, s: Stamped) {
+        let routes = lock(&self.routes);
+        let some = routes
+            .by_id
+            .get(s.frame.id as usize)
+            .map_or(&[][..], Vec::as_slice);
+        for inbox in routes.every.iter().chain(some) {
+            if s.from != inbox.port || inbox.echo {
+                inbox.push(s);
+            }
+        }
+    }
+}
+
+/// A port's end of the hub; dropping it detaches the inbox.
+#[derive(Debug)]
+pub(super) struct End {
+    hub: Hub,
+    inbox: Arc<Inbox>,
+}
+
+impl End {
+    /// Moves every frame waiting to the back of `into` (one lock for all of them, and no
+    /// allocation once both queues have grown); the frames lost since the last call.
+    pub(super) fn take_all(&self, into: &mut VecDeque<Stamped>) -> u64 {
+        let mut q = lock(&self.inbox.queue);
+        if into.is_empty() {
+            std::mem::swap(into, &mut q.frames);
+        } else {
+            into.extend(q.frames.drain(..));
+        }
+        std::mem::take(&mut q.lost)
+    }
+
+    /// Until a frame may be waiting (a permit stays if one came since the last wait).
+    pub(super) async fn ready(&self) {
+        self.inbox.ready.notified().await;
+    }
+}
+
+impl Drop for End {
+    fn drop(&mut self) {
+        lock(&self.hub.routes).remove(&self.inbox);
+    }
+}
