@@ -5,6 +5,8 @@
 # as seen by both, the node's missed ticks in ppm of all role ticks against cyclictest's wakes
 # later than one period, and the virtual clock's speed beside `simulate`'s.
 # Usage: scripts/bench-tick.sh [SLICE_SECONDS] [ROUNDS]   (default 5 s × 6 rounds per period)
+# VARIANTS="default;--phases staggered;--workers 1" runs each wake path in every round, in turn
+# with cyclictest (default: the default alone).
 # Writes target/bench/tick-latency.md and prints it.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -19,13 +21,19 @@ bin=target/release/emu-brake
 mkdir -p target/bench/slices
 out=target/bench/tick-latency.md
 rm -f target/bench/slices/*
+IFS=';' read -r -a variants <<< "${VARIANTS:-default}"
 for ms in 1 10; do
   us=$((ms * 1000))
   for r in $(seq 1 "$rounds"); do
     echo "bench-tick: ${ms} ms, round $r of $rounds" >&2
-    RUST_LOG=error "$bin" run --bus virtual --clock real --tick-ms "$ms" --preset paper-tm-mmt --level 1N \
-      --v0 300 --t-max "$slice" --rt-priority 80 --json > "target/bench/slices/node-$ms-$r.json"
-    cyclictest -m -p 80 -i "$us" -D "$slice" -q -h 20000 > "target/bench/slices/cyc-$ms-$r.txt" 2>/dev/null || true
+    for v in "${!variants[@]}"; do
+      args=${variants[$v]}
+      [ "$args" = default ] && args=
+      # shellcheck disable=SC2086
+      RUST_LOG=error "$bin" run --bus virtual --clock real --tick-ms "$ms" --preset paper-tm-mmt --level 1N \
+        --v0 300 --t-max "$slice" --rt-priority 80 $args --json > "target/bench/slices/node-$ms-$r-$v.json"
+      cyclictest -m -p 80 -i "$us" -D "$slice" -q -h 20000 > "target/bench/slices/cyc-$ms-$r-$v.txt" 2>/dev/null || true
+    done
   done
 done
 {
@@ -36,9 +44,10 @@ done
   echo "3 TCUs, vehicle; --rt-priority 80: SCHED_FIFO 80, mlockall). cyclictest: \`cyclictest -m -p 80"
   echo "-i PERIOD\` (one thread, SCHED_FIFO 80, mlockall)."
   echo
-  python3 - "$rounds" <<'PY'
+  python3 - "$rounds" "${VARIANTS:-default}" <<'PY'
 import glob, json, sys
 rounds = int(sys.argv[1])
+variants = sys.argv[2].split(";")
 def quant(hist, q):
     n = sum(hist.values())
     acc = 0
@@ -49,16 +58,17 @@ def quant(hist, q):
     return float("nan")
 print("| period | measure | wakes | p50 µs | p99 µs | max µs | late > 1 period (ppm) | p50 ratio | p99 ratio |")
 print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
-for ms in (1, 10):
-    node, cyc, nmax, cmax, missed, nticks = {}, {}, 0.0, 0, 0, 0
+for ms, (v, variant) in ((ms, v) for ms in (1, 10) for v in enumerate(variants)):
+    node, cyc, nmax, cmax, missed, nticks, cpu = {}, {}, 0.0, 0, 0, 0, []
     for r in range(1, rounds + 1):
-        j = json.load(open(f"target/bench/slices/node-{ms}-{r}.json"))
+        j = json.load(open(f"target/bench/slices/node-{ms}-{r}-{v}.json"))
+        cpu.append(j["cpu_ms_per_node_s"])
         for us, c in j["latency_hist_us"]:
             node[us] = node.get(us, 0) + c
         nmax = max(nmax, j["latency_us"]["max"])
         missed += j["missed_ticks"]
         nticks += j["missed_ticks"] + sum(x["ticks"] for x in j["roles"])
-        for line in open(f"target/bench/slices/cyc-{ms}-{r}.txt"):
+        for line in open(f"target/bench/slices/cyc-{ms}-{r}-{v}.txt"):
             p = line.split()
             if len(p) == 2 and p[0].isdigit():
                 cyc[int(p[0])] = cyc.get(int(p[0]), 0) + int(p[1])
@@ -70,7 +80,8 @@ for ms in (1, 10):
     cn = sum(cyc.values())
     clate = sum(c for us, c in cyc.items() if us >= ms * 1000)
     n50, n99, c50, c99 = quant(node, .5), quant(node, .99), quant(cyc, .5), quant(cyc, .99)
-    print(f"| {ms} ms | emu-brake | {nticks} | {n50} | {n99} | {nmax:.0f} | {1e6 * missed / max(nticks, 1):.0f} (missed ticks) | {n50 / max(c50, 1):.2f} | {n99 / max(c99, 1):.2f} |")
+    cpu = sorted(cpu)[len(cpu) // 2]
+    print(f"| {ms} ms | emu-brake `{variant}` ({cpu:.1f} ms CPU per node s) | {nticks} | {n50} | {n99} | {nmax:.0f} | {1e6 * missed / max(nticks, 1):.0f} (missed ticks) | {n50 / max(c50, 1):.2f} | {n99 / max(c99, 1):.2f} |")
     print(f"| {ms} ms | cyclictest | {cn} | {c50} | {c99} | {cmax} | {1e6 * clate / cn:.0f} | | |")
 PY
   echo

@@ -103,7 +103,7 @@ if [ "${EMU_BRAKE_VM_BENCH:-}" = 1 ]; then
   # Each build and wake path in turn, on the same guest: the default, `--phases staggered`, and
   # (EMU_BRAKE_VM_OLD=path) an earlier build's default, each run timed (user + sys) by busybox.
   v24=TMM+MMT+TMM+MMT+TMM+MMT+TMM+MMT
-  variants="new:$emu: staggered:$emu:--phases_staggered"
+  variants="new:$emu: staggered:$emu:--phases_staggered workers1:$emu:--workers_1"
   if [ -n "${EMU_BRAKE_VM_OLD:-}" ]; then
     [ -x "$EMU_BRAKE_VM_OLD" ] || die "EMU_BRAKE_VM_OLD=$EMU_BRAKE_VM_OLD: expected an emu-brake binary"
     mkdir -p "$root/old" && cp "$EMU_BRAKE_VM_OLD" "$root/old/emu-brake"
@@ -195,10 +195,10 @@ if [ "${EMU_BRAKE_VM_BENCH:-}" = 1 ]; then
   python3 - "$out" <<'PY'
 import glob, json, os, sys
 out = sys.argv[1]
-print("| train (icount guest, vcan0, 10 ms tick) | build | wake p50 µs | wake p99 µs | missed | received | sent | CPU ms per node s |")
-print("| --- | --- | --- | --- | --- | --- | --- | --- |")
+print("| train (icount guest, vcan0, 10 ms tick) | build | wake p50 µs | wake p99 µs | missed | received | sent | CPU ms per node s | stop m | frames rejected |")
+print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
 for name in ("paper", "validation", "24cars"):
-    for label in ("new", "staggered", "old"):
+    for label in ("new", "staggered", "workers1", "old"):
         path = f"{out}/bench-{label}-{name}.json"
         if not os.path.exists(path):
             continue
@@ -206,7 +206,8 @@ for name in ("paper", "validation", "24cars"):
         times = dict(l.split() for l in open(path[:-5] + ".time") if len(l.split()) == 2)
         cpu = float(times["user"]) + float(times["sys"])
         l, f = j["latency_us"], j["frames"]
-        print(f"| {name} | {label} | {l['p50']:.0f} | {l['p99']:.0f} | {j['missed_ticks']} | {f['received']} | {f['sent']} | {cpu * 1000 / j['node_time_s']:.1f} |")
+        rejected = sum(j["e2e_rejections"].values())
+        print(f"| {name} | {label} | {l['p50']:.0f} | {l['p99']:.0f} | {j['missed_ticks']} | {f['received']} | {f['sent']} | {cpu * 1000 / j['node_time_s']:.1f} | {j['stop_distance_m']:.1f} | {rejected} |")
 PY
   exit 0
 fi

@@ -10,6 +10,7 @@
 //! bounded number of times, then the frame is dropped and counted.
 
 use super::hub::{End, Hub};
+use super::socket::CanPort;
 use crate::wire::frame::Frame;
 use crate::wire::threat::Attacker;
 use serde::Serialize;
@@ -96,11 +97,14 @@ enum Backend {
         taken: VecDeque<Stamped>,
         attacker: Option<Arc<Mutex<Attacker>>>,
     },
-    Can(socketcan::tokio::CanSocket),
+    Can(CanPort),
 }
 
 pub struct Port {
     backend: Backend,
+    /// The Unix time of the node clock's epoch: a SocketCAN frame's kernel stamp less this is
+    /// its node time.
+    epoch_unix_s: Option<f64>,
     pub stats: PortStats,
     /// What this port sends is an injection (counted as forged by the receivers).
     forged: bool,
@@ -110,9 +114,15 @@ static NEXT_ID: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize:
 
 impl Port {
     /// Whether its frames are stamped with their send time (the virtual bus) rather than with
-    /// the time they were read (SocketCAN).
+    /// their arrival (SocketCAN).
     pub fn stamps_sends(&self) -> bool {
         matches!(self.backend, Backend::Virtual { .. })
+    }
+
+    /// The Unix time of the node clock's epoch, so that a SocketCAN frame is stamped with the
+    /// kernel's arrival time (without it, with the time it is read).
+    pub fn set_epoch_unix(&mut self, unix_s: f64) {
+        self.epoch_unix_s = Some(unix_s);
     }
 
     /// A port on the virtual bus; with `echo` it also receives its own frames; with `ids` only
@@ -128,6 +138,7 @@ impl Port {
                 taken: VecDeque::new(),
                 attacker: bus.attacker.clone(),
             },
+            epoch_unix_s: None,
             stats: PortStats::default(),
             forged: false,
         }
@@ -139,29 +150,24 @@ impl Port {
         self
     }
 
-    /// A socket on a SocketCAN interface, with error frames enabled, and with `ids` only those
-    /// data frames, filtered in the kernel. Loopback stays on (the kernel default), so other
-    /// sockets on this host, the monitor among them, see our frames.
+    /// A socket on a SocketCAN interface (`socket::CanPort::open`), waited on for frames.
     pub fn socketcan(iface: &str, ids: Option<&[u32]>) -> io::Result<Self> {
-        use nix::libc::{CAN_EFF_FLAG, CAN_RTR_FLAG, CAN_SFF_MASK};
-        use socketcan::SocketOptions;
-        let s = socketcan::tokio::CanSocket::open(iface)?;
-        s.set_error_filter_accept_all()?;
-        if let Some(ids) = ids {
-            // The whole 11-bit ID, and no extended or remote frame that shares its bits.
-            let mask = CAN_SFF_MASK | CAN_EFF_FLAG | CAN_RTR_FLAG;
-            let filters: Vec<(u32, u32)> = ids.iter().map(|id| (*id, mask)).collect();
-            if filters.is_empty() {
-                s.set_filter_drop_all()?;
-            } else {
-                s.set_filters(&filters)?;
-            }
-        }
-        Ok(Self {
-            backend: Backend::Can(s),
+        Ok(Self::of(Backend::Can(CanPort::open(iface, ids, true)?)))
+    }
+
+    /// A SocketCAN socket for a port that is only read with [`Port::try_recv`] at its ticks,
+    /// never waited on (a role's): it wakes no thread when a frame reaches it.
+    pub fn socketcan_polled(iface: &str, ids: Option<&[u32]>) -> io::Result<Self> {
+        Ok(Self::of(Backend::Can(CanPort::open(iface, ids, false)?)))
+    }
+
+    fn of(backend: Backend) -> Self {
+        Self {
+            backend,
+            epoch_unix_s: None,
             stats: PortStats::default(),
             forged: false,
-        })
+        }
     }
 
     /// Sends a frame stamped `t_s`, retrying a full queue at most `TX_RETRIES` times.
@@ -197,7 +203,7 @@ impl Port {
                     return;
                 };
                 for attempt in 0..=TX_RETRIES {
-                    match s.try_write_frame(frame) {
+                    match s.write(&frame) {
                         Ok(()) => {
                             self.stats.sent += 1;
                             return;
@@ -234,15 +240,10 @@ impl Port {
                     }
                     return s;
                 }
-                Backend::Can(s) => match s.try_read_frame() {
-                    Ok(f) => {
-                        if let Some(frame) = self.classify(f) {
-                            return Some(Stamped {
-                                t_s: now(),
-                                frame,
-                                from: 0,
-                                forged: false,
-                            });
+                Backend::Can(s) => match s.try_read() {
+                    Ok((f, arrived)) => {
+                        if let Some(s) = self.arrived(f, arrived, &now) {
+                            return Some(s);
                         }
                     }
                     Err(_) => return None,
@@ -267,21 +268,39 @@ impl Port {
                         None => end.ready().await,
                     }
                 }
-                Backend::Can(s) => match s.read_frame().await {
-                    Ok(f) => {
-                        if let Some(frame) = self.classify(f) {
-                            return Some(Stamped {
-                                t_s: now(),
-                                frame,
-                                from: 0,
-                                forged: false,
-                            });
+                Backend::Can(s) => match s.read().await {
+                    Ok((f, arrived)) => {
+                        if let Some(s) = self.arrived(f, arrived, &now) {
+                            return Some(s);
                         }
                     }
                     Err(_) => return None,
                 },
             }
         }
+    }
+
+    /// A SocketCAN frame, stamped with its arrival in node time (never later than now: a
+    /// wall clock stepped forward does not date a frame in the future), or with now where
+    /// the kernel gave no stamp or the epoch is not known.
+    fn arrived(
+        &mut self,
+        f: socketcan::CanFrame,
+        arrived_unix_s: Option<f64>,
+        now: &impl Fn() -> f64,
+    ) -> Option<Stamped> {
+        let frame = self.classify(f)?;
+        let now = now();
+        let t_s = match (arrived_unix_s, self.epoch_unix_s) {
+            (Some(a), Some(e)) => (a - e).clamp(0.0, now.max(0.0)),
+            _ => now,
+        };
+        Some(Stamped {
+            t_s,
+            frame,
+            from: 0,
+            forged: false,
+        })
     }
 
     fn classify(&mut self, f: socketcan::CanFrame) -> Option<Frame> {

@@ -16,5 +16,6 @@ pub mod options;
 mod realtime;
 pub mod report;
 pub mod run;
+mod socket;
 pub mod task;
 mod watching;

@@ -85,15 +85,22 @@ pub fn run_blocking(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, Ru
     rt.block_on(run(model, opts))
 }
 
+/// A port; `waited` if its task waits for frames (the monitor), not only reads them at ticks.
 fn open_port(
     bus: &BusChoice,
     vbus: &VirtualBus,
     echo: bool,
     ids: Option<&[u32]>,
+    waited: bool,
 ) -> Result<Port, RunError> {
+    let socket = if waited {
+        Port::socketcan
+    } else {
+        Port::socketcan_polled
+    };
     match bus {
         BusChoice::Virtual => Ok(Port::virtual_port(vbus, echo, ids)),
-        BusChoice::Iface(i) => Port::socketcan(i, ids).map_err(|source| RunError::Bus {
+        BusChoice::Iface(i) => socket(i, ids).map_err(|source| RunError::Bus {
             iface: i.clone(),
             source,
         }),
@@ -197,13 +204,23 @@ pub async fn run(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, RunEr
     let vbus = virtual_bus(&opts)?;
     let roles = opts.plan.build(&node_config(&model, &opts))?;
     // The monitor sees every frame; each role only the IDs it receives.
-    let mon_port = open_port(&opts.bus, &vbus, true, None)?;
+    let mon_port = open_port(&opts.bus, &vbus, true, None, true)?;
     let mut ports = Vec::new();
     for (role, _) in &roles {
-        ports.push(open_port(&opts.bus, &vbus, false, Some(&role.rx_ids()))?);
+        ports.push(open_port(
+            &opts.bus,
+            &vbus,
+            false,
+            Some(&role.rx_ids()),
+            false,
+        )?);
     }
-    let inject_port = open_port(&opts.bus, &vbus, false, Some(&[]))?.injector();
+    let inject_port = open_port(&opts.bus, &vbus, false, Some(&[]), false)?.injector();
     let epoch = Epoch::now(opts.clock);
+    let mut mon_port = mon_port;
+    for p in ports.iter_mut().chain([&mut mon_port]) {
+        p.set_epoch_unix(epoch.unix_s);
+    }
     let logs = open_logs(&opts, &epoch)?;
     let (stop_tx, stop_rx) = watch::channel(Stop::Run);
     let mut handles = Vec::new();

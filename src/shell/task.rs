@@ -109,14 +109,12 @@ impl Loop {
         Tick(at.min(k.0))
     }
 
-    /// Hands over the frames received before tick `k`. On the virtual bus, whose stamps are
-    /// send times, a frame stamped at this very tick waits for the next one, so that the
-    /// outcome does not depend on the tasks' order (on the real clock, on which of two tasks
-    /// woken at one instant ran first) and a tick's frames reach the guards together (a twin in
-    /// the same tick undoes a frame). SocketCAN's stamps are read times: every frame read now
-    /// is stamped now, so there the frames go on at once.
+    /// Hands over the frames received before tick `k`: a frame stamped at this very tick (sent
+    /// in it, on the virtual bus; arrived since its start, on SocketCAN) waits for the next
+    /// one, so that the outcome does not depend on the tasks' order (on the real clock, on
+    /// which of two tasks woken at one instant ran first) and a tick's frames reach the guards
+    /// together (a twin in the same tick undoes a frame).
     fn receive(&mut self, epoch: &Epoch, k: Tick) {
-        let gate = self.port.stamps_sends() || epoch.kind == ClockKind::Virtual;
         loop {
             let s = match self.pending.take() {
                 Some(s) => s,
@@ -126,7 +124,7 @@ impl Loop {
                 },
             };
             let at = self.stamp(epoch, &s, Tick(u64::MAX));
-            if gate && at >= k {
+            if at >= k {
                 self.pending = Some(s);
                 break;
             }
