@@ -3,7 +3,8 @@
 # receives per tick, for three trains at a 10 ms tick, natively on the virtual bus: on the
 # virtual clock (the whole run as fast as it goes) and on the real clock (what a rig's host pays).
 # With OLD=path/to/an/earlier/emu-brake the two builds run interleaved, run for run, and the
-# report gives the ratio. Usage: [OLD=…] scripts/bench-cpu.sh [REAL_SECONDS] [REPEATS]
+# report gives the ratio; NEW_ARGS are given to the new build's runs (e.g. "--workers 1").
+# Usage: [OLD=…] [NEW_ARGS=…] scripts/bench-cpu.sh [REAL_SECONDS] [REPEATS]
 # Writes target/bench/cpu.md and prints it.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -12,15 +13,18 @@ repeats=${2:-3}
 cargo build --release -q
 new=target/release/emu-brake
 mkdir -p target/bench
-python3 - "$new" "${OLD:-}" "$real_s" "$repeats" <<'PY' | tee target/bench/cpu.md
+python3 - "$new" "${OLD:-}" "$real_s" "$repeats" "${NEW_ARGS:-}" <<'PY' | tee target/bench/cpu.md
 import json, os, resource, subprocess, sys
 new, old, real_s, repeats = sys.argv[1], sys.argv[2], float(sys.argv[3]), int(sys.argv[4])
+new_args = sys.argv[5].split()
 trains = [
     ("paper-tm-mmt, EB from 120 km/h", ["--preset", "paper-tm-mmt", "--level", "EB", "--v0", "120"]),
     ("validation-4m4t, 7N from 100 km/h", ["--preset", "validation-4m4t", "--level", "7N", "--v0", "100"]),
     ("TMM+MMT ×4 (24 cars), EB from 120 km/h", ["--preset", "paper-tm-mmt", "--consist", "TMM+MMT+TMM+MMT+TMM+MMT+TMM+MMT", "--level", "EB", "--v0", "120"]),
 ]
 def run(binary, args):
+    if binary == new and "--clock" in args:
+        args = args + new_args
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     out = subprocess.run([binary, "run", "--json"] + args, capture_output=True, text=True,
                          env=dict(os.environ, RUST_LOG="error"), check=True).stdout
@@ -35,7 +39,8 @@ print("# CPU per second of node time, and frames received per role per tick")
 print()
 print(f"`emu-brake run --bus virtual`, 10 ms tick; each figure the median of {repeats} runs"
       + (", the two builds interleaved run for run." if old else "."))
-print(f"Real clock: {real_s:.0f} s of node time (`--t-max`). CPU = user + sys of the process.")
+print(f"Real clock: {real_s:.0f} s of node time (`--t-max`). CPU = user + sys of the process."
+      + (f" The new build's real-clock runs with `{' '.join(new_args)}`." if new_args else ""))
 print()
 print("| train | clock | build | CPU ms per node s | ratio new/old | received per role per tick (min–max) | received |")
 print("| --- | --- | --- | --- | --- | --- | --- |")

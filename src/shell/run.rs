@@ -107,6 +107,28 @@ fn open_port(
     }
 }
 
+/// A run's ports: the monitor's, each role's, the injector's.
+struct Ports {
+    mon: Port,
+    roles: Vec<Port>,
+    inject: Port,
+}
+
+/// The monitor sees every frame; each role only the IDs it receives (`rx`, role by role); the
+/// injector nothing.
+fn open_ports(
+    opts: &RunOptions,
+    vbus: &VirtualBus,
+    rx: impl Iterator<Item = Vec<u32>>,
+) -> Result<Ports, RunError> {
+    let mon = open_port(&opts.bus, vbus, true, None, true)?;
+    let roles = rx
+        .map(|ids| open_port(&opts.bus, vbus, false, Some(&ids), false))
+        .collect::<Result<_, _>>()?;
+    let inject = open_port(&opts.bus, vbus, false, Some(&[]), false)?.injector();
+    Ok(Ports { mon, roles, inject })
+}
+
 /// The captures asked for: stamped with the Unix time on a real clock.
 fn open_logs(opts: &RunOptions, epoch: &Epoch) -> Result<Vec<BusLog>, RunError> {
     let base_s = if opts.clock == ClockKind::Real {
@@ -203,21 +225,14 @@ pub async fn run(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, RunEr
     let rss0 = super::clock::process_rss_kb();
     let vbus = virtual_bus(&opts)?;
     let roles = opts.plan.build(&node_config(&model, &opts))?;
-    // The monitor sees every frame; each role only the IDs it receives.
-    let mon_port = open_port(&opts.bus, &vbus, true, None, true)?;
-    let mut ports = Vec::new();
-    for (role, _) in &roles {
-        ports.push(open_port(
-            &opts.bus,
-            &vbus,
-            false,
-            Some(&role.rx_ids()),
-            false,
-        )?);
-    }
-    let inject_port = open_port(&opts.bus, &vbus, false, Some(&[]), false)?.injector();
+    let Ports {
+        mon: mon_port,
+        roles: ports,
+        inject: inject_port,
+    } = open_ports(&opts, &vbus, roles.iter().map(|(r, _)| r.rx_ids()))?;
     let epoch = Epoch::now(opts.clock);
     let mut mon_port = mon_port;
+    let mut ports = ports;
     for p in ports.iter_mut().chain([&mut mon_port]) {
         p.set_epoch_unix(epoch.unix_s);
     }
