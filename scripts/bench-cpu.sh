@@ -3,7 +3,7 @@
 # receives per tick, for three trains at a 10 ms tick, natively on the virtual bus: on the
 # virtual clock (the whole run as fast as it goes) and on the real clock (what a rig's host pays).
 # With OLD=path/to/an/earlier/emu-brake the two builds run interleaved, run for run, and the
-# report gives the ratio; NEW_ARGS are given to the new build's runs (e.g. "--workers 1").
+# report gives the ratio; NEW_ARGS are given to the new build's runs (e.g. "--workers 2").
 # Usage: [OLD=…] [NEW_ARGS=…] scripts/bench-cpu.sh [REAL_SECONDS] [REPEATS]
 # Writes target/bench/cpu.md and prints it.
 set -euo pipefail

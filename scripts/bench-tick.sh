@@ -5,7 +5,7 @@
 # as seen by both, the node's missed ticks in ppm of all role ticks against cyclictest's wakes
 # later than one period, and the virtual clock's speed beside `simulate`'s.
 # Usage: scripts/bench-tick.sh [SLICE_SECONDS] [ROUNDS]   (default 5 s × 6 rounds per period)
-# VARIANTS="default;--phases staggered;--workers 1" runs each wake path in every round, in turn
+# VARIANTS="default;--phases staggered;--workers 2" runs each wake path in every round, in turn
 # with cyclictest (default: the default alone).
 # Writes target/bench/tick-latency.md and prints it.
 set -euo pipefail

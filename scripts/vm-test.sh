@@ -103,7 +103,7 @@ if [ "${EMU_BRAKE_VM_BENCH:-}" = 1 ]; then
   # Each build and wake path in turn, on the same guest: the default, `--phases staggered`, and
   # (EMU_BRAKE_VM_OLD=path) an earlier build's default, each run timed (user + sys) by busybox.
   v24=TMM+MMT+TMM+MMT+TMM+MMT+TMM+MMT
-  variants="new:$emu: staggered:$emu:--phases_staggered workers1:$emu:--workers_1"
+  variants="new:$emu: staggered:$emu:--phases_staggered workers2:$emu:--workers_2"
   if [ -n "${EMU_BRAKE_VM_OLD:-}" ]; then
     [ -x "$EMU_BRAKE_VM_OLD" ] || die "EMU_BRAKE_VM_OLD=$EMU_BRAKE_VM_OLD: expected an emu-brake binary"
     mkdir -p "$root/old" && cp "$EMU_BRAKE_VM_OLD" "$root/old/emu-brake"
@@ -198,7 +198,7 @@ out = sys.argv[1]
 print("| train (icount guest, vcan0, 10 ms tick) | build | wake p50 µs | wake p99 µs | missed | received | sent | CPU ms per node s | stop m | frames rejected |")
 print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
 for name in ("paper", "validation", "24cars"):
-    for label in ("new", "staggered", "workers1", "old"):
+    for label in ("new", "staggered", "workers2", "old"):
         path = f"{out}/bench-{label}-{name}.json"
         if not os.path.exists(path):
             continue

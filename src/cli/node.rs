@@ -97,8 +97,9 @@ pub struct NodeArgs {
     /// at i/n of the tick).
     #[arg(long, default_value = "aligned")]
     pub phases: String,
-    /// Real clock: the tokio worker threads the roles run on (1 to 64).
-    #[arg(long, default_value_t = 2)]
+    /// Real clock: the tokio worker threads the roles run on (1 to 64). One by default: a
+    /// second cost a third more CPU in wakes between the two for no sharper tick (README).
+    #[arg(long, default_value_t = 1)]
     pub workers: usize,
     /// Print the report as JSON.
     #[arg(long)]

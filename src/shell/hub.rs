@@ -158,3 +158,66 @@ impl Drop for End {
         lock(&self.hub.routes).remove(&self.inbox);
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::wire::frame::Frame;
+
+    fn stamped(from: usize, id: u32, n: u8) -> Stamped {
+        Stamped {
+            t_s: 0.0,
+            frame: Frame::from_parts(id, &[n]).unwrap(),
+            from,
+            forged: false,
+        }
+    }
+
+    fn ids(end: &End) -> Vec<(u32, u8)> {
+        let mut q = VecDeque::new();
+        end.take_all(&mut q);
+        q.iter().map(|s| (s.frame.id, s.frame.data[0])).collect()
+    }
+
+    #[test]
+    fn each_port_gets_what_its_filter_takes_once_in_the_order_sent() {
+        let hub = Hub::default();
+        let all = hub.attach(1, false, None);
+        let some = hub.attach(2, true, Some(&[5, 7, 5]));
+        for (from, id, n) in [(2, 5, 0), (1, 6, 1), (3, 7, 2), (1, 5, 3)] {
+            hub.deliver(stamped(from, id, n));
+        }
+        assert_eq!(ids(&all), [(5, 0), (7, 2)], "not its own frames");
+        assert_eq!(
+            ids(&some),
+            [(5, 0), (7, 2), (5, 3)],
+            "an ID asked twice comes once"
+        );
+    }
+
+    #[test]
+    fn a_port_that_went_away_is_no_longer_delivered_to() {
+        let hub = Hub::default();
+        let a = hub.attach(1, false, Some(&[5]));
+        let b = hub.attach(2, false, None);
+        drop(a);
+        drop(b);
+        let routes = lock(&hub.routes);
+        assert!(routes.every.is_empty());
+        assert!(routes.by_id.iter().all(Vec::is_empty));
+    }
+
+    #[test]
+    fn an_inbox_nobody_reads_loses_its_oldest_frames_and_counts_them() {
+        let hub = Hub::default();
+        let end = hub.attach(1, false, None);
+        for i in 0..CAPACITY + 3 {
+            hub.deliver(stamped(2, 5, (i % 251) as u8));
+        }
+        let mut q = VecDeque::new();
+        assert_eq!(end.take_all(&mut q), 3);
+        assert_eq!(q.len(), CAPACITY);
+        assert_eq!(q.front().map(|s| s.frame.data[0]), Some(3));
+        assert_eq!(end.take_all(&mut q), 0, "counted once");
+    }
+}

@@ -98,7 +98,7 @@ impl RunOptions {
             require_realtime: false,
             shared_tick: false,
             staggered: false,
-            workers: 2,
+            workers: 1,
             keep_ids: Vec::new(),
         }
     }

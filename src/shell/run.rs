@@ -59,14 +59,23 @@ pub enum Stop {
     Shutdown,
 }
 
-/// Runs the node on its own tokio runtime: paused (virtual) time on one thread, or two worker
-/// threads for the real clock.
+/// Runs the node on its own tokio runtime: paused (virtual) time on this thread; the real clock
+/// on this thread too with one worker (`--workers 1`, the default: no wake ever crosses to
+/// another thread), or on that many worker threads.
 pub fn run_blocking(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, RunError> {
     let rt = match opts.clock {
         ClockKind::Virtual => tokio::runtime::Builder::new_current_thread()
             .enable_all()
             .start_paused(true)
             .build(),
+        ClockKind::Real if opts.workers <= 1 => {
+            if let Some(prio) = opts.rt_priority {
+                super::realtime::setup(prio)?;
+            }
+            tokio::runtime::Builder::new_current_thread()
+                .enable_all()
+                .build()
+        }
         ClockKind::Real => {
             let mut b = tokio::runtime::Builder::new_multi_thread();
             b.worker_threads(opts.workers.max(1)).enable_all();
