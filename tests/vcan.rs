@@ -443,3 +443,5 @@ fn the_shipped_scenarios_meet_their_expectations_on_vcan() {
 
 #[path = "vcan/threats.rs"]
 mod threats;
+#[path = "vcan/wake.rs"]
+mod wake;
