@@ -5,18 +5,7 @@ use super::*;
 
 /// validation-4m4t at 7N from 100 km/h, with `extra`, on `bus`.
 fn validation(bus: &str, extra: &[&str]) -> serde_json::Value {
-    let mut args = vec![
-        "run",
-        "--bus",
-        bus,
-        "--preset",
-        "validation-4m4t",
-        "--level",
-        "7N",
-        "--v0",
-        "100",
-        "--json",
-    ];
+    let mut args = validation_7n_args("run", &["--bus", bus, "--json"]);
     args.extend_from_slice(extra);
     let o = bin().args(&args).output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
