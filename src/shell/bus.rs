@@ -113,12 +113,6 @@ pub struct Port {
 static NEXT_ID: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(1);
 
 impl Port {
-    /// Whether its frames are stamped with their send time (the virtual bus) rather than with
-    /// their arrival (SocketCAN).
-    pub fn stamps_sends(&self) -> bool {
-        matches!(self.backend, Backend::Virtual { .. })
-    }
-
     /// The Unix time of the node clock's epoch, so that a SocketCAN frame is stamped with the
     /// kernel's arrival time (without it, with the time it is read).
     pub fn set_epoch_unix(&mut self, unix_s: f64) {
@@ -186,8 +180,7 @@ impl Port {
                 };
                 match attacker.as_ref().and_then(|a| a.lock().ok()) {
                     Some(mut a) => {
-                        let t_us = (t_s.max(0.0) * 1e6).round() as u64;
-                        for (t, fr, forged) in a.on_send(t_us, f, self.forged) {
+                        for (t, fr, forged) in a.on_send(crate::wire::us_of(t_s), f, self.forged) {
                             hub.deliver(stamped(*t as f64 / 1e6, *fr, *forged));
                         }
                     }
@@ -231,14 +224,7 @@ impl Port {
         loop {
             match &mut self.backend {
                 Backend::Virtual { end, taken, .. } => {
-                    if taken.is_empty() {
-                        self.stats.rx_lost += end.take_all(taken);
-                    }
-                    let s = taken.pop_front();
-                    if s.is_some() {
-                        self.stats.received += 1;
-                    }
-                    return s;
+                    return next_virtual(end, taken, &mut self.stats);
                 }
                 Backend::Can(s) => match s.try_read() {
                     Ok((f, arrived)) => {
@@ -257,14 +243,8 @@ impl Port {
         loop {
             match &mut self.backend {
                 Backend::Virtual { end, taken, .. } => {
-                    if taken.is_empty() {
-                        self.stats.rx_lost += end.take_all(taken);
-                    }
-                    match taken.pop_front() {
-                        Some(s) => {
-                            self.stats.received += 1;
-                            return Some(s);
-                        }
+                    match next_virtual(end, taken, &mut self.stats) {
+                        Some(s) => return Some(s),
                         None => end.ready().await,
                     }
                 }
@@ -332,6 +312,20 @@ impl Port {
             }
         }
     }
+}
+
+/// The next frame of a virtual port: from what it last took from its inbox, or a new batch.
+fn next_virtual(
+    end: &End,
+    taken: &mut VecDeque<Stamped>,
+    stats: &mut PortStats,
+) -> Option<Stamped> {
+    if taken.is_empty() {
+        stats.rx_lost += end.take_all(taken);
+    }
+    let s = taken.pop_front();
+    stats.received += u64::from(s.is_some());
+    s
 }
 
 fn to_socketcan(f: &Frame) -> Option<socketcan::CanFrame> {

@@ -235,13 +235,11 @@ pub async fn run(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, RunEr
     let vbus = virtual_bus(&opts)?;
     let roles = opts.plan.build(&node_config(&model, &opts))?;
     let Ports {
-        mon: mon_port,
-        roles: ports,
+        mon: mut mon_port,
+        roles: mut ports,
         inject: inject_port,
     } = open_ports(&opts, &vbus, roles.iter().map(|(r, _)| r.rx_ids()))?;
     let epoch = Epoch::now(opts.clock);
-    let mut mon_port = mon_port;
-    let mut ports = ports;
     for p in ports.iter_mut().chain([&mut mon_port]) {
         p.set_epoch_unix(epoch.unix_s);
     }
