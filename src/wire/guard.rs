@@ -32,6 +32,7 @@
 use super::e2e::{self, COUNTER_MODULO, Class, Counts};
 use super::frame::Frame;
 use super::{MessageDef, plausible};
+use held::Delivered;
 pub use held::{Foreign, Held};
 use schedule::Schedule;
 use settle::{Queue, Settling};
@@ -99,6 +100,7 @@ pub struct Guard {
     /// A frame whose tick ended while another was judged: the caller's to act on now.
     ready: Option<Held>,
     acts: u64,
+    delivered: Delivered,
 }
 
 fn step(from: u8, to: u8) -> u8 {
@@ -135,6 +137,7 @@ impl Guard {
             settling: Queue::default(),
             ready: None,
             acts: 0,
+            delivered: Delivered::default(),
         }
     }
 
@@ -200,6 +203,9 @@ impl Guard {
             at,
             by: counter,
         };
+        if self.delivered.claim(&cand) {
+            self.forged_acted = self.forged_acted.saturating_sub(1);
+        }
         if self.twin(&cand) {
             return None;
         }
@@ -374,6 +380,7 @@ impl Guard {
         };
         self.acts += 1;
         if let Some(s) = self.settling.push(before) {
+            self.delivered.note(&s.held);
             self.ready = Some(s.held);
         }
         // The line is established again: what was remembered before it is stale.

@@ -94,7 +94,9 @@ impl Guard {
     /// no twin undid, to act on now. Call it until it gives `None`, once a tick, after the
     /// tick's frames and before the step that uses them.
     pub fn settle(&mut self) -> Option<Held> {
-        self.settling.pop().map(|s| s.held)
+        let h = self.settling.pop()?.held;
+        self.delivered.note(&h);
+        Some(h)
     }
 
     /// Whether a frame acted on waits for the end of its tick.
