@@ -103,7 +103,13 @@ if [ "${EMU_BRAKE_VM_BENCH:-}" = 1 ]; then
   # Each build and wake path in turn, on the same guest: the default, `--phases staggered`, and
   # (EMU_BRAKE_VM_OLD=path) an earlier build's default, each run timed (user + sys) by busybox.
   v24=TMM+MMT+TMM+MMT+TMM+MMT+TMM+MMT
-  variants="new:$emu: staggered:$emu:--phases_staggered workers2:$emu:--workers_2"
+  # EMU_BRAKE_VM_VARIANTS: other runs of this build, as label:--option_value pairs, for
+  # example "new: shared:--tick-source_shared" (an underscore is a space).
+  variants=""
+  for v in ${EMU_BRAKE_VM_VARIANTS:-new: staggered:--phases_staggered workers2:--workers_2}; do
+    [[ "$v" =~ ^[a-z0-9]+:[-a-z0-9_]*$ ]] || die "EMU_BRAKE_VM_VARIANTS: '$v' is not label:--option_value"
+    variants="$variants ${v%%:*}:$emu:${v#*:}"
+  done
   if [ -n "${EMU_BRAKE_VM_OLD:-}" ]; then
     [ -x "$EMU_BRAKE_VM_OLD" ] || die "EMU_BRAKE_VM_OLD=$EMU_BRAKE_VM_OLD: expected an emu-brake binary"
     mkdir -p "$root/old" && cp "$EMU_BRAKE_VM_OLD" "$root/old/emu-brake"
@@ -117,7 +123,11 @@ if [ "${EMU_BRAKE_VM_BENCH:-}" = 1 ]; then
              "validation:--preset validation-4m4t --level 7N --v0 100" \
              "24cars:--preset paper-tm-mmt --consist $v24 --level EB --v0 120"; do
       name=${t%%:*}
-      guest_job+="/bin/busybox time -p -o /out/bench-$label-$name.time $bin run --bus vcan0 ${t#*:} $extra --json > /out/bench-$label-$name.json && "
+      # A variant may name its own bus (the virtual bus on the guest's clock: the node's work
+      # without the kernel's CAN stack).
+      bus="--bus vcan0"
+      [[ "$extra" == *--bus* ]] && bus=""
+      guest_job+="/bin/busybox time -p -o /out/bench-$label-$name.time $bin run $bus ${t#*:} $extra --json > /out/bench-$label-$name.json && "
     done
   done
   guest_job+="true"
@@ -197,8 +207,10 @@ import glob, json, os, sys
 out = sys.argv[1]
 print("| train (icount guest, vcan0, 10 ms tick) | build | wake p50 µs | wake p99 µs | missed | received | sent | CPU ms per node s | stop m | frames rejected |")
 print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+labels = sorted({os.path.basename(p).split("-")[1] for p in glob.glob(f"{out}/bench-*.json")},
+                key=lambda l: (l == "old", l != "new", l))
 for name in ("paper", "validation", "24cars"):
-    for label in ("new", "staggered", "workers2", "old"):
+    for label in labels:
         path = f"{out}/bench-{label}-{name}.json"
         if not os.path.exists(path):
             continue

@@ -375,6 +375,14 @@ fn run_rejects_bad_node_options_with_exit_2() {
         (vec!["run", "--miss-ticks", "0.9"], "--miss-ticks"),
         (vec!["run", "--workers", "0"], "--workers 0"),
         (
+            vec!["run", "--sockets", "one"],
+            "--sockets `one`: expected per-role or shared",
+        ),
+        (
+            vec!["run", "--phases", "late"],
+            "--phases `late`: expected aligned or staggered",
+        ),
+        (
             vec!["run", "--bus", "vcan0", "--clock", "virtual"],
             "--clock virtual",
         ),

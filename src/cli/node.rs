@@ -97,6 +97,10 @@ pub struct NodeArgs {
     /// at i/n of the tick).
     #[arg(long, default_value = "aligned")]
     pub phases: String,
+    /// SocketCAN: `shared` (one socket for the process, its frames handed to each role by the
+    /// role's filter) or `per-role` (a socket each, filtered in the kernel).
+    #[arg(long, default_value = "shared")]
+    pub sockets: String,
     /// Real clock: the tokio worker threads the roles run on (1 to 64). One by default: a
     /// second cost a third more CPU in wakes between the two for no sharper tick (README).
     #[arg(long, default_value_t = 1)]
@@ -279,16 +283,8 @@ pub fn node_options(p: &Params, a: &NodeArgs) -> Result<(RunOptions, Vec<Expecta
         .collect::<Result<Vec<_>>>()?;
     o.miss_ticks = a.miss_ticks.as_deref().map(parse_miss_ticks).transpose()?;
     o.require_realtime = a.require_realtime;
-    o.shared_tick = match a.tick_source.as_str() {
-        "per-role" => false,
-        "shared" => true,
-        other => {
-            return Err(InputError(format!(
-                "--tick-source `{other}`: expected per-role or shared"
-            ))
-            .into());
-        }
-    };
+    o.shared_tick = either("--tick-source", &a.tick_source, ["per-role", "shared"])?;
+    o.shared_socket = either("--sockets", &a.sockets, ["per-role", "shared"])?;
     if !(1..=64).contains(&a.workers) {
         return Err(InputError(format!("--workers {}: expected 1 to 64", a.workers)).into());
     }
@@ -298,16 +294,17 @@ pub fn node_options(p: &Params, a: &NodeArgs) -> Result<(RunOptions, Vec<Expecta
     } else {
         verdict::watched_ids(&expect)
     };
-    o.staggered = match a.phases.as_str() {
-        "aligned" => false,
-        "staggered" => true,
-        other => {
-            return Err(
-                InputError(format!("--phases `{other}`: expected aligned or staggered")).into(),
-            );
-        }
-    };
+    o.staggered = either("--phases", &a.phases, ["aligned", "staggered"])?;
     Ok((o, expect))
+}
+
+/// A two-way option: false for the first value, true for the second.
+fn either(flag: &str, value: &str, [a, b]: [&str; 2]) -> Result<bool> {
+    match value {
+        v if v == a => Ok(false),
+        v if v == b => Ok(true),
+        other => Err(InputError(format!("{flag} `{other}`: expected {a} or {b}")).into()),
+    }
 }
 
 /// A run's error: a usage error exits 2 like every input error.

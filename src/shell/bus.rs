@@ -98,6 +98,8 @@ enum Backend {
         attacker: Option<Arc<Mutex<Attacker>>>,
     },
     Can(CanPort),
+    /// A port of the process's one socket (`shared`).
+    Shared(super::shared::SharedPort),
 }
 
 pub struct Port {
@@ -117,6 +119,9 @@ impl Port {
     /// kernel's arrival time (without it, with the time it is read).
     pub fn set_epoch_unix(&mut self, unix_s: f64) {
         self.epoch_unix_s = Some(unix_s);
+        if let Backend::Shared(sh) = &self.backend {
+            sh.set_epoch_unix(unix_s);
+        }
     }
 
     /// A port on the virtual bus; with `echo` it also receives its own frames; with `ids` only
@@ -146,13 +151,27 @@ impl Port {
 
     /// A socket on a SocketCAN interface (`socket::CanPort::open`), waited on for frames.
     pub fn socketcan(iface: &str, ids: Option<&[u32]>) -> io::Result<Self> {
-        Ok(Self::of(Backend::Can(CanPort::open(iface, ids, true)?)))
+        Ok(Self::of(Backend::Can(CanPort::open(
+            iface, ids, true, false,
+        )?)))
     }
 
     /// A SocketCAN socket for a port that is only read with [`Port::try_recv`] at its ticks,
     /// never waited on (a role's): it wakes no thread when a frame reaches it.
     pub fn socketcan_polled(iface: &str, ids: Option<&[u32]>) -> io::Result<Self> {
-        Ok(Self::of(Backend::Can(CanPort::open(iface, ids, false)?)))
+        Ok(Self::of(Backend::Can(CanPort::open(
+            iface, ids, false, false,
+        )?)))
+    }
+
+    /// A port of the process's one socket: the frames it reads that `ids` take (all without).
+    pub(super) fn shared(
+        socket: &super::shared::SharedSocket,
+        echo: bool,
+        ids: Option<&[u32]>,
+    ) -> Self {
+        let id = NEXT_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        Self::of(Backend::Shared(socket.port(id, echo, ids)))
     }
 
     fn of(backend: Backend) -> Self {
@@ -190,31 +209,8 @@ impl Port {
                 }
                 self.stats.sent += 1;
             }
-            Backend::Can(s) => {
-                let Some(frame) = to_socketcan(&f) else {
-                    self.stats.tx_dropped += 1;
-                    return;
-                };
-                for attempt in 0..=TX_RETRIES {
-                    match s.write(&frame) {
-                        Ok(()) => {
-                            self.stats.sent += 1;
-                            return;
-                        }
-                        Err(e)
-                            if e.kind() == io::ErrorKind::WouldBlock
-                                || e.raw_os_error() == Some(nix::libc::ENOBUFS) =>
-                        {
-                            if attempt < TX_RETRIES {
-                                self.stats.tx_retries += 1;
-                                tokio::task::yield_now().await;
-                            }
-                        }
-                        Err(_) => break,
-                    }
-                }
-                self.stats.tx_dropped += 1;
-            }
+            Backend::Can(s) => super::socket::send(s, &f, &mut self.stats).await,
+            Backend::Shared(sh) => sh.send(&f, &mut self.stats).await,
         }
     }
 
@@ -228,12 +224,14 @@ impl Port {
                 }
                 Backend::Can(s) => match s.try_read() {
                     Ok((f, arrived)) => {
-                        if let Some(s) = self.arrived(f, arrived, &now) {
+                        let at = super::socket::Arrival::new(arrived, self.epoch_unix_s, &now);
+                        if let Some(s) = at.stamp(f, &mut self.stats) {
                             return Some(s);
                         }
                     }
                     Err(_) => return None,
                 },
+                Backend::Shared(sh) => return sh.try_recv(&now, &mut self.stats),
             }
         }
     }
@@ -250,72 +248,21 @@ impl Port {
                 }
                 Backend::Can(s) => match s.read().await {
                     Ok((f, arrived)) => {
-                        if let Some(s) = self.arrived(f, arrived, &now) {
+                        let at = super::socket::Arrival::new(arrived, self.epoch_unix_s, &now);
+                        if let Some(s) = at.stamp(f, &mut self.stats) {
                             return Some(s);
                         }
                     }
                     Err(_) => return None,
                 },
-            }
-        }
-    }
-
-    /// A SocketCAN frame, stamped with its arrival in node time (never later than now: a
-    /// wall clock stepped forward does not date a frame in the future), or with now where
-    /// the kernel gave no stamp or the epoch is not known.
-    fn arrived(
-        &mut self,
-        f: socketcan::CanFrame,
-        arrived_unix_s: Option<f64>,
-        now: &impl Fn() -> f64,
-    ) -> Option<Stamped> {
-        let frame = self.classify(f)?;
-        let now = now();
-        let t_s = match (arrived_unix_s, self.epoch_unix_s) {
-            (Some(a), Some(e)) => (a - e).clamp(0.0, now.max(0.0)),
-            _ => now,
-        };
-        Some(Stamped {
-            t_s,
-            frame,
-            from: 0,
-            forged: false,
-        })
-    }
-
-    fn classify(&mut self, f: socketcan::CanFrame) -> Option<Frame> {
-        use embedded_can::Frame as _;
-        match f {
-            socketcan::CanFrame::Data(d) => match d.id() {
-                embedded_can::Id::Standard(id) => {
-                    self.stats.received += 1;
-                    Frame::from_parts(u32::from(id.as_raw()), d.data())
-                }
-                embedded_can::Id::Extended(_) => {
-                    self.stats.rx_ignored += 1;
-                    None
-                }
-            },
-            socketcan::CanFrame::Error(e) => {
-                self.stats.error_frames += 1;
-                if e.into_error()
-                    .causes()
-                    .any(|c| matches!(c, socketcan::ErrorCause::BusOff))
-                {
-                    self.stats.bus_off += 1;
-                }
-                None
-            }
-            socketcan::CanFrame::Remote(_) => {
-                self.stats.rx_ignored += 1;
-                None
+                Backend::Shared(sh) => return sh.recv(&now, &mut self.stats).await,
             }
         }
     }
 }
 
 /// The next frame of a virtual port: from what it last took from its inbox, or a new batch.
-fn next_virtual(
+pub(super) fn next_virtual(
     end: &End,
     taken: &mut VecDeque<Stamped>,
     stats: &mut PortStats,
@@ -326,12 +273,6 @@ fn next_virtual(
     let s = taken.pop_front();
     stats.received += u64::from(s.is_some());
     s
-}
-
-fn to_socketcan(f: &Frame) -> Option<socketcan::CanFrame> {
-    use embedded_can::Frame as _;
-    let id = embedded_can::StandardId::new(f.id as u16)?;
-    socketcan::CanFrame::new(id, f.payload())
 }
 
 #[cfg(test)]
@@ -369,5 +310,6 @@ mod tests {
     fn socketcan_is_refused_cleanly_without_can_in_the_kernel() {
         // Here (no AF_CAN) this is an error, not a panic; on a CAN host, no such interface.
         assert!(Port::socketcan("emu-no-such0", None).is_err());
+        assert!(super::super::shared::SharedSocket::open("emu-no-such0").is_err());
     }
 }

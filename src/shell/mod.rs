@@ -16,6 +16,7 @@ pub mod options;
 mod realtime;
 pub mod report;
 pub mod run;
+mod shared;
 mod socket;
 pub mod task;
 mod watching;

@@ -57,6 +57,9 @@ pub struct RunOptions {
     /// Real clock: one timer for the process, its ticks handed to every role's task, instead of
     /// one timer a role (`--tick-source shared`).
     pub shared_tick: bool,
+    /// SocketCAN: one socket for the process, read for every role (`--sockets shared`), not a
+    /// socket a role.
+    pub shared_socket: bool,
     /// Real clock: the roles' timers spread over the tick (role i of n at i/n of it) instead of
     /// all at its start (`--phases staggered`).
     pub staggered: bool,
@@ -97,6 +100,7 @@ impl RunOptions {
             miss_ticks: None,
             require_realtime: false,
             shared_tick: false,
+            shared_socket: true,
             staggered: false,
             workers: 1,
             keep_ids: Vec::new(),

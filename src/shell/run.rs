@@ -8,6 +8,7 @@ use super::clock::{ClockKind, Epoch, LatencyStats};
 use super::log::BusLog;
 use super::options::{BusChoice, RunOptions};
 pub use super::report::RunReport;
+use super::shared::SharedSocket;
 use super::task::{Jitter, Lateness, TaskReport, TaskSetup, role_task};
 use super::watching::Watching;
 use crate::model::{Model, trace};
@@ -130,11 +131,24 @@ fn open_ports(
     vbus: &VirtualBus,
     rx: impl Iterator<Item = Vec<u32>>,
 ) -> Result<Ports, RunError> {
+    let inject = open_port(&opts.bus, vbus, false, Some(&[]), false)?.injector();
+    if let (BusChoice::Iface(i), true) = (&opts.bus, opts.shared_socket) {
+        let socket = SharedSocket::open(i).map_err(|source| RunError::Bus {
+            iface: i.clone(),
+            source,
+        })?;
+        let mon = Port::shared(&socket, true, None);
+        let roles = rx.map(|ids| Port::shared(&socket, false, Some(&ids)));
+        return Ok(Ports {
+            mon,
+            roles: roles.collect(),
+            inject,
+        });
+    }
     let mon = open_port(&opts.bus, vbus, true, None, true)?;
     let roles = rx
         .map(|ids| open_port(&opts.bus, vbus, false, Some(&ids), false))
         .collect::<Result<_, _>>()?;
-    let inject = open_port(&opts.bus, vbus, false, Some(&[]), false)?.injector();
     Ok(Ports { mon, roles, inject })
 }
 

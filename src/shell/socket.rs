@@ -8,6 +8,8 @@
 //! in the guest, 11 228 genuine frames rejected and a command lost in a 24-car stop). The
 //! arrival time is the bus's, whoever reads it when.
 
+use super::bus::{PortStats, Stamped, TX_RETRIES};
+use crate::wire::frame::Frame;
 use std::io;
 use std::time::SystemTime;
 use tokio::io::unix::AsyncFd;
@@ -34,13 +36,21 @@ fn unix_s(t: Option<SystemTime>) -> Option<f64> {
 impl CanPort {
     /// A socket on `iface`, with error frames enabled, and with `ids` only those data frames,
     /// filtered in the kernel; `waited` if its task waits for frames rather than reading them
-    /// at ticks. Loopback stays on (the kernel default), so other sockets on this host, the
-    /// monitor among them, see our frames.
-    pub(super) fn open(iface: &str, ids: Option<&[u32]>, waited: bool) -> io::Result<Self> {
+    /// at ticks; with `own` it reads its own frames too (the process's one socket). Loopback
+    /// stays on (the kernel default), so other sockets on this host see our frames.
+    pub(super) fn open(
+        iface: &str,
+        ids: Option<&[u32]>,
+        waited: bool,
+        own: bool,
+    ) -> io::Result<Self> {
         use socketcan::{Socket, SocketOptions};
         let s = socketcan::CanSocket::open(iface)?;
         s.set_nonblocking(true)?;
         s.set_recv_timestamp(true)?;
+        if own {
+            s.set_recv_own_msgs(true)?;
+        }
         filter(&s, ids)?;
         let sock = if waited {
             // SAFETY: the socket owns its fd, which stays open, and is the same fd, for as long
@@ -71,6 +81,18 @@ impl CanPort {
     pub(super) fn try_read(&self) -> io::Result<(socketcan::CanFrame, Option<f64>)> {
         let (f, ts) = socketcan::Socket::read_frame_with_timestamps(self.socket())?;
         Ok((f, unix_s(ts.socket)))
+    }
+
+    /// Waits until the socket may hold a frame (a waited one; a polled one never wakes), and
+    /// forgets the readiness: the caller reads until `WouldBlock` after this.
+    pub(super) async fn readable(&self) -> io::Result<()> {
+        match &self.sock {
+            Sock::Waited(a) => {
+                a.readable().await?.clear_ready();
+                Ok(())
+            }
+            Sock::Polled(_) => std::future::pending().await,
+        }
     }
 
     /// The next frame, waiting for it if the socket is waited on (a polled one gives
@@ -105,4 +127,96 @@ fn filter(s: &impl socketcan::SocketOptions, ids: Option<&[u32]>) -> io::Result<
         }
     }
     Ok(())
+}
+
+/// Sends a frame, retrying a full queue (`WouldBlock`, ENOBUFS) at most `TX_RETRIES` times.
+pub(super) async fn send(s: &CanPort, f: &Frame, stats: &mut PortStats) {
+    let Some(frame) = to_socketcan(f) else {
+        stats.tx_dropped += 1;
+        return;
+    };
+    for attempt in 0..=TX_RETRIES {
+        match s.write(&frame) {
+            Ok(()) => {
+                stats.sent += 1;
+                return;
+            }
+            Err(e)
+                if e.kind() == io::ErrorKind::WouldBlock
+                    || e.raw_os_error() == Some(nix::libc::ENOBUFS) =>
+            {
+                if attempt < TX_RETRIES {
+                    stats.tx_retries += 1;
+                    tokio::task::yield_now().await;
+                }
+            }
+            Err(_) => break,
+        }
+    }
+    stats.tx_dropped += 1;
+}
+
+fn to_socketcan(f: &Frame) -> Option<socketcan::CanFrame> {
+    use embedded_can::Frame as _;
+    let id = embedded_can::StandardId::new(f.id as u16)?;
+    socketcan::CanFrame::new(id, f.payload())
+}
+
+/// When a SocketCAN frame arrived, in node time.
+pub(super) struct Arrival(f64);
+
+impl Arrival {
+    /// The kernel's stamp in node time, never later than now (a wall clock stepped forward does
+    /// not date a frame in the future), or now where the kernel gave none or the epoch is not
+    /// known.
+    pub(super) fn new(
+        arrived_unix_s: Option<f64>,
+        epoch_unix_s: Option<f64>,
+        now: &impl Fn() -> f64,
+    ) -> Self {
+        let now = now();
+        Self(match (arrived_unix_s, epoch_unix_s) {
+            (Some(a), Some(e)) => (a - e).clamp(0.0, now.max(0.0)),
+            _ => now,
+        })
+    }
+
+    /// The frame as a port hands it on, counted in `stats`: a classic 11-bit data frame; error
+    /// frames (bus-off among them), extended and remote frames are only counted.
+    pub(super) fn stamp(self, f: socketcan::CanFrame, stats: &mut PortStats) -> Option<Stamped> {
+        use embedded_can::Frame as _;
+        let frame = match f {
+            socketcan::CanFrame::Data(d) => match d.id() {
+                embedded_can::Id::Standard(id) => {
+                    stats.received += 1;
+                    Frame::from_parts(u32::from(id.as_raw()), d.data())
+                }
+                embedded_can::Id::Extended(_) => {
+                    stats.rx_ignored += 1;
+                    None
+                }
+            },
+            socketcan::CanFrame::Error(e) => {
+                stats.error_frames += 1;
+                let error = e.into_error();
+                if error
+                    .causes()
+                    .any(|c| matches!(c, socketcan::ErrorCause::BusOff))
+                {
+                    stats.bus_off += 1;
+                }
+                None
+            }
+            socketcan::CanFrame::Remote(_) => {
+                stats.rx_ignored += 1;
+                None
+            }
+        }?;
+        Some(Stamped {
+            t_s: self.0,
+            frame,
+            from: 0,
+            forged: false,
+        })
+    }
 }

@@ -35,7 +35,7 @@ use super::{MessageDef, plausible};
 use held::Delivered;
 pub use held::{Foreign, Held};
 use schedule::Schedule;
-use settle::{Queue, Settling};
+use settle::Queue;
 
 mod dispute;
 mod early;
@@ -72,6 +72,9 @@ pub struct Guard {
     /// or in a conflict. A frame that follows one of them, at a later stamp, is back in line.
     recent: [Option<(u8, u64)>; RECENT],
     next_recent: usize,
+    /// Whether `recent` or `disputed` holds anything: most frames are acted on with both empty,
+    /// and clearing them was a tenth of a guard's work.
+    marked: bool,
     /// The places in the sequence that frames in a conflict claimed, by counter, with the
     /// stamp of the conflict: nothing more is taken for them until the last frame acted on
     /// moves on, or [`DISPUTE_CYCLES`] pass.
@@ -120,6 +123,7 @@ impl Guard {
             pending: None,
             recent: [None; RECENT],
             next_recent: 0,
+            marked: false,
             disputed: [None; COUNTER_MODULO as usize],
             silence: false,
             rejoin: false,
@@ -367,32 +371,6 @@ impl Guard {
         } else {
             self.act(cand);
         }
-    }
-
-    /// Acts on `h`: the line moves on to it now, and it is delivered at the end of its tick,
-    /// unless a twin undoes it first ([`settle`]). A receiver that fell behind further than
-    /// the queue holds is handed the oldest now.
-    fn act(&mut self, h: Held) {
-        let before = Settling {
-            held: h,
-            acted: self.acted,
-            schedule: self.schedule,
-        };
-        self.acts += 1;
-        if let Some(s) = self.settling.push(before) {
-            self.delivered.note(&s.held);
-            self.ready = Some(s.held);
-        }
-        // The line is established again: what was remembered before it is stale.
-        self.recent = [None; RECENT];
-        self.disputed = [None; COUNTER_MODULO as usize];
-        self.pending_early = false;
-        self.schedule
-            .on_act(self.acted.map(|a| step(a.counter, h.counter)), h.at);
-        if h.forged {
-            self.forged_acted += 1;
-        }
-        self.acted = Some(h);
     }
 }
 

@@ -24,14 +24,23 @@ fn rejected(j: &serde_json::Value) -> u64 {
 /// Stamped with the time they were read, a sender's frames came two in one read whenever its
 /// receiver ran before it in one tick and after it in the next, and the guards took the second
 /// for a recording: 3 400 genuine frames rejected in this stop on one thread in the icount
-/// guest, 67 on two. Stamped with their arrival, every wake path gets the virtual bus's frames.
+/// guest, 67 on two. Stamped with their arrival, every wake path gets the virtual bus's frames,
+/// with one socket for the process (two threads reading it in turn) or a socket a role.
 #[test]
 #[ignore = "needs a vcan interface: scripts/test.sh runs it (directly or in the QEMU guest)"]
 fn every_wake_path_stops_like_the_virtual_bus_and_rejects_no_genuine_frame() {
     let virt = validation("virtual", &[]);
     let want = virt["stop_distance_m"].as_f64().unwrap();
     let iface = iface();
-    for extra in [&[][..], &["--workers", "2"], &["--phases", "staggered"]] {
+    // The default reads one socket for the process; `--sockets per-role` a socket a role.
+    let paths: [&[&str]; 5] = [
+        &[],
+        &["--workers", "2"],
+        &["--phases", "staggered"],
+        &["--sockets", "per-role"],
+        &["--sockets", "per-role", "--workers", "2"],
+    ];
+    for extra in paths {
         let j = validation(&iface, extra);
         timing(&j);
         let got = j["stop_distance_m"].as_f64().unwrap();

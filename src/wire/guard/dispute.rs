@@ -6,6 +6,7 @@ use crate::wire::e2e::Class;
 
 impl Guard {
     pub(super) fn remember(&mut self, h: &Held) {
+        self.marked = true;
         if let Some(slot) = self.recent.get_mut(self.next_recent % RECENT) {
             *slot = Some((h.counter, h.at));
         }
@@ -23,6 +24,7 @@ impl Guard {
     /// Neither of two frames for one place is acted on; both are remembered, so that the
     /// genuine one's successor brings the sequence back.
     pub(super) fn conflict(&mut self, a: &Held, b: &Held) {
+        self.marked = true;
         for c in [a.counter, b.counter] {
             if let Some(d) = self.disputed.get_mut(usize::from(c)) {
                 *d = Some(b.at);

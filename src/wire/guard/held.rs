@@ -52,7 +52,8 @@ impl Delivered {
     /// Whether the genuine `cand` is a forged frame delivered, byte for byte: it is then
     /// forgotten, so that one copy accounts for one frame.
     pub(super) fn claim(&mut self, cand: &Held) -> bool {
-        if cand.forged {
+        // Almost always empty: a forged frame is rarely delivered.
+        if cand.forged || self.frames.iter().all(Option::is_none) {
             return false;
         }
         let same = |s: &Option<(u8, Frame)>| *s == Some((cand.counter, cand.frame));

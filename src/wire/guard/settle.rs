@@ -8,7 +8,7 @@
 //! frames anyway.
 
 use super::schedule::Schedule;
-use super::{Guard, Held};
+use super::{COUNTER_MODULO, Guard, Held, RECENT, step};
 use crate::wire::e2e::Class;
 
 /// A frame acted on, and the line as it was before it (restored if a twin undoes it).
@@ -90,6 +90,35 @@ impl Queue {
 }
 
 impl Guard {
+    /// Acts on `h`: the line moves on to it now, and it is delivered at the end of its tick,
+    /// unless a twin undoes it first ([`settle`]). A receiver that fell behind further than
+    /// the queue holds is handed the oldest now.
+    pub(super) fn act(&mut self, h: Held) {
+        let before = Settling {
+            held: h,
+            acted: self.acted,
+            schedule: self.schedule,
+        };
+        self.acts += 1;
+        if let Some(s) = self.settling.push(before) {
+            self.delivered.note(&s.held);
+            self.ready = Some(s.held);
+        }
+        // The line is established again: what was remembered before it is stale.
+        if self.marked {
+            self.recent = [None; RECENT];
+            self.disputed = [None; COUNTER_MODULO as usize];
+            self.marked = false;
+        }
+        self.pending_early = false;
+        self.schedule
+            .on_act(self.acted.map(|a| step(a.counter, h.counter)), h.at);
+        if h.forged {
+            self.forged_acted += 1;
+        }
+        self.acted = Some(h);
+    }
+
     /// The end of the tick in which the caller's frames came: the oldest frame acted on that
     /// no twin undid, to act on now. Call it until it gives `None`, once a tick, after the
     /// tick's frames and before the step that uses them.
