@@ -324,12 +324,13 @@ fn message_table(out: &mut String, dbc: &Dbc) {
             .unwrap_or_default();
         let cycle = attr_int(dbc, m.id, "GenMsgCycleTime").unwrap_or(0);
         let tick = attr_int(dbc, m.id, "EmuTickMultiple").unwrap_or(0);
+        let delay = attr_int(dbc, m.id, "GenMsgStartDelayTime").unwrap_or(0);
         let data_id = attr_int(dbc, m.id, "EmuE2EDataId")
             .map_or("None".to_string(), |d| format!("Some({d})"));
         let _ = writeln!(out, "const SIGNALS_{mi}: &[SignalDef] = &[\n{sigs}];");
         let _ = writeln!(
             messages,
-            "    MessageDef {{ id: {id:#05x}, name: {:?}, dlc: {}, reserved: {:#018x}, transmitter: {:?}, receivers: &{:?}, cycle_ms: {cycle}, tick_multiple: {tick}, e2e_data_id: {data_id}, comment: {:?}, signals: SIGNALS_{mi} }},",
+            "    MessageDef {{ id: {id:#05x}, name: {:?}, dlc: {}, reserved: {:#018x}, transmitter: {:?}, receivers: &{:?}, cycle_ms: {cycle}, tick_multiple: {tick}, start_delay_ms: {delay}, e2e_data_id: {data_id}, comment: {:?}, signals: SIGNALS_{mi} }},",
             m.name,
             m.size,
             limits::reserved(

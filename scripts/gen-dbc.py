@@ -117,15 +117,23 @@ def main():
         for s, *_x in _rest[6]:
             out.append(f'CM_ SG_ {fid} {s} "{_x[8]}";')
     out += ['BA_DEF_ BO_ "GenMsgCycleTime" INT 0 65535;',
+            'BA_DEF_ BO_ "GenMsgStartDelayTime" INT 0 65535;',
             'BA_DEF_ BO_ "EmuTickMultiple" INT 0 100;',
             'BA_DEF_ BO_ "EmuE2EDataId" INT 0 65535;',
             'BA_DEF_DEF_ "GenMsgCycleTime" 0;',
+            'BA_DEF_DEF_ "GenMsgStartDelayTime" 0;',
             'BA_DEF_DEF_ "EmuTickMultiple" 0;',
             'BA_DEF_DEF_ "EmuE2EDataId" 0;']
     for fid, fname, dlc, tx, rx, cycle, e2e, *_ in frames:
         kind, n = cycle
         ms = n * 10 if kind == "tick" else n
         out.append(f'BA_ "GenMsgCycleTime" BO_ {fid} {ms};')
+        # A message slower than the tick starts (ID mod its cycle in ticks) ticks late, so that
+        # the slow messages spread over the ticks of their cycle instead of all coming in one
+        # (real ECUs are not in phase, and one crowded tick set the node's worst wake).
+        cycle_ticks = max(ms // 10, 1)
+        if cycle_ticks > 1 and fid % cycle_ticks:
+            out.append(f'BA_ "GenMsgStartDelayTime" BO_ {fid} {fid % cycle_ticks * 10};')
         if kind == "tick":
             out.append(f'BA_ "EmuTickMultiple" BO_ {fid} {n};')
         if e2e:

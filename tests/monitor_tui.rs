@@ -259,7 +259,9 @@ fn once_summarises_a_capture_for_ci_logs() {
     assert!(s.contains("stop: standstill at"), "{s}");
     assert!(s.contains("node CCU: MISSING since 9.9"), "{s}");
     assert!(s.contains("EB latched (EBCUs' own latch"), "{s}");
-    assert!(s.contains("event at 9.900 s: CCU missing"), "{s}");
+    // The CCU's heartbeat starts 30 ms late (its GenMsgStartDelayTime), so its last before the
+    // fault at 10 s was at 9.84 s (9.81 s without), and it is missed as many ms after it.
+    assert!(s.contains("event at 9.930 s: CCU missing"), "{s}");
     let o = run(&["monitor", "/nonexistent.blf", "--once"]);
     assert_eq!(o.status.code(), Some(2));
     let o = run(&["monitor", ccu.to_str().unwrap(), "--once", "--speed", "-1"]);

@@ -26,7 +26,7 @@ impl Driver {
             core: RoleCore::new(RoleId::Driver, None, cfg),
             step_ticks: scenario.steps.iter().map(|s| cfg.tick_at(s.t_s)).collect(),
             scenario,
-            every: Cadence(cfg.cycle_ticks(msg.cycle_ms)),
+            every: Cadence::of(msg, cfg.tick_us()),
             msg,
         })
     }

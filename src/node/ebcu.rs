@@ -237,11 +237,11 @@ impl Ebcu {
 
     fn send_car_status(&mut self, k: Tick, passed: Passed, out: &mut dyn FnMut(Frame)) {
         use sig::car_brake_status as cs;
-        if !Cadence(u64::from(cs::TICK_MULTIPLE)).due(k, passed) {
-            return;
-        }
         let b = &self.buf;
         for (slot, msg) in self.status_msgs.iter().enumerate() {
+            if !Cadence::of(msg, self.core.tick_us()).due(k, passed) {
+                continue;
+            }
             let mut v = [0.0; cs::SIGNALS];
             v[cs::ELECTRIC_FORCE] = b.electric.get(slot).copied().unwrap_or(0.0) / 1000.0;
             v[cs::PNEUMATIC_FORCE] = b.pneumatic.get(slot).copied().unwrap_or(0.0) / 1000.0;

@@ -31,9 +31,27 @@ pub struct Heartbeat {
     sticky: u16,
 }
 
-/// Something sent every `n` ticks, at ticks 1, 1 + n, 1 + 2n, …
+/// Something sent every `n` ticks, `phase` ticks late: at ticks 1 + phase, 1 + phase + n, …
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Cadence(pub u64);
+pub struct Cadence(pub u64, pub u64);
+
+impl Cadence {
+    /// A message's cadence at a tick of `tick_us`: its cycle in ticks (`EmuTickMultiple`, or
+    /// `GenMsgCycleTime` in ticks) and its `GenMsgStartDelayTime` in ticks, within the cycle.
+    pub fn of(msg: &MessageDef, tick_us: u64) -> Self {
+        let tick_us = tick_us.max(1);
+        let delay_us = u64::from(msg.start_delay_ms) * 1000;
+        let (n, phase) = match msg.tick_multiple {
+            // A tick-driven message's times are written at the default 10 ms tick.
+            0 => (
+                (u64::from(msg.cycle_ms) * 1000).div_ceil(tick_us).max(1),
+                (delay_us + tick_us / 2) / tick_us,
+            ),
+            n => (u64::from(n), delay_us / 10_000),
+        };
+        Self(n, phase % n)
+    }
+}
 
 impl Cadence {
     /// Whether a tick of the cadence is in the `passed.ticks` ticks up to `k`: a late tick
@@ -46,7 +64,8 @@ impl Cadence {
     pub fn count(self, k: Tick, passed: Passed) -> u64 {
         let n = self.0.max(1);
         let upto = |x: u64| if x == 0 { 0 } else { (x - 1) / n + 1 };
-        upto(k.0) - upto(k.0.saturating_sub(passed.ticks))
+        let at = |x: u64| upto(x.saturating_sub(self.1));
+        at(k.0) - at(k.0.saturating_sub(passed.ticks))
     }
 }
 
@@ -56,7 +75,7 @@ impl Heartbeat {
         let msg = ids::message(id, what)?;
         Ok(Self {
             msg,
-            every: Cadence(cfg.cycle_ticks(msg.cycle_ms)),
+            every: Cadence::of(msg, cfg.tick_us()),
             sticky: 0,
         })
     }
@@ -89,8 +108,25 @@ mod tests {
     use super::*;
 
     #[test]
+    fn a_cadence_starts_at_its_dbc_start_delay_whatever_the_tick() {
+        let m = |id| MessageDef::by_id(id).unwrap();
+        // NodeStatus_CCU: 100 ms, 30 ms late; CarBrakeStatus_01: every 10 ticks, 80 ms late at
+        // the default tick; BrakeCommand: every tick.
+        assert_eq!(Cadence::of(m(0x701), 10_000), Cadence(10, 3));
+        assert_eq!(Cadence::of(m(0x701), 1_000), Cadence(100, 30));
+        assert_eq!(Cadence::of(m(0x300), 10_000), Cadence(10, 8));
+        assert_eq!(Cadence::of(m(0x300), 1_000), Cadence(10, 8));
+        assert_eq!(Cadence::of(m(0x100), 10_000), Cadence(1, 0));
+        let c = Cadence::of(m(0x701), 10_000);
+        let due: Vec<u64> = (1..=30)
+            .filter(|k| c.due(Tick(*k), Passed { ticks: 1, dead: 0 }))
+            .collect();
+        assert_eq!(due, vec![4, 14, 24]);
+    }
+
+    #[test]
     fn a_cadence_sends_once_for_every_late_tick_that_crossed_it() {
-        let c = Cadence(10);
+        let c = Cadence(10, 0);
         let on_time = |k| c.due(Tick(k), Passed { ticks: 1, dead: 0 });
         let due: Vec<u64> = (1..=31).filter(|k| on_time(*k)).collect();
         assert_eq!(due, vec![1, 11, 21, 31]);

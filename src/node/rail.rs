@@ -81,19 +81,19 @@ impl RailOut {
         }
     }
 
-    /// Each unit's RailAdhesion at the DBC's cycle.
+    /// Each unit's RailAdhesion at the DBC's cycle, at a tick of `tick_us`.
     pub(super) fn send(
         &mut self,
-        k: Tick,
+        (k, tick_us): (Tick, u64),
         passed: Passed,
         tx: &mut TxCounters,
         out: &mut dyn FnMut(Frame),
     ) {
         use sig::rail_adhesion as ra;
-        if !Cadence(u64::from(ra::TICK_MULTIPLE)).due(k, passed) {
-            return;
-        }
         for (msg, r) in self.msgs.iter().zip(&self.units) {
+            if !Cadence::of(msg, tick_us).due(k, passed) {
+                continue;
+            }
             let mut v = [0.0; ra::SIGNALS];
             let mut slides = 0u8;
             for (slot, car) in r.clone().enumerate().take(4) {

@@ -180,6 +180,11 @@ pub struct RoleCore {
 }
 
 impl RoleCore {
+    /// The tick, µs.
+    pub fn tick_us(&self) -> u64 {
+        ((self.tick_s * 1e6).round() as u64).max(1)
+    }
+
     /// A role that sends the heartbeat `hb` (none for the driver's desk).
     pub fn new(id: RoleId, hb: Option<Heartbeat>, cfg: &NodeConfig) -> Self {
         Self {
@@ -228,13 +233,9 @@ impl RoleCore {
     /// A late tick sends once what fell due while it was late; the alive counters skip the
     /// frames that were not sent, one a missed cycle of each message.
     fn skip_missed(&mut self, k: Tick, passed: Passed) {
-        let tick_us = ((self.tick_s * 1e6).round() as u64).max(1);
+        let tick_us = self.tick_us();
         self.tx.catch_up(|m| {
-            let cycle = match m.tick_multiple {
-                0 => (u64::from(m.cycle_ms) * 1000).div_ceil(tick_us).max(1),
-                n => u64::from(n),
-            };
-            super::heartbeat::Cadence(cycle)
+            super::heartbeat::Cadence::of(m, tick_us)
                 .count(k, passed)
                 .saturating_sub(1)
         });

@@ -298,7 +298,7 @@ impl Role for Vehicle {
         let f = self.motion_frame();
         out(f);
         if let Some(r) = &mut self.rail {
-            r.send(k, passed, &mut self.core.tx, out);
+            r.send((k, self.core.tick_us()), passed, &mut self.core.tx, out);
         }
         let state = if faults != 0 {
             NodeState::Degraded

@@ -56,6 +56,9 @@ pub struct MessageDef {
     pub cycle_ms: u32,
     /// Sent every N ticks (`EmuTickMultiple`); 0 = a fixed `cycle_ms`.
     pub tick_multiple: u32,
+    /// `GenMsgStartDelayTime` at the default 10 ms tick: the first frame comes this long after
+    /// the start, so that the slow messages of a tick are not all in one.
+    pub start_delay_ms: u32,
     /// `EmuE2EDataId`: protected with AUTOSAR E2E Profile 1 under this Data ID.
     pub e2e_data_id: Option<u16>,
     pub comment: &'static str,
