@@ -85,11 +85,22 @@ for ms, (v, variant) in ((ms, v) for ms in (1, 10) for v in enumerate(variants))
     print(f"| {ms} ms | cyclictest | {cn} | {c50} | {c99} | {cmax} | {1e6 * clate / cn:.0f} | | |")
 PY
   echo
-  sim=$( { /usr/bin/time -f %e "$bin" simulate --preset paper-tm-mmt > /dev/null; } 2>&1 )
-  node=$("$bin" demo --out-dir target/bench/demo --json | python3 -c '
-import json, sys
-d = json.load(sys.stdin)
-w, x = d["node"]["wall_s"], d["virtual_speedup"]
-print(f"{w:.3f} {x:.0f}")')
-  echo "Virtual clock: \`demo\` (all roles, EB from 300 km/h) $(echo "$node" | cut -d' ' -f1) s of wall time ($(echo "$node" | cut -d' ' -f2)× real time) against \`simulate\`'s ${sim} s for the same stop."
+  # The virtual clock beside `simulate`, for the same stop, run for run (the process's start is
+  # in both: it is most of `simulate`'s time).
+  python3 - "$bin" <<'PY'
+import resource, statistics, subprocess, sys, time
+b, args = sys.argv[1], ["--preset", "paper-tm-mmt", "--level", "EB", "--v0", "120", "--json"]
+def once(cmd):
+    r0, t0 = resource.getrusage(resource.RUSAGE_CHILDREN), time.perf_counter()
+    subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=True)
+    wall, r1 = time.perf_counter() - t0, resource.getrusage(resource.RUSAGE_CHILDREN)
+    return wall, (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
+pairs = [(once([b, "run", "--bus", "virtual", *args]), once([b, "simulate", *args])) for _ in range(20)]
+med = lambda xs: statistics.median(xs)
+rw, rc = med([p[0][0] for p in pairs]), med([p[0][1] for p in pairs])
+sw, sc = med([p[1][0] for p in pairs]), med([p[1][1] for p in pairs])
+print(f"Virtual clock: `run --bus virtual` of paper-tm-mmt, EB from 120 km/h, against `simulate` of the "
+      f"same stop, 20 runs each, interleaved (medians): wall {rw * 1e3:.1f} against {sw * 1e3:.1f} ms "
+      f"({rw / sw:.1f}×), CPU {rc * 1e3:.1f} against {sc * 1e3:.1f} ms ({rc / sc:.1f}×).")
+PY
 } | tee "$out"

@@ -36,7 +36,8 @@ pub struct Ebcu {
     motion: Watched,
     motors: Vec<MotorCar>,
     unit_msg: &'static MessageDef,
-    status_msgs: Vec<&'static MessageDef>,
+    /// Each car's CarBrakeStatus, and when it is due (its cycle and start delay).
+    status_msgs: Vec<(&'static MessageDef, Cadence)>,
     response: Response,
     level: BrakeLevel,
     cmd_latched: bool,
@@ -71,10 +72,8 @@ impl Ebcu {
         let mut status_msgs = Vec::new();
         for (slot, car) in u.cars().enumerate() {
             let n = car + 1;
-            status_msgs.push(ids::message(
-                ids::car_status(n),
-                &format!("CarBrakeStatus of car {n}"),
-            )?);
+            let status = ids::message(ids::car_status(n), &format!("CarBrakeStatus of car {n}"))?;
+            status_msgs.push((status, Cadence::of(status, cfg.tick_us())));
             if u.kinds.get(slot) == Some(&CarKind::Motor) {
                 let fb = ids::message(ids::feedback(n), &format!("feedback of car {n}"))?;
                 motors.push(MotorCar {
@@ -238,8 +237,8 @@ impl Ebcu {
     fn send_car_status(&mut self, k: Tick, passed: Passed, out: &mut dyn FnMut(Frame)) {
         use sig::car_brake_status as cs;
         let b = &self.buf;
-        for (slot, msg) in self.status_msgs.iter().enumerate() {
-            if !Cadence::of(msg, self.core.tick_us()).due(k, passed) {
+        for (slot, (msg, every)) in self.status_msgs.iter().enumerate() {
+            if !every.due(k, passed) {
                 continue;
             }
             let mut v = [0.0; cs::SIGNALS];
