@@ -22,6 +22,11 @@ enum Sock {
     Polled(socketcan::CanSocket),
 }
 
+/// What the process's one socket may hold before the kernel drops frames, bytes: a socket a role
+/// held its own 200 kB (about 250 frames); one socket holds every role's frames, and a host that
+/// stalls the process for a few ticks of a long train must not fill it.
+const SHARED_RCVBUF: usize = 8 << 20;
+
 pub(super) struct CanPort {
     sock: Sock,
 }
@@ -50,6 +55,11 @@ impl CanPort {
         s.set_recv_timestamp(true)?;
         if own {
             s.set_recv_own_msgs(true)?;
+            use nix::sys::socket::{setsockopt, sockopt};
+            // Past net.core.rmem_max only with CAP_NET_ADMIN; without it, as far as allowed.
+            if setsockopt(&s, sockopt::RcvBufForce, &SHARED_RCVBUF).is_err() {
+                let _ = setsockopt(&s, sockopt::RcvBuf, &SHARED_RCVBUF);
+            }
         }
         filter(&s, ids)?;
         let sock = if waited {
