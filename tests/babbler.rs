@@ -128,3 +128,47 @@ fn a_recording_replayed_from_the_start_steers_nothing() {
         "the receivers went to their safe reactions"
     );
 }
+
+/// Which of two senders' frames comes first in a tick is the tasks' order here and an
+/// attacker's send time on a real bus: in other orders (`--shuffle-senders`, the same at every
+/// port) a clean stop is the same stop, and the replayed recording still steers nothing.
+#[test]
+fn the_order_of_a_ticks_senders_changes_no_stop_and_lets_no_forged_frame_act() {
+    let clean = |more: &[&str]| {
+        let mut a = common::validation_7n_args("run", &["--json"]);
+        a.extend_from_slice(more);
+        json(&a)
+    };
+    let base = clean(&[]);
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("dm");
+    common::ok_stdout(&["demo", "--out-dir", out.to_str().unwrap()]);
+    let log = out.join("demo.candump.log");
+    // The replay's safe reactions may shorten the stop from 100 km/h, never lengthen it: a
+    // recording that keeps the lines busy must not hold the cars on stale pressures.
+    let plain = json(&["run", "--v0", "100", "--json"])["stop_distance_m"]
+        .as_f64()
+        .unwrap();
+    for seed in ["1", "2", "3"] {
+        let j = clean(&["--shuffle-senders", seed]);
+        for k in ["stop_distance_m", "stop_time_s", "forged_acted"] {
+            assert_eq!(j[k], base[k], "seed {seed}: {k}");
+        }
+        assert_eq!(j["e2e_rejections"], base["e2e_rejections"], "seed {seed}");
+        assert_eq!(safety_events(&j), safety_events(&base), "seed {seed}");
+        let r = json(&[
+            "run",
+            "--v0",
+            "100",
+            "--inject",
+            log.to_str().unwrap(),
+            "--shuffle-senders",
+            seed,
+            "--json",
+        ]);
+        assert_eq!(r["forged_acted"], 0, "seed {seed}: {}", r["roles"]);
+        assert_eq!(r["stopped"], true, "seed {seed}");
+        let x = r["stop_distance_m"].as_f64().unwrap();
+        assert!(x <= plain * 1.01, "seed {seed}: {x} m against {plain} m");
+    }
+}

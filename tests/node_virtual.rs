@@ -379,6 +379,10 @@ fn run_rejects_bad_node_options_with_exit_2() {
             "--sockets `one`: expected per-role or shared",
         ),
         (
+            vec!["run", "--bus", "vcan0", "--shuffle-senders", "1"],
+            "--shuffle-senders orders the virtual bus's frames: it needs --bus virtual",
+        ),
+        (
             vec!["run", "--phases", "late"],
             "--phases `late`: expected aligned or staggered",
         ),

@@ -101,6 +101,10 @@ pub struct NodeArgs {
     /// role's filter) or `per-role` (a socket each, filtered in the kernel).
     #[arg(long, default_value = "shared")]
     pub sockets: String,
+    /// Virtual bus: each tick's frames in an order of their senders drawn from SEED, the same
+    /// at every port (each sender's own in its order): a verdict must not depend on it.
+    #[arg(long, value_name = "SEED")]
+    pub shuffle_senders: Option<u64>,
     /// Real clock: the tokio worker threads the roles run on (1 to 64). One by default: a
     /// second cost a third more CPU in wakes between the two for no sharper tick (README).
     #[arg(long, default_value_t = 1)]
@@ -285,6 +289,7 @@ pub fn node_options(p: &Params, a: &NodeArgs) -> Result<(RunOptions, Vec<Expecta
     o.require_realtime = a.require_realtime;
     o.shared_tick = either("--tick-source", &a.tick_source, ["per-role", "shared"])?;
     o.shared_socket = either("--sockets", &a.sockets, ["per-role", "shared"])?;
+    o.shuffle_senders = a.shuffle_senders;
     if !(1..=64).contains(&a.workers) {
         return Err(InputError(format!("--workers {}: expected 1 to 64", a.workers)).into());
     }

@@ -114,14 +114,15 @@ impl NodeConfig {
     }
 
     /// The ticks a role must look back over: its longest timeout (N cycles of the slowest
-    /// message on the bus), and a little more.
+    /// message on the bus), the cycle a contested ID delivers late (`Watched`'s data age), and
+    /// a little more.
     pub fn window(&self) -> usize {
         let slowest = crate::wire::MESSAGES
             .iter()
             .map(|m| m.cycle_ms)
             .max()
             .unwrap_or(0);
-        (u64::from(self.timeout_ticks) * self.cycle_ticks(slowest) + 4) as usize
+        ((u64::from(self.timeout_ticks) + 1) * self.cycle_ticks(slowest) + 4) as usize
     }
 
     /// The node's defaults around a model, a tick and a starting speed.

@@ -48,8 +48,14 @@ pub struct Watched {
     /// The tick each place in the sequence was last taken into the line at, by counter: a
     /// frame delivered is stamped with the tick of the frame that let it act (`Held::by`).
     taken: [Tick; e2e::COUNTER_MODULO as usize],
+    /// The stamp of the last frame delivered (its values reached the role).
+    fed: Option<Tick>,
+    /// The stamp of the first sign of life.
+    armed: Option<Tick>,
     /// Silent for more than this many alive ticks: lost.
     timeout: u64,
+    /// The sender's cycle, ticks: a contested ID delivers a frame a cycle late.
+    cycle: u64,
     lost: bool,
     timed_out: u64,
 }
@@ -80,7 +86,10 @@ impl Watched {
             acted: None,
             waiting: None,
             taken: [Tick(0); e2e::COUNTER_MODULO as usize],
+            fed: None,
+            armed: None,
             timeout: ticks.max(1),
+            cycle: cycle.max(1),
             lost: false,
             timed_out: 0,
         }
@@ -97,6 +106,8 @@ impl Watched {
         }
         if self.msg.e2e_data_id.is_none() {
             self.acted = Some(self.acted.map_or(rx.at, |l| l.max(rx.at)));
+            self.armed.get_or_insert(rx.at);
+            self.fed = self.acted;
             return Delivered::of(self.msg, f, rx.at);
         }
         let (before, acts) = (self.guard.in_line(), self.guard.acts());
@@ -115,6 +126,9 @@ impl Watched {
         } else if self.guard.in_line() > before {
             self.waiting = Some(rx.at);
         }
+        if self.guard.in_line() > before {
+            self.armed.get_or_insert(rx.at);
+        }
         self.delivered(h?)
     }
 
@@ -130,8 +144,9 @@ impl Watched {
         None
     }
 
-    fn delivered(&self, h: Held) -> Option<Delivered> {
+    fn delivered(&mut self, h: Held) -> Option<Delivered> {
         let at = self.taken.get(usize::from(h.by)).copied()?;
+        self.fed = Some(self.fed.map_or(at, |l| l.max(at)));
         Delivered::of(self.msg, &h.frame, at)
     }
 
@@ -147,8 +162,18 @@ impl Watched {
         let Some(last) = self.last() else {
             return Link::Waiting;
         };
-        let lost = live.since(last) > self.timeout;
-        self.guard.set_silent(lost);
+        // Signs of life without data are no life: a replayed stream that keeps the line busy
+        // (frames that wait, or act and are undone by a twin) must not hold the role on its
+        // last values.
+        let stale = self
+            .fed
+            .or(self.armed)
+            .is_some_and(|fed| live.since(fed) > self.timeout + self.cycle);
+        let silent = live.since(last) > self.timeout;
+        // Only a silence asks a frame that comes back to show a counter moved on with it: a
+        // line that stayed busy is judged as it is.
+        self.guard.set_silent(silent);
+        let lost = silent || stale;
         if lost && !self.lost {
             self.timed_out += 1;
         }
@@ -183,3 +208,7 @@ pub fn sum_counts<'a>(it: impl IntoIterator<Item = &'a Watched>) -> e2e::Counts 
     }
     c
 }
+
+#[cfg(test)]
+#[path = "tests/watched.rs"]
+mod tests;

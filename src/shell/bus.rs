@@ -79,6 +79,15 @@ impl VirtualBus {
         }
     }
 
+    /// This bus with each tick's frames put on it in a seeded order of their senders, the same
+    /// at every port (`arbiter`), for a tick of `tick_s`.
+    pub fn shuffle_senders(self, seed: u64, tick_s: f64) -> Self {
+        Self {
+            hub: Hub::shuffled(seed, tick_s),
+            ..self
+        }
+    }
+
     /// A bus on which every frame sent passes through `attacker` (EN 50159's threats).
     pub fn with_attacker(attacker: Attacker) -> Self {
         Self {
@@ -140,6 +149,14 @@ impl Port {
             epoch_unix_s: None,
             stats: PortStats::default(),
             forged: false,
+        }
+    }
+
+    /// At the end of a run: whatever the virtual bus still holds back (`--shuffle-senders`)
+    /// goes on it, so that this port can read it.
+    pub fn release_all(&self) {
+        if let Backend::Virtual { end, .. } = &self.backend {
+            end.release_all();
         }
     }
 
@@ -220,6 +237,9 @@ impl Port {
         loop {
             match &mut self.backend {
                 Backend::Virtual { end, taken, .. } => {
+                    if taken.is_empty() {
+                        end.release_held(&now);
+                    }
                     return next_virtual(end, taken, &mut self.stats);
                 }
                 Backend::Can(s) => match s.try_read() {
@@ -241,6 +261,9 @@ impl Port {
         loop {
             match &mut self.backend {
                 Backend::Virtual { end, taken, .. } => {
+                    if taken.is_empty() {
+                        end.release_held(&now);
+                    }
                     match next_virtual(end, taken, &mut self.stats) {
                         Some(s) => return Some(s),
                         None => end.ready().await,

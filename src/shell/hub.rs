@@ -5,6 +5,7 @@
 //! A broadcast channel gave the same order, but every port read (and woke on) every frame on the
 //! bus and threw away what its filter did not take: that was a third of a virtual run's work.
 
+use super::arbiter::Stage;
 use super::bus::Stamped;
 use std::collections::VecDeque;
 use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
@@ -86,9 +87,19 @@ impl Routes {
 #[derive(Debug, Clone, Default)]
 pub(super) struct Hub {
     routes: Arc<Mutex<Routes>>,
+    /// A tick's frames held back for a seeded order of its senders (`--shuffle-senders`).
+    stage: Option<Arc<Mutex<Stage>>>,
 }
 
 impl Hub {
+    /// A hub that puts each tick's frames on the bus in a seeded order of their senders.
+    pub(super) fn shuffled(seed: u64, tick_s: f64) -> Self {
+        Self {
+            stage: Some(Arc::new(Mutex::new(Stage::new(seed, tick_s)))),
+            ..Self::default()
+        }
+    }
+
     /// A new port's inbox: it gets the frames sent from now on.
     pub(super) fn attach(&self, port: usize, echo: bool, ids: Option<&[u32]>) -> End {
         let mut ids = ids.map(<[u32]>::to_vec);
@@ -114,6 +125,20 @@ impl Hub {
     /// Puts a frame into every inbox that takes it; the one lock over all of them is the bus's
     /// arbitration: two senders' frames reach every port in the same order.
     pub(super) fn deliver(&self, s: Stamped) {
+        match &self.stage {
+            Some(stage) => lock(stage).hold(s, |s| self.route(s)),
+            None => self.route(s),
+        }
+    }
+
+    /// The frames held back of ticks before `now_s` (all of them with `None`) go on the bus.
+    pub(super) fn release_before(&self, now_s: Option<f64>) {
+        if let Some(stage) = &self.stage {
+            lock(stage).release_before(now_s, |s| self.route(s));
+        }
+    }
+
+    fn route(&self, s: Stamped) {
         let routes = lock(&self.routes);
         let some = routes
             .by_id
@@ -145,6 +170,19 @@ impl End {
             into.extend(q.frames.drain(..));
         }
         std::mem::take(&mut q.lost)
+    }
+
+    /// Before a read at node time `now`: what a shuffling hub held of earlier ticks goes on the
+    /// bus (the clock is read only then).
+    pub(super) fn release_held(&self, now: impl Fn() -> f64) {
+        if self.hub.stage.is_some() {
+            self.hub.release_before(Some(now()));
+        }
+    }
+
+    /// At the end of a run: everything a shuffling hub holds goes on the bus.
+    pub(super) fn release_all(&self) {
+        self.hub.release_before(None);
     }
 
     /// Until a frame may be waiting (a permit stays if one came since the last wait).

@@ -5,6 +5,7 @@
 //! **Architecture invariant: the shell moves frames and time, nothing else.** Every decision is
 //! the roles' (`node`); a task only hands its role the frames that arrived and the tick.
 
+mod arbiter;
 pub mod atomic;
 pub mod bus;
 pub mod capture;

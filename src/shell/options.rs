@@ -60,6 +60,8 @@ pub struct RunOptions {
     /// SocketCAN: one socket for the process, read for every role (`--sockets shared`), not a
     /// socket a role.
     pub shared_socket: bool,
+    /// Virtual bus: each tick's frames in a seeded order of their senders (`--shuffle-senders`).
+    pub shuffle_senders: Option<u64>,
     /// Real clock: the roles' timers spread over the tick (role i of n at i/n of it) instead of
     /// all at its start (`--phases staggered`).
     pub staggered: bool,
@@ -101,6 +103,7 @@ impl RunOptions {
             require_realtime: false,
             shared_tick: false,
             shared_socket: true,
+            shuffle_senders: None,
             staggered: false,
             workers: 1,
             keep_ids: Vec::new(),

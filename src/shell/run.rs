@@ -217,7 +217,7 @@ fn node_config(model: &Arc<Model>, opts: &RunOptions) -> NodeConfig {
 
 /// The in-process bus, with the threat run's man in the middle if it asks for one.
 fn virtual_bus(opts: &RunOptions) -> Result<VirtualBus, RunError> {
-    Ok(match (&opts.attack, &opts.bus) {
+    let bus = match (&opts.attack, &opts.bus) {
         (Some(a), BusChoice::Virtual) => {
             VirtualBus::with_attacker(crate::wire::threat::Attacker::new(*a))
         }
@@ -227,6 +227,15 @@ fn virtual_bus(opts: &RunOptions) -> Result<VirtualBus, RunError> {
             ));
         }
         (None, _) => VirtualBus::new(),
+    };
+    Ok(match (opts.shuffle_senders, &opts.bus) {
+        (Some(seed), BusChoice::Virtual) => bus.shuffle_senders(seed, opts.tick_s),
+        (Some(_), BusChoice::Iface(_)) => {
+            return Err(RunError::Usage(
+                "--shuffle-senders orders the virtual bus's frames: it needs --bus virtual".into(),
+            ));
+        }
+        (None, _) => bus,
     })
 }
 

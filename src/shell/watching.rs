@@ -49,6 +49,7 @@ impl Watching {
 
     /// The last frames (a safe state among them) still go to the log, which is then closed.
     pub(super) fn drain(&mut self, epoch: Epoch) -> Result<(), RunError> {
+        self.port.release_all();
         while let Some(s) = self.port.try_recv(|| epoch.elapsed_s()) {
             self.on(&s);
         }
