@@ -164,11 +164,11 @@ impl Watched {
         };
         // Signs of life without data are no life: a replayed stream that keeps the line busy
         // (frames that wait, or act and are undone by a twin) must not hold the role on its
-        // last values.
+        // last values. (Data as new as the last sign of life is judged by the silence.)
         let stale = self
             .fed
             .or(self.armed)
-            .is_some_and(|fed| live.since(fed) > self.timeout + self.cycle);
+            .is_some_and(|fed| fed < last && live.since(fed) > self.timeout + self.cycle);
         let silent = live.since(last) > self.timeout;
         // Only a silence asks a frame that comes back to show a counter moved on with it: a
         // line that stayed busy is judged as it is.

@@ -105,7 +105,9 @@ impl TxCounters {
 
 /// Encodes a message (clamping out-of-range values to the DBC's limits: a control output is
 /// saturated, never wrapped) and applies its E2E protection with the next alive counter.
-/// `values` holds every signal in DBC order; the E2E signals' entries are ignored.
+/// `values` holds every signal in DBC order; the E2E signals' entries are ignored. Too few
+/// values give an empty frame, which every receiver rejects and its timeout turns into its
+/// safe reaction: never a frame with values nobody computed.
 pub fn build(msg: &MessageDef, values: &[f64], tx: &mut TxCounters) -> Frame {
     let mut buf = [0u8; 8];
     // A longer array (a role's fixed `[f64; 8]`) carries the message's signals first.
@@ -193,5 +195,15 @@ mod tests {
             );
         }
         assert_eq!(rx.counts().ok, 40);
+    }
+
+    #[test]
+    fn too_few_values_give_a_frame_every_receiver_rejects() {
+        let m = MessageDef::by_id(bc::FIRST_ID).unwrap();
+        let mut tx = TxCounters::default();
+        let f = build(m, &[8.0], &mut tx);
+        assert_eq!(f.len, 0);
+        let mut rx = e2e::Receiver::new(m.e2e_data_id.unwrap(), 1);
+        assert!(!rx.on_frame(f.payload()).accept);
     }
 }
