@@ -222,6 +222,14 @@ fn fail(msg: String) -> ! {
     panic!("{DBC}: {msg}");
 }
 
+/// A signal's bits, signedness and the raws that pass its plausibility.
+fn raw_of(s: &can_dbc::Signal) -> (u32, bool, (i64, i64)) {
+    let signed = s.value_type == ValueType::Signed;
+    let len = s.size as u32;
+    let raw = limits::raw_bounds(len, signed, s.factor, s.offset, num(&s.min), num(&s.max));
+    (len, signed, raw)
+}
+
 fn signal_def(dbc: &Dbc, m: &can_dbc::Message, s: &can_dbc::Signal) -> String {
     if s.multiplexer_indicator != MultiplexIndicator::Plain {
         fail(format!("{}.{}: multiplexing is not used", m.name, s.name));
@@ -259,29 +267,19 @@ fn signal_def(dbc: &Dbc, m: &can_dbc::Message, s: &can_dbc::Signal) -> String {
             _ => None,
         })
         .unwrap_or_default();
-    let signed = s.value_type == ValueType::Signed;
-    let len = s.size as u32;
-    let (raw_min, raw_max) =
-        limits::raw_bounds(len, signed, s.factor, s.offset, num(&s.min), num(&s.max));
+    let (len, signed, (raw_min, raw_max)) = raw_of(s);
     let enc = |phys: f64| limits::to_raw(len, signed, s.factor, s.offset, phys);
     let (enc_min, enc_max) = (enc(num(&s.min)), enc(num(&s.max)));
     format!(
-        "        SignalDef {{ name: {:?}, start: {}, len: {}, signed: {}, factor: {:?}, offset: {:?}, min: {:?}, max: {:?}, raw_min: {}, raw_max: {}, enc_min: {}, enc_max: {}, unit: {:?}, choices: &[{}], comment: {:?} }},\n",
+        "        SignalDef {{ name: {:?}, start: {}, len: {}, signed: {signed}, factor: {:?}, offset: {:?}, min: {:?}, max: {:?}, raw_min: {raw_min}, raw_max: {raw_max}, enc_min: {enc_min}, enc_max: {enc_max}, unit: {:?}, choices: &[{choices}], comment: {comment:?} }},\n",
         s.name,
         s.start_bit,
         s.size,
-        signed,
         s.factor,
         s.offset,
         num(&s.min),
         num(&s.max),
-        raw_min,
-        raw_max,
-        enc_min,
-        enc_max,
         s.unit,
-        choices,
-        comment,
     )
 }
 
@@ -330,7 +328,7 @@ fn message_table(out: &mut String, dbc: &Dbc) {
         let _ = writeln!(out, "const SIGNALS_{mi}: &[SignalDef] = &[\n{sigs}];");
         let _ = writeln!(
             messages,
-            "    MessageDef {{ id: {id:#05x}, name: {:?}, dlc: {}, reserved: {:#018x}, transmitter: {:?}, receivers: &{:?}, cycle_ms: {cycle}, tick_multiple: {tick}, start_delay_ms: {delay}, e2e_data_id: {data_id}, comment: {:?}, signals: SIGNALS_{mi} }},",
+            "    MessageDef {{ id: {id:#05x}, name: {:?}, dlc: {}, reserved: {:#018x}, ranged: {:#x}, transmitter: {:?}, receivers: &{:?}, cycle_ms: {cycle}, tick_multiple: {tick}, start_delay_ms: {delay}, e2e_data_id: {data_id}, comment: {:?}, signals: SIGNALS_{mi} }},",
             m.name,
             m.size,
             limits::reserved(
@@ -339,6 +337,7 @@ fn message_table(out: &mut String, dbc: &Dbc) {
                     .iter()
                     .map(|s| (s.start_bit as u32, s.size as u32))
             ),
+            limits::ranged(m.signals.iter().map(raw_of)),
             m.transmitter.clone().unwrap_or_default(),
             receivers(m),
             comment,

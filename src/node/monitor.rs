@@ -142,12 +142,7 @@ impl Monitor {
 
     /// The frame to act on now, its time and its values: a message of the DBC that its guard
     /// passes (while contested, the frame this one confirms).
-    fn values(
-        &mut self,
-        t_us: u64,
-        f: &Frame,
-        forged: bool,
-    ) -> Option<(usize, u64, Frame, [f64; 8])> {
+    fn values(&mut self, t_us: u64, f: &Frame, forged: bool) -> Option<(usize, u64, Frame)> {
         let gap = self.last_us.map_or(0, |l| t_us.saturating_sub(l));
         self.alive_us += gap.min(self.tick_us);
         self.last_us = Some(t_us);
@@ -173,7 +168,7 @@ impl Monitor {
             }
             _ => (t_us, *f),
         };
-        Some((i, at, f, frame::values(msg, &f)?))
+        Some((i, at, f))
     }
 
     /// A frame seen on the bus at node time `t_s`; `forged`: the bus knows it was injected.
@@ -187,8 +182,8 @@ impl Monitor {
         {
             self.settle();
         }
-        if let Some((i, at, f, v)) = self.values(t_us, f, forged) {
-            self.apply(i, at as f64 / 1e6, &f, &v);
+        if let Some((i, at, f)) = self.values(t_us, f, forged) {
+            self.apply(i, at as f64 / 1e6, &f);
         }
     }
 
@@ -209,20 +204,26 @@ impl Monitor {
             settling.push(i);
         }
         for &i in &settling {
-            let Some(msg) = MESSAGES.get(i) else { continue };
             while let Some(h) = self.rx.get_mut(i).and_then(|g| g.as_mut()?.0.settle()) {
-                if let Some(v) = frame::values(msg, &h.frame) {
-                    self.apply(i, h.at as f64 / 1e6, &h.frame, &v);
-                }
+                self.apply(i, h.at as f64 / 1e6, &h.frame);
             }
         }
         settling.clear();
         self.settling = settling;
     }
 
-    fn apply(&mut self, i: usize, t_s: f64, f: &Frame, v: &[f64; 8]) {
+    /// A frame of `MESSAGES[i]` enters the trace; decoded only if the trace takes from it.
+    fn apply(&mut self, i: usize, t_s: f64, f: &Frame) {
         let index = |base: u32| (f.id - base) as usize;
-        match self.kinds.get(i).copied().unwrap_or(Kind::Other) {
+        let kind = self.kinds.get(i).copied().unwrap_or(Kind::Other);
+        let Some(v) = (kind != Kind::Other)
+            .then(|| frame::values(MESSAGES.get(i)?, f))
+            .flatten()
+        else {
+            return;
+        };
+        let v = &v;
+        match kind {
             Kind::Command => {
                 self.level = frame::level_from_code(v[sig::brake_command::LEVEL]);
                 if self.applied_at.is_none() && self.level != BrakeLevel::Release {

@@ -98,3 +98,14 @@ pub fn reserved(dlc: u32, signals: impl Iterator<Item = (u32, u32)>) -> u64 {
     });
     mask(dlc * 8) & !used
 }
+
+/// The signals (bit i for the i-th) whose raws that pass are fewer than their bits can hold: the
+/// only ones a plausibility check must look at (most signals use their whole field).
+pub fn ranged(signals: impl Iterator<Item = (u32, bool, (i64, i64))>) -> u64 {
+    signals
+        .enumerate()
+        .fold(0u64, |m, (i, (len, signed, raw))| {
+            let narrower = u64::from(raw != bits(len, signed));
+            m | narrower.checked_shl(i as u32).unwrap_or(0)
+        })
+}

@@ -49,6 +49,9 @@ pub struct MessageDef {
     pub dlc: u8,
     /// The bits of the first `dlc` bytes that no signal uses (a plausible frame has them zero).
     pub reserved: u64,
+    /// The signals (bit i for the i-th) whose plausible raws are fewer than their bits hold:
+    /// the ones `plausible::check` compares (`limits::ranged`).
+    pub ranged: u64,
     pub transmitter: &'static str,
     /// The nodes (`BU_`) that receive any of its signals.
     pub receivers: &'static [&'static str],

@@ -55,7 +55,11 @@ pub fn check(msg: &MessageDef, payload: &[u8]) -> Result<(), Implausible> {
             mask: set,
         });
     }
-    for s in msg.signals {
+    let mut ranged = msg.ranged;
+    while ranged != 0 {
+        let i = ranged.trailing_zeros() as usize;
+        ranged &= ranged - 1;
+        let Some(s) = msg.signals.get(i) else { break };
         let raw = raw_in(w, s);
         if raw < s.raw_min || raw > s.raw_max {
             return Err(Implausible::Range {
@@ -125,6 +129,28 @@ mod tests {
 
     fn msg(name: &str) -> &'static MessageDef {
         MessageDef::by_name(name).unwrap()
+    }
+
+    /// Only the signals narrower than their field are compared: the verdict is every signal's.
+    #[test]
+    fn checking_the_ranged_signals_is_checking_them_all() {
+        let mut rng = fastrand::Rng::with_seed(7);
+        for m in crate::wire::MESSAGES {
+            for _ in 0..2_000 {
+                let mut p = [0u8; 8];
+                rng.fill(&mut p);
+                let p = p.get(..usize::from(m.dlc)).unwrap();
+                let w = word(p) & !m.reserved;
+                let all = m.signals.iter().all(|s| {
+                    let raw = raw_in(w, s);
+                    raw >= s.raw_min && raw <= s.raw_max
+                });
+                let mut q = [0u8; 8];
+                q.iter_mut().zip(w.to_le_bytes()).for_each(|(a, b)| *a = b);
+                let q = q.get(..usize::from(m.dlc)).unwrap();
+                assert_eq!(check(m, q).is_ok(), all, "{}: {q:02x?}", m.name);
+            }
+        }
     }
 
     #[test]
