@@ -20,4 +20,5 @@ pub mod run;
 mod shared;
 mod socket;
 pub mod task;
+mod ticks;
 mod watching;

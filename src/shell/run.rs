@@ -165,30 +165,6 @@ fn open_logs(opts: &RunOptions, epoch: &Epoch) -> Result<Vec<BusLog>, RunError> 
         .collect()
 }
 
-/// The process's one clock task: a real ticker whose ticks every role's task follows.
-fn spawn_clock(
-    epoch: Epoch,
-    tick: Duration,
-    mut stop: watch::Receiver<Stop>,
-) -> Result<watch::Receiver<u64>, RunError> {
-    let mut ticker = super::clock::Ticker::new(epoch, tick).map_err(RunError::Runtime)?;
-    let (tx, rx) = watch::channel(0u64);
-    tokio::spawn(async move {
-        loop {
-            let tk = tokio::select! {
-                biased;
-                _ = stop.changed() => return,
-                r = ticker.tick() => r,
-            };
-            match tk {
-                Ok(tk) if tx.send(tk.k).is_ok() => {}
-                _ => return,
-            }
-        }
-    });
-    Ok(rx)
-}
-
 /// When a role's task is made late: the stalls that hold it, and the seeded jitter.
 fn lateness(cfg: &NodeConfig, opts: &RunOptions, role: RoleId, stream: u64) -> Lateness {
     let stalls = opts
@@ -270,9 +246,7 @@ pub async fn run(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, RunEr
     let (stop_tx, stop_rx) = watch::channel(Stop::Run);
     let mut handles = Vec::new();
     let cfg = node_config(&model, &opts);
-    let shared = (opts.shared_tick && opts.clock == ClockKind::Real)
-        .then(|| spawn_clock(epoch, Duration::from_secs_f64(opts.tick_s), stop_rx.clone()))
-        .transpose()?;
+    let shared = super::ticks::spawn_clocks(&opts, epoch, &stop_rx)?;
     let n = roles.len() as u32;
     for (i, ((role, silent_at), port)) in roles.into_iter().zip(ports).enumerate() {
         let tick = Duration::from_secs_f64(opts.tick_s);
