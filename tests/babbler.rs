@@ -95,6 +95,27 @@ fn ten_seeds_on_each_safety_id() {
     }
 }
 
+/// The demo's capture, written under `dir`.
+fn demo_log(dir: &std::path::Path) -> std::path::PathBuf {
+    let out = dir.join("dm");
+    common::ok_stdout(&["demo", "--out-dir", out.to_str().unwrap()]);
+    out.join("demo.candump.log")
+}
+
+/// A run from 100 km/h with `log` injected from its start.
+fn replayed(log: &std::path::Path, more: &[&str]) -> serde_json::Value {
+    let mut a = vec![
+        "run",
+        "--v0",
+        "100",
+        "--inject",
+        log.to_str().unwrap(),
+        "--json",
+    ];
+    a.extend_from_slice(more);
+    json(&a)
+}
+
 /// A recording of another run replayed onto the node from its start, a tick ahead of the
 /// genuine senders (`demo`'s capture, injected into a run from another speed): the same IDs,
 /// valid CRCs and counters, byte for byte the senders' frames until the two runs part. No
@@ -105,17 +126,8 @@ fn ten_seeds_on_each_safety_id() {
 #[test]
 fn a_recording_replayed_from_the_start_steers_nothing() {
     let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("dm");
-    common::ok_stdout(&["demo", "--out-dir", out.to_str().unwrap()]);
-    let log = out.join("demo.candump.log");
-    let j = json(&[
-        "run",
-        "--v0",
-        "100",
-        "--inject",
-        log.to_str().unwrap(),
-        "--json",
-    ]);
+    let log = demo_log(dir.path());
+    let j = replayed(&log, &[]);
     assert_eq!(j["forged_acted"], 0, "{}", j["roles"]);
     for r in j["roles"].as_array().unwrap() {
         assert_eq!(r["forged_acted"], 0, "{}", r["name"]);
@@ -141,9 +153,7 @@ fn the_order_of_a_ticks_senders_changes_no_stop_and_lets_no_forged_frame_act() {
     };
     let base = clean(&[]);
     let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("dm");
-    common::ok_stdout(&["demo", "--out-dir", out.to_str().unwrap()]);
-    let log = out.join("demo.candump.log");
+    let log = demo_log(dir.path());
     // The replay's safe reactions may shorten the stop from 100 km/h, never lengthen it: a
     // recording that keeps the lines busy must not hold the cars on stale pressures.
     let plain = json(&["run", "--v0", "100", "--json"])["stop_distance_m"]
@@ -156,16 +166,7 @@ fn the_order_of_a_ticks_senders_changes_no_stop_and_lets_no_forged_frame_act() {
         }
         assert_eq!(j["e2e_rejections"], base["e2e_rejections"], "seed {seed}");
         assert_eq!(safety_events(&j), safety_events(&base), "seed {seed}");
-        let r = json(&[
-            "run",
-            "--v0",
-            "100",
-            "--inject",
-            log.to_str().unwrap(),
-            "--shuffle-senders",
-            seed,
-            "--json",
-        ]);
+        let r = replayed(&log, &["--shuffle-senders", seed]);
         assert_eq!(r["forged_acted"], 0, "seed {seed}: {}", r["roles"]);
         assert_eq!(r["stopped"], true, "seed {seed}");
         let x = r["stop_distance_m"].as_f64().unwrap();

@@ -48,10 +48,9 @@ pub struct Watched {
     /// The tick each place in the sequence was last taken into the line at, by counter: a
     /// frame delivered is stamped with the tick of the frame that let it act (`Held::by`).
     taken: [Tick; e2e::COUNTER_MODULO as usize],
-    /// The stamp of the last frame delivered (its values reached the role).
+    /// The stamp of the last frame delivered (its values reached the role); before the first,
+    /// of the first sign of life.
     fed: Option<Tick>,
-    /// The stamp of the first sign of life.
-    armed: Option<Tick>,
     /// Silent for more than this many alive ticks: lost.
     timeout: u64,
     /// The sender's cycle, ticks: a contested ID delivers a frame a cycle late.
@@ -87,7 +86,6 @@ impl Watched {
             waiting: None,
             taken: [Tick(0); e2e::COUNTER_MODULO as usize],
             fed: None,
-            armed: None,
             timeout: ticks.max(1),
             cycle: cycle.max(1),
             lost: false,
@@ -106,7 +104,6 @@ impl Watched {
         }
         if self.msg.e2e_data_id.is_none() {
             self.acted = Some(self.acted.map_or(rx.at, |l| l.max(rx.at)));
-            self.armed.get_or_insert(rx.at);
             self.fed = self.acted;
             return Delivered::of(self.msg, f, rx.at);
         }
@@ -127,7 +124,7 @@ impl Watched {
             self.waiting = Some(rx.at);
         }
         if self.guard.in_line() > before {
-            self.armed.get_or_insert(rx.at);
+            self.fed.get_or_insert(rx.at);
         }
         self.delivered(h?)
     }
@@ -167,7 +164,6 @@ impl Watched {
         // last values. (Data as new as the last sign of life is judged by the silence.)
         let stale = self
             .fed
-            .or(self.armed)
             .is_some_and(|fed| fed < last && live.since(fed) > self.timeout + self.cycle);
         let silent = live.since(last) > self.timeout;
         // Only a silence asks a frame that comes back to show a counter moved on with it: a

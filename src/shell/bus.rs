@@ -237,10 +237,7 @@ impl Port {
         loop {
             match &mut self.backend {
                 Backend::Virtual { end, taken, .. } => {
-                    if taken.is_empty() {
-                        end.release_held(&now);
-                    }
-                    return next_virtual(end, taken, &mut self.stats);
+                    return next_virtual(end, taken, &mut self.stats, &now);
                 }
                 Backend::Can(s) => match s.try_read() {
                     Ok((f, arrived)) => {
@@ -261,10 +258,7 @@ impl Port {
         loop {
             match &mut self.backend {
                 Backend::Virtual { end, taken, .. } => {
-                    if taken.is_empty() {
-                        end.release_held(&now);
-                    }
-                    match next_virtual(end, taken, &mut self.stats) {
+                    match next_virtual(end, taken, &mut self.stats, &now) {
                         Some(s) => return Some(s),
                         None => end.ready().await,
                     }
@@ -289,8 +283,11 @@ pub(super) fn next_virtual(
     end: &End,
     taken: &mut VecDeque<Stamped>,
     stats: &mut PortStats,
+    now: &impl Fn() -> f64,
 ) -> Option<Stamped> {
     if taken.is_empty() {
+        // What a shuffling hub held of earlier ticks goes on the bus first (`arbiter`).
+        end.release_held(now);
         stats.rx_lost += end.take_all(taken);
     }
     let s = taken.pop_front();

@@ -97,7 +97,7 @@ impl SharedPort {
         if self.taken.is_empty() {
             self.drain(now, stats);
         }
-        next_virtual(&self.end, &mut self.taken, stats)
+        next_virtual(&self.end, &mut self.taken, stats, now)
     }
 
     /// Waits for the next frame: one the socket brings, or one another port's read put here.
