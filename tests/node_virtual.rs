@@ -291,24 +291,36 @@ fn the_shipped_scenario_log_drives_a_stop_at_its_levels() {
 
 #[test]
 fn sigterm_puts_the_safe_state_on_the_bus_and_exits_0() {
+    // The real clock on the virtual bus, a stop that takes far longer than we wait.
+    sigterm_ends_with_the_safe_state(&["--clock", "real"], 100);
+}
+
+#[test]
+fn sigterm_ends_a_virtual_run_too() {
+    // The virtual clock's runtime has no signal driver (shell::shutdown): the same ending, from
+    // a flag. Released, the train coasts on past the 1.5 s we wait, on any host.
+    sigterm_ends_with_the_safe_state(&["--clock", "virtual", "--tick-ms", "1"], 1000);
+}
+
+fn sigterm_ends_with_the_safe_state(clock: &[&str], min_ticks: u64) {
     let dir = tempfile::tempdir().unwrap();
     let cap = dir.path().join("cap.log");
-    // The real clock on the virtual bus, a stop that takes far longer than we wait.
     let child = bin()
         .args([
             "run",
             "--preset",
             "paper-tm-mmt",
             "--level",
-            "1N",
+            "REL",
             "--v0",
             "300",
-            "--clock",
-            "real",
+            "--t-max",
+            "3600",
             "--candump",
             cap.to_str().unwrap(),
             "--json",
         ])
+        .args(clock)
         .stdout(std::process::Stdio::piped())
         .spawn()
         .unwrap();
@@ -325,7 +337,11 @@ fn sigterm_puts_the_safe_state_on_the_bus_and_exits_0() {
     assert_eq!(out.status.code(), Some(0));
     let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(j["shutdown"], true);
-    assert!(j["latency_us"]["ticks"].as_u64().unwrap() > 100, "{j}");
+    assert_eq!(j["stopped"], false, "{j}");
+    assert!(
+        j["latency_us"]["ticks"].as_u64().unwrap() > min_ticks,
+        "{j}"
+    );
     // The last BrakeCommand on the bus is EB in SAFE mode, and every node said SAFE_STATE.
     let decoded = ok_stdout(&["decode", cap.to_str().unwrap()]);
     let last_cmd = decoded

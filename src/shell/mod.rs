@@ -18,6 +18,7 @@ mod realtime;
 pub mod report;
 pub mod run;
 mod shared;
+mod shutdown;
 mod socket;
 pub mod task;
 mod ticks;

@@ -60,13 +60,15 @@ pub enum Stop {
     Shutdown,
 }
 
-/// Runs the node on its own tokio runtime: paused (virtual) time on this thread; the real clock
+/// Runs the node on its own tokio runtime: paused (virtual) time on this thread, with no I/O
+/// driver (the virtual bus needs none, and the paused clock then advances without a system
+/// call; signals come through `shutdown::SignalFlag`); the real clock
 /// on this thread too with one worker (`--workers 1`, the default: no wake ever crosses to
 /// another thread), or on that many worker threads.
 pub fn run_blocking(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, RunError> {
     let rt = match opts.clock {
         ClockKind::Virtual => tokio::runtime::Builder::new_current_thread()
-            .enable_all()
+            .enable_time()
             .start_paused(true)
             .build(),
         ClockKind::Real if opts.workers <= 1 => {

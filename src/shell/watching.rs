@@ -2,27 +2,13 @@
 //! the standstill has been held, the time limit, or a shutdown signal.
 
 use super::bus::Port;
-use super::clock::Epoch;
+use super::clock::{ClockKind, Epoch};
 use super::log::BusLog;
 use super::run::RunError;
+use super::shutdown::{SignalFlag, signalled};
 use crate::node::monitor::Monitor;
 use crate::wire::frame::Frame;
 use std::time::Duration;
-
-async fn shutdown_signal() {
-    let term = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate());
-    match term {
-        Ok(mut term) => {
-            tokio::select! {
-                _ = tokio::signal::ctrl_c() => {}
-                _ = term.recv() => {}
-            }
-        }
-        Err(_) => {
-            let _ = tokio::signal::ctrl_c().await;
-        }
-    }
-}
 
 /// What the monitor saw by the end.
 pub(super) struct Watching {
@@ -71,7 +57,18 @@ impl Watching {
         // dropped a timer entry at every wake.
         let deadline = tokio::time::sleep_until(epoch.tokio + Duration::from_secs_f64(t_max_s));
         let mut deadline = std::pin::pin!(deadline);
-        let mut signal = std::pin::pin!(shutdown_signal());
+        // The virtual clock's runtime has no signal driver: a flag, read after every batch.
+        let (flag, real) = match epoch.kind {
+            ClockKind::Virtual => (Some(SignalFlag::register()), false),
+            ClockKind::Real => (None, true),
+        };
+        let mut signal = std::pin::pin!(async move {
+            if real {
+                signalled().await
+            } else {
+                std::future::pending().await
+            }
+        });
         loop {
             tokio::select! {
                 s = self.port.recv(|| epoch.elapsed_s()) => {
@@ -84,18 +81,22 @@ impl Watching {
                             return;
                         }
                     }
+                    if flag.as_ref().is_some_and(SignalFlag::raised) {
+                        return self.shut_down();
+                    }
                 }
                 _ = &mut deadline => {
                     tracing::warn!(t_max_s, "time limit reached before standstill");
                     break;
                 }
-                _ = &mut signal => {
-                    tracing::info!("shutdown signal: putting the safe state on the bus");
-                    self.shutdown = true;
-                    break;
-                }
+                _ = &mut signal => return self.shut_down(),
             }
         }
+    }
+
+    fn shut_down(&mut self) {
+        tracing::info!("shutdown signal: putting the safe state on the bus");
+        self.shutdown = true;
     }
 }
 
