@@ -15,8 +15,12 @@ use serde::Serialize;
 use std::io;
 use std::os::fd::{AsFd, AsRawFd, BorrowedFd, RawFd};
 use std::pin::Pin;
+use std::sync::Arc;
 use std::time::Duration;
 use tokio::io::unix::AsyncFd;
+
+pub use super::latency::LatencyStats;
+use super::ticks::{Beat, Follow};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
@@ -107,79 +111,6 @@ fn record_real(
     stats.missed += n - 1;
 }
 
-/// Wake latencies in µs: a fixed histogram, so recording never allocates.
-#[derive(Debug, Clone)]
-pub struct LatencyStats {
-    buckets: Vec<u64>,
-    pub count: u64,
-    pub max_us: f64,
-    /// Ticks missed: expired while the task was late, and handled in the catch-up of a later one.
-    pub missed: u64,
-    /// Ticks woken later than half a period.
-    pub late: u64,
-}
-
-const BUCKETS: usize = 20_001;
-
-impl Default for LatencyStats {
-    fn default() -> Self {
-        Self {
-            buckets: vec![0; BUCKETS],
-            count: 0,
-            max_us: 0.0,
-            missed: 0,
-            late: 0,
-        }
-    }
-}
-
-impl LatencyStats {
-    pub fn record(&mut self, us: f64) {
-        let i = (us.max(0.0) as usize).min(BUCKETS - 1);
-        if let Some(b) = self.buckets.get_mut(i) {
-            *b += 1;
-        }
-        self.count += 1;
-        self.max_us = self.max_us.max(us);
-    }
-
-    pub fn merge(&mut self, o: &LatencyStats) {
-        for (a, b) in self.buckets.iter_mut().zip(&o.buckets) {
-            *a += b;
-        }
-        self.count += o.count;
-        self.max_us = self.max_us.max(o.max_us);
-        self.missed += o.missed;
-        self.late += o.late;
-    }
-
-    /// The histogram's non-empty buckets: (µs, wakes).
-    pub fn sparse(&self) -> Vec<(usize, u64)> {
-        self.buckets
-            .iter()
-            .enumerate()
-            .filter(|(_, c)| **c > 0)
-            .map(|(us, c)| (us, *c))
-            .collect()
-    }
-
-    /// The q-quantile (0..1), µs, to the µs bucket (the last bucket is ≥ 20 ms).
-    pub fn quantile(&self, q: f64) -> f64 {
-        if self.count == 0 {
-            return 0.0;
-        }
-        let target = (q * self.count as f64).ceil().max(1.0) as u64;
-        let mut acc = 0;
-        for (i, b) in self.buckets.iter().enumerate() {
-            acc += b;
-            if acc >= target {
-                return i as f64;
-            }
-        }
-        self.max_us
-    }
-}
-
 /// One wake-up.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Tick {
@@ -212,6 +143,8 @@ enum Inner {
     Real(AsyncFd<Timer>),
     /// Ticks handed out by one clock task of the process (`--tick-source shared`).
     Shared(tokio::sync::watch::Receiver<u64>),
+    /// The virtual clock's pacer, whose beat this ticker's `slot` follows.
+    Paced(Arc<Beat>, usize),
 }
 
 pub struct Ticker {
@@ -270,19 +203,18 @@ impl Ticker {
         })
     }
 
-    /// A ticker that follows the ticks a process's one clock task publishes (the real clock's
-    /// `k`): one timer for every role instead of one each.
-    pub fn shared(
-        epoch: Epoch,
-        period: Duration,
-        ticks: tokio::sync::watch::Receiver<u64>,
-    ) -> Self {
+    /// A ticker that follows a clock task of the run: the real clock's one ticker (its `k`: one
+    /// timer for every role instead of one each), or the virtual clock's pacer, as `slot`.
+    pub fn following(epoch: Epoch, period: Duration, follow: Follow, slot: usize) -> Self {
         Self {
             epoch,
             period,
             k: 0,
             phase: Duration::ZERO,
-            inner: Inner::Shared(ticks),
+            inner: match follow {
+                Follow::Shared(rx) => Inner::Shared(rx),
+                Follow::Paced(beat) => Inner::Paced(beat, slot),
+            },
             stats: LatencyStats::default(),
         }
     }
@@ -294,6 +226,17 @@ impl Ticker {
     /// Waits for the next tick.
     pub async fn tick(&mut self) -> io::Result<Tick> {
         match &mut self.inner {
+            Inner::Paced(beat, slot) => {
+                self.k += 1;
+                let (k, slot) = (self.k, *slot);
+                std::future::poll_fn(|cx| beat.poll_tick(k, slot, cx)).await;
+                self.stats.record(0.0);
+                Ok(Tick {
+                    k,
+                    t_s: self.t_of(k),
+                    missed: 0,
+                })
+            }
             Inner::Virtual(sleep) => {
                 self.k += 1;
                 sleep
@@ -363,28 +306,6 @@ impl Ticker {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn quantiles_and_merge() {
-        let mut a = LatencyStats::default();
-        for us in 1..=100 {
-            a.record(f64::from(us));
-        }
-        assert_eq!(
-            (a.quantile(0.5), a.quantile(0.99), a.max_us),
-            (50.0, 99.0, 100.0)
-        );
-        let mut b = LatencyStats::default();
-        b.record(30_000.0);
-        b.missed = 2;
-        a.merge(&b);
-        assert_eq!((a.count, a.missed, a.max_us), (101, 2, 30_000.0));
-        assert_eq!(
-            a.quantile(1.0),
-            (BUCKETS - 1) as f64,
-            "the last bucket holds ≥ 20 ms"
-        );
-    }
 
     #[tokio::test(start_paused = true)]
     async fn the_virtual_clock_ticks_on_its_schedule_with_nothing_missed() {

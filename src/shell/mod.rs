@@ -12,6 +12,7 @@ pub mod capture;
 pub mod clock;
 mod hub;
 pub mod inject;
+mod latency;
 pub mod log;
 pub mod options;
 mod realtime;

@@ -248,7 +248,7 @@ pub async fn run(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, RunEr
     let (stop_tx, stop_rx) = watch::channel(Stop::Run);
     let mut handles = Vec::new();
     let cfg = node_config(&model, &opts);
-    let shared = super::ticks::spawn_clocks(&opts, epoch, &stop_rx)?;
+    let follow = super::ticks::spawn_clocks(&opts, epoch, &stop_rx)?;
     let n = roles.len() as u32;
     for (i, ((role, silent_at), port)) in roles.into_iter().zip(ports).enumerate() {
         let tick = Duration::from_secs_f64(opts.tick_s);
@@ -263,12 +263,14 @@ pub async fn run(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, RunEr
             tick: Duration::from_secs_f64(opts.tick_s),
             stop: stop_rx.clone(),
             silent_at: silent_at.map(|t| cfg.tick_at(t)),
-            shared: shared.clone(),
+            follow: follow.clone().map(|f| (f, i)),
             phase,
             lateness: lateness(&cfg, &opts, role.id(), i as u64),
         };
         handles.push(tokio::spawn(role_task(role, port, setup).instrument(span)));
     }
+    // The pacer ticks for as long as a role follows it.
+    drop(follow);
     let injector = super::inject::spawn_injector(&opts, inject_port, epoch, stop_rx.clone());
     let mut w = Watching {
         mon: Monitor::new(model.clone(), opts.v0_kmh, opts.tick_s),

@@ -6,6 +6,7 @@
 use super::bus::{Port, PortStats, Stamped};
 use super::clock::{ClockKind, Epoch, LatencyStats, Ticker};
 use super::run::Stop;
+use super::ticks::Follow;
 use crate::node::{Received, Role, RoleReport, Tick};
 use crate::wire::frame::Frame;
 use std::time::Duration;
@@ -79,8 +80,9 @@ pub struct TaskSetup {
     pub stop: watch::Receiver<Stop>,
     /// The role falls silent from this tick on (a fault injection).
     pub silent_at: Option<Tick>,
-    /// The process's one clock (`--tick-source shared`), instead of a timer of the task's own.
-    pub shared: Option<watch::Receiver<u64>>,
+    /// A clock task of the run to follow (the virtual clock's pacer, or the real clock's one
+    /// ticker with `--tick-source shared`) as `slot`, instead of a timer of the task's own.
+    pub follow: Option<(Follow, usize)>,
     /// Its timer's offset in the tick (`--phases staggered`).
     pub phase: Duration,
     pub lateness: Lateness,
@@ -185,8 +187,8 @@ pub async fn role_task(role: Box<dyn Role>, port: Port, mut s: TaskSetup) -> Tas
         silenced: false,
         tick_us: (s.tick.as_micros() as u64).max(1),
     };
-    let ticker = match s.shared.take() {
-        Some(rx) => Ok(Ticker::shared(s.epoch, s.tick, rx)),
+    let ticker = match s.follow.take() {
+        Some((f, slot)) => Ok(Ticker::following(s.epoch, s.tick, f, slot)),
         None => Ticker::with_phase(s.epoch, s.tick, s.phase),
     };
     let mut ticker = match ticker {

@@ -1,19 +1,21 @@
 //! The run's clock tasks, part of the I/O shell: on the real clock with `--tick-source shared` the
-//! process's one ticker; on the virtual clock a pacer, two timers at the next tick and the one
-//! after it, kept in tokio's timer wheel for the whole run.
+//! process's one ticker; on the virtual clock a pacer, the run's one timer, whose ticks every
+//! role follows ([`Beat`]).
 //!
-//! **Why the pacer.** tokio (1.54, `runtime::time::reregister`) wakes its driver, an eventfd write,
-//! whenever a timer is reset to a deadline before the driver's next wake, and it learns that wake
-//! only when it processes or parks. Each role resets its timer to the next tick just after the
-//! wheel fired the last one, when the next wake is far off, so every role's tick cost a system
-//! call: 23 424 of them for one stop of paper-tm-mmt, most of a virtual run's wall time on a VM.
-//! With a pacer timer already at the next tick, the roles' resets are not before the next wake and
-//! wake nothing. The roles' timers, their deadlines and their order are untouched: the run is the
-//! same to the bit.
+//! **Why the pacer.** A timer a role cost a wheel entry reset, fired and woken every tick: 15 %
+//! of a virtual stop's instructions. And tokio (1.54, `runtime::time::reregister`) wakes its
+//! driver whenever a timer is reset to a deadline before the driver's next wake, which it learns
+//! only when it processes or parks: with a driver that has I/O that wake is an eventfd write, a
+//! system call a role a tick. The pacer keeps two timers, at the next tick and the one after
+//! it, so that its own reset is never before the next wake either. It wakes the roles in the
+//! order they were spawned: the virtual clock stays deterministic.
 
 use super::clock::{ClockKind, Epoch, Ticker};
 use super::options::RunOptions;
 use super::run::{RunError, Stop};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Arc, Mutex, PoisonError};
+use std::task::{Context, Poll, Waker};
 use std::time::Duration;
 use tokio::sync::watch;
 use tokio::time::{Instant, sleep_until};
@@ -42,41 +44,96 @@ fn spawn_clock(
     Ok(rx)
 }
 
+/// What a role's ticker follows instead of a timer of its own.
+#[derive(Clone)]
+pub enum Follow {
+    /// The real clock's one ticker (`--tick-source shared`): the ticks it published.
+    Shared(watch::Receiver<u64>),
+    /// The virtual clock's pacer.
+    Paced(Arc<Beat>),
+}
+
+/// The virtual clock's last tick, and the roles waiting for the next, a slot each.
+#[derive(Default)]
+pub struct Beat {
+    k: AtomicU64,
+    waiting: Mutex<Vec<Option<Waker>>>,
+}
+
+impl Beat {
+    /// Ready once tick `k` has come; else the role in `slot` is woken when it does.
+    pub(super) fn poll_tick(&self, k: u64, slot: usize, cx: &mut Context<'_>) -> Poll<()> {
+        if self.k.load(Ordering::Acquire) >= k {
+            return Poll::Ready(());
+        }
+        let mut waiting = self.waiting.lock().unwrap_or_else(PoisonError::into_inner);
+        if waiting.len() <= slot {
+            waiting.resize(slot + 1, None);
+        }
+        if let Some(w) = waiting.get_mut(slot) {
+            match w {
+                Some(w) if w.will_wake(cx.waker()) => {}
+                _ => *w = Some(cx.waker().clone()),
+            }
+        }
+        // Published between the first look and the lock: not missed.
+        if self.k.load(Ordering::Acquire) >= k {
+            return Poll::Ready(());
+        }
+        Poll::Pending
+    }
+
+    /// Tick `k` has come: wakes every waiting role, in slot order.
+    fn publish(&self, k: u64) {
+        self.k.store(k, Ordering::Release);
+        let mut waiting = self.waiting.lock().unwrap_or_else(PoisonError::into_inner);
+        for w in waiting.iter_mut().filter_map(Option::take) {
+            w.wake();
+        }
+    }
+}
+
 /// The run's clock tasks: the virtual clock's pacer; on the real clock with `--tick-source
-/// shared`, the one ticker that every role follows (its ticks, handed back).
+/// shared`, the one ticker that every role follows (what each role's ticker is to follow).
 pub(super) fn spawn_clocks(
     opts: &RunOptions,
     epoch: Epoch,
     stop: &watch::Receiver<Stop>,
-) -> Result<Option<watch::Receiver<u64>>, RunError> {
+) -> Result<Option<Follow>, RunError> {
     let tick = Duration::from_secs_f64(opts.tick_s);
     if opts.clock == ClockKind::Virtual {
-        spawn_pacer(&epoch, tick, stop.clone());
+        return Ok(Some(Follow::Paced(spawn_pacer(&epoch, tick))));
     }
-    (opts.shared_tick && opts.clock == ClockKind::Real)
-        .then(|| spawn_clock(epoch, tick, stop.clone()))
+    opts.shared_tick
+        .then(|| spawn_clock(epoch, tick, stop.clone()).map(Follow::Shared))
         .transpose()
 }
 
-/// Keeps a timer at each of the next two ticks of `tick` from `epoch` until the run stops.
-fn spawn_pacer(epoch: &Epoch, tick: Duration, mut stop: watch::Receiver<Stop>) {
+/// Publishes every tick of `tick` from `epoch` for as long as a role follows the beat: a role
+/// sees the run's stop at its next tick, so the ticks go on past the stop until the last role
+/// has ended.
+fn spawn_pacer(epoch: &Epoch, tick: Duration) -> Arc<Beat> {
     let start = epoch.tokio;
     let at = move |k: u32| -> Instant { start + tick * k };
+    let beat = Arc::new(Beat::default());
+    let ours = beat.clone();
     tokio::spawn(async move {
         let mut timers = [Box::pin(sleep_until(at(1))), Box::pin(sleep_until(at(2)))];
         let mut k = 1u32;
         loop {
-            let Some(t) = timers.get_mut((k % 2) as usize) else {
+            // Tick k's timer: at(1) first, then the two take turns.
+            let Some(t) = timers.get_mut(((k + 1) % 2) as usize) else {
                 return;
             };
-            tokio::select! {
-                biased;
-                _ = stop.changed() => return,
-                () = t.as_mut() => {}
+            t.as_mut().await;
+            if Arc::strong_count(&ours) == 1 {
+                return;
             }
+            ours.publish(u64::from(k));
             // Two ticks on: the other timer holds the next one meanwhile.
             t.as_mut().reset(at(k.saturating_add(2)));
             k = k.saturating_add(1);
         }
     });
+    beat
 }
