@@ -137,3 +137,48 @@ fn spawn_pacer(epoch: &Epoch, tick: Duration) -> Arc<Beat> {
     });
     beat
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::sync::Mutex;
+
+    #[tokio::test]
+    async fn the_beat_wakes_its_followers_in_slot_order_whatever_order_they_came_in() {
+        let beat = Arc::new(Beat::default());
+        let seen = Arc::new(Mutex::new(Vec::new()));
+        let mut tasks = Vec::new();
+        for slot in [2usize, 0, 1] {
+            let (beat, seen) = (beat.clone(), seen.clone());
+            tasks.push(tokio::spawn(async move {
+                for k in 1..=3u64 {
+                    std::future::poll_fn(|cx| beat.poll_tick(k, slot, cx)).await;
+                    seen.lock().unwrap().push((k, slot));
+                }
+            }));
+        }
+        for k in 1..=3 {
+            // Every follower waits (none is ready before its tick is published).
+            tokio::task::yield_now().await;
+            assert_eq!(seen.lock().unwrap().len(), 3 * (k as usize - 1));
+            beat.publish(k);
+        }
+        for t in tasks {
+            t.await.unwrap();
+        }
+        let want: Vec<_> = (1..=3u64)
+            .flat_map(|k| (0..3usize).map(move |s| (k, s)))
+            .collect();
+        assert_eq!(*seen.lock().unwrap(), want);
+    }
+
+    #[tokio::test]
+    async fn a_follower_late_to_a_published_tick_does_not_wait() {
+        let beat = Beat::default();
+        beat.publish(5);
+        // A role that stalled past ticks 3-5 takes them at once, one call a tick.
+        for k in 3..=5 {
+            std::future::poll_fn(|cx| beat.poll_tick(k, 0, cx)).await;
+        }
+    }
+}
