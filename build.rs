@@ -271,10 +271,11 @@ fn signal_def(dbc: &Dbc, m: &can_dbc::Message, s: &can_dbc::Signal) -> String {
     let enc = |phys: f64| limits::to_raw(len, signed, s.factor, s.offset, phys);
     let (enc_min, enc_max) = (enc(num(&s.min)), enc(num(&s.max)));
     format!(
-        "        SignalDef {{ name: {:?}, start: {}, len: {}, signed: {signed}, factor: {:?}, offset: {:?}, min: {:?}, max: {:?}, raw_min: {raw_min}, raw_max: {raw_max}, enc_min: {enc_min}, enc_max: {enc_max}, unit: {:?}, choices: &[{choices}], comment: {comment:?} }},\n",
+        "        SignalDef {{ name: {:?}, start: {}, len: {}, mask: {:#x}, signed: {signed}, factor: {:?}, offset: {:?}, min: {:?}, max: {:?}, raw_min: {raw_min}, raw_max: {raw_max}, enc_min: {enc_min}, enc_max: {enc_max}, unit: {:?}, choices: &[{choices}], comment: {comment:?} }},\n",
         s.name,
         s.start_bit,
         s.size,
+        limits::mask(len),
         s.factor,
         s.offset,
         num(&s.min),

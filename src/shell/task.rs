@@ -102,8 +102,7 @@ struct Loop {
 impl Loop {
     /// The tick a frame is stamped with: its sender's on the virtual bus (stamped at its tick's
     /// time), the one it arrived in on SocketCAN, never after the tick being handled.
-    fn stamp(&self, epoch: &Epoch, s: &Stamped, k: Tick) -> Tick {
-        let us = crate::wire::us_of(s.t_s);
+    fn stamp(&self, epoch: &Epoch, us: u64, k: Tick) -> Tick {
         let at = match epoch.kind {
             ClockKind::Virtual => (us + self.tick_us / 2) / self.tick_us,
             ClockKind::Real => us / self.tick_us,
@@ -125,7 +124,8 @@ impl Loop {
                     None => break,
                 },
             };
-            let at = self.stamp(epoch, &s, Tick(u64::MAX));
+            let t_us = crate::wire::us_of(s.t_s);
+            let at = self.stamp(epoch, t_us, Tick(u64::MAX));
             if at >= k {
                 self.pending = Some(s);
                 break;
@@ -135,7 +135,7 @@ impl Loop {
                 k,
                 at,
                 frame: s.frame,
-                t_us: crate::wire::us_of(s.t_s),
+                t_us,
                 forged: s.forged,
             });
         }

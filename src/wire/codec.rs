@@ -33,11 +33,7 @@ pub enum CodecError {
 }
 
 pub(crate) fn mask(len: u32) -> u64 {
-    if len >= 64 {
-        u64::MAX
-    } else {
-        (1u64 << len) - 1
-    }
+    super::limits::mask(len)
 }
 
 /// The raw integer for a physical value: round to nearest, clamped to the signal's bits.
@@ -50,18 +46,23 @@ pub fn to_phys(sig: &SignalDef, raw: i64) -> f64 {
 }
 
 fn put(data: &mut u64, sig: &SignalDef, raw: i64) {
-    let m = mask(sig.len);
+    let m = sig.mask;
     *data &= !(m << sig.start);
     *data |= ((raw as u64) & m) << sig.start;
 }
 
 /// A payload (up to 8 bytes) as the little-endian word its signals' start bits count in.
 pub(crate) fn word(payload: &[u8]) -> u64 {
-    let mut buf = [0u8; 8];
-    for (b, p) in buf.iter_mut().zip(payload) {
-        *b = *p;
+    // An 8-byte payload is one load; a shorter one is shifted in byte by byte (a copy into a
+    // buffer was a memcpy call on every frame).
+    if let Ok(b) = <[u8; 8]>::try_from(payload) {
+        return u64::from_le_bytes(b);
     }
-    u64::from_le_bytes(buf)
+    payload
+        .iter()
+        .take(8)
+        .enumerate()
+        .fold(0, |w, (i, b)| w | u64::from(*b) << (8 * i))
 }
 
 /// The raw value of a signal in a payload (up to 8 bytes).
@@ -71,9 +72,9 @@ pub fn get_raw(payload: &[u8], sig: &SignalDef) -> i64 {
 
 /// The raw value of a signal in a payload's [`word`]: a frame's signals are read from one.
 pub(crate) fn raw_in(word: u64, sig: &SignalDef) -> i64 {
-    let v = (word >> sig.start) & mask(sig.len);
+    let v = (word >> sig.start) & sig.mask;
     if sig.signed && sig.len < 64 && v & (1u64 << (sig.len - 1)) != 0 {
-        (v | !mask(sig.len)) as i64
+        (v | !sig.mask) as i64
     } else {
         v as i64
     }
@@ -173,6 +174,22 @@ pub fn decode(msg: &MessageDef, payload: &[u8], values: &mut [f64]) -> Result<()
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_word_is_the_payload_zero_padded_and_a_mask_is_the_signals_bits() {
+        let bytes: Vec<u8> = (1..=9u8).map(|b| b.wrapping_mul(37)).collect();
+        for n in 0..=bytes.len() {
+            let mut buf = [0u8; 8];
+            for (b, p) in buf.iter_mut().zip(&bytes[..n]) {
+                *b = *p;
+            }
+            assert_eq!(word(&bytes[..n]), u64::from_le_bytes(buf), "{n} bytes");
+        }
+        for sig in crate::wire::MESSAGES.iter().flat_map(|m| m.signals) {
+            let want = (0..sig.len).fold(0u64, |m, i| m | 1 << i);
+            assert_eq!(sig.mask, want, "{}", sig.name);
+        }
+    }
 
     fn vm() -> &'static MessageDef {
         MessageDef::by_name("VehicleMotion").unwrap()

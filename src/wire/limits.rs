@@ -3,6 +3,15 @@
 //! arithmetic on a signal's DBC fields; nothing else is imported, as the build script
 //! compiles this file on its own.
 
+/// The bits of a signal of `len` bits, from its start bit.
+pub fn mask(len: u32) -> u64 {
+    if len >= 64 {
+        u64::MAX
+    } else {
+        (1u64 << len) - 1
+    }
+}
+
 /// The raws a signal's bits can hold.
 pub fn bits(len: u32, signed: bool) -> (i64, i64) {
     if signed {

@@ -23,6 +23,8 @@ pub struct SignalDef {
     pub name: &'static str,
     pub start: u32,
     pub len: u32,
+    /// The `len` low bits set (`limits::mask`): read and written on every frame.
+    pub mask: u64,
     pub signed: bool,
     pub factor: f64,
     pub offset: f64,
