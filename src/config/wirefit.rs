@@ -5,7 +5,7 @@
 
 use crate::model::Model;
 use crate::model::curves::BrakeLevel;
-use crate::model::simulator::{self, RunSpec};
+use crate::model::simulator::{RunSpec, Simulator};
 use crate::wire::sig;
 use thiserror::Error;
 
@@ -37,12 +37,15 @@ fn peaks(model: &Model, spec: RunSpec) -> Peaks {
         a_max: 0.0,
         x_m: 0.0,
     };
-    simulator::run(model, spec, |s| {
+    // The steps alone: `simulator::run`'s outcome (every car's peaks and integrals, the mean
+    // deceleration) is not needed here, and this check runs three stops before every run.
+    let mut sim = Simulator::new(model, spec);
+    while let Some(s) = sim.step() {
         p.pressure_kpa = s.pressure_kpa.iter().fold(p.pressure_kpa, |m, x| m.max(*x));
         p.a_min = p.a_min.min(s.a_total);
         p.a_max = p.a_max.max(s.a_total);
         p.x_m = p.x_m.max(s.x_m);
-    });
+    }
     p
 }
 

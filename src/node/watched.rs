@@ -97,11 +97,17 @@ impl Watched {
     /// on is delivered at the end of its tick ([`Self::settle`]), or here when a later one
     /// ends its tick early (a receiver that fell behind reads several cycles at once). A
     /// frame taken into the line counts as a sign of life even while it waits.
+    #[inline]
     pub fn accept(&mut self, rx: &Received) -> Option<Delivered> {
-        let f = &rx.frame;
-        if f.id != self.msg.id {
+        // A role offers each frame to its sources in turn: most are not this one's.
+        if rx.frame.id != self.msg.id {
             return None;
         }
+        self.accept_own(rx)
+    }
+
+    fn accept_own(&mut self, rx: &Received) -> Option<Delivered> {
+        let f = &rx.frame;
         if self.msg.e2e_data_id.is_none() {
             self.acted = Some(self.acted.map_or(rx.at, |l| l.max(rx.at)));
             self.fed = self.acted;

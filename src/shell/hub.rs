@@ -23,6 +23,10 @@ fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
 struct Queue {
     frames: VecDeque<Stamped>,
     lost: u64,
+    /// Its port waits for a frame ([`End::ready`]): only then does a push notify. A role's
+    /// port is read at its ticks and never waits, and a notify for it was 87 000 wasted
+    /// permits a stop.
+    armed: bool,
 }
 
 #[derive(Debug)]
@@ -37,15 +41,18 @@ pub(super) struct Inbox {
 
 impl Inbox {
     fn push(&self, s: Stamped) {
-        {
+        let armed = {
             let mut q = lock(&self.queue);
             if q.frames.len() >= CAPACITY {
                 q.frames.pop_front();
                 q.lost += 1;
             }
             q.frames.push_back(s);
+            std::mem::take(&mut q.armed)
+        };
+        if armed {
+            self.ready.notify_one();
         }
-        self.ready.notify_one();
     }
 }
 
@@ -185,9 +192,20 @@ impl End {
         self.hub.release_before(None);
     }
 
-    /// Until a frame may be waiting (a permit stays if one came since the last wait).
+    /// Until a frame may be waiting. The waiter is registered before the port is armed, under
+    /// the queue's lock, so a frame pushed at any point after the check wakes it.
     pub(super) async fn ready(&self) {
-        self.inbox.ready.notified().await;
+        let notified = self.inbox.ready.notified();
+        let mut notified = std::pin::pin!(notified);
+        notified.as_mut().enable();
+        {
+            let mut q = lock(&self.inbox.queue);
+            if !q.frames.is_empty() {
+                return;
+            }
+            q.armed = true;
+        }
+        notified.await;
     }
 }
 

@@ -128,7 +128,11 @@ fn pack(
         } else {
             x
         };
-        put(&mut v, sig, to_raw(sig, x).clamp(sig.enc_min, sig.enc_max));
+        // `to_raw` then the encoder's clamp, in one: [enc_min, enc_max] lies within the bits'
+        // range that `to_raw` clamps to, so clamping to it alone gives the same raw (and a NaN,
+        // which never gets here, would cast to 0 as `to_raw` gives it).
+        let raw = super::limits::round((x - sig.offset) / sig.factor) as i64;
+        put(&mut v, sig, raw.clamp(sig.enc_min, sig.enc_max));
     }
     *out = v.to_le_bytes();
     Ok(usize::from(msg.dlc))
