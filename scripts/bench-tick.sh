@@ -99,8 +99,12 @@ pairs = [(once([b, "run", "--bus", "virtual", *args]), once([b, "simulate", *arg
 med = lambda xs: statistics.median(xs)
 rw, rc = med([p[0][0] for p in pairs]), med([p[0][1] for p in pairs])
 sw, sc = med([p[1][0] for p in pairs]), med([p[1][1] for p in pairs])
+# Each round's own ratio too: this host speeds up and slows down for minutes at a time, and a
+# round's two runs see the same phase of it.
+rr = med([p[0][0] / p[1][0] for p in pairs])
 print(f"Virtual clock: `run --bus virtual` of paper-tm-mmt, EB from 120 km/h, against `simulate` of the "
       f"same stop, 20 runs each, interleaved (medians): wall {rw * 1e3:.1f} against {sw * 1e3:.1f} ms "
-      f"({rw / sw:.1f}×), CPU {rc * 1e3:.1f} against {sc * 1e3:.1f} ms ({rc / sc:.1f}×).")
+      f"({rw / sw:.1f}×; the median of the rounds' own ratios {rr:.1f}×), CPU {rc * 1e3:.1f} "
+      f"against {sc * 1e3:.1f} ms ({rc / sc:.1f}×).")
 PY
 } | tee "$out"
