@@ -212,30 +212,38 @@ impl Monitor {
         self.settling = settling;
     }
 
-    /// A frame of `MESSAGES[i]` enters the trace; decoded only if the trace takes from it.
+    /// A frame of `MESSAGES[i]` enters the trace; only the signals the trace takes are decoded
+    /// (a frame of the DBC's length: one of another is no frame of the message).
     fn apply(&mut self, i: usize, t_s: f64, f: &Frame) {
         let index = |base: u32| (f.id - base) as usize;
         let kind = self.kinds.get(i).copied().unwrap_or(Kind::Other);
-        let Some(v) = (kind != Kind::Other)
-            .then(|| frame::values(MESSAGES.get(i)?, f))
-            .flatten()
-        else {
+        let Some(msg) = MESSAGES.get(i).filter(|m| kind != Kind::Other && m.fits(f)) else {
             return;
         };
-        let v = &v;
+        let w = crate::wire::codec::word(f.payload());
+        let v = |k: usize| {
+            msg.signals
+                .get(k)
+                .map(|s| crate::wire::codec::phys_in(w, s))
+        };
         match kind {
             Kind::Command => {
-                self.level = frame::level_from_code(v[sig::brake_command::LEVEL]);
+                let Some(code) = v(sig::brake_command::LEVEL) else {
+                    return;
+                };
+                self.level = frame::level_from_code(code);
                 if self.applied_at.is_none() && self.level != BrakeLevel::Release {
                     self.applied_at = Some(t_s);
                 }
             }
             Kind::Feedback => {
-                if let Some(x) = self
-                    .feb_kn
-                    .get_mut(index(sig::electric_brake_feedback::FIRST_ID))
-                {
-                    *x = v[sig::electric_brake_feedback::FORCE_ACHIEVED];
+                let force = v(sig::electric_brake_feedback::FORCE_ACHIEVED);
+                if let (Some(x), Some(force)) = (
+                    self.feb_kn
+                        .get_mut(index(sig::electric_brake_feedback::FIRST_ID)),
+                    force,
+                ) {
+                    *x = force;
                 }
             }
             Kind::UnitCommand => {
@@ -243,15 +251,24 @@ impl Monitor {
                 if let Some(unit) = self.model.consist.units().get(u) {
                     for (slot, car) in unit.cars().enumerate() {
                         if let (Some(p), Some(x)) = (
-                            v.get(sig::unit_brake_command::PRESSURE_CAR1 + slot),
+                            v(sig::unit_brake_command::PRESSURE_CAR1 + slot),
                             self.pbc_kpa.get_mut(car),
                         ) {
-                            *x = *p;
+                            *x = p;
                         }
                     }
                 }
             }
-            Kind::Motion => self.on_motion(t_s, v),
+            Kind::Motion => {
+                use sig::vehicle_motion as vm;
+                let mut m = [0.0; 8];
+                for k in [vm::SPEED, vm::DISTANCE, vm::DECELERATION, vm::STANDSTILL] {
+                    if let (Some(x), Some(val)) = (m.get_mut(k), v(k)) {
+                        *x = val;
+                    }
+                }
+                self.on_motion(t_s, &m);
+            }
             Kind::Other => {}
         }
     }

@@ -80,6 +80,11 @@ pub(crate) fn raw_in(word: u64, sig: &SignalDef) -> i64 {
     }
 }
 
+/// A signal's physical value in a payload's [`word`]: what [`decode`] gives it.
+pub(crate) fn phys_in(word: u64, sig: &SignalDef) -> f64 {
+    to_phys(sig, raw_in(word, sig))
+}
+
 /// Writes a raw value into a payload in place (used for the E2E counter and CRC).
 pub fn set_raw(payload: &mut [u8], sig: &SignalDef, raw: i64) {
     let mut buf = [0u8; 8];
@@ -170,7 +175,7 @@ pub fn decode(msg: &MessageDef, payload: &[u8], values: &mut [f64]) -> Result<()
     }
     let w = word(payload);
     for (sig, v) in msg.signals.iter().zip(values.iter_mut()) {
-        *v = to_phys(sig, raw_in(w, sig));
+        *v = phys_in(w, sig);
     }
     Ok(())
 }

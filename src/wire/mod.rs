@@ -90,6 +90,11 @@ impl SignalDef {
 }
 
 impl MessageDef {
+    /// Whether a frame has this message's length (the DBC's DLC), as the codec asks.
+    pub fn fits(&self, f: &frame::Frame) -> bool {
+        f.payload().len() == usize::from(self.dlc)
+    }
+
     pub fn by_id(id: u32) -> Option<&'static MessageDef> {
         MESSAGES.get(Self::index_of(id)?)
     }
