@@ -70,7 +70,15 @@ impl Watching {
             }
         });
         loop {
+            // In a fixed order: the time limit and a signal first, so that a bus that never
+            // falls quiet cannot starve them, and no random draw (tokio's default) a wake.
             tokio::select! {
+                biased;
+                _ = &mut deadline => {
+                    tracing::warn!(t_max_s, "time limit reached before standstill");
+                    break;
+                }
+                _ = &mut signal => return self.shut_down(),
                 s = self.port.recv(|| epoch.elapsed_s()) => {
                     let Some(s) = s else { break };
                     if self.held_to_the_end(&s, hold_s) {
@@ -85,11 +93,6 @@ impl Watching {
                         return self.shut_down();
                     }
                 }
-                _ = &mut deadline => {
-                    tracing::warn!(t_max_s, "time limit reached before standstill");
-                    break;
-                }
-                _ = &mut signal => return self.shut_down(),
             }
         }
     }
