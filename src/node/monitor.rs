@@ -259,27 +259,18 @@ impl Monitor {
                     }
                 }
             }
-            Kind::Motion => {
-                use sig::vehicle_motion as vm;
-                let mut m = [0.0; 8];
-                for k in [vm::SPEED, vm::DISTANCE, vm::DECELERATION, vm::STANDSTILL] {
-                    if let (Some(x), Some(val)) = (m.get_mut(k), v(k)) {
-                        *x = val;
-                    }
-                }
-                self.on_motion(t_s, &m);
-            }
+            Kind::Motion => self.on_motion(t_s, |k| v(k).unwrap_or(0.0)),
             Kind::Other => {}
         }
     }
 
-    fn on_motion(&mut self, t: f64, v: &[f64; 8]) {
+    fn on_motion(&mut self, t: f64, v: impl Fn(usize) -> f64) {
         use sig::vehicle_motion as vm;
         let Some(t0) = self.applied_at else { return };
         if self.standstill_at.is_some() || t <= t0 {
             return;
         }
-        let (speed, x, a_total) = (v[vm::SPEED], v[vm::DISTANCE], v[vm::DECELERATION]);
+        let (speed, x, a_total) = (v(vm::SPEED), v(vm::DISTANCE), v(vm::DECELERATION));
         let m = &self.model;
         let fab: Vec<f64> = self
             .pbc_kpa
@@ -305,7 +296,7 @@ impl Monitor {
         trace::write_row(&mut row, train, cars);
         self.rows.push(row);
         self.last_v = speed;
-        if vm::Standstill::from_phys(v[vm::STANDSTILL]) == Some(vm::Standstill::Standstill) {
+        if vm::Standstill::from_phys(v(vm::STANDSTILL)) == Some(vm::Standstill::Standstill) {
             self.standstill_at = Some((t, x));
         }
     }

@@ -4,7 +4,8 @@
 //!   `AsyncFd`: µs resolution, no drift (`next = epoch + k·period`), and the read returns the
 //!   number of expirations, so a missed tick is counted and skipped, never bunched;
 //! - **virtual**: tokio's paused clock, which jumps to the next tick as soon as every task is
-//!   idle: deterministic and faster than real time.
+//!   idle: deterministic and faster than real time. Its ticks come from the run's pacer
+//!   (`shell::ticks`), which every role's ticker follows.
 
 use nix::sys::time::TimeSpec;
 use nix::sys::timerfd::{
@@ -14,7 +15,6 @@ use nix::time::{ClockId, clock_gettime};
 use serde::Serialize;
 use std::io;
 use std::os::fd::{AsFd, AsRawFd, BorrowedFd, RawFd};
-use std::pin::Pin;
 use std::sync::Arc;
 use std::time::Duration;
 use tokio::io::unix::AsyncFd;
@@ -137,9 +137,6 @@ impl AsFd for Timer {
 }
 
 enum Inner {
-    /// One timer entry for the whole run, moved on at every tick: a new `sleep_until` each
-    /// tick registered and dropped an entry in tokio's wheel, every role every tick.
-    Virtual(Pin<Box<tokio::time::Sleep>>),
     Real(AsyncFd<Timer>),
     /// Ticks handed out by one clock task of the process (`--tick-source shared`).
     Shared(tokio::sync::watch::Receiver<u64>),
@@ -162,10 +159,15 @@ impl Ticker {
         Self::with_phase(epoch, period, Duration::ZERO)
     }
 
-    /// A real ticker whose ticks come `phase` after the schedule's (the virtual clock has none).
+    /// A real ticker whose ticks come `phase` after the schedule's. The virtual clock's ticks
+    /// come from the run's pacer ([`Self::following`]).
     pub fn with_phase(epoch: Epoch, period: Duration, phase: Duration) -> io::Result<Self> {
         let inner = match epoch.kind {
-            ClockKind::Virtual => Inner::Virtual(Box::pin(tokio::time::sleep_until(epoch.tokio))),
+            ClockKind::Virtual => {
+                return Err(io::Error::other(
+                    "the virtual clock's ticks come from the run's pacer (shell::ticks), not a timer of a role's own",
+                ));
+            }
             ClockKind::Real => {
                 let fd = TimerFd::new(
                     TimerClock::CLOCK_MONOTONIC,
@@ -192,11 +194,7 @@ impl Ticker {
         Ok(Self {
             epoch,
             period,
-            phase: if epoch.kind == ClockKind::Real {
-                phase
-            } else {
-                Duration::ZERO
-            },
+            phase,
             k: 0,
             inner,
             stats: LatencyStats::default(),
@@ -234,19 +232,6 @@ impl Ticker {
                 Ok(Tick {
                     k,
                     t_s: self.t_of(k),
-                    missed: 0,
-                })
-            }
-            Inner::Virtual(sleep) => {
-                self.k += 1;
-                sleep
-                    .as_mut()
-                    .reset(self.epoch.tokio + self.period * self.k as u32);
-                sleep.as_mut().await;
-                self.stats.record(0.0);
-                Ok(Tick {
-                    k: self.k,
-                    t_s: self.t_of(self.k),
                     missed: 0,
                 })
             }
@@ -310,7 +295,8 @@ mod tests {
     #[tokio::test(start_paused = true)]
     async fn the_virtual_clock_ticks_on_its_schedule_with_nothing_missed() {
         let epoch = Epoch::now(ClockKind::Virtual);
-        let mut t = Ticker::new(epoch, Duration::from_millis(10)).unwrap();
+        let beat = super::super::ticks::spawn_pacer(&epoch, Duration::from_millis(10));
+        let mut t = Ticker::following(epoch, Duration::from_millis(10), Follow::Paced(beat), 0);
         for k in 1..=5 {
             let tick = t.tick().await.unwrap();
             assert_eq!((tick.k, tick.missed), (k, 0));

@@ -112,7 +112,7 @@ pub(super) fn spawn_clocks(
 /// Publishes every tick of `tick` from `epoch` for as long as a role follows the beat: a role
 /// sees the run's stop at its next tick, so the ticks go on past the stop until the last role
 /// has ended.
-fn spawn_pacer(epoch: &Epoch, tick: Duration) -> Arc<Beat> {
+pub(super) fn spawn_pacer(epoch: &Epoch, tick: Duration) -> Arc<Beat> {
     let start = epoch.tokio;
     let at = move |k: u32| -> Instant { start + tick * k };
     let beat = Arc::new(Beat::default());

@@ -32,10 +32,6 @@ pub enum CodecError {
     },
 }
 
-pub(crate) fn mask(len: u32) -> u64 {
-    super::limits::mask(len)
-}
-
 /// The raw integer for a physical value: round to nearest, clamped to the signal's bits.
 pub fn to_raw(sig: &SignalDef, phys: f64) -> i64 {
     super::limits::to_raw(sig.len, sig.signed, sig.factor, sig.offset, phys)

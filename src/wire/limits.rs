@@ -95,13 +95,6 @@ pub fn raw_bounds(
 
 /// The bits of a `dlc`-byte payload that none of the signals `(start, len)` uses.
 pub fn reserved(dlc: u32, signals: impl Iterator<Item = (u32, u32)>) -> u64 {
-    let mask = |len: u32| {
-        if len >= 64 {
-            u64::MAX
-        } else {
-            (1u64 << len) - 1
-        }
-    };
     let used = signals.fold(0u64, |m, (start, len)| {
         m | mask(len).checked_shl(start).unwrap_or(0)
     });

@@ -7,7 +7,8 @@
 //! is built on it.
 
 use super::MessageDef;
-use super::codec::{get_raw, mask, raw_in, to_phys, word};
+use super::codec::{get_raw, raw_in, to_phys, word};
+use super::limits::mask;
 use thiserror::Error;
 
 #[derive(Debug, Clone, Copy, PartialEq, Error)]
