@@ -3,7 +3,9 @@
 
 use super::liveness::Passed;
 use super::role::{NodeConfig, NodeError, Received, Role, RoleCore, RoleId, Tick, role_core};
-use super::{Cause, Heartbeat, Latch, Link, NodeState, Watched, fault_bits, ids, sum_counts};
+use super::{
+    Cause, Heartbeat, Latch, Link, NodeState, Values, Watched, fault_bits, ids, sum_counts,
+};
 use crate::model::consist::CarKind;
 use crate::model::curves::BrakeLevel;
 use crate::wire::frame::{self, Frame};
@@ -148,24 +150,24 @@ impl Ccu {
 }
 
 impl Ccu {
-    fn on_driver(&mut self, v: &[f64; 8]) {
+    fn on_driver(&mut self, v: &Values) {
         use sig::driver_command as dc;
-        self.handle = frame::level_from_code(v[dc::BRAKE_HANDLE]);
-        self.loop_closed =
-            dc::EmergencyLoop::from_phys(v[dc::EMERGENCY_LOOP]) == Some(dc::EmergencyLoop::Closed);
+        self.handle = frame::level_from_code(v.at(dc::BRAKE_HANDLE));
+        self.loop_closed = dc::EmergencyLoop::from_phys(v.at(dc::EMERGENCY_LOOP))
+            == Some(dc::EmergencyLoop::Closed);
         self.driver_seen = true;
         self.driver_ok = true;
     }
 
-    fn on_motion(&mut self, v: &[f64; 8]) {
+    fn on_motion(&mut self, v: &Values) {
         use sig::vehicle_motion as vm;
         self.standstill =
-            vm::Standstill::from_phys(v[vm::STANDSTILL]) == Some(vm::Standstill::Standstill);
+            vm::Standstill::from_phys(v.at(vm::STANDSTILL)) == Some(vm::Standstill::Standstill);
     }
 
     /// Node `i`'s status, handed at tick `k`.
-    fn on_status(&mut self, i: usize, v: &[f64; 8], k: Tick) {
-        let faulty = NodeState::from_phys(v[sig::node_status::STATE]) == Some(NodeState::Fault);
+    fn on_status(&mut self, i: usize, v: &Values, k: Tick) {
+        let faulty = NodeState::from_phys(v.at(sig::node_status::STATE)) == Some(NodeState::Fault);
         if let Some(n) = self.nodes.get_mut(i)
             && faulty != n.faulty
         {

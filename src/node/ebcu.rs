@@ -15,7 +15,7 @@ use super::heartbeat::Cadence;
 use super::liveness::Passed;
 use super::rail::RailIn;
 use super::role::{NodeConfig, NodeError, Received, Role, RoleCore, RoleId, Tick, role_core};
-use super::{Cause, Heartbeat, Link, NodeState, Watched, fault_bits, ids, sum_counts};
+use super::{Cause, Heartbeat, Link, NodeState, Values, Watched, fault_bits, ids, sum_counts};
 use crate::model::Model;
 use crate::model::consist::CarKind;
 use crate::model::curves::BrakeLevel;
@@ -254,17 +254,18 @@ impl Ebcu {
 }
 
 impl Ebcu {
-    fn on_command(&mut self, v: &[f64; 8]) {
+    fn on_command(&mut self, v: &Values) {
         use sig::brake_command as bc;
-        self.level = frame::level_from_code(v[bc::LEVEL]);
-        self.cmd_latched = bc::EbLatched::from_phys(v[bc::EB_LATCHED]) == Some(bc::EbLatched::Yes);
+        self.level = frame::level_from_code(v.at(bc::LEVEL));
+        self.cmd_latched =
+            bc::EbLatched::from_phys(v.at(bc::EB_LATCHED)) == Some(bc::EbLatched::Yes);
     }
 
-    fn on_motion(&mut self, v: &[f64; 8]) {
+    fn on_motion(&mut self, v: &Values) {
         use sig::vehicle_motion as vm;
-        self.v_kmh = v[vm::SPEED];
+        self.v_kmh = v.at(vm::SPEED);
         self.standstill =
-            vm::Standstill::from_phys(v[vm::STANDSTILL]) == Some(vm::Standstill::Standstill);
+            vm::Standstill::from_phys(v.at(vm::STANDSTILL)) == Some(vm::Standstill::Standstill);
     }
 }
 

@@ -1,6 +1,6 @@
 //! The EBCU's view of one motor car's electric brake: the TCU's feedback as last delivered.
 
-use super::{Link, Watched};
+use super::{Link, Values, Watched};
 use crate::model::unit::UnitBuffers;
 use crate::wire::sig;
 
@@ -17,15 +17,15 @@ pub(super) struct MotorCar {
 }
 
 impl MotorCar {
-    pub(super) fn on_feedback(&mut self, v: &[f64; 8]) {
+    pub(super) fn on_feedback(&mut self, v: &Values) {
         use sig::electric_brake_feedback as fb;
-        let ok = fb::State::from_phys(v[fb::STATE]) != Some(fb::State::Fault);
+        let ok = fb::State::from_phys(v.at(fb::STATE)) != Some(fb::State::Fault);
         self.achieved_n = if ok {
-            v[fb::FORCE_ACHIEVED] * 1000.0
+            v.at(fb::FORCE_ACHIEVED) * 1000.0
         } else {
             0.0
         };
-        self.capacity_n = if ok { v[fb::CAPACITY] * 1000.0 } else { 0.0 };
+        self.capacity_n = if ok { v.at(fb::CAPACITY) * 1000.0 } else { 0.0 };
     }
 }
 

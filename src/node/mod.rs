@@ -34,4 +34,4 @@ pub use heartbeat::{Heartbeat, NodeState, fault_bits};
 pub use role::{
     Intrusion, NodeConfig, NodeError, Received, Role, RoleCore, RoleId, RoleReport, Tick,
 };
-pub use watched::{Delivered, Link, Watched, sum_counts};
+pub use watched::{Delivered, Link, Values, Watched, sum_counts};

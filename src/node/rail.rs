@@ -9,7 +9,7 @@
 use super::heartbeat::Cadence;
 use super::liveness::Passed;
 use super::role::{NodeConfig, NodeError, Tick};
-use super::{Watched, ids};
+use super::{Values, Watched, ids};
 use crate::model::adhesion::{Adhesion, Limited, limit_unit};
 use crate::model::blending;
 use crate::model::consist::{CarKind, Consist};
@@ -141,10 +141,10 @@ impl RailIn {
         }
     }
 
-    pub(super) fn on_frame(&mut self, v: &[f64; 8]) {
+    pub(super) fn on_frame(&mut self, v: &Values) {
         use sig::rail_adhesion as ra;
         for (slot, l) in self.limit_n.iter_mut().enumerate() {
-            *l = v.get(ra::LIMIT_CAR1 + slot).copied().unwrap_or(0.0) * 1000.0;
+            *l = v.at(ra::LIMIT_CAR1 + slot) * 1000.0;
         }
         self.known = true;
     }

@@ -5,7 +5,7 @@
 
 use super::liveness::Passed;
 use super::role::{NodeConfig, NodeError, Received, Role, RoleCore, RoleId, Tick, role_core};
-use super::{Cause, Heartbeat, Link, NodeState, Watched, fault_bits, ids, sum_counts};
+use super::{Cause, Heartbeat, Link, NodeState, Values, Watched, fault_bits, ids, sum_counts};
 use crate::model::consist::CarKind;
 use crate::model::dynamics::Lag;
 use crate::model::traction::ElectricBrake;
@@ -98,8 +98,8 @@ impl Tcu {
 }
 
 impl Tcu {
-    fn on_request(&mut self, v: &[f64; 8]) {
-        self.request_n = v[sig::unit_brake_command::ELECTRIC_REQUEST].max(0.0) * 1000.0;
+    fn on_request(&mut self, v: &Values) {
+        self.request_n = v.at(sig::unit_brake_command::ELECTRIC_REQUEST).max(0.0) * 1000.0;
     }
 }
 
@@ -110,7 +110,7 @@ impl Role for Tcu {
         if let Some(d) = self.request_rx.accept(rx) {
             self.on_request(&d.v);
         } else if let Some(d) = self.motion.accept(rx) {
-            self.v_kmh = d.v[sig::vehicle_motion::SPEED];
+            self.v_kmh = d.v.at(sig::vehicle_motion::SPEED);
         }
     }
 
@@ -119,7 +119,7 @@ impl Role for Tcu {
             self.on_request(&d.v);
         }
         while let Some(d) = self.motion.settle() {
-            self.v_kmh = d.v[sig::vehicle_motion::SPEED];
+            self.v_kmh = d.v.at(sig::vehicle_motion::SPEED);
         }
     }
 

@@ -8,7 +8,9 @@
 use super::liveness::Passed;
 use super::rail::RailOut;
 use super::role::{NodeConfig, NodeError, Received, Role, RoleCore, RoleId, Tick, role_core};
-use super::{Cause, Delivered, Heartbeat, Link, NodeState, Watched, fault_bits, ids, sum_counts};
+use super::{
+    Cause, Delivered, Heartbeat, Link, NodeState, Values, Watched, fault_bits, ids, sum_counts,
+};
 use crate::model::Model;
 use crate::model::consist::CarKind;
 use crate::model::curves::BrakeLevel;
@@ -222,10 +224,10 @@ impl Vehicle {
 }
 
 impl UnitIn {
-    fn on_command(&mut self, v: &[f64; 8]) {
+    fn on_command(&mut self, v: &Values) {
         use sig::unit_brake_command as ub;
         for (slot, p) in self.pressure.iter_mut().enumerate() {
-            *p = v.get(ub::PRESSURE_CAR1 + slot).copied().unwrap_or(0.0);
+            *p = v.at(ub::PRESSURE_CAR1 + slot);
         }
     }
 }
@@ -233,7 +235,7 @@ impl UnitIn {
 impl Vehicle {
     /// The BrakeCommand, handed at tick `k`.
     fn on_command(&mut self, d: &Delivered, k: Tick) {
-        let level = frame::level_from_code(d.v[sig::brake_command::LEVEL]);
+        let level = frame::level_from_code(d.v.at(sig::brake_command::LEVEL));
         if self.applied_at.is_none() && level != BrakeLevel::Release {
             // The tick it would have been handed at on time: a late vehicle still moves from
             // the application on.
@@ -257,7 +259,7 @@ impl Role for Vehicle {
         } else if let Some(m) = self.motors.iter_mut().find(|m| m.rx.msg.id == f.id)
             && let Some(d) = m.rx.accept(rx)
         {
-            m.achieved_n = d.v[sig::electric_brake_feedback::FORCE_ACHIEVED] * 1000.0;
+            m.achieved_n = d.v.at(sig::electric_brake_feedback::FORCE_ACHIEVED) * 1000.0;
         }
     }
 
@@ -272,7 +274,7 @@ impl Role for Vehicle {
         }
         for m in &mut self.motors {
             while let Some(d) = m.rx.settle() {
-                m.achieved_n = d.v[sig::electric_brake_feedback::FORCE_ACHIEVED] * 1000.0;
+                m.achieved_n = d.v.at(sig::electric_brake_feedback::FORCE_ACHIEVED) * 1000.0;
             }
         }
     }

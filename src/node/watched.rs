@@ -9,7 +9,7 @@ use super::liveness::Liveness;
 use super::role::{NodeConfig, Received, Tick};
 use crate::wire::frame;
 use crate::wire::guard::{Foreign, Guard, Held};
-use crate::wire::{MessageDef, e2e};
+use crate::wire::{MessageDef, codec, e2e};
 
 /// Whether a watched source is sending.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -25,16 +25,58 @@ pub enum Link {
 /// or while the ID is contested its successor's): a receiver on time acts on it at the next.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Delivered {
-    pub v: [f64; 8],
+    pub v: Values,
     pub at: Tick,
 }
 
 impl Delivered {
-    fn of(msg: &MessageDef, f: &frame::Frame, at: Tick) -> Option<Self> {
+    /// `None` for a frame not of the message's length (or a message of more than 8 signals).
+    fn of(msg: &'static MessageDef, f: &frame::Frame, at: Tick) -> Option<Self> {
+        if !msg.fits(f) || msg.signals.len() > SLOTS {
+            return None;
+        }
         Some(Self {
-            v: frame::values(msg, f)?,
+            v: Values {
+                word: codec::word(f.payload()),
+                msg,
+            },
             at,
         })
+    }
+}
+
+/// The most signals a message of the node has.
+const SLOTS: usize = 8;
+
+/// A delivered frame's signals, decoded as they are read: most handlers read one or two of a
+/// message's (a TCU one of UnitBrakeCommand's seven), and decoding them all was a twentieth of
+/// a virtual stop.
+#[derive(Debug, Clone, Copy)]
+pub struct Values {
+    word: u64,
+    msg: &'static MessageDef,
+}
+
+impl PartialEq for Values {
+    fn eq(&self, o: &Self) -> bool {
+        self.word == o.word && self.msg.id == o.msg.id
+    }
+}
+
+impl Values {
+    /// Signal `k`'s physical value: 0 for a slot past the message's signals, `None` past 8.
+    pub fn get(&self, k: usize) -> Option<f64> {
+        (k < SLOTS).then(|| {
+            self.msg
+                .signals
+                .get(k)
+                .map_or(0.0, |s| codec::phys_in(self.word, s))
+        })
+    }
+
+    /// Signal `k`'s physical value (0 past the message's signals).
+    pub fn at(&self, k: usize) -> f64 {
+        self.get(k).unwrap_or(0.0)
     }
 }
 

@@ -4,6 +4,10 @@
 #[derive(Debug, Clone)]
 pub struct LatencyStats {
     buckets: Vec<u64>,
+    /// Buckets below this may hold wakes; none above. Merging and reading stop here: the
+    /// histogram is 160 kB a task, and reading its untouched pages mapped each of them, 350
+    /// page faults a run that mostly woke at 0 µs (the virtual clock).
+    used: usize,
     pub count: u64,
     pub max_us: f64,
     /// Ticks missed: expired while the task was late, and handled in the catch-up of a later one.
@@ -18,6 +22,7 @@ impl Default for LatencyStats {
     fn default() -> Self {
         Self {
             buckets: vec![0; BUCKETS],
+            used: 0,
             count: 0,
             max_us: 0.0,
             missed: 0,
@@ -27,19 +32,26 @@ impl Default for LatencyStats {
 }
 
 impl LatencyStats {
+    fn in_use(&self) -> &[u64] {
+        self.buckets.get(..self.used).unwrap_or(&self.buckets)
+    }
+
     pub fn record(&mut self, us: f64) {
         let i = (us.max(0.0) as usize).min(BUCKETS - 1);
         if let Some(b) = self.buckets.get_mut(i) {
             *b += 1;
+            self.used = self.used.max(i + 1);
         }
         self.count += 1;
         self.max_us = self.max_us.max(us);
     }
 
     pub fn merge(&mut self, o: &LatencyStats) {
-        for (a, b) in self.buckets.iter_mut().zip(&o.buckets) {
+        let theirs = o.buckets.get(..o.used).unwrap_or(&o.buckets);
+        for (a, b) in self.buckets.iter_mut().zip(theirs) {
             *a += b;
         }
+        self.used = self.used.max(o.used);
         self.count += o.count;
         self.max_us = self.max_us.max(o.max_us);
         self.missed += o.missed;
@@ -48,7 +60,7 @@ impl LatencyStats {
 
     /// The histogram's non-empty buckets: (µs, wakes).
     pub fn sparse(&self) -> Vec<(usize, u64)> {
-        self.buckets
+        self.in_use()
             .iter()
             .enumerate()
             .filter(|(_, c)| **c > 0)
@@ -63,7 +75,7 @@ impl LatencyStats {
         }
         let target = (q * self.count as f64).ceil().max(1.0) as u64;
         let mut acc = 0;
-        for (i, b) in self.buckets.iter().enumerate() {
+        for (i, b) in self.in_use().iter().enumerate() {
             acc += b;
             if acc >= target {
                 return i as f64;

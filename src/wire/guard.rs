@@ -106,7 +106,17 @@ pub struct Guard {
     delivered: Delivered,
 }
 
+/// How many places `to` is after `from` in the counter's cycle.
 fn step(from: u8, to: u8) -> u8 {
+    // Counters the guard holds are below the modulo (a frame's is checked on arrival): a
+    // subtraction then does it, where the remainders were a tenth of a judgement.
+    if from < COUNTER_MODULO && to < COUNTER_MODULO {
+        return if to >= from {
+            to - from
+        } else {
+            to + COUNTER_MODULO - from
+        };
+    }
     (to + COUNTER_MODULO - from % COUNTER_MODULO) % COUNTER_MODULO
 }
 

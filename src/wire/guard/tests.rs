@@ -16,6 +16,15 @@ pub(super) fn genuine(counter: u8, level: u8) -> Frame {
     Frame::from_parts(m.id, &p).unwrap()
 }
 
+#[test]
+fn a_step_is_the_distance_forward_in_the_counter_cycle() {
+    for from in 0..COUNTER_MODULO {
+        for to in 0..COUNTER_MODULO {
+            assert_eq!(step(from, to), (to + 15 - from) % 15, "{from} → {to}");
+        }
+    }
+}
+
 fn feed(g: &mut Guard, f: &Frame, forged: bool) -> Option<Held> {
     feed_at(g, f, forged, u64::from(f.data[1] & 0x0F) + 100)
 }
