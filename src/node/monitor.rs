@@ -40,6 +40,8 @@ pub struct Monitor {
     kinds: Vec<Kind>,
     feb_kn: Vec<f64>,
     pbc_kpa: Vec<f64>,
+    /// Each car's pneumatic force of the row being written, kN (kept: a row a tick).
+    fab_kn: Vec<f64>,
     level: BrakeLevel,
     applied_at: Option<f64>,
     standstill_at: Option<(f64, f64)>,
@@ -66,6 +68,7 @@ impl Monitor {
         Self {
             feb_kn: vec![0.0; cars],
             pbc_kpa: vec![0.0; cars],
+            fab_kn: vec![0.0; cars],
             level: BrakeLevel::Release,
             applied_at: None,
             standstill_at: None,
@@ -272,12 +275,10 @@ impl Monitor {
         }
         let (speed, x, a_total) = (v(vm::SPEED), v(vm::DISTANCE), v(vm::DECELERATION));
         let m = &self.model;
-        let fab: Vec<f64> = self
-            .pbc_kpa
-            .iter()
-            .map(|p| m.cylinder.force_n(*p) / 1000.0)
-            .collect();
-        let total: f64 = self.feb_kn.iter().chain(&fab).sum::<f64>() * 1000.0;
+        for (fab, p) in self.fab_kn.iter_mut().zip(&self.pbc_kpa) {
+            *fab = m.cylinder.force_n(*p) / 1000.0;
+        }
+        let total: f64 = self.feb_kn.iter().chain(&self.fab_kn).sum::<f64>() * 1000.0;
         let train = [
             t - t0,
             speed,
@@ -289,7 +290,7 @@ impl Monitor {
         let cars = self
             .feb_kn
             .iter()
-            .zip(&fab)
+            .zip(&self.fab_kn)
             .zip(&self.pbc_kpa)
             .map(|((feb, fab), pbc)| [*feb, *fab, *pbc]);
         let mut row = Vec::with_capacity(trace::TRAIN.len() + 3 * self.feb_kn.len());
