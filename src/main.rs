@@ -1,5 +1,5 @@
 //! The `emu-brake` command line. Exit codes: 0 success, 2 usage, config or input error (message
-//! on stderr), 1 anything else.
+//! on stderr), 130 a campaign of runs interrupted by a signal, 1 anything else.
 
 mod cli;
 
@@ -14,6 +14,8 @@ fn main() -> ExitCode {
             eprintln!("error: {}", cli::chain_once(&e));
             if cli::is_input_error(&e) {
                 ExitCode::from(2)
+            } else if cli::is_interrupted(&e) {
+                ExitCode::from(130)
             } else {
                 ExitCode::from(1)
             }

@@ -72,3 +72,38 @@ fn a_bad_attack_time_is_refused_by_name() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("--at NaN"));
 }
+
+/// Ctrl-C during the campaign ends it: the interrupted run's stop ended on the signal's safe
+/// state, so printing it as a threat's outcome (as the campaign did, with exit 0, before
+/// `shell::shutdown::Listening`) would be a wrong result. Either the run took the signal (exit
+/// 130, naming the run) or it came between two runs (the process ends on it); no matrix either
+/// way.
+#[test]
+fn a_ctrl_c_ends_the_campaign_without_a_matrix() {
+    use std::os::unix::process::ExitStatusExt;
+    // About 5 s of campaign on an idle host: the signal at 1 s comes in its middle.
+    let child = common::bin()
+        .args(["threats", "--preset", "r1", "--level", "7N"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(1000));
+    let pid = child.id().to_string();
+    let mut kill = std::process::Command::new("kill");
+    assert!(kill.args(["-INT", &pid]).status().unwrap().success());
+    let out = child.wait_with_output().unwrap();
+    let (stdout, stderr) = (
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr),
+    );
+    match out.status.code() {
+        Some(130) => assert!(
+            stderr.contains("interrupted by SIGINT or SIGTERM during the run of"),
+            "{stderr}"
+        ),
+        None => assert_eq!(out.status.signal(), Some(2), "{stderr}"),
+        Some(c) => panic!("exit {c}, not 130: {stderr}"),
+    }
+    assert!(!stdout.contains("| threat |"), "{stdout}");
+}

@@ -63,6 +63,7 @@ pub fn demo(a: DemoArgs) -> Result<()> {
     );
     opts.captures = vec![candump.clone()];
     let node = emu_brake::shell::run::run_blocking(model.clone(), opts)?;
+    let node = super::completed(node, || "the demo's node run".into())?;
     write_rows(&node_csv, &node.columns, &node.rows)?;
     write_rows(&sim_csv, &node.columns, &sim_rows)?;
     let cars = model.consist.cars();

@@ -81,6 +81,30 @@ enum Command {
 #[error("{0}")]
 pub struct InputError(pub String);
 
+/// A campaign of runs stopped by SIGINT or SIGTERM during one of them (exit code 130): its
+/// results are not printed, since the interrupted stop ended on the signal's safe state and is
+/// no outcome of what the campaign varied.
+#[derive(Debug, thiserror::Error)]
+#[error(
+    "interrupted by SIGINT or SIGTERM during {0}: the run put the safe state on the bus and stopped there, so no results are given"
+)]
+pub struct Interrupted(pub String);
+
+pub fn is_interrupted(e: &anyhow::Error) -> bool {
+    e.chain().any(|c| c.is::<Interrupted>())
+}
+
+/// `r`, unless a signal ended it: a campaign does not go on past a Ctrl-C.
+pub fn completed(
+    r: emu_brake::shell::run::RunReport,
+    what: impl FnOnce() -> String,
+) -> Result<emu_brake::shell::run::RunReport> {
+    if r.shutdown {
+        return Err(Interrupted(what()).into());
+    }
+    Ok(r)
+}
+
 pub fn is_input_error(e: &anyhow::Error) -> bool {
     e.chain()
         .any(|c| c.is::<ConfigError>() || c.is::<InputError>())

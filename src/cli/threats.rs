@@ -5,7 +5,7 @@
 
 use super::node::run_error;
 use super::params::{ParamArgs, resolve};
-use super::{InputError, print_json};
+use super::{InputError, completed, print_json};
 use anyhow::Result;
 use clap::Args;
 use emu_brake::model::consist::CarKind;
@@ -200,6 +200,7 @@ pub fn threats(a: ThreatsArgs) -> Result<()> {
         o
     };
     let clean = run_blocking(model.clone(), options(None)).map_err(run_error)?;
+    let clean = completed(clean, || "the clean stop".into())?;
     let targets = targets(model.consist.kinds())?;
     let mut rows = Vec::new();
     let progress = !a.json && std::io::IsTerminal::is_terminal(&std::io::stderr());
@@ -207,6 +208,9 @@ pub fn threats(a: ThreatsArgs) -> Result<()> {
         for (j, t) in targets.iter().enumerate() {
             let att = attack(threat, t, a.at, tick_s, (i * 16 + j) as u64 + 1);
             let r = run_blocking(model.clone(), options(Some(att))).map_err(run_error)?;
+            let r = completed(r, || {
+                format!("the run of {} on {}", threat.name(), t.msg.name)
+            })?;
             rows.push(row(threat, t, &att, &r, &clean, tick_s));
             if progress {
                 eprint!(

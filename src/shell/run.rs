@@ -62,7 +62,7 @@ pub enum Stop {
 
 /// Runs the node on its own tokio runtime: paused (virtual) time on this thread, with no I/O
 /// driver (the virtual bus needs none, and the paused clock then advances without a system
-/// call; signals come through `shutdown::SignalFlag`); the real clock
+/// call; signals come through `shutdown::Listening`'s flag); the real clock
 /// on this thread too with one worker (`--workers 1`, the default: no wake ever crosses to
 /// another thread), or on that many worker threads.
 pub fn run_blocking(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, RunError> {
@@ -230,6 +230,9 @@ fn usable(opts: &RunOptions) -> Result<(), RunError> {
 /// Runs the node until standstill (plus `hold_s`), the time limit, or a shutdown signal.
 pub async fn run(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, RunError> {
     usable(&opts)?;
+    // From here to the end, a signal puts the safe state on the bus instead of ending the
+    // process (the roles' last frames and the drain are part of the run).
+    let listening = super::shutdown::Listening::start();
     let wall = std::time::Instant::now();
     let cpu0 = super::clock::process_cpu_s();
     let rss0 = super::clock::process_rss_kb();
@@ -281,9 +284,9 @@ pub async fn run(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, RunEr
         keep_ids: opts.keep_ids.clone(),
         kept: Vec::new(),
     };
-    let (t_max_s, hold_s) = (opts.t_max_s, opts.hold_s);
+    let (limits, seen) = ((opts.t_max_s, opts.hold_s), listening.seen());
     let mut w = tokio::spawn(async move {
-        w.until_the_end(epoch, t_max_s, hold_s).await;
+        w.until_the_end(epoch, limits, seen).await;
         w
     })
     .await

@@ -5,7 +5,7 @@ use super::bus::Port;
 use super::clock::{ClockKind, Epoch};
 use super::log::BusLog;
 use super::run::RunError;
-use super::shutdown::{SignalFlag, signalled};
+use super::shutdown::{SignalSeen, signalled};
 use crate::node::monitor::Monitor;
 use crate::wire::frame::Frame;
 use std::time::Duration;
@@ -52,16 +52,20 @@ impl Watching {
     /// Runs as a task of the runtime, not on the thread that blocks on the run: a frame woke
     /// that thread across a futex, once for every role's send; and it reads what is waiting in
     /// one go.
-    pub(super) async fn until_the_end(&mut self, epoch: Epoch, t_max_s: f64, hold_s: f64) {
+    pub(super) async fn until_the_end(
+        &mut self,
+        epoch: Epoch,
+        (t_max_s, hold_s): (f64, f64),
+        seen: SignalSeen,
+    ) {
         // One timer for the whole run: a `sleep_until` made anew in the loop registered and
         // dropped a timer entry at every wake.
         let deadline = tokio::time::sleep_until(epoch.tokio + Duration::from_secs_f64(t_max_s));
         let mut deadline = std::pin::pin!(deadline);
-        // The virtual clock's runtime has no signal driver: a flag, read after every batch.
-        let (flag, real) = match epoch.kind {
-            ClockKind::Virtual => (Some(SignalFlag::register()), false),
-            ClockKind::Real => (None, true),
-        };
+        // The virtual clock's runtime has no signal driver: the run's flag, read after every
+        // batch, is all it has (and on the real clock it holds a signal that came before
+        // tokio's stream was set up).
+        let real = epoch.kind == ClockKind::Real;
         let mut signal = std::pin::pin!(async move {
             if real {
                 signalled().await
@@ -89,7 +93,7 @@ impl Watching {
                             return;
                         }
                     }
-                    if flag.as_ref().is_some_and(SignalFlag::raised) {
+                    if seen.raised() {
                         return self.shut_down();
                     }
                 }
