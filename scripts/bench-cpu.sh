@@ -59,4 +59,18 @@ for name, args in trains:
             ratio = f"{med['new'][0] / med['old'][0]:.2f}" if old and label == "new" else ""
             lo, hi = min(per_tick.values()), max(per_tick.values())
             print(f"| {name} | {clock} | {label} | {cpu * 1000:.1f} | {ratio} | {lo:.1f}–{hi:.1f} | {received} |")
+# Where a real-clock tick's CPU goes: the same run with fewer of its roles (those left out are
+# expected on the bus, so the ones here run on as their timeouts make them). On a VM a wake costs
+# far more than its instructions, and this shows how much of it a process pays with one role.
+print()
+print("Real clock, paper-tm-mmt, with some roles only (the new build; median of the same runs):")
+print()
+print("| roles | CPU ms per node s | per tick, µs |")
+print("| --- | --- | --- |")
+paper = trains[0][1] + ["--clock", "real", "--t-max", str(real_s)]
+for roles in ("driver", "driver,ccu", "driver,ccu,ebcu", "all"):
+    extra = [] if roles == "all" else ["--roles", roles]
+    cpus = sorted(run(new, paper + extra)[0] for _ in range(repeats))
+    cpu = cpus[len(cpus) // 2]
+    print(f"| {roles} | {cpu * 1000:.1f} | {cpu * 1e6 / 100:.0f} |")
 PY

@@ -86,25 +86,34 @@ for ms, (v, variant) in ((ms, v) for ms in (1, 10) for v in enumerate(variants))
 PY
   echo
   # The virtual clock beside `simulate`, for the same stop, run for run (the process's start is
-  # in both: it is most of `simulate`'s time).
+  # in both: it is most of `simulate`'s time). Unpinned, and pinned to one core: unpinned, part of
+  # a process's start and end runs on the other core beside it, which shortens `simulate`'s short
+  # wall far more than `run`'s, so the two measures differ by half on this host.
   python3 - "$bin" <<'PY'
-import resource, statistics, subprocess, sys, time
+import os, resource, statistics, subprocess, sys, time
 b, args = sys.argv[1], ["--preset", "paper-tm-mmt", "--level", "EB", "--v0", "120", "--json"]
-def once(cmd):
+last = max(os.sched_getaffinity(0))
+def once(cmd, pin):
+    pre = (lambda: os.sched_setaffinity(0, {last})) if pin else None
     r0, t0 = resource.getrusage(resource.RUSAGE_CHILDREN), time.perf_counter()
-    subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=True)
+    subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=True, preexec_fn=pre)
     wall, r1 = time.perf_counter() - t0, resource.getrusage(resource.RUSAGE_CHILDREN)
     return wall, (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
-pairs = [(once([b, "run", "--bus", "virtual", *args]), once([b, "simulate", *args])) for _ in range(20)]
+rounds = {False: [], True: []}
+for _ in range(20):
+    for pin in (False, True):
+        rounds[pin].append((once([b, "run", "--bus", "virtual", *args], pin), once([b, "simulate", *args], pin)))
 med = lambda xs: statistics.median(xs)
-rw, rc = med([p[0][0] for p in pairs]), med([p[0][1] for p in pairs])
-sw, sc = med([p[1][0] for p in pairs]), med([p[1][1] for p in pairs])
-# Each round's own ratio too: this host speeds up and slows down for minutes at a time, and a
-# round's two runs see the same phase of it.
-rr = med([p[0][0] / p[1][0] for p in pairs])
-print(f"Virtual clock: `run --bus virtual` of paper-tm-mmt, EB from 120 km/h, against `simulate` of the "
-      f"same stop, 20 runs each, interleaved (medians): wall {rw * 1e3:.1f} against {sw * 1e3:.1f} ms "
-      f"({rw / sw:.1f}×; the median of the rounds' own ratios {rr:.1f}×), CPU {rc * 1e3:.1f} "
-      f"against {sc * 1e3:.1f} ms ({rc / sc:.1f}×).")
+for pin, pairs in rounds.items():
+    rw, rc = med([p[0][0] for p in pairs]), med([p[0][1] for p in pairs])
+    sw, sc = med([p[1][0] for p in pairs]), med([p[1][1] for p in pairs])
+    # Each round's own ratio too: this host speeds up and slows down for minutes at a time, and
+    # a round's two runs see the same phase of it.
+    rr = med([p[0][0] / p[1][0] for p in pairs])
+    how = f"pinned to CPU {last}" if pin else "unpinned"
+    print(f"Virtual clock, {how}: `run --bus virtual` of paper-tm-mmt, EB from 120 km/h, against `simulate` of the "
+          f"same stop, 20 runs each, interleaved (medians): wall {rw * 1e3:.1f} against {sw * 1e3:.1f} ms "
+          f"({rw / sw:.1f}×; the median of the rounds' own ratios {rr:.1f}×), CPU {rc * 1e3:.1f} "
+          f"against {sc * 1e3:.1f} ms ({rc / sc:.1f}×).")
 PY
 } | tee "$out"
