@@ -99,7 +99,7 @@ pub fn completed(
     r: emu_brake::shell::run::RunReport,
     what: impl FnOnce() -> String,
 ) -> Result<emu_brake::shell::run::RunReport> {
-    if r.shutdown {
+    if r.shutdown || emu_brake::shell::shutdown::interrupted() {
         return Err(Interrupted(what()).into());
     }
     Ok(r)

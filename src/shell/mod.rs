@@ -19,7 +19,7 @@ mod realtime;
 pub mod report;
 pub mod run;
 mod shared;
-mod shutdown;
+pub mod shutdown;
 mod socket;
 pub mod task;
 mod ticks;

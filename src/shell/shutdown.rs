@@ -20,26 +20,41 @@ use std::sync::{Arc, Mutex, OnceLock, PoisonError};
 
 const SIGNALS: [i32; 2] = [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM];
 
-/// The runs listening now, and the flag that is true while there are none (the condition of
-/// the default action, registered once for the process).
+/// The runs listening now, the flag that is true while there are none (the condition of the
+/// default action, registered once for the process), and whether a signal ever came.
 struct Outside {
     runs: Mutex<usize>,
     idle: Arc<AtomicBool>,
+    ever: Arc<AtomicBool>,
 }
 
+static OUTSIDE: OnceLock<Outside> = OnceLock::new();
+
 fn outside() -> &'static Outside {
-    static OUTSIDE: OnceLock<Outside> = OnceLock::new();
     OUTSIDE.get_or_init(|| {
-        let idle = Arc::new(AtomicBool::new(true));
+        let (idle, ever) = (
+            Arc::new(AtomicBool::new(true)),
+            Arc::new(AtomicBool::new(false)),
+        );
         for s in SIGNALS {
             // A signal whose handler cannot be set keeps the default action anyway.
+            let _ = signal_hook::flag::register(s, ever.clone());
             let _ = signal_hook::flag::register_conditional_default(s, idle.clone());
         }
         Outside {
             runs: Mutex::new(0),
             idle,
+            ever,
         }
     })
+}
+
+/// Whether SIGINT or SIGTERM came to a run of this process: also one that came as a run was
+/// ending, after its port had stopped reading (the run then ended as it would have), which a
+/// campaign must not take for a whole run either.
+pub fn interrupted() -> bool {
+    // Not `outside()`: asking must not install the handlers.
+    OUTSIDE.get().is_some_and(|o| o.ever.load(Ordering::SeqCst))
 }
 
 /// A run listens for SIGINT and SIGTERM for as long as this lives: a flag they set; dropped,
@@ -152,8 +167,10 @@ mod tests {
         if case == "after" {
             drop(run);
         }
+        assert!(!interrupted());
         signal_hook::low_level::raise(SIGINT).unwrap();
         assert!(seen.raised(), "the run's flag is set while it listens");
+        assert!(interrupted(), "and the process's");
         assert_eq!(
             case, "during",
             "the process outlived a signal after the run"
