@@ -194,3 +194,41 @@ fn a_long_timeline_becomes_a_log_step_for_step() {
         "{decoded:.400}"
     );
 }
+
+/// A rig's job killed mid-scenario (SIGTERM at 1.5 s of a 34 s stop, on the real clock): no
+/// expectation is judged on the part that ran. Before, the stop's expectations failed but "wire
+/// clean" and "no safety reaction" passed on the half run, in the JUnit a CI server reads.
+#[test]
+fn a_scenario_run_a_signal_ends_is_not_judged() {
+    let dir = tempfile::tempdir().unwrap();
+    let xml = dir.path().join("cut.xml");
+    let path = scenario("4n-7n-eb");
+    let child = common::bin()
+        .args([
+            "run",
+            "--preset",
+            "paper-tm-mmt",
+            "--v0",
+            "120",
+            "--clock",
+            "real",
+        ])
+        .args(["--scenario", path.to_str().unwrap()])
+        .args(["--junit", xml.to_str().unwrap()])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    let mut kill = std::process::Command::new("kill");
+    let pid = child.id().to_string();
+    assert!(kill.args(["-TERM", &pid]).status().unwrap().success());
+    let o = child.wait_with_output().unwrap();
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(o.status.code(), Some(130), "{out}");
+    assert!(out.contains("verdict: NOT JUDGED"), "{out}");
+    assert!(!out.lines().any(|l| l.starts_with("PASS  ")), "{out}");
+    let r = junit(&xml);
+    assert!(r.tests > 0);
+    assert_eq!((r.failures, r.errors), (0, r.tests), "every case an error");
+}

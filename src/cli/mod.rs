@@ -81,12 +81,12 @@ enum Command {
 #[error("{0}")]
 pub struct InputError(pub String);
 
-/// A campaign of runs stopped by SIGINT or SIGTERM during one of them (exit code 130): its
-/// results are not printed, since the interrupted stop ended on the signal's safe state and is
-/// no outcome of what the campaign varied.
+/// A campaign of runs, or a scenario's judged run, stopped by SIGINT or SIGTERM (exit code 130):
+/// no results are given (a campaign prints none, a scenario's expectations are not judged), since
+/// the interrupted stop ended on the signal's safe state and is no outcome of what was tried.
 #[derive(Debug, thiserror::Error)]
 #[error(
-    "interrupted by SIGINT or SIGTERM during {0}: the run put the safe state on the bus and stopped there, so no results are given"
+    "interrupted by SIGINT or SIGTERM during {0}: the run put the safe state on the bus and stopped there, and a part of a run is no result"
 )]
 pub struct Interrupted(pub String);
 

@@ -341,7 +341,7 @@ pub fn node_run(a: RunArgs) -> Result<()> {
     if let Some(path) = &a.node.csv {
         write_rows(path, &report.columns, &report.rows)?;
     }
-    let verdicts = judged(&report, &expect, first_fault_s);
+    let verdicts = super::scenario::judged(&report, &expect, first_fault_s);
     if a.node.json {
         let mut j = node_report_json(&report);
         if !expect.is_empty() {
@@ -351,7 +351,7 @@ pub fn node_run(a: RunArgs) -> Result<()> {
     } else {
         print_node_report(&report)?;
         if !expect.is_empty() {
-            super::scenario::print(&verdicts)?;
+            super::scenario::print(&verdicts, report.shutdown)?;
         }
     }
     if report.tasks.iter().any(|t| t.error.is_some()) {
@@ -367,31 +367,13 @@ pub fn node_run(a: RunArgs) -> Result<()> {
             .file_stem()
             .map_or("scenario".into(), |s| s.to_string_lossy());
         let wall = std::time::Duration::from_secs_f64(report.wall_s.max(0.0));
-        super::scenario::write_junit(path, &suite, &verdicts, wall)?;
+        super::scenario::write_junit(path, &suite, &verdicts, wall, report.shutdown)?;
+    }
+    if report.shutdown && !verdicts.is_empty() {
+        return Err(super::Interrupted("the scenario's run".into()).into());
     }
     if verdicts.iter().any(|v| !v.pass) {
         anyhow::bail!("the scenario's expectations were not all met (see the FAIL verdicts)");
     }
     Ok(())
-}
-
-fn judged(
-    report: &emu_brake::shell::run::RunReport,
-    expect: &[Expectation],
-    first_fault_s: Option<f64>,
-) -> Vec<verdict::Verdict> {
-    if expect.is_empty() {
-        return Vec::new();
-    }
-    let events = report.events();
-    let ev = verdict::Evidence {
-        stopped: report.stopped,
-        stop_distance_m: report.stop_distance_m,
-        stop_time_s: report.stop_time_s,
-        e2e: &report.e2e,
-        events: &events,
-        first_fault_s,
-        frames: &report.kept,
-    };
-    verdict::judge(expect, &ev)
 }

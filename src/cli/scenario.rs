@@ -4,7 +4,7 @@
 
 use anyhow::{Context, Result};
 use clap::Args;
-use emu_brake::analysis::verdict::Verdict;
+use emu_brake::analysis::verdict::{self, Expectation, Verdict};
 use emu_brake::config::scenario::ScenarioFile;
 use emu_brake::node::driver::Driver;
 use emu_brake::wire::candump::{LogFrame, write_line};
@@ -16,11 +16,53 @@ use std::path::Path;
 use std::path::PathBuf;
 use std::time::Duration;
 
-/// Prints one line per expectation; gives whether all passed.
-pub fn print(verdicts: &[Verdict]) -> Result<bool> {
+/// The verdicts of a run's expectations. A run that a signal ended is not judged: every
+/// expectation fails as "not judged", since what it measures ran only in part (a half run's "wire
+/// clean" would pass, and its stop is the safe state's).
+pub fn judged(
+    report: &emu_brake::shell::run::RunReport,
+    expect: &[Expectation],
+    first_fault_s: Option<f64>,
+) -> Vec<Verdict> {
+    if expect.is_empty() {
+        return Vec::new();
+    }
+    let events = report.events();
+    let ev = verdict::Evidence {
+        stopped: report.stopped,
+        stop_distance_m: report.stop_distance_m,
+        stop_time_s: report.stop_time_s,
+        e2e: &report.e2e,
+        events: &events,
+        first_fault_s,
+        frames: &report.kept,
+    };
+    let verdicts = verdict::judge(expect, &ev);
+    if !report.shutdown {
+        return verdicts;
+    }
+    let t = report.node_time_s;
+    let not_judged = |v: Verdict| Verdict {
+        pass: false,
+        measured: format!(
+            "not judged: a signal ended the run at {t:.2} s (by then: {})",
+            v.measured
+        ),
+        ..v
+    };
+    verdicts.into_iter().map(not_judged).collect()
+}
+
+/// Prints one line per expectation (of a run a signal ended, `interrupted`); gives whether all
+/// passed.
+pub fn print(verdicts: &[Verdict], interrupted: bool) -> Result<bool> {
     let mut out = std::io::stdout().lock();
     for v in verdicts {
-        let tag = if v.pass { "PASS" } else { "FAIL" };
+        let tag = match (interrupted, v.pass) {
+            (true, _) => "OPEN",
+            (false, true) => "PASS",
+            (false, false) => "FAIL",
+        };
         writeln!(
             out,
             "{tag}  {}: {} (expected {})",
@@ -32,7 +74,13 @@ pub fn print(verdicts: &[Verdict]) -> Result<bool> {
         .filter(|v| !v.pass)
         .map(|v| v.name.as_str())
         .collect();
-    if failed.is_empty() {
+    if interrupted {
+        writeln!(
+            out,
+            "verdict: NOT JUDGED, a signal ended the run before its end: {} expectations left open",
+            verdicts.len()
+        )?;
+    } else if failed.is_empty() {
         writeln!(
             out,
             "verdict: PASS, {} of {} expectations met",
@@ -51,12 +99,23 @@ pub fn print(verdicts: &[Verdict]) -> Result<bool> {
     Ok(failed.is_empty())
 }
 
-/// The JUnit XML of one scenario's verdicts.
-pub fn junit_xml(suite: &str, verdicts: &[Verdict], wall: Duration) -> Result<String> {
+/// The JUnit XML of one scenario's verdicts; of a run a signal ended (`interrupted`), every
+/// case is an error, not a failure: nothing was judged.
+pub fn junit_xml(
+    suite: &str,
+    verdicts: &[Verdict],
+    wall: Duration,
+    interrupted: bool,
+) -> Result<String> {
     let mut report = Report::new("emu-brake");
     let mut ts = TestSuite::new(suite);
     for v in verdicts {
-        let status = if v.pass {
+        let status = if interrupted {
+            let mut s = TestCaseStatus::non_success(NonSuccessKind::Error);
+            s.set_message(v.measured.clone())
+                .set_type("run interrupted");
+            s
+        } else if v.pass {
             TestCaseStatus::success()
         } else {
             let mut s = TestCaseStatus::non_success(NonSuccessKind::Failure);
@@ -76,8 +135,14 @@ pub fn junit_xml(suite: &str, verdicts: &[Verdict], wall: Duration) -> Result<St
     Ok(report.to_string()?)
 }
 
-pub fn write_junit(path: &Path, suite: &str, verdicts: &[Verdict], wall: Duration) -> Result<()> {
-    let xml = junit_xml(suite, verdicts, wall)?;
+pub fn write_junit(
+    path: &Path,
+    suite: &str,
+    verdicts: &[Verdict],
+    wall: Duration,
+    interrupted: bool,
+) -> Result<()> {
+    let xml = junit_xml(suite, verdicts, wall, interrupted)?;
     write_whole(path, "JUnit file", xml.as_bytes())
 }
 
