@@ -23,7 +23,7 @@ pub enum Link {
 
 /// A frame to act on: its values, and the tick stamped on the frame that let it act (its own,
 /// or while the ID is contested its successor's): a receiver on time acts on it at the next.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy)]
 pub struct Delivered {
     pub v: Values,
     pub at: Tick,
@@ -57,26 +57,13 @@ pub struct Values {
     msg: &'static MessageDef,
 }
 
-impl PartialEq for Values {
-    fn eq(&self, o: &Self) -> bool {
-        self.word == o.word && self.msg.id == o.msg.id
-    }
-}
-
 impl Values {
-    /// Signal `k`'s physical value: 0 for a slot past the message's signals, `None` past 8.
-    pub fn get(&self, k: usize) -> Option<f64> {
-        (k < SLOTS).then(|| {
-            self.msg
-                .signals
-                .get(k)
-                .map_or(0.0, |s| codec::phys_in(self.word, s))
-        })
-    }
-
-    /// Signal `k`'s physical value (0 past the message's signals).
+    /// Signal `k`'s physical value (0 past the message's signals, as the decoded array was).
     pub fn at(&self, k: usize) -> f64 {
-        self.get(k).unwrap_or(0.0)
+        self.msg
+            .signals
+            .get(k)
+            .map_or(0.0, |s| codec::phys_in(self.word, s))
     }
 }
 

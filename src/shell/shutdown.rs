@@ -61,7 +61,7 @@ pub fn interrupted() -> bool {
 /// it unregisters (so that a campaign's runs do not pile up handlers), and once no run listens
 /// a signal ends the process again.
 pub(super) struct Listening {
-    flag: Arc<AtomicBool>,
+    seen: SignalSeen,
     ids: Vec<SigId>,
 }
 
@@ -78,12 +78,15 @@ impl Listening {
         let mut runs = o.runs.lock().unwrap_or_else(PoisonError::into_inner);
         *runs += 1;
         o.idle.store(false, Ordering::SeqCst);
-        Self { flag, ids }
+        Self {
+            seen: SignalSeen(flag),
+            ids,
+        }
     }
 
     /// What the run's port reads: whether a signal came since the run began.
     pub(super) fn seen(&self) -> SignalSeen {
-        SignalSeen(self.flag.clone())
+        self.seen.clone()
     }
 }
 
