@@ -73,4 +73,22 @@ for roles in ("driver", "driver,ccu", "driver,ccu,ebcu", "all"):
     cpus = sorted(run(new, paper + extra)[0] for _ in range(repeats))
     cpu = cpus[len(cpus) // 2]
     print(f"| {roles} | {cpu * 1000:.1f} | {cpu * 1e6 / 100:.0f} |")
+# The same work at a tenth of the sleep: the longer a process sleeps on a VM, the colder its
+# wake, and at 10 ms that cost, not the roles' work, is most of a tick's CPU. At 1 ms the ratio
+# between the builds is the work's.
+print()
+print("Real clock, paper-tm-mmt, per tick at a 1 ms and a 10 ms tick (builds interleaved as above):")
+print()
+print("| tick | build | CPU ms per node s | per tick, µs | ratio new/old |")
+print("| --- | --- | --- | --- | --- |")
+for ms in (1, 10):
+    args = paper + ["--tick-ms", str(ms)]
+    results = {label: [] for label, _ in bins}
+    for _ in range(repeats):
+        for label, b in bins:
+            results[label].append(run(b, args)[0])
+    med = {label: sorted(v)[len(v) // 2] for label, v in results.items()}
+    for label, _ in bins:
+        ratio = f"{med['new'] / med['old']:.2f}" if old and label == "new" else ""
+        print(f"| {ms} ms | {label} | {med[label] * 1000:.1f} | {med[label] * 1e3 * ms:.0f} | {ratio} |")
 PY

@@ -2,8 +2,9 @@
 # A report, not a test: the node's tick wake latency at 1 ms and 10 ms, side by side with
 # cyclictest (Debian's rt-tests) at the same period, *interleaved*: short alternating slices of
 # each over the same minutes, so that both see the same host. Gives the ratio of the p99s, the max
-# as seen by both, the node's missed ticks in ppm of all role ticks against cyclictest's wakes
-# later than one period, and the virtual clock's speed beside `simulate`'s.
+# as seen by both, the node's missed ticks in ppm of all role ticks against the periods
+# cyclictest skipped, the wakes later than a period by both, and the virtual clock's speed
+# beside `simulate`'s.
 # Usage: scripts/bench-tick.sh [SLICE_SECONDS] [ROUNDS]   (default 5 s × 6 rounds per period)
 # VARIANTS="default;--phases staggered;--workers 2" runs each wake path in every round, in turn
 # with cyclictest (default: the default alone).
@@ -34,6 +35,12 @@ for ms in 1 10; do
         --v0 300 --t-max "$slice" --rt-priority 80 $args --json > "target/bench/slices/node-$ms-$r-$v.json"
       cyclictest -m -p 80 -i "$us" -D "$slice" -q -h 20000 > "target/bench/slices/cyc-$ms-$r-$v.txt" 2>/dev/null || true
     done
+    # Staggered, the eight roles wake the process eight times a period, and a vCPU woken that
+    # often is not put to sleep by its host between wakes: cyclictest at the same wake rate is
+    # the like-for-like anchor for that wake path.
+    if [[ "${VARIANTS:-}" == *staggered* ]]; then
+      cyclictest -m -p 80 -i "$((us / 8))" -D "$slice" -q -h 20000 > "target/bench/slices/rate-$ms-$r.txt" 2>/dev/null || true
+    fi
   done
 done
 {
@@ -56,10 +63,29 @@ def quant(hist, q):
         if acc >= q * n:
             return k
     return float("nan")
-print("| period | measure | wakes | p50 µs | p99 µs | max µs | late > 1 period (ppm) | p50 ratio | p99 ratio |")
-print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+# Two counts of lateness, each for both. A host stall of D at period P gives cyclictest one wake
+# later than a period (it skips the periods it slept through) and the node D/P - 1 missed ticks
+# at every role: the issue's comparison, missed ticks against late wakes, weighs the same stall
+# D/P times over against the node. Like with like: ticks missed against the periods cyclictest
+# skipped (each wake of latency L skipped floor(L/P)), and wakes past a period against wakes past
+# a period.
+print("| period | measure | wakes | p50 µs | p99 µs | max µs | missed ticks / skipped periods (ppm) | wakes > 1 period (ppm) | p50 ratio | p99 ratio |")
+print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+def cyclic(paths):
+    """cyclictest's histogram over its slices, its max and its overflows (wakes past 20 ms)."""
+    hist, top, over = {}, 0, 0
+    for path in paths:
+        for line in open(path):
+            p = line.split()
+            if len(p) == 2 and p[0].isdigit():
+                hist[int(p[0])] = hist.get(int(p[0]), 0) + int(p[1])
+            elif line.startswith("# Max Latencies:"):
+                top = max(top, int(line.split(":")[1].split()[0]))
+            elif line.startswith("# Histogram Overflows:"):
+                over += int(line.split(":")[1].split()[0])
+    return hist, top, over
 for ms, (v, variant) in ((ms, v) for ms in (1, 10) for v in enumerate(variants)):
-    node, cyc, nmax, cmax, missed, nticks, cpu = {}, {}, 0.0, 0, 0, 0, []
+    node, nmax, missed, nticks, cpu, nwakes, npast = {}, 0.0, 0, 0, [], 0, 0
     for r in range(1, rounds + 1):
         j = json.load(open(f"target/bench/slices/node-{ms}-{r}-{v}.json"))
         cpu.append(j["cpu_ms_per_node_s"])
@@ -68,21 +94,24 @@ for ms, (v, variant) in ((ms, v) for ms in (1, 10) for v in enumerate(variants))
         nmax = max(nmax, j["latency_us"]["max"])
         missed += j["missed_ticks"]
         nticks += j["missed_ticks"] + sum(x["ticks"] for x in j["roles"])
-        for line in open(f"target/bench/slices/cyc-{ms}-{r}-{v}.txt"):
-            p = line.split()
-            if len(p) == 2 and p[0].isdigit():
-                cyc[int(p[0])] = cyc.get(int(p[0]), 0) + int(p[1])
-            elif line.startswith("# Max Latencies:"):
-                cmax = max(cmax, int(line.split(":")[1].split()[0]))
+        nwakes += j["latency_us"]["ticks"]
+        npast += j["latency_us"].get("wakes_past_period", 0)
+    cyc, cmax, cover = cyclic(f"target/bench/slices/cyc-{ms}-{r}-{v}.txt" for r in range(1, rounds + 1))
     if not cyc:
         print(f"| {ms} ms | cyclictest | 0 | - | - | - | - | - | (cyclictest did not run: it needs root for -p 80 and -m) |")
         continue
-    cn = sum(cyc.values())
-    clate = sum(c for us, c in cyc.items() if us >= ms * 1000)
+    cn = sum(cyc.values()) + cover
+    clate = sum(c for us, c in cyc.items() if us >= ms * 1000) + cover
+    # A wake beyond the histogram (20 ms) skipped at least its range's periods.
+    cskip = sum(c * (us // (ms * 1000)) for us, c in cyc.items()) + cover * (20000 // (ms * 1000))
     n50, n99, c50, c99 = quant(node, .5), quant(node, .99), quant(cyc, .5), quant(cyc, .99)
     cpu = sorted(cpu)[len(cpu) // 2]
-    print(f"| {ms} ms | emu-brake `{variant}` ({cpu:.1f} ms CPU per node s) | {nticks} | {n50} | {n99} | {nmax:.0f} | {1e6 * missed / max(nticks, 1):.0f} (missed ticks) | {n50 / max(c50, 1):.2f} | {n99 / max(c99, 1):.2f} |")
-    print(f"| {ms} ms | cyclictest | {cn} | {c50} | {c99} | {cmax} | {1e6 * clate / cn:.0f} | | |")
+    print(f"| {ms} ms | emu-brake `{variant}` ({cpu:.1f} ms CPU per node s) | {nticks} role ticks, {nwakes} wakes | {n50} | {n99} | {nmax:.0f} | {1e6 * missed / max(nticks, 1):.0f} (missed ticks) | {1e6 * npast / max(nwakes, 1):.0f} | {n50 / max(c50, 1):.2f} | {n99 / max(c99, 1):.2f} |")
+    print(f"| {ms} ms | cyclictest | {cn} | {c50} | {c99} | {cmax} | {1e6 * cskip / (cn + cskip):.0f} (skipped periods) | {1e6 * clate / cn:.0f} | | |")
+    rate, rmax, _ = cyclic(glob.glob(f"target/bench/slices/rate-{ms}-*.txt"))
+    if "staggered" in variant and rate:
+        r50, r99 = quant(rate, .5), quant(rate, .99)
+        print(f"| {ms} ms | cyclictest at {ms * 1000 // 8} µs, the staggered roles' wake rate | {sum(rate.values())} | {r50} | {r99} | {rmax} | | | {n50 / max(r50, 1):.2f} | {n99 / max(r99, 1):.2f} |")
 PY
   echo
   # The virtual clock beside `simulate`, for the same stop, run for run (the process's start is

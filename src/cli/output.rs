@@ -118,6 +118,7 @@ pub fn node_report_json(r: &RunReport) -> serde_json::Value {
             "p99": r.latency.quantile(0.99),
             "max": r.latency.max_us,
             "ticks": r.latency.count,
+            "wakes_past_period": r.latency.past_period,
         },
         "latency_hist_us": r.latency.sparse(),
         "missed_ticks": r.missed_ticks,

@@ -109,6 +109,7 @@ fn record_real(
         stats.late += 1;
     }
     stats.missed += n - 1;
+    stats.past_period += u64::from(n > 1);
 }
 
 /// One wake-up.
@@ -291,6 +292,20 @@ impl Ticker {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_wake_past_a_period_counts_once_and_the_ticks_it_skipped_each() {
+        let epoch = Epoch::now(ClockKind::Real);
+        let (p, mut s) = (Duration::from_millis(10), LatencyStats::default());
+        record_real(&mut s, &epoch, p, Duration::ZERO, 1, 1);
+        // Woken once for ticks 2-4: one wake past its period, two ticks skipped.
+        record_real(&mut s, &epoch, p, Duration::ZERO, 4, 3);
+        assert_eq!((s.count, s.missed, s.past_period), (2, 2, 1));
+        let mut all = LatencyStats::default();
+        all.merge(&s);
+        all.merge(&s);
+        assert_eq!((all.count, all.missed, all.past_period), (4, 4, 2));
+    }
 
     #[tokio::test(start_paused = true)]
     async fn the_virtual_clock_ticks_on_its_schedule_with_nothing_missed() {

@@ -14,6 +14,10 @@ pub struct LatencyStats {
     pub missed: u64,
     /// Ticks woken later than half a period.
     pub late: u64,
+    /// Wakes later than a whole period, which found the next tick due too: what cyclictest
+    /// counts as a wake later than one period (it skips the periods it slept through, as the
+    /// timer's expiration count does here), whereas `missed` counts every tick skipped.
+    pub past_period: u64,
 }
 
 const BUCKETS: usize = 20_001;
@@ -27,6 +31,7 @@ impl Default for LatencyStats {
             max_us: 0.0,
             missed: 0,
             late: 0,
+            past_period: 0,
         }
     }
 }
@@ -56,6 +61,7 @@ impl LatencyStats {
         self.max_us = self.max_us.max(o.max_us);
         self.missed += o.missed;
         self.late += o.late;
+        self.past_period += o.past_period;
     }
 
     /// The histogram's non-empty buckets: (µs, wakes).
