@@ -35,6 +35,13 @@ def run(binary, args):
     per_tick = {r["name"]: r["port"]["received"] / max(r["ticks"], 1) for r in j["roles"]}
     return cpu / max(node_s, 1e-9), per_tick, j["frames"]["received"]
 bins = [("new", new)] + ([("old", old)] if old else [])
+def interleaved(args):
+    """Each build's median run (by CPU) of `args`, the builds taking turns run for run."""
+    results = {label: [] for label, _ in bins}
+    for _ in range(repeats):
+        for label, b in bins:
+            results[label].append(run(b, args))
+    return {label: sorted(rs, key=lambda r: r[0])[len(rs) // 2] for label, rs in results.items()}
 print("# CPU per second of node time, and frames received per role per tick")
 print()
 print(f"`emu-brake run --bus virtual`, 10 ms tick; each figure the median of {repeats} runs"
@@ -46,14 +53,7 @@ print("| train | clock | build | CPU ms per node s | ratio new/old | received pe
 print("| --- | --- | --- | --- | --- | --- | --- |")
 for name, args in trains:
     for clock, extra in (("virtual", []), ("real", ["--clock", "real", "--t-max", str(real_s)])):
-        results = {label: [] for label, _ in bins}
-        for _ in range(repeats):
-            for label, b in bins:
-                results[label].append(run(b, args + extra))
-        med = {}
-        for label, _ in bins:
-            rs = sorted(results[label], key=lambda r: r[0])
-            med[label] = rs[len(rs) // 2]
+        med = interleaved(args + extra)
         for label, _ in bins:
             cpu, per_tick, received = med[label]
             ratio = f"{med['new'][0] / med['old'][0]:.2f}" if old and label == "new" else ""
@@ -82,12 +82,7 @@ print()
 print("| tick | build | CPU ms per node s | per tick, µs | ratio new/old |")
 print("| --- | --- | --- | --- | --- |")
 for ms in (1, 10):
-    args = paper + ["--tick-ms", str(ms)]
-    results = {label: [] for label, _ in bins}
-    for _ in range(repeats):
-        for label, b in bins:
-            results[label].append(run(b, args)[0])
-    med = {label: sorted(v)[len(v) // 2] for label, v in results.items()}
+    med = {label: r[0] for label, r in interleaved(paper + ["--tick-ms", str(ms)]).items()}
     for label, _ in bins:
         ratio = f"{med['new'] / med['old']:.2f}" if old and label == "new" else ""
         print(f"| {ms} ms | {label} | {med[label] * 1000:.1f} | {med[label] * 1e3 * ms:.0f} | {ratio} |")

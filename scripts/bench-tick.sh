@@ -23,6 +23,8 @@ mkdir -p target/bench/slices
 out=target/bench/tick-latency.md
 rm -f target/bench/slices/*
 IFS=';' read -r -a variants <<< "${VARIANTS:-default}"
+# paper-tm-mmt's roles: staggered, each wakes the process once a period.
+roles=8
 for ms in 1 10; do
   us=$((ms * 1000))
   for r in $(seq 1 "$rounds"); do
@@ -35,11 +37,11 @@ for ms in 1 10; do
         --v0 300 --t-max "$slice" --rt-priority 80 $args --json > "target/bench/slices/node-$ms-$r-$v.json"
       cyclictest -m -p 80 -i "$us" -D "$slice" -q -h 20000 > "target/bench/slices/cyc-$ms-$r-$v.txt" 2>/dev/null || true
     done
-    # Staggered, the eight roles wake the process eight times a period, and a vCPU woken that
+    # Staggered, the roles wake the process $roles times a period, and a vCPU woken that
     # often is not put to sleep by its host between wakes: cyclictest at the same wake rate is
     # the like-for-like anchor for that wake path.
     if [[ "${VARIANTS:-}" == *staggered* ]]; then
-      cyclictest -m -p 80 -i "$((us / 8))" -D "$slice" -q -h 20000 > "target/bench/slices/rate-$ms-$r.txt" 2>/dev/null || true
+      cyclictest -m -p 80 -i "$((us / roles))" -D "$slice" -q -h 20000 > "target/bench/slices/rate-$ms-$r.txt" 2>/dev/null || true
     fi
   done
 done
@@ -51,10 +53,11 @@ done
   echo "3 TCUs, vehicle; --rt-priority 80: SCHED_FIFO 80, mlockall). cyclictest: \`cyclictest -m -p 80"
   echo "-i PERIOD\` (one thread, SCHED_FIFO 80, mlockall)."
   echo
-  python3 - "$rounds" "${VARIANTS:-default}" <<'PY'
+  python3 - "$rounds" "${VARIANTS:-default}" "$roles" <<'PY'
 import glob, json, sys
 rounds = int(sys.argv[1])
 variants = sys.argv[2].split(";")
+roles = int(sys.argv[3])
 def quant(hist, q):
     n = sum(hist.values())
     acc = 0
@@ -111,7 +114,7 @@ for ms, (v, variant) in ((ms, v) for ms in (1, 10) for v in enumerate(variants))
     rate, rmax, _ = cyclic(glob.glob(f"target/bench/slices/rate-{ms}-*.txt"))
     if "staggered" in variant and rate:
         r50, r99 = quant(rate, .5), quant(rate, .99)
-        print(f"| {ms} ms | cyclictest at {ms * 1000 // 8} µs, the staggered roles' wake rate | {sum(rate.values())} | {r50} | {r99} | {rmax} | | | {n50 / max(r50, 1):.2f} | {n99 / max(r99, 1):.2f} |")
+        print(f"| {ms} ms | cyclictest at {ms * 1000 // roles} µs, the staggered roles' wake rate | {sum(rate.values())} | {r50} | {r99} | {rmax} | | | {n50 / max(r50, 1):.2f} | {n99 / max(r99, 1):.2f} |")
 PY
   echo
   # The virtual clock beside `simulate`, for the same stop, run for run (the process's start is
