@@ -40,11 +40,15 @@ pub struct Sample {
     pub stop_time_s: f64,
 }
 
-/// The stopping distances' statistics, and the worst stop with its draw.
+/// The stopping distances' statistics over the draws that stopped, and the worst stop with its
+/// draw. A draw that ran to `t_max` has no stopping distance: it is counted in
+/// `n - stopped`, and the first of them is named, but no statistic includes its distance.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Report {
     pub n: u64,
     pub stopped: u64,
+    /// The first draw (by index) that did not stop within `t_max`.
+    pub first_not_stopped: Option<Sample>,
     pub mean_m: f64,
     pub sd_m: f64,
     pub p50_m: f64,
@@ -196,24 +200,23 @@ fn quantile(sorted: &[f64], q: f64) -> f64 {
     sorted.get(rank - 1).copied().unwrap_or(f64::NAN)
 }
 
-/// The report of samples in index order (`None` for none). The sums run in that order, so the
-/// same samples give the same figures to the last bit however they were computed.
+/// The report of samples in index order (`None` when none stopped). The sums run in that
+/// order, so the same samples give the same figures to the last bit however they were computed.
 pub fn report(samples: &[Sample]) -> Option<Report> {
-    let worst = *samples
-        .iter()
-        .max_by(|a, b| a.stop_distance_m.total_cmp(&b.stop_distance_m))?;
-    let n = samples.len() as f64;
-    let mean = samples.iter().map(|s| s.stop_distance_m).sum::<f64>() / n;
-    let var = samples
-        .iter()
+    let stops = || samples.iter().filter(|s| s.stopped);
+    let worst = *stops().max_by(|a, b| a.stop_distance_m.total_cmp(&b.stop_distance_m))?;
+    let n = stops().count() as f64;
+    let mean = stops().map(|s| s.stop_distance_m).sum::<f64>() / n;
+    let var = stops()
         .map(|s| (s.stop_distance_m - mean).powi(2))
         .sum::<f64>()
         / (n - 1.0).max(1.0);
-    let mut d: Vec<f64> = samples.iter().map(|s| s.stop_distance_m).collect();
+    let mut d: Vec<f64> = stops().map(|s| s.stop_distance_m).collect();
     d.sort_by(f64::total_cmp);
     Some(Report {
         n: samples.len() as u64,
-        stopped: samples.iter().filter(|s| s.stopped).count() as u64,
+        stopped: d.len() as u64,
+        first_not_stopped: samples.iter().find(|s| !s.stopped).copied(),
         mean_m: mean,
         sd_m: var.sqrt(),
         p50_m: quantile(&d, 0.5),

@@ -58,6 +58,7 @@ pub struct SweepArgs {
 
 pub fn plot(a: PlotArgs) -> Result<()> {
     use emu_brake::analysis::plot::{Trace, render};
+    super::outputs::check(&[super::outputs::figure("--out", &a.out)])?;
     if !(200..=8000).contains(&a.width) || !(200..=8000).contains(&a.height) {
         return Err(InputError(format!(
             "--width {} --height {}: expected 200 to 8000 pixels each",
@@ -109,8 +110,7 @@ pub fn plot(a: PlotArgs) -> Result<()> {
     };
     let title = a.title.unwrap_or(title);
     let ext = a.out.extension().and_then(|e| e.to_str()).unwrap_or("");
-    let file = emu_brake::shell::atomic::AtomicFile::create_with_suffix(&a.out, &format!(".{ext}"))
-        .map_err(|e| InputError(format!("cannot create `{}`: {e}", a.out.display())))?;
+    let file = super::output::create_with_suffix(&a.out, "figure", &format!(".{ext}"))?;
     render(&trace, &title, file.working_path(), a.width, a.height).map_err(|e| match e {
         emu_brake::analysis::plot::PlotError::Draw { why, .. } => {
             anyhow::anyhow!("cannot write `{}`: {}", a.out.display(), os_error(&why))
@@ -124,7 +124,7 @@ pub fn plot(a: PlotArgs) -> Result<()> {
 
 /// The OS error inside an image encoder's debug text ("… Os { code: 28, … }"), said as the OS
 /// says it; the text itself when there is none.
-fn os_error(why: &str) -> String {
+pub(super) fn os_error(why: &str) -> String {
     why.split("code: ")
         .nth(1)
         .and_then(|r| r.split(|c: char| !c.is_ascii_digit()).next())
@@ -247,6 +247,12 @@ fn write_sweep(
 
 pub fn sweep(a: SweepArgs) -> Result<()> {
     use emu_brake::analysis::sweep::{self, Grid};
+    let outs: Vec<_> = a
+        .out
+        .iter()
+        .map(|p| super::outputs::file("--out", p))
+        .collect();
+    super::outputs::check(&outs)?;
     let mut p = base_params(a.preset.as_deref(), a.config.as_deref(), "paper-tm-mmt")?;
     if let Some(dt) = a.dt {
         p.run.dt_s = dt;

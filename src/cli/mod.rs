@@ -8,6 +8,7 @@ mod monitor;
 mod montecarlo;
 mod node;
 mod output;
+mod outputs;
 mod params;
 mod progress;
 mod scenario;

@@ -107,13 +107,23 @@ pub fn montecarlo(a: MonteCarloArgs) -> Result<()> {
     }
 }
 
+/// A study's outputs, checked before its first draw.
+fn check_outputs(to: &Outputs) -> Result<()> {
+    use super::outputs::{check, figure, file};
+    let outs: Vec<_> = (to.out.iter().map(|p| file("--out", p)))
+        .chain(to.plot.iter().map(|p| figure("--plot", p)))
+        .collect();
+    check(&outs)
+}
+
 fn study(a: StudyArgs) -> Result<()> {
+    check_outputs(&a.to)?;
     let mut base = resolve(&a.params)?;
     if let Some(path) = &a.study {
         base.montecarlo = study_section(path)?;
     }
     if base.montecarlo.is_empty() {
-        return Err(InputError("no distributions: give `[montecarlo]` in the parameter file or --study FILE (README \"Monte-Carlo\")".into()).into());
+        return Err(InputError("no distributions: give `[montecarlo]` in the parameter file or --study FILE (docs/montecarlo.md)".into()).into());
     }
     if !(1..=100_000_000).contains(&a.n) {
         return Err(InputError(format!("--n {}: expected 1 to 100000000 draws", a.n)).into());
@@ -193,7 +203,7 @@ const COLUMNS: [&str; 11] = [
 
 fn write_draws(path: &Path, h: &Header, samples: &[Sample]) -> Result<()> {
     let mut file = super::output::create(path, "draws CSV")?;
-    {
+    let written = (|| -> Result<()> {
         let mut out = std::io::BufWriter::new(file.file());
         writeln!(
             out,
@@ -218,8 +228,9 @@ fn write_draws(path: &Path, h: &Header, samples: &[Sample]) -> Result<()> {
                 s.stop_time_s.to_string(),
             ])?;
         }
-        w.flush()?;
-    }
+        Ok(w.flush()?)
+    })();
+    written.with_context(|| format!("writing `{}`", path.display()))?;
     super::output::commit(file)
 }
 
@@ -251,18 +262,41 @@ fn read_draws(path: &Path) -> Result<(Header, Vec<Sample>)> {
     let mut r = csv::Reader::from_reader(rest.as_bytes());
     let mut out = Vec::new();
     for (line, rec) in r.records().enumerate() {
-        let rec = rec.with_context(|| format!("`{}` line {}", path.display(), line + 3))?;
+        let at = || format!("`{}` line {}", path.display(), line + 3);
+        let rec = rec.map_err(|e| {
+            InputError(format!("{}: {e}; expected {} columns", at(), COLUMNS.len()))
+        })?;
+        // Every cell a finite number, none negative (a draw's index, times, scales and
+        // distances; a gradient alone may be negative).
         let f = |k: usize| -> Result<f64> {
             let cell = rec.get(k).unwrap_or("");
-            cell.parse().map_err(|_| {
-                InputError(format!(
-                    "`{}` line {}: {} = {cell:?} is not a number",
-                    path.display(),
-                    line + 3,
-                    COLUMNS[k]
+            let v: f64 = cell.parse().unwrap_or(f64::NAN);
+            if !v.is_finite() || (v < 0.0 && COLUMNS[k] != "gradient_permille") {
+                let want = if COLUMNS[k] == "gradient_permille" {
+                    "a finite number"
+                } else {
+                    "a finite number ≥ 0"
+                };
+                return Err(InputError(format!(
+                    "{}: {} = {cell:?}; expected {want}",
+                    at(),
+                    COLUMNS.get(k).unwrap_or(&"?")
                 ))
-                .into()
-            })
+                .into());
+            }
+            Ok(v)
+        };
+        let stopped = match rec.get(8) {
+            Some("true") => true,
+            Some("false") => false,
+            other => {
+                return Err(InputError(format!(
+                    "{}: stopped = {:?}; expected true or false",
+                    at(),
+                    other.unwrap_or("")
+                ))
+                .into());
+            }
         };
         let mu = rec
             .get(6)
@@ -280,7 +314,7 @@ fn read_draws(path: &Path) -> Result<(Header, Vec<Sample>)> {
                 mu,
                 gradient_permille: f(7)?,
             },
-            stopped: rec.get(8) == Some("true"),
+            stopped,
             stop_distance_m: f(9)?,
             stop_time_s: f(10)?,
         });
@@ -289,6 +323,7 @@ fn read_draws(path: &Path) -> Result<(Header, Vec<Sample>)> {
 }
 
 fn merge(a: MergeArgs) -> Result<()> {
+    check_outputs(&a.to)?;
     let mut all = Vec::new();
     let mut first: Option<Header> = None;
     for path in &a.files {
@@ -305,6 +340,15 @@ fn merge(a: MergeArgs) -> Result<()> {
         return Err(InputError("no files".into()).into());
     };
     all.sort_by_key(|s| s.i);
+    if let Some(s) = all.last().filter(|s| s.i >= h.n) {
+        return Err(InputError(format!(
+            "draw {} is beyond the study's {} draws (0 to {})",
+            s.i,
+            h.n,
+            h.n.saturating_sub(1)
+        ))
+        .into());
+    }
     let dup = all.windows(2).find(|w| w[0].i == w[1].i).map(|w| w[0].i);
     if let Some(i) = dup {
         return Err(InputError(format!(
@@ -339,11 +383,41 @@ fn finish(
     plot: Option<&Path>,
     json: bool,
 ) -> Result<()> {
-    let r = montecarlo::report(samples).ok_or_else(|| InputError("no stops".into()))?;
+    let Some(r) = montecarlo::report(samples) else {
+        if samples.is_empty() && partial {
+            // A shard's slice may be empty (`--n 3 --shard 1/4`): its file is still a part.
+            if json {
+                return super::print_json(
+                    &json!({ "study": name, "shard_only": true, "report": null }),
+                );
+            }
+            writeln!(
+                std::io::stdout().lock(),
+                "{name}: 0 stops in this shard (its slice of the draws is empty)"
+            )?;
+            return Ok(());
+        }
+        anyhow::bail!(
+            "{name}: none of the {} draws stopped within t_max: no stopping-distance statistics (raise --t-max, or check the distributions)",
+            samples.len()
+        );
+    };
     if let Some(path) = plot {
-        let d: Vec<f64> = samples.iter().map(|s| s.stop_distance_m).collect();
-        emu_brake::analysis::mcplot::render(&d, &r, name, path)
-            .map_err(|e| anyhow::anyhow!("cannot write `{}`: {e}", path.display()))?;
+        let d: Vec<f64> = samples
+            .iter()
+            .filter(|s| s.stopped)
+            .map(|s| s.stop_distance_m)
+            .collect();
+        let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("");
+        let file = super::output::create_with_suffix(path, "figure", &format!(".{ext}"))?;
+        emu_brake::analysis::mcplot::render(&d, &r, name, file.working_path()).map_err(|e| {
+            anyhow::anyhow!(
+                "writing `{}`: {}",
+                path.display(),
+                super::analysis::os_error(&e)
+            )
+        })?;
+        super::output::commit(file)?;
         eprintln!("wrote {}", path.display());
     }
     if json {
@@ -360,6 +434,17 @@ fn print_report(r: &Report, name: &str, partial: bool) -> Result<()> {
         ""
     };
     writeln!(out, "{name}: {} stops{of}, {} stopped", r.n, r.stopped)?;
+    if let Some(f) = &r.first_not_stopped {
+        writeln!(
+            out,
+            "NOT STOPPED: {} draws ran to t_max without stopping (the first: draw {}, {:.2} m in {:.2} s); the statistics below are over the {} that stopped",
+            r.n - r.stopped,
+            f.i,
+            f.stop_distance_m,
+            f.stop_time_s,
+            r.stopped
+        )?;
+    }
     writeln!(
         out,
         "stopping distance: mean {:.2} m, sd {:.2} m; p50 {:.2}, p90 {:.2}, p99 {:.2}, p99.9 {:.2} m",

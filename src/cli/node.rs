@@ -323,7 +323,18 @@ pub fn run_error(e: RunError) -> anyhow::Error {
     }
 }
 
+/// The run's outputs, checked before it starts.
+pub fn check_outputs(n: &NodeArgs) -> Result<()> {
+    use super::outputs::{capture, check, file};
+    let outs: Vec<_> = (n.candump.iter().map(|p| capture("--candump", p)))
+        .chain(n.csv.iter().map(|p| file("--csv", p)))
+        .chain(n.junit.iter().map(|p| file("--junit", p)))
+        .collect();
+    check(&outs)
+}
+
 pub fn node_run(a: RunArgs) -> Result<()> {
+    check_outputs(&a.node)?;
     if a.params.level.is_some() && a.node.scenario.is_some() {
         return Err(InputError(
             "--level and --scenario: the scenario's steps give the level; leave out --level".into(),

@@ -15,7 +15,12 @@ use std::path::Path;
 /// path that cannot be created is the user's error (exit 2), a write that fails the system's
 /// (exit 1), each naming the file.
 pub fn create(path: &Path, what: &str) -> Result<AtomicFile> {
-    AtomicFile::create(path)
+    create_with_suffix(path, what, ".tmp")
+}
+
+/// As `create`, its temporary file ending in `suffix` (a plot's backend goes by it).
+pub fn create_with_suffix(path: &Path, what: &str, suffix: &str) -> Result<AtomicFile> {
+    AtomicFile::create_with_suffix(path, suffix)
         .map_err(|e| InputError(format!("cannot create {what} `{}`: {e}", path.display())).into())
 }
 
@@ -36,7 +41,7 @@ pub fn write_csv(model: &Model, spec: RunSpec, path: &Path) -> Result<Outcome> {
             return;
         }
         s.csv_row(&mut row);
-        if let Err(e) = w.write_record(row.iter().map(|x| x.to_string())) {
+        if let Err(e) = w.write_record(row.iter().map(|x| emu_brake::wire::tidy(*x).to_string())) {
             err = Some(e);
         }
     });
@@ -56,7 +61,7 @@ pub fn write_rows(path: &Path, columns: &[String], rows: &[Vec<f64>]) -> Result<
     let written = (|| -> Result<()> {
         w.write_record(columns)?;
         for r in rows {
-            w.write_record(r.iter().map(|x| x.to_string()))?;
+            w.write_record(r.iter().map(|x| emu_brake::wire::tidy(*x).to_string()))?;
         }
         Ok(w.flush()?)
     })();

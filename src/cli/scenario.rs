@@ -2,12 +2,14 @@
 //! verdicts of its expectations: a PASS or FAIL line each, and the JUnit report that CI servers
 //! read (testsuite = the scenario, testcase = an expectation).
 
+use super::InputError;
 use anyhow::{Context, Result};
 use clap::Args;
 use emu_brake::analysis::verdict::{self, Expectation, Verdict};
 use emu_brake::config::scenario::ScenarioFile;
 use emu_brake::node::driver::Driver;
-use emu_brake::wire::candump::{LogFrame, write_line};
+use emu_brake::shell::capture::CaptureWriter;
+use emu_brake::wire::candump::LogFrame;
 use emu_brake::wire::frame::TxCounters;
 use emu_brake::wire::sig;
 use quick_junit::{NonSuccessKind, Report, TestCase, TestCaseStatus, TestSuite};
@@ -187,27 +189,27 @@ pub fn lay_patches(p: &mut emu_brake::config::Params, scenario: Option<&Path>) -
 }
 
 pub fn scenario(a: ScenarioArgs) -> Result<()> {
+    super::outputs::check(&[super::outputs::capture("--to-candump", &a.to_candump)])?;
     let s = read_scenario(&a.file)?.scenario;
     let msg = emu_brake::node::ids::message(Some(sig::driver_command::FIRST_ID), "DriverCommand")?;
     let mut tx = TxCounters::default();
     let cycle = f64::from(msg.cycle_ms) / 1000.0;
-    let mut text = String::new();
+    // The log in the format of its extension, as `run --candump` writes it.
+    let mut w = CaptureWriter::create(&a.to_candump).map_err(|e| InputError(e.to_string()))?;
     let n = (s.end_s / cycle).floor() as u64;
     for k in 0..=n {
         let t = k as f64 * cycle;
         let f = Driver::command(msg, s.at(t), &mut tx);
-        write_line(
-            &mut text,
-            &LogFrame {
-                time_us: Some((t * 1e6).round() as u64),
-                iface: a.iface.clone(),
-                id: f.id,
-                extended: false,
-                data: f.payload().to_vec(),
-            },
-        );
+        w.write(&LogFrame {
+            time_us: Some((t * 1e6).round() as u64),
+            iface: a.iface.clone(),
+            id: f.id,
+            extended: false,
+            data: f.payload().to_vec(),
+        });
     }
-    write_whole(&a.to_candump, "candump log", text.as_bytes())?;
+    w.finish()
+        .with_context(|| format!("writing `{}`", a.to_candump.display()))?;
     eprintln!(
         "wrote {} DriverCommand frames ({} ms apart) to {}",
         n + 1,

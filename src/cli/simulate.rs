@@ -71,8 +71,19 @@ pub(super) fn with_rail(mut p: Params, rail: Option<&str>) -> Result<Params> {
 }
 
 pub fn simulate(a: SimulateArgs) -> Result<()> {
+    use super::outputs::{check, figure, file};
+    let outs: Vec<_> = (a.csv.iter().map(|p| file("--csv", p)))
+        .chain(a.adhesion_plot.iter().map(|p| figure("--adhesion-plot", p)))
+        .collect();
+    check(&outs)?;
     let p = with_rail(resolve(&a.params)?, a.rail.as_deref())?;
     let model = p.model()?;
+    if a.adhesion_plot.is_some() && model.adhesion.is_none() {
+        return Err(InputError(
+            "--adhesion-plot with adhesion off: nothing to draw; expected --rail or [adhesion] enabled = true".into(),
+        )
+        .into());
+    }
     let spec = p.run.spec();
     let outcome = match &a.csv {
         None => simulator::run(&model, spec, |_| {}),
@@ -84,8 +95,18 @@ pub fn simulate(a: SimulateArgs) -> Result<()> {
             "{name}: {}, {} from {} km/h, brake force against adhesion",
             model.consist, spec.level, spec.v0_kmh
         );
-        emu_brake::analysis::slideplot::render(&model, spec, &title, path)
-            .map_err(|e| InputError(format!("--adhesion-plot `{}`: {e}", path.display())))?;
+        let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("");
+        let file = super::output::create_with_suffix(path, "figure", &format!(".{ext}"))?;
+        emu_brake::analysis::slideplot::render(&model, spec, &title, file.working_path()).map_err(
+            |e| {
+                anyhow::anyhow!(
+                    "writing `{}`: {}",
+                    path.display(),
+                    super::analysis::os_error(&e)
+                )
+            },
+        )?;
+        super::output::commit(file)?;
         eprintln!("wrote {}", path.display());
     }
     let mv = emu_brake::analysis::en14531::mean_value(&model, &spec);

@@ -31,6 +31,13 @@ impl AtomicFile {
                 _ => Path::new("."),
             };
             let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("out");
+            // `.NAME.XXXXXX.suffix` must fit in 255 bytes however long the target's name is.
+            let keep = 255usize.saturating_sub(suffix.len() + 16);
+            let cut = (0..=keep.min(name.len()))
+                .rev()
+                .find(|&i| name.is_char_boundary(i))
+                .unwrap_or(0);
+            let name = name.get(..cut).unwrap_or("out");
             // The folder's own error, not the temporary file's (whose name means nothing).
             std::fs::metadata(dir)?;
             Sink::Temp(
@@ -108,6 +115,16 @@ mod tests {
         assert_eq!(std::fs::read_to_string(&p).unwrap(), "half and whole");
         assert_eq!(std::fs::read_dir(d.path()).unwrap().count(), 1);
         assert!(AtomicFile::create(&d.path().join("no/such/dir/x.csv")).is_err());
+    }
+
+    #[test]
+    fn a_name_of_255_bytes_is_written() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join(format!("{}.blf", "é".repeat(125)));
+        let mut a = AtomicFile::create_with_suffix(&p, ".blf").unwrap();
+        a.file().write_all(b"x").unwrap();
+        a.commit().unwrap();
+        assert_eq!(std::fs::read(&p).unwrap(), b"x");
     }
 
     #[test]

@@ -66,6 +66,8 @@ enum Source {
         line: String,
         n: usize,
         asc: Option<asc::Reader>,
+        /// Remote and FD lines of a candump log.
+        skipped: u64,
     },
     Blf {
         r: Box<dyn Read + Send>,
@@ -75,11 +77,18 @@ enum Source {
     },
 }
 
-/// The frames of a capture, one at a time.
+/// The frames of a capture, one at a time, in time order. Every format keeps one contract
+/// (docs/testing.md, "Log formats"): classic data frames and error frames (`CAN_ERR_FLAG` in a
+/// 29-bit ID, as candump writes them) come out; remote and CAN FD frames and other objects are
+/// counted in `skipped`; a time that goes back, a line that is not of the format, a size field
+/// beyond bounds and a cut file are errors naming the file and the place.
 pub struct CaptureReader {
     path: String,
     src: Source,
     failed: bool,
+    /// The frames given so far, and the last one's time.
+    frames: u64,
+    last_us: Option<u64>,
 }
 
 impl CaptureReader {
@@ -110,19 +119,22 @@ impl CaptureReader {
                 line: String::new(),
                 n: 0,
                 asc: (f == LogFormat::Asc).then(asc::Reader::new),
+                skipped: 0,
             },
         };
         Self {
             path,
             src,
             failed: false,
+            frames: 0,
+            last_us: None,
         }
     }
 
     /// Objects or lines that are not classic CAN frames (ASC error frames, BLF's other objects).
     pub fn skipped(&self) -> u64 {
         match &self.src {
-            Source::Text { asc, .. } => asc.as_ref().map_or(0, |a| a.skipped),
+            Source::Text { asc, skipped, .. } => asc.as_ref().map_or(*skipped, |a| a.skipped),
             Source::Blf { d, .. } => d.skipped,
         }
     }
@@ -141,9 +153,36 @@ impl CaptureReader {
         }
     }
 
+    /// Every writer writes in time order: a frame earlier than the one before is an edited or
+    /// a merged file, whose stop times and pairings would be wrong (`diff`, `monitor`).
+    fn in_order(&mut self, f: LogFrame) -> Result<LogFrame, CaptureError> {
+        self.frames += 1;
+        if let (Some(t), Some(last)) = (f.time_us, self.last_us)
+            && t < last
+        {
+            return Err(self.format_error(format!(
+                "frame {}: the time goes back from {}.{:06} s to {}.{:06} s; expected times in order",
+                self.frames,
+                last / 1_000_000,
+                last % 1_000_000,
+                t / 1_000_000,
+                t % 1_000_000
+            )));
+        }
+        self.last_us = f.time_us.or(self.last_us);
+        Ok(f)
+    }
+
     fn next_text(&mut self) -> Result<Option<LogFrame>, CaptureError> {
         loop {
-            let Source::Text { r, line, n, asc } = &mut self.src else {
+            let Source::Text {
+                r,
+                line,
+                n,
+                asc,
+                skipped,
+            } = &mut self.src
+            else {
                 return Ok(None);
             };
             line.clear();
@@ -162,7 +201,15 @@ impl CaptureReader {
             }
             let parsed = match asc {
                 Some(a) => a.line(line).map_err(|e| e.to_string()),
-                None => candump::parse_line(no, line).map_err(|e| e.to_string()),
+                None => match candump::parse_entry(no, line) {
+                    Ok(candump::Entry::Frame(f)) => Ok(Some(f)),
+                    Ok(candump::Entry::Skipped) => {
+                        *skipped += 1;
+                        Ok(None)
+                    }
+                    Ok(candump::Entry::Nothing) => Ok(None),
+                    Err(e) => Err(e.to_string()),
+                },
             };
             match parsed {
                 Ok(Some(f)) => return Ok(Some(f)),
@@ -209,6 +256,7 @@ impl Iterator for CaptureReader {
             Source::Text { .. } => self.next_text(),
             Source::Blf { .. } => self.next_blf(),
         };
+        let r = r.and_then(|f| f.map(|f| self.in_order(f)).transpose());
         self.failed = r.is_err();
         r.transpose()
     }

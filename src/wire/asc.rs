@@ -15,7 +15,7 @@
 //! - Channels count from 1 in the file; a frame read from channel N gets the interface `canN-1`,
 //!   python-can's numbering.
 
-use super::candump::LogFrame;
+use super::candump::{CAN_ERR_FLAG, LogFrame, quoted};
 use super::clockdate;
 use std::fmt::Write as _;
 use thiserror::Error;
@@ -75,6 +75,8 @@ pub struct Reader {
     last_us: u64,
     pub skipped: u64,
     line: usize,
+    /// A `date` line was read: before it, nothing is an ASC log (any text would be an empty one).
+    dated: bool,
 }
 
 impl Reader {
@@ -93,6 +95,16 @@ impl Reader {
             };
             self.start_us = us;
             self.last_us = us;
+            self.dated = true;
+            return Some(Ok(()));
+        }
+        if !self.dated {
+            return Some(Err("not an ASC log: it must begin with a `date …` line"));
+        }
+        if lower.starts_with("//")
+            || lower.starts_with("end triggerblock")
+            || lower.ends_with("internal events logged")
+        {
             return Some(Ok(()));
         }
         if let Some(d) = lower.strip_prefix("begin triggerblock") {
@@ -114,16 +126,22 @@ impl Reader {
         let err = |why| AscError {
             line,
             why,
-            text: text.to_string(),
+            text: quoted(text),
         };
         let t = text.trim();
+        if t.is_empty() {
+            return Ok(None);
+        }
         let lower = t.to_ascii_lowercase();
         if let Some(h) = self.header(&lower) {
             return h.map(|_| None).map_err(err);
         }
         let mut parts = t.split_whitespace();
-        let Some(rel) = parts.next().and_then(parse_time) else {
-            return Ok(None);
+        let first = parts.next().unwrap_or("");
+        let Some(rel) = parse_time(first) else {
+            return Err(err(
+                "not an ASC line: expected a header or a time in s as digits.digits",
+            ));
         };
         let abs = if self.deltas {
             self.last_us + rel
@@ -136,13 +154,26 @@ impl Reader {
             return Ok(None);
         };
         let fields: Vec<&str> = parts.collect();
+        if fields
+            .first()
+            .is_some_and(|f| f.eq_ignore_ascii_case("errorframe"))
+        {
+            // As candump writes one: the error flag in a 29-bit ID, 8 bytes of class data.
+            return Ok(Some(LogFrame {
+                time_us: Some(abs),
+                iface: format!("can{}", channel.saturating_sub(1)),
+                id: CAN_ERR_FLAG,
+                extended: true,
+                data: vec![0; 8],
+            }));
+        }
         let (Some(id_s), Some(dir), Some(kind)) = (fields.first(), fields.get(1), fields.get(2))
         else {
             self.skipped += 1;
             return Ok(None);
         };
         if !matches!(*dir, "Rx" | "Tx") || *kind != "d" {
-            // Remote frames and error frames carry no data to decode.
+            // A remote frame carries no data to decode.
             self.skipped += 1;
             return Ok(None);
         }
@@ -248,7 +279,7 @@ mod tests {
         ] {
             let _ = r.line(l).unwrap();
         }
-        assert_eq!(r.skipped, 1);
+        assert_eq!(r.skipped, 0, "an ErrorFrame is a frame");
         let f = r
             .line("   0.250000 1  256x            Tx   d 1 7")
             .unwrap()

@@ -13,7 +13,7 @@
 //! - Channels count from 1; a frame read from channel N gets the interface `canN-1`.
 //! - An object may run on into the next container: the decoder keeps the tail.
 
-use super::candump::LogFrame;
+use super::candump::{CAN_ERR_FLAG, LogFrame};
 use super::clockdate::{self, Civil};
 use flate2::write::ZlibDecoder;
 use std::io::Write;
@@ -23,6 +23,13 @@ const HEADER_SIZE: usize = 144;
 const CAN_MESSAGE: u32 = 1;
 const LOG_CONTAINER: u32 = 10;
 const CAN_MESSAGE2: u32 = 86;
+const CAN_ERROR: u32 = 2;
+const CAN_ERROR_EXT: u32 = 73;
+/// The message's flags byte: a remote frame (python-can's `REMOTE_FLAG`).
+const REMOTE_FLAG: u8 = 0x80;
+/// A header larger than this is not believed (Vector's and python-can's are 144 bytes): a
+/// size field of 0xF0000000 would otherwise be waited for, and buffered, to its end.
+const MAX_HEADER: usize = 64 * 1024;
 const CAN_MSG_EXT: u32 = 0x8000_0000;
 const TIME_TEN_MICS: u32 = 1;
 const TIME_ONE_NANS: u32 = 2;
@@ -37,6 +44,8 @@ const UNIX_1990_US: u64 = 631_152_000_000_000;
 pub enum BlfError {
     #[error("BLF: not a BLF file (no LOGG signature)")]
     NotBlf,
+    #[error("BLF: the file ends inside its {0}-byte header")]
+    HeaderCut(usize),
     #[error("BLF: at byte {at}: {why}")]
     Bad { at: u64, why: &'static str },
     #[error("BLF: the file ends inside an object ({0} bytes left over)")]
@@ -99,6 +108,10 @@ pub struct Decoder {
     start_us: Option<u64>,
     /// Padding after the last object still to come (it may arrive in the next chunk).
     pad: usize,
+    /// Where in the file the container that `inner` came from starts, for error positions.
+    container_at: u64,
+    /// The header's size once its `LOGG` and size field were read.
+    header_size: Option<usize>,
     pub skipped: u64,
 }
 
@@ -135,7 +148,9 @@ impl Decoder {
     pub fn finish(&self) -> Result<(), BlfError> {
         let left = self.raw.len() - self.raw_pos + self.inner.len() - self.inner_pos;
         match (self.start_us, left) {
-            (None, _) => Err(BlfError::NotBlf),
+            (None, _) => Err(self
+                .header_size
+                .map_or(BlfError::NotBlf, BlfError::HeaderCut)),
             (_, 0) => Ok(()),
             (_, n) => Err(BlfError::Truncated(n)),
         }
@@ -149,12 +164,13 @@ impl Decoder {
         let Some(size) = u32_at(b, 4).map(|s| s as usize) else {
             return Ok(false);
         };
-        if size < 72 {
+        if !(72..=MAX_HEADER).contains(&size) {
             return Err(BlfError::Bad {
                 at: 4,
-                why: "header size under 72 bytes",
+                why: "a header size under 72 bytes or over 64 KiB",
             });
         }
+        self.header_size = Some(size);
         if b.len() < size {
             return Ok(false);
         }
@@ -206,6 +222,7 @@ impl Decoder {
                 self.inner_pos = 0;
             }
             self.inner.extend_from_slice(&data);
+            self.container_at = at;
         } else {
             // An object outside any container: read it as the inner stream would.
             self.inner.extend_from_slice(body);
@@ -224,14 +241,14 @@ impl Decoder {
             let Some(skip) = skip else {
                 if b.len() >= 8 {
                     return Err(BlfError::Bad {
-                        at: self.raw_base + self.raw_pos as u64,
-                        why: "no object where one should start, inside a container",
+                        at: self.container_at,
+                        why: "no object where one should start, inside the container here",
                     });
                 }
                 return Ok(None);
             };
             let b = &b[skip..];
-            let Some((size, kind)) = object_head(b, 0)? else {
+            let Some((size, kind)) = object_head(b, self.container_at)? else {
                 return Ok(None);
             };
             if b.len() < size {
@@ -247,6 +264,9 @@ impl Decoder {
     }
 
     fn can_object(&self, b: &[u8], kind: u32) -> Option<LogFrame> {
+        if kind == CAN_ERROR || kind == CAN_ERROR_EXT {
+            return self.error_object(b);
+        }
         if kind != CAN_MESSAGE && kind != CAN_MESSAGE2 {
             return None;
         }
@@ -259,20 +279,40 @@ impl Decoder {
         }
         let m = b.get(header_size..)?;
         let channel = u16_at(m, 0)?;
+        if m.get(2)? & REMOTE_FLAG != 0 {
+            return None;
+        }
         let dlc = usize::from(*m.get(3)?).min(8);
         let id = u32_at(m, 4)?;
         let data = m.get(8..8 + dlc)?.to_vec();
-        let us = if flags == TIME_TEN_MICS {
-            ts.saturating_mul(10)
-        } else {
-            (ts + 500) / 1000
-        };
         Some(LogFrame {
-            time_us: Some(self.start_us.unwrap_or(0).saturating_add(us)),
+            time_us: Some(self.time_of(flags, ts)),
             iface: format!("can{}", channel.saturating_sub(1)),
             id: id & 0x1FFF_FFFF,
             extended: id & CAN_MSG_EXT != 0,
             data,
+        })
+    }
+
+    fn time_of(&self, flags: u32, ts: u64) -> u64 {
+        let us = if flags == TIME_TEN_MICS {
+            ts.saturating_mul(10)
+        } else {
+            ts.saturating_add(500) / 1000
+        };
+        self.start_us.unwrap_or(0).saturating_add(us)
+    }
+
+    /// An error frame, as candump writes one: the error flag in a 29-bit ID, 8 bytes.
+    fn error_object(&self, b: &[u8]) -> Option<LogFrame> {
+        let header_size = usize::from(u16_at(b, 4)?);
+        let m = b.get(header_size..)?;
+        Some(LogFrame {
+            time_us: Some(self.time_of(u32_at(b, 16)?, u64_at(b, 24)?)),
+            iface: format!("can{}", u16_at(m, 0)?.saturating_sub(1)),
+            id: CAN_ERR_FLAG,
+            extended: true,
+            data: vec![0; 8],
         })
     }
 }

@@ -48,16 +48,52 @@ fn hex_bytes(s: &str) -> Option<Vec<u8>> {
         .collect()
 }
 
-/// Parses one line of either format. Blank lines and `#` comments give `Ok(None)`.
+/// What one line of a log holds.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Entry {
+    /// A classic data frame, or an error frame (its ID carries `CAN_ERR_FLAG`, as candump
+    /// writes it).
+    Frame(LogFrame),
+    /// A frame that carries no classic CAN data: a remote (`R`) or CAN FD (`##`) frame. Every
+    /// reader skips and counts these alike (`shell::capture`).
+    Skipped,
+    /// A blank line or a `#` comment.
+    Nothing,
+}
+
+/// `CAN_ERR_FLAG` of SocketCAN: candump writes an error frame as this bit in an 8-digit ID.
+pub const CAN_ERR_FLAG: u32 = 0x2000_0000;
+
+/// Parses one line of either format. Blank lines, `#` comments, remote and FD frames give
+/// `Ok(None)`; `parse_entry` tells the last two apart.
 pub fn parse_line(line_no: usize, text: &str) -> Result<Option<LogFrame>, LogError> {
+    parse_entry(line_no, text).map(|e| match e {
+        Entry::Frame(f) => Some(f),
+        Entry::Skipped | Entry::Nothing => None,
+    })
+}
+
+/// A line quoted in an error: at most 80 characters, control characters shown escaped, so
+/// that a message stays one line whatever the input was.
+pub fn quoted(text: &str) -> String {
+    let t = text.trim_end_matches(['\n', '\r']);
+    let mut q: String = t.chars().take(80).flat_map(char::escape_default).collect();
+    if t.chars().count() > 80 {
+        q.push('…');
+    }
+    q
+}
+
+/// Parses one line of either format.
+pub fn parse_entry(line_no: usize, text: &str) -> Result<Entry, LogError> {
     let err = |why| LogError {
         line: line_no,
         why,
-        text: text.to_string(),
+        text: quoted(text),
     };
     let t = text.trim();
     if t.is_empty() || t.starts_with('#') {
-        return Ok(None);
+        return Ok(Entry::Nothing);
     }
     let mut parts = t.split_whitespace();
     if t.starts_with('(') {
@@ -82,13 +118,14 @@ pub fn parse_line(line_no: usize, text: &str) -> Result<Option<LogFrame>, LogErr
         let (id, data) = frame
             .split_once('#')
             .ok_or_else(|| err("no '#' in ID#DATA"))?;
-        if data.starts_with('#') || data.starts_with('R') {
-            return Err(err("CAN FD and remote frames are not supported"));
-        }
         let extended = id.len() > 3;
         let id = u32::from_str_radix(id, 16).map_err(|_| err("bad hex ID"))?;
+        check_id(id, extended).map_err(err)?;
+        if data.starts_with('#') || data.starts_with('R') {
+            return Ok(Entry::Skipped);
+        }
         let data = hex_bytes(data).ok_or_else(|| err("bad hex data"))?;
-        return Ok(Some(LogFrame {
+        return Ok(Entry::Frame(LogFrame {
             time_us: Some(sec * 1_000_000 + us),
             iface,
             id,
@@ -100,6 +137,7 @@ pub fn parse_line(line_no: usize, text: &str) -> Result<Option<LogFrame>, LogErr
     let iface = parts.next().ok_or_else(|| err("no interface"))?.to_string();
     let id_s = parts.next().ok_or_else(|| err("no ID"))?;
     let id = u32::from_str_radix(id_s, 16).map_err(|_| err("bad hex ID"))?;
+    check_id(id, id_s.len() > 3).map_err(err)?;
     let len = parts
         .next()
         .and_then(|l| {
@@ -114,13 +152,23 @@ pub fn parse_line(line_no: usize, text: &str) -> Result<Option<LogFrame>, LogErr
     if data.len() != len || len > 8 {
         return Err(err("data length differs from [len]"));
     }
-    Ok(Some(LogFrame {
+    Ok(Entry::Frame(LogFrame {
         time_us: None,
         iface,
         id,
         extended: id_s.len() > 3,
         data,
     }))
+}
+
+/// An 11-bit ID up to 0x7FF; a 29-bit one up to 0x1FFFFFFF, or an error frame's flag with
+/// its class bits.
+fn check_id(id: u32, extended: bool) -> Result<(), &'static str> {
+    let max = if extended { 0x3FFF_FFFF } else { 0x7FF };
+    if id > max || (extended && id > 0x1FFF_FFFF && id & CAN_ERR_FLAG == 0) {
+        return Err("ID out of range (0x7FF for 11 bits, 0x1FFFFFFF for 29)");
+    }
+    Ok(())
 }
 
 /// Parses a whole log.

@@ -1,7 +1,7 @@
 //! A log decoded line by line with the DBC, each protected message's frames classified by its
 //! own E2E receiver, and the per-message summary: what `emu-brake decode` prints.
 
-use super::candump::LogFrame;
+use super::candump::{CAN_ERR_FLAG, LogFrame};
 use super::{MessageDef, codec, e2e};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -11,6 +11,7 @@ pub struct Decoder {
     receivers: BTreeMap<u32, e2e::Receiver>,
     unprotected: BTreeMap<u32, u64>,
     unknown: BTreeMap<u32, u64>,
+    error_frames: u64,
 }
 
 impl Decoder {
@@ -34,6 +35,11 @@ impl Decoder {
         for b in &f.data {
             let _ = write!(out, "{b:02X}");
         }
+        if f.extended && f.id & CAN_ERR_FLAG != 0 {
+            self.error_frames += 1;
+            out.push_str(" ERRORFRAME");
+            return;
+        }
         let Some(msg) = (!f.extended).then(|| MessageDef::by_id(f.id)).flatten() else {
             *self.unknown.entry(f.id).or_default() += 1;
             out.push_str(" UNKNOWN");
@@ -50,8 +56,8 @@ impl Decoder {
         for (s, v) in msg.signals.iter().zip(vals.iter()) {
             let _ = match s.value_name(*v) {
                 Some(name) => write!(out, " {}={name}", s.name),
-                None if s.unit.is_empty() => write!(out, " {}={v}", s.name),
-                None => write!(out, " {}={v} {}", s.name, s.unit),
+                None if s.unit.is_empty() => write!(out, " {}={v:.*}", s.name, s.decimals()),
+                None => write!(out, " {}={v:.*} {}", s.name, s.decimals(), s.unit),
             };
         }
         self.classify(msg, &f.data, out);
@@ -106,6 +112,10 @@ impl Decoder {
         for (id, n) in &self.unknown {
             let row = format!("{:<28} {n:>7}", format!("unknown/malformed 0x{id:03X}"));
             rows.push((*id, row));
+        }
+        if self.error_frames > 0 {
+            let row = format!("{:<28} {:>7}", "error frames", self.error_frames);
+            rows.push((u32::MAX, row));
         }
         rows.sort();
         let mut out = format!(

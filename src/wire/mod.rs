@@ -79,6 +79,18 @@ pub mod sig {
 pub use sig::{DBC_TEXT, INDEX_BY_ID, MESSAGES};
 
 impl SignalDef {
+    /// The decimals that the signal's resolution has (a factor of 0.1 has 1, of 0.25 has 2), so
+    /// that a value is written as the wire carries it: `0.3`, not `0.30000000000000004`.
+    pub fn decimals(&self) -> usize {
+        let mut f = self.factor.abs();
+        let mut d = 0;
+        while d < 9 && f > 0.0 && (f - f.round()).abs() > 1e-9 * f.max(1.0) {
+            f *= 10.0;
+            d += 1;
+        }
+        d
+    }
+
     /// The `VAL_` table's name of a physical value, if the table has one for it.
     pub fn value_name(&self, phys: f64) -> Option<&'static str> {
         let raw = codec::to_raw(self, phys);
@@ -128,9 +140,33 @@ pub fn us_of(t_s: f64) -> u64 {
     limits::round(t_s.max(0.0) * 1e6) as u64
 }
 
+/// A computed value for a text output (CSV, JSON): rounded to 1e-9, so that `0.01` accumulated
+/// prints as `0.01`, not `0.010000000000000002`. Far beyond every signal's resolution.
+pub fn tidy(x: f64) -> f64 {
+    if x.is_finite() && x.abs() < 1e9 {
+        limits::round(x * 1e9) / 1e9
+    } else {
+        x
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn values_print_at_their_resolution() {
+        let s = |factor| SignalDef {
+            factor,
+            ..MESSAGES[0].signals[0]
+        };
+        assert_eq!(
+            [s(1.0), s(0.1), s(0.25), s(0.01), s(2.0)].map(|s| s.decimals()),
+            [0, 1, 2, 2, 0]
+        );
+        assert_eq!(tidy(0.1 + 0.2).to_string(), "0.3");
+        assert_eq!(tidy(0.010000000000000002).to_string(), "0.01");
+    }
 
     #[test]
     fn the_generated_index_finds_what_a_search_finds() {

@@ -1,0 +1,179 @@
+//! Every output path of a command, checked before the work starts: a run of minutes whose
+//! report cannot be written, or whose two outputs overwrite each other, has failed before it
+//! began (issue 28). An output is refused (exit 2, naming the option, the path and what was
+//! expected) when its extension is not its format's, it is a folder, its folder is missing or
+//! cannot be written, its name passes 255 bytes, or another output of the same command has the
+//! same file. A device (`/dev/null`, `/dev/full`, a FIFO) is written in place; its write errors
+//! come later, as the system's (exit 1), naming the file.
+
+use super::InputError;
+use anyhow::Result;
+use emu_brake::shell::capture::LogFormat;
+use std::path::{Path, PathBuf};
+
+/// What an output holds, for its extension check.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kind {
+    /// Any extension: a CSV, a JUnit XML.
+    File,
+    /// A capture: .log, .asc or .blf.
+    Capture,
+    /// A figure: .png or .svg.
+    Figure,
+}
+
+#[derive(Debug, Clone, Copy)]
+pub struct Output<'a> {
+    pub flag: &'static str,
+    pub path: &'a Path,
+    pub kind: Kind,
+}
+
+pub fn file<'a>(flag: &'static str, path: &'a Path) -> Output<'a> {
+    Output {
+        flag,
+        path,
+        kind: Kind::File,
+    }
+}
+pub fn capture<'a>(flag: &'static str, path: &'a Path) -> Output<'a> {
+    Output {
+        flag,
+        path,
+        kind: Kind::Capture,
+    }
+}
+pub fn figure<'a>(flag: &'static str, path: &'a Path) -> Output<'a> {
+    Output {
+        flag,
+        path,
+        kind: Kind::Figure,
+    }
+}
+
+/// The longest file name a Linux file system takes.
+const NAME_MAX: usize = 255;
+
+/// Checks every output of one command, and that no two share a file.
+pub fn check(outs: &[Output]) -> Result<()> {
+    let mut seen: Vec<(PathBuf, &Output)> = Vec::with_capacity(outs.len());
+    for o in outs {
+        let key = check_one(o).map_err(|why| {
+            InputError(format!(
+                "{} `{}`: {why}",
+                o.flag,
+                o.path.display().to_string().escape_debug()
+            ))
+        })?;
+        if key == Path::new("/dev/null") {
+            continue;
+        }
+        if let Some((_, first)) = seen.iter().find(|(k, _)| *k == key) {
+            return Err(InputError(format!(
+                "{} `{}` and {} `{}` are the same file; expected a path of its own for each output",
+                first.flag,
+                first.path.display(),
+                o.flag,
+                o.path.display()
+            ))
+            .into());
+        }
+        seen.push((key, o));
+    }
+    Ok(())
+}
+
+/// The output's file as one path (its folder resolved), or why it cannot be written.
+fn check_one(o: &Output) -> Result<PathBuf, String> {
+    match o.kind {
+        Kind::File => {}
+        Kind::Capture => {
+            LogFormat::from_path(o.path).map_err(|_| {
+                format!(
+                    "the extension `{}` is not a capture format; expected .log (candump -L), .asc or .blf",
+                    ext(o.path)
+                )
+            })?;
+        }
+        Kind::Figure => {
+            if !matches!(ext(o.path).to_ascii_lowercase().as_str(), "png" | "svg") {
+                return Err(format!(
+                    "the extension `{}` is not a figure format; expected .png or .svg",
+                    ext(o.path)
+                ));
+            }
+        }
+    }
+    if let Ok(m) = std::fs::metadata(o.path) {
+        if m.is_dir() {
+            return Err("is a folder; expected a file".into());
+        }
+        if !m.is_file() {
+            // A device or a FIFO: written in place (shell::atomic).
+            return std::fs::canonicalize(o.path).map_err(|e| e.to_string());
+        }
+    }
+    let Some(name) = o.path.file_name() else {
+        return Err("has no file name; expected a file".into());
+    };
+    if name.len() > NAME_MAX {
+        return Err(format!(
+            "the file name has {} bytes; expected at most {NAME_MAX}",
+            name.len()
+        ));
+    }
+    let dir = match o.path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    let dir =
+        std::fs::canonicalize(dir).map_err(|e| format!("its folder `{}`: {e}", dir.display()))?;
+    if !dir.is_dir() {
+        return Err(format!("`{}` is not a folder", dir.display()));
+    }
+    // Writable: what the output itself will do, a temporary file beside it, removed at once.
+    tempfile::Builder::new()
+        .prefix(".emu-brake-check.")
+        .tempfile_in(&dir)
+        .map_err(|e| format!("cannot write in its folder `{}`: {e}", dir.display()))?;
+    Ok(dir.join(name))
+}
+
+fn ext(p: &Path) -> String {
+    p.extension()
+        .map(|e| e.to_string_lossy().into_owned())
+        .unwrap_or_default()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bad_and_shared_outputs_are_refused_by_name() {
+        let d = tempfile::tempdir().unwrap();
+        let a = d.path().join("a.log");
+        let msg = |outs: &[Output]| check(outs).unwrap_err().to_string();
+        assert!(msg(&[capture("--candump", &a), file("--csv", &a)]).contains("same file"));
+        let b = d.path().join("x/../a.log");
+        std::fs::create_dir(d.path().join("x")).unwrap();
+        assert!(msg(&[capture("--candump", &a), capture("--candump", &b)]).contains("same file"));
+        assert!(msg(&[figure("--plot", &d.path().join("x.jpg"))]).contains(".png or .svg"));
+        assert!(msg(&[file("--out", d.path())]).contains("is a folder"));
+        assert!(msg(&[file("--out", &d.path().join("no/x.csv"))]).contains("its folder"));
+        let long = d.path().join("n".repeat(256));
+        assert!(msg(&[file("--out", &long)]).contains("at most 255"));
+        let ok = d.path().join("n".repeat(255));
+        check(&[file("--out", &ok), file("--csv", Path::new("/dev/null"))]).unwrap();
+        check(&[
+            file("--a", Path::new("/dev/null")),
+            file("--b", Path::new("/dev/null")),
+        ])
+        .unwrap();
+        assert_eq!(
+            std::fs::read_dir(d.path()).unwrap().count(),
+            1,
+            "nothing left behind"
+        );
+    }
+}
