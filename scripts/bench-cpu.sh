@@ -5,9 +5,11 @@
 # With OLD=path/to/an/earlier/emu-brake the two builds run interleaved, run for run, and the
 # report gives the ratio; NEW_ARGS are given to the new build's runs (e.g. "--workers 2").
 # Usage: [OLD=…] [NEW_ARGS=…] scripts/bench-cpu.sh [REAL_SECONDS] [REPEATS]
-# Writes target/bench/cpu.md and prints it.
+# Writes target/bench/cpu.md and prints it, and writes it into docs/bench/cpu.md under a header
+# of the date, the host and the commit.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+source scripts/bench-page.sh
 real_s=${1:-10}
 repeats=${2:-3}
 cargo build --release -q
@@ -87,3 +89,8 @@ for ms in (1, 10):
         ratio = f"{med['new'] / med['old']:.2f}" if old and label == "new" else ""
         print(f"| {ms} ms | {label} | {med[label] * 1000:.1f} | {med[label] * 1e3 * ms:.0f} | {ratio} |")
 PY
+note=
+[ -n "${OLD:-}" ] && note="The old build: \`$OLD\`. "
+[ -n "${NEW_ARGS:-}" ] && note+="The new build's real-clock runs: \`$NEW_ARGS\`."
+bench_page cpu "CPU per node second (\`scripts/bench-cpu.sh\`)" target/bench/cpu.md \
+  "what it measures: [Timing on this machine](../node.md#timing-on-this-machine)" "$note"

@@ -1,9 +1,11 @@
 #!/usr/bin/env bash
 # A report, not a test: 10 000 stops of a 16-car consist (R2, TM+MT ×4) at dt = 10 ms through
 # `emu-brake sweep` on every core: 8 levels (1N..7N, EB) × 250 speeds (100..349 km/h) × 5 loads.
-# Usage: scripts/bench-sweep.sh    Writes target/bench/sweep.md and prints it.
+# Usage: scripts/bench-sweep.sh    Writes target/bench/sweep.md and prints it, and writes it into
+# docs/bench/sweep.md under a header of the date, the host and the commit.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+source scripts/bench-page.sh
 cargo build --release -q
 mkdir -p target/bench
 out=target/bench/sweep.md
@@ -27,3 +29,5 @@ run() {
   # Two levels × 250 speeds × 5 loads = 2500 stops; four of these make 10 000.
   run "7N,EB"
 } | tee "$out"
+bench_page sweep "\`sweep\` (\`scripts/bench-sweep.sh\`)" "$out" \
+  "the sweep: [Plots, the EN 14531 cross-check, sweeps](../simulate.md#plots-the-en-14531-cross-check-sweeps)"

@@ -8,9 +8,11 @@
 # Usage: scripts/bench-tick.sh [SLICE_SECONDS] [ROUNDS]   (default 5 s × 6 rounds per period)
 # VARIANTS="default;--phases staggered;--workers 2" runs each wake path in every round, in turn
 # with cyclictest (default: the default alone).
-# Writes target/bench/tick-latency.md and prints it.
+# Writes target/bench/tick-latency.md and prints it, and writes it into docs/bench/tick.md under
+# a header of the date, the host and the commit.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+source scripts/bench-page.sh
 slice=${1:-5}
 rounds=${2:-6}
 if ! command -v cyclictest >/dev/null 2>&1; then
@@ -149,3 +151,6 @@ for pin, pairs in rounds.items():
           f"against {sc * 1e3:.1f} ms ({rc / sc:.1f}×).")
 PY
 } | tee "$out"
+bench_page tick "the tick's wake latency (\`scripts/bench-tick.sh\`)" "$out" \
+  "what it measures: [Timing on this machine](../node.md#timing-on-this-machine)" \
+  "Variants: ${VARIANTS:-default}; ${rounds} rounds of ${slice} s slices."

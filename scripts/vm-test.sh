@@ -7,8 +7,8 @@
 #
 # The guest runs with one vCPU and `-icount shift=0,sleep=off,align=off`: its clock follows the
 # instructions it executes (1 ns each), not the host's wall clock, so a busy host slows the run
-# down but cannot make the node in the guest late. What this proves and does not: README, "The
-# vcan suite".
+# down but cannot make the node in the guest late. What this proves and does not: docs/testing.md,
+# "The vcan suite".
 #
 # Environment: EMU_BRAKE_VM_TIMEOUT (s, default 1500), EMU_BRAKE_VM_MODULES (a folder of the four
 # .ko files, to use instead of the kernel package's), EMU_BRAKE_VM_HOGS (CPU hogs to run on the

@@ -114,7 +114,7 @@ fn simulate_stops_at_its_time_limit_not_a_step_past_it() {
 
 #[test]
 fn a_parameter_set_the_wire_cannot_carry_is_refused_by_run() {
-    // Issue 15: 200 t cars (inside the README's ranges) need cylinders beyond PressureCar's
+    // Issue 15: 200 t cars (inside docs/parameters.md's ranges) need cylinders beyond PressureCar's
     // 1 023 kPa; `run` stopped 17 % longer than `simulate`, exit 0.
     let d = tempfile::tempdir().unwrap();
     let cfg = write_file(

@@ -232,3 +232,22 @@ fn a_scenario_run_a_signal_ends_is_not_judged() {
     assert!(r.tests > 0);
     assert_eq!((r.failures, r.errors), (0, r.tests), "every case an error");
 }
+
+#[test]
+fn a_scenario_runs_the_train_it_names_and_refuses_another() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = scenario("4n-7n-eb");
+    // No --preset, no --v0: the scenario's [train] gives them, and its expectations hold.
+    let o = run(&["run", "--scenario", path.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stdout));
+    for (flag, value, key) in [("--v0", "300", "v0_kmh"), ("--preset", "r1", "preset")] {
+        let o = run(&["run", flag, value, "--scenario", path.to_str().unwrap()]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{flag}: {err}");
+        assert!(
+            err.contains(flag) && err.contains(&format!("[train] {key}")),
+            "{err}"
+        );
+    }
+    let _ = dir;
+}

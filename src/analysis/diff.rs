@@ -178,6 +178,42 @@ fn signal_diffs(msg: &MessageDef, p: &Pairing, o: &DiffOptions, out: &mut DiffRe
     }
 }
 
+/// A frame outside the DBC: compared byte for byte, its payload as one number.
+fn unknown_diffs(name: &str, p: &Pairing, out: &mut DiffReport) {
+    let word = |f: &Frame| f.payload().iter().fold(0u64, |w, b| w << 8 | u64::from(*b)) as f64;
+    let mut d = SignalDiff {
+        signal: format!("{name}.bytes"),
+        tolerance: 0.0,
+        compared: 0,
+        out_of_tolerance: 0,
+        first: None,
+        max_diff: 0.0,
+        max_at_s: 0.0,
+    };
+    for (t, fa, fb) in &p.pairs {
+        d.compared += 1;
+        if fa.payload() != fb.payload() {
+            d.out_of_tolerance += 1;
+            d.first.get_or_insert((*t as f64 / 1e6, word(fa), word(fb)));
+        }
+    }
+    if d.out_of_tolerance > 0 {
+        out.signals.push(d);
+    }
+    if !p.only_a.is_empty() || !p.only_b.is_empty() {
+        let first = [p.only_a.first(), p.only_b.first()]
+            .into_iter()
+            .flatten()
+            .min();
+        out.unpaired.push(Unpaired {
+            message: name.to_string(),
+            only_in_a: p.only_a.len() as u64,
+            only_in_b: p.only_b.len() as u64,
+            first_s: first.map_or(0.0, |t| *t as f64 / 1e6),
+        });
+    }
+}
+
 /// Compares two captures.
 pub fn compare(a: &[Sample], b: &[Sample], o: &DiffOptions) -> DiffReport {
     let (ma, mb) = (by_id(a, o), by_id(b, o));
@@ -195,11 +231,15 @@ pub fn compare(a: &[Sample], b: &[Sample], o: &DiffOptions) -> DiffReport {
     let empty = Vec::new();
     for id in ids {
         let (fa, fb) = (ma.get(&id).unwrap_or(&empty), mb.get(&id).unwrap_or(&empty));
+        let p = pair(fa, fb, o.time_tolerance_us);
         let Some(msg) = MessageDef::by_id(id) else {
+            // No signals to compare: a frame outside the DBC is the same frame when its bytes
+            // are, and one only in A or B is a difference like any other (issue 28).
             out.unknown += (fa.len() + fb.len()) as u64;
+            let name = format!("0x{id:03X} (not in the DBC)");
+            unknown_diffs(&name, &p, &mut out);
             continue;
         };
-        let p = pair(fa, fb, o.time_tolerance_us);
         if !p.only_a.is_empty() || !p.only_b.is_empty() {
             let first = [p.only_a.first(), p.only_b.first()]
                 .into_iter()

@@ -99,7 +99,8 @@ fn options(a: &DiffArgs) -> Result<DiffOptions> {
     })
 }
 
-fn print(a: &DiffArgs, r: &DiffReport, other: u64) -> Result<()> {
+fn print(a: &DiffArgs, r: &DiffReport, (other_a, other_b): (u64, u64)) -> Result<()> {
+    let other = other_a + other_b;
     let mut out = std::io::stdout().lock();
     writeln!(
         out,
@@ -147,11 +148,14 @@ fn print(a: &DiffArgs, r: &DiffReport, other: u64) -> Result<()> {
     if r.unknown + other > 0 {
         writeln!(
             out,
-            "{} frames not in the DBC were not compared",
+            "{} frames not in the DBC (compared byte for byte)",
             r.unknown + other
         )?;
     }
     let summary = match (r.signals.first(), r.unpaired.first()) {
+        (None, None) if other_a != other_b => {
+            format!("DIFFERENT: {other_a} 29-bit or error frames in A, {other_b} in B")
+        }
         (None, None) => format!(
             "identical within tolerance: {} signals compared",
             r.signals_compared
@@ -192,16 +196,38 @@ pub fn diff(a: DiffArgs) -> Result<()> {
     let (fa, other_a) = read(&a.a)?;
     let (fb, other_b) = read(&a.b)?;
     let r = compare(&fa, &fb, &o);
+    // Nothing compared is no verdict: an empty capture, or a window past its end.
+    for (path, n, other) in [(&a.a, r.frames_a, other_a), (&a.b, r.frames_b, other_b)] {
+        if n == 0 {
+            return Err(InputError(format!(
+                "`{}`: no CAN frames to compare from {} s{}{}; expected at least one",
+                path.display(),
+                a.from,
+                a.to.map(|t| format!(" to {t} s")).unwrap_or_default(),
+                if other > 0 {
+                    format!(" ({other} 29-bit or error frames only)")
+                } else {
+                    String::new()
+                }
+            ))
+            .into());
+        }
+    }
     if a.json {
         let mut j = serde_json::to_value(&r)?;
         j["within_tolerance"] = r.within_tolerance().into();
         j["not_in_dbc"] = (r.unknown + other_a + other_b).into();
         print_json(&j)?;
     } else {
-        print(&a, &r, other_a + other_b)?;
+        print(&a, &r, (other_a, other_b))?;
     }
     if !r.within_tolerance() {
         anyhow::bail!("the captures differ beyond the tolerances");
+    }
+    if other_a != other_b {
+        anyhow::bail!(
+            "the captures differ: {other_a} 29-bit or error frames in A, {other_b} in B (not compared one by one)"
+        );
     }
     Ok(())
 }

@@ -106,7 +106,7 @@ pub struct NodeArgs {
     #[arg(long, value_name = "SEED")]
     pub shuffle_senders: Option<u64>,
     /// Real clock: the tokio worker threads the roles run on (1 to 64). One by default: a
-    /// second cost a third more CPU in wakes between the two for no sharper tick (README).
+    /// second cost a third more CPU in wakes between the two for no sharper tick (docs/bench/tick.md).
     #[arg(long, default_value_t = 1)]
     pub workers: usize,
     /// Print the report as JSON.
@@ -121,7 +121,7 @@ pub struct RunArgs {
     #[command(flatten)]
     pub node: NodeArgs,
     /// Brake on a rail of limited adhesion: `dry`, `wet` or `low` (the vehicle limits each
-    /// car's force and sends RailAdhesion; the EBCUs blend within it; README "Adhesion").
+    /// car's force and sends RailAdhesion; the EBCUs blend within it; docs/adhesion.md).
     #[arg(long)]
     pub rail: Option<String>,
 }
@@ -341,7 +341,8 @@ pub fn node_run(a: RunArgs) -> Result<()> {
         )
         .into());
     }
-    let mut p = super::simulate::with_rail(resolve(&a.params)?, a.rail.as_deref())?;
+    let params = super::scenario::with_train(&a.params, a.node.scenario.as_deref())?;
+    let mut p = super::simulate::with_rail(resolve(&params)?, a.rail.as_deref())?;
     super::scenario::lay_patches(&mut p, a.node.scenario.as_deref())?;
     let model = std::sync::Arc::new(p.model()?);
     emu_brake::config::wirefit::check(&model, p.run.spec())

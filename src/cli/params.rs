@@ -15,7 +15,7 @@ pub struct ParamArgs {
     /// A built-in parameter set (see `emu-brake presets`). Default: paper-tm-mmt.
     #[arg(long, conflicts_with = "config")]
     pub preset: Option<String>,
-    /// A TOML parameter file (see README, "Parameter file"), or the JSON of `config --json`.
+    /// A TOML parameter file (see docs/parameters.md), or the JSON of `config --json`.
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// Override the consist, e.g. `TM+MMT` or `[0,1]+[1,1,0]`.

@@ -177,6 +177,80 @@ pub fn read_scenario(path: &Path) -> Result<ScenarioFile> {
         .with_context(|| format!("in scenario `{}`", path.display()))
 }
 
+/// The run's parameters: the command line's, with the scenario's `[train]` filled in. A command
+/// line that gives another preset, file, consist or speed than the train's is refused, naming
+/// both: the expectations were written for that train.
+pub fn with_train(
+    a: &super::params::ParamArgs,
+    scenario: Option<&Path>,
+) -> Result<super::params::ParamArgs> {
+    let Some(path) = scenario else {
+        return Ok(a.clone());
+    };
+    let Some(t) = read_scenario(path)?.train else {
+        return Ok(a.clone());
+    };
+    let mut out = a.clone();
+    let clash = |flag: &str, given: String, key: &str, train: String| -> anyhow::Error {
+        InputError(format!(
+            "{flag} {given} contradicts the scenario `{}`'s [train] {key} = {train}; leave {flag} out or give the same",
+            path.display()
+        ))
+        .into()
+    };
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let config = t.config.as_ref().map(|c| dir.join(c));
+    match (&a.preset, &a.config, &t.preset, &config) {
+        (Some(g), _, Some(p), _) if g != p => {
+            return Err(clash("--preset", g.clone(), "preset", format!("{p:?}")));
+        }
+        (Some(g), _, None, Some(c)) => {
+            return Err(clash(
+                "--preset",
+                g.clone(),
+                "config",
+                format!("{:?}", c.display()),
+            ));
+        }
+        (_, Some(g), Some(p), _) => {
+            return Err(clash(
+                "--config",
+                g.display().to_string(),
+                "preset",
+                format!("{p:?}"),
+            ));
+        }
+        (_, Some(g), _, Some(c))
+            if std::fs::canonicalize(g).ok() != std::fs::canonicalize(c).ok() =>
+        {
+            return Err(clash(
+                "--config",
+                g.display().to_string(),
+                "config",
+                format!("{:?}", c.display()),
+            ));
+        }
+        _ => {}
+    }
+    if a.preset.is_none() && a.config.is_none() {
+        out.preset = t.preset.clone();
+        out.config = config;
+    }
+    if let (Some(g), Some(c)) = (&a.consist, &t.consist)
+        && g != c
+    {
+        return Err(clash("--consist", g.clone(), "consist", format!("{c:?}")));
+    }
+    out.consist = out.consist.or(t.consist);
+    if let (Some(g), Some(v)) = (a.v0, t.v0_kmh)
+        && g != v
+    {
+        return Err(clash("--v0", g.to_string(), "v0_kmh", v.to_string()));
+    }
+    out.v0 = out.v0.or(t.v0_kmh);
+    Ok(out)
+}
+
 /// A scenario's patches of rail, which turn adhesion on (on the parameter set's line curve).
 pub fn lay_patches(p: &mut emu_brake::config::Params, scenario: Option<&Path>) -> Result<()> {
     let Some(path) = scenario else { return Ok(()) };

@@ -25,7 +25,7 @@ pub struct SimulateArgs {
     #[arg(long)]
     pub json: bool,
     /// Brake on a rail of limited adhesion, with WSP: `dry`, `wet` or `low` (turns the
-    /// file's `[adhesion]` on with that line curve; README "Adhesion").
+    /// file's `[adhesion]` on with that line curve; docs/adhesion.md).
     #[arg(long)]
     pub rail: Option<String>,
     /// With adhesion on: draw each car's brake force against its adhesion limit (.png, .svg).

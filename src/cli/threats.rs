@@ -14,6 +14,7 @@ use emu_brake::node::scenario::Scenario;
 use emu_brake::shell::options::RunOptions;
 use emu_brake::shell::report::RunReport;
 use emu_brake::shell::run::run_blocking;
+use emu_brake::wire::guard::ARMED_AFTER;
 use emu_brake::wire::threat::{Attack, Threat};
 use emu_brake::wire::{MessageDef, e2e, sig};
 use serde::Serialize;
@@ -189,6 +190,8 @@ pub fn threats(a: ThreatsArgs) -> Result<()> {
     }
     let model = Arc::new(p.model()?);
     let tick_s = 0.01;
+    let targets = targets(model.consist.kinds())?;
+    check_campaign(&p, &targets, a.at, tick_s)?;
     let options = |attack: Option<Attack>| {
         let mut o = RunOptions::virtual_run(
             Scenario::constant(p.run.level, p.run.t_max_s),
@@ -201,7 +204,15 @@ pub fn threats(a: ThreatsArgs) -> Result<()> {
     };
     let clean = run_blocking(model.clone(), options(None)).map_err(run_error)?;
     let clean = completed(clean, || "the clean stop".into())?;
-    let targets = targets(model.consist.kinds())?;
+    if !clean.stopped || a.at + 2.0 > clean.stop_time_s {
+        return Err(InputError(format!(
+            "--at {}: the clean run stops at {:.2} s, and the 2 s attack must end by then; expected --at {:.2} or earlier",
+            a.at,
+            clean.stop_time_s,
+            clean.stop_time_s - 2.0
+        ))
+        .into());
+    }
     let mut rows = Vec::new();
     let progress = !a.json && std::io::IsTerminal::is_terminal(&std::io::stderr());
     for (i, threat) in Threat::ALL.into_iter().enumerate() {
@@ -222,12 +233,48 @@ pub fn threats(a: ThreatsArgs) -> Result<()> {
         }
     }
     if a.json {
-        return print_json(&rows);
+        print_json(&rows)?;
+        let forged: u64 = rows.iter().map(|r| r.forged_acted).sum();
+        if forged > 0 {
+            anyhow::bail!("{forged} forged frames were acted on: a forged frame steered the train");
+        }
+        return Ok(());
     }
     if progress {
         eprintln!();
     }
     print_matrix(&rows, &clean)
+}
+
+/// A campaign that could test nothing is refused: a level that does not stop, or an attack
+/// before every receiver has seen its sender's schedule (a forger is then the first sender it
+/// sees: no attack on a running train, and no defence armed to catch it).
+fn check_campaign(
+    p: &emu_brake::config::Params,
+    targets: &[Target],
+    at: f64,
+    tick_s: f64,
+) -> Result<()> {
+    if p.run.level == emu_brake::model::curves::BrakeLevel::Release {
+        return Err(InputError(
+            "--level REL: the campaign judges each threat by its stop, and REL does not stop; expected 1N to 7N or EB".into(),
+        )
+        .into());
+    }
+    let armed_s = targets
+        .iter()
+        .map(|t| {
+            let cycle = t.msg.cycle_at(tick_s * 1000.0);
+            (f64::from(t.msg.start_delay_ms) + cycle * f64::from(ARMED_AFTER + 1)) / 1000.0
+        })
+        .fold(0.0, f64::max);
+    if at < armed_s {
+        return Err(InputError(format!(
+            "--at {at}: the receivers are armed from {armed_s:.2} s (each sender seen {ARMED_AFTER} times); expected --at {armed_s:.2} or later"
+        ))
+        .into());
+    }
+    Ok(())
 }
 
 fn print_matrix(rows: &[Row], clean: &RunReport) -> Result<()> {
@@ -265,5 +312,8 @@ fn print_matrix(rows: &[Row], clean: &RunReport) -> Result<()> {
     }
     let forged: u64 = rows.iter().map(|r| r.forged_acted).sum();
     writeln!(out, "forged frames acted on, in all: {forged}")?;
+    if forged > 0 {
+        anyhow::bail!("{forged} forged frames were acted on: a forged frame steered the train");
+    }
     Ok(())
 }

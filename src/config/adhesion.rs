@@ -9,7 +9,7 @@ use crate::model::curves::Curve;
 use crate::model::error::FieldError;
 use serde::{Deserialize, Serialize};
 
-/// A named adhesion curve (README "Adhesion" gives each one's source).
+/// A named adhesion curve (docs/adhesion.md gives each one's source).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Rail {

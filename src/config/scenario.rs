@@ -16,6 +16,20 @@ pub struct ScenarioFile {
     pub expect: Vec<Expectation>,
     /// The rail's patches (`[[adhesion.section]]`), added to the parameter set's.
     pub rail: Vec<super::params::SectionParams>,
+    /// The train its expectations were written for (`[train]`), if it names one.
+    pub train: Option<Train>,
+}
+
+/// `[train]`: the parameter set and the speed a scenario's expectations assume (its level is
+/// its steps'). `run --scenario` takes them, and refuses a command line that says otherwise.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Train {
+    pub preset: Option<String>,
+    /// A parameter file, relative to the scenario file's folder.
+    pub config: Option<std::path::PathBuf>,
+    pub consist: Option<String>,
+    pub v0_kmh: Option<f64>,
 }
 
 #[derive(Deserialize)]
@@ -31,6 +45,8 @@ struct Raw {
     expect: Vec<toml::Table>,
     #[serde(default)]
     adhesion: Option<RailPatches>,
+    #[serde(default)]
+    train: Option<Train>,
 }
 
 /// `[[adhesion.section]]` in a scenario: stretches of line with their own adhesion, as the
@@ -41,13 +57,25 @@ struct RailPatches {
     section: Vec<super::params::SectionParams>,
 }
 
-fn expectation(i: usize, mut t: toml::Table) -> Result<Expectation, ConfigError> {
+const KINDS: &str = "stop_distance, stop_time, eb_latched, reaches, e2e, safety_events, signal";
+
+fn expectation(text: &str, i: usize, mut t: toml::Table) -> Result<Expectation, ConfigError> {
     let field = |f: &str| format!("expect[{i}].{f}");
     let name = match t.remove("name") {
         None => None,
-        Some(toml::Value::String(s)) if !s.trim().is_empty() => Some(s),
+        // A name is a JUnit test case's and a line of the text report: one printable line.
+        Some(toml::Value::String(s))
+            if !s.trim().is_empty() && !s.chars().any(char::is_control) =>
+        {
+            Some(s)
+        }
         Some(v) => {
-            return Err(FieldError::new(field("name"), v, "a name (a non-empty string)").into());
+            return Err(FieldError::new(
+                field("name"),
+                v.to_string().escape_debug(),
+                "a name (a non-empty string without control characters)",
+            )
+            .into());
         }
     };
     let kind = t
@@ -55,16 +83,24 @@ fn expectation(i: usize, mut t: toml::Table) -> Result<Expectation, ConfigError>
         .and_then(|k| k.as_str())
         .unwrap_or("?")
         .to_string();
-    let check: Check = toml::Value::Table(t).try_into().map_err(|e: toml::de::Error| {
-        FieldError::new(
-            field("kind"),
-            &kind,
-            format!(
-                "a valid expectation: {}; kinds: stop_distance, stop_time, eb_latched, reaches, e2e, safety_events, signal",
-                e.message().trim()
-            ),
-        )
-    })?;
+    let check: Check = toml::Value::Table(t.clone())
+        .try_into()
+        .map_err(|e: toml::de::Error| match culprit(&t, &e) {
+            Some(key) => ConfigError::Toml {
+                field: Some(format!("expect[{i}] {key}")),
+                line: line_of(text, i, &key),
+                message: e.message().trim().to_string(),
+            },
+            None => FieldError::new(
+                field("kind"),
+                &kind,
+                format!(
+                    "a valid expectation: {}; kinds: {KINDS}",
+                    e.message().trim()
+                ),
+            )
+            .into(),
+        })?;
     check
         .validate()
         .map_err(|why| FieldError::new(field("kind"), &kind, why))?;
@@ -72,6 +108,44 @@ fn expectation(i: usize, mut t: toml::Table) -> Result<Expectation, ConfigError>
         name: name.unwrap_or_else(|| format!("expect[{i}] {kind}")),
         check,
     })
+}
+
+/// The key an expectation's error is about: the unknown one TOML names, or the one whose
+/// removal changes the error to its absence (a value of the wrong type).
+fn culprit(t: &toml::Table, e: &toml::de::Error) -> Option<String> {
+    let msg = e.message();
+    if let Some(rest) = msg.split("unknown field `").nth(1) {
+        return rest.split('`').next().map(str::to_string);
+    }
+    if msg.contains("missing field") {
+        return None;
+    }
+    t.keys().filter(|k| *k != "kind").find_map(|k| {
+        let mut u = t.clone();
+        u.remove(k);
+        match toml::Value::Table(u).try_into::<Check>() {
+            Ok(_) => Some(k.clone()),
+            Err(e2) if e2.message().contains(&format!("missing field `{k}`")) => Some(k.clone()),
+            Err(_) => None,
+        }
+    })
+}
+
+/// The line (1-based) of `key` in the i-th `[[expect]]` table of the text, or the table's own.
+fn line_of(text: &str, i: usize, key: &str) -> usize {
+    let lines: Vec<&str> = text.lines().collect();
+    let head = lines
+        .iter()
+        .enumerate()
+        .filter(|(_, l)| l.trim_start().starts_with("[[expect]]"))
+        .nth(i)
+        .map_or(0, |(n, _)| n);
+    let body = lines.iter().enumerate().skip(head + 1);
+    let body = body.take_while(|(_, l)| !l.trim_start().starts_with('['));
+    body.filter(|(_, l)| l.split('=').next().map(str::trim) == Some(key))
+        .map(|(n, _)| n + 1)
+        .next()
+        .unwrap_or(head + 1)
 }
 
 /// Parses and validates a scenario. Unknown keys and wrong types are errors that name the key.
@@ -96,7 +170,7 @@ pub fn parse_file(text: &str) -> Result<ScenarioFile, ConfigError> {
         .expect
         .into_iter()
         .enumerate()
-        .map(|(i, t)| expectation(i, t))
+        .map(|(i, t)| expectation(text, i, t))
         .collect::<Result<Vec<_>, _>>()?;
     let mut names: Vec<&str> = expect.iter().map(|e| e.name.as_str()).collect();
     names.sort_unstable();
@@ -113,7 +187,23 @@ pub fn parse_file(text: &str) -> Result<ScenarioFile, ConfigError> {
         faults,
         expect,
         rail: raw.adhesion.map(|a| a.section).unwrap_or_default(),
+        train: raw.train.map(check_train).transpose()?,
     })
+}
+
+fn check_train(t: Train) -> Result<Train, ConfigError> {
+    if t.preset.is_some() && t.config.is_some() {
+        return Err(FieldError::new(
+            "[train] config",
+            "given with preset",
+            "one of preset or config",
+        )
+        .into());
+    }
+    if let Some(v) = t.v0_kmh.filter(|v| !(v.is_finite() && *v > 0.0)) {
+        return Err(FieldError::new("[train] v0_kmh", v, "a speed > 0 km/h").into());
+    }
+    Ok(t)
 }
 
 /// The timeline alone.
@@ -189,6 +279,18 @@ mod tests {
             (
                 "name = 3\nkind = \"e2e\"\nclass = \"any\"\n",
                 "expect[0].name",
+            ),
+            (
+                "kind = \"stop_distance\"\nbogus = 1\nmin_m = 1.0\nmax_m = 2.0\n",
+                "`expect[0] bogus`, line 8",
+            ),
+            (
+                "kind = \"stop_distance\"\nmin_m = \"500\"\nmax_m = 600.0\n",
+                "`expect[0] min_m`, line 8",
+            ),
+            (
+                "name = \"a\\nFAIL b\"\nkind = \"e2e\"\nclass = \"any\"\n",
+                "without control characters",
             ),
         ] {
             let e = parse_file(&format!("{HEAD}[[expect]]\n{body}"))

@@ -175,7 +175,7 @@ mod tests {
             let p = presets::load(name).unwrap();
             check(&p.model().unwrap(), p.run.spec()).unwrap_or_else(|e| panic!("{name}: {e}"));
         }
-        // Issue 15: 200 t cars are inside the README's ranges, but their cylinders would need
+        // Issue 15: 200 t cars are inside docs/parameters.md's ranges, but their cylinders would need
         // more than the 1 023 kPa that PressureCar carries.
         let mut p = presets::load("paper-tm-mmt").unwrap();
         p.mass.motor_t = 200.0;

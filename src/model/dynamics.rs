@@ -1,6 +1,6 @@
 //! Eqns (2)-(5): the brake response as a dead time followed by two first-order lags, the running
 //! resistance and gradient, and the integration of speed and distance. The discretisation is the
-//! one fixed in the README ("The step, exactly") so that another implementation of the paper gets
+//! one fixed in docs/simulate.md ("The step, exactly") so that another implementation of the paper gets
 //! the same numbers.
 
 use serde::{Deserialize, Serialize};

@@ -126,7 +126,7 @@ impl<'m> Simulator<'m> {
         self.state
     }
 
-    /// Advances one step (the README's "The step, exactly"). `None` once the run has ended.
+    /// Advances one step (docs/simulate.md, "The step, exactly"). `None` once the run has ended.
     pub fn step(&mut self) -> Option<Step<'_>> {
         if self.state != State::Running {
             return None;

@@ -177,10 +177,30 @@ impl Reader {
             self.skipped += 1;
             return Ok(None);
         }
+        let (id, extended, data) = self.data_frame(id_s, &fields).map_err(err)?;
+        Ok(Some(LogFrame {
+            time_us: Some(abs),
+            iface: format!("can{}", channel.saturating_sub(1)),
+            id,
+            extended,
+            data,
+        }))
+    }
+}
+
+impl Reader {
+    /// A data frame's ID, whether it is 29-bit, and its bytes, from the fields after the
+    /// channel (`ID Rx d DLC B0 B1 …`).
+    fn data_frame(
+        &self,
+        id_s: &str,
+        fields: &[&str],
+    ) -> Result<(u32, bool, Vec<u8>), &'static str> {
+        let err = |why| why;
         let radix = if self.hex { 16 } else { 10 };
         let (id_s, extended) = match id_s.strip_suffix(['x', 'X']) {
             Some(s) => (s, true),
-            None => (*id_s, false),
+            None => (id_s, false),
         };
         let id = u32::from_str_radix(id_s, radix).map_err(|_| err("bad ID"))?;
         let dlc = fields
@@ -199,13 +219,7 @@ impl Reader {
         if id > if extended { 0x1FFF_FFFF } else { 0x7FF } {
             return Err(err("ID out of range"));
         }
-        Ok(Some(LogFrame {
-            time_us: Some(abs),
-            iface: format!("can{}", channel.saturating_sub(1)),
-            id,
-            extended,
-            data,
-        }))
+        Ok((id, extended, data))
     }
 }
 

@@ -34,6 +34,7 @@ use super::frame::Frame;
 use super::{MessageDef, plausible};
 use held::Delivered;
 pub use held::{Foreign, Held};
+pub use schedule::ARMED_AFTER;
 use schedule::Schedule;
 use settle::Queue;
 

@@ -21,7 +21,7 @@ pub(super) struct Schedule {
 }
 
 /// Frames acted on before a frame is judged early.
-pub(super) const ARMED_AFTER: u32 = 8;
+pub const ARMED_AFTER: u32 = 8;
 
 impl Schedule {
     pub(super) fn new(cycle: u64) -> Self {

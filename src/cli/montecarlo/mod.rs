@@ -4,9 +4,9 @@
 use super::InputError;
 use super::params::{ParamArgs, read_bounded, resolve, source_name};
 use super::progress::Progress;
-use anyhow::{Context, Result};
+use anyhow::Result;
 use clap::{Args, Subcommand};
-use emu_brake::analysis::montecarlo::{self, Draw, Report, Sample, Study};
+use emu_brake::analysis::montecarlo::{self, Report, Sample, Study};
 use emu_brake::config::ConfigError;
 use emu_brake::config::params::MonteCarloParams;
 use serde_json::json;
@@ -87,6 +87,9 @@ fn parse_shard(s: &str) -> Result<(u64, u64)> {
     }
     Ok((i - 1, n))
 }
+
+mod draws;
+use draws::{Header, read_draws, write_draws};
 
 fn study_section(path: &Path) -> Result<MonteCarloParams> {
     #[derive(serde::Deserialize)]
@@ -177,149 +180,6 @@ fn study(a: StudyArgs) -> Result<()> {
         s.base.run.v0_kmh
     );
     finish(&samples, &name, shards > 1, a.to.plot.as_deref(), a.to.json)
-}
-
-/// The first line of a draws file: which study, which slice.
-struct Header {
-    study: u64,
-    seed: u64,
-    n: u64,
-    shard: (u64, u64),
-}
-
-const COLUMNS: [&str; 11] = [
-    "draw",
-    "tau_s",
-    "t1_s",
-    "t2_s",
-    "curve_scale",
-    "mass_scale",
-    "mu",
-    "gradient_permille",
-    "stopped",
-    "stop_distance_m",
-    "stop_time_s",
-];
-
-fn write_draws(path: &Path, h: &Header, samples: &[Sample]) -> Result<()> {
-    let mut file = super::output::create(path, "draws CSV")?;
-    let written = (|| -> Result<()> {
-        let mut out = std::io::BufWriter::new(file.file());
-        writeln!(
-            out,
-            "# emu-brake montecarlo study {:016x} seed {} n {} shard {}/{}",
-            h.study, h.seed, h.n, h.shard.0, h.shard.1
-        )?;
-        let mut w = csv::Writer::from_writer(out);
-        w.write_record(COLUMNS)?;
-        for s in samples {
-            let d = &s.draw;
-            w.write_record([
-                s.i.to_string(),
-                d.tau_s.to_string(),
-                d.t1_s.to_string(),
-                d.t2_s.to_string(),
-                d.curve_scale.to_string(),
-                d.mass_scale.to_string(),
-                d.mu.map(|m| m.to_string()).unwrap_or_default(),
-                d.gradient_permille.to_string(),
-                s.stopped.to_string(),
-                s.stop_distance_m.to_string(),
-                s.stop_time_s.to_string(),
-            ])?;
-        }
-        Ok(w.flush()?)
-    })();
-    written.with_context(|| format!("writing `{}`", path.display()))?;
-    super::output::commit(file)
-}
-
-fn read_header(line: &str, path: &Path) -> Result<Header> {
-    let bad = || {
-        InputError(format!(
-            "`{}`: its first line is not a `montecarlo --out` header: {line:?}",
-            path.display()
-        ))
-    };
-    let w: Vec<&str> = line.split_whitespace().collect();
-    let (Some(study), Some(seed), Some(n), Some(shard)) = (w.get(4), w.get(6), w.get(8), w.get(10))
-    else {
-        return Err(bad().into());
-    };
-    let (i, k) = shard.split_once('/').ok_or_else(bad)?;
-    Ok(Header {
-        study: u64::from_str_radix(study, 16).map_err(|_| bad())?,
-        seed: seed.parse().map_err(|_| bad())?,
-        n: n.parse().map_err(|_| bad())?,
-        shard: (i.parse().map_err(|_| bad())?, k.parse().map_err(|_| bad())?),
-    })
-}
-
-fn read_draws(path: &Path) -> Result<(Header, Vec<Sample>)> {
-    let text = super::params::read_at_most(path, "draws CSV", 1 << 32, "a montecarlo --out file")?;
-    let (first, rest) = text.split_once('\n').unwrap_or((&text, ""));
-    let head = read_header(first, path)?;
-    let mut r = csv::Reader::from_reader(rest.as_bytes());
-    let mut out = Vec::new();
-    for (line, rec) in r.records().enumerate() {
-        let at = || format!("`{}` line {}", path.display(), line + 3);
-        let rec = rec.map_err(|e| {
-            InputError(format!("{}: {e}; expected {} columns", at(), COLUMNS.len()))
-        })?;
-        // Every cell a finite number, none negative (a draw's index, times, scales and
-        // distances; a gradient alone may be negative).
-        let f = |k: usize| -> Result<f64> {
-            let cell = rec.get(k).unwrap_or("");
-            let v: f64 = cell.parse().unwrap_or(f64::NAN);
-            if !v.is_finite() || (v < 0.0 && COLUMNS[k] != "gradient_permille") {
-                let want = if COLUMNS[k] == "gradient_permille" {
-                    "a finite number"
-                } else {
-                    "a finite number ≥ 0"
-                };
-                return Err(InputError(format!(
-                    "{}: {} = {cell:?}; expected {want}",
-                    at(),
-                    COLUMNS.get(k).unwrap_or(&"?")
-                ))
-                .into());
-            }
-            Ok(v)
-        };
-        let stopped = match rec.get(8) {
-            Some("true") => true,
-            Some("false") => false,
-            other => {
-                return Err(InputError(format!(
-                    "{}: stopped = {:?}; expected true or false",
-                    at(),
-                    other.unwrap_or("")
-                ))
-                .into());
-            }
-        };
-        let mu = rec
-            .get(6)
-            .filter(|c| !c.is_empty())
-            .map(|_| f(6))
-            .transpose()?;
-        out.push(Sample {
-            i: f(0)? as u64,
-            draw: Draw {
-                tau_s: f(1)?,
-                t1_s: f(2)?,
-                t2_s: f(3)?,
-                curve_scale: f(4)?,
-                mass_scale: f(5)?,
-                mu,
-                gradient_permille: f(7)?,
-            },
-            stopped,
-            stop_distance_m: f(9)?,
-            stop_time_s: f(10)?,
-        });
-    }
-    Ok((head, out))
 }
 
 fn merge(a: MergeArgs) -> Result<()> {
