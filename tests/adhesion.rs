@@ -25,7 +25,7 @@ fn eb_from(v0_kmh: f64, p: &Params) -> RunSpec {
 
 fn on(mut p: Params, rail: Rail, efficiency: f64) -> Params {
     p.adhesion.enabled = true;
-    p.adhesion.curve = rail;
+    p.adhesion.curve = Some(rail);
     p.adhesion.wsp_efficiency = efficiency;
     p
 }
@@ -191,7 +191,7 @@ fn a_low_patch_under_the_motor_cars_shifts_their_force_to_the_trailers() {
 fn adhesion_off_changes_nothing() {
     let base = paper();
     let mut off = paper();
-    off.adhesion.curve = Rail::Low;
+    off.adhesion.curve = Some(Rail::Low);
     off.adhesion.section.push(SectionParams {
         from_m: 0.0,
         to_m: 1e4,

@@ -130,7 +130,8 @@ impl Study {
         }
         if let Some(mu) = d.mu {
             p.adhesion.enabled = true;
-            p.adhesion.table = Some(vec![[0.0, mu]]);
+            p.adhesion.table = Some(crate::model::curves::Curve(vec![[0.0, mu]]));
+            p.adhesion.curve = None;
         }
         if self.base.montecarlo.gradient_permille.is_some() {
             p.resistance.gradient_permille = d.gradient_permille;

@@ -4,7 +4,7 @@ use super::InputError;
 use super::output::trace_rows;
 use super::params::{ParamArgs, base_params, resolve, source_name};
 use super::progress::Progress;
-use anyhow::Result;
+use anyhow::{Context, Result};
 use clap::Args;
 use emu_brake::config::ConfigError;
 use std::path::{Path, PathBuf};
@@ -43,13 +43,13 @@ pub struct SweepArgs {
     #[arg(long, default_value = "1N..7N,EB")]
     pub levels: String,
     /// Initial speeds, km/h: `FROM:TO:STEP` or a list.
-    #[arg(long, default_value = "80:350:10")]
+    #[arg(long, default_value = "80:350:10", allow_negative_numbers = true)]
     pub v0: String,
     /// Loads: AW0…AW3 (the file's `[load]`, t a car) or tonnes a car.
     #[arg(long, default_value = "AW0")]
     pub load: String,
     /// The step, s.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub dt: Option<f64>,
     /// The CSV to write (default: standard output).
     #[arg(long)]
@@ -109,7 +109,7 @@ pub fn plot(a: PlotArgs) -> Result<()> {
         }
     };
     let title = a.title.unwrap_or(title);
-    let ext = a.out.extension().and_then(|e| e.to_str()).unwrap_or("");
+    let ext = super::outputs::figure_ext(&a.out);
     let file = super::output::create_with_suffix(&a.out, "figure", &format!(".{ext}"))?;
     render(&trace, &title, file.working_path(), a.width, a.height).map_err(|e| match e {
         emu_brake::analysis::plot::PlotError::Draw { why, .. } => {
@@ -222,25 +222,29 @@ fn write_sweep(
         None => Box::new(std::io::stdout().lock()),
     };
     let mut w = csv::Writer::from_writer(sink);
-    w.write_record(sweep_header(cars))?;
-    let cell = |v: &Vec<f64>, i: usize| v.get(i).map(|x| x.to_string()).unwrap_or_default();
-    for r in rows {
-        let mut rec = vec![
-            r.consist.clone(),
-            r.level.to_string(),
-            r.v0_kmh.to_string(),
-            r.load.clone(),
-            r.added_t.to_string(),
-            r.stopped.to_string(),
-            r.stop_distance_m.to_string(),
-            r.stop_time_s.to_string(),
-            r.mean_decel_mps2.to_string(),
-        ];
-        rec.extend((0..cars).map(|i| cell(&r.peak_pneumatic_kn, i)));
-        rec.extend((0..cars).map(|i| cell(&r.peak_pressure_kpa, i)));
-        w.write_record(&rec)?;
-    }
-    w.flush()?;
+    let written = (|| -> Result<()> {
+        w.write_record(sweep_header(cars))?;
+        let cell = |v: &Vec<f64>, i: usize| v.get(i).map(|x| x.to_string()).unwrap_or_default();
+        for r in rows {
+            let mut rec = vec![
+                r.consist.clone(),
+                r.level.to_string(),
+                r.v0_kmh.to_string(),
+                r.load.clone(),
+                r.added_t.to_string(),
+                r.stopped.to_string(),
+                r.stop_distance_m.to_string(),
+                r.stop_time_s.to_string(),
+                r.mean_decel_mps2.to_string(),
+            ];
+            rec.extend((0..cars).map(|i| cell(&r.peak_pneumatic_kn, i)));
+            rec.extend((0..cars).map(|i| cell(&r.peak_pressure_kpa, i)));
+            w.write_record(&rec)?;
+        }
+        Ok(w.flush()?)
+    })();
+    let name = out.map_or("standard output".into(), |p| format!("`{}`", p.display()));
+    written.with_context(|| format!("writing {name}"))?;
     drop(w);
     file.map_or(Ok(()), super::output::commit)
 }

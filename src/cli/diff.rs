@@ -22,13 +22,13 @@ pub struct DiffArgs {
     #[arg(long = "tolerance")]
     pub tolerances: Vec<String>,
     /// Frames of one message this close in time (ms) are the same sample.
-    #[arg(long, default_value_t = 5.0)]
+    #[arg(long, default_value_t = 5.0, allow_negative_numbers = true)]
     pub time_tolerance: f64,
     /// Compare from this time on, s since each capture's first frame.
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     pub from: f64,
     /// Compare up to this time, s.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub to: Option<f64>,
     /// The report as JSON.
     #[arg(long)]

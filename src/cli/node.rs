@@ -28,7 +28,7 @@ pub struct NodeArgs {
     #[arg(long, value_delimiter = ',')]
     pub units: Option<Vec<usize>>,
     /// The tick, ms (1 to 100).
-    #[arg(long, default_value_t = 10.0)]
+    #[arg(long, default_value_t = 10.0, allow_negative_numbers = true)]
     pub tick_ms: f64,
     /// `real` or `virtual`. Default: virtual on the virtual bus, real on an interface.
     #[arg(long)]
@@ -84,7 +84,7 @@ pub struct NodeArgs {
     pub stall: Vec<String>,
     /// Make every role miss this share of its ticks at random (0 to 0.5), seeded: P[:SEED];
     /// never more in a row than one less than --timeout-ticks.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub miss_ticks: Option<String>,
     /// Exit 1 if any tick was missed: the run did not keep real time.
     #[arg(long)]
@@ -158,6 +158,13 @@ fn read_inject(path: &Path) -> Result<InjectLog> {
     for f in frames {
         let f = f.map_err(|e| InputError(e.to_string()))?;
         t0_us = t0_us.or(Some(f.time_us.unwrap_or(0)));
+    }
+    if t0_us.is_none() {
+        return Err(InputError(format!(
+            "--inject `{}`: no CAN frames in the log; expected frames to put on the bus",
+            path.display()
+        ))
+        .into());
     }
     Ok(InjectLog {
         path: path.to_path_buf(),

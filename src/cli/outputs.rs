@@ -85,6 +85,15 @@ pub fn check(outs: &[Output]) -> Result<()> {
 
 /// The output's file as one path (its folder resolved), or why it cannot be written.
 fn check_one(o: &Output) -> Result<PathBuf, String> {
+    if let Ok(m) = std::fs::metadata(o.path) {
+        if m.is_dir() {
+            return Err("is a folder; expected a file".into());
+        }
+        if !m.is_file() {
+            // A device or a FIFO: written in place (shell::atomic), in its format's default.
+            return std::fs::canonicalize(o.path).map_err(|e| e.to_string());
+        }
+    }
     match o.kind {
         Kind::File => {}
         Kind::Capture => {
@@ -102,15 +111,6 @@ fn check_one(o: &Output) -> Result<PathBuf, String> {
                     ext(o.path)
                 ));
             }
-        }
-    }
-    if let Ok(m) = std::fs::metadata(o.path) {
-        if m.is_dir() {
-            return Err("is a folder; expected a file".into());
-        }
-        if !m.is_file() {
-            // A device or a FIFO: written in place (shell::atomic).
-            return std::fs::canonicalize(o.path).map_err(|e| e.to_string());
         }
     }
     let Some(name) = o.path.file_name() else {
@@ -137,6 +137,11 @@ fn check_one(o: &Output) -> Result<PathBuf, String> {
         .tempfile_in(&dir)
         .map_err(|e| format!("cannot write in its folder `{}`: {e}", dir.display()))?;
     Ok(dir.join(name))
+}
+
+/// A figure's format by its extension; a device or FIFO (which has none) gets a PNG.
+pub fn figure_ext(p: &Path) -> &str {
+    p.extension().and_then(|e| e.to_str()).unwrap_or("png")
 }
 
 fn ext(p: &Path) -> String {

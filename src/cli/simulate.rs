@@ -57,14 +57,14 @@ pub struct ValidateArgs {
 /// `--rail`: the line curve of the adhesion model, which it turns on.
 pub(super) fn with_rail(mut p: Params, rail: Option<&str>) -> Result<Params> {
     let Some(r) = rail else { return Ok(p) };
-    p.adhesion.curve = match r.trim().to_ascii_lowercase().as_str() {
+    p.adhesion.curve = Some(match r.trim().to_ascii_lowercase().as_str() {
         "dry" => Rail::Dry,
         "wet" => Rail::Wet,
         "low" => Rail::Low,
         _ => {
             return Err(InputError(format!("--rail `{r}`: expected dry, wet or low")).into());
         }
-    };
+    });
     p.adhesion.enabled = true;
     p.adhesion.table = None;
     Ok(p)
@@ -95,7 +95,7 @@ pub fn simulate(a: SimulateArgs) -> Result<()> {
             "{name}: {}, {} from {} km/h, brake force against adhesion",
             model.consist, spec.level, spec.v0_kmh
         );
-        let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("");
+        let ext = super::outputs::figure_ext(path);
         let file = super::output::create_with_suffix(path, "figure", &format!(".{ext}"))?;
         emu_brake::analysis::slideplot::render(&model, spec, &title, file.working_path()).map_err(
             |e| {

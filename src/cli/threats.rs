@@ -26,7 +26,7 @@ pub struct ThreatsArgs {
     #[command(flatten)]
     pub params: ParamArgs,
     /// When each attack starts, s of node time (it lasts 2 s).
-    #[arg(long, default_value_t = 5.0)]
+    #[arg(long, default_value_t = 5.0, allow_negative_numbers = true)]
     pub at: f64,
     /// Print the matrix as JSON.
     #[arg(long)]

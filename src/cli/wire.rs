@@ -24,7 +24,7 @@ pub struct BusloadArgs {
     #[arg(long)]
     pub consist: String,
     /// The node's tick, ms (tick-driven messages run at it).
-    #[arg(long, default_value_t = 10.0)]
+    #[arg(long, default_value_t = 10.0, allow_negative_numbers = true)]
     pub tick_ms: f64,
     /// Bit rate, bit/s.
     #[arg(long, default_value_t = 500_000)]

@@ -23,11 +23,12 @@ pub enum Rail {
 pub struct AdhesionParams {
     /// Off by default: the paper's method, every car giving what it is asked.
     pub enabled: bool,
-    /// The line's adhesion, a named curve…
-    pub curve: Rail,
-    /// …or `[[v_kmh, mu], …]`, which wins when given.
+    /// The line's adhesion, a named curve (dry when neither is given)…
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub table: Option<Vec<[f64; 2]>>,
+    pub curve: Option<Rail>,
+    /// …or `[[v_kmh, mu], …]`; not both.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub table: Option<Curve>,
     /// η: the share of the adhesion limit a sliding car gets under its WSP.
     pub wsp_efficiency: f64,
     /// The share of a car's weight on braked axles (every axle of an EMU car is braked).
@@ -42,7 +43,7 @@ impl Default for AdhesionParams {
     fn default() -> Self {
         Self {
             enabled: false,
-            curve: Rail::Dry,
+            curve: None,
             table: None,
             wsp_efficiency: 0.85,
             braked_share: 1.0,
@@ -61,7 +62,7 @@ pub struct SectionParams {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub curve: Option<Rail>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub table: Option<Vec<[f64; 2]>>,
+    pub table: Option<Curve>,
     /// The line's adhesion times this.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub factor: Option<f64>,
@@ -76,7 +77,8 @@ fn named(r: Rail) -> MuCurve {
 }
 
 /// A μ table: speeds from 0 and rising, each μ above 0 and at most 1.
-fn table(field: &str, t: &[[f64; 2]]) -> Result<MuCurve, FieldError> {
+fn table(field: &str, t: &Curve) -> Result<MuCurve, FieldError> {
+    let t = &t.0;
     if t.is_empty() {
         return Err(FieldError::new(
             field,
@@ -103,7 +105,7 @@ fn table(field: &str, t: &[[f64; 2]]) -> Result<MuCurve, FieldError> {
         }
         last = Some(v);
     }
-    Ok(MuCurve::Table(Curve(t.to_vec())))
+    Ok(MuCurve::Table(Curve(t.clone())))
 }
 
 impl SectionParams {
@@ -151,9 +153,7 @@ impl AdhesionParams {
         consist: &Consist,
         mass_kg: &[f64],
     ) -> Result<Option<Adhesion>, FieldError> {
-        if !self.enabled {
-            return Ok(None);
-        }
+        // Checked whether on or off: a file that turns it on later must not find it bad then.
         if !(self.wsp_efficiency.is_finite()
             && self.wsp_efficiency > 0.0
             && self.wsp_efficiency <= 1.0)
@@ -166,9 +166,16 @@ impl AdhesionParams {
         }
         range("adhesion.braked_share", self.braked_share, 0.01, 1.0, "")?;
         range("adhesion.car_length_m", self.car_length_m, 5.0, 50.0, " m")?;
-        let line = match &self.table {
-            Some(t) => table("adhesion.table", t)?,
-            None => named(self.curve),
+        let line = match (&self.table, self.curve) {
+            (Some(t), None) => table("adhesion.table", t)?,
+            (None, c) => named(c.unwrap_or(Rail::Dry)),
+            (Some(_), Some(c)) => {
+                return Err(FieldError::new(
+                    "adhesion.curve",
+                    format!("{c:?} with a table"),
+                    "one of curve or table",
+                ));
+            }
         };
         let sections = self
             .section
@@ -176,6 +183,9 @@ impl AdhesionParams {
             .enumerate()
             .map(|(i, s)| s.resolve(i))
             .collect::<Result<_, _>>()?;
+        if !self.enabled {
+            return Ok(None);
+        }
         let g = crate::model::adhesion::G;
         Ok(Some(Adhesion {
             line,

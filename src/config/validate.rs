@@ -76,6 +76,16 @@ impl Params {
                     ),
                 ));
             }
+            if let Some(j) = m.overrides.iter().take(i).position(|x| x.car == o.car) {
+                return Err(FieldError::new(
+                    format!("mass.overrides[{i}].car"),
+                    o.car,
+                    format!(
+                        "each car once (mass.overrides[{j}] gives car {} already)",
+                        o.car
+                    ),
+                ));
+            }
             positive(
                 &format!("mass.overrides[{i}].mass_t"),
                 o.mass_t,

@@ -85,9 +85,29 @@ impl<'de> Deserialize<'de> for BrakeLevel {
 }
 
 /// A (speed km/h, deceleration m/s²) table: linear between points, constant outside them.
+/// Read as `[[v, a], …]`: a point of one or three numbers is an error, not a pair taken from
+/// its first two.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(transparent)]
+#[serde(try_from = "Vec<Vec<f64>>")]
 pub struct Curve(pub Vec<[f64; 2]>);
+
+impl TryFrom<Vec<Vec<f64>>> for Curve {
+    type Error = String;
+    fn try_from(points: Vec<Vec<f64>>) -> Result<Self, String> {
+        points
+            .iter()
+            .enumerate()
+            .map(|(i, p)| match p[..] {
+                [v, y] => Ok([v, y]),
+                _ => Err(format!(
+                    "point {i} has {} numbers; expected pairs [speed km/h, value]",
+                    p.len()
+                )),
+            })
+            .collect::<Result<_, _>>()
+            .map(Curve)
+    }
+}
 
 impl Curve {
     pub fn validate(&self, field: &str) -> Result<(), FieldError> {

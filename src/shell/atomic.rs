@@ -11,6 +11,9 @@ use tempfile::NamedTempFile;
 enum Sink {
     Temp(NamedTempFile),
     Direct(File),
+    /// A device written by a backend that goes by the file's suffix (a plot): it draws into a
+    /// temporary file of that suffix, copied onto the device at the commit.
+    Relay(NamedTempFile, File),
 }
 
 pub struct AtomicFile {
@@ -23,7 +26,10 @@ impl AtomicFile {
     /// An error here is the path's: a folder that does not exist or cannot be written.
     pub fn create_with_suffix(path: &Path, suffix: &str) -> io::Result<Self> {
         let in_place = std::fs::metadata(path).is_ok_and(|m| !m.is_file());
-        let sink = if in_place {
+        let sink = if in_place && suffix != ".tmp" {
+            let temp = tempfile::Builder::new().suffix(suffix).tempfile()?;
+            Sink::Relay(temp, File::create(path)?)
+        } else if in_place {
             Sink::Direct(File::create(path)?)
         } else {
             let dir = match path.parent() {
@@ -66,14 +72,14 @@ impl AtomicFile {
     /// Where the bytes go until `commit` (the target itself when written in place).
     pub fn working_path(&self) -> &Path {
         match &self.sink {
-            Sink::Temp(t) => t.path(),
+            Sink::Temp(t) | Sink::Relay(t, _) => t.path(),
             Sink::Direct(_) => &self.path,
         }
     }
 
     pub fn file(&mut self) -> &mut File {
         match &mut self.sink {
-            Sink::Temp(t) => t.as_file_mut(),
+            Sink::Temp(t) | Sink::Relay(t, _) => t.as_file_mut(),
             Sink::Direct(f) => f,
         }
     }
@@ -86,6 +92,10 @@ impl AtomicFile {
                 t.persist(&self.path).map(|_| ()).map_err(|e| e.error)
             }
             Sink::Direct(f) => f.sync_data().or(Ok(())),
+            Sink::Relay(t, mut f) => {
+                std::io::copy(&mut File::open(t.path())?, &mut f)?;
+                io::Write::flush(&mut f)
+            }
         }
     }
 }

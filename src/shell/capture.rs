@@ -52,6 +52,10 @@ impl LogFormat {
             "asc" => Ok(Self::Asc),
             "blf" => Ok(Self::Blf),
             _ if path == Path::new("-") => Ok(Self::Candump),
+            // A device or FIFO without an extension (`/dev/full`, `/dev/stdout`): candump text.
+            "" if std::fs::metadata(path).is_ok_and(|m| !m.is_file() && !m.is_dir()) => {
+                Ok(Self::Candump)
+            }
             _ => Err(CaptureError::Extension {
                 path: path.display().to_string(),
                 ext,
@@ -190,6 +194,11 @@ impl CaptureReader {
             *n += 1;
             let no = *n;
             match got {
+                Ok(0) if asc.as_ref().is_some_and(|a| !a.dated()) => {
+                    return Err(self.format_error(
+                        "not an ASC log: no `date …` line (an ASC log begins with one)".into(),
+                    ));
+                }
                 Ok(0) => return Ok(None),
                 Ok(len) if len as u64 >= MAX_LINE && !line.ends_with('\n') => {
                     return Err(self.format_error(format!(

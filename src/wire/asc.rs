@@ -80,6 +80,11 @@ pub struct Reader {
 }
 
 impl Reader {
+    /// Whether the log had its `date` line: at its end, a file without one was no ASC log.
+    pub fn dated(&self) -> bool {
+        self.dated
+    }
+
     pub fn new() -> Self {
         Self {
             hex: true,

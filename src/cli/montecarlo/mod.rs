@@ -4,7 +4,7 @@
 use super::InputError;
 use super::params::{ParamArgs, read_bounded, resolve, source_name};
 use super::progress::Progress;
-use anyhow::Result;
+use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
 use emu_brake::analysis::montecarlo::{self, Report, Sample, Study};
 use emu_brake::config::ConfigError;
@@ -37,7 +37,7 @@ pub struct StudyArgs {
     #[arg(long)]
     pub study: Option<PathBuf>,
     /// The number of draws.
-    #[arg(long, default_value_t = 1000)]
+    #[arg(long, default_value_t = 1000, allow_negative_numbers = true)]
     pub n: u64,
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -98,8 +98,13 @@ fn study_section(path: &Path) -> Result<MonteCarloParams> {
         montecarlo: MonteCarloParams,
     }
     let text = read_bounded(path, "study file")?;
-    let f: File = toml::from_str(&text).map_err(|e| ConfigError::toml(&text, &e))?;
-    f.montecarlo.validate().map_err(ConfigError::from)?;
+    let f: File = toml::from_str(&text)
+        .map_err(|e| ConfigError::toml(&text, &e))
+        .with_context(|| format!("in study file `{}`", path.display()))?;
+    f.montecarlo
+        .validate()
+        .map_err(ConfigError::from)
+        .with_context(|| format!("in study file `{}`", path.display()))?;
     Ok(f.montecarlo)
 }
 
@@ -268,7 +273,7 @@ fn finish(
             .filter(|s| s.stopped)
             .map(|s| s.stop_distance_m)
             .collect();
-        let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("");
+        let ext = super::outputs::figure_ext(path);
         let file = super::output::create_with_suffix(path, "figure", &format!(".{ext}"))?;
         emu_brake::analysis::mcplot::render(&d, &r, name, file.working_path()).map_err(|e| {
             anyhow::anyhow!(

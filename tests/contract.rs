@@ -1,0 +1,533 @@
+//! One contract for every input and output (issue 28), checked by one table. Every reader, every
+//! writer and every numeric option of the binary has a row; each row runs against the shared
+//! corpus of its kind, and each outcome must be the documented one:
+//! - exit 2 for a bad input or a bad output path, exit 1 for a failed write (/dev/full), 0 only
+//!   where the row says the case is valid;
+//! - on an error, one line on stderr, `error: …`, naming the file (or the option) it is about;
+//! - no panic, and memory bounded (each run under a 2 GiB address-space limit);
+//! - nothing half-written: a failed run leaves no output and no temporary file behind.
+//!
+//! A new command or option ships with a row here.
+
+mod common;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// What a reader is fed: every case of the corpus, as a file of the reader's extension.
+const CAPTURE_CASES: &[(&str, &str)] = &[
+    ("empty", ""),
+    ("garbage", "hello\nworld\n"),
+    ("binary", "\u{0}\u{1}\u{2}\u{fffd}\u{7f}PK\u{3}\u{4}"),
+    ("negative time", "(-0.500000) vcan0 100#00\n"),
+    ("comma time", "(1,500000) vcan0 100#00\n"),
+    (
+        "time backwards",
+        "(2.000000) vcan0 7F0#00\n(1.000000) vcan0 7F0#00\n",
+    ),
+    ("29-bit ID out of range", "(1.000000) vcan0 7FFFFFFF#00\n"),
+    ("11-bit ID out of range", "(1.000000) vcan0 800#00\n"),
+    ("truncated line", "(1.000000) vcan0 10"),
+    ("a 5 kB line", ""),
+];
+
+/// A reader row: the command with `{}` where the input goes, and the cases it accepts (exit 0).
+struct Reader {
+    name: &'static str,
+    args: &'static [&'static str],
+    ext: &'static str,
+    valid: &'static [&'static str],
+}
+
+const READERS: &[Reader] = &[
+    Reader {
+        name: "decode .log",
+        args: &["decode", "{}"],
+        ext: "log",
+        valid: &["empty"],
+    },
+    Reader {
+        name: "decode .asc",
+        args: &["decode", "{}"],
+        ext: "asc",
+        valid: &[],
+    },
+    Reader {
+        name: "decode .blf",
+        args: &["decode", "{}"],
+        ext: "blf",
+        valid: &[],
+    },
+    Reader {
+        name: "diff A",
+        args: &["diff", "{}", "{}"],
+        ext: "log",
+        valid: &[],
+    },
+    Reader {
+        name: "monitor --once",
+        args: &["monitor", "--once", "{}"],
+        ext: "log",
+        valid: &["empty"],
+    },
+    Reader {
+        name: "run --inject",
+        args: &["run", "--t-max", "1", "--inject", "{}"],
+        ext: "log",
+        valid: &[],
+    },
+    Reader {
+        name: "plot capture",
+        args: &["plot", "{}", "--out", "OUT/p.png"],
+        ext: "log",
+        valid: &[],
+    },
+];
+
+/// Text inputs: the case's text under the reader's extension, and whether it is valid.
+const TEXT_CASES: &[(&str, &str)] = &[
+    ("empty", ""),
+    ("garbage", "hello = = world\n"),
+    ("binary", "\u{0}\u{1}\u{2}"),
+    ("nan", "v0_kmh = nan\n"),
+    (
+        "a valid file of another format",
+        "(1.000000) vcan0 100#00\n",
+    ),
+];
+
+const TEXT_READERS: &[Reader] = &[
+    Reader {
+        name: "simulate --config .toml",
+        args: &["simulate", "--config", "{}"],
+        ext: "toml",
+        // Every section has its defaults: an empty file is the paper's train.
+        valid: &["empty"],
+    },
+    Reader {
+        name: "simulate --config .json",
+        args: &["simulate", "--config", "{}"],
+        ext: "json",
+        valid: &[],
+    },
+    Reader {
+        name: "run --scenario",
+        args: &["run", "--scenario", "{}"],
+        ext: "toml",
+        valid: &[],
+    },
+    Reader {
+        name: "scenario FILE",
+        args: &["scenario", "{}", "--to-candump", "OUT/s.log"],
+        ext: "toml",
+        valid: &[],
+    },
+    Reader {
+        name: "montecarlo --study",
+        args: &["montecarlo", "--n", "2", "--study", "{}"],
+        ext: "toml",
+        valid: &[],
+    },
+    Reader {
+        name: "montecarlo merge",
+        args: &["montecarlo", "merge", "{}"],
+        ext: "csv",
+        valid: &[],
+    },
+    Reader {
+        name: "plot CSV",
+        args: &["plot", "{}", "--out", "OUT/p.png"],
+        ext: "csv",
+        valid: &[],
+    },
+];
+
+/// A writer row: the command with `{}` where the output path goes.
+struct Writer {
+    name: &'static str,
+    args: &'static [&'static str],
+    ext: &'static str,
+}
+
+const WRITERS: &[Writer] = &[
+    Writer {
+        name: "run --candump",
+        args: &["run", "--t-max", "2", "--candump", "{}"],
+        ext: "log",
+    },
+    Writer {
+        name: "run --csv",
+        args: &["run", "--t-max", "2", "--csv", "{}"],
+        ext: "csv",
+    },
+    Writer {
+        name: "simulate --csv",
+        args: &["simulate", "--csv", "{}"],
+        ext: "csv",
+    },
+    Writer {
+        name: "simulate --adhesion-plot",
+        args: &["simulate", "--rail", "low", "--adhesion-plot", "{}"],
+        ext: "png",
+    },
+    Writer {
+        name: "plot --out",
+        args: &["plot", "--out", "{}"],
+        ext: "svg",
+    },
+    Writer {
+        name: "sweep --out",
+        args: &[
+            "sweep",
+            "--consists",
+            "TM",
+            "--levels",
+            "EB",
+            "--v0",
+            "50",
+            "--out",
+            "{}",
+        ],
+        ext: "csv",
+    },
+    Writer {
+        name: "montecarlo --out",
+        args: &["montecarlo", "--n", "2", "--study", "STUDY", "--out", "{}"],
+        ext: "csv",
+    },
+    Writer {
+        name: "montecarlo --plot",
+        args: &["montecarlo", "--n", "2", "--study", "STUDY", "--plot", "{}"],
+        ext: "png",
+    },
+    Writer {
+        name: "scenario --to-candump",
+        args: &["scenario", "SCENARIO", "--to-candump", "{}"],
+        ext: "asc",
+    },
+];
+
+/// Numeric options: each value must be refused (exit 2) naming the option.
+/// The option, or the parameter file's field that an override is checked as (`run.v0_kmh`).
+const NUMBERS: &[(&str, &[&str])] = &[
+    ("--v0|v0_kmh", &["simulate", "--v0", "{}"]),
+    ("--dt|dt_s", &["simulate", "--dt", "{}"]),
+    ("--t-max|t_max_s", &["simulate", "--t-max", "{}"]),
+    ("--tick-ms", &["run", "--tick-ms", "{}"]),
+    (
+        "--tick-ms",
+        &["busload", "--consist", "TM", "--tick-ms", "{}"],
+    ),
+    ("--at", &["threats", "--at", "{}"]),
+    (
+        "--time-tolerance",
+        &["diff", "BASE", "BASE", "--time-tolerance", "{}"],
+    ),
+    ("--from", &["diff", "BASE", "BASE", "--from", "{}"]),
+    ("--v0", &["sweep", "--consists", "TM", "--v0", "{}"]),
+    ("--dt|dt_s", &["sweep", "--consists", "TM", "--dt", "{}"]),
+    ("--n", &["montecarlo", "--study", "STUDY", "--n", "{}"]),
+    ("--miss-ticks", &["run", "--miss-ticks", "{}"]),
+];
+const BAD_NUMBERS: &[&str] = &["nan", "inf", "-1", "1e309", "-0.5", "abc"];
+
+struct Outcome {
+    code: Option<i32>,
+    stderr: String,
+}
+
+/// Runs the binary under a 2 GiB address-space limit: a size field believed is an abort.
+fn emu(args: &[String], dir: &Path) -> Outcome {
+    let bin = env!("CARGO_BIN_EXE_emu-brake");
+    let o = Command::new("sh")
+        .arg("-c")
+        .arg("ulimit -v 2097152; exec \"$0\" \"$@\"")
+        .arg(bin)
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("sh runs");
+    Outcome {
+        code: o.status.code(),
+        stderr: String::from_utf8_lossy(&o.stderr).into_owned(),
+    }
+}
+
+/// An error's documented shape: exit `code`, one `error:` line naming `what`, no panic.
+fn assert_error(row: &str, case: &str, o: &Outcome, code: i32, what: &str) {
+    let lines: Vec<&str> = o.stderr.lines().filter(|l| !l.trim().is_empty()).collect();
+    assert!(
+        !o.stderr.contains("panicked"),
+        "{row} / {case}: a panic: {}",
+        o.stderr
+    );
+    assert_eq!(
+        o.code,
+        Some(code),
+        "{row} / {case}: exit {:?}: {}",
+        o.code,
+        o.stderr
+    );
+    let last = lines.last().copied().unwrap_or("");
+    assert!(
+        last.starts_with("error: "),
+        "{row} / {case}: no error line: {}",
+        o.stderr
+    );
+    assert!(
+        last.contains(what),
+        "{row} / {case}: the error does not name `{what}`: {last}"
+    );
+    let errors = lines.iter().filter(|l| l.starts_with("error")).count();
+    assert_eq!(errors, 1, "{row} / {case}: one error line: {}", o.stderr);
+}
+
+fn fill(args: &[&str], input: &Path, dir: &Path) -> Vec<String> {
+    let out = dir.join("out");
+    let _ = std::fs::create_dir_all(&out);
+    args.iter()
+        .map(|a| {
+            a.replace("{}", &input.display().to_string())
+                .replace("OUT", &out.display().to_string())
+        })
+        .collect()
+}
+
+/// Only the files a test laid remain: no output and no temporary file from a failed run.
+fn assert_nothing_written(row: &str, case: &str, dir: &Path, before: &[PathBuf]) {
+    let now = listing(dir);
+    let new: Vec<_> = now.iter().filter(|p| !before.contains(p)).collect();
+    assert!(new.is_empty(), "{row} / {case}: left behind {new:?}");
+}
+
+fn listing(dir: &Path) -> Vec<PathBuf> {
+    let mut v = Vec::new();
+    for e in std::fs::read_dir(dir).into_iter().flatten().flatten() {
+        let p = e.path();
+        if p.is_dir() {
+            v.extend(listing(&p));
+        }
+        v.push(p);
+    }
+    v.sort();
+    v
+}
+
+fn capture_case(dir: &Path, case: &str, text: &str, ext: &str) -> PathBuf {
+    let path = dir.join(format!("{}.{ext}", case.replace(' ', "_")));
+    let body = if case == "a 5 kB line" {
+        "1".repeat(5000)
+    } else {
+        text.to_string()
+    };
+    let body = match (ext, case) {
+        // The same cases in each format's own shape where it has one.
+        ("asc", "time backwards") => "date Mon Dec 15 02:30:00.000 pm 2025\nbase hex timestamps absolute\n 2.000000 1 7F0 Rx d 1 00\n 1.000000 1 7F0 Rx d 1 00\n".into(),
+        ("blf", "empty" | "garbage" | "binary") => body,
+        ("blf", _) => format!("LOGG{}", "\u{0}".repeat(3)) + "\u{f0}" + &"\u{0}".repeat(100),
+        _ => body,
+    };
+    std::fs::write(&path, body).expect("the case is written");
+    path
+}
+
+#[test]
+fn every_reader_keeps_the_contract_on_every_case() {
+    let dir = tempfile::tempdir().unwrap();
+    for r in READERS {
+        for (case, text) in CAPTURE_CASES {
+            let input = capture_case(dir.path(), case, text, r.ext);
+            let before = listing(dir.path());
+            let o = emu(&fill(r.args, &input, dir.path()), dir.path());
+            if r.valid.contains(case) {
+                assert_eq!(o.code, Some(0), "{} / {case}: {}", r.name, o.stderr);
+            } else {
+                let name = input.file_name().unwrap().to_string_lossy().into_owned();
+                assert_error(r.name, case, &o, 2, &name);
+                assert_nothing_written(r.name, case, dir.path(), &before);
+            }
+            std::fs::remove_file(&input).unwrap();
+        }
+    }
+}
+
+#[test]
+fn every_text_reader_keeps_the_contract_on_every_case() {
+    let dir = tempfile::tempdir().unwrap();
+    for r in TEXT_READERS {
+        for (case, text) in TEXT_CASES {
+            let input = dir
+                .path()
+                .join(format!("{}.{}", case.replace(' ', "_"), r.ext));
+            std::fs::write(&input, text).unwrap();
+            let before = listing(dir.path());
+            let o = emu(&fill(r.args, &input, dir.path()), dir.path());
+            if r.valid.contains(case) {
+                assert_eq!(o.code, Some(0), "{} / {case}: {}", r.name, o.stderr);
+                continue;
+            }
+            let name = input.file_name().unwrap().to_string_lossy().into_owned();
+            assert_error(r.name, case, &o, 2, &name);
+            assert_nothing_written(r.name, case, dir.path(), &before);
+        }
+    }
+}
+
+/// The files a writer row refers to besides its output: a study, a scenario, a capture.
+fn lay_inputs(dir: &Path) {
+    let study = "[montecarlo]\nmass_scale = { dist = \"uniform\", min = 1.0, max = 1.1 }\n";
+    std::fs::write(dir.join("study.toml"), study).unwrap();
+    let root = env!("CARGO_MANIFEST_DIR");
+    std::fs::copy(
+        format!("{root}/scripts/scenario-tcu-lost.toml"),
+        dir.join("s.toml"),
+    )
+    .unwrap();
+    let o = emu(
+        &[
+            "run".into(),
+            "--t-max".into(),
+            "2".into(),
+            "--candump".into(),
+            "base.log".into(),
+        ],
+        dir,
+    );
+    assert_eq!(o.code, Some(0), "{}", o.stderr);
+}
+
+fn writer_args(w: &Writer, out: &str, dir: &Path) -> Vec<String> {
+    let d = dir.display().to_string();
+    w.args
+        .iter()
+        .map(|a| {
+            a.replace("{}", out)
+                .replace("STUDY", &format!("{d}/study.toml"))
+                .replace("SCENARIO", &format!("{d}/s.toml"))
+        })
+        .collect()
+}
+
+#[test]
+fn every_writer_checks_its_path_before_the_work_and_fails_by_the_rule() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    lay_inputs(d);
+    std::fs::create_dir(d.join("folder")).unwrap();
+    for w in WRITERS {
+        let long_ok = format!("{}.{}", "n".repeat(254 - w.ext.len()), w.ext);
+        let long_bad = format!("{}.{}", "n".repeat(255 - w.ext.len()), w.ext);
+        let bad_cases: [(&str, String, i32, &str); 4] = [
+            (
+                "a folder",
+                d.join("folder").display().to_string(),
+                2,
+                "folder",
+            ),
+            (
+                "a missing folder",
+                d.join("no/x").display().to_string() + "." + w.ext,
+                2,
+                "no/x",
+            ),
+            (
+                "a 256-byte name",
+                d.join(&long_bad).display().to_string(),
+                2,
+                "at most 255",
+            ),
+            ("/dev/full", "/dev/full".into(), 1, "/dev/full"),
+        ];
+        for (case, out, code, what) in &bad_cases {
+            let before = listing(d);
+            let o = emu(&writer_args(w, out, d), d);
+            assert_error(w.name, case, &o, *code, what);
+            assert_nothing_written(w.name, case, d, &before);
+        }
+        let ok = d.join(&long_ok);
+        let o = emu(&writer_args(w, &ok.display().to_string(), d), d);
+        assert_eq!(
+            o.code,
+            Some(0),
+            "{} / a 255-byte name: {}",
+            w.name,
+            o.stderr
+        );
+        assert!(ok.is_file(), "{} / a 255-byte name: no file", w.name);
+        std::fs::remove_file(&ok).unwrap();
+        if w.ext != "csv" {
+            let before = listing(d);
+            let wrong = d.join("x.jpg").display().to_string();
+            let o = emu(&writer_args(w, &wrong, d), d);
+            assert_error(w.name, "a wrong extension", &o, 2, "x.jpg");
+            assert_nothing_written(w.name, "a wrong extension", d, &before);
+        }
+    }
+}
+
+#[test]
+fn two_outputs_on_one_path_are_refused_before_the_work() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    lay_inputs(d);
+    for args in [
+        &["run", "--candump", "a.log", "--csv", "a.log"][..],
+        &["run", "--candump", "a.log", "--candump", "./a.log"],
+        &[
+            "montecarlo",
+            "--n",
+            "2",
+            "--study",
+            "study.toml",
+            "--out",
+            "o.png",
+            "--plot",
+            "o.png",
+        ],
+        &[
+            "simulate",
+            "--rail",
+            "low",
+            "--csv",
+            "o.png",
+            "--adhesion-plot",
+            "o.png",
+        ],
+    ] {
+        let args: Vec<String> = args.iter().map(|s| s.to_string()).collect();
+        let before = listing(d);
+        let o = emu(&args, d);
+        assert_error(&args.join(" "), "one path", &o, 2, "the same file");
+        assert_nothing_written(&args.join(" "), "one path", d, &before);
+    }
+}
+
+#[test]
+fn every_numeric_option_refuses_what_is_not_a_number_in_range() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    lay_inputs(d);
+    for (flag, args) in NUMBERS {
+        for v in BAD_NUMBERS {
+            let a: Vec<String> = args
+                .iter()
+                .map(|a| {
+                    a.replace("{}", v)
+                        .replace("STUDY", "study.toml")
+                        .replace("BASE", "base.log")
+                })
+                .collect();
+            // A value clap cannot parse is its usage error (exit 2, naming the option too).
+            let o = emu(&a, d);
+            assert!(!o.stderr.contains("panicked"), "{a:?}: {}", o.stderr);
+            assert_eq!(
+                o.code,
+                Some(2),
+                "{a:?} = {v}: exit {:?}: {}",
+                o.code,
+                o.stderr
+            );
+            let named = flag.split('|').any(|f| o.stderr.contains(f));
+            assert!(named, "{a:?}: the error does not name {flag}: {}", o.stderr);
+        }
+    }
+}
