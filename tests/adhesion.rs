@@ -217,32 +217,23 @@ fn adhesion_off_changes_nothing() {
 
 #[test]
 fn a_bad_adhesion_key_is_named() {
-    let e = Params::from_toml("[adhesion]\nenabled = true\nwsp_efficiency = 1.5\n")
-        .unwrap()
-        .model()
-        .unwrap_err()
-        .to_string();
+    // Refused when the file is read (checked on or off), or at the latest by the model.
+    let err = |t: &str| match Params::from_toml(t) {
+        Err(e) => e.to_string(),
+        Ok(p) => p.model().unwrap_err().to_string(),
+    };
+    let e = err("[adhesion]\nenabled = true\nwsp_efficiency = 1.5\n");
     assert!(
         e.contains("adhesion.wsp_efficiency") && e.contains("1.5"),
         "{e}"
     );
-    let e = Params::from_toml("[adhesion]\nenabled = true\ntable = [[0, 0.2], [0, 0.1]]\n")
-        .unwrap()
-        .model()
-        .unwrap_err()
-        .to_string();
+    let e = err("[adhesion]\nenabled = true\ntable = [[0, 0.2], [0, 0.1]]\n");
     assert!(e.contains("adhesion.table[1][0]"), "{e}");
-    let e = Params::from_toml("[adhesion]\ncurve = \"icy\"\n")
-        .unwrap_err()
-        .to_string();
+    let e = err("[adhesion]\ncurve = \"icy\"\n");
     assert!(e.contains("icy") && e.contains("dry"), "{e}");
-    let text =
-        "[adhesion]\nenabled = true\n[[adhesion.section]]\nfrom_m = 10\nto_m = 5\nfactor = 0.5\n";
-    let e = Params::from_toml(text)
-        .unwrap()
-        .model()
-        .unwrap_err()
-        .to_string();
+    let e = err(
+        "[adhesion]\nenabled = true\n[[adhesion.section]]\nfrom_m = 10\nto_m = 5\nfactor = 0.5\n",
+    );
     assert!(e.contains("adhesion.section[0].to_m"), "{e}");
 }
 

@@ -267,3 +267,24 @@ fn once_summarises_a_capture_for_ci_logs() {
     let o = run(&["monitor", ccu.to_str().unwrap(), "--once", "--speed", "-1"]);
     assert_eq!(o.status.code(), Some(2));
 }
+
+#[test]
+fn a_train_wider_than_the_terminal_says_how_many_cars_it_hides() {
+    let d = tempfile::tempdir().unwrap();
+    let log = d.path().join("24.log");
+    ok_stdout(&[
+        "run",
+        "--consist",
+        "TMM+MMT+TMM+MMT+TMM+MMT+TMM+MMT",
+        "--level",
+        "EB",
+        "--v0",
+        "60",
+        "--candump",
+        log.to_str().unwrap(),
+    ]);
+    let s = screen("cars24", &log, 80, 24, "", "END OF CAPTURE");
+    let shown = s.matches("car ").count();
+    assert!(shown < 24, "{s}");
+    assert!(s.contains(&format!("{shown} of 24 cars shown")), "{s}");
+}

@@ -65,12 +65,16 @@ pub fn decode(a: DecodeArgs) -> Result<()> {
         d.line(&f, &mut line);
         writeln!(out, "{line}")?;
     }
-    if frames.skipped() > 0 {
-        writeln!(
+    match frames.skipped() {
+        0 => {}
+        1 => writeln!(
             out,
-            "({} entries that are not classic CAN data frames skipped: error frames, remote or CAN FD frames, other objects)",
-            frames.skipped()
-        )?;
+            "(1 entry skipped: a remote or CAN FD frame, or another object)"
+        )?,
+        n => writeln!(
+            out,
+            "({n} entries skipped: remote or CAN FD frames, or other objects)"
+        )?,
     }
     writeln!(out)?;
     write!(out, "{}", d.summary())?;

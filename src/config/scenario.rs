@@ -166,6 +166,17 @@ pub fn parse_file(text: &str) -> Result<ScenarioFile, ConfigError> {
                 .map_err(|e| FieldError::new(format!("fault[{i}]"), f, e.to_string()))
         })
         .collect::<Result<Vec<_>, _>>()?;
+    // A role fails once: a second fault for it would silently win or lose against the first.
+    for (i, f) in faults.iter().enumerate() {
+        if let Some(j) = faults.iter().take(i).position(|g| g.role == f.role) {
+            return Err(FieldError::new(
+                format!("fault[{i}]"),
+                raw.fault.get(i).map_or("", String::as_str),
+                format!("one fault a role (fault[{j}] is for the same role)"),
+            )
+            .into());
+        }
+    }
     let expect = raw
         .expect
         .into_iter()

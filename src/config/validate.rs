@@ -44,6 +44,9 @@ impl Params {
         self.check_resistance()?;
         self.check_brakes()?;
         self.montecarlo.validate()?;
+        // `[adhesion]` is checked on or off: a file that turns it on later must not fail then.
+        let cars = self.consist.cars();
+        self.adhesion.resolve(&self.consist, &vec![1.0; cars])?;
         Ok(())
     }
 

@@ -78,3 +78,25 @@ def test_emu_brake_reads_what_python_cans_writers_made(emu_brake, capture, tmp_p
         assert len(got) == len(expect), ext
         bad = [(a, b) for a, b in zip(expect, got) if a != b]
         assert not bad, f"{ext}: {len(bad)} frames differ, first {bad[0]}"
+
+
+def test_remote_and_error_frames_python_can_wrote_are_skipped_or_counted(emu_brake, tmp_path):
+    """Issue 28, row 1: a BLF remote frame of 0x100 is no BrakeCommand; ASC and BLF agree."""
+    msgs = [
+        can.Message(timestamp=BASE_S + 1.0, arbitration_id=0x100, is_extended_id=False,
+                    is_remote_frame=True, dlc=3, channel=0),
+        can.Message(timestamp=BASE_S + 1.1, arbitration_id=0, is_error_frame=True, channel=0),
+        can.Message(timestamp=BASE_S + 1.2, arbitration_id=0x7F0, is_extended_id=False,
+                    data=b"\x01", channel=0),
+    ]
+    for ext, writer in (("asc", can.ASCWriter), ("blf", can.BLFWriter)):
+        path = tmp_path / f"kinds.{ext}"
+        w = writer(path)
+        for m in msgs:
+            w.on_message_received(m)
+        w.stop()
+        out = emu_brake("decode", path).stdout
+        assert "BrakeCommand" not in out, f"{ext}: a remote frame decoded as data:\n{out}"
+        assert "ERRORFRAME" in out, f"{ext}: the error frame is not shown:\n{out}"
+        assert "(1 entry skipped" in out, f"{ext}: the remote frame is not counted:\n{out}"
+        assert " 7F0#01" in out, ext

@@ -214,7 +214,7 @@ impl Check {
                 within_ok(*within_ms)?;
                 match (at_least, at_most) {
                     (Some(x), None) | (None, Some(x)) if x.is_finite() => Ok(()),
-                    _ => Err("expected exactly one of at_least and at_most, finite".into()),
+                    _ => Err("exactly one of at_least and at_most, finite".into()),
                 }
             }
             Check::E2e { class, .. } if E2E_CLASSES.contains(&class.as_str()) => Ok(()),
@@ -251,7 +251,7 @@ impl Check {
                 match (equals, min, max) {
                     (Some(v), None, None) => value_of(sig, v).map(|_| ()),
                     (None, Some(lo), Some(hi)) => finite_range(*lo, *hi, "min/max"),
-                    _ => Err("expected either equals, or both min and max".into()),
+                    _ => Err("either equals, or both min and max".into()),
                 }
             }
         }

@@ -75,15 +75,12 @@ fn train(f: &mut Frame, area: Rect, view: &BusView) {
             None => units.push((c.unit, vec![i])),
         }
     }
-    let block = Block::default().borders(Borders::ALL).title(format!(
-        " train {} (FEB, FAB kN; pBC kPa) ",
-        view.consist()
-            .unwrap_or_else(|| "— no CarBrakeStatus yet".into())
-    ));
-    let inner = block.inner(area);
-    f.render_widget(block, area);
+    let inner = Block::default().borders(Borders::ALL).inner(area);
     let n: usize = units.iter().map(|(_, c)| c.len()).sum();
     let car_w = car_width(area.width, n as u16, units.len() as u16);
+    // Where each unit goes, and how many of its cars fit: a train wider than the terminal
+    // says how many cars it hides, never shows a part as if it were the whole.
+    let mut placed: Vec<(Rect, usize, &[usize])> = Vec::new();
     let (mut x, mut y) = (inner.x, inner.y);
     for (u, cars) in &units {
         let w = (cars.len() as u16 * car_w + 2).min(inner.width);
@@ -94,7 +91,23 @@ fn train(f: &mut Frame, area: Rect, view: &BusView) {
         if y + 6 > inner.y + inner.height {
             break;
         }
-        let r = Rect::new(x, y, w, 6);
+        let fit = usize::from(w.saturating_sub(2) / car_w.max(1)).min(cars.len());
+        placed.push((Rect::new(x, y, w, 6), *u, cars.get(..fit).unwrap_or(&[])));
+        x += w;
+    }
+    let shown: usize = placed.iter().map(|(_, _, c)| c.len()).sum();
+    let hidden = if shown < n {
+        format!(" {shown} of {n} cars shown, enlarge the terminal —")
+    } else {
+        String::new()
+    };
+    let block = Block::default().borders(Borders::ALL).title(format!(
+        "{hidden} train {} (FEB, FAB kN; pBC kPa) ",
+        view.consist()
+            .unwrap_or_else(|| "— no CarBrakeStatus yet".into())
+    ));
+    f.render_widget(block, area);
+    for (r, u, cars) in placed {
         let b = Block::default()
             .borders(Borders::ALL)
             .title(format!(" unit {u} "));
@@ -102,14 +115,10 @@ fn train(f: &mut Frame, area: Rect, view: &BusView) {
         f.render_widget(b, r);
         for (k, car) in cars.iter().enumerate() {
             let cx = ui.x + k as u16 * car_w;
-            if cx >= ui.x + ui.width {
-                break;
-            }
-            let cw = car_w.min(ui.x + ui.width - cx);
+            let cw = car_w.min((ui.x + ui.width).saturating_sub(cx));
             let p = Paragraph::new(car_lines(view, *car, usize::from(cw.saturating_sub(1))));
             f.render_widget(p, Rect::new(cx, ui.y, cw, ui.height));
         }
-        x += w;
     }
 }
 

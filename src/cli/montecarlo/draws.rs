@@ -86,6 +86,15 @@ fn read_header(line: &str, path: &Path) -> Result<Header> {
 pub(super) fn read_draws(path: &Path) -> Result<(Header, Vec<Sample>)> {
     let text =
         super::super::params::read_at_most(path, "draws CSV", 1 << 32, "a montecarlo --out file")?;
+    if !text.is_empty() && !text.ends_with('\n') {
+        // `--out` ends every row with a newline: a file without one at its end was cut short.
+        return Err(InputError(format!(
+            "`{}` line {}: the file ends mid-line; expected a whole `montecarlo --out` file (cut short?)",
+            path.display(),
+            text.lines().count()
+        ))
+        .into());
+    }
     let (first, rest) = text.split_once('\n').unwrap_or((&text, ""));
     let head = read_header(first, path)?;
     let mut r = csv::Reader::from_reader(rest.as_bytes());
