@@ -76,16 +76,22 @@ echo "== layout: no file over 400 lines, no function over 80"
 python3 scripts/check-size.py src build.rs
 echo "== cargo fmt --check"
 cargo fmt --all -- --check
-echo "== cargo build --release (the binary and the tests)"
+# The vcan suite is the longest step: its binary and the node's are built first, and it starts
+# while the rest builds and runs.
+echo "== cargo build --release (the binary and the vcan suite)"
 cargo build --release --locked -q
-cargo test --release --locked --no-run -q 2>&1 | grep -v '^ *Executable' || true
-took "the build"
+EMU_BRAKE_VM_SUITE=$(scripts/vcan-suite-path.sh)
+[ -x "$EMU_BRAKE_VM_SUITE" ] || { echo "the vcan suite did not build"; exit 1; }
+export EMU_BRAKE_VM_SUITE
+took "the build of the binary and the vcan suite"
 vm_log=target/vcan-suite.log
-mkdir -p target
 echo "== vcan suite, beside the rest (its output: $vm_log, shown at its end)"
 vcan_suite > "$vm_log" 2>&1 &
 vm_pid=$!
 trap 'kill "$vm_pid" 2>/dev/null || true' EXIT
+echo "== cargo build --release (the tests)"
+cargo test --release --locked --no-run -q 2>&1 | grep -v '^ *Executable' || true
+took "the build"
 echo "== cargo clippy --all-targets -- -D warnings"
 # A target folder of its own: the vcan suite's cargo calls must not wait on clippy's lock.
 CARGO_TARGET_DIR=target/clippy cargo clippy --locked --all-targets -q -- -D warnings

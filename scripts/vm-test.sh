@@ -65,14 +65,16 @@ for m in can can-raw can-dev vcan; do
 done
 
 # 3. Build on the host.
-echo "vm-test: building emu-brake and the vcan suite" >&2
-cargo build --release --locked -q
-suite=$(cargo test --release --locked --no-run --test vcan --message-format=json 2>/dev/null \
-  | python3 -c 'import json,sys
-for l in sys.stdin:
-    m = json.loads(l)
-    if m.get("reason") == "compiler-artifact" and m.get("executable") and m["target"]["name"] == "vcan":
-        print(m["executable"])')
+# EMU_BRAKE_VM_SUITE: the suite's executable, already built with target/release/emu-brake
+# (scripts/test.sh builds them first, so that the guest starts while the rest builds).
+if [ -n "${EMU_BRAKE_VM_SUITE:-}" ]; then
+  suite=$EMU_BRAKE_VM_SUITE
+  [ -x target/release/emu-brake ] || die "EMU_BRAKE_VM_SUITE is set but target/release/emu-brake is not built"
+else
+  echo "vm-test: building emu-brake and the vcan suite" >&2
+  cargo build --release --locked -q
+  suite=$(scripts/vcan-suite-path.sh)
+fi
 [ -x "$suite" ] || die "the vcan suite did not build"
 emu="$top/target/release/emu-brake"
 
