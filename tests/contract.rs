@@ -251,7 +251,8 @@ fn every_writer_checks_its_path_before_the_work_and_fails_by_the_rule() {
         );
         assert!(ok.is_file(), "{} / a 255-byte name: no file", w.name);
         std::fs::remove_file(&ok).unwrap();
-        if w.ext != "csv" {
+        // A capture's and a figure's format is their extension's; a CSV's and a JUnit file's is not.
+        if ["log", "asc", "blf", "png", "svg"].contains(&w.ext) {
             let before = listing(d);
             let wrong = d.join("x.jpg").display().to_string();
             let o = emu(&writer_args(w, &wrong, d), d);

@@ -14,22 +14,17 @@ fn out(o: &std::process::Output) -> String {
 
 /// `run --preset paper-tm-mmt --v0 120 --level 7N` captured in every format.
 fn base(dir: &Path) {
-    let o = run(&[
-        "run",
-        "--preset",
-        "paper-tm-mmt",
-        "--v0",
-        "120",
-        "--level",
-        "7N",
-        "--candump",
-        &format!("{}/base.log", dir.display()),
-        "--candump",
-        &format!("{}/base.asc", dir.display()),
-        "--candump",
-        &format!("{}/base.blf", dir.display()),
-    ]);
-    assert!(o.status.success(), "{}", err(&o));
+    let (log, asc, blf) = (
+        dir.join("base.log"),
+        dir.join("base.asc"),
+        dir.join("base.blf"),
+    );
+    let paths = [&log, &asc, &blf].map(|p| p.to_str().unwrap().to_string());
+    common::capture_7n(
+        dir,
+        "base.log",
+        &["--candump", &paths[1], "--candump", &paths[2]],
+    );
 }
 
 #[test]

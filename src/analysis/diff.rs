@@ -61,6 +61,20 @@ pub struct DiffReport {
     pub signals_compared: u64,
 }
 
+impl SignalDiff {
+    fn new(signal: String, tolerance: f64) -> Self {
+        Self {
+            signal,
+            tolerance,
+            compared: 0,
+            out_of_tolerance: 0,
+            first: None,
+            max_diff: 0.0,
+            max_at_s: 0.0,
+        }
+    }
+}
+
 impl DiffReport {
     pub fn within_tolerance(&self) -> bool {
         self.signals.is_empty() && self.unpaired.is_empty()
@@ -148,15 +162,7 @@ fn signal_diffs(msg: &MessageDef, p: &Pairing, o: &DiffOptions, out: &mut DiffRe
     for sig in msg.signals.iter().filter(|s| compared(s)) {
         out.signals_compared += 1;
         let tol = tolerance(o, msg, sig);
-        let mut d = SignalDiff {
-            signal: format!("{}.{}", msg.name, sig.name),
-            tolerance: tol,
-            compared: 0,
-            out_of_tolerance: 0,
-            first: None,
-            max_diff: 0.0,
-            max_at_s: 0.0,
-        };
+        let mut d = SignalDiff::new(format!("{}.{}", msg.name, sig.name), tol);
         for (t, fa, fb) in &p.pairs {
             let (va, vb) = (value(sig, fa), value(sig, fb));
             let diff = (va - vb).abs();
@@ -181,15 +187,7 @@ fn signal_diffs(msg: &MessageDef, p: &Pairing, o: &DiffOptions, out: &mut DiffRe
 /// A frame outside the DBC: compared byte for byte, its payload as one number.
 fn unknown_diffs(name: &str, p: &Pairing, out: &mut DiffReport) {
     let word = |f: &Frame| f.payload().iter().fold(0u64, |w, b| w << 8 | u64::from(*b)) as f64;
-    let mut d = SignalDiff {
-        signal: format!("{name}.bytes"),
-        tolerance: 0.0,
-        compared: 0,
-        out_of_tolerance: 0,
-        first: None,
-        max_diff: 0.0,
-        max_at_s: 0.0,
-    };
+    let mut d = SignalDiff::new(format!("{name}.bytes"), 0.0);
     for (t, fa, fb) in &p.pairs {
         d.compared += 1;
         if fa.payload() != fb.payload() {
@@ -200,6 +198,11 @@ fn unknown_diffs(name: &str, p: &Pairing, out: &mut DiffReport) {
     if d.out_of_tolerance > 0 {
         out.signals.push(d);
     }
+    unpaired(name, p, out);
+}
+
+/// The frames of a message with no partner, if any.
+fn unpaired(name: &str, p: &Pairing, out: &mut DiffReport) {
     if !p.only_a.is_empty() || !p.only_b.is_empty() {
         let first = [p.only_a.first(), p.only_b.first()]
             .into_iter()
@@ -240,18 +243,7 @@ pub fn compare(a: &[Sample], b: &[Sample], o: &DiffOptions) -> DiffReport {
             unknown_diffs(&name, &p, &mut out);
             continue;
         };
-        if !p.only_a.is_empty() || !p.only_b.is_empty() {
-            let first = [p.only_a.first(), p.only_b.first()]
-                .into_iter()
-                .flatten()
-                .min();
-            out.unpaired.push(Unpaired {
-                message: msg.name.to_string(),
-                only_in_a: p.only_a.len() as u64,
-                only_in_b: p.only_b.len() as u64,
-                first_s: first.map_or(0.0, |t| *t as f64 / 1e6),
-            });
-        }
+        unpaired(msg.name, &p, &mut out);
         signal_diffs(msg, &p, o, &mut out);
     }
     let first = |d: &SignalDiff| d.first.map_or(f64::INFINITY, |f| f.0);

@@ -148,6 +148,11 @@ pub const WRITERS: &[Writer] = &[
         ext: "csv",
     },
     Writer {
+        name: "run --junit",
+        args: &["run", "--scenario", "SCENARIO", "--junit", "{}"],
+        ext: "xml",
+    },
+    Writer {
         name: "simulate --csv",
         args: &["simulate", "--csv", "{}"],
         ext: "csv",

@@ -57,6 +57,14 @@ def decoded(emu_brake, path):
     return got
 
 
+def write(writer, path, msgs):
+    """`msgs` written to `path` by one of python-can's writers."""
+    w = writer(path)
+    for m in msgs:
+        w.on_message_received(m)
+    w.stop()
+
+
 # A Unix time, as a rig's capture has: python-can's BLF writer counts offsets from its first
 # frame but writes the start as zeros before 1990, which loses the first frame's time.
 BASE_S = 1_765_000_000
@@ -70,10 +78,7 @@ def test_emu_brake_reads_what_python_cans_writers_made(emu_brake, capture, tmp_p
     expect = [(round(m.timestamp * 1e6), m.arbitration_id, m.is_extended_id, bytes(m.data)) for m in msgs]
     for ext, writer in (("asc", can.ASCWriter), ("blf", can.BLFWriter)):
         path = tmp_path / f"py.{ext}"
-        w = writer(path)
-        for m in msgs:
-            w.on_message_received(m)
-        w.stop()
+        write(writer, path, msgs)
         got = decoded(emu_brake, path)
         assert len(got) == len(expect), ext
         bad = [(a, b) for a, b in zip(expect, got) if a != b]
@@ -91,10 +96,7 @@ def test_remote_and_error_frames_python_can_wrote_are_skipped_or_counted(emu_bra
     ]
     for ext, writer in (("asc", can.ASCWriter), ("blf", can.BLFWriter)):
         path = tmp_path / f"kinds.{ext}"
-        w = writer(path)
-        for m in msgs:
-            w.on_message_received(m)
-        w.stop()
+        write(writer, path, msgs)
         out = emu_brake("decode", path).stdout
         assert "BrakeCommand" not in out, f"{ext}: a remote frame decoded as data:\n{out}"
         assert "ERRORFRAME" in out, f"{ext}: the error frame is not shown:\n{out}"
