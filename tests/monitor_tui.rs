@@ -287,4 +287,8 @@ fn a_train_wider_than_the_terminal_says_how_many_cars_it_hides() {
     let shown = s.matches("car ").count();
     assert!(shown < 24, "{s}");
     assert!(s.contains(&format!("{shown} of 24 cars shown")), "{s}");
+    assert!(
+        s.contains(" of 27 nodes "),
+        "the nodes panel says it is cut: {s}"
+    );
 }

@@ -231,9 +231,20 @@ fn nodes(f: &mut Frame, area: Rect, view: &mut BusView) {
                 Style::default().fg(Color::Red).add_modifier(Modifier::BOLD),
             )),
         };
-        lines.push(line);
+        let healthy = matches!((p, n), (Presence::Present, Some(n)) if n.fault_bits == 0
+            && matches!(n.state, Some("OPERATIONAL") | None));
+        lines.push((healthy, line));
     }
-    let b = Block::default().borders(Borders::ALL).title(" nodes ");
+    // A node in trouble is never below the fold: those first, and the title says what is cut.
+    lines.sort_by_key(|(healthy, _)| *healthy);
+    let rows = usize::from(area.height.saturating_sub(2));
+    let title = if lines.len() > rows {
+        format!(" {rows} of {} nodes ", lines.len())
+    } else {
+        " nodes ".to_string()
+    };
+    let lines: Vec<Line> = lines.into_iter().map(|(_, l)| l).collect();
+    let b = Block::default().borders(Borders::ALL).title(title);
     f.render_widget(Paragraph::new(lines).block(b), area);
 }
 
