@@ -61,7 +61,7 @@ fn rows_3_9_10_27_text_captures_and_diff() {
     write_file(d, "swapped.log", &(lines.join("\n") + "\n"));
     let o = run(&["diff", &p("base.log"), &p("swapped.log")]);
     assert_eq!(o.status.code(), Some(2), "row 9: {}", err(&o));
-    assert!(err(&o).contains("time goes back"), "row 9: {}", err(&o));
+    assert!(err(&o).contains("goes back"), "row 9: {}", err(&o));
     let o = run(&["monitor", "--once", &p("swapped.log")]);
     assert_eq!(o.status.code(), Some(2), "row 9: {}", err(&o));
     // Row 10: nothing compared is no verdict.

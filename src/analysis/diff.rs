@@ -100,25 +100,29 @@ fn compared(sig: &SignalDef) -> bool {
     !sig.name.starts_with("E2E_")
 }
 
-fn by_id(frames: &[Sample], o: &DiffOptions) -> BTreeMap<u32, Vec<Sample>> {
-    let mut m: BTreeMap<u32, Vec<Sample>> = BTreeMap::new();
-    for s in frames
-        .iter()
-        .filter(|(t, _)| *t >= o.from_us && *t <= o.to_us)
-    {
-        m.entry(s.1.id).or_default().push(*s);
+/// A frame that no 11-bit `Frame` holds (a 29-bit ID, an error frame): µs since the capture's
+/// first frame, its ID (the error flag kept), its bytes.
+pub type Other = (u64, u32, Vec<u8>);
+
+fn by_id<T: Clone>(
+    frames: impl Iterator<Item = (u64, u32, T)>,
+    o: &DiffOptions,
+) -> BTreeMap<u32, Vec<(u64, T)>> {
+    let mut m: BTreeMap<u32, Vec<(u64, T)>> = BTreeMap::new();
+    for (t, id, f) in frames.filter(|(t, _, _)| *t >= o.from_us && *t <= o.to_us) {
+        m.entry(id).or_default().push((t, f));
     }
     m
 }
 
-struct Pairing {
-    pairs: Vec<(u64, Frame, Frame)>,
+struct Pairing<T> {
+    pairs: Vec<(u64, T, T)>,
     only_a: Vec<u64>,
     only_b: Vec<u64>,
 }
 
 /// In time order: a pair within the tolerance, else the earlier frame has no partner.
-fn pair(a: &[Sample], b: &[Sample], tol: u64) -> Pairing {
+fn pair<T: Clone>(a: &[(u64, T)], b: &[(u64, T)], tol: u64) -> Pairing<T> {
     let mut p = Pairing {
         pairs: Vec::new(),
         only_a: Vec::new(),
@@ -128,7 +132,7 @@ fn pair(a: &[Sample], b: &[Sample], tol: u64) -> Pairing {
     while i < a.len() || j < b.len() {
         match (a.get(i), b.get(j)) {
             (Some(x), Some(y)) if x.0.abs_diff(y.0) <= tol => {
-                p.pairs.push((x.0, x.1, y.1));
+                p.pairs.push((x.0, x.1.clone(), y.1.clone()));
                 i += 1;
                 j += 1;
             }
@@ -158,7 +162,7 @@ fn value(sig: &SignalDef, f: &Frame) -> f64 {
     codec::to_phys(sig, codec::get_raw(f.payload(), sig))
 }
 
-fn signal_diffs(msg: &MessageDef, p: &Pairing, o: &DiffOptions, out: &mut DiffReport) {
+fn signal_diffs(msg: &MessageDef, p: &Pairing<Frame>, o: &DiffOptions, out: &mut DiffReport) {
     for sig in msg.signals.iter().filter(|s| compared(s)) {
         out.signals_compared += 1;
         let tol = tolerance(o, msg, sig);
@@ -184,15 +188,28 @@ fn signal_diffs(msg: &MessageDef, p: &Pairing, o: &DiffOptions, out: &mut DiffRe
     }
 }
 
-/// A frame outside the DBC: compared byte for byte, its payload as one number.
-fn unknown_diffs(name: &str, p: &Pairing, out: &mut DiffReport) {
-    let word = |f: &Frame| f.payload().iter().fold(0u64, |w, b| w << 8 | u64::from(*b)) as f64;
+/// A frame outside the DBC: compared byte for byte. A difference is reported at its first
+/// differing byte (`….byte3`, A's and B's values), or its length.
+fn unknown_diffs<T>(name: &str, p: &Pairing<T>, bytes: impl Fn(&T) -> &[u8], out: &mut DiffReport) {
     let mut d = SignalDiff::new(format!("{name}.bytes"), 0.0);
     for (t, fa, fb) in &p.pairs {
+        let (a, b) = (bytes(fa), bytes(fb));
         d.compared += 1;
-        if fa.payload() != fb.payload() {
+        if a != b {
             d.out_of_tolerance += 1;
-            d.first.get_or_insert((*t as f64 / 1e6, word(fa), word(fb)));
+            if d.first.is_none() {
+                let k = (0..a.len().min(b.len())).find(|&k| a.get(k) != b.get(k));
+                let (what, va, vb) = match k {
+                    Some(k) => (format!("{name}.byte{k}"), a.get(k), b.get(k)),
+                    None => (format!("{name}.length"), None, None),
+                };
+                let v = |x: Option<&u8>, all: &[u8]| x.map_or(all.len() as f64, |x| f64::from(*x));
+                let (va, vb) = (v(va, a), v(vb, b));
+                d.signal = what;
+                d.first = Some((*t as f64 / 1e6, va, vb));
+                d.max_diff = (va - vb).abs();
+                d.max_at_s = *t as f64 / 1e6;
+            }
         }
     }
     if d.out_of_tolerance > 0 {
@@ -201,8 +218,43 @@ fn unknown_diffs(name: &str, p: &Pairing, out: &mut DiffReport) {
     unpaired(name, p, out);
 }
 
+/// Frames outside the 11-bit space, paired by ID as messages are, compared byte for byte into
+/// the same report.
+pub fn compare_other(a: &[Other], b: &[Other], o: &DiffOptions, out: &mut DiffReport) {
+    let group = |v: &[Other]| by_id(v.iter().map(|(t, id, d)| (*t, *id, d.clone())), o);
+    let (ma, mb) = (group(a), group(b));
+    out.frames_a += ma.values().map(|v| v.len() as u64).sum::<u64>();
+    out.frames_b += mb.values().map(|v| v.len() as u64).sum::<u64>();
+    let mut ids: Vec<u32> = ma.keys().chain(mb.keys()).copied().collect();
+    ids.sort_unstable();
+    ids.dedup();
+    let empty = Vec::new();
+    for id in ids {
+        let (fa, fb) = (ma.get(&id).unwrap_or(&empty), mb.get(&id).unwrap_or(&empty));
+        out.unknown += (fa.len() + fb.len()) as u64;
+        let name = if id & crate::wire::candump::CAN_ERR_FLAG != 0 {
+            format!("error frame 0x{id:08X}")
+        } else {
+            format!("0x{id:08X} (29-bit, not in the DBC)")
+        };
+        unknown_diffs(
+            &name,
+            &pair(fa, fb, o.time_tolerance_us),
+            |d: &Vec<u8>| d,
+            out,
+        );
+    }
+    sort(out);
+}
+
+fn sort(out: &mut DiffReport) {
+    let first = |d: &SignalDiff| d.first.map_or(f64::INFINITY, |f| f.0);
+    out.signals.sort_by(|x, y| first(x).total_cmp(&first(y)));
+    out.unpaired.sort_by(|x, y| x.first_s.total_cmp(&y.first_s));
+}
+
 /// The frames of a message with no partner, if any.
-fn unpaired(name: &str, p: &Pairing, out: &mut DiffReport) {
+fn unpaired<T>(name: &str, p: &Pairing<T>, out: &mut DiffReport) {
     if !p.only_a.is_empty() || !p.only_b.is_empty() {
         let first = [p.only_a.first(), p.only_b.first()]
             .into_iter()
@@ -219,7 +271,8 @@ fn unpaired(name: &str, p: &Pairing, out: &mut DiffReport) {
 
 /// Compares two captures.
 pub fn compare(a: &[Sample], b: &[Sample], o: &DiffOptions) -> DiffReport {
-    let (ma, mb) = (by_id(a, o), by_id(b, o));
+    let keyed = |v: &[Sample]| by_id(v.iter().map(|(t, f)| (*t, f.id, *f)), o);
+    let (ma, mb) = (keyed(a), keyed(b));
     let mut out = DiffReport {
         frames_a: ma.values().map(|v| v.len() as u64).sum(),
         frames_b: mb.values().map(|v| v.len() as u64).sum(),
@@ -240,15 +293,13 @@ pub fn compare(a: &[Sample], b: &[Sample], o: &DiffOptions) -> DiffReport {
             // are, and one only in A or B is a difference like any other (issue 28).
             out.unknown += (fa.len() + fb.len()) as u64;
             let name = format!("0x{id:03X} (not in the DBC)");
-            unknown_diffs(&name, &p, &mut out);
+            unknown_diffs(&name, &p, |f: &Frame| f.payload(), &mut out);
             continue;
         };
         unpaired(msg.name, &p, &mut out);
         signal_diffs(msg, &p, o, &mut out);
     }
-    let first = |d: &SignalDiff| d.first.map_or(f64::INFINITY, |f| f.0);
-    out.signals.sort_by(|x, y| first(x).total_cmp(&first(y)));
-    out.unpaired.sort_by(|x, y| x.first_s.total_cmp(&y.first_s));
+    sort(&mut out);
     out
 }
 

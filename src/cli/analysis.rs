@@ -19,9 +19,9 @@ pub struct PlotArgs {
     /// The figure: FILE.png or FILE.svg.
     #[arg(long)]
     pub out: PathBuf,
-    #[arg(long, default_value_t = 1600)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 1600)]
     pub width: u32,
-    #[arg(long, default_value_t = 1200)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 1200)]
     pub height: u32,
     /// The figure's title (default: the consist, level and v0, or the CSV's name).
     #[arg(long)]
@@ -40,13 +40,13 @@ pub struct SweepArgs {
     #[arg(long)]
     pub consists: String,
     /// Levels: `1N..7N,EB`.
-    #[arg(long, default_value = "1N..7N,EB")]
+    #[arg(long, allow_negative_numbers = true, default_value = "1N..7N,EB")]
     pub levels: String,
     /// Initial speeds, km/h: `FROM:TO:STEP` or a list.
     #[arg(long, default_value = "80:350:10", allow_negative_numbers = true)]
     pub v0: String,
     /// Loads: AW0…AW3 (the file's `[load]`, t a car) or tonnes a car.
-    #[arg(long, default_value = "AW0")]
+    #[arg(long, allow_negative_numbers = true, default_value = "AW0")]
     pub load: String,
     /// The step, s.
     #[arg(long, allow_negative_numbers = true)]

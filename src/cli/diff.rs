@@ -3,7 +3,9 @@
 use super::{InputError, print_json};
 use anyhow::Result;
 use clap::Args;
-use emu_brake::analysis::diff::{DiffOptions, DiffReport, Sample, compare, matches};
+use emu_brake::analysis::diff::{
+    DiffOptions, DiffReport, Other, Sample, compare, compare_other, matches,
+};
 use emu_brake::shell::capture::CaptureReader;
 use emu_brake::wire::MessageDef;
 use emu_brake::wire::frame::Frame;
@@ -35,20 +37,19 @@ pub struct DiffArgs {
     pub json: bool,
 }
 
-/// The frames of a capture, timed from its first; 29-bit and oversized frames are left out
-/// (the DBC has none), and counted.
-fn read(path: &Path) -> Result<(Vec<Sample>, u64)> {
+/// The frames of a capture, timed from its first: 11-bit frames, and the others (29-bit IDs,
+/// error frames), compared byte for byte.
+fn read(path: &Path) -> Result<(Vec<Sample>, Vec<Other>)> {
     let r = CaptureReader::open(path).map_err(|e| InputError(e.to_string()))?;
-    let mut out = Vec::new();
+    let (mut out, mut other) = (Vec::new(), Vec::new());
     let mut t0 = None;
-    let mut other = 0;
     for f in r {
         let f = f.map_err(|e| InputError(e.to_string()))?;
         let t = f.time_us.unwrap_or(0);
-        let t0 = *t0.get_or_insert(t);
+        let t = t.saturating_sub(*t0.get_or_insert(t));
         match Frame::from_parts(f.id, &f.data).filter(|_| !f.extended) {
-            Some(fr) => out.push((t.saturating_sub(t0), fr)),
-            None => other += 1,
+            Some(fr) => out.push((t, fr)),
+            None => other.push((t, f.id, f.data)),
         }
     }
     Ok((out, other))
@@ -81,11 +82,8 @@ fn options(a: &DiffArgs) -> Result<DiffOptions> {
     }
     let to = a.to.unwrap_or(f64::MAX / 1e7);
     if !(a.from.is_finite() && a.from >= 0.0 && to > a.from) {
-        return Err(InputError(format!(
-            "--from {} --to {to}: expected 0 ≤ from < to",
-            a.from
-        ))
-        .into());
+        let to = a.to.map(|t| format!(" --to {t}")).unwrap_or_default();
+        return Err(InputError(format!("--from {}{to}: expected 0 ≤ from < to", a.from)).into());
     }
     Ok(DiffOptions {
         tolerances: a
@@ -99,8 +97,7 @@ fn options(a: &DiffArgs) -> Result<DiffOptions> {
     })
 }
 
-fn print(a: &DiffArgs, r: &DiffReport, (other_a, other_b): (u64, u64)) -> Result<()> {
-    let other = other_a + other_b;
+fn print(a: &DiffArgs, r: &DiffReport) -> Result<()> {
     let mut out = std::io::stdout().lock();
     writeln!(
         out,
@@ -145,17 +142,14 @@ fn print(a: &DiffArgs, r: &DiffReport, (other_a, other_b): (u64, u64)) -> Result
             u.message, u.only_in_a, u.only_in_b, u.first_s
         )?;
     }
-    if r.unknown + other > 0 {
+    if r.unknown > 0 {
         writeln!(
             out,
             "{} frames not in the DBC (compared byte for byte)",
-            r.unknown + other
+            r.unknown
         )?;
     }
     let summary = match (r.signals.first(), r.unpaired.first()) {
-        (None, None) if other_a != other_b => {
-            format!("DIFFERENT: {other_a} 29-bit or error frames in A, {other_b} in B")
-        }
         (None, None) => format!(
             "identical within tolerance: {} signals compared",
             r.signals_compared
@@ -195,20 +189,16 @@ pub fn diff(a: DiffArgs) -> Result<()> {
     let o = options(&a)?;
     let (fa, other_a) = read(&a.a)?;
     let (fb, other_b) = read(&a.b)?;
-    let r = compare(&fa, &fb, &o);
+    let mut r = compare(&fa, &fb, &o);
+    compare_other(&other_a, &other_b, &o, &mut r);
     // Nothing compared is no verdict: an empty capture, or a window past its end.
-    for (path, n, other) in [(&a.a, r.frames_a, other_a), (&a.b, r.frames_b, other_b)] {
+    for (path, n) in [(&a.a, r.frames_a), (&a.b, r.frames_b)] {
         if n == 0 {
             return Err(InputError(format!(
-                "`{}`: no CAN frames to compare from {} s{}{}; expected at least one",
+                "`{}`: no CAN frames to compare from {} s{}; expected at least one",
                 path.display(),
                 a.from,
                 a.to.map(|t| format!(" to {t} s")).unwrap_or_default(),
-                if other > 0 {
-                    format!(" ({other} 29-bit or error frames only)")
-                } else {
-                    String::new()
-                }
             ))
             .into());
         }
@@ -216,18 +206,13 @@ pub fn diff(a: DiffArgs) -> Result<()> {
     if a.json {
         let mut j = serde_json::to_value(&r)?;
         j["within_tolerance"] = r.within_tolerance().into();
-        j["not_in_dbc"] = (r.unknown + other_a + other_b).into();
+        j["not_in_dbc"] = r.unknown.into();
         print_json(&j)?;
     } else {
-        print(&a, &r, (other_a, other_b))?;
+        print(&a, &r)?;
     }
     if !r.within_tolerance() {
         anyhow::bail!("the captures differ beyond the tolerances");
-    }
-    if other_a != other_b {
-        anyhow::bail!(
-            "the captures differ: {other_a} 29-bit or error frames in A, {other_b} in B (not compared one by one)"
-        );
     }
     Ok(())
 }

@@ -49,7 +49,7 @@ pub struct NodeArgs {
     #[arg(long)]
     pub babble: Vec<String>,
     /// The babblers' seed (babbler i uses SEED + i).
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 1)]
     pub babble_seed: u64,
     /// Fail a role: ROLE[:INDEX]@TIME[s][:silent|:fault], e.g. tcu:3@20s, ccu@20s. Repeatable.
     #[arg(long)]
@@ -66,17 +66,17 @@ pub struct NodeArgs {
     #[arg(long)]
     pub csv: Option<PathBuf>,
     /// Ticks without a valid frame before a source counts as lost.
-    #[arg(long, default_value_t = emu_brake::node::role::DEFAULT_TIMEOUT_TICKS)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = emu_brake::node::role::DEFAULT_TIMEOUT_TICKS)]
     pub timeout_ticks: u32,
     /// The TCUs' first-order response time constant, s.
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 0.0)]
     pub tcu_tau: f64,
     /// Keep running this long after standstill, s.
-    #[arg(long, default_value_t = 0.5)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 0.5)]
     pub hold: f64,
     /// Real clock: run the tick threads SCHED_FIFO at this priority with memory locked
     /// (needs root or CAP_SYS_NICE and CAP_IPC_LOCK), as `cyclictest -m -p`.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub rt_priority: Option<i32>,
     /// Make a role (or `all`) miss its ticks for a while, as on a host that stalls:
     /// ROLE[:INDEX]@TIME[s]:MS, e.g. ccu@5s:100, all@5s:100. Repeatable.
@@ -103,11 +103,11 @@ pub struct NodeArgs {
     pub sockets: String,
     /// Virtual bus: each tick's frames in an order of their senders drawn from SEED, the same
     /// at every port (each sender's own in its order): a verdict must not depend on it.
-    #[arg(long, value_name = "SEED")]
+    #[arg(long, allow_negative_numbers = true, value_name = "SEED")]
     pub shuffle_senders: Option<u64>,
     /// Real clock: the tokio worker threads the roles run on (1 to 64). One by default: a
     /// second cost a third more CPU in wakes between the two for no sharper tick (docs/bench/tick.md).
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 1)]
     pub workers: usize,
     /// Print the report as JSON.
     #[arg(long)]
@@ -155,13 +155,15 @@ fn read_inject(path: &Path) -> Result<InjectLog> {
     let frames = emu_brake::shell::capture::CaptureReader::open(path)
         .map_err(|e| InputError(e.to_string()))?;
     let mut t0_us = None;
+    let mut sendable = 0u64;
     for f in frames {
         let f = f.map_err(|e| InputError(e.to_string()))?;
         t0_us = t0_us.or(Some(f.time_us.unwrap_or(0)));
+        sendable += u64::from(f.id & emu_brake::wire::candump::CAN_ERR_FLAG == 0 || !f.extended);
     }
-    if t0_us.is_none() {
+    if sendable == 0 {
         return Err(InputError(format!(
-            "--inject `{}`: no CAN frames in the log; expected frames to put on the bus",
+            "--inject `{}`: no data frames in the log (error, remote and FD frames are not sent); expected frames to put on the bus",
             path.display()
         ))
         .into());
@@ -330,18 +332,22 @@ pub fn run_error(e: RunError) -> anyhow::Error {
     }
 }
 
-/// The run's outputs, checked before it starts.
-pub fn check_outputs(n: &NodeArgs) -> Result<()> {
-    use super::outputs::{capture, check, file};
+/// The run's outputs, checked before it starts; none may be one of its inputs.
+pub fn check_outputs(n: &NodeArgs, config: Option<&Path>) -> Result<()> {
+    use super::outputs::{capture, check_with_inputs, file};
     let outs: Vec<_> = (n.candump.iter().map(|p| capture("--candump", p)))
         .chain(n.csv.iter().map(|p| file("--csv", p)))
         .chain(n.junit.iter().map(|p| file("--junit", p)))
         .collect();
-    check(&outs)
+    let inputs: Vec<(&str, &Path)> = (n.inject.iter().map(|p| ("--inject", p.as_path())))
+        .chain(n.scenario.iter().map(|p| ("--scenario", p.as_path())))
+        .chain(config.map(|p| ("--config", p)))
+        .collect();
+    check_with_inputs(&outs, &inputs)
 }
 
 pub fn node_run(a: RunArgs) -> Result<()> {
-    check_outputs(&a.node)?;
+    check_outputs(&a.node, a.params.config.as_deref())?;
     if a.params.level.is_some() && a.node.scenario.is_some() {
         return Err(InputError(
             "--level and --scenario: the scenario's steps give the level; leave out --level".into(),

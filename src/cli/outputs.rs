@@ -54,9 +54,45 @@ pub fn figure<'a>(flag: &'static str, path: &'a Path) -> Output<'a> {
 /// The longest file name a Linux file system takes.
 const NAME_MAX: usize = 255;
 
+/// Checks every output of one command, that no two share a file, and that none is one of the
+/// command's inputs (`inputs`: (option, path)).
+pub fn check_with_inputs(outs: &[Output], inputs: &[(&str, &Path)]) -> Result<()> {
+    check(outs)?;
+    for o in outs {
+        let Ok(key) = check_one(o) else { continue };
+        if let Some((flag, p)) = inputs
+            .iter()
+            .find(|(_, p)| identity(p).as_ref() == Some(&key))
+        {
+            return Err(InputError(format!(
+                "{} `{}` is the input {flag} `{}`: writing it would lose the input; expected another path",
+                o.flag,
+                o.path.display(),
+                p.display()
+            ))
+            .into());
+        }
+    }
+    Ok(())
+}
+
+/// What a path is, for telling two paths to one file apart: an existing file by its device and
+/// inode (a link, `./a` and `a` alike), a new one by its resolved folder and name.
+#[derive(Debug, Clone, PartialEq, Eq)]
+enum Identity {
+    Existing(u64, u64),
+    New(PathBuf),
+}
+
+fn identity(p: &Path) -> Option<Identity> {
+    use std::os::unix::fs::MetadataExt;
+    let m = std::fs::metadata(p).ok()?;
+    Some(Identity::Existing(m.dev(), m.ino()))
+}
+
 /// Checks every output of one command, and that no two share a file.
 pub fn check(outs: &[Output]) -> Result<()> {
-    let mut seen: Vec<(PathBuf, &Output)> = Vec::with_capacity(outs.len());
+    let mut seen: Vec<(Identity, &Output)> = Vec::with_capacity(outs.len());
     for o in outs {
         let key = check_one(o).map_err(|why| {
             InputError(format!(
@@ -65,7 +101,7 @@ pub fn check(outs: &[Output]) -> Result<()> {
                 o.path.display().to_string().escape_debug()
             ))
         })?;
-        if key == Path::new("/dev/null") {
+        if identity(Path::new("/dev/null")).is_some_and(|n| n == key) {
             continue;
         }
         if let Some((_, first)) = seen.iter().find(|(k, _)| *k == key) {
@@ -83,46 +119,33 @@ pub fn check(outs: &[Output]) -> Result<()> {
     Ok(())
 }
 
-/// The output's file as one path (its folder resolved), or why it cannot be written.
-fn check_one(o: &Output) -> Result<PathBuf, String> {
-    if let Ok(m) = std::fs::metadata(o.path) {
-        if m.is_dir() {
-            return Err("is a folder; expected a file".into());
-        }
-        if !m.is_file() {
-            // A device or a FIFO: written in place (shell::atomic), in its format's default.
-            return std::fs::canonicalize(o.path).map_err(|e| e.to_string());
-        }
+/// The output's identity, or why it cannot be written.
+fn check_one(o: &Output) -> Result<Identity, String> {
+    let meta = std::fs::metadata(o.path).ok();
+    if meta.as_ref().is_some_and(|m| m.is_dir()) {
+        return Err("is a folder; expected a file".into());
     }
-    match o.kind {
-        Kind::File => {}
-        Kind::Capture => {
-            LogFormat::from_path(o.path).map_err(|_| {
-                format!(
-                    "the extension `{}` is not a capture format; expected .log (candump -L), .asc or .blf",
-                    ext(o.path)
-                )
-            })?;
+    if meta.as_ref().is_some_and(|m| !m.is_file()) {
+        // A device or a FIFO: written in place (shell::atomic), in its format's default.
+        if o.kind == Kind::Capture && ext(o.path).eq_ignore_ascii_case("blf") {
+            return Err(
+                "a BLF capture writes its header last (it seeks back): expected a regular file, not a FIFO or a device".into(),
+            );
         }
-        Kind::Figure => {
-            if !matches!(ext(o.path).to_ascii_lowercase().as_str(), "png" | "svg") {
-                return Err(format!(
-                    "the extension `{}` is not a figure format; expected .png or .svg",
-                    ext(o.path)
-                ));
-            }
-        }
+        return identity(o.path).ok_or_else(|| "cannot be opened".to_string());
     }
-    let Some(name) = o.path.file_name() else {
-        return Err("has no file name; expected a file".into());
+    check_kind(o)?;
+    check_name(o.path)?;
+    if let Some(id) = identity(o.path) {
+        return Ok(id);
+    }
+    // A link to a file not yet there names that file: the one the output will write.
+    let target = match std::fs::read_link(o.path) {
+        Ok(t) => o.path.parent().unwrap_or(Path::new(".")).join(t),
+        Err(_) => o.path.to_path_buf(),
     };
-    if name.len() > NAME_MAX {
-        return Err(format!(
-            "the file name has {} bytes; expected at most {NAME_MAX}",
-            name.len()
-        ));
-    }
-    let dir = match o.path.parent() {
+    let name = check_name(&target)?;
+    let dir = match target.parent() {
         Some(d) if !d.as_os_str().is_empty() => d,
         _ => Path::new("."),
     };
@@ -136,7 +159,37 @@ fn check_one(o: &Output) -> Result<PathBuf, String> {
         .prefix(".emu-brake-check.")
         .tempfile_in(&dir)
         .map_err(|e| format!("cannot write in its folder `{}`: {e}", dir.display()))?;
-    Ok(dir.join(name))
+    Ok(Identity::New(dir.join(name)))
+}
+
+fn check_kind(o: &Output) -> Result<(), String> {
+    match o.kind {
+        Kind::File => Ok(()),
+        Kind::Capture => LogFormat::from_path(o.path).map(|_| ()).map_err(|_| {
+            format!(
+                "the extension `{}` is not a capture format; expected .log (candump -L), .asc or .blf",
+                ext(o.path)
+            )
+        }),
+        Kind::Figure if matches!(ext(o.path).to_ascii_lowercase().as_str(), "png" | "svg") => Ok(()),
+        Kind::Figure => Err(format!(
+            "the extension `{}` is not a figure format; expected .png or .svg",
+            ext(o.path)
+        )),
+    }
+}
+
+fn check_name(p: &Path) -> Result<&std::ffi::OsStr, String> {
+    let Some(name) = p.file_name() else {
+        return Err("has no file name; expected a file".into());
+    };
+    if name.len() > NAME_MAX {
+        return Err(format!(
+            "the file name has {} bytes; expected at most {NAME_MAX}",
+            name.len()
+        ));
+    }
+    Ok(name)
 }
 
 /// A figure's format by its extension; a device or FIFO (which has none) gets a PNG.

@@ -6,7 +6,9 @@ use super::InputError;
 use anyhow::{Context, Result};
 use clap::Args;
 use emu_brake::analysis::verdict::{self, Expectation, Verdict};
+use emu_brake::config::ConfigError;
 use emu_brake::config::scenario::ScenarioFile;
+use emu_brake::model::consist::Consist;
 use emu_brake::node::driver::Driver;
 use emu_brake::shell::capture::CaptureWriter;
 use emu_brake::wire::candump::LogFrame;
@@ -236,10 +238,27 @@ pub fn with_train(
         out.preset = t.preset.clone();
         out.config = config;
     }
-    if let (Some(g), Some(c)) = (&a.consist, &t.consist)
-        && g != c
-    {
-        return Err(clash("--consist", g.clone(), "consist", format!("{c:?}")));
+    if let Some(g) = &a.consist {
+        // The train's consist: its own, or its parameter set's; compared as trains, not strings.
+        let train = match &t.consist {
+            Some(c) => c.clone(),
+            None => super::params::base_params(
+                out.preset.as_deref(),
+                out.config.as_deref(),
+                "paper-tm-mmt",
+            )?
+            .consist
+            .to_string(),
+        };
+        let code = |c: &str| Consist::parse(c).map(|c| c.code());
+        if code(g).map_err(ConfigError::from)? != code(&train).map_err(ConfigError::from)? {
+            return Err(clash(
+                "--consist",
+                g.clone(),
+                "consist (or its parameter set's)",
+                format!("{train:?}"),
+            ));
+        }
     }
     out.consist = out.consist.or(t.consist);
     if let (Some(g), Some(v)) = (a.v0, t.v0_kmh)

@@ -204,7 +204,14 @@ pub fn threats(a: ThreatsArgs) -> Result<()> {
     };
     let clean = run_blocking(model.clone(), options(None)).map_err(run_error)?;
     let clean = completed(clean, || "the clean stop".into())?;
-    if !clean.stopped || a.at + 2.0 > clean.stop_time_s {
+    if !clean.stopped {
+        return Err(InputError(format!(
+            "the clean run does not stop within --t-max {} s: the campaign judges each threat by its stop; expected a --t-max the stop fits in",
+            p.run.t_max_s
+        ))
+        .into());
+    }
+    if a.at + 2.0 > clean.stop_time_s {
         return Err(InputError(format!(
             "--at {}: the clean run stops at {:.2} s, and the 2 s attack must end by then; expected --at {:.2} or earlier",
             a.at,

@@ -27,7 +27,7 @@ pub struct BusloadArgs {
     #[arg(long, default_value_t = 10.0, allow_negative_numbers = true)]
     pub tick_ms: f64,
     /// Bit rate, bit/s.
-    #[arg(long, default_value_t = 500_000)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 500_000)]
     pub bitrate: u32,
     #[arg(long)]
     pub json: bool,

@@ -57,6 +57,13 @@ struct RailPatches {
     section: Vec<super::params::SectionParams>,
 }
 
+/// A character that changes how a line reads without showing: a control character, or a
+/// bidirectional override (U+202E would print a `PASS` line backwards).
+fn hidden(c: char) -> bool {
+    c.is_control()
+        || matches!(c, '\u{200e}' | '\u{200f}' | '\u{202a}'..='\u{202e}' | '\u{2066}'..='\u{2069}')
+}
+
 const KINDS: &str = "stop_distance, stop_time, eb_latched, reaches, e2e, safety_events, signal";
 
 fn expectation(text: &str, i: usize, mut t: toml::Table) -> Result<Expectation, ConfigError> {
@@ -64,16 +71,12 @@ fn expectation(text: &str, i: usize, mut t: toml::Table) -> Result<Expectation, 
     let name = match t.remove("name") {
         None => None,
         // A name is a JUnit test case's and a line of the text report: one printable line.
-        Some(toml::Value::String(s))
-            if !s.trim().is_empty() && !s.chars().any(char::is_control) =>
-        {
-            Some(s)
-        }
+        Some(toml::Value::String(s)) if !s.trim().is_empty() && !s.chars().any(hidden) => Some(s),
         Some(v) => {
             return Err(FieldError::new(
                 field("name"),
                 v.to_string().escape_debug(),
-                "a name (a non-empty string without control characters)",
+                "a name (a non-empty string without control characters or direction overrides)",
             )
             .into());
         }

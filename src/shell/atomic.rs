@@ -25,6 +25,20 @@ impl AtomicFile {
     /// Opens `path` for writing; `suffix` is the temporary file's (a plot's backend goes by it).
     /// An error here is the path's: a folder that does not exist or cannot be written.
     pub fn create_with_suffix(path: &Path, suffix: &str) -> io::Result<Self> {
+        // A link is followed: the file it names is replaced, never the link itself (a rename
+        // over `/dev/stdout` would put a file where the system's link was).
+        let resolved;
+        let path = if std::fs::symlink_metadata(path).is_ok_and(|m| m.is_symlink()) {
+            // A link to a file not yet there: the file it names, beside the link.
+            let named = || {
+                let dir = path.parent().unwrap_or(Path::new("."));
+                std::fs::read_link(path).map(|t| dir.join(t))
+            };
+            resolved = std::fs::canonicalize(path).or_else(|_| named())?;
+            resolved.as_path()
+        } else {
+            path
+        };
         let in_place = std::fs::metadata(path).is_ok_and(|m| !m.is_file());
         let sink = if in_place && suffix != ".tmp" {
             let temp = tempfile::Builder::new().suffix(suffix).tempfile()?;
@@ -125,6 +139,19 @@ mod tests {
         assert_eq!(std::fs::read_to_string(&p).unwrap(), "half and whole");
         assert_eq!(std::fs::read_dir(d.path()).unwrap().count(), 1);
         assert!(AtomicFile::create(&d.path().join("no/such/dir/x.csv")).is_err());
+    }
+
+    #[test]
+    fn a_link_is_followed_not_replaced() {
+        let d = tempfile::tempdir().unwrap();
+        let real = d.path().join("real.csv");
+        let link = d.path().join("link.csv");
+        std::os::unix::fs::symlink(&real, &link).unwrap();
+        let mut a = AtomicFile::create(&link).unwrap();
+        a.file().write_all(b"x").unwrap();
+        a.commit().unwrap();
+        assert!(std::fs::symlink_metadata(&link).unwrap().is_symlink());
+        assert_eq!(std::fs::read(&real).unwrap(), b"x");
     }
 
     #[test]

@@ -90,9 +90,9 @@ pub struct CaptureReader {
     path: String,
     src: Source,
     failed: bool,
-    /// The frames given so far, and the last one's time.
+    /// The frames given so far, and each interface's last time.
     frames: u64,
-    last_us: Option<u64>,
+    last_us: Vec<(String, u64)>,
 }
 
 impl CaptureReader {
@@ -131,7 +131,7 @@ impl CaptureReader {
             src,
             failed: false,
             frames: 0,
-            last_us: None,
+            last_us: Vec::new(),
         }
     }
 
@@ -157,23 +157,37 @@ impl CaptureReader {
         }
     }
 
-    /// Every writer writes in time order: a frame earlier than the one before is an edited or
-    /// a merged file, whose stop times and pairings would be wrong (`diff`, `monitor`).
+    /// Each interface's frames are in time order, as its socket stamped them: one earlier than
+    /// the one before on its interface is an edited or a merged file, whose stop times and
+    /// pairings would be wrong (`diff`, `monitor`). Interfaces may interleave (`candump any`).
     fn in_order(&mut self, f: LogFrame) -> Result<LogFrame, CaptureError> {
         self.frames += 1;
-        if let (Some(t), Some(last)) = (f.time_us, self.last_us)
-            && t < last
-        {
+        let Some(t) = f.time_us else { return Ok(f) };
+        let i = match self.last_us.iter().position(|(iface, _)| *iface == f.iface) {
+            Some(i) => i,
+            None => {
+                self.last_us.push((f.iface.clone(), t));
+                return Ok(f);
+            }
+        };
+        let last = self.last_us.get(i).map_or(0, |l| l.1);
+        if t < last {
+            let place = match &self.src {
+                Source::Text { n, .. } => format!("line {n}"),
+                Source::Blf { .. } => format!("frame {}", self.frames),
+            };
             return Err(self.format_error(format!(
-                "frame {}: the time goes back from {}.{:06} s to {}.{:06} s; expected times in order",
-                self.frames,
+                "{place}: the time on {} goes back from {}.{:06} s to {}.{:06} s; expected times in order",
+                f.iface,
                 last / 1_000_000,
                 last % 1_000_000,
                 t / 1_000_000,
                 t % 1_000_000
             )));
         }
-        self.last_us = f.time_us.or(self.last_us);
+        if let Some(l) = self.last_us.get_mut(i) {
+            l.1 = t;
+        }
         Ok(f)
     }
 
@@ -206,6 +220,11 @@ impl CaptureReader {
                     )));
                 }
                 Ok(_) => {}
+                Err(e) if e.kind() == std::io::ErrorKind::InvalidData => {
+                    return Err(self.format_error(format!(
+                        "line {no} is not text: not a candump or ASC log (a BLF under another name?)"
+                    )));
+                }
                 Err(e) => return Err(self.read_error(e)),
             }
             let parsed = match asc {

@@ -118,10 +118,30 @@ pub fn parse_entry(line_no: usize, text: &str) -> Result<Entry, LogError> {
         let (id, data) = frame
             .split_once('#')
             .ok_or_else(|| err("no '#' in ID#DATA"))?;
-        let extended = id.len() > 3;
+        // As candump -L writes them: 3 hex digits for an 11-bit ID, 8 for a 29-bit one.
+        if id.len() != 3 && id.len() != 8 {
+            return Err(err("an ID of 3 hex digits (11-bit) or 8 (29-bit)"));
+        }
+        let extended = id.len() == 8;
         let id = u32::from_str_radix(id, 16).map_err(|_| err("bad hex ID"))?;
         check_id(id, extended).map_err(err)?;
-        if data.starts_with('#') || data.starts_with('R') {
+        if let Some(fd) = data.strip_prefix('#') {
+            // `ID##F DATA`: a flags nibble, then up to 64 bytes; skipped, but only if it is one.
+            let ok = fd
+                .get(..1)
+                .is_some_and(|f| u8::from_str_radix(f, 16).is_ok())
+                && fd.len() % 2 == 1
+                && fd.len() <= 129
+                && fd
+                    .get(1..)
+                    .is_some_and(|d| d.bytes().all(|b| b.is_ascii_hexdigit()));
+            return if ok {
+                Ok(Entry::Skipped)
+            } else {
+                Err(err("bad CAN FD frame (ID##F then hex data)"))
+            };
+        }
+        if data.starts_with('R') {
             return Ok(Entry::Skipped);
         }
         let data = hex_bytes(data).ok_or_else(|| err("bad hex data"))?;

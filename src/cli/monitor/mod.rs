@@ -22,19 +22,19 @@ pub struct MonitorArgs {
     /// A SocketCAN interface (vcan0, can0), or a capture to replay (.log, .asc, .blf).
     pub input: String,
     /// Replay speed: 1 the capture's own pace, 10 ten times faster, 0 as fast as possible.
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 1.0)]
     pub speed: f64,
     /// Print a summary of the capture (the train, the stop, the nodes, the E2E counts) and exit.
     #[arg(long)]
     pub once: bool,
     /// Pause the replay when it reaches this time, s since the capture's first frame.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub pause_at: Option<f64>,
     /// Leave the monitor when the replay reaches the capture's end.
     #[arg(long)]
     pub quit_at_end: bool,
     /// The bus's bit rate, for the load, bit/s.
-    #[arg(long, default_value_t = 500_000)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 500_000)]
     pub bitrate: u32,
     /// The parameters whose curves give the commanded deceleration. Default: paper-tm-mmt.
     #[arg(long)]

@@ -39,10 +39,10 @@ pub struct StudyArgs {
     /// The number of draws.
     #[arg(long, default_value_t = 1000, allow_negative_numbers = true)]
     pub n: u64,
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 1)]
     pub seed: u64,
     /// Run only the I-th of N slices of the draws (`--shard 3/8`, I from 1).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub shard: Option<String>,
     #[command(flatten)]
     pub to: Outputs,
@@ -115,17 +115,20 @@ pub fn montecarlo(a: MonteCarloArgs) -> Result<()> {
     }
 }
 
-/// A study's outputs, checked before its first draw.
-fn check_outputs(to: &Outputs) -> Result<()> {
-    use super::outputs::{check, figure, file};
+/// A study's outputs, checked before its first draw; none may be one of its inputs.
+fn check_outputs(to: &Outputs, inputs: &[(&str, &Path)]) -> Result<()> {
+    use super::outputs::{check_with_inputs, figure, file};
     let outs: Vec<_> = (to.out.iter().map(|p| file("--out", p)))
         .chain(to.plot.iter().map(|p| figure("--plot", p)))
         .collect();
-    check(&outs)
+    check_with_inputs(&outs, inputs)
 }
 
 fn study(a: StudyArgs) -> Result<()> {
-    check_outputs(&a.to)?;
+    let inputs: Vec<(&str, &Path)> = (a.study.iter().map(|p| ("--study", p.as_path())))
+        .chain(a.params.config.iter().map(|p| ("--config", p.as_path())))
+        .collect();
+    check_outputs(&a.to, &inputs)?;
     let mut base = resolve(&a.params)?;
     if let Some(path) = &a.study {
         base.montecarlo = study_section(path)?;
@@ -188,7 +191,8 @@ fn study(a: StudyArgs) -> Result<()> {
 }
 
 fn merge(a: MergeArgs) -> Result<()> {
-    check_outputs(&a.to)?;
+    let inputs: Vec<(&str, &Path)> = a.files.iter().map(|p| ("FILES", p.as_path())).collect();
+    check_outputs(&a.to, &inputs)?;
     let mut all = Vec::new();
     let mut first: Option<Header> = None;
     for path in &a.files {
@@ -302,7 +306,7 @@ fn print_report(r: &Report, name: &str, partial: bool) -> Result<()> {
     if let Some(f) = &r.first_not_stopped {
         writeln!(
             out,
-            "NOT STOPPED: {} draws ran to t_max without stopping (the first: draw {}, {:.2} m in {:.2} s); the statistics below are over the {} that stopped",
+            "NOT STOPPED: {} draws ran to t_max without stopping (the first: draw {}, {:.2} m in {:.2} s); the statistics below are conditional on stopping, over the {} that stopped, and understate the tail",
             r.n - r.stopped,
             f.i,
             f.stop_distance_m,
