@@ -10,6 +10,11 @@
 //! A new command or option ships with a row here.
 
 mod common;
+#[path = "contract/complete.rs"]
+mod complete;
+#[path = "contract/corpus.rs"]
+mod corpus;
+use corpus::capture_case;
 #[path = "contract/table.rs"]
 mod table;
 use std::path::{Path, PathBuf};
@@ -100,24 +105,6 @@ fn listing(dir: &Path) -> Vec<PathBuf> {
     v
 }
 
-fn capture_case(dir: &Path, case: &str, text: &str, ext: &str) -> PathBuf {
-    let path = dir.join(format!("{}.{ext}", case.replace(' ', "_")));
-    let body = if case == "a 5 kB line" {
-        "1".repeat(5000)
-    } else {
-        text.to_string()
-    };
-    let body = match (ext, case) {
-        // The same cases in each format's own shape where it has one.
-        ("asc", "time backwards") => "date Mon Dec 15 02:30:00.000 pm 2025\nbase hex timestamps absolute\n 2.000000 1 7F0 Rx d 1 00\n 1.000000 1 7F0 Rx d 1 00\n".into(),
-        ("blf", "empty" | "garbage" | "binary") => body,
-        ("blf", _) => format!("LOGG{}", "\u{0}".repeat(3)) + "\u{f0}" + &"\u{0}".repeat(100),
-        _ => body,
-    };
-    std::fs::write(&path, body).expect("the case is written");
-    path
-}
-
 #[test]
 fn every_reader_keeps_the_contract_on_every_case() {
     let dir = tempfile::tempdir().unwrap();
@@ -128,6 +115,19 @@ fn every_reader_keeps_the_contract_on_every_case() {
             let o = emu(&fill(r.args, &input, dir.path()), dir.path());
             if r.valid.contains(case) {
                 assert_eq!(o.code, Some(0), "{} / {case}: {}", r.name, o.stderr);
+                // Each kind as the contract reads it: the error frame shown, the remote and FD
+                // frames counted as skipped, the 29-bit frame decoded as not in the DBC.
+                if *case == FRAME_KINDS && r.name.starts_with("decode") && r.ext != "blf" {
+                    let shown = ["ERRORFRAME", "(2 entries skipped", "UNKNOWN"];
+                    for s in shown {
+                        assert!(
+                            o.stdout.contains(s),
+                            "{} / {case}: no `{s}`: {}",
+                            r.name,
+                            o.stdout
+                        );
+                    }
+                }
             } else {
                 let name = input.file_name().unwrap().to_string_lossy().into_owned();
                 assert_error(r.name, case, &o, 2, &name);
@@ -324,7 +324,13 @@ fn every_numeric_option_refuses_what_is_not_a_number_in_range() {
                 o.code,
                 o.stderr
             );
-            let named = flag.split('|').any(|f| o.stderr.contains(f));
+            // The error line itself names it (clap's usage lines below it do not count).
+            let line = o
+                .stderr
+                .lines()
+                .find(|l| l.starts_with("error"))
+                .unwrap_or("");
+            let named = flag.split('|').any(|f| line.contains(f));
             assert!(named, "{a:?}: the error does not name {flag}: {}", o.stderr);
         }
     }

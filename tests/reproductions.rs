@@ -87,6 +87,21 @@ fn rows_3_9_10_27_text_captures_and_diff() {
     let o = run(&["diff", &p("base.log"), &p("extra.log")]);
     assert_eq!(o.status.code(), Some(1), "row 27: {}", out(&o));
     assert!(out(&o).contains("31 only in B"), "row 27: {}", out(&o));
+    // The same class: one 29-bit frame each, with other bytes.
+    for (name, data) in [("x29a.log", "1122"), ("x29b.log", "3344")] {
+        write_file(
+            d,
+            name,
+            &format!("{log}({:.6}) vcan0 18FEF100#{data}\n", t + 1.0),
+        );
+    }
+    let o = run(&["diff", &p("x29a.log"), &p("x29b.log")]);
+    assert_eq!(o.status.code(), Some(1), "29-bit: {}", out(&o));
+    assert!(
+        out(&o).contains("0x18FEF100 (29-bit, not in the DBC).byte0"),
+        "{}",
+        out(&o)
+    );
 }
 
 #[test]
@@ -223,14 +238,14 @@ fn rows_6_7_8_a_campaign_that_tests_nothing_is_refused() {
         (&["threats", "--level", "REL", "--v0", "100"], "REL"),
         (
             &["threats", "--at", "60", "--v0", "120", "--level", "7N"],
-            "standstill",
+            "stops at 34",
         ),
     ] {
         let o = run(args);
         assert_eq!(o.status.code(), Some(2), "{args:?}: {}", out(&o));
         assert!(out(&o).is_empty(), "{args:?}: no matrix printed");
         let e = err(&o);
-        assert!(e.contains(says) || e.contains("stops at"), "{args:?}: {e}");
+        assert!(e.contains(says), "{args:?}: {e}");
     }
 }
 

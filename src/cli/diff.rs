@@ -81,7 +81,7 @@ fn options(a: &DiffArgs) -> Result<DiffOptions> {
         return Err(InputError(format!("--time-tolerance {ms}: expected 0 to 10000 ms")).into());
     }
     let to = a.to.unwrap_or(f64::MAX / 1e7);
-    if !(a.from.is_finite() && a.from >= 0.0 && to > a.from) {
+    if !(a.from.is_finite() && a.from >= 0.0 && to > a.from && to.is_finite()) {
         let to = a.to.map(|t| format!(" --to {t}")).unwrap_or_default();
         return Err(InputError(format!("--from {}{to}: expected 0 ≤ from < to", a.from)).into());
     }

@@ -25,7 +25,7 @@ pub struct NodeArgs {
     #[arg(long)]
     pub roles: Option<String>,
     /// The units whose EBCU and TCUs run here, e.g. `1,2`. Default: all.
-    #[arg(long, value_delimiter = ',')]
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
     pub units: Option<Vec<usize>>,
     /// The tick, ms (1 to 100).
     #[arg(long, default_value_t = 10.0, allow_negative_numbers = true)]
@@ -288,6 +288,12 @@ pub fn node_options(p: &Params, a: &NodeArgs) -> Result<(RunOptions, Vec<Expecta
     o.captures = a.candump.clone();
     o.timeout_ticks = a.timeout_ticks;
     o.tcu_time_constant_s = a.tcu_tau;
+    if let Some(p) = a.rt_priority.filter(|p| !(1..=99).contains(p)) {
+        return Err(InputError(format!(
+            "--rt-priority {p}: expected 1 to 99 (SCHED_FIFO's range)"
+        ))
+        .into());
+    }
     o.rt_priority = a.rt_priority;
     o.stalls = a
         .stall
@@ -332,22 +338,8 @@ pub fn run_error(e: RunError) -> anyhow::Error {
     }
 }
 
-/// The run's outputs, checked before it starts; none may be one of its inputs.
-pub fn check_outputs(n: &NodeArgs, config: Option<&Path>) -> Result<()> {
-    use super::outputs::{capture, check_with_inputs, file};
-    let outs: Vec<_> = (n.candump.iter().map(|p| capture("--candump", p)))
-        .chain(n.csv.iter().map(|p| file("--csv", p)))
-        .chain(n.junit.iter().map(|p| file("--junit", p)))
-        .collect();
-    let inputs: Vec<(&str, &Path)> = (n.inject.iter().map(|p| ("--inject", p.as_path())))
-        .chain(n.scenario.iter().map(|p| ("--scenario", p.as_path())))
-        .chain(config.map(|p| ("--config", p)))
-        .collect();
-    check_with_inputs(&outs, &inputs)
-}
-
 pub fn node_run(a: RunArgs) -> Result<()> {
-    check_outputs(&a.node, a.params.config.as_deref())?;
+    super::outputs::for_run(&a.node, a.params.config.as_deref())?;
     if a.params.level.is_some() && a.node.scenario.is_some() {
         return Err(InputError(
             "--level and --scenario: the scenario's steps give the level; leave out --level".into(),

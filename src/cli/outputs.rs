@@ -192,6 +192,19 @@ fn check_name(p: &Path) -> Result<&std::ffi::OsStr, String> {
     Ok(name)
 }
 
+/// The run's outputs, checked before it starts; none may be one of its inputs.
+pub fn for_run(n: &super::node::NodeArgs, config: Option<&Path>) -> Result<()> {
+    let outs: Vec<_> = (n.candump.iter().map(|p| capture("--candump", p)))
+        .chain(n.csv.iter().map(|p| file("--csv", p)))
+        .chain(n.junit.iter().map(|p| file("--junit", p)))
+        .collect();
+    let inputs: Vec<(&str, &Path)> = (n.inject.iter().map(|p| ("--inject", p.as_path())))
+        .chain(n.scenario.iter().map(|p| ("--scenario", p.as_path())))
+        .chain(config.map(|p| ("--config", p)))
+        .collect();
+    check_with_inputs(&outs, &inputs)
+}
+
 /// A figure's format by its extension; a device or FIFO (which has none) gets a PNG.
 pub fn figure_ext(p: &Path) -> &str {
     p.extension().and_then(|e| e.to_str()).unwrap_or("png")

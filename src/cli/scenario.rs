@@ -238,28 +238,7 @@ pub fn with_train(
         out.preset = t.preset.clone();
         out.config = config;
     }
-    if let Some(g) = &a.consist {
-        // The train's consist: its own, or its parameter set's; compared as trains, not strings.
-        let train = match &t.consist {
-            Some(c) => c.clone(),
-            None => super::params::base_params(
-                out.preset.as_deref(),
-                out.config.as_deref(),
-                "paper-tm-mmt",
-            )?
-            .consist
-            .to_string(),
-        };
-        let code = |c: &str| Consist::parse(c).map(|c| c.code());
-        if code(g).map_err(ConfigError::from)? != code(&train).map_err(ConfigError::from)? {
-            return Err(clash(
-                "--consist",
-                g.clone(),
-                "consist (or its parameter set's)",
-                format!("{train:?}"),
-            ));
-        }
-    }
+    check_consist(a.consist.as_deref(), &t, &out, &clash)?;
     out.consist = out.consist.or(t.consist);
     if let (Some(g), Some(v)) = (a.v0, t.v0_kmh)
         && g != v
@@ -268,6 +247,37 @@ pub fn with_train(
     }
     out.v0 = out.v0.or(t.v0_kmh);
     Ok(out)
+}
+
+/// `--consist` against the train's consist: its own, or its parameter set's; compared as
+/// trains, not strings.
+fn check_consist(
+    given: Option<&str>,
+    t: &emu_brake::config::scenario::Train,
+    out: &super::params::ParamArgs,
+    clash: &dyn Fn(&str, String, &str, String) -> anyhow::Error,
+) -> Result<()> {
+    let Some(g) = given else { return Ok(()) };
+    let train = match &t.consist {
+        Some(c) => c.clone(),
+        None => super::params::base_params(
+            out.preset.as_deref(),
+            out.config.as_deref(),
+            "paper-tm-mmt",
+        )?
+        .consist
+        .to_string(),
+    };
+    let code = |c: &str| Consist::parse(c).map(|c| c.code());
+    if code(g).map_err(ConfigError::from)? != code(&train).map_err(ConfigError::from)? {
+        return Err(clash(
+            "--consist",
+            g.to_string(),
+            "consist (or its parameter set's)",
+            format!("{train:?}"),
+        ));
+    }
+    Ok(())
 }
 
 /// A scenario's patches of rail, which turn adhesion on (on the parameter set's line curve).

@@ -97,21 +97,7 @@ pub fn parse_entry(line_no: usize, text: &str) -> Result<Entry, LogError> {
     }
     let mut parts = t.split_whitespace();
     if t.starts_with('(') {
-        let ts = parts.next().ok_or_else(|| err("no timestamp"))?;
-        let ts = ts
-            .strip_prefix('(')
-            .and_then(|s| s.strip_suffix(')'))
-            .ok_or_else(|| err("timestamp not in ( )"))?;
-        let (sec, frac) = ts
-            .split_once('.')
-            .ok_or_else(|| err("timestamp has no '.'"))?;
-        if frac.len() != 6 {
-            return Err(err("timestamp needs exactly 6 decimals"));
-        }
-        let sec: u64 = sec.parse().map_err(|_| err("bad timestamp seconds"))?;
-        let us: u64 = frac
-            .parse()
-            .map_err(|_| err("bad timestamp microseconds"))?;
+        let time_us = timestamp(parts.next().unwrap_or("")).map_err(err)?;
         let iface = parts.next().ok_or_else(|| err("no interface"))?.to_string();
         let frame = parts.next().ok_or_else(|| err("no ID#DATA"))?;
         // ` R`/` T` direction suffixes are allowed after the frame.
@@ -126,16 +112,7 @@ pub fn parse_entry(line_no: usize, text: &str) -> Result<Entry, LogError> {
         let id = u32::from_str_radix(id, 16).map_err(|_| err("bad hex ID"))?;
         check_id(id, extended).map_err(err)?;
         if let Some(fd) = data.strip_prefix('#') {
-            // `ID##F DATA`: a flags nibble, then up to 64 bytes; skipped, but only if it is one.
-            let ok = fd
-                .get(..1)
-                .is_some_and(|f| u8::from_str_radix(f, 16).is_ok())
-                && fd.len() % 2 == 1
-                && fd.len() <= 129
-                && fd
-                    .get(1..)
-                    .is_some_and(|d| d.bytes().all(|b| b.is_ascii_hexdigit()));
-            return if ok {
+            return if fd_ok(fd) {
                 Ok(Entry::Skipped)
             } else {
                 Err(err("bad CAN FD frame (ID##F then hex data)"))
@@ -146,7 +123,7 @@ pub fn parse_entry(line_no: usize, text: &str) -> Result<Entry, LogError> {
         }
         let data = hex_bytes(data).ok_or_else(|| err("bad hex data"))?;
         return Ok(Entry::Frame(LogFrame {
-            time_us: Some(sec * 1_000_000 + us),
+            time_us: Some(time_us),
             iface,
             id,
             extended,
@@ -179,6 +156,34 @@ pub fn parse_entry(line_no: usize, text: &str) -> Result<Entry, LogError> {
         extended: id_s.len() > 3,
         data,
     }))
+}
+
+/// `(1436509052.249713)` → µs: exactly 6 decimals, as candump -L writes them.
+fn timestamp(ts: &str) -> Result<u64, &'static str> {
+    let ts = ts
+        .strip_prefix('(')
+        .and_then(|s| s.strip_suffix(')'))
+        .ok_or("timestamp not in ( )")?;
+    let (sec, frac) = ts.split_once('.').ok_or("timestamp has no '.'")?;
+    if frac.len() != 6 {
+        return Err("timestamp needs exactly 6 decimals");
+    }
+    let sec: u64 = sec.parse().map_err(|_| "bad timestamp seconds")?;
+    let us: u64 = frac.parse().map_err(|_| "bad timestamp microseconds")?;
+    sec.checked_mul(1_000_000)
+        .and_then(|s| s.checked_add(us))
+        .ok_or("timestamp beyond range")
+}
+
+/// `ID##F DATA`'s tail: a flags nibble, then up to 64 bytes of hex; skipped, but only if it is one.
+fn fd_ok(fd: &str) -> bool {
+    fd.get(..1)
+        .is_some_and(|f| u8::from_str_radix(f, 16).is_ok())
+        && fd.len() % 2 == 1
+        && fd.len() <= 129
+        && fd
+            .get(1..)
+            .is_some_and(|d| d.bytes().all(|b| b.is_ascii_hexdigit()))
 }
 
 /// An 11-bit ID up to 0x7FF; a 29-bit one up to 0x1FFFFFFF, or an error frame's flag with

@@ -16,7 +16,17 @@ pub const CAPTURE_CASES: &[(&str, &str)] = &[
     ("11-bit ID out of range", "(1.000000) vcan0 800#00\n"),
     ("truncated line", "(1.000000) vcan0 10"),
     ("a 5 kB line", ""),
+    ("an ID of 4 digits", "(1.000000) vcan0 1000#11\n"),
+    ("a bad FD line", "(1.000000) vcan0 100##G11\n"),
+    // Valid, and not data: read as the contract says (`FRAME_KINDS`).
+    (
+        "remote, error and FD frames",
+        "(1.000000) vcan0 100#R\n(1.100000) vcan0 20000004#0000000000000000\n(1.200000) vcan0 100##1\n(1.300000) vcan0 18FEF100#11\n",
+    ),
 ];
+
+/// The case every capture reader reads as frames: each kind counted as the contract says.
+pub const FRAME_KINDS: &str = "remote, error and FD frames";
 
 /// A reader row: the command with `{}` where the input goes, and the cases it accepts (exit 0).
 pub struct Reader {
@@ -31,37 +41,51 @@ pub const READERS: &[Reader] = &[
         name: "decode .log",
         args: &["decode", "{}"],
         ext: "log",
-        valid: &["empty"],
+        valid: &["empty", FRAME_KINDS],
     },
     Reader {
         name: "decode .asc",
         args: &["decode", "{}"],
         ext: "asc",
-        valid: &[],
+        // ASC's CAN FD events are skipped and counted without their fields read.
+        valid: &[FRAME_KINDS, "a bad FD line"],
     },
     Reader {
         name: "decode .blf",
         args: &["decode", "{}"],
         ext: "blf",
-        valid: &[],
+        valid: &[FRAME_KINDS],
     },
     Reader {
         name: "diff A",
         args: &["diff", "{}", "{}"],
         ext: "log",
-        valid: &[],
+        valid: &[FRAME_KINDS],
     },
     Reader {
         name: "monitor --once",
         args: &["monitor", "--once", "{}"],
         ext: "log",
-        valid: &["empty"],
+        valid: &["empty", FRAME_KINDS],
+    },
+    Reader {
+        name: "monitor --once .asc",
+        args: &["monitor", "--once", "{}"],
+        ext: "asc",
+        // ASC's CAN FD events are skipped and counted without their fields read.
+        valid: &[FRAME_KINDS, "a bad FD line"],
+    },
+    Reader {
+        name: "run --inject .blf",
+        args: &["run", "--t-max", "1", "--inject", "{}"],
+        ext: "blf",
+        valid: &[FRAME_KINDS],
     },
     Reader {
         name: "run --inject",
         args: &["run", "--t-max", "1", "--inject", "{}"],
         ext: "log",
-        valid: &[],
+        valid: &[FRAME_KINDS],
     },
     Reader {
         name: "plot capture",
@@ -220,5 +244,128 @@ pub const NUMBERS: &[(&str, &[&str])] = &[
     ("--dt|dt_s", &["sweep", "--consists", "TM", "--dt", "{}"]),
     ("--n", &["montecarlo", "--study", "STUDY", "--n", "{}"]),
     ("--miss-ticks", &["run", "--miss-ticks", "{}"]),
+    ("--to", &["diff", "BASE", "BASE", "--to", "{}"]),
+    ("--speed", &["monitor", "BASE", "--once", "--speed", "{}"]),
+    (
+        "--pause-at",
+        &["monitor", "BASE", "--once", "--pause-at", "{}"],
+    ),
+    ("--bitrate", &["monitor", "vcan0", "--bitrate", "{}"]),
+    (
+        "--bitrate",
+        &["busload", "--consist", "TM", "--bitrate", "{}"],
+    ),
+    (
+        "--timeout-ticks",
+        &["run", "--t-max", "1", "--timeout-ticks", "{}"],
+    ),
+    ("--tcu-tau", &["run", "--t-max", "1", "--tcu-tau", "{}"]),
+    ("--hold", &["run", "--t-max", "1", "--hold", "{}"]),
+    (
+        "--rt-priority",
+        &["run", "--t-max", "1", "--rt-priority", "{}"],
+    ),
+    ("--workers", &["run", "--t-max", "1", "--workers", "{}"]),
+    (
+        "--babble-seed",
+        &["run", "--t-max", "1", "--babble-seed", "{}"],
+    ),
+    ("--units", &["run", "--t-max", "1", "--units", "{}"]),
+    ("--width", &["plot", "--out", "p.png", "--width", "{}"]),
+    ("--height", &["plot", "--out", "p.png", "--height", "{}"]),
+    (
+        "--seed",
+        &["montecarlo", "--study", "STUDY", "--seed", "{}"],
+    ),
+    (
+        "--shard",
+        &["montecarlo", "--study", "STUDY", "--shard", "{}"],
+    ),
+    ("--v0|v0_kmh", &["run", "--v0", "{}"]),
+    (
+        "--v0|v0_kmh",
+        &["montecarlo", "--study", "STUDY", "--v0", "{}"],
+    ),
+    ("--t-max|t_max_s", &["threats", "--t-max", "{}"]),
+    ("--v0|v0_kmh", &["threats", "--v0", "{}"]),
+    ("--dt|dt_s", &["threats", "--dt", "{}"]),
+    ("--v0|v0_kmh", &["config", "--v0", "{}"]),
+    ("--dt|dt_s", &["config", "--dt", "{}"]),
+    ("--t-max|t_max_s", &["config", "--t-max", "{}"]),
+    ("--dt|dt_s", &["run", "--dt", "{}"]),
+    ("--v0|v0_kmh", &["plot", "--out", "p.png", "--v0", "{}"]),
+    ("--dt|dt_s", &["plot", "--out", "p.png", "--dt", "{}"]),
+    (
+        "--t-max|t_max_s",
+        &["plot", "--out", "p.png", "--t-max", "{}"],
+    ),
+    (
+        "--dt|dt_s",
+        &["montecarlo", "--study", "STUDY", "--dt", "{}"],
+    ),
+    (
+        "--t-max|t_max_s",
+        &["montecarlo", "--study", "STUDY", "--t-max", "{}"],
+    ),
+];
+
+/// The options that take a value and are not numbers, by command, and where each is checked:
+/// with `READERS`, `TEXT_READERS`, `WRITERS` and `NUMBERS`, every option of `--help` (the
+/// completeness test fails on an option that is in none).
+pub const OTHER_OPTIONS: &[(&str, &str, &str)] = &[
+    (
+        "*",
+        "--preset",
+        "an unknown preset names the known ones: inputs_cli",
+    ),
+    (
+        "*",
+        "--consist",
+        "consist errors name the unit and character: model::consist tests",
+    ),
+    (
+        "*",
+        "--level",
+        "an unknown level names the levels: inputs_cli",
+    ),
+    ("*", "--config", "TEXT_READERS"),
+    ("decode", "--dbc", "must be the built-in DBC: wire tests"),
+    (
+        "diff",
+        "--tolerance",
+        "SIGNAL=VALUE, the signal in the DBC: diff_cli",
+    ),
+    (
+        "run",
+        "--bus",
+        "an interface that does not exist is named: inputs_cli",
+    ),
+    ("run", "--roles", "role names: inputs_cli"),
+    ("run", "--clock", "real or virtual: inputs_cli"),
+    ("run", "--babble", "MESSAGE@RATE: wire::babble tests"),
+    ("run", "--fault", "ROLE@T: node::plan tests"),
+    ("run", "--log-iface", "an interface name, only written"),
+    ("run", "--stall", "ROLE@T:S: shell stall tests"),
+    ("run", "--tick-source", "per-role or shared: inputs_cli"),
+    ("run", "--phases", "aligned or staggered: inputs_cli"),
+    ("run", "--sockets", "shared or per-role: inputs_cli"),
+    ("run", "--shuffle-senders", "a seed: node_virtual"),
+    ("run", "--rail", "dry, wet or low: adhesion_node"),
+    ("simulate", "--rail", "dry, wet or low: adhesion"),
+    ("scenario", "--iface", "an interface name, only written"),
+    ("plot", "--title", "free text, only drawn"),
+    ("sweep", "--consists", "consist errors: sweep_cli"),
+    ("sweep", "--levels", "level errors: sweep_cli"),
+    ("sweep", "--load", "AWn or tonnes: sweep_cli"),
+    (
+        "monitor",
+        "--preset",
+        "an unknown preset names the known ones: inputs_cli",
+    ),
+    (
+        "demo",
+        "--out-dir",
+        "a folder: demo creates it; node_virtual",
+    ),
 ];
 pub const BAD_NUMBERS: &[&str] = &["nan", "inf", "-1", "1e309", "-0.5", "abc"];
