@@ -86,9 +86,11 @@ export EMU_BRAKE_VM_SUITE
 took "the build of the binary and the vcan suite"
 vm_log=target/vcan-suite.log
 echo "== vcan suite, beside the rest (its output: $vm_log, shown at its end)"
-vcan_suite > "$vm_log" 2>&1 &
+# In a session of its own, so that a failure here ends the guest too (its whole group).
+export -f vcan_suite
+setsid bash -c vcan_suite > "$vm_log" 2>&1 &
 vm_pid=$!
-trap 'kill "$vm_pid" 2>/dev/null || true' EXIT
+trap 'kill -- -"$vm_pid" 2>/dev/null || true' EXIT
 echo "== cargo build --release (the tests)"
 cargo test --release --locked --no-run -q 2>&1 | grep -v '^ *Executable' || true
 took "the build"
