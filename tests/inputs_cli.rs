@@ -185,7 +185,10 @@ fn options_that_would_be_ignored_are_refused() {
 
 #[test]
 fn messages_name_the_field_once_in_plain_numbers() {
-    refused(&["simulate", "--v0", "1e308"], "`run.v0_kmh` = 1e308:");
+    refused(
+        &["simulate", "--v0", "1e308"],
+        "`--v0 (run.v0_kmh)` = 1e308:",
+    );
     let d = tempfile::tempdir().unwrap();
     let cfg = d.path().join("b.toml");
     std::fs::write(&cfg, "[mass]\nmotor_t = \"heavy\"\n").unwrap();

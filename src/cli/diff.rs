@@ -155,16 +155,16 @@ fn print(a: &DiffArgs, r: &DiffReport) -> Result<()> {
             r.signals_compared
         ),
         (Some(d), _) => format!(
-            "DIFFERENT: {} of {} signals out of tolerance, {} messages with unpaired frames; first: {} at {:.3} s",
+            "DIFFERENT: {} of {} signals out of tolerance, {} with unpaired frames; first: {} at {:.3} s",
             r.signals.len(),
             r.signals_compared,
-            r.unpaired.len(),
+            messages(r.unpaired.len()),
             d.signal,
             d.first.map_or(0.0, |f| f.0)
         ),
         (None, Some(u)) => format!(
-            "DIFFERENT: {} messages with unpaired frames; first: {} at {:.3} s",
-            r.unpaired.len(),
+            "DIFFERENT: {} with unpaired frames; first: {} at {:.3} s",
+            messages(r.unpaired.len()),
             u.message,
             u.first_s
         ),
@@ -183,6 +183,14 @@ fn signal_format(name: &str) -> (&'static str, impl Fn(f64) -> String) {
     (sig.map_or("", |s| s.unit), move |v: f64| {
         format!("{v:.decimals$}")
     })
+}
+
+fn messages(n: usize) -> String {
+    if n == 1 {
+        "1 message".into()
+    } else {
+        format!("{n} messages")
+    }
 }
 
 pub fn diff(a: DiffArgs) -> Result<()> {

@@ -128,7 +128,19 @@ pub fn resolve(a: &ParamArgs) -> Result<Params> {
     if let Some(t) = a.t_max {
         p.run.t_max_s = t;
     }
-    // Overrides are validated like the file, with the file's field names.
-    p.validate().map_err(ConfigError::from)?;
+    // Overrides are validated like the file; one that is wrong is named by its option too.
+    p.validate().map_err(|mut e| {
+        let flag = [
+            ("run.v0_kmh", "--v0", a.v0.is_some()),
+            ("run.dt_s", "--dt", a.dt.is_some()),
+            ("run.t_max_s", "--t-max", a.t_max.is_some()),
+        ]
+        .into_iter()
+        .find(|(field, _, given)| *given && e.field == *field);
+        if let Some((field, flag, _)) = flag {
+            e.field = format!("{flag} ({field})");
+        }
+        ConfigError::from(e)
+    })?;
     Ok(p)
 }

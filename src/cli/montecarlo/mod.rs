@@ -302,7 +302,12 @@ fn print_report(r: &Report, name: &str, partial: bool) -> Result<()> {
     } else {
         ""
     };
-    writeln!(out, "{name}: {} stops{of}, {} stopped", r.n, r.stopped)?;
+    let stops = if r.n == 1 {
+        "1 stop".to_string()
+    } else {
+        format!("{} stops", r.n)
+    };
+    writeln!(out, "{name}: {stops}{of}, {} stopped", r.stopped)?;
     if let Some(f) = &r.first_not_stopped {
         writeln!(
             out,
