@@ -115,6 +115,25 @@ fn by_id<T: Clone>(
     m
 }
 
+type ById<T> = BTreeMap<u32, Vec<(u64, T)>>;
+/// One ID's frames in A and in B.
+type Both<'m, T> = (u32, &'m [(u64, T)], &'m [(u64, T)]);
+
+fn count<T>(m: &ById<T>) -> u64 {
+    m.values().map(|v| v.len() as u64).sum()
+}
+
+/// Every ID of either capture, in order, with its frames in A and in B.
+fn each_id<'m, T>(ma: &'m ById<T>, mb: &'m ById<T>) -> Vec<Both<'m, T>> {
+    let mut ids: Vec<u32> = ma.keys().chain(mb.keys()).copied().collect();
+    ids.sort_unstable();
+    ids.dedup();
+    let frames = |m: &'m ById<T>, id| m.get(&id).map_or(&[][..], Vec::as_slice);
+    ids.into_iter()
+        .map(|id| (id, frames(ma, id), frames(mb, id)))
+        .collect()
+}
+
 struct Pairing<T> {
     pairs: Vec<(u64, T, T)>,
     only_a: Vec<u64>,
@@ -223,14 +242,9 @@ fn unknown_diffs<T>(name: &str, p: &Pairing<T>, bytes: impl Fn(&T) -> &[u8], out
 pub fn compare_other(a: &[Other], b: &[Other], o: &DiffOptions, out: &mut DiffReport) {
     let group = |v: &[Other]| by_id(v.iter().map(|(t, id, d)| (*t, *id, d.clone())), o);
     let (ma, mb) = (group(a), group(b));
-    out.frames_a += ma.values().map(|v| v.len() as u64).sum::<u64>();
-    out.frames_b += mb.values().map(|v| v.len() as u64).sum::<u64>();
-    let mut ids: Vec<u32> = ma.keys().chain(mb.keys()).copied().collect();
-    ids.sort_unstable();
-    ids.dedup();
-    let empty = Vec::new();
-    for id in ids {
-        let (fa, fb) = (ma.get(&id).unwrap_or(&empty), mb.get(&id).unwrap_or(&empty));
+    out.frames_a += count(&ma);
+    out.frames_b += count(&mb);
+    for (id, fa, fb) in each_id(&ma, &mb) {
         out.unknown += (fa.len() + fb.len()) as u64;
         let name = if id & crate::wire::candump::CAN_ERR_FLAG != 0 {
             format!("error frame 0x{id:08X}")
@@ -274,19 +288,14 @@ pub fn compare(a: &[Sample], b: &[Sample], o: &DiffOptions) -> DiffReport {
     let keyed = |v: &[Sample]| by_id(v.iter().map(|(t, f)| (*t, f.id, *f)), o);
     let (ma, mb) = (keyed(a), keyed(b));
     let mut out = DiffReport {
-        frames_a: ma.values().map(|v| v.len() as u64).sum(),
-        frames_b: mb.values().map(|v| v.len() as u64).sum(),
+        frames_a: count(&ma),
+        frames_b: count(&mb),
         signals: Vec::new(),
         unpaired: Vec::new(),
         unknown: 0,
         signals_compared: 0,
     };
-    let mut ids: Vec<u32> = ma.keys().chain(mb.keys()).copied().collect();
-    ids.sort_unstable();
-    ids.dedup();
-    let empty = Vec::new();
-    for id in ids {
-        let (fa, fb) = (ma.get(&id).unwrap_or(&empty), mb.get(&id).unwrap_or(&empty));
+    for (id, fa, fb) in each_id(&ma, &mb) {
         let p = pair(fa, fb, o.time_tolerance_us);
         let Some(msg) = MessageDef::by_id(id) else {
             // No signals to compare: a frame outside the DBC is the same frame when its bytes

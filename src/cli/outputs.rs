@@ -57,9 +57,7 @@ const NAME_MAX: usize = 255;
 /// Checks every output of one command, that no two share a file, and that none is one of the
 /// command's inputs (`inputs`: (option, path)).
 pub fn check_with_inputs(outs: &[Output], inputs: &[(&str, &Path)]) -> Result<()> {
-    check(outs)?;
-    for o in outs {
-        let Ok(key) = check_one(o) else { continue };
+    for (key, o) in identities(outs)? {
         if let Some((flag, p)) = inputs
             .iter()
             .find(|(_, p)| identity(p).as_ref() == Some(&key))
@@ -92,6 +90,11 @@ fn identity(p: &Path) -> Option<Identity> {
 
 /// Checks every output of one command, and that no two share a file.
 pub fn check(outs: &[Output]) -> Result<()> {
+    identities(outs).map(drop)
+}
+
+/// Each output checked, with its identity; an error for the first bad one, or a shared file.
+fn identities<'o, 'p>(outs: &'o [Output<'p>]) -> Result<Vec<(Identity, &'o Output<'p>)>> {
     let mut seen: Vec<(Identity, &Output)> = Vec::with_capacity(outs.len());
     for o in outs {
         let key = check_one(o).map_err(|why| {
@@ -116,7 +119,7 @@ pub fn check(outs: &[Output]) -> Result<()> {
         }
         seen.push((key, o));
     }
-    Ok(())
+    Ok(seen)
 }
 
 /// The output's identity, or why it cannot be written.

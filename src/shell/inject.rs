@@ -25,7 +25,7 @@ pub struct InjectStats {
     pub extended: u64,
 }
 
-const CAN_ERR_FLAG: u32 = 0x2000_0000;
+use crate::wire::candump::CAN_ERR_FLAG;
 
 /// The log's next frame, its node time in µs (`None` at its end, or at a read error, which
 /// the options' check of the whole file has ruled out).

@@ -17,7 +17,7 @@ use crate::wire::{MessageDef, busload, e2e, sig};
 use std::collections::{BTreeMap, VecDeque};
 
 /// SocketCAN's error-frame flag and its bus-off class, as candump logs them.
-const CAN_ERR_FLAG: u32 = 0x2000_0000;
+use crate::wire::candump::CAN_ERR_FLAG;
 const CAN_ERR_BUSOFF: u32 = 0x40;
 /// How long the speed sparkline and the frame-rate window look back, s.
 const HISTORY_S: f64 = 60.0;
