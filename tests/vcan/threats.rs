@@ -2,10 +2,10 @@
 
 use super::*;
 
-/// A 7N stop from 120 km/h with `cangen args` babbling from 1 s on; gives the report.
+/// A 7N stop from 80 km/h (short: the guest's time is the full suite's critical path) with `cangen args` babbling from 1 s on; gives the report.
 fn stop_with_babbler(cangen: &[&str]) -> serde_json::Value {
     let i = iface();
-    let node = spawn_node(&["--level", "7N", "--v0", "120"]);
+    let node = spawn_node(&["--level", "7N", "--v0", "80"]);
     std::thread::sleep(Duration::from_secs(1));
     let mut args = vec![i.as_str()];
     args.extend_from_slice(cangen);
@@ -28,7 +28,7 @@ fn same_stop(j: &serde_json::Value, clean: &serde_json::Value, what: &str) {
 #[test]
 #[ignore = "needs a vcan interface: scripts/test.sh runs it (directly or in the QEMU guest)"]
 fn a_cangen_babbler_on_brake_command_takes_over_nothing() {
-    let clean = node(&["--level", "7N", "--v0", "120"]);
+    let clean = node(&["--level", "7N", "--v0", "80"]);
     // 1 000 random frames/s of BrakeCommand's length on its ID: about 4 a second pass the CRC.
     let j = stop_with_babbler(&["-g", "1", "-I", "100", "-L", "3", "-D", "r"]);
     same_stop(&j, &clean, "cangen on BrakeCommand");
