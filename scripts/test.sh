@@ -94,6 +94,10 @@ trap 'kill -- -"$vm_pid" 2>/dev/null || true' EXIT
 echo "== cargo build --release (the tests)"
 cargo test --release --locked --no-run -q 2>&1 | grep -v '^ *Executable' || true
 took "the build"
+# The soak is 60 s of the real clock, mostly waiting: beside clippy and the tests, not after.
+soak_log=target/soak.log
+( soak > "$soak_log" 2>&1 ) &
+soak_pid=$!
 echo "== cargo clippy --all-targets -- -D warnings"
 # A target folder of its own: the vcan suite's cargo calls must not wait on clippy's lock.
 CARGO_TARGET_DIR=target/clippy cargo clippy --locked --all-targets -q -- -D warnings
@@ -103,7 +107,11 @@ cargo test --locked --release --no-fail-fast
 took "cargo test"
 echo "== python: python-can 4.6.1 against the node's ASC and BLF; a rig's pytest over JUnit"
 EMU_BRAKE_BIN="$PWD/target/release/emu-brake" "$EMU_BRAKE_PYTHON" -m pytest -q tests/python
-soak
+echo "== waiting for the soak (its output: $soak_log)"
+soak_rc=0
+wait "$soak_pid" || soak_rc=$?
+cat "$soak_log"
+[ "$soak_rc" -eq 0 ] || { echo "the soak failed (exit $soak_rc)"; exit "$soak_rc"; }
 took "the soak"
 echo "== waiting for the vcan suite"
 vm_rc=0
