@@ -17,7 +17,8 @@ cd "$top"
 out=${SOAK_OUT:-$top/target/soak}
 mkdir -p "$out"
 rm -f "$out"/run-*.json "$out"/run-*.err
-cargo build --release --locked -q
+# SOAK_BUILT=1: the binary is built already (the full suite, whose clippy holds cargo's lock).
+[ "${SOAK_BUILT:-}" = 1 ] || cargo build --release --locked -q
 # Its own copy: a rebuild during a long soak does not change the binary under test.
 cp "$top/target/release/emu-brake" "$out/emu-brake"
 emu=$out/emu-brake

@@ -53,7 +53,7 @@ vcan_suite() {
 # frames); it fails only on a panic, a failed run or a forged frame acted on.
 soak() {
   echo "== soak, 60 s (scripts/soak.sh 60 for the hour)"
-  SOAK_OUT="$PWD/target/soak-ci" scripts/soak.sh 1
+  SOAK_OUT="$PWD/target/soak-ci" SOAK_BUILT=1 scripts/soak.sh 1
 }
 
 # The fast integration tests: each binary runs in seconds in a debug build.
@@ -99,8 +99,10 @@ soak_log=target/soak.log
 ( soak > "$soak_log" 2>&1 ) &
 soak_pid=$!
 echo "== cargo clippy --all-targets -- -D warnings"
-# A target folder of its own: the vcan suite's cargo calls must not wait on clippy's lock.
-CARGO_TARGET_DIR=target/clippy cargo clippy --locked --all-targets -q -- -D warnings
+# In the release build's folder: its build scripts and proc macros serve clippy too (53 s
+# against 75 s in a folder of its own, idle). The soak and the guest's suite are built already
+# and take no cargo lock.
+cargo clippy --release --locked --all-targets -q -- -D warnings
 took "clippy"
 echo "== cargo test"
 cargo test --locked --release --no-fail-fast
