@@ -31,6 +31,33 @@ fn attr_int(dbc: &Dbc, id: MessageId, name: &str) -> Option<i64> {
     }
 }
 
+/// A message's data signals, and where its SecOC trailer starts (the `SecOC_Freshness` and
+/// `SecOC_MAC` signals, which must be its last 8 bytes: 16 bits of freshness, a 48-bit MAC).
+fn split(m: &can_dbc::Message) -> (Vec<&can_dbc::Signal>, Option<u64>) {
+    let (auth, data): (Vec<_>, Vec<_>) = m.signals.iter().partition(|s| s.name.starts_with("SecOC_"));
+    if auth.is_empty() {
+        if m.size > 8 {
+            fail(format!("{}: a frame of more than 8 bytes is an authenticated one", m.name));
+        }
+        return (data, None);
+    }
+    let at = m.size.saturating_sub(8);
+    let want = [("SecOC_Freshness", at * 8, 16), ("SecOC_MAC", at * 8 + 16, 48)];
+    let laid = |(n, start, size): (&str, u64, u64)| {
+        auth.iter().any(|s| s.name == n && s.start_bit == start && s.size == size)
+    };
+    if auth.len() != 2 || !want.into_iter().all(laid) || !(12..=16).contains(&m.size) {
+        fail(format!(
+            "{}: the SecOC trailer is SecOC_Freshness (16 bits) then SecOC_MAC (48 bits), the last 8 bytes of a 12- or 16-byte frame",
+            m.name
+        ));
+    }
+    if let Some(s) = data.iter().find(|s| s.start_bit + s.size > at * 8) {
+        fail(format!("{}.{}: reaches into the SecOC trailer", m.name, s.name));
+    }
+    (data, Some(at))
+}
+
 /// `ElectricBrakeFeedback` → `electric_brake_feedback`, `E2E_CRC` → `e2e_crc`.
 fn snake(name: &str) -> String {
     let mut out = String::new();
@@ -124,8 +151,9 @@ fn family_module(out: &mut String, dbc: &Dbc, family: &str, members: &[&can_dbc:
     );
     let _ = writeln!(out, "    pub const FIRST_ID: u32 = {:#05x};", m.id.raw());
     instance_ids(out, members);
+    let (signals, _) = split(m);
     let _ = writeln!(out, "    pub const DLC: u8 = {};", m.size);
-    let _ = writeln!(out, "    pub const SIGNALS: usize = {};", m.signals.len());
+    let _ = writeln!(out, "    pub const SIGNALS: usize = {};", signals.len());
     let cycle = attr_int(dbc, m.id, "GenMsgCycleTime").unwrap_or(0);
     let tick = attr_int(dbc, m.id, "EmuTickMultiple").unwrap_or(0);
     let _ = writeln!(
@@ -139,7 +167,7 @@ fn family_module(out: &mut String, dbc: &Dbc, family: &str, members: &[&can_dbc:
     let mut lsb = String::new();
     let mut max = String::new();
     let mut min = String::new();
-    for (i, sg) in m.signals.iter().enumerate() {
+    for (i, sg) in signals.iter().enumerate() {
         let name = snake(&sg.name).to_uppercase();
         let _ = writeln!(out, "    pub const {name}: usize = {i};");
         let _ = writeln!(lsb, "        pub const {name}: f64 = {:?};", sg.factor);
@@ -158,7 +186,7 @@ fn family_module(out: &mut String, dbc: &Dbc, family: &str, members: &[&can_dbc:
         out,
         "    /// Each signal's smallest physical value.\n    pub mod min {{\n{min}    }}"
     );
-    for sg in &m.signals {
+    for sg in &signals {
         if let Some(vals) = value_table(dbc, m.id, &sg.name) {
             value_enum(out, &sg.name, vals);
         }
@@ -312,7 +340,13 @@ fn message_table(out: &mut String, dbc: &Dbc) {
                 m.name
             )),
         }
-        let sigs: String = m.signals.iter().map(|s| signal_def(dbc, m, s)).collect();
+        let (signals, trailer) = split(m);
+        let sigs: String = signals.iter().map(|s| signal_def(dbc, m, s)).collect();
+        let fd = matches!(attr_int(dbc, m.id, "VFrameFormat"), Some(14 | 15));
+        if fd != (m.size > 8) {
+            fail(format!("{}: VFrameFormat StandardCAN_FD is the frames of more than 8 bytes", m.name));
+        }
+        let secoc = trailer.map_or("None".to_string(), |t| format!("Some({t})"));
         let comment = dbc
             .comments
             .iter()
@@ -329,16 +363,16 @@ fn message_table(out: &mut String, dbc: &Dbc) {
         let _ = writeln!(out, "const SIGNALS_{mi}: &[SignalDef] = &[\n{sigs}];");
         let _ = writeln!(
             messages,
-            "    MessageDef {{ id: {id:#05x}, name: {:?}, dlc: {}, reserved: {:#018x}, ranged: {:#x}, transmitter: {:?}, receivers: &{:?}, cycle_ms: {cycle}, tick_multiple: {tick}, start_delay_ms: {delay}, e2e_data_id: {data_id}, comment: {:?}, signals: SIGNALS_{mi} }},",
+            "    MessageDef {{ id: {id:#05x}, name: {:?}, dlc: {}, fd: {fd}, secoc: {secoc}, reserved: {:#018x}, ranged: {:#x}, transmitter: {:?}, receivers: &{:?}, cycle_ms: {cycle}, tick_multiple: {tick}, start_delay_ms: {delay}, e2e_data_id: {data_id}, comment: {:?}, signals: SIGNALS_{mi} }},",
             m.name,
             m.size,
             limits::reserved(
-                m.size as u32,
-                m.signals
+                trailer.unwrap_or(m.size) as u32,
+                signals
                     .iter()
                     .map(|s| (s.start_bit as u32, s.size as u32))
             ),
-            limits::ranged(m.signals.iter().map(raw_of)),
+            limits::ranged(signals.iter().map(|s| raw_of(s))),
             m.transmitter.clone().unwrap_or_default(),
             receivers(m),
             comment,

@@ -16,6 +16,19 @@ LEVELS = [(0, "REL")] + [(n, f"{n}N") for n in range(1, 8)] + [(8, "EB")]
 CRC = ("E2E_CRC", 0, 8, False, 1, 0, 0, 255, "", "AUTOSAR E2E Profile 1 CRC-8 (0x1D) over Data ID and bytes 1..n", None)
 CTR = ("E2E_Counter", 8, 4, False, 1, 0, 0, 14, "", "AUTOSAR E2E Profile 1 alive counter, 0..14", None)
 
+# The SecOC trailer (issue 29) of every message a node sends, in the last 8 bytes of its CAN FD
+# frame: the freshness value's low 16 bits and a 48-bit AES-128-CMAC (docs/wire.md#authentication).
+# DriverCommand, the rig's desk, stays a classic frame that canplayer replays as it is.
+def secoc(data_len):
+    """The FD length that holds `data_len` bytes and the trailer, and the trailer's signals."""
+    fd_len = 12 if data_len <= 4 else 16
+    at = (fd_len - 8) * 8
+    return fd_len, [
+        ("SecOC_Freshness", at, 16, False, 1, 0, 0, 65535, "",
+         "SecOC freshness value: the sender's tick, low 16 bits", None),
+        ("SecOC_MAC", at + 16, 48, False, 1, 0, 0, 281474976710655, "",
+         "SecOC authenticator: AES-128-CMAC over Data ID, session, tick and payload, truncated to 48 bits", None)]
+
 # name, base id, instances, dlc, transmitter, receivers, cycle: ("tick", n) or ("fixed", ms), e2e, comment, signals
 MESSAGES = [
     ("DriverCommand", 0x080, 1, 3, "DriverDesk", "CCU", ("fixed", 20), True,
@@ -96,12 +109,14 @@ def main():
         for i in range(1, n + 1):
             fname = name if n == 1 else f"{name}_{i:02d}"
             c = comment.replace("UU", f"{i:02d}").replace("NN", f"{i:02d}")
-            frames.append((base + i - 1, fname, dlc, tx, rx, cycle, e2e, c, sigs))
+            length, auth = (dlc, []) if tx == "DriverDesk" else secoc(dlc)
+            frames.append((base + i - 1, fname, length, tx, rx, cycle, e2e, c, sigs + auth))
     for node, nid in NODE_IDS:
         role = "".join(ch for ch in node if ch.isalpha())
-        frames.append((0x700 + nid, f"NodeStatus_{node}", 4, role, "CCU", ("fixed", 100), True,
+        length, auth = secoc(4)
+        frames.append((0x700 + nid, f"NodeStatus_{node}", length, role, "CCU", ("fixed", 100), True,
                        f"Heartbeat of node {node} (node id 0x{nid:02X}, COB-ID 0x700 + id), every 100 ms.",
-                       NODE_STATUS))
+                       NODE_STATUS + auth))
     frames.sort()
     for fid, fname, dlc, tx, rx, _, _, _, sigs in frames:
         out.append(f"BO_ {fid} {fname}: {dlc} {tx}")
@@ -120,10 +135,17 @@ def main():
             'BA_DEF_ BO_ "GenMsgStartDelayTime" INT 0 65535;',
             'BA_DEF_ BO_ "EmuTickMultiple" INT 0 100;',
             'BA_DEF_ BO_ "EmuE2EDataId" INT 0 65535;',
+            'BA_DEF_ BO_ "VFrameFormat" ENUM "StandardCAN","ExtendedCAN","reserved","reserved","reserved",'
+            '"reserved","reserved","reserved","reserved","reserved","reserved","reserved","reserved",'
+            '"reserved","StandardCAN_FD","ExtendedCAN_FD";',
+            'BA_DEF_ "BusType" STRING;',
             'BA_DEF_DEF_ "GenMsgCycleTime" 0;',
             'BA_DEF_DEF_ "GenMsgStartDelayTime" 0;',
             'BA_DEF_DEF_ "EmuTickMultiple" 0;',
-            'BA_DEF_DEF_ "EmuE2EDataId" 0;']
+            'BA_DEF_DEF_ "EmuE2EDataId" 0;',
+            'BA_DEF_DEF_ "VFrameFormat" "StandardCAN";',
+            'BA_DEF_DEF_ "BusType" "CAN FD";',
+            'BA_ "BusType" "CAN FD";']
     for fid, fname, dlc, tx, rx, cycle, e2e, *_ in frames:
         kind, n = cycle
         ms = n * 10 if kind == "tick" else n
@@ -138,6 +160,8 @@ def main():
             out.append(f'BA_ "EmuTickMultiple" BO_ {fid} {n};')
         if e2e:
             out.append(f'BA_ "EmuE2EDataId" BO_ {fid} {0x1000 + fid};')
+        if dlc > 8:
+            out.append(f'BA_ "VFrameFormat" BO_ {fid} 14;')
     for fid, fname, *_rest in frames:
         for s, *_x in _rest[6]:
             vals = _x[9]

@@ -148,7 +148,7 @@ for m in can can-raw can-dev vcan; do
   insmod /lib/can/\$m.ko || { echo "EMU-VCAN-ERROR insmod \$m.ko failed"; rc=97; }
 done
 if [ \$rc -eq 0 ]; then
-  $ipbin link add dev vcan0 type vcan && $ipbin link set vcan0 up || { echo "EMU-VCAN-ERROR cannot create vcan0"; rc=98; }
+  $ipbin link add dev vcan0 type vcan && $ipbin link set vcan0 mtu 72 && $ipbin link set vcan0 up || { echo "EMU-VCAN-ERROR cannot create vcan0 with the CAN FD MTU"; rc=98; }
 fi
 if [ \$rc -eq 0 ]; then
   cd /tmp

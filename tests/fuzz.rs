@@ -127,6 +127,7 @@ fn candump_sample() -> Vec<String> {
                 iface: "vcan0".into(),
                 id: m.id,
                 extended: false,
+                fd: m.fd,
                 data: vec![0xA5; usize::from(m.dlc)],
             },
         );

@@ -189,6 +189,7 @@ fn bad_frames_change_nothing_and_are_counted() {
                 iface: "vcan0".into(),
                 id,
                 extended: false,
+                fd: data.len() > 8,
                 data,
             },
         );

@@ -256,6 +256,7 @@ fn log_line(text: &mut String, t_us: u64, id: u32, data: &[u8]) {
             iface: "vcan0".into(),
             id,
             extended: false,
+            fd: data.len() > 8,
             data: data.to_vec(),
         },
     );

@@ -8,7 +8,6 @@ use emu_brake::analysis::diff::{
 };
 use emu_brake::shell::capture::CaptureReader;
 use emu_brake::wire::MessageDef;
-use emu_brake::wire::frame::Frame;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -47,7 +46,7 @@ fn read(path: &Path) -> Result<(Vec<Sample>, Vec<Other>)> {
         let f = f.map_err(|e| InputError(e.to_string()))?;
         let t = f.time_us.unwrap_or(0);
         let t = t.saturating_sub(*t0.get_or_insert(t));
-        match Frame::from_parts(f.id, &f.data).filter(|_| !f.extended) {
+        match f.frame() {
             Some(fr) => out.push((t, fr)),
             None => other.push((t, f.id, f.data)),
         }

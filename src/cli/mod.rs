@@ -4,6 +4,7 @@
 mod analysis;
 mod demo;
 mod diff;
+mod keys;
 mod monitor;
 mod montecarlo;
 mod node;

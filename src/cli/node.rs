@@ -109,6 +109,15 @@ pub struct NodeArgs {
     /// second cost a third more CPU in wakes between the two for no sharper tick (docs/bench/tick.md).
     #[arg(long, allow_negative_numbers = true, default_value_t = 1)]
     pub workers: usize,
+    /// The senders' AES-128 keys (TOML: `master`, `[keys]` by sender; docs/wire.md#keys).
+    /// Default: the built-in demo key, which is public (a warning on an interface).
+    #[arg(long)]
+    pub key_file: Option<PathBuf>,
+    /// The session in every frame's MAC, 1 to 16 hex digits: drawn at start-up on the virtual
+    /// clock, 0 on the real one (its ticks are the Unix time's); give one to make a virtual
+    /// run's capture byte for byte the same again.
+    #[arg(long)]
+    pub session: Option<String>,
     /// Print the report as JSON.
     #[arg(long)]
     pub json: bool,
@@ -315,6 +324,8 @@ pub fn node_options(p: &Params, a: &NodeArgs) -> Result<(RunOptions, Vec<Expecta
         verdict::watched_ids(&expect)
     };
     o.staggered = either("--phases", &a.phases, ["aligned", "staggered"])?;
+    o.keys = super::keys::keys(a.key_file.as_deref())?;
+    o.session = super::keys::session(a.session.as_deref())?;
     Ok((o, expect))
 }
 

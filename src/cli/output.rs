@@ -139,7 +139,8 @@ pub fn node_report_json(r: &RunReport) -> serde_json::Value {
             "lost_frames": r.e2e.lost_frames,
             "crc_or_data_id": r.e2e.crc_or_data_id,
             "implausible": r.e2e.implausible,
-            "conflicting": r.e2e.conflicting,
+            "unauthentic": r.e2e.unauthentic,
+            "stale": r.e2e.stale,
             "timed_out": r.e2e.timed_out,
         },
         "e2e_ok": r.e2e.ok,
@@ -151,14 +152,15 @@ pub fn node_report_json(r: &RunReport) -> serde_json::Value {
 
 fn e2e_line(c: &emu_brake::wire::e2e::Counts) -> String {
     format!(
-        "E2E: ok {}, rejected: repeated {}, out of sequence {} ({} frames lost), CRC/Data ID {}, implausible {}, conflicting {}, timeouts {}",
+        "E2E: ok {}, rejected: repeated {}, out of sequence {} ({} frames lost), CRC/Data ID {}, implausible {}, unauthentic {}, stale {}, timeouts {}",
         c.ok,
         c.repeated,
         c.out_of_sequence,
         c.lost_frames,
         c.crc_or_data_id,
         c.implausible,
-        c.conflicting,
+        c.unauthentic,
+        c.stale,
         c.timed_out
     )
 }

@@ -308,6 +308,7 @@ pub fn scenario(a: ScenarioArgs) -> Result<()> {
             iface: a.iface.clone(),
             id: f.id,
             extended: false,
+            fd: f.fd,
             data: f.payload().to_vec(),
         });
     }

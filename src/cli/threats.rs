@@ -14,7 +14,6 @@ use emu_brake::node::scenario::Scenario;
 use emu_brake::shell::options::RunOptions;
 use emu_brake::shell::report::RunReport;
 use emu_brake::shell::run::run_blocking;
-use emu_brake::wire::guard::ARMED_AFTER;
 use emu_brake::wire::threat::{Attack, Threat};
 use emu_brake::wire::{MessageDef, e2e, sig};
 use serde::Serialize;
@@ -130,7 +129,8 @@ fn defences(c: &e2e::Counts, clean: &e2e::Counts) -> Vec<&'static str> {
         (rose(c.timed_out, clean.timed_out), "timeout"),
         (rose(c.crc_or_data_id, clean.crc_or_data_id), "CRC/Data ID"),
         (rose(c.implausible, clean.implausible), "plausibility"),
-        (rose(c.conflicting, clean.conflicting), "sequence"),
+        (rose(c.unauthentic, clean.unauthentic), "MAC"),
+        (rose(c.stale, clean.stale), "freshness"),
     ]
     .into_iter()
     .filter_map(|(on, name)| on.then_some(name))
@@ -191,7 +191,7 @@ pub fn threats(a: ThreatsArgs) -> Result<()> {
     let model = Arc::new(p.model()?);
     let tick_s = 0.01;
     let targets = targets(model.consist.kinds())?;
-    check_campaign(&p, &targets, a.at, tick_s)?;
+    check_campaign(&p)?;
     let options = |attack: Option<Attack>| {
         let mut o = RunOptions::virtual_run(
             Scenario::constant(p.run.level, p.run.t_max_s),
@@ -253,32 +253,13 @@ pub fn threats(a: ThreatsArgs) -> Result<()> {
     print_matrix(&rows, &clean)
 }
 
-/// A campaign that could test nothing is refused: a level that does not stop, or an attack
-/// before every receiver has seen its sender's schedule (a forger is then the first sender it
-/// sees: no attack on a running train, and no defence armed to catch it).
-fn check_campaign(
-    p: &emu_brake::config::Params,
-    targets: &[Target],
-    at: f64,
-    tick_s: f64,
-) -> Result<()> {
+/// A campaign that could test nothing is refused: a level that does not stop. (An attack from
+/// the first tick is a campaign like any other: every frame is authenticated from the first.)
+fn check_campaign(p: &emu_brake::config::Params) -> Result<()> {
     if p.run.level == emu_brake::model::curves::BrakeLevel::Release {
         return Err(InputError(
             "--level REL: the campaign judges each threat by its stop, and REL does not stop; expected 1N to 7N or EB".into(),
         )
-        .into());
-    }
-    let armed_s = targets
-        .iter()
-        .map(|t| {
-            let cycle = t.msg.cycle_at(tick_s * 1000.0);
-            (f64::from(t.msg.start_delay_ms) + cycle * f64::from(ARMED_AFTER + 1)) / 1000.0
-        })
-        .fold(0.0, f64::max);
-    if at < armed_s {
-        return Err(InputError(format!(
-            "--at {at}: the receivers are armed from {armed_s:.2} s (each sender seen {ARMED_AFTER} times); expected --at {armed_s:.2} or later"
-        ))
         .into());
     }
     Ok(())

@@ -26,9 +26,13 @@ pub struct BusloadArgs {
     /// The node's tick, ms (tick-driven messages run at it).
     #[arg(long, default_value_t = 10.0, allow_negative_numbers = true)]
     pub tick_ms: f64,
-    /// Bit rate, bit/s.
+    /// Bit rate, bit/s (the nominal one: arbitration, and every classic frame).
     #[arg(long, allow_negative_numbers = true, default_value_t = 500_000)]
     pub bitrate: u32,
+    /// The CAN FD frames' data-phase bit rate, bit/s. Default: 4 × --bitrate (2 Mbit/s on a
+    /// 500 kbit/s bus).
+    #[arg(long, allow_negative_numbers = true)]
+    pub data_bitrate: Option<u32>,
     #[arg(long)]
     pub json: bool,
 }
@@ -69,11 +73,11 @@ pub fn decode(a: DecodeArgs) -> Result<()> {
         0 => {}
         1 => writeln!(
             out,
-            "(1 entry skipped: a remote or CAN FD frame, or another object)"
+            "(1 entry skipped: a remote frame, or another object)"
         )?,
         n => writeln!(
             out,
-            "({n} entries skipped: remote or CAN FD frames, or other objects)"
+            "({n} entries skipped: remote frames, or other objects)"
         )?,
     }
     writeln!(out)?;
@@ -91,7 +95,15 @@ pub fn busload(a: BusloadArgs) -> Result<()> {
         ))
         .into());
     }
-    let l = emu_brake::wire::busload::bus_load(&consist, a.tick_ms, a.bitrate);
+    let data = a.data_bitrate.unwrap_or(a.bitrate.saturating_mul(4));
+    if !(a.bitrate..=8_000_000).contains(&data) {
+        return Err(InputError(format!(
+            "--data-bitrate {data}: expected {} (the nominal rate) to 8000000 bit/s",
+            a.bitrate
+        ))
+        .into());
+    }
+    let l = emu_brake::wire::busload::bus_load(&consist, a.tick_ms, a.bitrate, data);
     if a.json {
         print_json(&l)?;
         return Ok(());
@@ -99,8 +111,8 @@ pub fn busload(a: BusloadArgs) -> Result<()> {
     let mut out = std::io::stdout().lock();
     writeln!(
         out,
-        "bus load of {} at a {} ms tick on {} bit/s (worst-case stuffing)",
-        l.consist, l.tick_ms, l.bitrate
+        "bus load of {} at a {} ms tick on {} bit/s, FD data at {} bit/s (worst-case stuffing)",
+        l.consist, l.tick_ms, l.bitrate, l.data_bitrate
     )?;
     writeln!(
         out,

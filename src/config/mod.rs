@@ -7,6 +7,7 @@
 
 mod adhesion;
 pub mod error;
+pub mod keys;
 mod montecarlo;
 pub mod params;
 pub mod presets;

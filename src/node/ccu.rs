@@ -194,20 +194,6 @@ impl Role for Ccu {
         }
     }
 
-    fn settle(&mut self, k: Tick) {
-        while let Some(d) = self.driver.settle() {
-            self.on_driver(&d.v);
-        }
-        while let Some(d) = self.motion.settle() {
-            self.on_motion(&d.v);
-        }
-        for i in 0..self.nodes.len() {
-            while let Some(d) = self.nodes.get_mut(i).and_then(|n| n.rx.settle()) {
-                self.on_status(i, &d.v, k);
-            }
-        }
-    }
-
     fn step(&mut self, k: Tick, passed: Passed, out: &mut dyn FnMut(Frame)) {
         if self.driver.judge(&self.core.live) == Link::Lost && self.driver_ok {
             self.driver_ok = false;

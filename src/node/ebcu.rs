@@ -289,25 +289,6 @@ impl Role for Ebcu {
         }
     }
 
-    fn settle(&mut self, _k: Tick) {
-        while let Some(d) = self.cmd.settle() {
-            self.on_command(&d.v);
-        }
-        while let Some(d) = self.motion.settle() {
-            self.on_motion(&d.v);
-        }
-        for m in &mut self.motors {
-            while let Some(d) = m.fb.settle() {
-                m.on_feedback(&d.v);
-            }
-        }
-        if let Some(r) = &mut self.rail {
-            while let Some(d) = r.rx.settle() {
-                r.on_frame(&d.v);
-            }
-        }
-    }
-
     fn step(&mut self, k: Tick, passed: Passed, out: &mut dyn FnMut(Frame)) {
         let mut faults = 0u16;
         self.watch_command(k);

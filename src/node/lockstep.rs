@@ -68,7 +68,7 @@ impl Lockstep {
                 if keep(i, s) {
                     q.push(Received {
                         forged: s.from.is_none(),
-                        ..Received::at_tick(k, at, s.frame, LOCKSTEP_TICK_US)
+                        ..Received::at_tick(k, at, s.frame)
                     });
                 }
             }
@@ -137,6 +137,23 @@ pub(crate) mod fixtures {
         };
         let built = plan.build(cfg).expect("the roles build");
         Lockstep::new(built.into_iter().map(|(r, _)| r).collect())
+    }
+
+    /// `f` as its sender signs it for the lockstep bus's next delivery (stamped at the last
+    /// tick, [`Lockstep::inject`]): a test that injects frames of a role it does not run.
+    pub fn signed(cfg: &NodeConfig, bus: &Lockstep, f: Frame) -> Frame {
+        sign_at(cfg, bus.tick().0, f)
+    }
+
+    /// `f` as its sender signs it at tick `k`.
+    pub fn sign_at(cfg: &NodeConfig, k: u64, mut f: Frame) -> Frame {
+        if let (Some(m), Some(sender)) = (
+            MessageDef::by_id(f.id),
+            crate::node::keys::sender(f.id, &cfg.model),
+        ) {
+            cfg.auth.of(sender).sign(m, cfg.auth.fresh, k, &mut f);
+        }
+        f
     }
 
     /// The values of the last frame of ID `id` sent at the last tick.

@@ -17,6 +17,7 @@ pub mod event;
 mod feedback;
 pub mod heartbeat;
 pub mod ids;
+pub mod keys;
 pub mod liveness;
 pub mod lockstep;
 pub mod monitor;

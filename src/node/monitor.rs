@@ -1,14 +1,16 @@
 //! The run as the frames tell it: a pure trace builder that is fed every frame on the bus and
 //! rebuilds the per-car trace in the `simulate --csv` layout (one row a VehicleMotion frame from
-//! the brake application on), the application and the standstill. It judges frames with the same
-//! guards as the roles, so a forged or replayed frame does not enter the trace or the report.
+//! the brake application on), the application and the standstill. It judges frames with the
+//! roles' own receiver ([`Watched`]), so a forged or replayed frame does not enter the trace or
+//! the report.
 
-use super::role::{DEFAULT_MAX_LOST, DEFAULT_TIMEOUT_TICKS};
+use super::liveness::Liveness;
+use super::role::{NodeConfig, Received, Tick};
+use super::watched::{Values, Watched};
 use crate::model::Model;
 use crate::model::curves::BrakeLevel;
 use crate::model::trace;
 use crate::wire::frame::{self, Frame};
-use crate::wire::guard::Guard;
 use crate::wire::{MESSAGES, MessageDef, sig};
 use std::sync::Arc;
 
@@ -47,23 +49,20 @@ pub struct Monitor {
     standstill_at: Option<(f64, f64)>,
     last_v: f64,
     rows: Vec<Vec<f64>>,
-    /// One guard a protected message, by its index in `MESSAGES` (stamps in µs), with its
-    /// cycle and when its sender was last heard, µs.
-    rx: Vec<Option<(Guard, u64, Option<u64>)>>,
-    /// Bus time in which the bus carried frames, µs: each gap between two frames counts for a
-    /// tick at most, so that a monitor that stalled does not take its own lateness for the
-    /// senders' silence (the roles' `Liveness`, in bus time).
-    alive_us: u64,
-    last_us: Option<u64>,
-    tick_us: u64,
-    /// The guards that hold a calm frame to the end of its tick, in the order the frames came:
-    /// they are acted on, in that order, when a frame of a later tick comes (or at the end).
-    settling: Vec<usize>,
+    /// One receiver a message, by its index in `MESSAGES`.
+    rx: Vec<Watched>,
+    /// The ticks the bus carried frames in: a sender's silence is counted in them.
+    live: Liveness,
+    tick_s: f64,
+    /// This tick's VehicleMotion, written as a row when the tick ends: a row is the motion
+    /// with the brake states of its own tick, whichever order the senders' frames came in.
+    motion: Option<(f64, Values)>,
 }
 
 impl Monitor {
-    /// The monitor of a node that runs at a tick of `tick_s`.
-    pub fn new(model: Arc<Model>, v0_kmh: f64, tick_s: f64) -> Self {
+    /// The monitor of a node of `cfg` (its model, tick and keys).
+    pub fn new(cfg: &NodeConfig) -> Self {
+        let model = cfg.model.clone();
         let cars = model.consist.cars();
         Self {
             feb_kn: vec![0.0; cars],
@@ -72,26 +71,22 @@ impl Monitor {
             level: BrakeLevel::Release,
             applied_at: None,
             standstill_at: None,
-            last_v: v0_kmh,
+            last_v: cfg.v0_kmh,
             rows: Vec::new(),
             rx: MESSAGES
                 .iter()
                 .map(|m| {
-                    let cycle_us = (m.cycle_at(tick_s * 1e3) * 1e3).round() as u64;
-                    m.e2e_data_id.map(|id| {
-                        (
-                            Guard::new(id, DEFAULT_MAX_LOST, cycle_us),
-                            cycle_us.max(1),
-                            None,
-                        )
-                    })
+                    if m.tick_multiple == 1 {
+                        Watched::new(m, cfg)
+                    } else {
+                        Watched::per_cycle(m, cfg)
+                    }
                 })
                 .collect(),
             kinds: MESSAGES.iter().map(Kind::of).collect(),
-            alive_us: 0,
-            last_us: None,
-            tick_us: ((tick_s * 1e6).round() as u64).max(1),
-            settling: Vec::with_capacity(MESSAGES.len()),
+            live: Liveness::new(cfg.window()),
+            tick_s: cfg.tick_s,
+            motion: None,
             model,
         }
     }
@@ -114,121 +109,72 @@ impl Monitor {
         self.rows
     }
 
-    /// The IDs with foreign frames on the bus (bad CRC, implausible, conflicting), in ID order.
+    /// The IDs with foreign frames on the bus (not their senders'), in ID order.
     pub fn intrusions(&self) -> Vec<super::Intrusion> {
         MESSAGES
             .iter()
             .zip(&self.rx)
-            .filter_map(|(m, g)| {
-                let f = g.as_ref()?.0.foreign();
+            .filter_map(|(m, w)| {
+                let f = w.foreign();
                 Some(super::Intrusion {
                     id: m.id,
                     message: m.name,
                     frames: f.frames,
-                    since_s: f.first? as f64 / 1e6,
-                    last_s: f.last as f64 / 1e6,
+                    since_s: f.first?.0 as f64 * self.tick_s,
+                    last_s: f.last.0 as f64 * self.tick_s,
                 })
             })
             .collect()
     }
 
-    /// Forged frames that entered the trace (the bus's knowledge); must stay zero. The guards
-    /// count them: a forged copy taken before the genuine frame, byte for byte the same, is
-    /// not one (the trace holds what the sender sent).
+    /// Forged frames that entered the trace (the bus's knowledge); must stay zero.
     pub fn forged_acted(&self) -> u64 {
-        self.rx
-            .iter()
-            .flatten()
-            .map(|(g, _, _)| g.forged_acted())
-            .sum()
-    }
-
-    /// The frame to act on now, its time and its values: a message of the DBC that its guard
-    /// passes (while contested, the frame this one confirms).
-    fn values(&mut self, t_us: u64, f: &Frame, forged: bool) -> Option<(usize, u64, Frame)> {
-        let gap = self.last_us.map_or(0, |l| t_us.saturating_sub(l));
-        self.alive_us += gap.min(self.tick_us);
-        self.last_us = Some(t_us);
-        let alive = self.alive_us;
-        let i = MessageDef::index_of(f.id)?;
-        let msg = MESSAGES.get(i)?;
-        let (at, f) = match self.rx.get_mut(i) {
-            Some(Some((g, cycle, heard))) => {
-                // The roles' timeout rule: a sender silent (while the bus was alive) for more
-                // than the default timeout must come back with a counter that moved on.
-                let silent = heard.map(|h| alive.saturating_sub(h) / *cycle);
-                g.set_silent(silent.is_some_and(|s| s > u64::from(DEFAULT_TIMEOUT_TICKS)));
-                let before = g.in_line();
-                let h = g.on_frame(msg, f, forged, t_us, true);
-                if g.in_line() > before {
-                    *heard = Some(alive);
-                }
-                if g.settling() && !self.settling.contains(&i) {
-                    self.settling.push(i);
-                }
-                let h = h?;
-                (h.at, h.frame)
-            }
-            _ => (t_us, *f),
-        };
-        Some((i, at, f))
+        self.rx.iter().map(Watched::forged_acted).sum()
     }
 
     /// A frame seen on the bus at node time `t_s`; `forged`: the bus knows it was injected.
     pub fn on(&mut self, t_s: f64, f: &Frame, forged: bool) {
-        let t_us = crate::wire::us_of(t_s);
-        // A frame of a later tick ends the last one (on SocketCAN the stamps are arrival times,
-        // so a tick's frames differ by µs).
-        if self
-            .last_us
-            .is_some_and(|l| t_us / self.tick_us > l / self.tick_us)
-        {
+        // Stamped with the nearest tick: a sender's tick on the virtual bus, its arrival
+        // (within the receivers' window) on SocketCAN.
+        let at = Tick((t_s.max(0.0) / self.tick_s).round() as u64);
+        if at > self.live.last() {
             self.settle();
+            self.live.saw(at);
+            self.live.tick(at);
         }
-        if let Some((i, at, f)) = self.values(t_us, f, forged) {
-            self.apply(i, at as f64 / 1e6, &f);
-        }
-    }
-
-    /// The end of the bus's last tick: the calm frames that no twin undid enter the trace, in
-    /// the order they came. Call it once more after the last frame.
-    pub fn settle(&mut self) {
-        let mut settling = std::mem::take(&mut self.settling);
-        // A row is the motion with the brake states of its own tick, whichever order the
-        // senders' frames came in (on the bus it is the tasks', or the ECUs', order).
-        let motion = |i: &usize| {
-            MESSAGES
-                .get(*i)
-                .is_some_and(|m| m.id == sig::vehicle_motion::FIRST_ID)
-        };
-        let last = settling.iter().position(motion);
-        if let Some(at) = last {
-            let i = settling.remove(at);
-            settling.push(i);
-        }
-        for &i in &settling {
-            while let Some(h) = self.rx.get_mut(i).and_then(|g| g.as_mut()?.0.settle()) {
-                self.apply(i, h.at as f64 / 1e6, &h.frame);
-            }
-        }
-        settling.clear();
-        self.settling = settling;
-    }
-
-    /// A frame of `MESSAGES[i]` enters the trace; only the signals the trace takes are decoded
-    /// (a frame of the DBC's length: one of another is no frame of the message).
-    fn apply(&mut self, i: usize, t_s: f64, f: &Frame) {
-        let index = |base: u32| (f.id - base) as usize;
-        let kind = self.kinds.get(i).copied().unwrap_or(Kind::Other);
-        let Some(msg) = MESSAGES.get(i).filter(|m| kind != Kind::Other && m.fits(f)) else {
+        let Some(i) = MessageDef::index_of(f.id) else {
             return;
         };
-        let w = crate::wire::codec::word(f.payload());
-        let v = |k: usize| {
-            msg.signals
-                .get(k)
-                .map(|s| crate::wire::codec::phys_in(w, s))
+        let rx = Received {
+            k: at,
+            at,
+            frame: *f,
+            forged,
         };
+        let Some(w) = self.rx.get_mut(i) else { return };
+        w.judge(&self.live);
+        if let Some(d) = w.accept(&rx) {
+            self.apply(i, at.0 as f64 * self.tick_s, d.v);
+        }
+    }
+
+    /// The end of the bus's last tick: its motion row is written. Call it once more after the
+    /// last frame.
+    pub fn settle(&mut self) {
+        if let Some((t_s, v)) = self.motion.take() {
+            self.on_motion(t_s, |k| v.at(k));
+        }
+    }
+
+    /// A frame of `MESSAGES[i]` its receiver delivered enters the trace; only the signals
+    /// the trace takes are decoded.
+    fn apply(&mut self, i: usize, t_s: f64, values: Values) {
+        let kind = self.kinds.get(i).copied().unwrap_or(Kind::Other);
+        let Some(msg) = MESSAGES.get(i).filter(|_| kind != Kind::Other) else {
+            return;
+        };
+        let index = |base: u32| (msg.id - base) as usize;
+        let v = |k: usize| (k < msg.signals.len()).then(|| values.at(k));
         match kind {
             Kind::Command => {
                 let Some(code) = v(sig::brake_command::LEVEL) else {
@@ -262,7 +208,7 @@ impl Monitor {
                     }
                 }
             }
-            Kind::Motion => self.on_motion(t_s, |k| v(k).unwrap_or(0.0)),
+            Kind::Motion => self.motion = Some((t_s, values)),
             Kind::Other => {}
         }
     }

@@ -27,7 +27,7 @@ pub struct RoleReport {
     pub host_stalls: u64,
     /// Forged frames this role acted on (the virtual bus knows each frame's true sender).
     pub forged_acted: u64,
-    /// The IDs it received foreign frames on: bad CRC, implausible, conflicting.
+    /// The IDs it received foreign frames on: a MAC that fails, a stale or repeated freshness, or (the desk) a bad CRC or counter.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub intrusions: Vec<Intrusion>,
 }

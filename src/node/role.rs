@@ -5,7 +5,10 @@ use super::event::{Cause, RoleEvent};
 use super::heartbeat::{Heartbeat, fault_bits};
 use super::liveness::{Liveness, Passed};
 pub use super::report::{Intrusion, RoleReport};
+use super::keys::Auth;
 use super::watched::Watched;
+use crate::wire::MessageDef;
+use crate::wire::secoc::{Authenticator, Freshness};
 use crate::model::Model;
 use crate::wire::e2e;
 use crate::wire::frame::{Frame, TxCounters};
@@ -65,6 +68,17 @@ impl RoleId {
     }
 }
 
+impl RoleId {
+    /// Its name in a key file: `CCU`, `EBCU03`, `TCU07`, `Vehicle`, `DriverDesk`.
+    pub fn key_name(self) -> String {
+        match self {
+            RoleId::Driver => "DriverDesk".into(),
+            RoleId::Vehicle => "Vehicle".into(),
+            other => other.to_string(),
+        }
+    }
+}
+
 impl Serialize for RoleId {
     fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
         s.collect_str(self)
@@ -94,6 +108,8 @@ pub struct NodeConfig {
     pub tcu_time_constant_s: f64,
     /// Ticks from an EBCU's electric request to the feedback it blends with.
     pub feedback_delay_ticks: usize,
+    /// The keys, freshness and window every sender signs and every receiver verifies with.
+    pub auth: Arc<Auth>,
 }
 
 impl NodeConfig {
@@ -135,6 +151,7 @@ impl NodeConfig {
             max_lost: DEFAULT_MAX_LOST,
             tcu_time_constant_s: 0.0,
             feedback_delay_ticks: FEEDBACK_DELAY_TICKS,
+            auth: Arc::new(Auth::default()),
         }
     }
 }
@@ -146,22 +163,43 @@ pub struct Received {
     pub k: Tick,
     pub at: Tick,
     pub frame: Frame,
-    /// Its bus time, µs: the receivers' guards judge a sender's cadence in it.
-    pub t_us: u64,
     /// The bus's knowledge that this frame is not its ID's genuine sender's (an injection):
     /// only counted, never used to judge it.
     pub forged: bool,
 }
 
 impl Received {
-    /// A genuine frame stamped at tick `at` of `tick_us` (lockstep, tests).
-    pub fn at_tick(k: Tick, at: Tick, frame: Frame, tick_us: u64) -> Self {
+    /// A genuine frame stamped at tick `at` (lockstep, tests).
+    pub fn at_tick(k: Tick, at: Tick, frame: Frame) -> Self {
         Self {
             k,
             at,
             frame,
-            t_us: at.0 * tick_us,
             forged: false,
+        }
+    }
+}
+
+/// A role's signing key and its run's freshness: every frame it sends leaves signed.
+#[derive(Debug, Clone)]
+pub struct Signer {
+    key: Option<Arc<Authenticator>>,
+    fresh: Freshness,
+}
+
+impl Signer {
+    fn new(id: RoleId, cfg: &NodeConfig) -> Self {
+        Self {
+            // The desk's frame has no trailer: it is not signed.
+            key: (id != RoleId::Driver).then(|| Arc::new(cfg.auth.of(id))),
+            fresh: cfg.auth.fresh,
+        }
+    }
+
+    /// Signs `f`, sent at tick `k`, if its message is authenticated.
+    pub fn sign(&self, k: Tick, f: &mut Frame) {
+        if let (Some(a), Some(m)) = (&self.key, MessageDef::by_id(f.id)) {
+            a.sign(m, self.fresh, k.0, f);
         }
     }
 }
@@ -175,6 +213,7 @@ pub struct RoleCore {
     pub hb: Option<Heartbeat>,
     pub events: Vec<RoleEvent>,
     pub live: Liveness,
+    pub signer: Signer,
     tick_s: f64,
     /// Fault bits for the next heartbeat only (a tick overrun).
     pending: u16,
@@ -194,6 +233,7 @@ impl RoleCore {
             hb,
             events: Vec::new(),
             live: Liveness::new(cfg.window()),
+            signer: Signer::new(id, cfg),
             tick_s: cfg.tick_s,
             pending: 0,
         }
@@ -280,9 +320,6 @@ pub trait Role: Send {
     fn core_mut(&mut self) -> &mut RoleCore;
     /// A frame from the bus, before the tick it is handed at.
     fn frame(&mut self, rx: &Received);
-    /// The end of the frames handed before tick `k`: what its receivers held to the end of
-    /// the tick ([`Watched::settle`]) is acted on now, before the step.
-    fn settle(&mut self, _k: Tick) {}
     /// Tick `k`, `passed.ticks` (≥ 1) after the last one handled: the role's control step over
     /// each of them, sending its frames for `k`.
     fn step(&mut self, k: Tick, passed: Passed, out: &mut dyn FnMut(Frame));
@@ -316,8 +353,20 @@ pub trait Role: Send {
         if passed.ticks > 1 {
             core.skip_missed(k, passed);
         }
-        self.settle(k);
-        self.step(k, passed, out);
+        let signer = core.signer.clone();
+        self.step(k, passed, &mut |mut f| {
+            signer.sign(k, &mut f);
+            out(f)
+        });
+    }
+    /// On shutdown: the role's safe state, signed at the last tick handled.
+    fn on_safe_state(&mut self, out: &mut dyn FnMut(Frame)) {
+        let core = self.core();
+        let (signer, k) = (core.signer.clone(), core.live.last());
+        self.safe_state(&mut |mut f| {
+            signer.sign(k, &mut f);
+            out(f)
+        });
     }
     fn id(&self) -> RoleId {
         self.core().id
@@ -348,8 +397,8 @@ pub trait Role: Send {
                     id: w.msg.id,
                     message: w.msg.name,
                     frames: f.frames,
-                    since_s: first as f64 / 1e6,
-                    last_s: f.last as f64 / 1e6,
+                    since_s: self.core().t_of(first),
+                    last_s: self.core().t_of(f.last),
                 });
             }
         }

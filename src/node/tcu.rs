@@ -114,15 +114,6 @@ impl Role for Tcu {
         }
     }
 
-    fn settle(&mut self, _k: Tick) {
-        while let Some(d) = self.request_rx.settle() {
-            self.on_request(&d.v);
-        }
-        while let Some(d) = self.motion.settle() {
-            self.v_kmh = d.v.at(sig::vehicle_motion::SPEED);
-        }
-    }
-
     fn step(&mut self, k: Tick, passed: Passed, out: &mut dyn FnMut(Frame)) {
         let link = self.request_rx.judge(&self.core.live);
         let _ = self.motion.judge(&self.core.live);
@@ -177,11 +168,19 @@ impl Role for Tcu {
 mod tests {
     use super::*;
     use crate::node::lockstep::Lockstep;
-    use crate::node::lockstep::fixtures::{config, last};
+    use crate::node::lockstep::fixtures::{config, last, signed};
     use crate::wire::frame::TxCounters;
     use sig::electric_brake_feedback as fb;
 
-    /// The UnitBrakeCommand of unit 1 asking `kn` of each motor car, and VehicleMotion at `kmh`.
+    /// Puts on the bus the UnitBrakeCommand of unit 1 asking `kn` of each motor car, and
+    /// VehicleMotion at `kmh`, signed as their senders sign them.
+    fn inject(b: &mut Lockstep, tx: &mut TxCounters, kn: f64, kmh: f64) {
+        for f in commands(tx, kn, kmh) {
+            let f = signed(&config(), b, f);
+            b.inject(f);
+        }
+    }
+
     fn commands(tx: &mut TxCounters, kn: f64, kmh: f64) -> [Frame; 2] {
         let unit = MessageDef::by_id(sig::unit_brake_command::IDS[0]).unwrap();
         let motion = MessageDef::by_id(sig::vehicle_motion::FIRST_ID).unwrap();
@@ -205,9 +204,7 @@ mod tests {
         let feedback = sig::electric_brake_feedback::IDS[1];
         for kn in [50.0, 120.0] {
             for _ in 0..3 {
-                for f in commands(&mut tx, kn, 300.0) {
-                    b.inject(f);
-                }
+                inject(&mut b, &mut tx, kn, 300.0);
                 b.step();
             }
             let v = last(&b, feedback).unwrap();
@@ -233,9 +230,7 @@ mod tests {
         let mut b = tcu(Some(0.05));
         let mut tx = TxCounters::default();
         for _ in 0..10 {
-            for f in commands(&mut tx, 50.0, 100.0) {
-                b.inject(f);
-            }
+            inject(&mut b, &mut tx, 50.0, 100.0);
             b.step();
             let v = last(&b, sig::electric_brake_feedback::IDS[1]).unwrap();
             if b.tick().0 >= 5 {

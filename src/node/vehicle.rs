@@ -263,22 +263,6 @@ impl Role for Vehicle {
         }
     }
 
-    fn settle(&mut self, k: Tick) {
-        while let Some(d) = self.cmd.settle() {
-            self.on_command(&d, k);
-        }
-        for u in &mut self.units {
-            while let Some(d) = u.rx.settle() {
-                u.on_command(&d.v);
-            }
-        }
-        for m in &mut self.motors {
-            while let Some(d) = m.rx.settle() {
-                m.achieved_n = d.v.at(sig::electric_brake_feedback::FORCE_ACHIEVED) * 1000.0;
-            }
-        }
-    }
-
     fn step(&mut self, k: Tick, passed: Passed, out: &mut dyn FnMut(Frame)) {
         let _ = self.cmd.judge(&self.core.live);
         let v_kmh = self.motion.v * 3.6;

@@ -1,56 +1,83 @@
-//! A watched source: the E2E receiver of one message with the node's timeout rule, judged in
-//! the receiver's alive ticks ([`Liveness`]).
+//! The receiver of one message: one state machine, judged in ticks.
 //!
-//! **The rule.** A source is lost when no valid frame of it has been stamped for more than N of
-//! its cycles of alive ticks (N = `--timeout-ticks`; a cycle is a tick for the tick-driven
-//! messages, the DBC's cycle time for the others). It is armed by its first valid frame.
+//! **A frame's check**, in order; the first that fails names it:
+//! 1. *foreign* (the sender cannot have sent it; the state does not move, the frame is counted
+//!    as an intrusion): not the message's length or kind; its MAC fails (`Unauthentic`); its
+//!    freshness value is more than the window older than its stamp (`Stale`); or not newer
+//!    than the last authentic frame's (`Replayed`: a copy);
+//! 2. *the sender's, but wrong* (E2E, a fault of the sender): its CRC fails, it is implausible
+//!    by the DBC, or its counter repeats or jumps further than `max_lost + 1` and the cycles
+//!    its freshness says the sender skipped (a late sender skips the counters of the frames it
+//!    did not send);
+//! 3. *good*: authentic, fresh and in sequence.
+//!
+//! A message without a SecOC trailer (the desk's DriverCommand) skips the MAC and freshness
+//! checks: E2E alone, which a copy passes (docs/wire.md#authentication).
+//!
+//! **The states** (AUTOSAR E2E's, with the timeout in the receiver's alive ticks):
+//!
+//! | state     | a good frame                        | a wrong frame | no data for the timeout |
+//! |-----------|-------------------------------------|---------------|-------------------------|
+//! | `NoData`  | `Init`, delivered                   | `Invalid`     | stays (not armed)       |
+//! | `Init`    | `Valid`, delivered                  | `Invalid`     | `Lost`                  |
+//! | `Valid`   | `Valid`, delivered                  | `Invalid`     | `Lost`                  |
+//! | `Invalid` | `Valid` at the [`RECOVER`]th in a row, delivered; else `Invalid` | `Invalid` | `Lost` |
+//! | `Lost`    | `Init`, delivered (any counter)     | `Lost`        | `Lost`                  |
+//!
+//! **Invariants:** a foreign frame changes neither the state nor what the role holds; only a
+//! delivered frame is data, and the timeout counts from the last one (a busy line is no life);
+//! the state depends only on the frames and the alive ticks, never on a clock.
 
+use super::keys;
 use super::liveness::Liveness;
 use super::role::{NodeConfig, Received, Tick};
-use crate::wire::frame;
-use crate::wire::guard::{Foreign, Guard, Held};
-use crate::wire::{MessageDef, codec, e2e};
+use crate::wire::secoc::{AuthError, Authenticator, Freshness};
+use crate::wire::{MessageDef, codec, e2e, plausible};
 
-/// Whether a watched source is sending.
+/// Good frames in a row that bring an `Invalid` source back.
+pub const RECOVER: u32 = 2;
+
+/// The receiver's state.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Link {
-    /// Nothing valid received yet: the source has not started (its timeout is not armed).
-    Waiting,
-    Fresh,
-    /// No valid frame for the timeout.
+pub enum State {
+    /// Nothing from the sender yet: its timeout is not armed.
+    NoData,
+    /// One good frame, first or first after a loss: delivered, its counter the baseline.
+    Init,
+    Valid,
+    /// The sender's frames fail E2E: not delivered until [`RECOVER`] good ones in a row.
+    Invalid { good: u32 },
+    /// No data for the timeout.
     Lost,
 }
 
-/// A frame to act on: its values, and the tick stamped on the frame that let it act (its own,
-/// or while the ID is contested its successor's): a receiver on time acts on it at the next.
+/// What a role makes of its source: waiting for it, fresh, or lost.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Link {
+    Waiting,
+    Fresh,
+    Lost,
+}
+
+impl State {
+    pub fn link(self) -> Link {
+        match self {
+            State::NoData => Link::Waiting,
+            State::Lost => Link::Lost,
+            _ => Link::Fresh,
+        }
+    }
+}
+
+/// A frame to act on: its values, and its stamp.
 #[derive(Debug, Clone, Copy)]
 pub struct Delivered {
     pub v: Values,
     pub at: Tick,
 }
 
-impl Delivered {
-    /// `None` for a frame not of the message's length (or a message of more than 8 signals).
-    fn of(msg: &'static MessageDef, f: &frame::Frame, at: Tick) -> Option<Self> {
-        if !msg.fits(f) || msg.signals.len() > SLOTS {
-            return None;
-        }
-        Some(Self {
-            v: Values {
-                word: codec::word(f.payload()),
-                msg,
-            },
-            at,
-        })
-    }
-}
-
-/// The most signals a message of the node has.
-const SLOTS: usize = 8;
-
 /// A delivered frame's signals, decoded as they are read: most handlers read one or two of a
-/// message's (a TCU one of UnitBrakeCommand's seven), and decoding them all was a twentieth of
-/// a virtual stop.
+/// message's (a TCU one of UnitBrakeCommand's seven).
 #[derive(Debug, Clone, Copy)]
 pub struct Values {
     word: u64,
@@ -58,7 +85,7 @@ pub struct Values {
 }
 
 impl Values {
-    /// Signal `k`'s physical value (0 past the message's signals, as the decoded array was).
+    /// Signal `k`'s physical value (0 past the message's signals).
     pub fn at(&self, k: usize) -> f64 {
         self.msg
             .signals
@@ -67,25 +94,43 @@ impl Values {
     }
 }
 
+/// The frames on an ID that its sender cannot have sent, and when (stamps).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Foreign {
+    pub frames: u64,
+    pub first: Option<Tick>,
+    pub last: Tick,
+}
+
+/// What one frame came to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Check {
+    Foreign(e2e::Class),
+    Wrong(e2e::Class),
+    Good { lost: u8 },
+}
+
 #[derive(Debug, Clone)]
 pub struct Watched {
     pub msg: &'static MessageDef,
-    guard: Guard,
-    /// The stamp of the last frame acted on, and of the one waiting for its successor.
-    acted: Option<Tick>,
-    waiting: Option<Tick>,
-    /// The tick each place in the sequence was last taken into the line at, by counter: a
-    /// frame delivered is stamped with the tick of the frame that let it act (`Held::by`).
-    taken: [Tick; e2e::COUNTER_MODULO as usize],
-    /// The stamp of the last frame delivered (its values reached the role); before the first,
-    /// of the first sign of life.
-    fed: Option<Tick>,
+    verifier: Option<Authenticator>,
+    fresh: Freshness,
+    window: u64,
+    data_id: u16,
+    max_lost: u8,
+    /// The sender's cycle, ticks.
+    cycle: u64,
+    state: State,
+    /// The last authentic frame's counter and freshness value.
+    counter: Option<u8>,
+    freshness: Option<u64>,
+    /// The stamp the timeout counts from: the last frame delivered, or the first frame.
+    since: Option<Tick>,
     /// Silent for more than this many alive ticks: lost.
     timeout: u64,
-    /// The sender's cycle, ticks: a contested ID delivers a frame a cycle late.
-    cycle: u64,
-    lost: bool,
-    timed_out: u64,
+    counts: e2e::Counts,
+    foreign: Foreign,
+    forged_acted: u64,
 }
 
 impl Watched {
@@ -107,127 +152,180 @@ impl Watched {
     }
 
     fn with_timeout(msg: &'static MessageDef, cfg: &NodeConfig, ticks: u64, cycle: u64) -> Self {
-        let cycle_us = cycle.saturating_mul(cfg.tick_us());
         Self {
             msg,
-            guard: Guard::new(msg.e2e_data_id.unwrap_or(0), cfg.max_lost, cycle_us),
-            acted: None,
-            waiting: None,
-            taken: [Tick(0); e2e::COUNTER_MODULO as usize],
-            fed: None,
-            timeout: ticks.max(1),
+            verifier: keys::verifier(msg, &cfg.model, &cfg.auth),
+            fresh: cfg.auth.fresh,
+            window: cfg.auth.window,
+            data_id: msg.e2e_data_id.unwrap_or(0),
+            max_lost: cfg.max_lost,
             cycle: cycle.max(1),
-            lost: false,
-            timed_out: 0,
+            state: State::NoData,
+            counter: None,
+            freshness: None,
+            since: None,
+            timeout: ticks.max(1),
+            counts: e2e::Counts::default(),
+            foreign: Foreign::default(),
+            forged_acted: 0,
         }
     }
 
-    /// The frame to act on now, if this is this source's and the guard has one: a frame acted
-    /// on is delivered at the end of its tick ([`Self::settle`]), or here when a later one
-    /// ends its tick early (a receiver that fell behind reads several cycles at once). A
-    /// frame taken into the line counts as a sign of life even while it waits.
+    pub fn state(&self) -> State {
+        self.state
+    }
+
+    /// The frame's values if it is this source's and is delivered.
     #[inline]
     pub fn accept(&mut self, rx: &Received) -> Option<Delivered> {
         // A role offers each frame to its sources in turn: most are not this one's.
         if rx.frame.id != self.msg.id {
             return None;
         }
-        self.accept_own(rx)
+        let check = self.check(rx);
+        let deliver = self.transition(check, rx.at);
+        if !deliver {
+            return None;
+        }
+        self.since = Some(self.since.map_or(rx.at, |s| s.max(rx.at)));
+        self.forged_acted += u64::from(rx.forged);
+        Some(Delivered {
+            v: Values {
+                word: codec::word(rx.frame.payload()),
+                msg: self.msg,
+            },
+            at: rx.at,
+        })
     }
 
-    fn accept_own(&mut self, rx: &Received) -> Option<Delivered> {
+    fn check(&mut self, rx: &Received) -> Check {
         let f = &rx.frame;
-        if self.msg.e2e_data_id.is_none() {
-            self.acted = Some(self.acted.map_or(rx.at, |l| l.max(rx.at)));
-            self.fed = self.acted;
-            return Delivered::of(self.msg, f, rx.at);
+        if !self.msg.fits(f) {
+            return Check::Foreign(e2e::Class::Implausible);
         }
-        let (before, acts) = (self.guard.in_line(), self.guard.acts());
-        let h = self.guard.on_frame(self.msg, f, rx.forged, rx.t_us, true);
-        if self.guard.in_line() > before
-            && let Some(c) = f.payload().get(1)
-            && let Some(t) = self.taken.get_mut(usize::from(c & 0x0F))
-        {
-            *t = rx.at;
-        }
-        if self.guard.acts() > acts {
-            self.acted = Some(self.acted.map_or(rx.at, |l| l.max(rx.at)));
-        }
-        if !self.guard.waiting() {
-            self.waiting = None;
-        } else if self.guard.in_line() > before {
-            self.waiting = Some(rx.at);
-        }
-        if self.guard.in_line() > before {
-            self.fed.get_or_insert(rx.at);
-        }
-        self.delivered(h?)
-    }
-
-    /// The end of the tick: the frames acted on in it, oldest first, but those a twin (another
-    /// frame for the same place in the tick) undid. Called until `None`, once a tick, before the
-    /// step.
-    pub fn settle(&mut self) -> Option<Delivered> {
-        while let Some(h) = self.guard.settle() {
-            if let Some(d) = self.delivered(h) {
-                return Some(d);
+        // The sender's cycles skipped since its last authentic frame: its counter skipped them.
+        let mut skipped = 0;
+        if let Some(a) = &self.verifier {
+            match a.verify(self.msg, self.fresh, rx.at.0, self.window, f) {
+                Err(AuthError::Stale) => return Check::Foreign(e2e::Class::Stale),
+                Err(_) => return Check::Foreign(e2e::Class::Unauthentic),
+                Ok(fv) if self.freshness.is_some_and(|l| fv <= l) => {
+                    return Check::Foreign(e2e::Class::Repeated);
+                }
+                Ok(fv) => {
+                    let since = self.freshness.map_or(0, |l| fv - l);
+                    skipped = (since / self.cycle).saturating_sub(1);
+                    self.freshness = Some(fv);
+                }
             }
         }
-        None
-    }
-
-    fn delivered(&mut self, h: Held) -> Option<Delivered> {
-        let at = self.taken.get(usize::from(h.by)).copied()?;
-        self.fed = Some(self.fed.map_or(at, |l| l.max(at)));
-        Delivered::of(self.msg, &h.frame, at)
-    }
-
-    /// The stamp of the sender's last sign of life: a frame acted on, or one that waits for
-    /// its successor (a waiting frame that a conflict drops is no sign: a replayed stream that
-    /// conflicts with the genuine one every cycle lets the source time out).
-    fn last(&self) -> Option<Tick> {
-        self.acted.max(self.waiting)
-    }
-
-    /// Judged once a tick, after the tick's frames.
-    pub fn judge(&mut self, live: &Liveness) -> Link {
-        let Some(last) = self.last() else {
-            return Link::Waiting;
-        };
-        // Signs of life without data are no life: a replayed stream that keeps the line busy
-        // (frames that wait, or act and are undone by a twin) must not hold the role on its
-        // last values. (Data as new as the last sign of life is judged by the silence.)
-        let stale = self
-            .fed
-            .is_some_and(|fed| fed < last && live.since(fed) > self.timeout + self.cycle);
-        let silent = live.since(last) > self.timeout;
-        // Only a silence asks a frame that comes back to show a counter moved on with it: a
-        // line that stayed busy is judged as it is.
-        self.guard.set_silent(silent);
-        let lost = silent || stale;
-        if lost && !self.lost {
-            self.timed_out += 1;
+        let data = self.msg.data_of(f.payload());
+        if self.msg.e2e_data_id.is_none() {
+            return Check::Good { lost: 0 };
         }
-        self.lost = lost;
-        if lost { Link::Lost } else { Link::Fresh }
+        let (Some(&crc), Some(&b1)) = (data.first(), data.get(1)) else {
+            return Check::Foreign(e2e::Class::CrcOrDataId);
+        };
+        let counter = b1 & 0x0F;
+        if crc != e2e::crc(self.data_id, data) || counter >= e2e::COUNTER_MODULO {
+            return self.wrong_or_foreign(e2e::Class::CrcOrDataId);
+        }
+        if plausible::check(self.msg, f.payload()).is_err() {
+            return self.wrong_or_foreign(e2e::Class::Implausible);
+        }
+        // From no data or a loss, any counter starts the sequence again.
+        let d = match self.counter {
+            Some(last) if !matches!(self.state, State::NoData | State::Lost) => {
+                (counter + e2e::COUNTER_MODULO - last) % e2e::COUNTER_MODULO
+            }
+            _ => 1,
+        };
+        let allowed = u64::from(self.max_lost) + skipped;
+        let check = match d {
+            // Fifteen cycles or more skipped: the counter has come round, any value is right.
+            _ if skipped + 1 >= u64::from(e2e::COUNTER_MODULO) => Check::Good { lost: 0 },
+            0 => self.wrong_or_foreign(e2e::Class::Repeated),
+            d if u64::from(d - 1) <= allowed => Check::Good {
+                lost: (u64::from(d - 1).saturating_sub(skipped)) as u8,
+            },
+            d => self.wrong_or_foreign(e2e::Class::OutOfSequence { lost: d - 1 }),
+        };
+        // Only the sender's frames move the baseline: an impostor on the desk's ID (no MAC)
+        // must not drag it along.
+        if !matches!(check, Check::Foreign(_)) {
+            self.counter = Some(counter);
+        }
+        check
+    }
+
+    /// A frame failing E2E is its sender's fault when it is authentic; without a MAC (the
+    /// desk) anyone may have sent it, and it is foreign.
+    fn wrong_or_foreign(&self, c: e2e::Class) -> Check {
+        if self.verifier.is_some() {
+            Check::Wrong(c)
+        } else {
+            Check::Foreign(c)
+        }
+    }
+
+    /// The state table's row for one frame: whether it is delivered.
+    fn transition(&mut self, check: Check, at: Tick) -> bool {
+        let class = match check {
+            Check::Foreign(c) | Check::Wrong(c) => c,
+            Check::Good { lost: 0 } => e2e::Class::Ok,
+            Check::Good { lost } => e2e::Class::OutOfSequence { lost },
+        };
+        self.counts.add(class);
+        let (next, deliver) = match (check, self.state) {
+            (Check::Foreign(_), s) => {
+                self.foreign.frames += 1;
+                self.foreign.first.get_or_insert(at);
+                self.foreign.last = at;
+                (s, false)
+            }
+            (Check::Wrong(_), State::Lost) => (State::Lost, false),
+            (Check::Wrong(_), _) => (State::Invalid { good: 0 }, false),
+            (Check::Good { .. }, State::NoData | State::Lost) => (State::Init, true),
+            (Check::Good { .. }, State::Init | State::Valid) => (State::Valid, true),
+            (Check::Good { .. }, State::Invalid { good }) if good + 1 >= RECOVER => {
+                (State::Valid, true)
+            }
+            (Check::Good { .. }, State::Invalid { good }) => {
+                (State::Invalid { good: good + 1 }, false)
+            }
+        };
+        if !matches!(check, Check::Foreign(_)) {
+            self.since.get_or_insert(at);
+        }
+        self.state = next;
+        deliver
+    }
+
+    /// Judged once a tick, after the tick's frames: the timeout's column of the table.
+    pub fn judge(&mut self, live: &Liveness) -> Link {
+        if let Some(since) = self.since
+            && self.state != State::Lost
+            && live.since(since) > self.timeout
+        {
+            self.state = State::Lost;
+            self.counts.timed_out += 1;
+        }
+        self.state.link()
     }
 
     /// The E2E counts, with the times this source was lost.
     pub fn counts(&self) -> e2e::Counts {
-        let mut c = self.guard.counts();
-        c.timed_out += self.timed_out;
-        c
+        self.counts
     }
-}
 
-impl Watched {
-    /// The frames on this ID that were not its sender's (bad CRC, implausible, conflicting).
+    /// The frames on this ID that were not its sender's.
     pub fn foreign(&self) -> Foreign {
-        self.guard.foreign()
+        self.foreign
     }
+
     /// Forged frames acted on (the bus's knowledge); must stay zero.
     pub fn forged_acted(&self) -> u64 {
-        self.guard.forged_acted()
+        self.forged_acted
     }
 }
 

@@ -59,12 +59,50 @@ impl Epoch {
         }
     }
 
+    /// An epoch on the tick grid of the Unix time (real clock): tick k of every process that
+    /// starts so is the same instant, and its index on the grid is its freshness value
+    /// (`wire::secoc`). The epoch is then up to a tick in the past, and the first tick comes
+    /// within one. On the virtual clock, `now`.
+    pub fn on_grid(kind: ClockKind, tick_s: f64) -> Self {
+        let e = Self::now(kind);
+        let tick_ns = ((tick_s * 1e9).round() as i128).max(1);
+        if kind == ClockKind::Virtual {
+            return e;
+        }
+        let unix_ns = (e.unix_s * 1e9).round() as i128;
+        let back = unix_ns.rem_euclid(tick_ns);
+        let tokio = u64::try_from(back)
+            .ok()
+            .and_then(|b| e.tokio.checked_sub(std::time::Duration::from_nanos(b)))
+            .unwrap_or(e.tokio);
+        Self {
+            tokio,
+            mono_ns: e.mono_ns - back,
+            unix_s: (unix_ns - back) as f64 / 1e9,
+            kind,
+        }
+    }
+
+    /// The epoch's index on the Unix time's grid of `tick_s` (real clock, `on_grid`).
+    pub fn grid_index(&self, tick_s: f64) -> u64 {
+        (self.unix_s / tick_s).round().max(0.0) as u64
+    }
+
     /// Seconds since the epoch on this clock.
     pub fn elapsed_s(&self) -> f64 {
         match self.kind {
             ClockKind::Virtual => self.tokio.elapsed().as_secs_f64(),
             ClockKind::Real => (mono_ns() - self.mono_ns) as f64 / 1e9,
         }
+    }
+}
+
+/// 64 random bits from the OS (a run's session); the time's nanoseconds if the OS has none.
+pub fn random_u64() -> u64 {
+    let mut b = [0u8; 8];
+    match getrandom::fill(&mut b) {
+        Ok(()) => u64::from_le_bytes(b),
+        Err(_) => mono_ns() as u64 ^ 0x9E37_79B9_7F4A_7C15,
     }
 }
 

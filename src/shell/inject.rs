@@ -103,5 +103,5 @@ fn carried(f: &LogFrame, stats: &mut InjectStats) -> Option<Frame> {
         stats.extended += 1;
         return None;
     }
-    Frame::from_parts(f.id, &f.data)
+    f.frame()
 }

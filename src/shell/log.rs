@@ -22,7 +22,8 @@ impl BusLog {
                 iface: iface.to_string(),
                 id: 0,
                 extended: false,
-                data: Vec::with_capacity(8),
+                fd: false,
+                data: Vec::with_capacity(64),
             },
             base_s,
         })
@@ -36,6 +37,7 @@ impl BusLog {
         let f = &mut self.frame;
         f.time_us = Some(((self.base_s + s.t_s) * 1e6).round().max(0.0) as u64);
         f.id = s.frame.id;
+        f.fd = s.frame.fd;
         f.data.clear();
         f.data.extend_from_slice(s.frame.payload());
         self.w.write(&self.frame);

@@ -1,5 +1,6 @@
 //! How to run the node: the bus, the clock, the plan of roles, the timeouts and the outputs.
 
+use crate::node::keys::Keys;
 use super::clock::ClockKind;
 use crate::node::plan::{Plan, RoleSet, StallSpec};
 use crate::node::role::{DEFAULT_MAX_LOST, DEFAULT_TIMEOUT_TICKS};
@@ -70,6 +71,11 @@ pub struct RunOptions {
     /// Keep every frame of these IDs seen on the bus, with its node time, for the report
     /// (what a scenario's expectations are judged on).
     pub keep_ids: Vec<u32>,
+    /// The senders' keys (`--key-file`; the built-in demo key without one).
+    pub keys: Keys,
+    /// The session in every frame's MAC (`--session`): drawn at start-up on the virtual clock,
+    /// 0 on the real one (whose ticks are on the Unix time's grid) unless given.
+    pub session: Option<u64>,
 }
 
 impl RunOptions {
@@ -107,6 +113,8 @@ impl RunOptions {
             staggered: false,
             workers: 1,
             keep_ids: Vec::new(),
+            keys: Keys::demo(),
+            session: None,
         }
     }
 }

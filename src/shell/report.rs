@@ -68,7 +68,7 @@ impl RunReport {
             .iter()
             .map(|i| {
                 format!(
-                    "foreign frames on {:#05x} {}: {} from {:.3} s to {:.3} s (bad CRC, implausible or conflicting; none acted on unless said below)",
+                    "foreign frames on {:#05x} {}: {} from {:.3} s to {:.3} s (a MAC that fails, stale or replayed, or not of the message's length; none acted on unless said below)",
                     i.id, i.message, i.frames, i.since_s, i.last_s
                 )
             })

@@ -3,6 +3,8 @@
 //! standstill, at the time limit, or on Ctrl-C/SIGTERM (after which every role puts its safe
 //! state on the bus).
 
+use crate::node::keys::Auth;
+use crate::wire::secoc::Freshness;
 use super::bus::{Port, PortStats, VirtualBus};
 use super::clock::{ClockKind, Epoch, LatencyStats};
 use super::log::BusLog;
@@ -184,12 +186,37 @@ fn lateness(cfg: &NodeConfig, opts: &RunOptions, role: RoleId, stream: u64) -> L
     Lateness::new(stalls, jitter, stream)
 }
 
-fn node_config(model: &Arc<Model>, opts: &RunOptions) -> NodeConfig {
+fn node_config(model: &Arc<Model>, opts: &RunOptions, epoch: &Epoch) -> NodeConfig {
     NodeConfig {
         timeout_ticks: opts.timeout_ticks,
         max_lost: opts.max_lost,
         tcu_time_constant_s: opts.tcu_time_constant_s,
+        auth: Arc::new(auth(opts, epoch)),
         ..NodeConfig::new(model.clone(), opts.tick_s, opts.v0_kmh)
+    }
+}
+
+/// The run's keys and freshness (`wire::secoc`): on the real clock the epoch's index on the
+/// Unix time's tick grid, and session 0, so that processes on one clock agree; on the virtual
+/// clock a session drawn now. A frame on SocketCAN is stamped with its arrival, up to 2 ticks
+/// after its sender's tick on a busy host; on the virtual bus with its sender's tick.
+fn auth(opts: &RunOptions, epoch: &Epoch) -> Auth {
+    let base = match opts.clock {
+        ClockKind::Real => epoch.grid_index(opts.tick_s),
+        ClockKind::Virtual => 0,
+    };
+    let session = opts.session.unwrap_or_else(|| match opts.clock {
+        ClockKind::Real => 0,
+        ClockKind::Virtual => super::clock::random_u64(),
+    });
+    let window = match opts.bus {
+        BusChoice::Virtual => 0,
+        BusChoice::Iface(_) => 2,
+    };
+    Auth {
+        keys: opts.keys.clone(),
+        fresh: Freshness { session, base },
+        window,
     }
 }
 
@@ -237,20 +264,23 @@ pub async fn run(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, RunEr
     let cpu0 = super::clock::process_cpu_s();
     let rss0 = super::clock::process_rss_kb();
     let vbus = virtual_bus(&opts)?;
-    let roles = opts.plan.build(&node_config(&model, &opts))?;
+    let epoch = Epoch::on_grid(opts.clock, opts.tick_s);
+    let cfg = node_config(&model, &opts, &epoch);
+    if cfg.auth.keys.demo && matches!(opts.bus, BusChoice::Iface(_)) {
+        tracing::warn!("signing with the built-in demo key, which is public: give --key-file on a rig");
+    }
+    let roles = opts.plan.build(&cfg)?;
     let Ports {
         mon: mut mon_port,
         roles: mut ports,
         inject: inject_port,
     } = open_ports(&opts, &vbus, roles.iter().map(|(r, _)| r.rx_ids()))?;
-    let epoch = Epoch::now(opts.clock);
     for p in ports.iter_mut().chain([&mut mon_port]) {
         p.set_epoch_unix(epoch.unix_s);
     }
     let logs = open_logs(&opts, &epoch)?;
     let (stop_tx, stop_rx) = watch::channel(Stop::Run);
     let mut handles = Vec::new();
-    let cfg = node_config(&model, &opts);
     let follow = super::ticks::spawn_clocks(&opts, epoch, &stop_rx)?;
     let n = roles.len() as u32;
     for (i, ((role, silent_at), port)) in roles.into_iter().zip(ports).enumerate() {
@@ -276,7 +306,7 @@ pub async fn run(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, RunEr
     drop(follow);
     let injector = super::inject::spawn_injector(&opts, inject_port, epoch, stop_rx.clone());
     let mut w = Watching {
-        mon: Monitor::new(model.clone(), opts.v0_kmh, opts.tick_s),
+        mon: Monitor::new(&cfg),
         logs,
         port: mon_port,
         shutdown: false,

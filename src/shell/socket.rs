@@ -14,12 +14,17 @@ use std::io;
 use std::time::SystemTime;
 use tokio::io::unix::AsyncFd;
 
+/// A CAN FD socket: it reads and writes classic frames and the authenticated FD ones (an
+/// interface must allow them: `ip link set vcan0 mtu 72`).
+type Raw = socketcan::CanFdSocket;
+type Any = socketcan::CanAnyFrame;
+
 enum Sock {
     /// Waited on (the monitor): registered with the runtime's reactor.
-    Waited(AsyncFd<socketcan::CanSocket>),
+    Waited(AsyncFd<Raw>),
     /// Read only at its task's ticks (a role): not registered, so a frame that reaches it wakes
     /// no thread (registered, it woke the I/O driver for a readiness nobody waited for).
-    Polled(socketcan::CanSocket),
+    Polled(Raw),
 }
 
 /// What the process's one socket may hold before the kernel drops frames, bytes: a socket a role
@@ -50,7 +55,7 @@ impl CanPort {
         own: bool,
     ) -> io::Result<Self> {
         use socketcan::{Socket, SocketOptions};
-        let s = socketcan::CanSocket::open(iface)?;
+        let s = Raw::open(iface)?;
         s.set_nonblocking(true)?;
         s.set_recv_timestamp(true)?;
         if own {
@@ -74,7 +79,7 @@ impl CanPort {
         Ok(Self { sock })
     }
 
-    fn socket(&self) -> &socketcan::CanSocket {
+    fn socket(&self) -> &Raw {
         match &self.sock {
             Sock::Waited(a) => a.get_ref(),
             Sock::Polled(s) => s,
@@ -82,13 +87,13 @@ impl CanPort {
     }
 
     /// Writes a frame without waiting (`WouldBlock` or ENOBUFS when the queue is full).
-    pub(super) fn write(&self, f: &socketcan::CanFrame) -> io::Result<()> {
+    pub(super) fn write(&self, f: &Any) -> io::Result<()> {
         socketcan::Socket::write_frame(self.socket(), f)
     }
 
     /// A frame already received, with its arrival in Unix seconds where the kernel stamped it;
     /// `WouldBlock` when none is waiting.
-    pub(super) fn try_read(&self) -> io::Result<(socketcan::CanFrame, Option<f64>)> {
+    pub(super) fn try_read(&self) -> io::Result<(Any, Option<f64>)> {
         let (f, ts) = socketcan::Socket::read_frame_with_timestamps(self.socket())?;
         Ok((f, unix_s(ts.socket)))
     }
@@ -107,7 +112,7 @@ impl CanPort {
 
     /// The next frame, waiting for it if the socket is waited on (a polled one gives
     /// `WouldBlock` at once).
-    pub(super) async fn read(&self) -> io::Result<(socketcan::CanFrame, Option<f64>)> {
+    pub(super) async fn read(&self) -> io::Result<(Any, Option<f64>)> {
         let Sock::Waited(a) = &self.sock else {
             return self.try_read();
         };
@@ -166,10 +171,15 @@ pub(super) async fn send(s: &CanPort, f: &Frame, stats: &mut PortStats) {
     stats.tx_dropped += 1;
 }
 
-fn to_socketcan(f: &Frame) -> Option<socketcan::CanFrame> {
+/// An FD frame goes with bit-rate switching (its data phase at the data bit rate).
+fn to_socketcan(f: &Frame) -> Option<Any> {
     use embedded_can::Frame as _;
     let id = embedded_can::StandardId::new(f.id as u16)?;
-    socketcan::CanFrame::new(id, f.payload())
+    if f.fd {
+        let fd = socketcan::CanFdFrame::with_flags(id, f.payload(), socketcan::id::FdFlags::BRS)?;
+        return Some(Any::Fd(fd));
+    }
+    socketcan::CanDataFrame::new(id, f.payload()).map(Any::Normal)
 }
 
 /// When a SocketCAN frame arrived, in node time.
@@ -191,22 +201,24 @@ impl Arrival {
         })
     }
 
-    /// The frame as a port hands it on, counted in `stats`: a classic 11-bit data frame; error
-    /// frames (bus-off among them), extended and remote frames are only counted.
-    pub(super) fn stamp(self, f: socketcan::CanFrame, stats: &mut PortStats) -> Option<Stamped> {
+    /// The frame as a port hands it on, counted in `stats`: an 11-bit data frame, classic or
+    /// FD; error frames (bus-off among them), extended and remote frames are only counted.
+    pub(super) fn stamp(self, f: Any, stats: &mut PortStats) -> Option<Stamped> {
         use embedded_can::Frame as _;
+        let standard = |id: embedded_can::Id, stats: &mut PortStats| match id {
+            embedded_can::Id::Standard(id) => {
+                stats.received += 1;
+                Some(u32::from(id.as_raw()))
+            }
+            embedded_can::Id::Extended(_) => {
+                stats.rx_ignored += 1;
+                None
+            }
+        };
         let frame = match f {
-            socketcan::CanFrame::Data(d) => match d.id() {
-                embedded_can::Id::Standard(id) => {
-                    stats.received += 1;
-                    Frame::from_parts(u32::from(id.as_raw()), d.data())
-                }
-                embedded_can::Id::Extended(_) => {
-                    stats.rx_ignored += 1;
-                    None
-                }
-            },
-            socketcan::CanFrame::Error(e) => {
+            Any::Normal(d) => Frame::from_parts(standard(d.id(), stats)?, d.data()),
+            Any::Fd(d) => Frame::fd(standard(d.id(), stats)?, d.data()),
+            Any::Error(e) => {
                 stats.error_frames += 1;
                 let error = e.into_error();
                 if error
@@ -217,7 +229,7 @@ impl Arrival {
                 }
                 None
             }
-            socketcan::CanFrame::Remote(_) => {
+            Any::Remote(_) => {
                 stats.rx_ignored += 1;
                 None
             }

@@ -113,8 +113,7 @@ impl Loop {
     /// Hands over the frames received before tick `k`: a frame stamped at this very tick (sent
     /// in it, on the virtual bus; arrived since its start, on SocketCAN) waits for the next
     /// one, so that the outcome does not depend on the tasks' order (on the real clock, on
-    /// which of two tasks woken at one instant ran first) and a tick's frames reach the guards
-    /// together (a twin in the same tick undoes a frame).
+    /// which of two tasks woken at one instant ran first).
     fn receive(&mut self, epoch: &Epoch, k: Tick) {
         loop {
             let s = match self.pending.take() {
@@ -135,7 +134,6 @@ impl Loop {
                 k,
                 at,
                 frame: s.frame,
-                t_us,
                 forged: s.forged,
             });
         }
@@ -170,7 +168,7 @@ impl Loop {
     async fn safe_state(&mut self, t: f64) {
         self.out.clear();
         let out = &mut self.out;
-        self.role.safe_state(&mut |f| out.push(f));
+        self.role.on_safe_state(&mut |f| out.push(f));
         self.send_out(t).await;
         tracing::info!("safe state sent");
     }

@@ -46,7 +46,8 @@ fn time(rel_us: u64) -> String {
     format!("{}.{:06}", rel_us / 1_000_000, rel_us % 1_000_000)
 }
 
-/// One frame, its time `t_us` on the same clock as the header's start.
+/// One frame, its time `t_us` on the same clock as the header's start. An FD frame is a
+/// `CANFD` line as python-can and CANoe write it (bit-rate switch on, flags 0x3000: FDF, BRS).
 pub fn write_line(out: &mut String, start_us: u64, f: &LogFrame) {
     let id = if f.extended {
         format!("{:X}x", f.id)
@@ -54,6 +55,26 @@ pub fn write_line(out: &mut String, start_us: u64, f: &LogFrame) {
         format!("{:X}", f.id)
     };
     let t = f.time_us.unwrap_or(start_us).saturating_sub(start_us);
+    if f.fd {
+        let _ = write!(
+            out,
+            "{:>11} CANFD {:>3} Rx   {id:>8}  {:>32} 1 0 {:x} {:>2}",
+            time(t),
+            1,
+            "",
+            super::frame::fd_dlc(f.data.len()),
+            f.data.len()
+        );
+        for b in &f.data {
+            let _ = write!(out, " {b:02X}");
+        }
+        let _ = writeln!(
+            out,
+            " {:>8} {:>4} {:>8X} {:>8} {:>8} {:>8} {:>8} {:>8}",
+            0, 0, 0x3000, 0, 0, 0, 0, 0
+        );
+        return;
+    }
     let _ = write!(out, "{:>11} 1  {id:<15} Rx   d {:X}", time(t), f.data.len());
     for b in &f.data {
         let _ = write!(out, " {b:02X}");
@@ -65,8 +86,8 @@ pub fn write_footer(out: &mut String) {
     out.push_str("End TriggerBlock\n");
 }
 
-/// Reads a log line by line; lines that are not classic CAN frames (error frames, CAN FD,
-/// statistics, comments) are counted in `skipped`.
+/// Reads a log line by line; classic and FD data frames, and error frames; the lines that are
+/// none (remote frames, statistics, events) are counted in `skipped`.
 #[derive(Debug, Default)]
 pub struct Reader {
     start_us: u64,
@@ -154,7 +175,12 @@ impl Reader {
             self.start_us + rel
         };
         self.last_us = abs;
-        let Some(channel) = parts.next().and_then(|c| c.parse::<u32>().ok()) else {
+        let second = parts.next();
+        if second.is_some_and(|c| c.eq_ignore_ascii_case("canfd")) {
+            let fields: Vec<&str> = parts.collect();
+            return self.fd_frame(abs, &fields).map_err(err);
+        }
+        let Some(channel) = second.and_then(|c| c.parse::<u32>().ok()) else {
             self.skipped += u64::from(!lower.contains("start of measurement"));
             return Ok(None);
         };
@@ -169,6 +195,7 @@ impl Reader {
                 iface: format!("can{}", channel.saturating_sub(1)),
                 id: CAN_ERR_FLAG,
                 extended: true,
+                fd: false,
                 data: vec![0; 8],
             }));
         }
@@ -188,12 +215,70 @@ impl Reader {
             iface: format!("can{}", channel.saturating_sub(1)),
             id,
             extended,
+            fd: false,
             data,
         }))
     }
 }
 
 impl Reader {
+    /// A `CANFD` line's fields after the keyword: `CH DIR ID [NAME] BRS ESI DLC LEN B0 …`. A
+    /// length of 0 is a remote request (skipped); an FD error frame is an error frame.
+    fn fd_frame(&mut self, abs: u64, fields: &[&str]) -> Result<Option<LogFrame>, &'static str> {
+        let channel = fields
+            .first()
+            .and_then(|c| c.parse::<u32>().ok())
+            .ok_or("bad CANFD channel")?;
+        let iface = format!("can{}", channel.saturating_sub(1));
+        if fields
+            .get(2)
+            .is_some_and(|f| f.to_ascii_lowercase().starts_with("errorframe"))
+        {
+            return Ok(Some(LogFrame {
+                time_us: Some(abs),
+                iface,
+                id: CAN_ERR_FLAG,
+                extended: true,
+                fd: false,
+                data: vec![0; 8],
+            }));
+        }
+        let id_s = fields.get(2).ok_or("no CANFD ID")?;
+        // A symbolic name may stand between the ID and the BRS flag.
+        let named = fields.get(3).is_some_and(|f| !f.bytes().all(|b| b.is_ascii_digit()));
+        let rest = fields.get(if named { 4 } else { 3 }..).unwrap_or(&[]);
+        let radix = if self.hex { 16 } else { 10 };
+        let dlc = rest.get(2).and_then(|d| usize::from_str_radix(d, radix).ok());
+        let len = rest.get(3).and_then(|d| d.parse::<usize>().ok());
+        let (Some(dlc), Some(len)) = (dlc, len) else {
+            return Err("bad CANFD DLC or data length");
+        };
+        if len == 0 {
+            self.skipped += 1;
+            return Ok(None);
+        }
+        if super::frame::fd_len(dlc) != Some(len) {
+            return Err("CANFD data length is not its DLC's (0-8, 12, 16, 20, 24, 32, 48, 64)");
+        }
+        let (id, extended) = parse_id(id_s, radix)?;
+        let data: Option<Vec<u8>> = rest
+            .iter()
+            .skip(4)
+            .take(len)
+            .map(|b| u8::from_str_radix(b, radix).ok())
+            .collect();
+        Ok(Some(LogFrame {
+            time_us: Some(abs),
+            iface,
+            id,
+            extended,
+            fd: true,
+            data: data
+                .filter(|d| d.len() == len)
+                .ok_or("fewer data bytes than the CANFD length, or a bad one")?,
+        }))
+    }
+
     /// A data frame's ID, whether it is 29-bit, and its bytes, from the fields after the
     /// channel (`ID Rx d DLC B0 B1 …`).
     fn data_frame(
@@ -203,11 +288,7 @@ impl Reader {
     ) -> Result<(u32, bool, Vec<u8>), &'static str> {
         let err = |why| why;
         let radix = if self.hex { 16 } else { 10 };
-        let (id_s, extended) = match id_s.strip_suffix(['x', 'X']) {
-            Some(s) => (s, true),
-            None => (id_s, false),
-        };
-        let id = u32::from_str_radix(id_s, radix).map_err(|_| err("bad ID"))?;
+        let (id, extended) = parse_id(id_s, radix)?;
         let dlc = fields
             .get(3)
             .and_then(|d| usize::from_str_radix(d, radix).ok())
@@ -221,11 +302,21 @@ impl Reader {
             })
             .collect();
         let data = data.ok_or_else(|| err("fewer data bytes than the DLC"))?;
-        if id > if extended { 0x1FFF_FFFF } else { 0x7FF } {
-            return Err(err("ID out of range"));
-        }
         Ok((id, extended, data))
     }
+}
+
+/// An ID field (`100`, `1ABCDEFx`) in the log's radix: the ID, and whether it is 29-bit.
+fn parse_id(id_s: &str, radix: u32) -> Result<(u32, bool), &'static str> {
+    let (id_s, extended) = match id_s.strip_suffix(['x', 'X']) {
+        Some(s) => (s, true),
+        None => (id_s, false),
+    };
+    let id = u32::from_str_radix(id_s, radix).map_err(|_| "bad ID")?;
+    if id > if extended { 0x1FFF_FFFF } else { 0x7FF } {
+        return Err("ID out of range");
+    }
+    Ok((id, extended))
 }
 
 /// `12.345678` → µs, from the digits (a float would lose the µs of a Unix time); more than 6
@@ -244,75 +335,5 @@ fn parse_time(s: &str) -> Option<u64> {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn frame(t: u64, id: u32, ext: bool, data: &[u8]) -> LogFrame {
-        LogFrame {
-            time_us: Some(t),
-            iface: "can0".into(),
-            id,
-            extended: ext,
-            data: data.to_vec(),
-        }
-    }
-
-    #[test]
-    fn round_trip_keeps_every_microsecond() {
-        let frames = [
-            frame(1_765_765_800_123_457, 0x80, false, &[0x12, 0x34, 0x56]),
-            frame(1_765_765_800_133_458, 0x1ABCDEF, true, &[]),
-            frame(
-                1_765_765_860_000_001,
-                0x7FF,
-                false,
-                &[1, 2, 3, 4, 5, 6, 7, 8],
-            ),
-        ];
-        let mut s = String::new();
-        let start = write_header(&mut s, 1_765_765_800_123_457);
-        assert_eq!(start, 1_765_765_800_123_000);
-        for f in &frames {
-            write_line(&mut s, start, f);
-        }
-        write_footer(&mut s);
-        assert!(s.contains("date Mon Dec 15 02:30:00.123 am 2025"), "{s}");
-        assert!(
-            s.contains("   0.000457 1  80              Rx   d 3 12 34 56\n"),
-            "{s}"
-        );
-        let mut r = Reader::new();
-        let back: Vec<LogFrame> = s.lines().filter_map(|l| r.line(l).unwrap()).collect();
-        assert_eq!(back, frames);
-        assert_eq!(r.skipped, 0);
-    }
-
-    #[test]
-    fn canoe_lines_errors_and_deltas() {
-        let mut r = Reader::new();
-        for l in [
-            "date Tue Dec 15 02:30:00.000 pm 2026",
-            "base dec  timestamps relative",
-            "   1.500000 1  128             Rx   d 2 1 255  Length = 0 BitCount = 0",
-            "   0.250000 2  ErrorFrame",
-        ] {
-            let _ = r.line(l).unwrap();
-        }
-        assert_eq!(r.skipped, 0, "an ErrorFrame is a frame");
-        let f = r
-            .line("   0.250000 1  256x            Tx   d 1 7")
-            .unwrap()
-            .unwrap();
-        assert_eq!((f.id, f.extended, f.data.clone()), (256, true, vec![7]));
-        // 2026-12-15 14:30 UTC, then 1.5 + 0.25 + 0.25 s of deltas.
-        assert_eq!(f.time_us, Some(1_797_345_000_000_000 + 2_000_000));
-        for bad in [
-            "   0.1 1  80 Rx d 9 1",
-            "   0.1 1  80 Rx d 3 1 2",
-            "   0.1 1  800 Rx d 0",
-        ] {
-            let mut r = Reader::new();
-            assert!(r.line(bad).is_err(), "{bad}");
-        }
-    }
-}
+#[path = "tests/asc.rs"]
+mod tests;

@@ -101,15 +101,17 @@ impl Babbler {
     pub fn next_frame(&mut self) -> (u64, Frame) {
         let t_s = self.spec.from_s + self.n as f64 / self.spec.rate_hz;
         self.n += 1;
-        let mut data = [0u8; 8];
-        self.rng.fill(&mut data);
-        let len = usize::from(self.spec.dlc.min(8));
-        let frame =
-            Frame::from_parts(self.spec.id, data.get(..len).unwrap_or(&[])).unwrap_or(Frame {
-                id: self.spec.id,
-                len: 0,
-                data: [0; 8],
-            });
+        // Of its message's length and kind (an FD frame on an authenticated ID).
+        let mut frame = Frame {
+            id: self.spec.id,
+            len: self.spec.dlc.min(64),
+            fd: self.spec.dlc > 8,
+            ..Frame::default()
+        };
+        let len = usize::from(frame.len);
+        if let Some(d) = frame.data.get_mut(..len) {
+            self.rng.fill(d);
+        }
         ((t_s * 1e6).round() as u64, frame)
     }
 }
@@ -124,7 +126,7 @@ mod tests {
         let s = BabbleSpec::parse("BrakeCommand").unwrap();
         assert_eq!(
             (s.id, s.dlc, s.rate_hz, s.from_s),
-            (sig::brake_command::FIRST_ID, 3, 1000.0, 0.0)
+            (sig::brake_command::FIRST_ID, 12, 1000.0, 0.0)
         );
         let s = BabbleSpec::parse("0x7AB:50@2.5s").unwrap();
         assert_eq!((s.id, s.dlc, s.rate_hz, s.from_s), (0x7AB, 8, 50.0, 2.5));
@@ -151,7 +153,7 @@ mod tests {
         assert_eq!(fa, fb);
         assert_eq!(fa[0].0, 1_000_000);
         assert_eq!(fa[99].0, 1_099_000);
-        assert!(fa.iter().all(|(_, f)| f.len == 8));
+        assert!(fa.iter().all(|(_, f)| f.len == 16 && f.fd), "VehicleMotion's FD length");
         assert_ne!(fa[0].1, fa[1].1);
         let mut c = Babbler::new(spec, 8);
         assert_ne!(c.next_frame().1, fa[0].1);

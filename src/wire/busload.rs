@@ -1,6 +1,7 @@
 //! Bus load of a consist from the DBC's cycle times, with worst-case bit stuffing (can-utils'
 //! canframelen.h: an 11-bit frame of n data bytes is at most 55 + 10·n bits, inter-frame space
-//! included).
+//! included). A CAN FD frame (the authenticated messages) is sent with bit-rate switching: its
+//! arbitration and end at the nominal rate, its data phase at the data rate ([`fd_bits`]).
 
 use super::{MESSAGES, MessageDef};
 use crate::model::consist::{CarKind, Consist};
@@ -9,6 +10,29 @@ use serde::Serialize;
 /// Worst-case bits on the wire of a classic frame with an 11-bit ID.
 pub fn worst_case_bits(dlc: u8) -> u32 {
     55 + 10 * u32::from(dlc)
+}
+
+/// Worst-case time on the wire of an FD frame with an 11-bit ID and `len` data bytes, in
+/// nominal bit times, its data phase `ratio` times faster (ISO 11898-1:2015): 17 arbitration
+/// bits (SOF, ID, RRS, IDE, FDF, res, BRS) with 4 stuff bits, and ACK, delimiter, EOF and
+/// inter-frame space, 12, at the nominal rate; ESI, DLC and the data with a stuff bit every 4,
+/// the stuff count (4 and its fixed stuff bit), the CRC (17 bits to 16 bytes, 21 above) with a
+/// fixed stuff bit every 4, and the CRC delimiter at the data rate.
+pub fn fd_bits(len: u8, ratio: f64) -> f64 {
+    let n = u32::from(len);
+    let crc = if n <= 16 { 17 } else { 21 };
+    let data = 5 + 8 * n;
+    let data_phase = data + data / 4 + 5 + crc + crc.div_ceil(4) + 1;
+    f64::from(21 + 12) + f64::from(data_phase) / ratio.max(1.0)
+}
+
+/// A message's worst-case bits a frame, in nominal bit times.
+fn frame_bits(m: &MessageDef, ratio: f64) -> f64 {
+    if m.fd {
+        fd_bits(m.dlc, ratio)
+    } else {
+        f64::from(worst_case_bits(m.dlc))
+    }
 }
 
 /// Whether a message instance is on the bus for this consist.
@@ -50,14 +74,17 @@ pub struct BusLoad {
     pub consist: String,
     pub tick_ms: f64,
     pub bitrate: u32,
+    /// The FD frames' data-phase bit rate.
+    pub data_bitrate: u32,
     pub rows: Vec<Row>,
     pub frames_per_s: f64,
     pub bits_per_s: f64,
     pub load_pct: f64,
 }
 
-/// The load per message family and in total.
-pub fn bus_load(consist: &Consist, tick_ms: f64, bitrate: u32) -> BusLoad {
+/// The load per message family and in total, the FD frames' data phase at `data_bitrate`.
+pub fn bus_load(consist: &Consist, tick_ms: f64, bitrate: u32, data_bitrate: u32) -> BusLoad {
+    let ratio = f64::from(data_bitrate) / f64::from(bitrate.max(1));
     let mut rows: Vec<Row> = Vec::new();
     for m in MESSAGES.iter().filter(|m| is_active(m, consist)) {
         let cycle = m.cycle_at(tick_ms);
@@ -65,7 +92,7 @@ pub fn bus_load(consist: &Consist, tick_ms: f64, bitrate: u32) -> BusLoad {
             continue;
         }
         let fps = 1000.0 / cycle;
-        let bits = fps * f64::from(worst_case_bits(m.dlc));
+        let bits = fps * frame_bits(m, ratio);
         match rows.iter_mut().find(|r| r.family == m.family()) {
             Some(r) => {
                 r.instances += 1;
@@ -92,6 +119,7 @@ pub fn bus_load(consist: &Consist, tick_ms: f64, bitrate: u32) -> BusLoad {
         consist: consist.to_string(),
         tick_ms,
         bitrate,
+        data_bitrate,
         rows,
         frames_per_s,
         bits_per_s,
@@ -110,12 +138,20 @@ mod tests {
     }
 
     #[test]
+    fn an_fd_frame_costs_less_than_a_classic_one_with_bit_rate_switching_only() {
+        // 16 bytes: 194 data-phase bits; at 4× the nominal rate, 33 + 48.5 bit times.
+        assert_eq!(fd_bits(16, 4.0), 81.5);
+        assert!(fd_bits(16, 4.0) < f64::from(worst_case_bits(8)));
+        assert!(fd_bits(16, 1.0) > f64::from(worst_case_bits(8)), "without BRS, more");
+    }
+
+    #[test]
     fn budgets_at_10ms() {
         let r1 = Consist::parse("TM+MT+TM+MT").unwrap();
-        let l = bus_load(&r1, 10.0, 500_000);
+        let l = bus_load(&r1, 10.0, 500_000, 2_000_000);
         assert!(l.load_pct <= 30.0, "R1 {:.1} % of 500 kbit/s", l.load_pct);
         let big = Consist::parse("TMM+MMT+TMM+MMT+TMM+MMT+TMM+MMT").unwrap();
-        let l = bus_load(&big, 10.0, 1_000_000);
+        let l = bus_load(&big, 10.0, 1_000_000, 4_000_000);
         assert!(
             l.load_pct <= 50.0,
             "24 cars {:.1} % of 1 Mbit/s",

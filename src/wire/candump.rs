@@ -1,10 +1,11 @@
 //! candump logs: writes `candump -L` lines with 6-digit timestamps (what can-utils 2020.11's
-//! canplayer accepts) and reads both `-L` lines and candump's default screen format.
+//! canplayer accepts) and reads both `-L` lines and candump's default screen format. A CAN FD
+//! frame is `ID##F DATA` (F: the flags nibble, 1 = bit-rate switch).
 
 use std::fmt::Write as _;
 use thiserror::Error;
 
-/// One classic CAN frame as logged.
+/// One CAN frame as logged: classic (up to 8 bytes) or FD (up to 64).
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct LogFrame {
     /// Microseconds since the epoch (or since the log's start); `None` in the screen format.
@@ -12,8 +13,26 @@ pub struct LogFrame {
     pub iface: String,
     pub id: u32,
     pub extended: bool,
+    /// A CAN FD frame.
+    pub fd: bool,
     pub data: Vec<u8>,
 }
+
+impl LogFrame {
+    /// The frame as the node moves it: an 11-bit data frame, classic or FD (`None` for a
+    /// 29-bit or an error frame).
+    pub fn frame(&self) -> Option<super::frame::Frame> {
+        use super::frame::Frame;
+        match (self.extended, self.fd) {
+            (true, _) => None,
+            (false, true) => Frame::fd(self.id, &self.data),
+            (false, false) => Frame::from_parts(self.id, &self.data),
+        }
+    }
+}
+
+/// The flags nibble the node writes on its FD frames: bit-rate switch.
+pub const FD_BRS: u8 = 1;
 
 #[derive(Debug, Clone, PartialEq, Error)]
 #[error("candump line {line}: {why}: `{text}`")]
@@ -32,14 +51,17 @@ pub fn write_line(out: &mut String, f: &LogFrame) {
     } else {
         let _ = write!(out, "{:03X}#", f.id);
     }
+    if f.fd {
+        let _ = write!(out, "#{FD_BRS:X}");
+    }
     for b in &f.data {
         let _ = write!(out, "{b:02X}");
     }
     out.push('\n');
 }
 
-fn hex_bytes(s: &str) -> Option<Vec<u8>> {
-    if !s.len().is_multiple_of(2) || s.len() > 16 {
+fn hex_bytes(s: &str, max: usize) -> Option<Vec<u8>> {
+    if !s.len().is_multiple_of(2) || s.len() > 2 * max {
         return None;
     }
     (0..s.len())
@@ -54,8 +76,8 @@ pub enum Entry {
     /// A classic data frame, or an error frame (its ID carries `CAN_ERR_FLAG`, as candump
     /// writes it).
     Frame(LogFrame),
-    /// A frame that carries no classic CAN data: a remote (`R`) or CAN FD (`##`) frame. Every
-    /// reader skips and counts these alike (`shell::capture`).
+    /// A frame that carries no data: a remote (`R`) frame. Every reader skips and counts these
+    /// alike (`shell::capture`).
     Skipped,
     /// A blank line or a `#` comment.
     Nothing,
@@ -64,7 +86,7 @@ pub enum Entry {
 /// `CAN_ERR_FLAG` of SocketCAN: candump writes an error frame as this bit in an 8-digit ID.
 pub const CAN_ERR_FLAG: u32 = 0x2000_0000;
 
-/// Parses one line of either format. Blank lines, `#` comments, remote and FD frames give
+/// Parses one line of either format. Blank lines, `#` comments and remote frames give
 /// `Ok(None)`; `parse_entry` tells the last two apart.
 pub fn parse_line(line_no: usize, text: &str) -> Result<Option<LogFrame>, LogError> {
     parse_entry(line_no, text).map(|e| match e {
@@ -111,22 +133,19 @@ pub fn parse_entry(line_no: usize, text: &str) -> Result<Entry, LogError> {
         let extended = id.len() == 8;
         let id = u32::from_str_radix(id, 16).map_err(|_| err("bad hex ID"))?;
         check_id(id, extended).map_err(err)?;
-        if let Some(fd) = data.strip_prefix('#') {
-            return if fd_ok(fd) {
-                Ok(Entry::Skipped)
-            } else {
-                Err(err("bad CAN FD frame (ID##F then hex data)"))
-            };
-        }
         if data.starts_with('R') {
             return Ok(Entry::Skipped);
         }
-        let data = hex_bytes(data).ok_or_else(|| err("bad hex data"))?;
+        let (fd, data) = match data.strip_prefix('#') {
+            Some(fd) => (true, fd_data(fd).ok_or_else(|| err("bad CAN FD frame (ID##F then hex data of 0-8, 12, 16, 20, 24, 32, 48 or 64 bytes)"))?),
+            None => (false, hex_bytes(data, 8).ok_or_else(|| err("bad hex data"))?),
+        };
         return Ok(Entry::Frame(LogFrame {
             time_us: Some(time_us),
             iface,
             id,
             extended,
+            fd,
             data,
         }));
     }
@@ -146,7 +165,7 @@ pub fn parse_entry(line_no: usize, text: &str) -> Result<Entry, LogError> {
         .ok_or_else(|| err("no [len]"))?;
     let data: Option<Vec<u8>> = parts.map(|b| u8::from_str_radix(b, 16).ok()).collect();
     let data = data.ok_or_else(|| err("bad hex data"))?;
-    if data.len() != len || len > 8 {
+    if data.len() != len || !super::frame::fd_length(len) {
         return Err(err("data length differs from [len]"));
     }
     Ok(Entry::Frame(LogFrame {
@@ -154,6 +173,8 @@ pub fn parse_entry(line_no: usize, text: &str) -> Result<Entry, LogError> {
         iface,
         id,
         extended: id_s.len() > 3,
+        // candump's screen shows an FD frame's length as [NN]; past 8 bytes it can only be one.
+        fd: len > 8,
         data,
     }))
 }
@@ -175,15 +196,10 @@ fn timestamp(ts: &str) -> Result<u64, &'static str> {
         .ok_or("timestamp beyond range")
 }
 
-/// `ID##F DATA`'s tail: a flags nibble, then up to 64 bytes of hex; skipped, but only if it is one.
-fn fd_ok(fd: &str) -> bool {
-    fd.get(..1)
-        .is_some_and(|f| u8::from_str_radix(f, 16).is_ok())
-        && fd.len() % 2 == 1
-        && fd.len() <= 129
-        && fd
-            .get(1..)
-            .is_some_and(|d| d.bytes().all(|b| b.is_ascii_hexdigit()))
+/// `ID##F DATA`'s tail: a flags nibble, then the data of one of FD's lengths.
+fn fd_data(fd: &str) -> Option<Vec<u8>> {
+    fd.get(..1).filter(|f| u8::from_str_radix(f, 16).is_ok())?;
+    hex_bytes(fd.get(1..)?, 64).filter(|d| super::frame::fd_length(d.len()))
 }
 
 /// An 11-bit ID up to 0x7FF; a 29-bit one up to 0x1FFFFFFF, or an error frame's flag with
@@ -215,6 +231,7 @@ mod tests {
             iface: "vcan0".into(),
             id: 0x44,
             extended: false,
+            fd: false,
             data: vec![0x2A, 0x36, 0x6C, 0x2B, 0xBA],
         };
         let mut s = String::new();
@@ -226,6 +243,24 @@ mod tests {
                 .unwrap()
                 .is_some()
         );
+    }
+
+    #[test]
+    fn fd_frames_round_trip_and_odd_lengths_are_refused() {
+        let f = LogFrame {
+            time_us: Some(1_500_000),
+            iface: "vcan0".into(),
+            id: 0x100,
+            extended: false,
+            fd: true,
+            data: (0..12).collect(),
+        };
+        let mut s = String::new();
+        write_line(&mut s, &f);
+        assert_eq!(s, "(1.500000) vcan0 100##1000102030405060708090A0B\n");
+        assert_eq!(parse(&s).unwrap(), vec![f]);
+        assert!(parse_line(1, "(1.500000) vcan0 100##1000102030405060708090A").is_err(), "11 bytes");
+        assert!(parse_line(1, "(1.500000) vcan0 100##X00").is_err());
     }
 
     #[test]

@@ -15,10 +15,17 @@ pub fn check(messages: &[MessageDef]) -> Vec<String> {
         if m.transmitter.is_empty() || m.transmitter == "Vector__XXX" {
             problems.push(format!("{}: no transmitter", m.name));
         }
-        if m.dlc > 8 {
-            problems.push(format!("{}: DLC {} is not classic CAN", m.name, m.dlc));
+        if m.dlc > 8 && !(m.fd && super::frame::fd_length(usize::from(m.dlc))) {
+            problems.push(format!(
+                "{}: {} bytes is neither classic CAN nor a CAN FD length",
+                m.name, m.dlc
+            ));
         }
-        let bits = u32::from(m.dlc) * 8;
+        if m.fd != m.secoc.is_some() {
+            problems.push(format!("{}: an FD frame is an authenticated one", m.name));
+        }
+        // The signals live in the data bytes, before any SecOC trailer.
+        let bits = m.data_len() as u32 * 8;
         let mut used = 0u64;
         for s in m.signals {
             if s.len == 0 || s.start + s.len > bits {

@@ -136,10 +136,11 @@ fn pack(
         put(&mut v, sig, raw.clamp(sig.enc_min, sig.enc_max));
     }
     *out = v.to_le_bytes();
-    Ok(usize::from(msg.dlc))
+    Ok(msg.data_len())
 }
 
-/// Encodes one physical value per signal, in the DBC's signal order. Returns the DLC.
+/// Encodes one physical value per signal, in the DBC's signal order. Returns the data bytes
+/// written: the DLC, or for an authenticated message the bytes before its SecOC trailer.
 pub fn encode(msg: &MessageDef, values: &[f64], out: &mut [u8; 8]) -> Result<usize, CodecError> {
     pack(msg, values, out, false)
 }
@@ -153,9 +154,10 @@ pub fn encode_saturating(
     pack(msg, values, out, true)
 }
 
-/// Decodes every signal into `values` (DBC order). The payload must be the DBC's length.
+/// Decodes every signal into `values` (DBC order). The payload is a whole frame of the DBC's
+/// length, or its data bytes (an authenticated message's, without the trailer).
 pub fn decode(msg: &MessageDef, payload: &[u8], values: &mut [f64]) -> Result<(), CodecError> {
-    if payload.len() != usize::from(msg.dlc) {
+    if payload.len() != usize::from(msg.dlc) && payload.len() != msg.data_len() {
         return Err(CodecError::Length {
             message: msg.name,
             len: payload.len(),

@@ -32,6 +32,9 @@ impl Decoder {
         } else {
             write!(out, "{} {:03X}#", f.iface, f.id)
         };
+        if f.fd {
+            let _ = write!(out, "#{:X}", super::candump::FD_BRS);
+        }
         for b in &f.data {
             let _ = write!(out, "{b:02X}");
         }
@@ -47,6 +50,12 @@ impl Decoder {
         };
         let mut values = [0.0f64; 64];
         let vals = values.get_mut(..msg.signals.len()).unwrap_or(&mut []);
+        if f.fd != msg.fd {
+            *self.unknown.entry(f.id).or_default() += 1;
+            let kind = if msg.fd { "a CAN FD frame" } else { "a classic frame" };
+            let _ = write!(out, " {} MALFORMED (the DBC says {kind})", msg.name);
+            return;
+        }
         if let Err(e) = codec::decode(msg, &f.data, vals) {
             *self.unknown.entry(f.id).or_default() += 1;
             let _ = write!(out, " {} MALFORMED ({e})", msg.name);
@@ -60,7 +69,15 @@ impl Decoder {
                 None => write!(out, " {}={v:.*} {}", s.name, s.decimals(), s.unit),
             };
         }
-        self.classify(msg, &f.data, out);
+        if let Some(at) = msg.secoc.map(usize::from) {
+            // Shown, not verified: the MAC's session and key are the run's receivers'.
+            let fv = f.data.get(at..at + 2).map_or(0, |b| u16::from_le_bytes([b[0], b[1]]));
+            let _ = write!(out, " SecOC_Freshness={fv} SecOC_MAC=");
+            for b in f.data.get(at + 2..).unwrap_or(&[]) {
+                let _ = write!(out, "{b:02X}");
+            }
+        }
+        self.classify(msg, msg.data_of(&f.data), out);
     }
 
     fn classify(&mut self, msg: &MessageDef, data: &[u8], out: &mut String) {

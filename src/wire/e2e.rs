@@ -42,7 +42,8 @@ pub fn next_counter(counter: u8) -> u8 {
 #[serde(rename_all = "snake_case")]
 pub enum Class {
     Ok,
-    /// The same counter again (EN 50159 repetition).
+    /// The same counter again, or (authenticated) a freshness value not newer than the last:
+    /// EN 50159 repetition.
     Repeated,
     /// Counter jumped: `lost` frames are missing (deletion), or the frame is old (resequencing).
     OutOfSequence {
@@ -52,9 +53,10 @@ pub enum Class {
     CrcOrDataId,
     /// CRC right, content impossible by the DBC (length, reserved bits, a range): insertion.
     Implausible,
-    /// Two different frames for one place in the sequence: one of them is an impostor, and
-    /// neither is acted on (masquerade, insertion).
-    Conflicting,
+    /// The SecOC MAC fails: not sent by the key's holder (masquerade, insertion, corruption).
+    Unauthentic,
+    /// Authentic, but older than the freshness window allows (delay, a recording).
+    Stale,
     /// No valid frame for the timeout (delay, deletion); judged and counted by the node.
     TimedOut,
 }
@@ -67,7 +69,8 @@ impl Class {
             Class::OutOfSequence { .. } => "out_of_sequence",
             Class::CrcOrDataId => "crc_or_data_id",
             Class::Implausible => "implausible",
-            Class::Conflicting => "conflicting",
+            Class::Unauthentic => "unauthentic",
+            Class::Stale => "stale",
             Class::TimedOut => "timed_out",
         }
     }
@@ -82,7 +85,8 @@ pub struct Counts {
     pub lost_frames: u64,
     pub crc_or_data_id: u64,
     pub implausible: u64,
-    pub conflicting: u64,
+    pub unauthentic: u64,
+    pub stale: u64,
     pub timed_out: u64,
 }
 
@@ -97,7 +101,8 @@ impl Counts {
             }
             Class::CrcOrDataId => self.crc_or_data_id += 1,
             Class::Implausible => self.implausible += 1,
-            Class::Conflicting => self.conflicting += 1,
+            Class::Unauthentic => self.unauthentic += 1,
+            Class::Stale => self.stale += 1,
             Class::TimedOut => self.timed_out += 1,
         }
     }
@@ -108,7 +113,8 @@ impl Counts {
         self.lost_frames += o.lost_frames;
         self.crc_or_data_id += o.crc_or_data_id;
         self.implausible += o.implausible;
-        self.conflicting += o.conflicting;
+        self.unauthentic += o.unauthentic;
+        self.stale += o.stale;
         self.timed_out += o.timed_out;
     }
 
@@ -117,7 +123,8 @@ impl Counts {
             + self.out_of_sequence
             + self.crc_or_data_id
             + self.implausible
-            + self.conflicting
+            + self.unauthentic
+            + self.stale
     }
 }
 

@@ -1,28 +1,87 @@
-//! A classic CAN data frame as the node moves it: an 11-bit ID and up to 8 bytes, `Copy`, so a
-//! tick never allocates for its frames. It is an `embedded_can::Frame`, the bus vocabulary.
+//! A CAN data frame as the node moves it: an 11-bit ID and up to 8 bytes (classic) or 64 (CAN
+//! FD), `Copy`, so a tick never allocates for its frames. It is an `embedded_can::Frame`, the bus
+//! vocabulary.
 
 use super::{MessageDef, codec, e2e};
 use crate::model::curves::BrakeLevel;
 use embedded_can::{Id, StandardId};
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+/// The most data a CAN FD frame carries.
+pub const FD_MAX: usize = 64;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Frame {
     pub id: u32,
     pub len: u8,
-    pub data: [u8; 8],
+    /// A CAN FD frame (sent with bit-rate switching on a bus that has it).
+    pub fd: bool,
+    pub data: [u8; FD_MAX],
+}
+
+impl Default for Frame {
+    fn default() -> Self {
+        Self {
+            id: 0,
+            len: 0,
+            fd: false,
+            data: [0; FD_MAX],
+        }
+    }
+}
+
+/// Whether `len` is a length a CAN FD frame can have (its DLC codes 0-15).
+pub fn fd_length(len: usize) -> bool {
+    len <= 8 || matches!(len, 12 | 16 | 20 | 24 | 32 | 48 | 64)
+}
+
+/// An FD frame's DLC code of its length (ISO 11898-1: 9 is 12 bytes … 15 is 64).
+pub fn fd_dlc(len: usize) -> u8 {
+    match len {
+        0..=8 => len as u8,
+        9..=12 => 9,
+        13..=16 => 10,
+        17..=20 => 11,
+        21..=24 => 12,
+        25..=32 => 13,
+        33..=48 => 14,
+        _ => 15,
+    }
+}
+
+/// The length of an FD frame's DLC code.
+pub fn fd_len(dlc: usize) -> Option<usize> {
+    [0, 1, 2, 3, 4, 5, 6, 7, 8, 12, 16, 20, 24, 32, 48, 64]
+        .get(dlc)
+        .copied()
 }
 
 impl Frame {
-    /// A frame of an 11-bit ID and up to 8 bytes; `None` otherwise.
+    /// A classic frame of an 11-bit ID and up to 8 bytes; `None` otherwise.
     pub fn from_parts(id: u32, payload: &[u8]) -> Option<Self> {
-        if id > u32::from(StandardId::MAX.as_raw()) || payload.len() > 8 {
+        if payload.len() > 8 {
             return None;
         }
-        let mut data = [0u8; 8];
+        Self::with(id, payload, false)
+    }
+
+    /// A CAN FD frame of an 11-bit ID and one of FD's lengths; `None` otherwise.
+    pub fn fd(id: u32, payload: &[u8]) -> Option<Self> {
+        if !fd_length(payload.len()) {
+            return None;
+        }
+        Self::with(id, payload, true)
+    }
+
+    fn with(id: u32, payload: &[u8], fd: bool) -> Option<Self> {
+        if id > u32::from(StandardId::MAX.as_raw()) {
+            return None;
+        }
+        let mut data = [0u8; FD_MAX];
         data.get_mut(..payload.len())?.copy_from_slice(payload);
         Some(Self {
             id,
             len: payload.len() as u8,
+            fd,
             data,
         })
     }
@@ -112,16 +171,27 @@ pub fn build(msg: &MessageDef, values: &[f64], tx: &mut TxCounters) -> Frame {
     let mut buf = [0u8; 8];
     // A longer array (a role's fixed `[f64; 8]`) carries the message's signals first.
     let values = values.get(..msg.signals.len()).unwrap_or(values);
-    let dlc = codec::encode_saturating(msg, values, &mut buf).unwrap_or(0);
-    let len = dlc.min(8);
-    if let (Some(id), Some(p)) = (msg.e2e_data_id, buf.get_mut(..len)) {
+    let Ok(data) = codec::encode_saturating(msg, values, &mut buf) else {
+        return Frame {
+            id: msg.id,
+            fd: msg.fd,
+            ..Frame::default()
+        };
+    };
+    if let (Some(id), Some(p)) = (msg.e2e_data_id, buf.get_mut(..data.min(8))) {
         e2e::protect(id, tx.take(msg.id), p);
     }
-    Frame {
+    // The SecOC trailer stays zero: the role's signer fills it as the frame leaves (`secoc`).
+    let mut f = Frame {
         id: msg.id,
-        len: len as u8,
-        data: buf,
+        len: msg.dlc,
+        fd: msg.fd,
+        data: [0; FD_MAX],
+    };
+    if let (Some(d), Some(b)) = (f.data.get_mut(..8), buf.get(..8)) {
+        d.copy_from_slice(b);
     }
+    f
 }
 
 /// Decodes every signal of a frame into a fixed array (DBC order).
@@ -188,7 +258,7 @@ mod tests {
             let mut v = [0.0; bc::SIGNALS];
             v[bc::LEVEL] = 8.0;
             let f = build(m, &v, &mut tx);
-            assert!(rx.on_frame(f.payload()).accept);
+            assert!(rx.on_frame(m.data_of(f.payload())).accept);
             assert_eq!(
                 level_from_code(values(m, &f).unwrap()[bc::LEVEL]),
                 BrakeLevel::Emergency
@@ -204,6 +274,6 @@ mod tests {
         let f = build(m, &[8.0], &mut tx);
         assert_eq!(f.len, 0);
         let mut rx = e2e::Receiver::new(m.e2e_data_id.unwrap(), 1);
-        assert!(!rx.on_frame(f.payload()).accept);
+        assert!(!rx.on_frame(m.data_of(f.payload())).accept);
     }
 }

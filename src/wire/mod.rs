@@ -12,9 +12,9 @@ pub mod codec;
 pub mod decode;
 pub mod e2e;
 pub mod frame;
-pub mod guard;
 pub mod limits;
 pub mod plausible;
+pub mod secoc;
 pub mod threat;
 
 /// A signal as the DBC defines it (little endian, `phys = raw·factor + offset`).
@@ -48,8 +48,14 @@ pub struct SignalDef {
 pub struct MessageDef {
     pub id: u32,
     pub name: &'static str,
+    /// The frame's length: a classic frame's DLC, or a CAN FD frame's data length (12, 16).
     pub dlc: u8,
-    /// The bits of the first `dlc` bytes that no signal uses (a plausible frame has them zero).
+    /// A CAN FD frame (`VFrameFormat` StandardCAN_FD): the authenticated messages.
+    pub fd: bool,
+    /// Where its SecOC trailer starts ([`secoc`]): the bytes before it are the data that the
+    /// signals and the E2E protection cover.
+    pub secoc: Option<u8>,
+    /// The bits of the data bytes that no signal uses (a plausible frame has them zero).
     pub reserved: u64,
     /// The signals (bit i for the i-th) whose plausible raws are fewer than their bits hold:
     /// the ones `plausible::check` compares (`limits::ranged`).
@@ -102,9 +108,19 @@ impl SignalDef {
 }
 
 impl MessageDef {
-    /// Whether a frame has this message's length (the DBC's DLC), as the codec asks.
+    /// Whether a frame has this message's length (the DBC's DLC) and kind (FD or classic).
     pub fn fits(&self, f: &frame::Frame) -> bool {
-        f.payload().len() == usize::from(self.dlc)
+        f.payload().len() == usize::from(self.dlc) && f.fd == self.fd
+    }
+
+    /// The bytes its signals and E2E protection cover: all but the SecOC trailer.
+    pub fn data_len(&self) -> usize {
+        usize::from(self.secoc.unwrap_or(self.dlc))
+    }
+
+    /// A payload's data bytes (its SecOC trailer left out).
+    pub fn data_of<'a>(&self, payload: &'a [u8]) -> &'a [u8] {
+        payload.get(..self.data_len()).unwrap_or(payload)
     }
 
     pub fn by_id(id: u32) -> Option<&'static MessageDef> {

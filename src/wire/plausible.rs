@@ -7,7 +7,7 @@
 //! is built on it.
 
 use super::MessageDef;
-use super::codec::{get_raw, raw_in, to_phys, word};
+use super::codec::{raw_in, to_phys, word};
 use super::limits::mask;
 use thiserror::Error;
 
@@ -31,24 +31,25 @@ pub enum Implausible {
     },
 }
 
-/// The bits of the first `dlc` bytes that no signal of `msg` uses.
+/// The bits of the data bytes that no signal of `msg` uses.
 pub fn reserved_mask(msg: &MessageDef) -> u64 {
     super::limits::reserved(
-        u32::from(msg.dlc),
+        msg.data_len() as u32,
         msg.signals.iter().map(|s| (s.start, s.len)),
     )
 }
 
-/// Whether `payload` could be a frame of `msg`.
+/// Whether `payload` (a whole frame, or an authenticated one's data bytes) could be a frame
+/// of `msg`.
 pub fn check(msg: &MessageDef, payload: &[u8]) -> Result<(), Implausible> {
-    if payload.len() != usize::from(msg.dlc) {
+    if payload.len() != usize::from(msg.dlc) && payload.len() != msg.data_len() {
         return Err(Implausible::Length {
             message: msg.name,
             len: payload.len(),
             dlc: msg.dlc,
         });
     }
-    let w = word(payload);
+    let w = word(msg.data_of(payload));
     let set = w & msg.reserved;
     if set != 0 {
         return Err(Implausible::Reserved {
@@ -73,28 +74,6 @@ pub fn check(msg: &MessageDef, payload: &[u8]) -> Result<(), Implausible> {
         }
     }
     Ok(())
-}
-
-/// Whether every signal of `mid` lies between its values in `before` and `after`, within
-/// 1/32 of the signal's range (a flag or a code exactly between). A genuine stream moves
-/// smoothly or steps once, so its frame between two others is between them; a random payload
-/// in the place of a frame the sender did not send (it was late) lands there with about
-/// 1/16 a signal. The E2E fields are the guard's own.
-pub fn between(msg: &MessageDef, before: &[u8], mid: &[u8], after: &[u8]) -> bool {
-    msg.signals
-        .iter()
-        .filter(|s| !matches!(s.name, "E2E_CRC" | "E2E_Counter"))
-        .all(|s| {
-            let span = ((s.max - s.min) / s.factor.abs()).round();
-            let slack = if span.is_finite() {
-                span as i64 / 32
-            } else {
-                0
-            };
-            let (a, b) = (get_raw(before, s), get_raw(after, s));
-            let v = get_raw(mid, s);
-            v >= a.min(b) - slack && v <= a.max(b) + slack
-        })
 }
 
 /// The fraction of uniformly random payloads of the DBC's length that pass [`check`]
@@ -140,7 +119,7 @@ mod tests {
             for _ in 0..2_000 {
                 let mut p = [0u8; 8];
                 rng.fill(&mut p);
-                let p = p.get(..usize::from(m.dlc)).unwrap();
+                let p = p.get(..m.data_len()).unwrap();
                 let w = word(p) & !m.reserved;
                 let all = m.signals.iter().all(|s| {
                     let raw = raw_in(w, s);
@@ -148,7 +127,7 @@ mod tests {
                 });
                 let mut q = [0u8; 8];
                 q.iter_mut().zip(w.to_le_bytes()).for_each(|(a, b)| *a = b);
-                let q = q.get(..usize::from(m.dlc)).unwrap();
+                let q = q.get(..m.data_len()).unwrap();
                 assert_eq!(check(m, q).is_ok(), all, "{}: {q:02x?}", m.name);
             }
         }
@@ -205,7 +184,7 @@ mod tests {
     fn the_generated_reserved_bits_are_the_signals_complement() {
         for m in crate::wire::MESSAGES {
             // Bit by bit: set where no signal's [start, start + len) covers it.
-            let expected = (0..u32::from(m.dlc) * 8)
+            let expected = (0..m.data_len() as u32 * 8)
                 .filter(|b| {
                     !m.signals
                         .iter()
@@ -219,8 +198,8 @@ mod tests {
 
     #[test]
     fn reserved_bits_follow_the_dbc() {
-        // BrakeCommand: 19 of 24 bits used; bits 19..23 reserved.
-        assert_eq!(reserved_mask(msg("BrakeCommand")), 0x00F8_0000);
+        // BrakeCommand: 19 of its 4 data bytes' 32 bits used; bits 19..31 reserved.
+        assert_eq!(reserved_mask(msg("BrakeCommand")), 0xFFF8_0000);
         // UnitBrakeCommand uses all 64.
         assert_eq!(reserved_mask(msg("UnitBrakeCommand_01")), 0);
         assert_eq!(reserved_mask(msg("VehicleMotion")).count_ones(), 3);
@@ -229,7 +208,7 @@ mod tests {
     #[test]
     fn a_level_code_past_eb_or_a_reserved_bit_is_implausible() {
         let m = msg("BrakeCommand");
-        let mut p = [0u8, 0x00, 0x00];
+        let mut p = [0u8, 0x00, 0x00, 0x00];
         assert_eq!(check(m, &p), Ok(()));
         p[1] = 0x90; // Level 9
         assert!(matches!(
@@ -252,7 +231,7 @@ mod tests {
     fn every_frame_the_node_makes_is_plausible() {
         let m = msg("BrakeCommand");
         for level in 0..=8 {
-            let mut p = [0u8, (level << 4) as u8, 0x01 | (2 << 1)];
+            let mut p = [0u8, (level << 4) as u8, 0x01 | (2 << 1), 0];
             e2e::protect(m.e2e_data_id.unwrap(), 3, &mut p);
             assert_eq!(check(m, &p), Ok(()), "level {level}");
         }
@@ -260,52 +239,24 @@ mod tests {
     }
 
     #[test]
-    fn a_frame_between_its_neighbours_passes_and_a_random_one_rarely() {
-        let m = msg("UnitBrakeCommand_02");
-        let frame = |kn: f64, kpa: f64| {
-            let mut p = [0u8; 8];
-            crate::wire::codec::encode(m, &[0.0, 0.0, kn, kpa, kpa, kpa, kpa], &mut p).unwrap();
-            p
-        };
-        let (a, b) = (frame(100.0, 200.0), frame(120.0, 180.0));
-        assert!(between(m, &a, &frame(110.0, 190.0), &b));
-        assert!(between(m, &a, &b, &b), "a step");
-        assert!(between(m, &a, &frame(95.0, 205.0), &b), "a small overshoot");
-        assert!(!between(m, &a, &frame(110.0, 300.0), &b));
-        let mut state = 0x2545_F491_u32;
-        let mut pass = 0;
-        for _ in 0..100_000 {
-            let mut r = [0u8; 8];
-            for b in &mut r {
-                state ^= state << 13;
-                state ^= state >> 17;
-                state ^= state << 5;
-                *b = state as u8;
-            }
-            pass += u32::from(between(m, &a, &r, &b));
-        }
-        assert!(pass < 5, "{pass} random frames between");
-    }
-
-    #[test]
     fn the_pass_fraction_is_what_random_payloads_show() {
         let m = msg("BrakeCommand");
-        // Level 9 of 16, Mode and EbLatched all valid, 5 reserved bits.
-        let want = 9.0 / 16.0 / 32.0;
+        // Level 9 of 16, Mode and EbLatched all valid, 13 reserved bits.
+        let want = 9.0 / 16.0 / 8192.0;
         assert!((pass_fraction(m) - want).abs() < 1e-12);
         let mut state = 0x1234_5678_u32;
         let mut pass = 0;
-        let n = 200_000;
+        let n = 2_000_000;
         for _ in 0..n {
             state ^= state << 13;
             state ^= state >> 17;
             state ^= state << 5;
             let b = state.to_le_bytes();
-            if check(m, &b[..3]).is_ok() {
+            if check(m, &b[..4]).is_ok() {
                 pass += 1;
             }
         }
         let measured = f64::from(pass) / f64::from(n);
-        assert!((measured - want).abs() < 0.002, "{measured} vs {want}");
+        assert!((measured - want).abs() < want / 4.0, "{measured} vs {want}");
     }
 }

@@ -110,10 +110,8 @@ impl Attacker {
             self.on_target(t_us, f);
         } else if active && a.threat == Threat::Masquerade && f.id == a.source {
             self.out.push((t_us, f, false));
-            let len = usize::from(f.len);
-            if let Some(m) = Frame::from_parts(a.target, f.data.get(..len).unwrap_or(&[])) {
-                self.out.push((t_us, m, true));
-            }
+            // The source's frame, byte for byte, on the target's ID.
+            self.out.push((t_us, Frame { id: a.target, ..f }, true));
         } else {
             self.out.push((t_us, f, forged));
         }
@@ -132,12 +130,12 @@ impl Attacker {
             Threat::Insertion => {
                 self.out.push((t_us, f, false));
                 for _ in 0..5 {
-                    let mut data = [0u8; 8];
-                    self.rng.fill(&mut data);
-                    let len = usize::from(f.len);
-                    if let Some(x) = Frame::from_parts(f.id, data.get(..len).unwrap_or(&[])) {
-                        self.out.push((t_us, x, true));
+                    // Random data of the frame's length and kind.
+                    let mut x = f;
+                    if let Some(d) = x.data.get_mut(..usize::from(f.len)) {
+                        self.rng.fill(d);
                     }
+                    self.out.push((t_us, x, true));
                 }
             }
             Threat::Resequencing => {

@@ -62,6 +62,7 @@ fn blf_case(case: &str) -> Vec<u8> {
         iface: "can0".into(),
         id,
         extended,
+        fd: false,
         data: vec![0x11],
     };
     let mut e = blf::Encoder::new();

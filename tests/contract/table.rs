@@ -134,6 +134,13 @@ pub const TEXT_READERS: &[Reader] = &[
         valid: &[],
     },
     Reader {
+        name: "run --key-file",
+        args: &["run", "--t-max", "1", "--key-file", "{}"],
+        ext: "toml",
+        // A file with no key at all is refused: it would sign with nothing.
+        valid: &[],
+    },
+    Reader {
         name: "montecarlo --study",
         args: &["montecarlo", "--n", "2", "--study", "{}"],
         ext: "toml",
@@ -252,6 +259,10 @@ pub const NUMBERS: &[(&str, &[&str])] = &[
     ),
     ("--bitrate", &["monitor", "vcan0", "--bitrate", "{}"]),
     (
+        "--data-bitrate",
+        &["busload", "--consist", "TM", "--data-bitrate", "{}"],
+    ),
+    (
         "--bitrate",
         &["busload", "--consist", "TM", "--bitrate", "{}"],
     ),
@@ -350,6 +361,7 @@ pub const OTHER_OPTIONS: &[(&str, &str, &str)] = &[
     ("run", "--phases", "aligned or staggered: inputs_cli"),
     ("run", "--sockets", "shared or per-role: inputs_cli"),
     ("run", "--shuffle-senders", "a seed: node_virtual"),
+    ("run", "--session", "1 to 16 hex digits: inputs_cli"),
     ("run", "--rail", "dry, wet or low: adhesion_node"),
     ("simulate", "--rail", "dry, wet or low: adhesion"),
     ("scenario", "--iface", "an interface name, only written"),

@@ -133,12 +133,19 @@ impl BusView {
         }
         self.frames += 1;
         self.window
-            .push_back((t, busload::worst_case_bits(data.len().min(8) as u8)));
+            .push_back((t, bits_of(data.len())));
         while self.window.front().is_some_and(|(w, _)| *w < t - RATE_S) {
             self.window.pop_front();
         }
         let msg = (!extended).then(|| MessageDef::by_id(id)).flatten();
-        let (Some(msg), Some(f)) = (msg, Frame::from_parts(id, data)) else {
+        let f = |m: &MessageDef| {
+            if m.fd {
+                Frame::fd(id, data)
+            } else {
+                Frame::from_parts(id, data)
+            }
+        };
+        let (Some(msg), Some(f)) = (msg, msg.and_then(f)) else {
             self.unknown += 1;
             return;
         };
@@ -174,7 +181,7 @@ impl BusView {
             .receivers
             .entry(msg.id)
             .or_insert_with(|| e2e::Receiver::classifier(data_id));
-        let c = r.on_frame(f.payload());
+        let c = r.on_frame(msg.data_of(f.payload()));
         self.e2e.entry(msg.family()).or_default().add(c.class);
         c.accept
     }
@@ -332,3 +339,13 @@ impl BusView {
 
 #[cfg(test)]
 mod tests;
+
+/// A frame's worst-case bit times: an FD one's data phase at 4 × the nominal rate, as
+/// `busload` assumes by default.
+fn bits_of(len: usize) -> u32 {
+    match u8::try_from(len) {
+        Ok(n) if n <= 8 => busload::worst_case_bits(n),
+        Ok(n) => busload::fd_bits(n, 4.0).ceil() as u32,
+        Err(_) => busload::fd_bits(64, 4.0).ceil() as u32,
+    }
+}

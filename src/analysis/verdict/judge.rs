@@ -215,7 +215,8 @@ fn e2e(ev: &Evidence, class: &str, max: u64) -> (bool, String, String) {
         "lost_frames" => c.lost_frames,
         "crc_or_data_id" => c.crc_or_data_id,
         "implausible" => c.implausible,
-        "conflicting" => c.conflicting,
+        "unauthentic" => c.unauthentic,
+        "stale" => c.stale,
         "timed_out" => c.timed_out,
         _ => c.rejected() + c.timed_out,
     };

@@ -36,14 +36,15 @@ pub enum Value {
 }
 
 /// The E2E rejection classes, as the report counts them; `any` is their sum.
-pub const E2E_CLASSES: [&str; 8] = [
+pub const E2E_CLASSES: [&str; 9] = [
     "any",
     "repeated",
     "out_of_sequence",
     "lost_frames",
     "crc_or_data_id",
     "implausible",
-    "conflicting",
+    "unauthentic",
+    "stale",
     "timed_out",
 ];
 

@@ -25,7 +25,7 @@ pub struct Replay {
 }
 
 pub enum Live {
-    Frame(f64, u32, [u8; 8], u8),
+    Frame(f64, emu_brake::wire::frame::Frame),
     Errors(u64, u64),
     Gone(String),
 }
@@ -102,7 +102,7 @@ fn live(iface: &str) -> Result<mpsc::Receiver<Live>> {
             while let Some(s) = port.recv(|| t0.elapsed().as_secs_f64()).await {
                 let f = s.frame;
                 let stats = Live::Errors(port.stats.error_frames, port.stats.bus_off);
-                if tx.send(Live::Frame(s.t_s, f.id, f.data, f.len)).is_err()
+                if tx.send(Live::Frame(s.t_s, f)).is_err()
                     || tx.send(stats).is_err()
                 {
                     return;
@@ -188,14 +188,7 @@ impl Source {
             Source::Live { rx, gone } => {
                 while let Ok(m) = rx.try_recv() {
                     match m {
-                        Live::Frame(t, id, data, len) => {
-                            view.on_frame(
-                                t,
-                                id,
-                                false,
-                                data.get(..usize::from(len)).unwrap_or(&[]),
-                            );
-                        }
+                        Live::Frame(t, f) => view.on_frame(t, f.id, false, f.payload()),
                         Live::Errors(e, b) => view.on_errors(e, b),
                         Live::Gone(why) => *gone = Some(why),
                     }

@@ -138,7 +138,7 @@ proptest::proptest! {
         for (i, up) in awake.iter().enumerate() {
             let k = Tick(i as u64 + 1);
             for f in inputs(&mut tx, BrakeLevel::Service(7), 150.0) {
-                let rx = Received::at_tick(k, Tick(k.0 - 1), f, 10_000);
+                let rx = Received::at_tick(k, Tick(k.0 - 1), f);
                 a.on_frame(&rx);
                 queued.push(rx);
             }

@@ -172,7 +172,8 @@ fn a_late_vehicle_integrates_the_ticks_it_missed() {
             frames.push(frame::build(msg(*id), &fb, &mut tx));
         }
         for f in frames {
-            let rx = Received::at_tick(k, Tick(i - 1), f, 10_000);
+            let f = crate::node::lockstep::fixtures::sign_at(&cfg, i - 1, f);
+            let rx = Received::at_tick(k, Tick(i - 1), f);
             a.on_frame(&rx);
             queued.push(rx);
         }

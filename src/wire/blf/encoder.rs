@@ -1,7 +1,8 @@
-//! The BLF writer: CAN_MESSAGE objects in zlib-compressed log containers of 128 KiB.
+//! The BLF writer: CAN_MESSAGE (classic) and CAN_FD_MESSAGE (FD) objects in zlib-compressed log containers of 128 KiB.
 
 use super::{
-    CAN_MESSAGE, CAN_MSG_EXT, CONTAINER, HEADER_SIZE, LOG_CONTAINER, TIME_ONE_NANS, UNIX_1990_US,
+    CAN_FD_MESSAGE, CAN_MESSAGE, CAN_MSG_EXT, CONTAINER, FD_BRS, FD_EDL, HEADER_SIZE, LOG_CONTAINER,
+    TIME_ONE_NANS, UNIX_1990_US,
     systemtime,
 };
 use crate::wire::candump::LogFrame;
@@ -58,15 +59,54 @@ impl Encoder {
         });
         self.stop_us = Some(t);
         let ns = t.saturating_sub(start).saturating_mul(1000);
+        if f.fd {
+            self.push_fd(f, ns);
+        } else {
+            self.push_classic(f, ns);
+        }
+        self.count += 1;
+        if self.objects.len() >= CONTAINER {
+            self.flush(out);
+        }
+    }
+
+    /// An object's header (v1, 32 bytes) of `size` bytes in all.
+    fn head(&mut self, kind: u32, size: u32, ns: u64) {
         let o = &mut self.objects;
         o.extend_from_slice(b"LOBJ");
         o.extend_from_slice(&32u16.to_le_bytes());
         o.extend_from_slice(&1u16.to_le_bytes());
-        o.extend_from_slice(&48u32.to_le_bytes());
-        o.extend_from_slice(&CAN_MESSAGE.to_le_bytes());
+        o.extend_from_slice(&size.to_le_bytes());
+        o.extend_from_slice(&kind.to_le_bytes());
         o.extend_from_slice(&TIME_ONE_NANS.to_le_bytes());
         o.extend_from_slice(&[0; 4]);
         o.extend_from_slice(&ns.to_le_bytes());
+    }
+
+    /// A CAN_FD_MESSAGE, as python-can writes it: received, bit-rate switched, 64 data bytes.
+    fn push_fd(&mut self, f: &LogFrame, ns: u64) {
+        self.head(CAN_FD_MESSAGE, 32 + 84, ns);
+        let o = &mut self.objects;
+        o.extend_from_slice(&1u16.to_le_bytes());
+        o.push(0);
+        o.push(super::super::frame::fd_dlc(f.data.len()));
+        let id = if f.extended { f.id | CAN_MSG_EXT } else { f.id };
+        o.extend_from_slice(&id.to_le_bytes());
+        o.extend_from_slice(&[0; 4]);
+        o.push(0);
+        o.push(FD_EDL | FD_BRS);
+        o.push(f.data.len().min(64) as u8);
+        o.extend_from_slice(&[0; 5]);
+        let mut data = [0u8; 64];
+        for (d, s) in data.iter_mut().zip(&f.data) {
+            *d = *s;
+        }
+        o.extend_from_slice(&data);
+    }
+
+    fn push_classic(&mut self, f: &LogFrame, ns: u64) {
+        self.head(CAN_MESSAGE, 48, ns);
+        let o = &mut self.objects;
         o.extend_from_slice(&1u16.to_le_bytes());
         // Flags 0: received (python-can's is_rx), not remote.
         o.push(0);
@@ -78,10 +118,6 @@ impl Encoder {
             *d = *s;
         }
         o.extend_from_slice(&data);
-        self.count += 1;
-        if self.objects.len() >= CONTAINER {
-            self.flush(out);
-        }
     }
 
     fn flush(&mut self, out: &mut Vec<u8>) {

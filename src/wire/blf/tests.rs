@@ -11,7 +11,13 @@ fn frames(n: u64, t0: u64) -> Vec<LogFrame> {
                 0x5A0 + (i % 40) as u32
             },
             extended: i % 5 == 0,
-            data: (0..(i % 9) as u8).collect(),
+            // Every sixth an FD frame, as the node's authenticated messages are.
+            fd: i % 6 == 1,
+            data: if i % 6 == 1 {
+                (0..16).collect()
+            } else {
+                (0..(i % 9) as u8).collect()
+            },
         })
         .collect()
 }
