@@ -173,7 +173,10 @@ fn brake_command(level: f64, counter: u8, flip: bool, data_id_xor: u16) -> Vec<u
     if flip {
         buf[2] ^= 0x10;
     }
-    buf[..n].to_vec()
+    // An FD frame of the DBC's length, its SecOC trailer zero: nobody with the key sent it.
+    let mut frame = buf[..n].to_vec();
+    frame.resize(usize::from(m.dlc), 0);
+    frame
 }
 
 #[test]
@@ -225,12 +228,11 @@ fn bad_frames_change_nothing_and_are_counted() {
     // Nothing changed: the same stop, to the last bit (the virtual clock is deterministic).
     assert_eq!(j["stop_distance_m"], clean["stop_distance_m"]);
     assert_eq!(rows, clean_rows);
-    // Each is counted in its class by the three BrakeCommand receivers (two EBCUs, the vehicle).
+    // Each is refused by the three BrakeCommand receivers (two EBCUs, the vehicle) before
+    // its CRC is looked at: nobody with the CCU's key signed it.
     let r = &j["e2e_rejections"];
-    // The replay carries the counter just acted on with other content: a conflict, which
-    // the guards tell apart from a plain repeat of the same frame.
-    assert_eq!(r["conflicting"], 3, "{r}");
-    assert_eq!(r["crc_or_data_id"], 6, "{r}");
+    assert_eq!(r["unauthentic"], 9, "{r}");
+    assert_eq!(r["crc_or_data_id"], 0, "{r}");
     assert_eq!(r["out_of_sequence"], 0, "{r}");
     assert_eq!(clean["e2e_rejections"]["repeated"], 0);
 }

@@ -121,9 +121,10 @@ pub struct Watched {
     /// The sender's cycle, ticks.
     cycle: u64,
     state: State,
-    /// The last authentic frame's counter and freshness value.
+    /// The last authentic frame's counter, freshness value and stamp.
     counter: Option<u8>,
     freshness: Option<u64>,
+    counted_at: Option<Tick>,
     /// The stamp the timeout counts from: the last frame delivered, or the first frame.
     since: Option<Tick>,
     /// Silent for more than this many alive ticks: lost.
@@ -163,6 +164,7 @@ impl Watched {
             state: State::NoData,
             counter: None,
             freshness: None,
+            counted_at: None,
             since: None,
             timeout: ticks.max(1),
             counts: e2e::Counts::default(),
@@ -219,6 +221,11 @@ impl Watched {
                 }
             }
         }
+        if self.verifier.is_none() {
+            // No freshness (the desk): the stamps say how many of its cycles went by.
+            let since = self.counted_at.map_or(0, |l| rx.at.0.saturating_sub(l.0));
+            skipped = (since / self.cycle).saturating_sub(1);
+        }
         let data = self.msg.data_of(f.payload());
         if self.msg.e2e_data_id.is_none() {
             return Check::Good { lost: 0 };
@@ -254,6 +261,7 @@ impl Watched {
         // must not drag it along.
         if !matches!(check, Check::Foreign(_)) {
             self.counter = Some(counter);
+            self.counted_at = Some(rx.at);
         }
         check
     }
