@@ -34,17 +34,25 @@ fn attr_int(dbc: &Dbc, id: MessageId, name: &str) -> Option<i64> {
 /// A message's data signals, and where its SecOC trailer starts (the `SecOC_Freshness` and
 /// `SecOC_MAC` signals, which must be its last 8 bytes: 16 bits of freshness, a 48-bit MAC).
 fn split(m: &can_dbc::Message) -> (Vec<&can_dbc::Signal>, Option<u64>) {
-    let (auth, data): (Vec<_>, Vec<_>) = m.signals.iter().partition(|s| s.name.starts_with("SecOC_"));
+    let (auth, data): (Vec<_>, Vec<_>) =
+        m.signals.iter().partition(|s| s.name.starts_with("SecOC_"));
     if auth.is_empty() {
         if m.size > 8 {
-            fail(format!("{}: a frame of more than 8 bytes is an authenticated one", m.name));
+            fail(format!(
+                "{}: a frame of more than 8 bytes is an authenticated one",
+                m.name
+            ));
         }
         return (data, None);
     }
     let at = m.size.saturating_sub(8);
-    let want = [("SecOC_Freshness", at * 8, 16), ("SecOC_MAC", at * 8 + 16, 48)];
+    let want = [
+        ("SecOC_Freshness", at * 8, 16),
+        ("SecOC_MAC", at * 8 + 16, 48),
+    ];
     let laid = |(n, start, size): (&str, u64, u64)| {
-        auth.iter().any(|s| s.name == n && s.start_bit == start && s.size == size)
+        auth.iter()
+            .any(|s| s.name == n && s.start_bit == start && s.size == size)
     };
     if auth.len() != 2 || !want.into_iter().all(laid) || !(12..=16).contains(&m.size) {
         fail(format!(
@@ -53,7 +61,10 @@ fn split(m: &can_dbc::Message) -> (Vec<&can_dbc::Signal>, Option<u64>) {
         ));
     }
     if let Some(s) = data.iter().find(|s| s.start_bit + s.size > at * 8) {
-        fail(format!("{}.{}: reaches into the SecOC trailer", m.name, s.name));
+        fail(format!(
+            "{}.{}: reaches into the SecOC trailer",
+            m.name, s.name
+        ));
     }
     (data, Some(at))
 }
@@ -344,7 +355,10 @@ fn message_table(out: &mut String, dbc: &Dbc) {
         let sigs: String = signals.iter().map(|s| signal_def(dbc, m, s)).collect();
         let fd = matches!(attr_int(dbc, m.id, "VFrameFormat"), Some(14 | 15));
         if fd != (m.size > 8) {
-            fail(format!("{}: VFrameFormat StandardCAN_FD is the frames of more than 8 bytes", m.name));
+            fail(format!(
+                "{}: VFrameFormat StandardCAN_FD is the frames of more than 8 bytes",
+                m.name
+            ));
         }
         let secoc = trailer.map_or("None".to_string(), |t| format!("Some({t})"));
         let comment = dbc
@@ -368,9 +382,7 @@ fn message_table(out: &mut String, dbc: &Dbc) {
             m.size,
             limits::reserved(
                 trailer.unwrap_or(m.size) as u32,
-                signals
-                    .iter()
-                    .map(|s| (s.start_bit as u32, s.size as u32))
+                signals.iter().map(|s| (s.start_bit as u32, s.size as u32))
             ),
             limits::ranged(signals.iter().map(|s| raw_of(s))),
             m.transmitter.clone().unwrap_or_default(),

@@ -18,7 +18,8 @@ CTR = ("E2E_Counter", 8, 4, False, 1, 0, 0, 14, "", "AUTOSAR E2E Profile 1 alive
 
 # The SecOC trailer (issue 29) of every message a node sends, in the last 8 bytes of its CAN FD
 # frame: the freshness value's low 16 bits and a 48-bit AES-128-CMAC (docs/wire.md#authentication).
-# DriverCommand, the rig's desk, stays a classic frame that canplayer replays as it is.
+# DriverCommand, the rig's desk, stays a classic frame that canplayer replays as it is; the
+# node's own desk sends DriverCommandAuth, the same signals authenticated.
 def secoc(data_len):
     """The FD length that holds `data_len` bytes and the trailer, and the trailer's signals."""
     fd_len = 12 if data_len <= 4 else 16
@@ -33,6 +34,13 @@ def secoc(data_len):
 MESSAGES = [
     ("DriverCommand", 0x080, 1, 3, "DriverDesk", "CCU", ("fixed", 20), True,
      "Driver desk brake handle and emergency loop. The frame a HIL rig replays with canplayer.",
+     [CRC, CTR,
+      ("BrakeHandle", 12, 4, False, 1, 0, 0, 8, "", "Brake handle position", LEVELS),
+      ("EmergencyLoop", 16, 1, False, 1, 0, 0, 1, "", "Emergency loop, energised to release: 0 = open (brake)",
+       [(0, "OPEN"), (1, "CLOSED")])]),
+    ("DriverCommandAuth", 0x081, 1, 3, "DriverDesk", "CCU", ("fixed", 20), True,
+     "The node's own driver desk: DriverCommand's signals, authenticated. Once the CCU has heard it, it takes "
+     "no unauthenticated DriverCommand.",
      [CRC, CTR,
       ("BrakeHandle", 12, 4, False, 1, 0, 0, 8, "", "Brake handle position", LEVELS),
       ("EmergencyLoop", 16, 1, False, 1, 0, 0, 1, "", "Emergency loop, energised to release: 0 = open (brake)",
@@ -109,7 +117,7 @@ def main():
         for i in range(1, n + 1):
             fname = name if n == 1 else f"{name}_{i:02d}"
             c = comment.replace("UU", f"{i:02d}").replace("NN", f"{i:02d}")
-            length, auth = (dlc, []) if tx == "DriverDesk" else secoc(dlc)
+            length, auth = (dlc, []) if name == "DriverCommand" else secoc(dlc)
             frames.append((base + i - 1, fname, length, tx, rx, cycle, e2e, c, sigs + auth))
     for node, nid in NODE_IDS:
         role = "".join(ch for ch in node if ch.isalpha())
@@ -154,7 +162,8 @@ def main():
         # the slow messages spread over the ticks of their cycle instead of all coming in one
         # (real ECUs are not in phase, and one crowded tick set the node's worst wake).
         cycle_ticks = max(ms // 10, 1)
-        if cycle_ticks > 1 and fid % cycle_ticks:
+        # The node's own desk keeps the phase of the rig's desk it stands for (DriverCommand).
+        if cycle_ticks > 1 and fid % cycle_ticks and fname != "DriverCommandAuth":
             out.append(f'BA_ "GenMsgStartDelayTime" BO_ {fid} {fid % cycle_ticks * 10};')
         if kind == "tick":
             out.append(f'BA_ "EmuTickMultiple" BO_ {fid} {n};')

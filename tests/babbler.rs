@@ -118,11 +118,9 @@ fn replayed(log: &std::path::Path, more: &[&str]) -> serde_json::Value {
 
 /// A recording of another run replayed onto the node from its start, a tick ahead of the
 /// genuine senders (`demo`'s capture, injected into a run from another speed): the same IDs,
-/// valid CRCs and counters, byte for byte the senders' frames until the two runs part. No
-/// forged frame is acted on: the first frame of a line waits for its successor, a second copy
-/// makes the ID contested, and a frame for the place of one delivered in the same tick undoes
-/// it. The receivers lose their sources and go to their safe reactions (the bus did cause
-/// it), and the report says that the stop it saw is not to be trusted for time.
+/// valid CRCs and counters, byte for byte the senders' frames until the two runs part. Its
+/// MACs are under another session: every frame of it is refused, no forged frame is acted on,
+/// and the train stops as it does without it, with no safety reaction.
 #[test]
 fn a_recording_replayed_from_the_start_steers_nothing() {
     let dir = tempfile::tempdir().unwrap();
@@ -133,12 +131,10 @@ fn a_recording_replayed_from_the_start_steers_nothing() {
         assert_eq!(r["forged_acted"], 0, "{}", r["name"]);
     }
     assert_eq!(j["stopped"], true);
-    assert_eq!(j["stop_contested"], true);
-    assert!(j["e2e_rejections"]["conflicting"].as_u64().unwrap() > 10_000);
-    assert!(
-        !safety_events(&j).is_empty(),
-        "the receivers went to their safe reactions"
-    );
+    assert!(j["e2e_rejections"]["unauthentic"].as_u64().unwrap() > 10_000);
+    assert_eq!(safety_events(&j), Vec::<String>::new());
+    let clean = json(&["run", "--v0", "100", "--json"]);
+    assert_eq!(j["stop_distance_m"], clean["stop_distance_m"]);
 }
 
 /// Which of two senders' frames comes first in a tick is the tasks' order here and an

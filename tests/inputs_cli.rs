@@ -303,10 +303,7 @@ fn a_file_takes_a_level_in_exactly_its_documented_spelling() {
 #[test]
 fn a_session_that_is_not_1_to_16_hex_digits_is_refused_by_name() {
     for bad in ["", "xyz", "00112233445566778", "-1"] {
-        refused(
-            &["run", "--t-max", "1", "--session", bad],
-            "--session",
-        );
+        refused(&["run", "--t-max", "1", "--session", bad], "--session");
     }
     let o = run(&["run", "--t-max", "0.5", "--session", "DEADBEEF"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));

@@ -110,7 +110,6 @@ pub fn node_report_json(r: &RunReport) -> serde_json::Value {
         "shutdown": r.shutdown,
         "stop_distance_m": r.stop_distance_m,
         "stop_time_s": r.stop_time_s,
-        "stop_contested": r.stop_contested().is_some(),
         "applied_at_s": r.applied_at_s,
         "node_time_s": r.node_time_s,
         "wall_s": r.wall_s,

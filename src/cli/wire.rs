@@ -71,10 +71,7 @@ pub fn decode(a: DecodeArgs) -> Result<()> {
     }
     match frames.skipped() {
         0 => {}
-        1 => writeln!(
-            out,
-            "(1 entry skipped: a remote frame, or another object)"
-        )?,
+        1 => writeln!(out, "(1 entry skipped: a remote frame, or another object)")?,
         n => writeln!(
             out,
             "({n} entries skipped: remote frames, or other objects)"

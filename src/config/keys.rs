@@ -23,7 +23,9 @@ pub enum KeyFileError {
     Parse(String),
     #[error("{field} = {value:?}: expected 32 hex digits (an AES-128 key)")]
     Key { field: String, value: String },
-    #[error("[keys].{name}: no such sender; expected CCU, Vehicle, EBCU01-EBCU16 or TCU01-TCU32")]
+    #[error(
+        "[keys].{name}: no such sender; expected CCU, Vehicle, DriverDesk, EBCU01-EBCU16 or TCU01-TCU32"
+    )]
     Sender { name: String },
     #[error("neither `master` nor a [keys] entry: expected at least one key")]
     Empty,
@@ -67,7 +69,7 @@ fn sender(name: &str) -> bool {
             .and_then(|n| n.parse::<u32>().ok())
             .is_some_and(|n| (1..=max).contains(&n))
     };
-    matches!(name, "CCU" | "Vehicle") || numbered("EBCU", 16) || numbered("TCU", 32)
+    matches!(name, "CCU" | "Vehicle" | "DriverDesk") || numbered("EBCU", 16) || numbered("TCU", 32)
 }
 
 /// The keys of a key file's text.

@@ -3,6 +3,7 @@
 
 use super::liveness::Passed;
 use super::role::{NodeConfig, NodeError, Received, Role, RoleCore, RoleId, Tick, role_core};
+use super::watched::State;
 use super::{
     Cause, Heartbeat, Latch, Link, NodeState, Values, Watched, fault_bits, ids, sum_counts,
 };
@@ -25,6 +26,9 @@ struct Watch {
 pub struct Ccu {
     core: RoleCore,
     cmd_msg: &'static MessageDef,
+    /// The node's own desk (DriverCommandAuth), and a rig's (DriverCommand, E2E only): the
+    /// rig's is taken only while the authenticated one has never spoken.
+    desk: Watched,
     driver: Watched,
     motion: Watched,
     nodes: Vec<Watch>,
@@ -60,12 +64,17 @@ impl Ccu {
             })
             .collect::<Result<Vec<_>, NodeError>>()?;
         let driver_msg = ids::message(Some(sig::driver_command::FIRST_ID), "DriverCommand")?;
+        let desk_msg = ids::message(
+            Some(sig::driver_command_auth::FIRST_ID),
+            "DriverCommandAuth",
+        )?;
         let hb = Heartbeat::new(ids::node_status(RoleId::Ccu), "NodeStatus of the CCU", cfg)?;
         Ok(Self {
             core: RoleCore::new(RoleId::Ccu, Some(hb), cfg),
             grace: cfg.tick_at(GRACE_S),
             cmd_msg: ids::message(Some(sig::brake_command::FIRST_ID), "BrakeCommand")?,
             // The desk sends at its own cycle: its timeout counts its cycles, not ticks.
+            desk: Watched::per_cycle(desk_msg, cfg),
             driver: Watched::per_cycle(driver_msg, cfg),
             motion: Watched::new(
                 ids::message(Some(sig::vehicle_motion::FIRST_ID), "VehicleMotion")?,
@@ -183,8 +192,12 @@ impl Role for Ccu {
 
     fn frame(&mut self, rx: &Received) {
         let f = &rx.frame;
-        if let Some(d) = self.driver.accept(rx) {
+        if let Some(d) = self.desk.accept(rx) {
             self.on_driver(&d.v);
+        } else if let Some(d) = self.driver.accept(rx) {
+            if self.desk.state() == State::NoData {
+                self.on_driver(&d.v);
+            }
         } else if let Some(d) = self.motion.accept(rx) {
             self.on_motion(&d.v);
         } else if let Some(i) = self.nodes.iter().position(|n| n.rx.msg.id == f.id)
@@ -195,7 +208,16 @@ impl Role for Ccu {
     }
 
     fn step(&mut self, k: Tick, passed: Passed, out: &mut dyn FnMut(Frame)) {
-        if self.driver.judge(&self.core.live) == Link::Lost && self.driver_ok {
+        let (desk, rig) = (
+            self.desk.judge(&self.core.live),
+            self.driver.judge(&self.core.live),
+        );
+        let link = if self.desk.state() == State::NoData {
+            rig
+        } else {
+            desk
+        };
+        if link == Link::Lost && self.driver_ok {
             self.driver_ok = false;
             self.core.event(k, Cause::DriverLost);
         }
@@ -226,7 +248,7 @@ impl Role for Ccu {
     }
 
     fn receivers(&self) -> Vec<&Watched> {
-        [&self.driver, &self.motion]
+        [&self.desk, &self.driver, &self.motion]
             .into_iter()
             .chain(self.nodes.iter().map(|n| &n.rx))
             .collect()
@@ -234,7 +256,7 @@ impl Role for Ccu {
 
     fn e2e(&self) -> e2e::Counts {
         sum_counts(
-            [&self.driver, &self.motion]
+            [&self.desk, &self.driver, &self.motion]
                 .into_iter()
                 .chain(self.nodes.iter().map(|n| &n.rx)),
         )
@@ -301,13 +323,13 @@ mod tests {
         let mut last_delivered = 0;
         for _ in 0..100 {
             b.step();
-            if last(&b, sig::driver_command::FIRST_ID).is_some() {
+            if last(&b, sig::driver_command_auth::FIRST_ID).is_some() {
                 last_delivered = b.tick().0;
             }
         }
         // From now on the desk's (role 0) frames no longer reach the CCU; the ones it sent at
         // the last tick are the first to go.
-        if last(&b, sig::driver_command::FIRST_ID).is_some() {
+        if last(&b, sig::driver_command_auth::FIRST_ID).is_some() {
             last_delivered = b.tick().0 - 2;
         }
         let mut latched_at = None;

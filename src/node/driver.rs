@@ -21,7 +21,11 @@ pub struct Driver {
 
 impl Driver {
     pub fn new(scenario: Scenario, cfg: &NodeConfig) -> Result<Self, NodeError> {
-        let msg = ids::message(Some(sig::driver_command::FIRST_ID), "DriverCommand")?;
+        // The authenticated desk; a rig's desk (canplayer) sends the plain DriverCommand.
+        let msg = ids::message(
+            Some(sig::driver_command_auth::FIRST_ID),
+            "DriverCommandAuth",
+        )?;
         Ok(Self {
             core: RoleCore::new(RoleId::Driver, None, cfg),
             step_ticks: scenario.steps.iter().map(|s| cfg.tick_at(s.t_s)).collect(),
@@ -111,7 +115,7 @@ mod tests {
         let mut sent = Vec::new();
         for _ in 0..20 {
             b.step();
-            sent.push(last(&b, dc::FIRST_ID));
+            sent.push(last(&b, crate::wire::sig::driver_command_auth::FIRST_ID));
         }
         // Every 20 ms on a 10 ms tick: ticks 1, 3, 5, …
         let every: Vec<bool> = sent.iter().map(Option::is_some).collect();

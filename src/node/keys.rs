@@ -87,7 +87,7 @@ pub fn sender(id: u32, model: &Model) -> Option<RoleId> {
     {
         return Some(RoleId::Vehicle);
     }
-    if id == sig::driver_command::FIRST_ID {
+    if id == sig::driver_command::FIRST_ID || id == sig::driver_command_auth::FIRST_ID {
         return Some(RoleId::Driver);
     }
     if let Some(u) = pos(sig::unit_brake_command::IDS).or(pos(sig::node_status::EBCU_IDS)) {
@@ -132,8 +132,16 @@ mod tests {
                 continue;
             }
             assert!(sender(m.id, &cfg.model).is_some(), "{}", m.name);
-            assert_eq!(verifier(m, &cfg.model, &auth).is_some(), m.name != "DriverCommand", "{}", m.name);
+            assert_eq!(
+                verifier(m, &cfg.model, &auth).is_some(),
+                m.name != "DriverCommand",
+                "{}",
+                m.name
+            );
         }
-        assert_eq!(sender(sig::car_brake_status::IDS[2], &cfg.model), Some(RoleId::Ebcu(2)));
+        assert_eq!(
+            sender(sig::car_brake_status::IDS[2], &cfg.model),
+            Some(RoleId::Ebcu(2))
+        );
     }
 }

@@ -46,7 +46,9 @@ pub enum State {
     Init,
     Valid,
     /// The sender's frames fail E2E: not delivered until [`RECOVER`] good ones in a row.
-    Invalid { good: u32 },
+    Invalid {
+        good: u32,
+    },
     /// No data for the timeout.
     Lost,
 }

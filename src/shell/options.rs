@@ -1,7 +1,7 @@
 //! How to run the node: the bus, the clock, the plan of roles, the timeouts and the outputs.
 
-use crate::node::keys::Keys;
 use super::clock::ClockKind;
+use crate::node::keys::Keys;
 use crate::node::plan::{Plan, RoleSet, StallSpec};
 use crate::node::role::{DEFAULT_MAX_LOST, DEFAULT_TIMEOUT_TICKS};
 use crate::node::scenario::Scenario;

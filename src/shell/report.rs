@@ -80,12 +80,6 @@ impl RunReport {
                 i.sent, i.error_frames, i.extended
             ));
         }
-        if let Some(i) = self.stop_contested() {
-            out.push(format!(
-                "the stop is judged from {}, which carried foreign frames from {:.3} s: its time is when the report could first trust a standstill frame, and the train may have stopped earlier",
-                i.message, i.since_s
-            ));
-        }
         if self.forged_acted > 0 {
             out.push(format!(
                 "FORGED FRAMES ACTED ON: {} (roles and report together)",
@@ -93,16 +87,6 @@ impl RunReport {
             ));
         }
         out
-    }
-
-    /// The foreign frames on VehicleMotion, the message the stop is judged by, if they came
-    /// before the standstill was seen: the report then saw the standstill only when it could
-    /// trust a frame again, and the train may have stopped before.
-    pub fn stop_contested(&self) -> Option<&crate::node::Intrusion> {
-        let seen_at = self.applied_at_s.unwrap_or(0.0) + self.stop_time_s;
-        self.intrusions
-            .iter()
-            .find(|i| i.id == crate::wire::sig::vehicle_motion::FIRST_ID && i.since_s <= seen_at)
     }
 
     /// Whether every role handled every tick on time (no tick missed).

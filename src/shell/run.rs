@@ -3,8 +3,6 @@
 //! standstill, at the time limit, or on Ctrl-C/SIGTERM (after which every role puts its safe
 //! state on the bus).
 
-use crate::node::keys::Auth;
-use crate::wire::secoc::Freshness;
 use super::bus::{Port, PortStats, VirtualBus};
 use super::clock::{ClockKind, Epoch, LatencyStats};
 use super::log::BusLog;
@@ -14,10 +12,12 @@ use super::shared::SharedSocket;
 use super::task::{Jitter, Lateness, TaskReport, TaskSetup, role_task};
 use super::watching::Watching;
 use crate::model::{Model, trace};
+use crate::node::keys::Auth;
 use crate::node::monitor::Monitor;
 use crate::node::plan::PlanError;
 use crate::node::{NodeConfig, NodeError, RoleId, RoleReport};
 use crate::wire::e2e;
+use crate::wire::secoc::Freshness;
 use std::sync::Arc;
 use std::time::Duration;
 use thiserror::Error;
@@ -267,7 +267,9 @@ pub async fn run(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, RunEr
     let epoch = Epoch::on_grid(opts.clock, opts.tick_s);
     let cfg = node_config(&model, &opts, &epoch);
     if cfg.auth.keys.demo && matches!(opts.bus, BusChoice::Iface(_)) {
-        tracing::warn!("signing with the built-in demo key, which is public: give --key-file on a rig");
+        tracing::warn!(
+            "signing with the built-in demo key, which is public: give --key-file on a rig"
+        );
     }
     let roles = opts.plan.build(&cfg)?;
     let Ports {

@@ -245,10 +245,14 @@ impl Reader {
         }
         let id_s = fields.get(2).ok_or("no CANFD ID")?;
         // A symbolic name may stand between the ID and the BRS flag.
-        let named = fields.get(3).is_some_and(|f| !f.bytes().all(|b| b.is_ascii_digit()));
+        let named = fields
+            .get(3)
+            .is_some_and(|f| !f.bytes().all(|b| b.is_ascii_digit()));
         let rest = fields.get(if named { 4 } else { 3 }..).unwrap_or(&[]);
         let radix = if self.hex { 16 } else { 10 };
-        let dlc = rest.get(2).and_then(|d| usize::from_str_radix(d, radix).ok());
+        let dlc = rest
+            .get(2)
+            .and_then(|d| usize::from_str_radix(d, radix).ok());
         let len = rest.get(3).and_then(|d| d.parse::<usize>().ok());
         let (Some(dlc), Some(len)) = (dlc, len) else {
             return Err("bad CANFD DLC or data length");

@@ -153,7 +153,10 @@ mod tests {
         assert_eq!(fa, fb);
         assert_eq!(fa[0].0, 1_000_000);
         assert_eq!(fa[99].0, 1_099_000);
-        assert!(fa.iter().all(|(_, f)| f.len == 16 && f.fd), "VehicleMotion's FD length");
+        assert!(
+            fa.iter().all(|(_, f)| f.len == 16 && f.fd),
+            "VehicleMotion's FD length"
+        );
         assert_ne!(fa[0].1, fa[1].1);
         let mut c = Babbler::new(spec, 8);
         assert_ne!(c.next_frame().1, fa[0].1);

@@ -312,11 +312,25 @@ impl Decoder {
         let (channel, id, fd, remote, valid, at) = if kind == CAN_FD_MESSAGE {
             let fd_flags = *m.get(13)?;
             let remote = m.get(2)? & REMOTE_FLAG != 0;
-            (u16_at(m, 0)?, u32_at(m, 4)?, fd_flags & FD_EDL != 0, remote, *m.get(14)?, 20)
+            (
+                u16_at(m, 0)?,
+                u32_at(m, 4)?,
+                fd_flags & FD_EDL != 0,
+                remote,
+                *m.get(14)?,
+                20,
+            )
         } else {
             let fd_flags = u32_at(m, 12)?;
             let channel = u16::from(*m.first()?);
-            (channel, u32_at(m, 4)?, fd_flags & 0x1000 != 0, fd_flags & 0x10 != 0, *m.get(2)?, 40)
+            (
+                channel,
+                u32_at(m, 4)?,
+                fd_flags & 0x1000 != 0,
+                fd_flags & 0x10 != 0,
+                *m.get(2)?,
+                40,
+            )
         };
         let len = usize::from(valid).min(if fd { 64 } else { 8 });
         if remote || !super::frame::fd_length(len) {

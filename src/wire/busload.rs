@@ -142,7 +142,10 @@ mod tests {
         // 16 bytes: 194 data-phase bits; at 4× the nominal rate, 33 + 48.5 bit times.
         assert_eq!(fd_bits(16, 4.0), 81.5);
         assert!(fd_bits(16, 4.0) < f64::from(worst_case_bits(8)));
-        assert!(fd_bits(16, 1.0) > f64::from(worst_case_bits(8)), "without BRS, more");
+        assert!(
+            fd_bits(16, 1.0) > f64::from(worst_case_bits(8)),
+            "without BRS, more"
+        );
     }
 
     #[test]

@@ -259,7 +259,10 @@ mod tests {
         write_line(&mut s, &f);
         assert_eq!(s, "(1.500000) vcan0 100##1000102030405060708090A0B\n");
         assert_eq!(parse(&s).unwrap(), vec![f]);
-        assert!(parse_line(1, "(1.500000) vcan0 100##1000102030405060708090A").is_err(), "11 bytes");
+        assert!(
+            parse_line(1, "(1.500000) vcan0 100##1000102030405060708090A").is_err(),
+            "11 bytes"
+        );
         assert!(parse_line(1, "(1.500000) vcan0 100##X00").is_err());
     }
 

@@ -52,7 +52,11 @@ impl Decoder {
         let vals = values.get_mut(..msg.signals.len()).unwrap_or(&mut []);
         if f.fd != msg.fd {
             *self.unknown.entry(f.id).or_default() += 1;
-            let kind = if msg.fd { "a CAN FD frame" } else { "a classic frame" };
+            let kind = if msg.fd {
+                "a CAN FD frame"
+            } else {
+                "a classic frame"
+            };
             let _ = write!(out, " {} MALFORMED (the DBC says {kind})", msg.name);
             return;
         }
@@ -71,7 +75,10 @@ impl Decoder {
         }
         if let Some(at) = msg.secoc.map(usize::from) {
             // Shown, not verified: the MAC's session and key are the run's receivers'.
-            let fv = f.data.get(at..at + 2).map_or(0, |b| u16::from_le_bytes([b[0], b[1]]));
+            let fv = f
+                .data
+                .get(at..at + 2)
+                .map_or(0, |b| u16::from_le_bytes([b[0], b[1]]));
             let _ = write!(out, " SecOC_Freshness={fv} SecOC_MAC=");
             for b in f.data.get(at + 2..).unwrap_or(&[]) {
                 let _ = write!(out, "{b:02X}");

@@ -211,7 +211,10 @@ mod tests {
         let (m, f) = signed(10, fresh, &a);
         let other = Authenticator::new(&Key([8; 16]));
         assert_eq!(other.verify(m, fresh, 10, 0, &f), Err(AuthError::Mac));
-        let replayed = Freshness { session: 43, ..fresh };
+        let replayed = Freshness {
+            session: 43,
+            ..fresh
+        };
         assert_eq!(a.verify(m, replayed, 10, 0, &f), Err(AuthError::Mac));
         for bit in 0..usize::from(m.dlc) * 8 {
             let mut g = f;

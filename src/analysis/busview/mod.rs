@@ -132,8 +132,7 @@ impl BusView {
             return;
         }
         self.frames += 1;
-        self.window
-            .push_back((t, bits_of(data.len())));
+        self.window.push_back((t, bits_of(data.len())));
         while self.window.front().is_some_and(|(w, _)| *w < t - RATE_S) {
             self.window.pop_front();
         }
@@ -193,7 +192,7 @@ impl BusView {
     fn apply(&mut self, t: f64, msg: &'static MessageDef, v: &[f64; 8]) {
         let index = |base: u32| (msg.id - base) as usize;
         match msg.family() {
-            "DriverCommand" => {
+            "DriverCommand" | "DriverCommandAuth" => {
                 use sig::driver_command as dc;
                 self.command.handle = named(msg, v, dc::BRAKE_HANDLE);
                 self.command.loop_closed = v[dc::EMERGENCY_LOOP] >= 1.0;

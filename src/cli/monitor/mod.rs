@@ -136,7 +136,10 @@ fn run_tui(a: &MonitorArgs, model: &Model, view: &mut BusView, src: &mut Source)
     let stop = signals()?;
     let budget = |v: &BusView| {
         let c = emu_brake::model::consist::Consist::parse(&v.consist()?).ok()?;
-        Some(emu_brake::wire::busload::bus_load(&c, 10.0, a.bitrate, a.bitrate.saturating_mul(4)).load_pct)
+        Some(
+            emu_brake::wire::busload::bus_load(&c, 10.0, a.bitrate, a.bitrate.saturating_mul(4))
+                .load_pct,
+        )
     };
     let done = Arc::new(AtomicBool::new(false));
     watchdog::spawn(stop.clone(), done.clone());

@@ -102,9 +102,7 @@ fn live(iface: &str) -> Result<mpsc::Receiver<Live>> {
             while let Some(s) = port.recv(|| t0.elapsed().as_secs_f64()).await {
                 let f = s.frame;
                 let stats = Live::Errors(port.stats.error_frames, port.stats.bus_off);
-                if tx.send(Live::Frame(s.t_s, f)).is_err()
-                    || tx.send(stats).is_err()
-                {
+                if tx.send(Live::Frame(s.t_s, f)).is_err() || tx.send(stats).is_err() {
                     return;
                 }
             }

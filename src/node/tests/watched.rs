@@ -68,7 +68,11 @@ fn no_data_then_init_then_valid_each_frame_delivered() {
     let (mut s, mut r) = (Sender::new(&cfg), Rx::new(&cfg));
     assert_eq!(r.tick(1), Link::Waiting);
     assert_eq!(r.w.state(), State::NoData);
-    assert_eq!(r.tick(40), Link::Waiting, "not armed before the first frame");
+    assert_eq!(
+        r.tick(40),
+        Link::Waiting,
+        "not armed before the first frame"
+    );
     let f = s.frame(&cfg, 41, 100.0);
     assert_eq!(r.offer(41, f), Some(100.0));
     assert_eq!(r.w.state(), State::Init);
@@ -92,14 +96,23 @@ fn a_foreign_frame_moves_nothing_and_is_counted() {
     };
     let mut flipped = g;
     flipped.data[3] ^= 0x10;
-    for (at, bad) in [(2, other.frame(&cfg, 2, 900.0)), (2, flipped), (1, f), (3, g)] {
+    for (at, bad) in [
+        (2, other.frame(&cfg, 2, 900.0)),
+        (2, flipped),
+        (1, f),
+        (3, g),
+    ] {
         assert_eq!(r.offer(at, bad), None);
         assert_eq!(r.w.state(), State::Init);
     }
     let c = r.w.counts();
     assert_eq!((c.unauthentic, c.repeated, c.stale), (2, 1, 1));
     assert_eq!(r.w.foreign().frames, 4);
-    assert_eq!(r.offer(2, g), Some(120.0), "the sender's own is still taken");
+    assert_eq!(
+        r.offer(2, g),
+        Some(120.0),
+        "the sender's own is still taken"
+    );
 }
 
 #[test]
@@ -116,7 +129,11 @@ fn the_senders_wrong_sequence_is_invalid_until_two_good_frames() {
     assert_eq!(r.offer(4, f), None);
     assert_eq!(r.w.state(), State::Invalid { good: 0 });
     let f = s.frame(&cfg, 5, 70.0);
-    assert_eq!(r.offer(5, f), None, "the first good one is not yet delivered");
+    assert_eq!(
+        r.offer(5, f),
+        None,
+        "the first good one is not yet delivered"
+    );
     assert_eq!(r.w.state(), State::Invalid { good: 1 });
     let f = s.frame(&cfg, 6, 80.0);
     assert_eq!(r.offer(6, f), Some(80.0));
@@ -192,8 +209,14 @@ fn the_desks_frame_has_no_mac_and_a_stranger_cannot_move_its_sequence() {
     ahead.catch_up(|_| 0);
     let mut stranger = build(desk, &v, &mut ahead);
     crate::wire::e2e::protect(desk.e2e_data_id.unwrap_or(0), 9, &mut stranger.data[..3]);
-    assert!(at(2, stranger).is_none(), "out of sequence, and foreign: no MAC");
-    assert!(at(3, build(desk, &v, &mut tx)).is_some(), "the baseline did not move");
+    assert!(
+        at(2, stranger).is_none(),
+        "out of sequence, and foreign: no MAC"
+    );
+    assert!(
+        at(3, build(desk, &v, &mut tx)).is_some(),
+        "the baseline did not move"
+    );
 }
 
 proptest::proptest! {

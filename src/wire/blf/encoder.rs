@@ -1,9 +1,8 @@
 //! The BLF writer: CAN_MESSAGE (classic) and CAN_FD_MESSAGE (FD) objects in zlib-compressed log containers of 128 KiB.
 
 use super::{
-    CAN_FD_MESSAGE, CAN_MESSAGE, CAN_MSG_EXT, CONTAINER, FD_BRS, FD_EDL, HEADER_SIZE, LOG_CONTAINER,
-    TIME_ONE_NANS, UNIX_1990_US,
-    systemtime,
+    CAN_FD_MESSAGE, CAN_MESSAGE, CAN_MSG_EXT, CONTAINER, FD_BRS, FD_EDL, HEADER_SIZE,
+    LOG_CONTAINER, TIME_ONE_NANS, UNIX_1990_US, systemtime,
 };
 use crate::wire::candump::LogFrame;
 use flate2::Compression;
