@@ -115,10 +115,10 @@ fn every_reader_keeps_the_contract_on_every_case() {
             let o = emu(&fill(r.args, &input, dir.path()), dir.path());
             if r.valid.contains(case) {
                 assert_eq!(o.code, Some(0), "{} / {case}: {}", r.name, o.stderr);
-                // Each kind as the contract reads it: the error frame shown, the remote and FD
-                // frames counted as skipped, the 29-bit frame decoded as not in the DBC.
+                // Each kind as the contract reads it: the error frame shown, the remote frame
+                // counted as skipped, the FD and 29-bit frames decoded as not in the DBC.
                 if *case == FRAME_KINDS && r.name.starts_with("decode") && r.ext != "blf" {
-                    let shown = ["ERRORFRAME", "(2 entries skipped", "UNKNOWN"];
+                    let shown = ["ERRORFRAME", "(1 entry skipped", "UNKNOWN", "7F1##1"];
                     for s in shown {
                         assert!(
                             o.stdout.contains(s),

@@ -66,15 +66,23 @@ fn campaign(name: &str, n: u64, mut one: impl FnMut(&mut fastrand::Rng)) {
 /// A frame: random, or (half the time) a protected message of ours with a valid CRC and
 /// random content, which gets past the CRC into the roles' logic.
 fn frame(rng: &mut fastrand::Rng) -> Frame {
-    let mut data = [0u8; 8];
+    let mut data = [0u8; 64];
     rng.fill(&mut data);
     if rng.bool() {
         let m = &MESSAGES[rng.usize(..MESSAGES.len())];
         let len = usize::from(m.dlc);
         if let Some(id) = m.e2e_data_id {
-            e2e::protect(id, rng.u8(..16), &mut data[..len]);
+            e2e::protect(id, rng.u8(..16), &mut data[..m.data_len()]);
         }
-        return Frame::from_parts(m.id, &data[..len]).unwrap();
+        return if m.fd {
+            Frame::fd(m.id, &data[..len]).unwrap()
+        } else {
+            Frame::from_parts(m.id, &data[..len]).unwrap()
+        };
+    }
+    if rng.bool() {
+        let len = [12, 16, 20, 24, 32, 48, 64][rng.usize(..7)];
+        return Frame::fd(rng.u32(..0x800), &data[..len]).unwrap();
     }
     let len = rng.usize(..=8);
     Frame::from_parts(rng.u32(..0x800), &data[..len]).unwrap()

@@ -52,11 +52,18 @@ fn log_of_every_message() -> (String, Vec<(u32, Vec<f64>)>) {
             let mut decoded = vec![0.0; m.signals.len()];
             codec::decode(m, &buf[..dlc], &mut decoded).unwrap();
             t += 1000;
-            log_line(&mut text, t, m.id, &buf[..dlc]);
+            log_line(&mut text, t, m.id, &whole(m, &buf[..dlc]));
             sent.push((m.id, decoded));
         }
     }
     (text, sent)
+}
+
+/// A frame of the DBC's length of `data`: an authenticated message's SecOC trailer zero.
+fn whole(m: &MessageDef, data: &[u8]) -> Vec<u8> {
+    let mut f = data.to_vec();
+    f.resize(usize::from(m.dlc), 0);
+    f
 }
 
 /// `Name(Sig: value [unit], …)` → name and signal → value text.
@@ -70,6 +77,8 @@ fn parse_cantools(line: &str) -> (String, BTreeMap<String, String>) {
             let (k, v) = kv.split_once(": ").expect("Sig: value");
             (k.to_string(), v.split(' ').next().unwrap_or("").to_string())
         })
+        // The SecOC trailer is no data signal of ours (`wire::secoc` reads it).
+        .filter(|(k, _)| !k.starts_with("SecOC_"))
         .collect();
     (name.to_string(), sigs)
 }
@@ -153,7 +162,7 @@ fn decode_marks_each_e2e_failure_and_shows_unknown_ids() {
         if corrupt {
             buf[2] ^= 0x01;
         }
-        log_line(&mut lines, t, m.id, &buf[..dlc]);
+        log_line(&mut lines, t, m.id, &whole(m, &buf[..dlc]));
     };
     push(0, false, id, 1);
     push(1, false, id, 2);
@@ -190,7 +199,7 @@ fn decode_marks_each_e2e_failure_and_shows_unknown_ids() {
 #[test]
 fn dbc_check_and_busload_budgets() {
     let out = common::ok_stdout(&["dbc", "--check"]);
-    assert!(out.contains("149 messages"), "{out}");
+    assert!(out.contains("150 messages"), "{out}");
     let j = common::json(&[
         "busload",
         "--consist",

@@ -54,6 +54,9 @@ pub fn is_active(m: &MessageDef, consist: &Consist) -> bool {
                 true
             }
         }
+        // One desk is on the bus: the rig's DriverCommand or the node's own
+        // DriverCommandAuth. The rig's, the larger (0.85 % against 0.71 % of R1), is counted.
+        ("DriverCommandAuth", _) => false,
         _ => true,
     }
 }

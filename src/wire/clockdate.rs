@@ -54,7 +54,7 @@ fn days_from_civil(y: i64, m: u32, d: u32) -> i64 {
     let mp = i64::from(if m > 2 { m - 3 } else { m + 9 });
     let doy = (153 * mp + 2) / 5 + i64::from(d) - 1;
     let doe = yoe * 365 + yoe / 4 - yoe / 100 + doy;
-    era * 146_097 + doe - 719_468
+    era.saturating_mul(146_097).saturating_add(doe - 719_468)
 }
 
 /// µs since the epoch of a UTC date; `None` before 1970 or for a date that does not exist.
@@ -84,8 +84,13 @@ pub fn from_civil(c: &Civil) -> Option<u64> {
     if !ok || days < 0 {
         return None;
     }
-    let s = days as u64 * 86_400 + u64::from(c.hour * 3600 + c.minute * 60 + c.second);
-    Some((s * 1000 + u64::from(c.ms)) * 1000)
+    // A year far past any log's (a mangled `date` line) is no date, not an overflow.
+    let s = (days as u64)
+        .checked_mul(86_400)?
+        .checked_add(u64::from(c.hour * 3600 + c.minute * 60 + c.second))?;
+    s.checked_mul(1000)?
+        .checked_add(u64::from(c.ms))?
+        .checked_mul(1000)
 }
 
 fn leap(y: i64) -> bool {

@@ -43,7 +43,26 @@ fn asc_line(l: &str) -> String {
     };
     let line = match data {
         "R" => format!("{id} Rx r"),
-        d if d.starts_with('#') => format!("CANFD 1 Rx {id} 0 0 {}", &d[1..]),
+        // `ID##F DATA`: a CANFD line (BRS, ESI, DLC code, length, bytes); flags that are no
+        // hex digit give a length its bytes do not fill, which the reader refuses.
+        d if d.starts_with('#') => {
+            let bytes: Vec<String> = (0..d.len().saturating_sub(2) / 2)
+                .map(|i| d[2 + 2 * i..4 + 2 * i].to_string())
+                .collect();
+            let n = if d[1..2].chars().all(|c| c.is_ascii_hexdigit()) {
+                bytes.len()
+            } else {
+                12
+            };
+            let dlc = [0, 1, 2, 3, 4, 5, 6, 7, 8, 12, 16, 20, 24, 32, 48, 64]
+                .iter()
+                .position(|l| *l >= n)
+                .unwrap_or(15);
+            return format!(
+                "{t:>11} CANFD   1 Rx {id} 1 0 {dlc:x} {n} {}\n",
+                bytes.join(" ")
+            );
+        }
         _ if id.starts_with("2000") => "ErrorFrame".to_string(),
         d => {
             let bytes: Vec<String> = (0..d.len() / 2)
@@ -69,6 +88,14 @@ fn blf_case(case: &str) -> Vec<u8> {
     let mut body = Vec::new();
     e.push(&frame(0x18FE_F100, true), &mut body);
     e.push(&frame(0x7F0, false), &mut body);
+    e.push(
+        &LogFrame {
+            fd: true,
+            data: (0..12).collect(),
+            ..frame(0x7F1, false)
+        },
+        &mut body,
+    );
     let mut file = e.finish(&mut body).to_vec();
     file.extend_from_slice(&body);
     match case {

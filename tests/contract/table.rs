@@ -21,7 +21,7 @@ pub const CAPTURE_CASES: &[(&str, &str)] = &[
     // Valid, and not data: read as the contract says (`FRAME_KINDS`).
     (
         "remote, error and FD frames",
-        "(1.000000) vcan0 100#R\n(1.100000) vcan0 20000004#0000000000000000\n(1.200000) vcan0 100##1\n(1.300000) vcan0 18FEF100#11\n",
+        "(1.000000) vcan0 100#R\n(1.100000) vcan0 20000004#0000000000000000\n(1.200000) vcan0 7F1##1112233445566778899AABBCC\n(1.300000) vcan0 18FEF100#11\n",
     ),
 ];
 
@@ -47,8 +47,7 @@ pub const READERS: &[Reader] = &[
         name: "decode .asc",
         args: &["decode", "{}"],
         ext: "asc",
-        // ASC's CAN FD events are skipped and counted without their fields read.
-        valid: &[FRAME_KINDS, "a bad FD line"],
+        valid: &[FRAME_KINDS],
     },
     Reader {
         name: "decode .blf",
@@ -72,8 +71,7 @@ pub const READERS: &[Reader] = &[
         name: "monitor --once .asc",
         args: &["monitor", "--once", "{}"],
         ext: "asc",
-        // ASC's CAN FD events are skipped and counted without their fields read.
-        valid: &[FRAME_KINDS, "a bad FD line"],
+        valid: &[FRAME_KINDS],
     },
     Reader {
         name: "run --inject .blf",
