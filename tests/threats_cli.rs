@@ -19,13 +19,19 @@ fn every_threat_is_caught_and_no_forged_frame_is_acted_on() {
             .iter()
             .map(|d| d.as_str().unwrap())
             .collect();
-        let must = match r["threat"].as_str().unwrap() {
-            "repetition" | "resequencing" => "counter",
-            "deletion" | "delay" => "timeout",
-            "insertion" | "corruption" | "masquerade" => "CRC/Data ID",
+        // A frame held back comes after its successor (sequence) or past the window (freshness).
+        let must: &[&str] = match r["threat"].as_str().unwrap() {
+            "repetition" => &["sequence"],
+            "resequencing" => &["sequence", "freshness"],
+            "deletion" => &["timeout"],
+            "delay" => &["freshness"],
+            "insertion" | "corruption" | "masquerade" => &["MAC"],
             t => panic!("unknown threat {t}"),
         };
-        assert!(caught.contains(&must), "{what}: caught by {caught:?}");
+        assert!(
+            must.iter().any(|m| caught.contains(m)),
+            "{what}: caught by {caught:?}"
+        );
         // Without a safety reaction the stop is the clean one; with one, it is on the safe side.
         let delta = r["delta_pct"].as_f64().unwrap();
         if r["reactions"].as_array().unwrap().is_empty() {
@@ -43,7 +49,7 @@ fn every_threat_is_caught_and_no_forged_frame_is_acted_on() {
     };
     let d = find("deletion", "BrakeCommand");
     assert!(d["reactions"].to_string().contains("command_lost"), "{d}");
-    let d = find("deletion", "DriverCommand");
+    let d = find("deletion", "DriverCommandAuth");
     assert!(d["reactions"].to_string().contains("eb_latched"), "{d}");
     assert!(
         d["delta_pct"].as_f64().unwrap() < -1.0,
@@ -98,8 +104,10 @@ fn a_ctrl_c_ends_the_campaign_without_a_matrix() {
         String::from_utf8_lossy(&out.stderr),
     );
     match out.status.code() {
+        // In the clean stop or a threat's run, as fast as the build is.
         Some(130) => assert!(
-            stderr.contains("interrupted by SIGINT or SIGTERM during the run of"),
+            stderr.contains("interrupted by SIGINT or SIGTERM during the run of")
+                || stderr.contains("interrupted by SIGINT or SIGTERM during the clean stop"),
             "{stderr}"
         ),
         None => assert_eq!(out.status.signal(), Some(2), "{stderr}"),

@@ -116,7 +116,7 @@ pub struct NodeArgs {
     /// The session in every frame's MAC, 1 to 16 hex digits: drawn at start-up on the virtual
     /// clock, 0 on the real one (its ticks are the Unix time's); give one to make a virtual
     /// run's capture byte for byte the same again.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub session: Option<String>,
     /// Print the report as JSON.
     #[arg(long)]

@@ -71,8 +71,14 @@ fn targets(kinds: &[CarKind]) -> Result<Vec<Target>> {
         .copied()
         .unwrap_or(sig::car_brake_status::FIRST_ID);
     let pairs = [
-        (sig::driver_command::FIRST_ID, sig::brake_command::FIRST_ID),
-        (sig::brake_command::FIRST_ID, sig::driver_command::FIRST_ID),
+        (
+            sig::driver_command_auth::FIRST_ID,
+            sig::brake_command::FIRST_ID,
+        ),
+        (
+            sig::brake_command::FIRST_ID,
+            sig::driver_command_auth::FIRST_ID,
+        ),
         (
             sig::unit_brake_command::FIRST_ID,
             sig::vehicle_motion::FIRST_ID,
@@ -115,7 +121,8 @@ fn attack(threat: Threat, t: &Target, at_s: f64, tick_s: f64, seed: u64) -> Atta
     }
 }
 
-/// The checks whose counts rose over the clean run's.
+/// The checks whose counts rose over the clean run's: `sequence` is a freshness value not
+/// newer than the last (or, on the desk, a counter), `freshness` one older than the window.
 fn defences(c: &e2e::Counts, clean: &e2e::Counts) -> Vec<&'static str> {
     let rose = |a: u64, b: u64| a > b;
     [
@@ -124,7 +131,7 @@ fn defences(c: &e2e::Counts, clean: &e2e::Counts) -> Vec<&'static str> {
                 c.repeated + c.out_of_sequence,
                 clean.repeated + clean.out_of_sequence,
             ),
-            "counter",
+            "sequence",
         ),
         (rose(c.timed_out, clean.timed_out), "timeout"),
         (rose(c.crc_or_data_id, clean.crc_or_data_id), "CRC/Data ID"),

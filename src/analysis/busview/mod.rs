@@ -196,7 +196,8 @@ impl BusView {
                 use sig::driver_command as dc;
                 self.command.handle = named(msg, v, dc::BRAKE_HANDLE);
                 self.command.loop_closed = v[dc::EMERGENCY_LOOP] >= 1.0;
-                self.seen_node(t, msg.id, None, 0);
+                // One desk, whichever of its frames it sends (the rig's or the node's own).
+                self.seen_node(t, dc::FIRST_ID, None, 0);
             }
             "BrakeCommand" => self.on_command(t, msg, v),
             "CarBrakeStatus" => {
