@@ -2,7 +2,7 @@
 //! classes (tests/contract.rs): each must now end as the contract says.
 
 mod common;
-use common::{run, write_file};
+use common::{json, run, write_file};
 use std::path::Path;
 
 fn err(o: &std::process::Output) -> String {
@@ -126,7 +126,9 @@ fn rows_4_11_12_24_formats_frames_and_values() {
             out(&o)
         );
     }
-    // Rows 11 and 12: error frames are frames, remote and FD frames are skipped and counted.
+    // Rows 11 and 12: error frames are frames, remote frames are skipped and counted, and FD
+    // frames are frames (since issue 29 the node's own are FD): one of 0 bytes is no
+    // BrakeCommand.
     write_file(
         d,
         "kinds.log",
@@ -135,7 +137,9 @@ fn rows_4_11_12_24_formats_frames_and_values() {
     let o = run(&["decode", &p("kinds.log")]);
     assert!(o.status.success(), "row 12: {}", err(&o));
     assert!(
-        out(&o).contains("ERRORFRAME") && out(&o).contains("(2 entries skipped"),
+        out(&o).contains("ERRORFRAME")
+            && out(&o).contains("(1 entry skipped")
+            && out(&o).contains("100##1 BrakeCommand MALFORMED"),
         "rows 11-12: {}",
         out(&o)
     );
@@ -233,9 +237,19 @@ fn rows_5_15_16_monte_carlo_counts_only_what_it_describes() {
 
 #[test]
 fn rows_6_7_8_a_campaign_that_tests_nothing_is_refused() {
+    // Row 6 was refused while the guards needed each sender seen 8 times before they could
+    // tell a forger from it; with a MAC the receivers hold from the first frame, and an attack
+    // from t = 0 (a sender that has not spoken yet) acts on no forged frame.
+    let rows = json(&["threats", "--at", "0", "--json"]);
+    let forged: u64 = rows
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["forged_acted"].as_u64().unwrap())
+        .sum();
+    assert_eq!(forged, 0, "row 6: {rows}");
     for (args, says) in [
-        (&["threats", "--at", "0"][..], "armed"),
-        (&["threats", "--level", "REL", "--v0", "100"], "REL"),
+        (&["threats", "--level", "REL", "--v0", "100"][..], "REL"),
         (
             &["threats", "--at", "60", "--v0", "120", "--level", "7N"],
             "stops at 34",

@@ -329,8 +329,8 @@ fn injected_bad_frames_and_a_bus_off_error_frame_change_nothing_and_are_counted(
             "cansend {frame}"
         );
     };
-    send(&old); // replayed
-    send("100#FF0108"); // corrupted: a REL level under a wrong CRC
+    send(&old); // replayed, a second late: past the freshness window
+    send("100#FF0108"); // the old classic layout, a REL level: not the message's kind
     send("7AB#DEADBEEF"); // unknown ID
     send("20000040#0000000000000000"); // an error frame: bus-off
     let report = finish(node);
@@ -346,20 +346,14 @@ fn injected_bad_frames_and_a_bus_off_error_frame_change_nothing_and_are_counted(
         "with bad frames {b} m vs clean {a} m"
     );
     let r = &report["e2e_rejections"];
-    let crc = r["crc_or_data_id"].as_u64().unwrap();
-    // A replay is a repeat, out of sequence, or (the counter just acted on, other content) a
-    // conflict.
-    let seq = ["repeated", "out_of_sequence", "conflicting"]
-        .iter()
-        .map(|c| r[*c].as_u64().unwrap())
-        .sum::<u64>();
+    let n = |classes: &[&str]| classes.iter().map(|c| r[*c].as_u64().unwrap()).sum::<u64>();
     // Two EBCUs and the vehicle receive BrakeCommand.
     assert!(
-        crc >= 3,
-        "corrupted frame not counted by every receiver: {r}"
+        n(&["implausible", "unauthentic"]) >= 3,
+        "the classic frame not counted by every receiver: {r}"
     );
     assert!(
-        seq >= 3,
+        n(&["stale", "repeated"]) >= 3,
         "replayed frame not counted by every receiver: {r}"
     );
     // The documented reaction to bus-off: each role reports it and degrades its heartbeat.

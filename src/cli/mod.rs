@@ -4,10 +4,10 @@
 mod analysis;
 mod demo;
 mod diff;
-mod keys;
 mod monitor;
 mod montecarlo;
 mod node;
+mod node_values;
 mod output;
 mod outputs;
 mod params;

@@ -235,22 +235,6 @@ fn plan(p: &Params, a: &NodeArgs) -> Result<(Plan, Vec<Expectation>)> {
     Ok((plan, expect))
 }
 
-/// `P[:SEED]`: a share of ticks from 0 to 0.5, and a seed (default 1).
-fn parse_miss_ticks(s: &str) -> Result<(f64, u64)> {
-    let bad = || {
-        InputError(format!(
-            "--miss-ticks `{s}`: expected P[:SEED], P from 0 to 0.5, e.g. 0.2:42"
-        ))
-    };
-    let (p, seed) = s.split_once(':').unwrap_or((s, "1"));
-    let p: f64 = p.parse().map_err(|_| bad())?;
-    let seed: u64 = seed.parse().map_err(|_| bad())?;
-    if !(0.0..=0.5).contains(&p) {
-        return Err(bad().into());
-    }
-    Ok((p, seed))
-}
-
 fn babblers(a: &NodeArgs) -> Result<Vec<BabbleSpec>> {
     a.babble
         .iter()
@@ -309,7 +293,11 @@ pub fn node_options(p: &Params, a: &NodeArgs) -> Result<(RunOptions, Vec<Expecta
         .iter()
         .map(|x| StallSpec::parse(x).map_err(usage))
         .collect::<Result<Vec<_>>>()?;
-    o.miss_ticks = a.miss_ticks.as_deref().map(parse_miss_ticks).transpose()?;
+    o.miss_ticks = a
+        .miss_ticks
+        .as_deref()
+        .map(super::node_values::parse_miss_ticks)
+        .transpose()?;
     o.require_realtime = a.require_realtime;
     o.shared_tick = either("--tick-source", &a.tick_source, ["per-role", "shared"])?;
     o.shared_socket = either("--sockets", &a.sockets, ["per-role", "shared"])?;
@@ -324,8 +312,8 @@ pub fn node_options(p: &Params, a: &NodeArgs) -> Result<(RunOptions, Vec<Expecta
         verdict::watched_ids(&expect)
     };
     o.staggered = either("--phases", &a.phases, ["aligned", "staggered"])?;
-    o.keys = super::keys::keys(a.key_file.as_deref())?;
-    o.session = super::keys::session(a.session.as_deref())?;
+    o.keys = super::node_values::keys(a.key_file.as_deref())?;
+    o.session = super::node_values::session(a.session.as_deref())?;
     Ok((o, expect))
 }
 

@@ -4,12 +4,14 @@
 //! a one-block SP 800-108 derivation through the same crate. Without a key file the master is
 //! the built-in demo key, which is public: a run on a real interface warns of it.
 
-use super::role::RoleId;
+use super::role::{NodeConfig, RoleId, Tick};
 use crate::model::Model;
+use crate::wire::frame::Frame;
 use crate::wire::secoc::{Authenticator, Freshness, Key};
 use crate::wire::{MessageDef, sig};
 use aes::Aes128;
 use cmac::{Cmac, KeyInit, Mac};
+use std::sync::Arc;
 
 /// The built-in demo master key: public, for runs on the virtual bus and rigs that say so.
 pub const DEMO_MASTER: Key = Key(*b"emu-brake demo!!");
@@ -72,6 +74,30 @@ pub struct Auth {
 impl Auth {
     pub fn of(&self, sender: RoleId) -> Authenticator {
         Authenticator::new(&self.keys.key_of(&sender.key_name()))
+    }
+}
+
+/// A role's signing key and its run's freshness: every frame it sends leaves signed.
+#[derive(Debug, Clone)]
+pub struct Signer {
+    key: Option<Arc<Authenticator>>,
+    fresh: Freshness,
+}
+
+impl Signer {
+    pub fn new(id: RoleId, cfg: &NodeConfig) -> Self {
+        Self {
+            key: Some(Arc::new(cfg.auth.of(id))),
+            fresh: cfg.auth.fresh,
+        }
+    }
+
+    /// Signs `f`, sent at tick `k`, if its message is authenticated (the rig's plain
+    /// DriverCommand is not).
+    pub fn sign(&self, k: Tick, f: &mut Frame) {
+        if let (Some(a), Some(m)) = (&self.key, MessageDef::by_id(f.id)) {
+            a.sign(m, self.fresh, k.0, f);
+        }
     }
 }
 

@@ -3,15 +3,13 @@
 
 use super::event::{Cause, RoleEvent};
 use super::heartbeat::{Heartbeat, fault_bits};
-use super::keys::Auth;
+use super::keys::{Auth, Signer};
 use super::liveness::{Liveness, Passed};
 pub use super::report::{Intrusion, RoleReport};
 use super::watched::Watched;
 use crate::model::Model;
-use crate::wire::MessageDef;
 use crate::wire::e2e;
 use crate::wire::frame::{Frame, TxCounters};
-use crate::wire::secoc::{Authenticator, Freshness};
 use serde::Serialize;
 use std::fmt;
 use std::sync::Arc;
@@ -176,30 +174,6 @@ impl Received {
             at,
             frame,
             forged: false,
-        }
-    }
-}
-
-/// A role's signing key and its run's freshness: every frame it sends leaves signed.
-#[derive(Debug, Clone)]
-pub struct Signer {
-    key: Option<Arc<Authenticator>>,
-    fresh: Freshness,
-}
-
-impl Signer {
-    fn new(id: RoleId, cfg: &NodeConfig) -> Self {
-        Self {
-            key: Some(Arc::new(cfg.auth.of(id))),
-            fresh: cfg.auth.fresh,
-        }
-    }
-
-    /// Signs `f`, sent at tick `k`, if its message is authenticated (the rig's plain
-    /// DriverCommand is not).
-    pub fn sign(&self, k: Tick, f: &mut Frame) {
-        if let (Some(a), Some(m)) = (&self.key, MessageDef::by_id(f.id)) {
-            a.sign(m, self.fresh, k.0, f);
         }
     }
 }

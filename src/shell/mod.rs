@@ -7,6 +7,7 @@
 
 mod arbiter;
 pub mod atomic;
+mod auth;
 pub mod bus;
 pub mod capture;
 pub mod clock;

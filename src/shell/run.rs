@@ -12,12 +12,10 @@ use super::shared::SharedSocket;
 use super::task::{Jitter, Lateness, TaskReport, TaskSetup, role_task};
 use super::watching::Watching;
 use crate::model::{Model, trace};
-use crate::node::keys::Auth;
 use crate::node::monitor::Monitor;
 use crate::node::plan::PlanError;
 use crate::node::{NodeConfig, NodeError, RoleId, RoleReport};
 use crate::wire::e2e;
-use crate::wire::secoc::Freshness;
 use std::sync::Arc;
 use std::time::Duration;
 use thiserror::Error;
@@ -186,40 +184,6 @@ fn lateness(cfg: &NodeConfig, opts: &RunOptions, role: RoleId, stream: u64) -> L
     Lateness::new(stalls, jitter, stream)
 }
 
-fn node_config(model: &Arc<Model>, opts: &RunOptions, epoch: &Epoch) -> NodeConfig {
-    NodeConfig {
-        timeout_ticks: opts.timeout_ticks,
-        max_lost: opts.max_lost,
-        tcu_time_constant_s: opts.tcu_time_constant_s,
-        auth: Arc::new(auth(opts, epoch)),
-        ..NodeConfig::new(model.clone(), opts.tick_s, opts.v0_kmh)
-    }
-}
-
-/// The run's keys and freshness (`wire::secoc`): on the real clock the epoch's index on the
-/// Unix time's tick grid, and session 0, so that processes on one clock agree; on the virtual
-/// clock a session drawn now. A frame on SocketCAN is stamped with its arrival, up to 2 ticks
-/// after its sender's tick on a busy host; on the virtual bus with its sender's tick.
-fn auth(opts: &RunOptions, epoch: &Epoch) -> Auth {
-    let base = match opts.clock {
-        ClockKind::Real => epoch.grid_index(opts.tick_s),
-        ClockKind::Virtual => 0,
-    };
-    let session = opts.session.unwrap_or_else(|| match opts.clock {
-        ClockKind::Real => 0,
-        ClockKind::Virtual => super::clock::random_u64(),
-    });
-    let window = match opts.bus {
-        BusChoice::Virtual => 0,
-        BusChoice::Iface(_) => 2,
-    };
-    Auth {
-        keys: opts.keys.clone(),
-        fresh: Freshness { session, base },
-        window,
-    }
-}
-
 /// The in-process bus, with the threat run's man in the middle if it asks for one.
 fn virtual_bus(opts: &RunOptions) -> Result<VirtualBus, RunError> {
     let bus = match (&opts.attack, &opts.bus) {
@@ -265,12 +229,7 @@ pub async fn run(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, RunEr
     let rss0 = super::clock::process_rss_kb();
     let vbus = virtual_bus(&opts)?;
     let epoch = Epoch::on_grid(opts.clock, opts.tick_s);
-    let cfg = node_config(&model, &opts, &epoch);
-    if cfg.auth.keys.demo && matches!(opts.bus, BusChoice::Iface(_)) {
-        tracing::warn!(
-            "signing with the built-in demo key, which is public: give --key-file on a rig"
-        );
-    }
+    let cfg = super::auth::node_config(&model, &opts, &epoch);
     let roles = opts.plan.build(&cfg)?;
     let Ports {
         mon: mut mon_port,

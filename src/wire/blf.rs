@@ -274,7 +274,7 @@ impl Decoder {
             return self.error_object(b);
         }
         if kind == CAN_FD_MESSAGE || kind == CAN_FD_MESSAGE_64 {
-            return self.fd_object(b, kind);
+            return fd::object(b, kind, |flags, ts| self.time_of(flags, ts));
         }
         if kind != CAN_MESSAGE && kind != CAN_MESSAGE2 {
             return None;
@@ -301,48 +301,6 @@ impl Decoder {
             extended: id & CAN_MSG_EXT != 0,
             fd: false,
             data,
-        })
-    }
-
-    /// A CAN_FD_MESSAGE (python-can's) or CAN_FD_MESSAGE_64 (CANoe's); a remote one is `None`.
-    fn fd_object(&self, b: &[u8], kind: u32) -> Option<LogFrame> {
-        let header_size = usize::from(u16_at(b, 4)?);
-        let (flags, ts) = (u32_at(b, 16)?, u64_at(b, 24)?);
-        let m = b.get(header_size..)?;
-        let (channel, id, fd, remote, valid, at) = if kind == CAN_FD_MESSAGE {
-            let fd_flags = *m.get(13)?;
-            let remote = m.get(2)? & REMOTE_FLAG != 0;
-            (
-                u16_at(m, 0)?,
-                u32_at(m, 4)?,
-                fd_flags & FD_EDL != 0,
-                remote,
-                *m.get(14)?,
-                20,
-            )
-        } else {
-            let fd_flags = u32_at(m, 12)?;
-            let channel = u16::from(*m.first()?);
-            (
-                channel,
-                u32_at(m, 4)?,
-                fd_flags & 0x1000 != 0,
-                fd_flags & 0x10 != 0,
-                *m.get(2)?,
-                40,
-            )
-        };
-        let len = usize::from(valid).min(if fd { 64 } else { 8 });
-        if remote || !super::frame::fd_length(len) {
-            return None;
-        }
-        Some(LogFrame {
-            time_us: Some(self.time_of(flags, ts)),
-            iface: format!("can{}", channel.saturating_sub(1)),
-            id: id & 0x1FFF_FFFF,
-            extended: id & CAN_MSG_EXT != 0,
-            fd,
-            data: m.get(at..at + len)?.to_vec(),
         })
     }
 
@@ -405,6 +363,7 @@ fn inflate(z: &[u8]) -> Option<Vec<u8>> {
 }
 
 mod encoder;
+mod fd;
 #[cfg(test)]
 mod tests;
 

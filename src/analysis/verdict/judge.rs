@@ -24,7 +24,11 @@ pub struct Evidence<'a> {
 /// The IDs whose frames the judge needs: the signals named, and the messages moments are read
 /// from.
 pub fn watched_ids(expects: &[Expectation]) -> Vec<u32> {
-    let mut ids = vec![sig::driver_command::FIRST_ID, sig::brake_command::FIRST_ID];
+    let mut ids = vec![
+        sig::driver_command::FIRST_ID,
+        sig::driver_command_auth::FIRST_ID,
+        sig::brake_command::FIRST_ID,
+    ];
     for e in expects {
         if let Check::Reaches { signal, .. } | Check::Signal { signal, .. } = &e.check
             && let Ok((m, _, _)) = signal_by_name(signal)
@@ -51,6 +55,16 @@ fn named(name: &str) -> Result<(&'static MessageDef, &'static SignalDef), String
     signal_by_name(name).map(|(m, _, s)| (m, s))
 }
 
+/// A desk signal's samples from either desk: a rig's DriverCommand or the node's own
+/// DriverCommandAuth (the same signals where the same bits are).
+fn desk(ev: &Evidence, signal: &str) -> Result<Vec<(f64, f64)>, String> {
+    let (m, s) = named(&format!("DriverCommand.{signal}"))?;
+    let (a, sa) = named(&format!("DriverCommandAuth.{signal}"))?;
+    let mut all: Vec<(f64, f64)> = samples(ev, m, s).chain(samples(ev, a, sa)).collect();
+    all.sort_by(|x, y| x.0.total_cmp(&y.0));
+    Ok(all)
+}
+
 /// The node time of a moment, or why there is none.
 fn moment(ev: &Evidence, m: &Moment) -> Result<(f64, String), String> {
     match m {
@@ -60,20 +74,16 @@ fn moment(ev: &Evidence, m: &Moment) -> Result<(f64, String), String> {
                 .first_fault_s
                 .map(|t| (t, format!("the fault at {t:.3} s")))
                 .ok_or_else(|| "no fault was planned (scenario `fault` or --fault)".into()),
-            "driver_silent" => {
-                let (m, s) = named("DriverCommand.BrakeHandle")?;
-                samples(ev, m, s)
-                    .last()
-                    .map(|(t, _)| (t, format!("the last DriverCommand at {t:.3} s")))
-                    .ok_or_else(|| "no DriverCommand was on the bus".into())
-            }
-            "loop_open" => {
-                let (m, s) = named("DriverCommand.EmergencyLoop")?;
-                samples(ev, m, s)
-                    .find(|(_, v)| *v == 0.0)
-                    .map(|(t, _)| (t, format!("the loop opening at {t:.3} s")))
-                    .ok_or_else(|| "the emergency loop never opened".into())
-            }
+            "driver_silent" => desk(ev, "BrakeHandle")?
+                .into_iter()
+                .last()
+                .map(|(t, _)| (t, format!("the last DriverCommand at {t:.3} s")))
+                .ok_or_else(|| "no DriverCommand was on the bus".into()),
+            "loop_open" => desk(ev, "EmergencyLoop")?
+                .into_iter()
+                .find(|(_, v)| *v == 0.0)
+                .map(|(t, _)| (t, format!("the loop opening at {t:.3} s")))
+                .ok_or_else(|| "the emergency loop never opened".into()),
             _ => {
                 let (m, s) = named("BrakeCommand.Level")?;
                 samples(ev, m, s)

@@ -1,4 +1,5 @@
-//! `--key-file` and `--session`: what a run authenticates its frames with (`wire::secoc`).
+//! The values of `run`'s options that are more than a number: `--key-file` and `--session`
+//! (what a run authenticates its frames with, `wire::secoc`), and `--miss-ticks`.
 
 use super::InputError;
 use anyhow::Result;
@@ -23,4 +24,20 @@ pub fn session(s: Option<&str>) -> Result<Option<u64>> {
         return Err(InputError(format!("--session `{s}`: expected 1 to 16 hex digits")).into());
     }
     Ok(u64::from_str_radix(s, 16).ok())
+}
+
+/// `P[:SEED]`: a share of ticks from 0 to 0.5, and a seed (default 1).
+pub fn parse_miss_ticks(s: &str) -> Result<(f64, u64)> {
+    let bad = || {
+        InputError(format!(
+            "--miss-ticks `{s}`: expected P[:SEED], P from 0 to 0.5, e.g. 0.2:42"
+        ))
+    };
+    let (p, seed) = s.split_once(':').unwrap_or((s, "1"));
+    let p: f64 = p.parse().map_err(|_| bad())?;
+    let seed: u64 = seed.parse().map_err(|_| bad())?;
+    if !(0.0..=0.5).contains(&p) {
+        return Err(bad().into());
+    }
+    Ok((p, seed))
 }
