@@ -112,10 +112,7 @@ fn node_on_vcan_stops_like_simulate_and_its_capture_decodes() {
     let cap = out.join("node.log");
     let i = iface();
     let candump = spawn_tool("candump", &["-L", &i], &cap);
-    let busload_txt = out.join("canbusload.txt");
-    let busload = spawn_tool("canbusload", &[&format!("{i}@1000000")], &busload_txt);
     let all = node(&["--level", "EB", "--v0", "120"]);
-    stop_tool(busload);
     stop_tool(candump);
     assert_eq!(all["stopped"], true, "{all}");
     assert_eq!(
@@ -142,42 +139,30 @@ fn node_on_vcan_stops_like_simulate_and_its_capture_decodes() {
             && !decoded.contains("MALFORMED")
     );
 
-    // canbusload agrees with `emu-brake busload` for this consist within 10 %, less the
-    // RailAdhesion frames that only a run with adhesion sends.
-    let load = json(&[
-        "busload",
-        "--consist",
-        "TM+MMT",
-        "--tick-ms",
-        "10",
-        "--bitrate",
-        "1000000",
-        "--json",
-    ]);
+    // The capture carries the frames per second `emu-brake busload` counts for this consist
+    // (less the RailAdhesion frames that only a run with adhesion sends), within 2 %.
+    // can-utils 2020.11's canbusload counts no CAN FD frame (it read 0 % of this bus), so
+    // the capture is the measure: its frames over the seconds they span.
+    let load = json(&["busload", "--consist", "TM+MMT", "--json"]);
     let rail: f64 = load["rows"]
         .as_array()
         .unwrap()
         .iter()
         .filter(|r| r["family"] == "RailAdhesion")
-        .map(|r| r["load_pct"].as_f64().unwrap())
+        .map(|r| r["frames_per_s"].as_f64().unwrap())
         .sum();
-    let expect = load["load_pct"].as_f64().unwrap() - rail;
-    let loads: Vec<f64> = std::fs::read_to_string(&busload_txt)
-        .unwrap()
+    let expect = load["frames_per_s"].as_f64().unwrap() - rail;
+    let times: Vec<f64> = text
         .lines()
-        .filter(|l| l.contains(&format!("{i}@")))
-        .filter_map(|l| l.split_whitespace().last()?.strip_suffix('%')?.parse().ok())
+        .filter_map(|l| l.strip_prefix('(')?.split(')').next()?.parse().ok())
         .collect();
-    assert!(loads.len() >= 5, "canbusload printed {loads:?}");
-    // Its first and last seconds are partial.
-    let mut steady: Vec<f64> = loads[1..loads.len() - 1].to_vec();
-    steady.sort_by(f64::total_cmp);
-    let median = steady[steady.len() / 2];
-    // canbusload counts whole seconds of frames and rounds its percentage to an integer
-    // (9 % against 9.66 % measured): 10 % covers that rounding.
+    // The steady middle: from 1 s after the first frame to 1 s before the last.
+    let (t0, t1) = (times[0] + 1.0, times[times.len() - 1] - 1.0);
+    let n = times.iter().filter(|t| (t0..t1).contains(*t)).count();
+    let measured = n as f64 / (t1 - t0);
     assert!(
-        ((median - expect) / expect).abs() <= 0.10,
-        "canbusload {median} % vs emu-brake busload {expect} %"
+        ((measured - expect) / expect).abs() <= 0.02,
+        "{measured:.1} frames/s on vcan0 vs emu-brake busload's {expect:.1}"
     );
     std::fs::write(out.join("node.json"), all.to_string()).unwrap();
 }

@@ -73,7 +73,7 @@ pub struct Auth {
 
 impl Auth {
     pub fn of(&self, sender: RoleId) -> Authenticator {
-        Authenticator::new(&self.keys.key_of(&sender.key_name()))
+        Authenticator::new(&self.keys.key_of(&sender.key_name()), self.fresh.session)
     }
 }
 

@@ -1,7 +1,13 @@
 //! Authentication on the wire, AUTOSAR SecOC-style: every frame a node sends carries, in its
 //! last 8 bytes, the low 16 bits of its freshness value and a 48-bit truncated AES-128-CMAC
-//! (RustCrypto's `aes` and `cmac`) over its CAN ID, the run's session, the full freshness
-//! value and its data bytes.
+//! (RustCrypto's `aes` and `cmac`) over its CAN ID, the full freshness value and its data
+//! bytes, under the sender's key for the run's session.
+//!
+//! **One AES block a frame.** The session is in the key, not in every MAC: each sender's
+//! session key is AES-CMAC(its key, "emu-brake session" ‖ session), made once at start-up. A
+//! frame's MAC is then over one 16-byte block: the ID (2 bytes), the freshness value (6: 48
+//! bits, 89 years of 10 ms ticks from 1970) and the data bytes (up to 8, zero-padded), which
+//! CMAC takes with one encryption.
 //!
 //! **Why.** E2E's CRC and counter catch faults, not an adversary: a copy of a frame passes them
 //! all. A MAC under the sender's key makes a frame nobody with the key sent fail; the
@@ -76,18 +82,30 @@ impl fmt::Debug for Authenticator {
 }
 
 impl Authenticator {
-    pub fn new(key: &Key) -> Self {
+    /// The sender's key for `session`.
+    pub fn new(key: &Key, session: u64) -> Self {
+        let mut k = Cmac::<Aes128>::new(&key.0.into());
+        k.update(b"emu-brake session");
+        k.update(&session.to_le_bytes());
+        let session_key: [u8; 16] = k.finalize().into_bytes().into();
         Self {
-            mac: Cmac::<Aes128>::new(&key.0.into()),
+            mac: Cmac::<Aes128>::new(&session_key.into()),
         }
     }
 
-    fn keyed(&self, msg: &MessageDef, session: u64, fv: u64, data: &[u8]) -> Cmac<Aes128> {
+    fn keyed(&self, msg: &MessageDef, fv: u64, data: &[u8]) -> Cmac<Aes128> {
+        let mut block = [0u8; 16];
+        let id = (msg.id as u16).to_le_bytes();
+        let fv = fv.to_le_bytes();
+        for (b, v) in block.iter_mut().zip(id.iter().chain(&fv[..6]).chain(data)) {
+            *b = *v;
+        }
         let mut m = self.mac.clone();
-        m.update(&msg.id.to_le_bytes());
-        m.update(&session.to_le_bytes());
-        m.update(&fv.to_le_bytes());
-        m.update(data);
+        m.update(&block);
+        // A message of more data than the block holds (none of the node's) is MACed whole.
+        if let Some(rest) = data.get(8..) {
+            m.update(rest);
+        }
         m
     }
 
@@ -100,7 +118,7 @@ impl Authenticator {
         let at = usize::from(at);
         let fv = fresh.at(k);
         let tag = self
-            .keyed(msg, fresh.session, fv, msg.data_of(f.payload()))
+            .keyed(msg, fv, msg.data_of(f.payload()))
             .finalize()
             .into_bytes();
         let fv_bytes = fv.to_le_bytes();
@@ -140,7 +158,7 @@ impl Authenticator {
         // The latest value at or before the reference with these low bits.
         let back = reference.wrapping_sub(low) & FRESHNESS_MASK;
         let full = reference.wrapping_sub(back);
-        self.keyed(msg, fresh.session, full, msg.data_of(p))
+        self.keyed(msg, full, msg.data_of(p))
             .verify_truncated_left(tag)
             .map_err(|_| AuthError::Mac)?;
         if back > window {
@@ -188,11 +206,11 @@ mod tests {
 
     #[test]
     fn a_signed_frame_verifies_at_its_tick_and_within_the_window_only() {
-        let a = Authenticator::new(&Key([7; 16]));
         let fresh = Freshness {
             session: 42,
             base: 1_000_000,
         };
+        let a = Authenticator::new(&Key([7; 16]), fresh.session);
         let (m, f) = signed(70_000, fresh, &a);
         assert_eq!(a.verify(m, fresh, 70_000, 0, &f), Ok(fresh.at(70_000)));
         assert_eq!(a.verify(m, fresh, 70_002, 2, &f), Ok(fresh.at(70_000)));
@@ -203,19 +221,16 @@ mod tests {
 
     #[test]
     fn another_key_session_or_bit_fails() {
-        let a = Authenticator::new(&Key([7; 16]));
         let fresh = Freshness {
             session: 42,
             base: 0,
         };
+        let a = Authenticator::new(&Key([7; 16]), fresh.session);
         let (m, f) = signed(10, fresh, &a);
-        let other = Authenticator::new(&Key([8; 16]));
+        let other = Authenticator::new(&Key([8; 16]), fresh.session);
         assert_eq!(other.verify(m, fresh, 10, 0, &f), Err(AuthError::Mac));
-        let replayed = Freshness {
-            session: 43,
-            ..fresh
-        };
-        assert_eq!(a.verify(m, replayed, 10, 0, &f), Err(AuthError::Mac));
+        let another_run = Authenticator::new(&Key([7; 16]), 43);
+        assert_eq!(another_run.verify(m, fresh, 10, 0, &f), Err(AuthError::Mac));
         for bit in 0..usize::from(m.dlc) * 8 {
             let mut g = f;
             g.data[bit / 8] ^= 1 << (bit % 8);

@@ -16,7 +16,7 @@ os.environ["TZ"] = "UTC"  # python-can writes ASC dates in local time
 
 def frames(reader):
     return [
-        (round(m.timestamp * 1e6), m.arbitration_id, m.is_extended_id, bytes(m.data))
+        (round(m.timestamp * 1e6), m.arbitration_id, m.is_extended_id, m.is_fd, bytes(m.data))
         for m in reader
         if not m.is_error_frame
     ]
@@ -46,14 +46,15 @@ def test_python_can_reads_the_nodes_asc_and_blf_as_its_candump_log(capture):
 
 
 def decoded(emu_brake, path):
-    """(µs, ID, extended, data) of every frame `emu-brake decode` prints."""
+    """(µs, ID, extended, FD, data) of every frame `emu-brake decode` prints (an FD frame as
+    candump writes it, `ID##F DATA`)."""
     out = emu_brake("decode", path).stdout
     got = []
     for line in out.splitlines():
-        m = re.match(r"\((\d+)\.(\d{6})\) \S+ ([0-9A-F]+)#([0-9A-F]*)", line)
+        m = re.match(r"\((\d+)\.(\d{6})\) \S+ ([0-9A-F]+)#(#[0-9A-F])?([0-9A-F]*)", line)
         if m:
             t = int(m[1]) * 1_000_000 + int(m[2])
-            got.append((t, int(m[3], 16), len(m[3]) == 8, bytes.fromhex(m[4])))
+            got.append((t, int(m[3], 16), len(m[3]) == 8, m[4] is not None, bytes.fromhex(m[5])))
     return got
 
 
@@ -75,7 +76,8 @@ def test_emu_brake_reads_what_python_cans_writers_made(emu_brake, capture, tmp_p
     for m in msgs:
         m.timestamp += BASE_S
         m.channel = 0
-    expect = [(round(m.timestamp * 1e6), m.arbitration_id, m.is_extended_id, bytes(m.data)) for m in msgs]
+    expect = [(round(m.timestamp * 1e6), m.arbitration_id, m.is_extended_id, m.is_fd, bytes(m.data))
+              for m in msgs]
     for ext, writer in (("asc", can.ASCWriter), ("blf", can.BLFWriter)):
         path = tmp_path / f"py.{ext}"
         write(writer, path, msgs)
