@@ -194,8 +194,12 @@ impl Role for Ccu {
         let f = &rx.frame;
         if let Some(d) = self.desk.accept(rx) {
             self.on_driver(&d.v);
-        } else if let Some(d) = self.driver.accept(rx) {
-            if self.desk.state() == State::NoData {
+        } else if rx.frame.id == self.driver.msg.id {
+            // The rig's desk only while the node's own has never spoken: after that, a
+            // DriverCommand is no one's to act on (nor delivered, nor counted as acted on).
+            if self.desk.state() == State::NoData
+                && let Some(d) = self.driver.accept(rx)
+            {
                 self.on_driver(&d.v);
             }
         } else if let Some(d) = self.motion.accept(rx) {

@@ -11,7 +11,6 @@ use crate::wire::secoc::{Authenticator, Freshness, Key};
 use crate::wire::{MessageDef, sig};
 use aes::Aes128;
 use cmac::{Cmac, KeyInit, Mac};
-use std::sync::Arc;
 
 /// The built-in demo master key: public, for runs on the virtual bus and rigs that say so.
 pub const DEMO_MASTER: Key = Key(*b"emu-brake demo!!");
@@ -78,24 +77,24 @@ impl Auth {
 }
 
 /// A role's signing key and its run's freshness: every frame it sends leaves signed.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Default)]
 pub struct Signer {
-    key: Option<Arc<Authenticator>>,
+    key: Option<Authenticator>,
     fresh: Freshness,
 }
 
 impl Signer {
     pub fn new(id: RoleId, cfg: &NodeConfig) -> Self {
         Self {
-            key: Some(Arc::new(cfg.auth.of(id))),
+            key: Some(cfg.auth.of(id)),
             fresh: cfg.auth.fresh,
         }
     }
 
     /// Signs `f`, sent at tick `k`, if its message is authenticated (the rig's plain
     /// DriverCommand is not).
-    pub fn sign(&self, k: Tick, f: &mut Frame) {
-        if let (Some(a), Some(m)) = (&self.key, MessageDef::by_id(f.id)) {
+    pub fn sign(&mut self, k: Tick, f: &mut Frame) {
+        if let (Some(a), Some(m)) = (&mut self.key, MessageDef::by_id(f.id)) {
             a.sign(m, self.fresh, k.0, f);
         }
     }

@@ -327,20 +327,23 @@ pub trait Role: Send {
         if passed.ticks > 1 {
             core.skip_missed(k, passed);
         }
-        let signer = core.signer.clone();
+        // Lent out for the step, which borrows the whole role.
+        let mut signer = std::mem::take(&mut core.signer);
         self.step(k, passed, &mut |mut f| {
             signer.sign(k, &mut f);
             out(f)
         });
+        self.core_mut().signer = signer;
     }
     /// On shutdown: the role's safe state, signed at the last tick handled.
     fn on_safe_state(&mut self, out: &mut dyn FnMut(Frame)) {
-        let core = self.core();
-        let (signer, k) = (core.signer.clone(), core.live.last());
+        let k = self.core().live.last();
+        let mut signer = std::mem::take(&mut self.core_mut().signer);
         self.safe_state(&mut |mut f| {
             signer.sign(k, &mut f);
             out(f)
         });
+        self.core_mut().signer = signer;
     }
     fn id(&self) -> RoleId {
         self.core().id

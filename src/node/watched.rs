@@ -209,7 +209,7 @@ impl Watched {
         }
         // The sender's cycles skipped since its last authentic frame: its counter skipped them.
         let mut skipped = 0;
-        if let Some(a) = &self.verifier {
+        if let Some(a) = &mut self.verifier {
             match a.verify(self.msg, self.fresh, rx.at.0, self.window, f) {
                 Err(AuthError::Stale) => return Check::Foreign(e2e::Class::Stale),
                 Err(_) => return Check::Foreign(e2e::Class::Unauthentic),

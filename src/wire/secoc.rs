@@ -93,34 +93,32 @@ impl Authenticator {
         }
     }
 
-    fn keyed(&self, msg: &MessageDef, fv: u64, data: &[u8]) -> Cmac<Aes128> {
+    /// The full MAC of a frame of `msg` with freshness `fv` (the MAC is reset for the next:
+    /// no copy of the key schedule a frame).
+    fn tag(&mut self, msg: &MessageDef, fv: u64, data: &[u8]) -> [u8; 16] {
         let mut block = [0u8; 16];
         let id = (msg.id as u16).to_le_bytes();
         let fv = fv.to_le_bytes();
         for (b, v) in block.iter_mut().zip(id.iter().chain(&fv[..6]).chain(data)) {
             *b = *v;
         }
-        let mut m = self.mac.clone();
-        m.update(&block);
+        self.mac.update(&block);
         // A message of more data than the block holds (none of the node's) is MACed whole.
         if let Some(rest) = data.get(8..) {
-            m.update(rest);
+            self.mac.update(rest);
         }
-        m
+        self.mac.finalize_reset().into_bytes().into()
     }
 
     /// Fills the SecOC trailer of a frame of `msg` sent at node tick `k`. A message without
     /// a trailer (the desk's) or a frame not of its length is left as it is.
-    pub fn sign(&self, msg: &MessageDef, fresh: Freshness, k: u64, f: &mut Frame) {
+    pub fn sign(&mut self, msg: &MessageDef, fresh: Freshness, k: u64, f: &mut Frame) {
         let (Some(at), true) = (msg.secoc, msg.fits(f)) else {
             return;
         };
         let at = usize::from(at);
         let fv = fresh.at(k);
-        let tag = self
-            .keyed(msg, fv, msg.data_of(f.payload()))
-            .finalize()
-            .into_bytes();
+        let tag = self.tag(msg, fv, msg.data_of(f.payload()));
         let fv_bytes = fv.to_le_bytes();
         let trailer = fv_bytes
             .iter()
@@ -135,7 +133,7 @@ impl Authenticator {
     /// sender signed it with, if it is authentic and at most `window` ticks older than the
     /// stamp.
     pub fn verify(
-        &self,
+        &mut self,
         msg: &MessageDef,
         fresh: Freshness,
         stamp: u64,
@@ -158,9 +156,12 @@ impl Authenticator {
         // The latest value at or before the reference with these low bits.
         let back = reference.wrapping_sub(low) & FRESHNESS_MASK;
         let full = reference.wrapping_sub(back);
-        self.keyed(msg, full, msg.data_of(p))
-            .verify_truncated_left(tag)
-            .map_err(|_| AuthError::Mac)?;
+        let want = self.tag(msg, full, msg.data_of(p));
+        // Every byte compared, whichever differs: no early exit to time.
+        let diff = want.iter().zip(tag).fold(0u8, |d, (a, b)| d | (a ^ b));
+        if diff != 0 || tag.len() != MAC_BYTES {
+            return Err(AuthError::Mac);
+        }
         if back > window {
             return Err(AuthError::Stale);
         }
@@ -174,7 +175,7 @@ mod tests {
     use crate::wire::frame::{TxCounters, build};
     use crate::wire::sig::brake_command as bc;
 
-    fn signed(k: u64, fresh: Freshness, a: &Authenticator) -> (&'static MessageDef, Frame) {
+    fn signed(k: u64, fresh: Freshness, a: &mut Authenticator) -> (&'static MessageDef, Frame) {
         let m = MessageDef::by_id(bc::FIRST_ID).unwrap();
         let mut v = [0.0; bc::SIGNALS];
         v[bc::LEVEL] = 7.0;
@@ -210,8 +211,8 @@ mod tests {
             session: 42,
             base: 1_000_000,
         };
-        let a = Authenticator::new(&Key([7; 16]), fresh.session);
-        let (m, f) = signed(70_000, fresh, &a);
+        let mut a = Authenticator::new(&Key([7; 16]), fresh.session);
+        let (m, f) = signed(70_000, fresh, &mut a);
         assert_eq!(a.verify(m, fresh, 70_000, 0, &f), Ok(fresh.at(70_000)));
         assert_eq!(a.verify(m, fresh, 70_002, 2, &f), Ok(fresh.at(70_000)));
         assert_eq!(a.verify(m, fresh, 70_001, 0, &f), Err(AuthError::Stale));
@@ -225,11 +226,11 @@ mod tests {
             session: 42,
             base: 0,
         };
-        let a = Authenticator::new(&Key([7; 16]), fresh.session);
-        let (m, f) = signed(10, fresh, &a);
-        let other = Authenticator::new(&Key([8; 16]), fresh.session);
+        let mut a = Authenticator::new(&Key([7; 16]), fresh.session);
+        let (m, f) = signed(10, fresh, &mut a);
+        let mut other = Authenticator::new(&Key([8; 16]), fresh.session);
         assert_eq!(other.verify(m, fresh, 10, 0, &f), Err(AuthError::Mac));
-        let another_run = Authenticator::new(&Key([7; 16]), 43);
+        let mut another_run = Authenticator::new(&Key([7; 16]), 43);
         assert_eq!(another_run.verify(m, fresh, 10, 0, &f), Err(AuthError::Mac));
         for bit in 0..usize::from(m.dlc) * 8 {
             let mut g = f;
