@@ -169,3 +169,56 @@ fn the_order_of_a_ticks_senders_changes_no_stop_and_lets_no_forged_frame_act() {
         assert!(x <= plain * 1.01, "seed {seed}: {x} m against {plain} m");
     }
 }
+
+/// This run's own capture, delayed by 1, 2 and 3 ticks (issue 29's threat rows): a first run
+/// records its bus under a session given on purpose (`--session`); a second run under the
+/// same session, its genuine frames the same to the byte, has that capture injected late. Each
+/// copy carries a freshness value its sender's own frame already used: refused as repeated
+/// (or stale), never acted on, and the stop is the clean one to the bit.
+#[test]
+fn this_runs_capture_delayed_by_one_to_three_ticks_steers_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let cap = dir.path().join("own.log");
+    let args = ["run", "--v0", "100", "--session", "5EC0C", "--json"];
+    let mut first = args.to_vec();
+    first.extend(["--candump", cap.to_str().unwrap()]);
+    let clean = json(&first);
+    let text = std::fs::read_to_string(&cap).unwrap();
+    for d in 1..=3u64 {
+        // Each line's time moved on by d ticks of 10 ms; an injected log plays from its first
+        // frame, so a frame of no one at t = 0 keeps the times where they are.
+        let late: String = std::iter::once("(0.000000) vcan0 7F0#00\n".to_string())
+            .chain(text.lines().map(|l| {
+                let (t, rest) = l.trim_start_matches('(').split_once(')').unwrap();
+                let us = (t.parse::<f64>().unwrap() * 1e6).round() as u64 + d * 10_000;
+                format!("({}.{:06}){rest}\n", us / 1_000_000, us % 1_000_000)
+            }))
+            .collect();
+        let inject = dir.path().join(format!("late{d}.log"));
+        std::fs::write(&inject, late).unwrap();
+        let mut again = args.to_vec();
+        again.extend(["--inject", inject.to_str().unwrap()]);
+        let j = json(&again);
+        assert_eq!(j["forged_acted"], 0, "{d} ticks late: {}", j["roles"]);
+        assert_eq!(safety_events(&j), Vec::<String>::new(), "{d} ticks late");
+        assert_eq!(
+            j["stop_distance_m"], clean["stop_distance_m"],
+            "{d} ticks late"
+        );
+        let r = &j["e2e_rejections"];
+        let refused = r["repeated"].as_u64().unwrap() + r["stale"].as_u64().unwrap();
+        assert!(refused > 10_000, "{d} ticks late: {r}");
+    }
+}
+
+/// A stalled sender while a recording goes on (issue 29's threat row): the vehicle stalls for
+/// 200 ms while another run's capture plays; its VehicleMotion frames fill the silence on the
+/// bus, and none is acted on (they are under another session).
+#[test]
+fn a_stalled_sender_leaves_nothing_to_a_recording() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = demo_log(dir.path());
+    let j = replayed(&log, &["--stall", "vehicle@5s:200"]);
+    assert_eq!(j["forged_acted"], 0, "{}", j["roles"]);
+    assert_eq!(j["stopped"], true);
+}

@@ -39,6 +39,8 @@ pub struct Ccu {
     latched: Option<Latch>,
     driver_seen: bool,
     grace: Tick,
+    /// The node plays its own desk in this process: a rig's DriverCommand is never taken.
+    own_desk: bool,
 }
 
 impl Ccu {
@@ -87,7 +89,19 @@ impl Ccu {
             standstill: false,
             latched: None,
             driver_seen: false,
+            own_desk: false,
         })
+    }
+
+    /// A CCU beside the node's own desk (`--roles` with `driver`): it takes no rig's
+    /// DriverCommand, not even before its desk has spoken.
+    pub fn with_own_desk(self, own_desk: bool) -> Self {
+        Self { own_desk, ..self }
+    }
+
+    /// Whether a rig's DriverCommand may stand for the desk now.
+    fn rig_desk(&self) -> bool {
+        !self.own_desk && self.desk.state() == State::NoData
     }
 
     /// The level in force.
@@ -197,7 +211,7 @@ impl Role for Ccu {
         } else if rx.frame.id == self.driver.msg.id {
             // The rig's desk only while the node's own has never spoken: after that, a
             // DriverCommand is no one's to act on (nor delivered, nor counted as acted on).
-            if self.desk.state() == State::NoData
+            if self.rig_desk()
                 && let Some(d) = self.driver.accept(rx)
             {
                 self.on_driver(&d.v);
@@ -216,11 +230,7 @@ impl Role for Ccu {
             self.desk.judge(&self.core.live),
             self.driver.judge(&self.core.live),
         );
-        let link = if self.desk.state() == State::NoData {
-            rig
-        } else {
-            desk
-        };
+        let link = if self.rig_desk() { rig } else { desk };
         if link == Link::Lost && self.driver_ok {
             self.driver_ok = false;
             self.core.event(k, Cause::DriverLost);

@@ -127,9 +127,15 @@ impl Monitor {
             .collect()
     }
 
-    /// Forged frames that entered the trace (the bus's knowledge); must stay zero.
+    /// Forged frames that entered the trace (the bus's knowledge); must stay zero. The
+    /// messages the trace does not take are judged for the intrusions only.
     pub fn forged_acted(&self) -> u64 {
-        self.rx.iter().map(Watched::forged_acted).sum()
+        self.rx
+            .iter()
+            .zip(&self.kinds)
+            .filter(|(_, k)| **k != Kind::Other)
+            .map(|(w, _)| w.forged_acted())
+            .sum()
     }
 
     /// A frame seen on the bus at node time `t_s`; `forged`: the bus knows it was injected.

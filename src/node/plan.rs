@@ -263,7 +263,9 @@ impl Plan {
             roles.push((Box::new(d), Some(silent)));
         }
         if self.roles.ccu {
-            roles.push((Box::new(Ccu::new(cfg)?), self.silent(RoleId::Ccu)));
+            // With its own desk here, the CCU takes no rig's DriverCommand at all.
+            let ccu = Ccu::new(cfg)?.with_own_desk(self.roles.driver);
+            roles.push((Box::new(ccu), self.silent(RoleId::Ccu)));
         }
         for u in self.units(c)? {
             if self.roles.ebcu {
