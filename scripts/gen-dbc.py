@@ -30,21 +30,21 @@ def secoc(data_len):
         ("SecOC_MAC", at + 16, 48, False, 1, 0, 0, 281474976710655, "",
          "SecOC authenticator: AES-128-CMAC over Data ID, session, tick and payload, truncated to 48 bits", None)]
 
+# The desk's signals: the rig's DriverCommand and the node's own DriverCommandAuth share them.
+DESK = [CRC, CTR,
+        ("BrakeHandle", 12, 4, False, 1, 0, 0, 8, "", "Brake handle position", LEVELS),
+        ("EmergencyLoop", 16, 1, False, 1, 0, 0, 1, "", "Emergency loop, energised to release: 0 = open (brake)",
+         [(0, "OPEN"), (1, "CLOSED")])]
+
 # name, base id, instances, dlc, transmitter, receivers, cycle: ("tick", n) or ("fixed", ms), e2e, comment, signals
 MESSAGES = [
     ("DriverCommand", 0x080, 1, 3, "DriverDesk", "CCU", ("fixed", 20), True,
      "Driver desk brake handle and emergency loop. The frame a HIL rig replays with canplayer.",
-     [CRC, CTR,
-      ("BrakeHandle", 12, 4, False, 1, 0, 0, 8, "", "Brake handle position", LEVELS),
-      ("EmergencyLoop", 16, 1, False, 1, 0, 0, 1, "", "Emergency loop, energised to release: 0 = open (brake)",
-       [(0, "OPEN"), (1, "CLOSED")])]),
+     DESK),
     ("DriverCommandAuth", 0x081, 1, 3, "DriverDesk", "CCU", ("fixed", 20), True,
      "The node's own driver desk: DriverCommand's signals, authenticated. Once the CCU has heard it, it takes "
      "no unauthenticated DriverCommand.",
-     [CRC, CTR,
-      ("BrakeHandle", 12, 4, False, 1, 0, 0, 8, "", "Brake handle position", LEVELS),
-      ("EmergencyLoop", 16, 1, False, 1, 0, 0, 1, "", "Emergency loop, energised to release: 0 = open (brake)",
-       [(0, "OPEN"), (1, "CLOSED")])]),
+     DESK),
     ("BrakeCommand", 0x100, 1, 3, "CCU", "EBCU,Vehicle", ("tick", 1), True,
      "Train-level brake command from the CCU to every EBCU, every tick.",
      [CRC, CTR,

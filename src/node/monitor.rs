@@ -145,7 +145,7 @@ impl Monitor {
         let at = Tick((t_s.max(0.0) / self.tick_s).round() as u64);
         if at > self.live.last() {
             self.settle();
-            self.live.saw(at);
+            // The tick of a frame is alive: the bus carried it.
             self.live.tick(at);
         }
         let Some(i) = MessageDef::index_of(f.id) else {

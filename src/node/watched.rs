@@ -207,27 +207,20 @@ impl Watched {
         if !self.msg.fits(f) {
             return Check::Foreign(e2e::Class::Implausible);
         }
-        // The sender's cycles skipped since its last authentic frame: its counter skipped them.
-        let mut skipped = 0;
-        if let Some(a) = &mut self.verifier {
-            match a.verify(self.msg, self.fresh, rx.at.0, self.window, f) {
+        // The ticks since the sender's last frame: by its freshness where it has one, by the
+        // stamps on the desk's. Its counter skipped the cycles it did not send in them.
+        let elapsed = match &mut self.verifier {
+            Some(a) => match a.verify(self.msg, self.fresh, rx.at.0, self.window, f) {
                 Err(AuthError::Stale) => return Check::Foreign(e2e::Class::Stale),
                 Err(_) => return Check::Foreign(e2e::Class::Unauthentic),
                 Ok(fv) if self.freshness.is_some_and(|l| fv <= l) => {
                     return Check::Foreign(e2e::Class::Repeated);
                 }
-                Ok(fv) => {
-                    let since = self.freshness.map_or(0, |l| fv - l);
-                    skipped = (since / self.cycle).saturating_sub(1);
-                    self.freshness = Some(fv);
-                }
-            }
-        }
-        if self.verifier.is_none() {
-            // No freshness (the desk): the stamps say how many of its cycles went by.
-            let since = self.counted_at.map_or(0, |l| rx.at.0.saturating_sub(l.0));
-            skipped = (since / self.cycle).saturating_sub(1);
-        }
+                Ok(fv) => self.freshness.replace(fv).map_or(0, |l| fv - l),
+            },
+            None => self.counted_at.map_or(0, |l| rx.at.0.saturating_sub(l.0)),
+        };
+        let skipped = (elapsed / self.cycle).saturating_sub(1);
         let data = self.msg.data_of(f.payload());
         if self.msg.e2e_data_id.is_none() {
             return Check::Good { lost: 0 };
