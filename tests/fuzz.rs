@@ -99,10 +99,7 @@ fn frames_to_every_role(n: u64) {
     };
     let roles = plan
         .build(&cfg)
-        .unwrap()
-        .into_iter()
-        .map(|(r, _)| r)
-        .collect();
+        .unwrap();
     let mut bus = Lockstep::new(roles);
     let mut i = 0u64;
     campaign("frames to every role", n, |rng| {

@@ -97,7 +97,7 @@ pub fn node_report_json(r: &RunReport) -> serde_json::Value {
                 "events": t.role.events,
                 "missing_at_end": t.role.missing_at_end,
                 "faulty_at_end": t.role.faulty_at_end,
-                "forged_acted": t.role.forged_acted,
+                "forged_acted": t.forged_acted,
                 "intrusions": t.role.intrusions,
                 "port": t.port,
                 "error": t.error,

@@ -182,7 +182,9 @@ fn row(
         stop_m: r.stop_distance_m,
         clean_m: clean.stop_distance_m,
         delta_pct: 100.0 * (r.stop_distance_m - clean.stop_distance_m) / clean.stop_distance_m,
-        forged_acted: r.forged_acted,
+        // A threat run is on the virtual bus, which always knows; were it not to, the
+        // campaign fails rather than pass on a figure nobody measured.
+        forged_acted: r.forged_acted.unwrap_or(u64::MAX),
     }
 }
 

@@ -204,25 +204,30 @@ impl Ccu {
 impl Role for Ccu {
     role_core!();
 
-    fn frame(&mut self, rx: &Received) {
+    fn frame(&mut self, rx: &Received) -> bool {
         let f = &rx.frame;
         if let Some(d) = self.desk.accept(rx) {
             self.on_driver(&d.v);
         } else if rx.frame.id == self.driver.msg.id {
             // The rig's desk only while the node's own has never spoken: after that, a
             // DriverCommand is no one's to act on (nor delivered, nor counted as acted on).
-            if self.rig_desk()
-                && let Some(d) = self.driver.accept(rx)
-            {
-                self.on_driver(&d.v);
+            if !self.rig_desk() {
+                return false;
             }
+            let Some(d) = self.driver.accept(rx) else {
+                return false;
+            };
+            self.on_driver(&d.v);
         } else if let Some(d) = self.motion.accept(rx) {
             self.on_motion(&d.v);
         } else if let Some(i) = self.nodes.iter().position(|n| n.rx.msg.id == f.id)
             && let Some(d) = self.nodes.get_mut(i).and_then(|n| n.rx.accept(rx))
         {
             self.on_status(i, &d.v, rx.k);
+        } else {
+            return false;
         }
+        true
     }
 
     fn step(&mut self, k: Tick, passed: Passed, out: &mut dyn FnMut(Frame)) {

@@ -66,7 +66,9 @@ impl Driver {
 
 impl Role for Driver {
     role_core!();
-    fn frame(&mut self, _rx: &Received) {}
+    fn frame(&mut self, _rx: &Received) -> bool {
+        false
+    }
     fn step(&mut self, k: Tick, passed: Passed, out: &mut dyn FnMut(Frame)) {
         if self.every.due(k, passed) {
             let now = self.at_tick(k);

@@ -272,21 +272,25 @@ impl Ebcu {
 impl Role for Ebcu {
     role_core!();
 
-    fn frame(&mut self, rx: &Received) {
+    fn frame(&mut self, rx: &Received) -> bool {
         let f = &rx.frame;
         if let Some(d) = self.cmd.accept(rx) {
             self.on_command(&d.v);
         } else if let Some(d) = self.motion.accept(rx) {
             self.on_motion(&d.v);
         } else if let Some(m) = self.motors.iter_mut().find(|m| m.fb.msg.id == f.id) {
-            if let Some(d) = m.fb.accept(rx) {
-                m.on_feedback(&d.v);
-            }
+            let Some(d) = m.fb.accept(rx) else {
+                return false;
+            };
+            m.on_feedback(&d.v);
         } else if let Some(r) = &mut self.rail
             && let Some(d) = r.rx.accept(rx)
         {
             r.on_frame(&d.v);
+        } else {
+            return false;
         }
+        true
     }
 
     fn step(&mut self, k: Tick, passed: Passed, out: &mut dyn FnMut(Frame)) {

@@ -10,7 +10,7 @@ use crate::wire::frame::Frame;
 use crate::wire::secoc::{Authenticator, Freshness, Key};
 use crate::wire::{MessageDef, sig};
 use aes::Aes128;
-use cmac::{Cmac, KeyInit, Mac};
+use cmac::{Cmac, Mac};
 
 /// The built-in demo master key: public, for runs on the virtual bus and rigs that say so.
 pub const DEMO_MASTER: Key = Key(*b"emu-brake demo!!");

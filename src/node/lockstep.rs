@@ -4,8 +4,10 @@
 //! dropped or forged on the way, and a role can miss ticks: its frames wait for it, as in a
 //! socket's queue, and its next tick catches up.
 
-use super::role::{Received, Role, Tick};
+use super::handover::{Handover, Inlet, Stamping};
+use super::role::{Role, Tick};
 use crate::wire::frame::Frame;
+use std::collections::VecDeque;
 
 /// The tick the lockstep bus stamps its frames' bus time with, µs (the roles here run at it).
 pub const LOCKSTEP_TICK_US: u64 = 10_000;
@@ -17,19 +19,43 @@ pub struct Sent {
     pub frame: Frame,
 }
 
+/// A role's frames not yet handed over (it missed ticks), and the injected ones it acted on.
+struct Queue {
+    frames: VecDeque<(u64, Frame, Option<usize>)>,
+    injected_acted: u64,
+}
+
+impl Inlet for Queue {
+    type Token = Option<usize>;
+    fn next(&mut self) -> Option<(u64, Frame, Option<usize>)> {
+        self.frames.pop_front()
+    }
+    fn acted(&mut self, from: Option<usize>) {
+        self.injected_acted += u64::from(from.is_none());
+    }
+}
+
 pub struct Lockstep {
     pub roles: Vec<Box<dyn Role>>,
     k: u64,
     bus: Vec<Sent>,
     next: Vec<Sent>,
-    /// Each role's frames not yet handed over (it missed ticks).
-    queues: Vec<Vec<Received>>,
+    queues: Vec<Queue>,
+    handovers: Vec<Handover<Option<usize>>>,
 }
 
 impl Lockstep {
     pub fn new(roles: Vec<Box<dyn Role>>) -> Self {
-        let queues = roles.iter().map(|_| Vec::with_capacity(4096)).collect();
+        let queues = roles
+            .iter()
+            .map(|_| Queue {
+                frames: VecDeque::with_capacity(4096),
+                injected_acted: 0,
+            })
+            .collect();
+        let stamping = Stamping::sender_ticks(LOCKSTEP_TICK_US);
         Self {
+            handovers: roles.iter().map(|_| Handover::new(stamping)).collect(),
             roles,
             k: 0,
             bus: Vec::with_capacity(1024),
@@ -53,6 +79,11 @@ impl Lockstep {
         self.bus.push(Sent { from: None, frame });
     }
 
+    /// The injected frames role `i` acted on (the lockstep bus knows who sent what).
+    pub fn injected_acted(&self, i: usize) -> u64 {
+        self.queues.get(i).map_or(0, |q| q.injected_acted)
+    }
+
     /// One tick. `keep(to, &sent)` may drop a frame on its way to a role; a role for which
     /// `awake(role)` is false misses this tick.
     pub fn step_where(
@@ -62,27 +93,22 @@ impl Lockstep {
     ) {
         self.k += 1;
         let k = Tick(self.k);
-        let at = Tick(self.k - 1);
+        let sent_us = (self.k - 1) * LOCKSTEP_TICK_US;
         for (i, q) in self.queues.iter_mut().enumerate() {
             for s in self.bus.iter().filter(|s| s.from != Some(i)) {
                 if keep(i, s) {
-                    q.push(Received {
-                        forged: s.from.is_none(),
-                        ..Received::at_tick(k, at, s.frame)
-                    });
+                    q.frames.push_back((sent_us, s.frame, s.from));
                 }
             }
         }
         self.next.clear();
-        for (i, (r, q)) in self.roles.iter_mut().zip(&mut self.queues).enumerate() {
+        let each = self.roles.iter_mut().zip(&mut self.queues);
+        for (i, ((r, q), h)) in each.zip(&mut self.handovers).enumerate() {
             if !awake(i) {
                 continue;
             }
-            for rx in q.drain(..) {
-                r.on_frame(&Received { k, ..rx });
-            }
             let next = &mut self.next;
-            r.on_tick(k, &mut |frame| {
+            h.tick(r.as_mut(), k, q, &mut |frame| {
                 next.push(Sent {
                     from: Some(i),
                     frame,
@@ -135,8 +161,7 @@ pub(crate) mod fixtures {
             scenario,
             faults: Vec::new(),
         };
-        let built = plan.build(cfg).expect("the roles build");
-        Lockstep::new(built.into_iter().map(|(r, _)| r).collect())
+        Lockstep::new(plan.build(cfg).expect("the roles build"))
     }
 
     /// `f` as its sender signs it for the lockstep bus's next delivery (stamped at the last

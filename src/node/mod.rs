@@ -15,6 +15,7 @@ pub mod driver;
 pub mod ebcu;
 pub mod event;
 mod feedback;
+pub mod handover;
 pub mod heartbeat;
 pub mod ids;
 pub mod keys;

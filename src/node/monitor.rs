@@ -127,19 +127,9 @@ impl Monitor {
             .collect()
     }
 
-    /// Forged frames that entered the trace (the bus's knowledge); must stay zero. The
-    /// messages the trace does not take are judged for the intrusions only.
-    pub fn forged_acted(&self) -> u64 {
-        self.rx
-            .iter()
-            .zip(&self.kinds)
-            .filter(|(_, k)| **k != Kind::Other)
-            .map(|(w, _)| w.forged_acted())
-            .sum()
-    }
-
-    /// A frame seen on the bus at node time `t_s`; `forged`: the bus knows it was injected.
-    pub fn on(&mut self, t_s: f64, f: &Frame, forged: bool) {
+    /// A frame seen on the bus at node time `t_s`; whether it entered the trace (the messages
+    /// the trace does not take are judged for the intrusions only).
+    pub fn on(&mut self, t_s: f64, f: &Frame) -> bool {
         // Stamped with the nearest tick: a sender's tick on the virtual bus, its arrival
         // (within the receivers' window) on SocketCAN.
         let at = Tick((t_s.max(0.0) / self.tick_s).round() as u64);
@@ -149,19 +139,17 @@ impl Monitor {
             self.live.tick(at);
         }
         let Some(i) = MessageDef::index_of(f.id) else {
-            return;
+            return false;
         };
-        let rx = Received {
-            k: at,
-            at,
-            frame: *f,
-            forged,
+        let rx = Received::at_tick(at, at, *f);
+        let Some(w) = self.rx.get_mut(i) else {
+            return false;
         };
-        let Some(w) = self.rx.get_mut(i) else { return };
         w.judge(&self.live);
-        if let Some(d) = w.accept(&rx) {
-            self.apply(i, at.0 as f64 * self.tick_s, d.v);
-        }
+        let Some(d) = w.accept(&rx) else {
+            return false;
+        };
+        self.apply(i, at.0 as f64 * self.tick_s, d.v)
     }
 
     /// The end of the bus's last tick: its motion row is written. Call it once more after the
@@ -172,19 +160,19 @@ impl Monitor {
         }
     }
 
-    /// A frame of `MESSAGES[i]` its receiver delivered enters the trace; only the signals
-    /// the trace takes are decoded.
-    fn apply(&mut self, i: usize, t_s: f64, values: Values) {
+    /// A frame of `MESSAGES[i]` its receiver delivered enters the trace, if the trace takes
+    /// its message; only the signals the trace takes are decoded.
+    fn apply(&mut self, i: usize, t_s: f64, values: Values) -> bool {
         let kind = self.kinds.get(i).copied().unwrap_or(Kind::Other);
         let Some(msg) = MESSAGES.get(i).filter(|_| kind != Kind::Other) else {
-            return;
+            return false;
         };
         let index = |base: u32| (msg.id - base) as usize;
         let v = |k: usize| (k < msg.signals.len()).then(|| values.at(k));
         match kind {
             Kind::Command => {
                 let Some(code) = v(sig::brake_command::LEVEL) else {
-                    return;
+                    return true;
                 };
                 self.level = frame::level_from_code(code);
                 if self.applied_at.is_none() && self.level != BrakeLevel::Release {
@@ -217,6 +205,7 @@ impl Monitor {
             Kind::Motion => self.motion = Some((t_s, values)),
             Kind::Other => {}
         }
+        true
     }
 
     fn on_motion(&mut self, t: f64, v: impl Fn(usize) -> f64) {

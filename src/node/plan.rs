@@ -212,7 +212,7 @@ impl StallSpec {
 }
 
 /// A role to run, with the time it falls silent (a fault injection), if it does.
-pub type PlannedRole = (Box<dyn Role>, Option<f64>);
+type PlannedRole = (Box<dyn Role>, Option<f64>);
 
 /// What runs in this process.
 #[derive(Debug, Clone)]
@@ -247,8 +247,22 @@ impl Plan {
         Ok(units.clone())
     }
 
-    /// The roles, in the order driver, CCU, per unit its EBCU and TCUs, vehicle.
-    pub fn build(&self, cfg: &NodeConfig) -> Result<Vec<PlannedRole>, PlanError> {
+    /// The roles, in the order driver, CCU, per unit its EBCU and TCUs, vehicle; each one that
+    /// falls silent does so at its tick.
+    pub fn build(&self, cfg: &NodeConfig) -> Result<Vec<Box<dyn Role>>, PlanError> {
+        let planned = self.planned(cfg)?;
+        Ok(planned
+            .into_iter()
+            .map(|(mut r, silent)| {
+                if let Some(t) = silent {
+                    r.core_mut().silent_from(cfg.tick_at(t));
+                }
+                r
+            })
+            .collect())
+    }
+
+    fn planned(&self, cfg: &NodeConfig) -> Result<Vec<PlannedRole>, PlanError> {
         let c = &cfg.model.consist;
         for f in &self.faults {
             f.check(c)?;

@@ -25,8 +25,6 @@ pub struct RoleReport {
     pub ticks_dead: u64,
     /// Runs of dead ticks.
     pub host_stalls: u64,
-    /// Forged frames this role acted on (the virtual bus knows each frame's true sender).
-    pub forged_acted: u64,
     /// The IDs it received foreign frames on: a MAC that fails, a stale or repeated freshness, or (the desk) a bad CRC or counter.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub intrusions: Vec<Intrusion>,
@@ -54,7 +52,6 @@ impl RoleReport {
             ticks_missed: 0,
             ticks_dead: 0,
             host_stalls: 0,
-            forged_acted: 0,
             intrusions: Vec::new(),
         }
     }

@@ -161,20 +161,12 @@ pub struct Received {
     pub k: Tick,
     pub at: Tick,
     pub frame: Frame,
-    /// The bus's knowledge that this frame is not its ID's genuine sender's (an injection):
-    /// only counted, never used to judge it.
-    pub forged: bool,
 }
 
 impl Received {
-    /// A genuine frame stamped at tick `at` (lockstep, tests).
+    /// A frame stamped at tick `at`, handed over at `k`.
     pub fn at_tick(k: Tick, at: Tick, frame: Frame) -> Self {
-        Self {
-            k,
-            at,
-            frame,
-            forged: false,
-        }
+        Self { k, at, frame }
     }
 }
 
@@ -191,6 +183,10 @@ pub struct RoleCore {
     tick_s: f64,
     /// Fault bits for the next heartbeat only (a tick overrun).
     pending: u16,
+    /// From this tick on the role sends nothing (a planned `--fault`, the desk's timeline end).
+    silent_from: Option<Tick>,
+    /// It reached that tick.
+    silenced: bool,
 }
 
 impl RoleCore {
@@ -210,7 +206,25 @@ impl RoleCore {
             signer: Signer::new(id, cfg),
             tick_s: cfg.tick_s,
             pending: 0,
+            silent_from: None,
+            silenced: false,
         }
+    }
+
+    /// The role falls silent from tick `k` on: it still hears the bus, and sends nothing, not
+    /// even its safe state.
+    pub fn silent_from(&mut self, k: Tick) {
+        self.silent_from = Some(k);
+    }
+
+    /// The tick the role falls silent from, if it does.
+    pub fn silence(&self) -> Option<Tick> {
+        self.silent_from
+    }
+
+    fn silent_at(&mut self, k: Tick) -> bool {
+        self.silenced |= self.silent_from.is_some_and(|s| k >= s);
+        self.silenced
     }
 
     /// Node time of tick `k`, s.
@@ -292,8 +306,9 @@ pub(crate) use role_core;
 pub trait Role: Send {
     fn core(&self) -> &RoleCore;
     fn core_mut(&mut self) -> &mut RoleCore;
-    /// A frame from the bus, before the tick it is handed at.
-    fn frame(&mut self, rx: &Received);
+    /// A frame from the bus, before the tick it is handed at: whether a receiver delivered it
+    /// (the role acts on it).
+    fn frame(&mut self, rx: &Received) -> bool;
     /// Tick `k`, `passed.ticks` (≥ 1) after the last one handled: the role's control step over
     /// each of them, sending its frames for `k`.
     fn step(&mut self, k: Tick, passed: Passed, out: &mut dyn FnMut(Frame));
@@ -310,13 +325,18 @@ pub trait Role: Send {
         self.receivers().iter().map(|w| w.msg.id).collect()
     }
 
-    fn on_frame(&mut self, rx: &Received) {
+    /// A frame from the bus; whether the role acts on it.
+    fn on_frame(&mut self, rx: &Received) -> bool {
         self.core_mut().live.saw(rx.at);
-        self.frame(rx);
+        self.frame(rx)
     }
-    /// Tick `k`; a tick at or before the last one handled does nothing.
+    /// Tick `k`; a tick at or before the last one handled, or one the role is silent in, does
+    /// nothing.
     fn on_tick(&mut self, k: Tick, out: &mut dyn FnMut(Frame)) {
         let core = self.core_mut();
+        if core.silent_at(k) {
+            return;
+        }
         let passed = core.live.tick(k);
         if passed.ticks == 0 {
             return;
@@ -338,6 +358,9 @@ pub trait Role: Send {
     /// On shutdown: the role's safe state, signed at the last tick handled.
     fn on_safe_state(&mut self, out: &mut dyn FnMut(Frame)) {
         let k = self.core().live.last();
+        if self.core().silenced {
+            return;
+        }
         let mut signer = std::mem::take(&mut self.core_mut().signer);
         self.safe_state(&mut |mut f| {
             signer.sign(k, &mut f);
@@ -367,7 +390,6 @@ pub trait Role: Send {
         r.ticks_dead = dead;
         r.host_stalls = stalls;
         for w in self.receivers() {
-            r.forged_acted += w.forged_acted();
             let f = w.foreign();
             if let Some(first) = f.first {
                 r.intrusions.push(Intrusion {

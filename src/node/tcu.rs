@@ -106,12 +106,15 @@ impl Tcu {
 impl Role for Tcu {
     role_core!();
 
-    fn frame(&mut self, rx: &Received) {
+    fn frame(&mut self, rx: &Received) -> bool {
         if let Some(d) = self.request_rx.accept(rx) {
             self.on_request(&d.v);
         } else if let Some(d) = self.motion.accept(rx) {
             self.v_kmh = d.v.at(sig::vehicle_motion::SPEED);
+        } else {
+            return false;
         }
+        true
     }
 
     fn step(&mut self, k: Tick, passed: Passed, out: &mut dyn FnMut(Frame)) {

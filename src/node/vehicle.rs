@@ -248,19 +248,23 @@ impl Vehicle {
 impl Role for Vehicle {
     role_core!();
 
-    fn frame(&mut self, rx: &Received) {
+    fn frame(&mut self, rx: &Received) -> bool {
         let f = &rx.frame;
         if let Some(d) = self.cmd.accept(rx) {
             self.on_command(&d, rx.k);
         } else if let Some(u) = self.units.iter_mut().find(|u| u.rx.msg.id == f.id) {
-            if let Some(d) = u.rx.accept(rx) {
-                u.on_command(&d.v);
-            }
+            let Some(d) = u.rx.accept(rx) else {
+                return false;
+            };
+            u.on_command(&d.v);
         } else if let Some(m) = self.motors.iter_mut().find(|m| m.rx.msg.id == f.id)
             && let Some(d) = m.rx.accept(rx)
         {
             m.achieved_n = d.v.at(sig::electric_brake_feedback::FORCE_ACHIEVED) * 1000.0;
+        } else {
+            return false;
         }
+        true
     }
 
     fn step(&mut self, k: Tick, passed: Passed, out: &mut dyn FnMut(Frame)) {

@@ -133,7 +133,6 @@ pub struct Watched {
     timeout: u64,
     counts: e2e::Counts,
     foreign: Foreign,
-    forged_acted: u64,
 }
 
 impl Watched {
@@ -171,7 +170,6 @@ impl Watched {
             timeout: ticks.max(1),
             counts: e2e::Counts::default(),
             foreign: Foreign::default(),
-            forged_acted: 0,
         }
     }
 
@@ -192,7 +190,6 @@ impl Watched {
             return None;
         }
         self.since = Some(self.since.map_or(rx.at, |s| s.max(rx.at)));
-        self.forged_acted += u64::from(rx.forged);
         Some(Delivered {
             v: Values {
                 word: codec::word(rx.frame.payload()),
@@ -324,11 +321,6 @@ impl Watched {
     /// The frames on this ID that were not its sender's.
     pub fn foreign(&self) -> Foreign {
         self.foreign
-    }
-
-    /// Forged frames acted on (the bus's knowledge); must stay zero.
-    pub fn forged_acted(&self) -> u64 {
-        self.forged_acted
     }
 }
 

@@ -78,7 +78,6 @@ mod tests {
             t_s,
             frame: Frame::from_parts(0x100, &[n]).unwrap(),
             from,
-            forged: false,
         }
     }
 

@@ -11,21 +11,19 @@
 
 use super::hub::{End, Hub};
 use super::socket::CanPort;
+use super::tap::SharedTap;
 use crate::wire::frame::Frame;
-use crate::wire::threat::Attacker;
 use serde::Serialize;
 use std::collections::VecDeque;
 use std::io;
-use std::sync::{Arc, Mutex};
 
 /// A frame with the node-clock time it was sent (virtual) or received (SocketCAN), s.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Stamped {
     pub t_s: f64,
     pub frame: Frame,
+    /// The bus port it came from (a virtual bus's; a controller does not hear itself).
     pub(super) from: usize,
-    /// Sent by an injector's port, not by a role: the bus's knowledge of the true sender.
-    pub forged: bool,
 }
 
 /// What a port counted.
@@ -58,41 +56,21 @@ impl PortStats {
 
 /// Retries of a full transmit queue before a frame is dropped.
 pub const TX_RETRIES: u32 = 3;
-/// The in-process bus, with a man in the middle on it if a threat run asks for one.
-#[derive(Debug, Clone)]
+/// The in-process bus, with a test's instruments on it if a run asks for them.
+#[derive(Debug, Clone, Default)]
 pub struct VirtualBus {
     hub: Hub,
-    attacker: Option<Arc<Mutex<Attacker>>>,
-}
-
-impl Default for VirtualBus {
-    fn default() -> Self {
-        Self::new()
-    }
 }
 
 impl VirtualBus {
     pub fn new() -> Self {
-        Self {
-            hub: Hub::default(),
-            attacker: None,
-        }
+        Self::default()
     }
 
-    /// This bus with each tick's frames put on it in a seeded order of their senders, the same
-    /// at every port (`arbiter`), for a tick of `tick_s`.
-    pub fn shuffle_senders(self, seed: u64, tick_s: f64) -> Self {
+    /// A bus on which every frame sent passes through `tap`.
+    pub fn tapped(tap: SharedTap) -> Self {
         Self {
-            hub: Hub::shuffled(seed, tick_s),
-            ..self
-        }
-    }
-
-    /// A bus on which every frame sent passes through `attacker` (EN 50159's threats).
-    pub fn with_attacker(attacker: Attacker) -> Self {
-        Self {
-            attacker: Some(Arc::new(Mutex::new(attacker))),
-            ..Self::new()
+            hub: Hub::tapped(tap),
         }
     }
 }
@@ -104,7 +82,6 @@ enum Backend {
         end: End,
         /// What the last look at the inbox took, not yet read.
         taken: VecDeque<Stamped>,
-        attacker: Option<Arc<Mutex<Attacker>>>,
     },
     Can(CanPort),
     /// A port of the process's one socket (`shared`).
@@ -117,8 +94,6 @@ pub struct Port {
     /// its node time.
     epoch_unix_s: Option<f64>,
     pub stats: PortStats,
-    /// What this port sends is an injection (counted as forged by the receivers).
-    forged: bool,
 }
 
 static NEXT_ID: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(1);
@@ -144,11 +119,24 @@ impl Port {
                 hub: bus.hub.clone(),
                 end: bus.hub.attach(id, echo, ids),
                 taken: VecDeque::new(),
-                attacker: bus.attacker.clone(),
             },
             epoch_unix_s: None,
             stats: PortStats::default(),
-            forged: false,
+        }
+    }
+
+    /// Its number on the virtual bus.
+    pub fn bus_id(&self) -> Option<usize> {
+        match &self.backend {
+            Backend::Virtual { id, .. } => Some(*id),
+            _ => None,
+        }
+    }
+
+    /// Its reader acted on `s`: a virtual bus's tap keeps the ledger; a real bus has none.
+    pub fn acted(&self, s: &Stamped) {
+        if let Backend::Virtual { id, hub, .. } = &self.backend {
+            hub.acted(*id, s);
         }
     }
 
@@ -158,12 +146,6 @@ impl Port {
         if let Backend::Virtual { end, .. } = &self.backend {
             end.release_all();
         }
-    }
-
-    /// Marks what this port sends as injected: the receivers count any of it they act on.
-    pub fn injector(mut self) -> Self {
-        self.forged = true;
-        self
     }
 
     /// A socket on a SocketCAN interface (`socket::CanPort::open`), waited on for frames.
@@ -196,34 +178,18 @@ impl Port {
             backend,
             epoch_unix_s: None,
             stats: PortStats::default(),
-            forged: false,
         }
     }
 
     /// Sends a frame stamped `t_s`, retrying a full queue at most `TX_RETRIES` times.
     pub async fn send(&mut self, t_s: f64, f: Frame) {
         match &mut self.backend {
-            Backend::Virtual {
-                id, hub, attacker, ..
-            } => {
-                // What the man in the middle made comes from no port: its sender hears it too.
-                let own = self.forged;
-                let stamped = |t_s: f64, frame: Frame, forged: bool| Stamped {
+            Backend::Virtual { id, hub, .. } => {
+                hub.deliver(Stamped {
                     t_s,
-                    frame,
-                    from: if forged && !own { 0 } else { *id },
-                    forged,
-                };
-                match attacker.as_ref().and_then(|a| a.lock().ok()) {
-                    Some(mut a) => {
-                        for (t, fr, forged) in a.on_send(crate::wire::us_of(t_s), f, self.forged) {
-                            hub.deliver(stamped(*t as f64 / 1e6, *fr, *forged));
-                        }
-                    }
-                    None => {
-                        hub.deliver(stamped(t_s, f, self.forged));
-                    }
-                }
+                    frame: f,
+                    from: *id,
+                });
                 self.stats.sent += 1;
             }
             Backend::Can(s) => super::socket::send(s, &f, &mut self.stats).await,

@@ -191,6 +191,8 @@ pub struct Ticker {
     k: u64,
     inner: Inner,
     pub stats: LatencyStats,
+    /// A tap that holds this task back at some ticks (a stalled host), as role slot `.1`.
+    gate: Option<(super::tap::SharedTap, usize)>,
 }
 
 impl Ticker {
@@ -237,6 +239,7 @@ impl Ticker {
             k: 0,
             inner,
             stats: LatencyStats::default(),
+            gate: None,
         })
     }
 
@@ -253,6 +256,7 @@ impl Ticker {
                 Follow::Paced(beat) => Inner::Paced(beat, slot),
             },
             stats: LatencyStats::default(),
+            gate: None,
         }
     }
 
@@ -260,8 +264,29 @@ impl Ticker {
         k as f64 * self.period.as_secs_f64()
     }
 
-    /// Waits for the next tick.
+    /// This ticker with the ticks `tap` holds role slot `slot` back at missed, as a host that
+    /// stalls misses them: its next tick catches up.
+    pub fn gated(self, tap: super::tap::SharedTap, slot: usize) -> Self {
+        Self {
+            gate: Some((tap, slot)),
+            ..self
+        }
+    }
+
+    /// Waits for the next tick the task wakes at.
     pub async fn tick(&mut self) -> io::Result<Tick> {
+        loop {
+            let tk = self.next_tick().await?;
+            match &self.gate {
+                Some((tap, slot)) if !tap.lock().wakes(*slot, crate::node::Tick(tk.k)) => {
+                    self.stats.missed += 1;
+                }
+                _ => return Ok(tk),
+            }
+        }
+    }
+
+    async fn next_tick(&mut self) -> io::Result<Tick> {
         match &mut self.inner {
             Inner::Paced(beat, slot) => {
                 self.k += 1;

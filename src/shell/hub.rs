@@ -5,8 +5,8 @@
 //! A broadcast channel gave the same order, but every port read (and woke on) every frame on the
 //! bus and threw away what its filter did not take: that was a third of a virtual run's work.
 
-use super::arbiter::Stage;
 use super::bus::Stamped;
+use super::tap::SharedTap;
 use std::collections::VecDeque;
 use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
 use tokio::sync::Notify;
@@ -94,15 +94,15 @@ impl Routes {
 #[derive(Debug, Clone, Default)]
 pub(super) struct Hub {
     routes: Arc<Mutex<Routes>>,
-    /// A tick's frames held back for a seeded order of its senders (`--shuffle-senders`).
-    stage: Option<Arc<Mutex<Stage>>>,
+    /// A test's instruments, between the senders and the inboxes.
+    tap: Option<SharedTap>,
 }
 
 impl Hub {
-    /// A hub that puts each tick's frames on the bus in a seeded order of their senders.
-    pub(super) fn shuffled(seed: u64, tick_s: f64) -> Self {
+    /// A hub whose frames pass through `tap`.
+    pub(super) fn tapped(tap: SharedTap) -> Self {
         Self {
-            stage: Some(Arc::new(Mutex::new(Stage::new(seed, tick_s)))),
+            tap: Some(tap),
             ..Self::default()
         }
     }
@@ -132,16 +132,23 @@ impl Hub {
     /// Puts a frame into every inbox that takes it; the one lock over all of them is the bus's
     /// arbitration: two senders' frames reach every port in the same order.
     pub(super) fn deliver(&self, s: Stamped) {
-        match &self.stage {
-            Some(stage) => lock(stage).hold(s, |s| self.route(s)),
+        match &self.tap {
+            Some(tap) => tap.lock().sent(s, &mut |s| self.route(s)),
             None => self.route(s),
         }
     }
 
-    /// The frames held back of ticks before `now_s` (all of them with `None`) go on the bus.
+    /// What the tap held back of ticks before `now_s` (all of it with `None`) goes on the bus.
     pub(super) fn release_before(&self, now_s: Option<f64>) {
-        if let Some(stage) = &self.stage {
-            lock(stage).release_before(now_s, |s| self.route(s));
+        if let Some(tap) = &self.tap {
+            tap.lock().release(now_s, &mut |s| self.route(s));
+        }
+    }
+
+    /// The reader of `port` acted on `s`: the tap's ledger.
+    pub(super) fn acted(&self, port: usize, s: &Stamped) {
+        if let Some(tap) = &self.tap {
+            tap.lock().acted(port, s);
         }
     }
 
@@ -182,7 +189,7 @@ impl End {
     /// Before a read at node time `now`: what a shuffling hub held of earlier ticks goes on the
     /// bus (the clock is read only then).
     pub(super) fn release_held(&self, now: impl Fn() -> f64) {
-        if self.hub.stage.is_some() {
+        if self.hub.tap.is_some() {
             self.hub.release_before(Some(now()));
         }
     }
@@ -225,7 +232,6 @@ mod tests {
             t_s: 0.0,
             frame: Frame::from_parts(id, &[n]).unwrap(),
             from,
-            forged: false,
         }
     }
 

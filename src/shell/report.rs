@@ -41,9 +41,10 @@ pub struct RunReport {
     pub role_ticks: u64,
     /// The frames of `RunOptions::keep_ids`, with their node times.
     pub kept: Vec<(f64, crate::wire::frame::Frame)>,
-    /// Forged frames acted on, by any role or by the report's monitor (the virtual bus knows
-    /// each frame's true sender); must be zero.
-    pub forged_acted: u64,
+    /// Injected frames of a sender that runs here acted on, by any role or by the report's
+    /// monitor, from the virtual bus's ledger of who sent what; must be zero. `None` on a real
+    /// bus, which does not know who sent a frame.
+    pub forged_acted: Option<u64>,
     /// The IDs the bus carried foreign frames on, as the monitor saw them.
     pub intrusions: Vec<crate::node::Intrusion>,
 }
@@ -80,11 +81,15 @@ impl RunReport {
                 i.sent, i.error_frames, i.extended
             ));
         }
-        if self.forged_acted > 0 {
-            out.push(format!(
-                "FORGED FRAMES ACTED ON: {} (roles and report together)",
-                self.forged_acted
-            ));
+        match self.forged_acted {
+            Some(0) => {}
+            Some(n) => out.push(format!(
+                "FORGED FRAMES ACTED ON: {n} (roles and report together)"
+            )),
+            None => out.push(
+                "forged frames acted on: unknown (a real bus does not say who sent a frame; the MAC and freshness checks are in the E2E line)"
+                    .into(),
+            ),
         }
         out
     }

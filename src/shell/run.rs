@@ -9,14 +9,16 @@ use super::log::BusLog;
 use super::options::{BusChoice, RunOptions};
 pub use super::report::RunReport;
 use super::shared::SharedSocket;
-use super::task::{Jitter, Lateness, TaskReport, TaskSetup, role_task};
+use super::instruments::{Instruments, Jitter, Lateness};
+use super::tap::SharedTap;
+use super::task::{TaskReport, TaskSetup, role_task};
 use super::watching::Watching;
 use crate::model::{Model, trace};
 use crate::node::monitor::Monitor;
 use crate::node::plan::PlanError;
 use crate::node::{NodeConfig, NodeError, RoleId, RoleReport};
 use crate::wire::e2e;
-use std::sync::Arc;
+use std::sync::{Arc, Mutex, PoisonError};
 use std::time::Duration;
 use thiserror::Error;
 use tokio::sync::watch;
@@ -133,7 +135,7 @@ fn open_ports(
     vbus: &VirtualBus,
     rx: impl Iterator<Item = Vec<u32>>,
 ) -> Result<Ports, RunError> {
-    let inject = open_port(&opts.bus, vbus, false, Some(&[]), false)?.injector();
+    let inject = open_port(&opts.bus, vbus, false, Some(&[]), false)?;
     if let (BusChoice::Iface(i), true) = (&opts.bus, opts.shared_socket) {
         let socket = SharedSocket::open(i).map_err(|source| RunError::Bus {
             iface: i.clone(),
@@ -184,28 +186,49 @@ fn lateness(cfg: &NodeConfig, opts: &RunOptions, role: RoleId, stream: u64) -> L
     Lateness::new(stalls, jitter, stream)
 }
 
-/// The in-process bus, with the threat run's man in the middle if it asks for one.
-fn virtual_bus(opts: &RunOptions) -> Result<VirtualBus, RunError> {
-    let bus = match (&opts.attack, &opts.bus) {
-        (Some(a), BusChoice::Virtual) => {
-            VirtualBus::with_attacker(crate::wire::threat::Attacker::new(*a))
+/// The instruments a run asks for, on one tap: `None` if it asks for none. The roles'
+/// lateness is by slot, the injections are judged against the IDs the roles send.
+fn instruments(
+    cfg: &NodeConfig,
+    opts: &RunOptions,
+    roles: &[Box<dyn crate::node::Role>],
+) -> Result<Option<Instruments>, RunError> {
+    let virtual_only = |what: &str| -> Result<(), RunError> {
+        match &opts.bus {
+            BusChoice::Virtual => Ok(()),
+            BusChoice::Iface(_) => Err(RunError::Usage(format!("{what}: it needs --bus virtual"))),
         }
-        (Some(_), BusChoice::Iface(_)) => {
-            return Err(RunError::Usage(
-                "a threat run needs the virtual bus: only it can stand in the middle".into(),
-            ));
-        }
-        (None, _) => VirtualBus::new(),
     };
-    Ok(match (opts.shuffle_senders, &opts.bus) {
-        (Some(seed), BusChoice::Virtual) => bus.shuffle_senders(seed, opts.tick_s),
-        (Some(_), BusChoice::Iface(_)) => {
-            return Err(RunError::Usage(
-                "--shuffle-senders orders the virtual bus's frames: it needs --bus virtual".into(),
-            ));
+    let mut ins = Instruments::default();
+    if let Some(a) = &opts.attack {
+        virtual_only("a threat run stands in the middle of the virtual bus")?;
+        ins.attacker = Some(crate::wire::threat::Attacker::new(*a));
+    }
+    if let Some(seed) = opts.shuffle_senders {
+        virtual_only("--shuffle-senders orders the virtual bus's frames")?;
+        ins.shuffle = Some(super::arbiter::Stage::new(seed, opts.tick_s));
+    }
+    let late: Vec<Lateness> = roles
+        .iter()
+        .enumerate()
+        .map(|(i, r)| lateness(cfg, opts, r.id(), i as u64))
+        .collect();
+    let any_late = late.iter().any(|l| !l.stalls.is_empty() || l.jitter.is_some());
+    let injects = opts.inject.is_some() || !opts.babblers.is_empty();
+    if ins.attacker.is_none() && ins.shuffle.is_none() && !any_late && !injects {
+        return Ok(None);
+    }
+    ins.late = if any_late { late } else { Vec::new() };
+    let ids: Vec<RoleId> = roles.iter().map(|r| r.id()).collect();
+    let mut runs_here = vec![false; 0x800];
+    for m in crate::wire::MESSAGES {
+        let sender = crate::node::keys::sender(m.id, &cfg.model);
+        if let (Some(x), Some(s)) = (runs_here.get_mut(m.id as usize), sender) {
+            *x = ids.contains(&s);
         }
-        (None, _) => bus,
-    })
+    }
+    ins.runs_here = runs_here;
+    Ok(Some(ins))
 }
 
 /// What a run cannot do: the virtual clock on a real bus.
@@ -218,6 +241,42 @@ fn usable(opts: &RunOptions) -> Result<(), RunError> {
     Ok(())
 }
 
+type Clocks<'a> = (&'a watch::Receiver<Stop>, Option<super::ticks::Follow>, Option<SharedTap>);
+
+/// One task a role, each in its span.
+fn spawn_roles(
+    opts: &RunOptions,
+    epoch: Epoch,
+    roles: Vec<Box<dyn crate::node::Role>>,
+    ports: Vec<Port>,
+    (stop, follow, gate): Clocks<'_>,
+) -> Vec<tokio::task::JoinHandle<TaskReport>> {
+    let n = roles.len() as u32;
+    let tick = Duration::from_secs_f64(opts.tick_s);
+    let mut handles = Vec::new();
+    for (i, (role, port)) in roles.into_iter().zip(ports).enumerate() {
+        if let Some(k) = role.core().silence() {
+            tracing::info!(role = %role.id(), k = k.0, "falls silent at this tick as planned (a --fault, or the desk at its timeline's end)");
+        }
+        let phase = if opts.staggered {
+            tick * i as u32 / n.max(1)
+        } else {
+            Duration::ZERO
+        };
+        let span = tracing::info_span!("role", name = %role.id());
+        let setup = TaskSetup {
+            epoch,
+            tick,
+            stop: stop.clone(),
+            follow: follow.clone().map(|f| (f, i)),
+            phase,
+            gate: gate.clone().map(|t| (t, i)),
+        };
+        handles.push(tokio::spawn(role_task(role, port, setup).instrument(span)));
+    }
+    handles
+}
+
 /// Runs the node until standstill (plus `hold_s`), the time limit, or a shutdown signal.
 pub async fn run(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, RunError> {
     usable(&opts)?;
@@ -227,42 +286,28 @@ pub async fn run(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, RunEr
     let wall = std::time::Instant::now();
     let cpu0 = super::clock::process_cpu_s();
     let rss0 = super::clock::process_rss_kb();
-    let vbus = virtual_bus(&opts)?;
     let epoch = Epoch::on_grid(opts.clock, opts.tick_s);
     let cfg = super::auth::node_config(&model, &opts, &epoch);
     let roles = opts.plan.build(&cfg)?;
+    let ins = instruments(&cfg, &opts, &roles)?.map(|i| Arc::new(Mutex::new(i)));
+    let tap = ins.clone().map(SharedTap::of);
+    let vbus = tap.clone().map_or_else(VirtualBus::new, VirtualBus::tapped);
     let Ports {
         mon: mut mon_port,
         roles: mut ports,
         inject: inject_port,
-    } = open_ports(&opts, &vbus, roles.iter().map(|(r, _)| r.rx_ids()))?;
+    } = open_ports(&opts, &vbus, roles.iter().map(|r| r.rx_ids()))?;
+    if let (Some(i), Some(id)) = (&ins, inject_port.bus_id()) {
+        i.lock().unwrap_or_else(PoisonError::into_inner).injectors.push(id);
+    }
     for p in ports.iter_mut().chain([&mut mon_port]) {
         p.set_epoch_unix(epoch.unix_s);
     }
     let logs = open_logs(&opts, &epoch)?;
     let (stop_tx, stop_rx) = watch::channel(Stop::Run);
-    let mut handles = Vec::new();
     let follow = super::ticks::spawn_clocks(&opts, epoch, &stop_rx)?;
-    let n = roles.len() as u32;
-    for (i, ((role, silent_at), port)) in roles.into_iter().zip(ports).enumerate() {
-        let tick = Duration::from_secs_f64(opts.tick_s);
-        let phase = if opts.staggered {
-            tick * i as u32 / n.max(1)
-        } else {
-            Duration::ZERO
-        };
-        let span = tracing::info_span!("role", name = %role.id());
-        let setup = TaskSetup {
-            epoch,
-            tick: Duration::from_secs_f64(opts.tick_s),
-            stop: stop_rx.clone(),
-            silent_at: silent_at.map(|t| cfg.tick_at(t)),
-            follow: follow.clone().map(|f| (f, i)),
-            phase,
-            lateness: lateness(&cfg, &opts, role.id(), i as u64),
-        };
-        handles.push(tokio::spawn(role_task(role, port, setup).instrument(span)));
-    }
+    let gate = tap.clone().filter(|_| ins.as_ref().is_some_and(|i| i.lock().is_ok_and(|i| !i.late.is_empty())));
+    let handles = spawn_roles(&opts, epoch, roles, ports, (&stop_rx, follow.clone(), gate));
     // The pacer ticks for as long as a role follows it.
     drop(follow);
     let injector = super::inject::spawn_injector(&opts, inject_port, epoch, stop_rx.clone());
@@ -293,11 +338,35 @@ pub async fn run(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, RunEr
     }
     let injected = injector.await.unwrap_or_default();
     w.drain(epoch)?;
+    let monitor_forged = ledger(&opts, tap.as_ref(), &mut tasks, w.port.bus_id());
     let mut r = report(&model, w, tasks, wall.elapsed().as_secs_f64());
+    r.forged_acted = monitor_forged.map(|m| m + r.tasks.iter().filter_map(|t| t.forged_acted).sum::<u64>());
     r.cpu_s = super::clock::process_cpu_s() - cpu0;
     r.rss_kb = (rss0, super::clock::process_rss_kb());
     r.injected = injected;
     Ok(r)
+}
+
+/// The injected frames of a sender that runs here that each task acted on, from the tap's
+/// ledger (none injected: 0); the monitor's. Unknown (`None`) on a real bus, which does not
+/// know who sent a frame.
+fn ledger(
+    opts: &RunOptions,
+    tap: Option<&SharedTap>,
+    tasks: &mut [TaskReport],
+    monitor: Option<usize>,
+) -> Option<u64> {
+    if !matches!(opts.bus, BusChoice::Virtual) {
+        return None;
+    }
+    let of = |port: Option<usize>| match (tap, port) {
+        (Some(t), Some(p)) => t.lock().injected_acted(p),
+        _ => 0,
+    };
+    for t in tasks.iter_mut() {
+        t.forged_acted = Some(of(t.bus_id));
+    }
+    Some(of(monitor))
 }
 
 fn failed_task(e: &tokio::task::JoinError) -> TaskReport {
@@ -306,6 +375,8 @@ fn failed_task(e: &tokio::task::JoinError) -> TaskReport {
         latency: LatencyStats::default(),
         port: PortStats::default(),
         ticks: 0,
+        bus_id: None,
+        forged_acted: None,
         error: Some(format!("task failed: {e}")),
     }
 }
@@ -329,8 +400,6 @@ fn report(model: &Model, w: Watching, tasks: Vec<TaskReport>, wall_s: f64) -> Ru
         }
     };
     let cars = model.consist.cars();
-    let forged_acted =
-        w.mon.forged_acted() + tasks.iter().map(|t| t.role.forged_acted).sum::<u64>();
     let intrusions = w.mon.intrusions();
     RunReport {
         consist: model.consist.to_string(),
@@ -354,7 +423,7 @@ fn report(model: &Model, w: Watching, tasks: Vec<TaskReport>, wall_s: f64) -> Ru
         ports,
         monitor: w.port.stats,
         e2e: e2e_total,
-        forged_acted,
+        forged_acted: None,
         intrusions,
         tasks,
         kept: w.kept,

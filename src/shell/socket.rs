@@ -238,7 +238,6 @@ impl Arrival {
             t_s: self.0,
             frame,
             from: 0,
-            forged: false,
         })
     }
 }

@@ -1,13 +1,15 @@
-//! One role's tokio task: wait for the tick, hand the role the frames received before it, let
-//! it step, send what it produced, and log its new events. It can also be made late on purpose
-//! (`--stall`, `--miss-ticks`): a late task neither reads nor ticks, as on a host that stalls,
-//! and its next tick catches up.
+//! One role's tokio task: wait for the tick, and drive the role through the node's contract
+//! (`node::handover`): the frames received before the tick, its step, what it sends to the
+//! bus; then log its new events. The task knows of no test: a stalled host is a tap on its
+//! ticker, an injection a tap on the bus.
 
 use super::bus::{Port, PortStats, Stamped};
 use super::clock::{ClockKind, Epoch, LatencyStats, Ticker};
 use super::run::Stop;
+use super::tap::SharedTap;
 use super::ticks::Follow;
-use crate::node::{Received, Role, RoleReport, Tick};
+use crate::node::handover::{Handover, Inlet, Stamping};
+use crate::node::{Role, RoleReport, Tick};
 use crate::wire::frame::Frame;
 use std::time::Duration;
 use tokio::sync::watch;
@@ -19,57 +21,28 @@ pub struct TaskReport {
     pub latency: LatencyStats,
     pub port: PortStats,
     pub ticks: u64,
+    /// Its port's number on the virtual bus (the tap's ledger is by port).
+    pub bus_id: Option<usize>,
+    /// Injected frames of a sender that runs here that it acted on (`None`: a real bus).
+    pub forged_acted: Option<u64>,
     pub error: Option<String>,
 }
 
-/// Seeded lateness: each tick is missed with probability `p`, never more than `max_run` in a row.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Jitter {
-    pub p: f64,
-    pub seed: u64,
-    pub max_run: u32,
+/// A port read at a tick, as the contract reads a bus.
+struct PortInlet<'a> {
+    port: &'a mut Port,
+    epoch: &'a Epoch,
 }
 
-/// splitmix64: a tiny, well-known generator, enough to draw missed ticks reproducibly.
-fn splitmix(state: &mut u64) -> u64 {
-    *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    let mut z = *state;
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
-
-/// When a role's task is late on purpose.
-#[derive(Debug, Clone, Default)]
-pub struct Lateness {
-    /// Ticks missed: `[from, to)`.
-    pub stalls: Vec<(Tick, Tick)>,
-    pub jitter: Option<Jitter>,
-    state: u64,
-    run: u32,
-}
-
-impl Lateness {
-    pub fn new(stalls: Vec<(Tick, Tick)>, jitter: Option<Jitter>, stream: u64) -> Self {
-        let state = jitter.map_or(0, |j| j.seed ^ stream.wrapping_mul(0xD6E8_FEB8_6659_FD93));
-        Self {
-            stalls,
-            jitter,
-            state,
-            run: 0,
-        }
+impl Inlet for PortInlet<'_> {
+    type Token = Stamped;
+    fn next(&mut self) -> Option<(u64, Frame, Stamped)> {
+        let epoch = self.epoch;
+        let s = self.port.try_recv(|| epoch.elapsed_s())?;
+        Some((crate::wire::us_of(s.t_s), s.frame, s))
     }
-
-    /// Whether tick `k` is missed.
-    fn misses(&mut self, k: Tick) -> bool {
-        if self.stalls.iter().any(|(a, b)| k >= *a && k < *b) {
-            return true;
-        }
-        let Some(j) = self.jitter else { return false };
-        let draw = (splitmix(&mut self.state) >> 11) as f64 / (1u64 << 53) as f64;
-        let miss = draw < j.p && self.run < j.max_run;
-        self.run = if miss { self.run + 1 } else { 0 };
-        miss
+    fn acted(&mut self, s: Stamped) {
+        self.port.acted(&s);
     }
 }
 
@@ -78,65 +51,34 @@ pub struct TaskSetup {
     pub epoch: Epoch,
     pub tick: Duration,
     pub stop: watch::Receiver<Stop>,
-    /// The role falls silent from this tick on (a fault injection).
-    pub silent_at: Option<Tick>,
     /// A clock task of the run to follow (the virtual clock's pacer, or the real clock's one
     /// ticker with `--tick-source shared`) as `slot`, instead of a timer of the task's own.
     pub follow: Option<(Follow, usize)>,
     /// Its timer's offset in the tick (`--phases staggered`).
     pub phase: Duration,
-    pub lateness: Lateness,
+    /// A test's tap on its ticks, as role slot `.1`.
+    pub gate: Option<(SharedTap, usize)>,
 }
 
 struct Loop {
     role: Box<dyn Role>,
     port: Port,
-    pending: Option<Stamped>,
+    handover: Handover<Stamped>,
     out: Vec<Frame>,
     logged: usize,
     bus_off_seen: u64,
-    silenced: bool,
-    tick_us: u64,
 }
 
 impl Loop {
-    /// The tick a frame is stamped with: its sender's on the virtual bus (stamped at its tick's
-    /// time), the one it arrived in on SocketCAN, never after the tick being handled.
-    fn stamp(&self, epoch: &Epoch, us: u64, k: Tick) -> Tick {
-        let at = match epoch.kind {
-            ClockKind::Virtual => (us + self.tick_us / 2) / self.tick_us,
-            ClockKind::Real => us / self.tick_us,
+    /// Tick `k`: the frames before it, the step, the frames it sent on the bus.
+    async fn step(&mut self, epoch: &Epoch, k: Tick, t: f64) {
+        self.out.clear();
+        let out = &mut self.out;
+        let mut bus = PortInlet {
+            port: &mut self.port,
+            epoch,
         };
-        Tick(at.min(k.0))
-    }
-
-    /// Hands over the frames received before tick `k`: a frame stamped at this very tick (sent
-    /// in it, on the virtual bus; arrived since its start, on SocketCAN) waits for the next
-    /// one, so that the outcome does not depend on the tasks' order (on the real clock, on
-    /// which of two tasks woken at one instant ran first).
-    fn receive(&mut self, epoch: &Epoch, k: Tick) {
-        loop {
-            let s = match self.pending.take() {
-                Some(s) => s,
-                None => match self.port.try_recv(|| epoch.elapsed_s()) {
-                    Some(s) => s,
-                    None => break,
-                },
-            };
-            let t_us = crate::wire::us_of(s.t_s);
-            let at = self.stamp(epoch, t_us, Tick(u64::MAX));
-            if at >= k {
-                self.pending = Some(s);
-                break;
-            }
-            let at = at.min(k);
-            self.role.on_frame(&Received {
-                k,
-                at,
-                frame: s.frame,
-                forged: s.forged,
-            });
-        }
+        self.handover.receive(self.role.as_mut(), k, &mut bus);
         if self.port.stats.bus_off > self.bus_off_seen {
             self.bus_off_seen = self.port.stats.bus_off;
             tracing::warn!(
@@ -145,17 +87,6 @@ impl Loop {
             );
             self.role.on_bus_off(k);
         }
-    }
-
-    async fn send_out(&mut self, t: f64) {
-        for f in &self.out {
-            self.port.send(t, *f).await;
-        }
-    }
-
-    async fn step(&mut self, k: Tick, t: f64) {
-        self.out.clear();
-        let out = &mut self.out;
         self.role.on_tick(k, &mut |f| out.push(f));
         self.send_out(t).await;
         let events = self.role.events();
@@ -165,39 +96,49 @@ impl Loop {
         self.logged = events.len();
     }
 
+    async fn send_out(&mut self, t: f64) {
+        for f in &self.out {
+            self.port.send(t, *f).await;
+        }
+    }
+
     async fn safe_state(&mut self, t: f64) {
         self.out.clear();
         let out = &mut self.out;
         self.role.on_safe_state(&mut |f| out.push(f));
-        self.send_out(t).await;
-        tracing::info!("safe state sent");
+        if !self.out.is_empty() {
+            self.send_out(t).await;
+            tracing::info!("safe state sent");
+        }
     }
 }
 
 pub async fn role_task(role: Box<dyn Role>, port: Port, mut s: TaskSetup) -> TaskReport {
+    let tick_us = (s.tick.as_micros() as u64).max(1);
+    let stamping = match s.epoch.kind {
+        ClockKind::Virtual => Stamping::sender_ticks(tick_us),
+        ClockKind::Real => Stamping::arrival(tick_us),
+    };
     let mut l = Loop {
         role,
         port,
-        pending: None,
+        handover: Handover::new(stamping),
         out: Vec::with_capacity(256),
         logged: 0,
         bus_off_seen: 0,
-        silenced: false,
-        tick_us: (s.tick.as_micros() as u64).max(1),
     };
     let ticker = match s.follow.take() {
         Some((f, slot)) => Ok(Ticker::following(s.epoch, s.tick, f, slot)),
         None => Ticker::with_phase(s.epoch, s.tick, s.phase),
     };
     let mut ticker = match ticker {
-        Ok(t) => t,
+        Ok(t) => match s.gate.take() {
+            Some((tap, slot)) => t.gated(tap, slot),
+            None => t,
+        },
         Err(e) => {
-            return report(
-                l,
-                LatencyStats::default(),
-                0,
-                Some(format!("tick timer: {e}")),
-            );
+            let error = Some(format!("tick timer: {e}"));
+            return report(l, LatencyStats::default(), 0, error);
         }
     };
     let (mut ticks, mut last_t, mut error) = (0, 0.0, None);
@@ -215,29 +156,13 @@ pub async fn role_task(role: Box<dyn Role>, port: Port, mut s: TaskSetup) -> Tas
                 break;
             }
         };
-        let k = Tick(tk.k);
-        if s.lateness.misses(k) {
-            ticker.stats.missed += 1;
-            continue;
-        }
         (last_t, ticks) = (tk.t_s, ticks + 1);
-        l.receive(&s.epoch, k);
-        if s.silent_at.is_some_and(|at| k >= at) {
-            if !l.silenced {
-                l.silenced = true;
-                tracing::info!(
-                    k = k.0,
-                    "falls silent as planned (a --fault, or the driver at the timeline's end)"
-                );
-            }
-            continue;
-        }
-        l.step(k, tk.t_s).await;
+        l.step(&s.epoch, Tick(tk.k), tk.t_s).await;
         if *s.stop.borrow() != Stop::Run {
             break;
         }
     }
-    if *s.stop.borrow() == Stop::Shutdown && !l.silenced {
+    if *s.stop.borrow() == Stop::Shutdown {
         l.safe_state(last_t).await;
     }
     report(l, ticker.stats, ticks, error)
@@ -247,6 +172,8 @@ fn report(l: Loop, latency: LatencyStats, ticks: u64, error: Option<String>) -> 
     TaskReport {
         role: l.role.report(),
         latency,
+        bus_id: l.port.bus_id(),
+        forged_acted: None,
         port: l.port.stats,
         ticks,
         error,

@@ -27,7 +27,9 @@ impl Watching {
             log.write(s);
         }
         self.node_time = s.t_s;
-        self.mon.on(s.t_s, &s.frame, s.forged);
+        if self.mon.on(s.t_s, &s.frame) {
+            self.port.acted(s);
+        }
         if self.keep_ids.contains(&s.frame.id) {
             self.kept.push((s.t_s, s.frame));
         }

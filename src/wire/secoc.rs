@@ -25,7 +25,7 @@
 use super::MessageDef;
 use super::frame::Frame;
 use aes::Aes128;
-use cmac::{Cmac, KeyInit, Mac};
+use cmac::{Cmac, Mac};
 use std::fmt;
 
 /// The freshness value's bytes on the wire (its low 16 bits).

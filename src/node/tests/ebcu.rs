@@ -172,9 +172,9 @@ fn a_forged_frame_that_passes_every_check_is_counted_as_acted_on() {
         .find(|s| s.from == Some(CCU) && s.frame.id == id)
         .map(|s| s.frame)
         .unwrap();
-    assert_eq!(b.roles[EBCU01].report().forged_acted, 0);
+    assert_eq!(b.injected_acted(EBCU01), 0);
     b.inject(copy);
     b.step_with(|_, s| !(s.from == Some(CCU) && s.frame.id == id));
-    assert_eq!(b.roles[EBCU01].report().forged_acted, 1);
-    assert_eq!(b.roles[EBCU02].report().forged_acted, 1);
+    assert_eq!(b.injected_acted(EBCU01), 1);
+    assert_eq!(b.injected_acted(EBCU02), 1);
 }

@@ -70,7 +70,7 @@ fn every_role_receives_only_what_the_dbc_says_its_node_receives() {
     let roles = plan.build(&cfg).unwrap();
     assert_eq!(roles.len(), 1 + 1 + 8 + 16 + 1);
     let mut total = 0;
-    for (r, _) in &roles {
+    for r in &roles {
         let node = r.id().dbc_node();
         for id in r.rx_ids() {
             let m = MessageDef::by_id(id).unwrap();
@@ -87,8 +87,8 @@ fn every_role_receives_only_what_the_dbc_says_its_node_receives() {
     // A TCU hears its unit's command and the motion: not the 100-odd IDs of a 24-car bus.
     let tcu = roles
         .iter()
-        .find(|(r, _)| r.id() == RoleId::Tcu(2))
+        .find(|r| r.id() == RoleId::Tcu(2))
         .unwrap();
-    assert_eq!(tcu.0.rx_ids().len(), 2);
+    assert_eq!(tcu.rx_ids().len(), 2);
     assert!(total < 120, "{total}");
 }

@@ -1,0 +1,134 @@
+//! The test bench's instruments on one [`Tap`], part of the I/O shell: EN 50159's man in the
+//! middle (`wire::threat`), the seeded order of a tick's senders (`arbiter`), the stalls and
+//! missed ticks of a late host, and the ledger of injections: which ports inject (the capture
+//! and babblers' port, and the man in the middle), and which of their frames a receiver acted
+//! on where the frame's sender runs here. An injected frame of a sender that does not run here
+//! (a desk log replayed as the rig's desk) is an input, not a forgery.
+
+use super::arbiter::Stage;
+use super::bus::Stamped;
+use super::tap::{TAP_ORIGIN, Tap};
+use crate::node::Tick;
+use crate::wire::threat::Attacker;
+
+/// Seeded lateness: each tick is missed with probability `p`, never more than `max_run` in a row.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Jitter {
+    pub p: f64,
+    pub seed: u64,
+    pub max_run: u32,
+}
+
+/// splitmix64: a tiny, well-known generator, enough to draw missed ticks reproducibly.
+fn splitmix(state: &mut u64) -> u64 {
+    *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    let mut z = *state;
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// When a role's task is late on purpose.
+#[derive(Debug, Clone, Default)]
+pub struct Lateness {
+    /// Ticks missed: `[from, to)`.
+    pub stalls: Vec<(Tick, Tick)>,
+    pub jitter: Option<Jitter>,
+    state: u64,
+    run: u32,
+}
+
+impl Lateness {
+    pub fn new(stalls: Vec<(Tick, Tick)>, jitter: Option<Jitter>, stream: u64) -> Self {
+        let state = jitter.map_or(0, |j| j.seed ^ stream.wrapping_mul(0xD6E8_FEB8_6659_FD93));
+        Self {
+            stalls,
+            jitter,
+            state,
+            run: 0,
+        }
+    }
+
+    /// Whether tick `k` is missed.
+    fn misses(&mut self, k: Tick) -> bool {
+        if self.stalls.iter().any(|(a, b)| k >= *a && k < *b) {
+            return true;
+        }
+        let Some(j) = self.jitter else { return false };
+        let draw = (splitmix(&mut self.state) >> 11) as f64 / (1u64 << 53) as f64;
+        let miss = draw < j.p && self.run < j.max_run;
+        self.run = if miss { self.run + 1 } else { 0 };
+        miss
+    }
+}
+
+/// Every instrument a run asked for.
+#[derive(Debug, Default)]
+pub(super) struct Instruments {
+    pub(super) attacker: Option<Attacker>,
+    pub(super) shuffle: Option<Stage>,
+    /// Each role slot's lateness.
+    pub(super) late: Vec<Lateness>,
+    /// The bus ports whose frames are injections.
+    pub(super) injectors: Vec<usize>,
+    /// By CAN ID: its sender runs here (an injection of it acted on is a forgery).
+    pub(super) runs_here: Vec<bool>,
+    /// By bus port: the forged frames its reader acted on.
+    forged: Vec<(usize, u64)>,
+}
+
+impl Instruments {
+    fn injected(&self, from: usize) -> bool {
+        from == TAP_ORIGIN || self.injectors.contains(&from)
+    }
+
+    fn put(stage: &mut Option<Stage>, s: Stamped, put: &mut dyn FnMut(Stamped)) {
+        match stage {
+            Some(st) => st.hold(s, put),
+            None => put(s),
+        }
+    }
+}
+
+impl Tap for Instruments {
+    fn sent(&mut self, s: Stamped, put: &mut dyn FnMut(Stamped)) {
+        let injected = self.injected(s.from);
+        let Some(a) = &mut self.attacker else {
+            return Self::put(&mut self.shuffle, s, put);
+        };
+        for &(t_us, frame, made) in a.on_send(crate::wire::us_of(s.t_s), s.frame, injected) {
+            // What the man in the middle made comes from no port: its sender hears it too.
+            let from = if made && !injected { TAP_ORIGIN } else { s.from };
+            let t_s = t_us as f64 / 1e6;
+            Self::put(&mut self.shuffle, Stamped { t_s, frame, from }, put);
+        }
+    }
+
+    fn release(&mut self, now_s: Option<f64>, put: &mut dyn FnMut(Stamped)) {
+        if let Some(st) = &mut self.shuffle {
+            st.release_before(now_s, put);
+        }
+    }
+
+    fn wakes(&mut self, slot: usize, k: Tick) -> bool {
+        self.late.get_mut(slot).is_none_or(|l| !l.misses(k))
+    }
+
+    fn acted(&mut self, port: usize, s: &Stamped) {
+        let spoken_for = self.runs_here.get(s.frame.id as usize) == Some(&true);
+        if !(spoken_for && self.injected(s.from)) {
+            return;
+        }
+        match self.forged.iter_mut().find(|(p, _)| *p == port) {
+            Some((_, n)) => *n += 1,
+            None => self.forged.push((port, 1)),
+        }
+    }
+
+    fn injected_acted(&self, port: usize) -> u64 {
+        self.forged
+            .iter()
+            .find(|(p, _)| *p == port)
+            .map_or(0, |(_, n)| *n)
+    }
+}
