@@ -97,9 +97,7 @@ fn frames_to_every_role(n: u64) {
         scenario: Scenario::constant(emu_brake::model::curves::BrakeLevel::Service(7), 1e6),
         faults: Vec::new(),
     };
-    let roles = plan
-        .build(&cfg)
-        .unwrap();
+    let roles = plan.build(&cfg).unwrap();
     let mut bus = Lockstep::new(roles);
     let mut i = 0u64;
     campaign("frames to every role", n, |rng| {

@@ -84,9 +84,7 @@ fn steady_ticks_of_every_role_allocate_nothing() {
         scenario: Scenario::emergency(600.0),
         faults: Vec::new(),
     };
-    let roles: Vec<Box<dyn Role>> = plan
-        .build(&cfg)
-        .unwrap();
+    let roles: Vec<Box<dyn Role>> = plan.build(&cfg).unwrap();
     assert_eq!(roles.len(), 8, "driver, CCU, 2 EBCUs, 3 TCUs, vehicle");
     let mut bus = Lockstep::new(roles);
     // 500 ticks to settle: the EB latch, the application and every heartbeat's first frame.

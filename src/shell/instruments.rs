@@ -98,7 +98,11 @@ impl Tap for Instruments {
         };
         for &(t_us, frame, made) in a.on_send(crate::wire::us_of(s.t_s), s.frame, injected) {
             // What the man in the middle made comes from no port: its sender hears it too.
-            let from = if made && !injected { TAP_ORIGIN } else { s.from };
+            let from = if made && !injected {
+                TAP_ORIGIN
+            } else {
+                s.from
+            };
             let t_s = t_us as f64 / 1e6;
             Self::put(&mut self.shuffle, Stamped { t_s, frame, from }, put);
         }

@@ -5,11 +5,11 @@
 
 use super::bus::{Port, PortStats, VirtualBus};
 use super::clock::{ClockKind, Epoch, LatencyStats};
+use super::instruments::{Instruments, Jitter, Lateness};
 use super::log::BusLog;
 use super::options::{BusChoice, RunOptions};
 pub use super::report::RunReport;
 use super::shared::SharedSocket;
-use super::instruments::{Instruments, Jitter, Lateness};
 use super::tap::SharedTap;
 use super::task::{TaskReport, TaskSetup, role_task};
 use super::watching::Watching;
@@ -213,7 +213,9 @@ fn instruments(
         .enumerate()
         .map(|(i, r)| lateness(cfg, opts, r.id(), i as u64))
         .collect();
-    let any_late = late.iter().any(|l| !l.stalls.is_empty() || l.jitter.is_some());
+    let any_late = late
+        .iter()
+        .any(|l| !l.stalls.is_empty() || l.jitter.is_some());
     let injects = opts.inject.is_some() || !opts.babblers.is_empty();
     if ins.attacker.is_none() && ins.shuffle.is_none() && !any_late && !injects {
         return Ok(None);
@@ -241,7 +243,11 @@ fn usable(opts: &RunOptions) -> Result<(), RunError> {
     Ok(())
 }
 
-type Clocks<'a> = (&'a watch::Receiver<Stop>, Option<super::ticks::Follow>, Option<SharedTap>);
+type Clocks<'a> = (
+    &'a watch::Receiver<Stop>,
+    Option<super::ticks::Follow>,
+    Option<SharedTap>,
+);
 
 /// One task a role, each in its span.
 fn spawn_roles(
@@ -298,7 +304,10 @@ pub async fn run(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, RunEr
         inject: inject_port,
     } = open_ports(&opts, &vbus, roles.iter().map(|r| r.rx_ids()))?;
     if let (Some(i), Some(id)) = (&ins, inject_port.bus_id()) {
-        i.lock().unwrap_or_else(PoisonError::into_inner).injectors.push(id);
+        i.lock()
+            .unwrap_or_else(PoisonError::into_inner)
+            .injectors
+            .push(id);
     }
     for p in ports.iter_mut().chain([&mut mon_port]) {
         p.set_epoch_unix(epoch.unix_s);
@@ -306,7 +315,10 @@ pub async fn run(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, RunEr
     let logs = open_logs(&opts, &epoch)?;
     let (stop_tx, stop_rx) = watch::channel(Stop::Run);
     let follow = super::ticks::spawn_clocks(&opts, epoch, &stop_rx)?;
-    let gate = tap.clone().filter(|_| ins.as_ref().is_some_and(|i| i.lock().is_ok_and(|i| !i.late.is_empty())));
+    let gate = tap.clone().filter(|_| {
+        ins.as_ref()
+            .is_some_and(|i| i.lock().is_ok_and(|i| !i.late.is_empty()))
+    });
     let handles = spawn_roles(&opts, epoch, roles, ports, (&stop_rx, follow.clone(), gate));
     // The pacer ticks for as long as a role follows it.
     drop(follow);
@@ -340,7 +352,8 @@ pub async fn run(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, RunEr
     w.drain(epoch)?;
     let monitor_forged = ledger(&opts, tap.as_ref(), &mut tasks, w.port.bus_id());
     let mut r = report(&model, w, tasks, wall.elapsed().as_secs_f64());
-    r.forged_acted = monitor_forged.map(|m| m + r.tasks.iter().filter_map(|t| t.forged_acted).sum::<u64>());
+    r.forged_acted =
+        monitor_forged.map(|m| m + r.tasks.iter().filter_map(|t| t.forged_acted).sum::<u64>());
     r.cpu_s = super::clock::process_cpu_s() - cpu0;
     r.rss_kb = (rss0, super::clock::process_rss_kb());
     r.injected = injected;

@@ -1,18 +1,57 @@
-//! Issue 15's subset of the threat campaign on vcan0: a babbling idiot from can-utils' cangen.
+//! The threat campaign's subset on vcan0 (issues 15 and 29): babbling idiots from can-utils'
+//! cangen, and canplayer replaying another run's whole capture.
 
 use super::*;
 
-/// A 7N stop from 80 km/h (short: the guest's time is the full suite's critical path) with `cangen args` babbling from 1 s on; gives the report.
-fn stop_with_babbler(cangen: &[&str]) -> serde_json::Value {
+const STOP: [&str; 4] = ["--level", "7N", "--v0", "80"];
+
+/// A 7N stop from 80 km/h (short: the guest's time is the full suite's critical path), its
+/// own capture to `cap`, with one cangen a `babblers` entry babbling from 1 s on.
+fn stop_with_babblers(babblers: &[&[&str]], cap: &str) -> serde_json::Value {
     let i = iface();
-    let node = spawn_node(&["--level", "7N", "--v0", "80"]);
+    let node = spawn_node(&[&STOP[..], &["--candump", cap]].concat());
     std::thread::sleep(Duration::from_secs(1));
-    let mut args = vec![i.as_str()];
-    args.extend_from_slice(cangen);
-    let babbler = spawn_tool("cangen", &args, &out_dir().join("cangen.txt"));
+    let tools: Vec<Child> = babblers
+        .iter()
+        .enumerate()
+        .map(|(n, b)| {
+            let args = [&[i.as_str()][..], b].concat();
+            spawn_tool("cangen", &args, &out_dir().join(format!("cangen{n}.txt")))
+        })
+        .collect();
     let report = finish(node);
-    stop_tool(babbler);
+    tools.into_iter().for_each(stop_tool);
     report
+}
+
+/// The data of every UnitBrakeCommand_01 frame in a capture (its pressures and modes, after
+/// the E2E CRC and counter and before the SecOC trailer, whose freshness and MAC are the
+/// run's own), in bus order.
+fn unit_command_stream(cap: &str) -> Vec<Vec<u8>> {
+    let text = std::fs::read_to_string(cap).unwrap();
+    let id = emu_brake::wire::sig::unit_brake_command::IDS[0];
+    emu_brake::wire::candump::parse(&text)
+        .unwrap()
+        .into_iter()
+        .filter(|f| f.id == id)
+        .map(|f| f.data[2..8].to_vec())
+        .collect()
+}
+
+/// The stream is the clean run's, frame for frame (a frame a tick).
+fn same_stream(cap: &str, clean: &[Vec<u8>], what: &str) {
+    let got = unit_command_stream(cap);
+    let first_diff = got.iter().zip(clean).position(|(a, b)| a != b);
+    assert_eq!(
+        first_diff, None,
+        "{what}: UnitBrakeCommand_01 differs from the clean run's at frame {first_diff:?}"
+    );
+    assert!(
+        got.len().abs_diff(clean.len()) <= 2 && got.len() > 2_000,
+        "{what}: {} frames against the clean run's {}",
+        got.len(),
+        clean.len()
+    );
 }
 
 fn same_stop(j: &serde_json::Value, clean: &serde_json::Value, what: &str) {
@@ -25,20 +64,66 @@ fn same_stop(j: &serde_json::Value, clean: &serde_json::Value, what: &str) {
     assert!(((b - a) / a).abs() < 0.005, "{what}: {b} m vs clean {a} m");
 }
 
+/// Issue 29: cangen babbling CAN FD frames of each safety message's length and kind, random
+/// data, 200 frames/s on each of DriverCommandAuth, BrakeCommand, UnitBrakeCommand_02,
+/// ElectricBrakeFeedback_02 and VehicleMotion, and classic frames on the rig's DriverCommand,
+/// all at once: their MACs fail (or, on the rig's desk, which this node's own desk replaces,
+/// nothing takes them), so the stop and the UnitBrakeCommand_01 stream, which no one babbles
+/// on, are the clean run's, tick for tick; then a 5 000 frames/s flood of random IDs,
+/// lengths and data changes nothing either.
 #[test]
 #[ignore = "needs a vcan interface: scripts/test.sh runs it (directly or in the QEMU guest)"]
-fn a_cangen_babbler_on_brake_command_takes_over_nothing() {
-    let clean = node(&["--level", "7N", "--v0", "80"]);
-    // 1 000 random frames/s of BrakeCommand's length on its ID: about 4 a second pass the CRC.
-    let j = stop_with_babbler(&["-g", "1", "-I", "100", "-L", "3", "-D", "r"]);
-    same_stop(&j, &clean, "cangen on BrakeCommand");
-    let i = j["intrusions"].as_array().unwrap();
-    let bc = i
-        .iter()
-        .find(|x| x["message"] == "BrakeCommand")
-        .expect("diagnosed");
-    assert!(bc["frames"].as_u64().unwrap() > 5_000, "{bc}");
-    // Random IDs, lengths and data at 5 000 frames/s: no false reaction either.
-    let j = stop_with_babbler(&["-g", "0.2", "-I", "r", "-L", "r", "-D", "r"]);
+fn cangen_babblers_on_every_safety_id_take_over_nothing() {
+    let out = out_dir();
+    let path = |n: &str| out.join(n).to_str().unwrap().to_string();
+    let clean = node(&[&STOP[..], &["--candump", &path("clean.log")]].concat());
+    let stream = unit_command_stream(&path("clean.log"));
+    let fd = |id: &'static str, len: &'static str| -> Vec<&'static str> {
+        vec!["-f", "-g", "5", "-I", id, "-L", len, "-D", "r"]
+    };
+    let babblers: Vec<Vec<&str>> = vec![
+        fd("081", "12"),
+        fd("100", "12"),
+        fd("141", "16"),
+        fd("181", "16"),
+        fd("170", "16"),
+        vec!["-g", "5", "-I", "080", "-L", "3", "-D", "r"],
+    ];
+    let refs: Vec<&[&str]> = babblers.iter().map(Vec::as_slice).collect();
+    let j = stop_with_babblers(&refs, &path("babbled.log"));
+    same_stop(&j, &clean, "cangen on every safety ID");
+    same_stream(&path("babbled.log"), &stream, "cangen on every safety ID");
+    let refused = j["e2e_rejections"]["unauthentic"].as_u64().unwrap();
+    assert!(refused > 10_000, "the babblers' frames fail their MAC: {j}");
+    for m in ["DriverCommandAuth", "BrakeCommand", "VehicleMotion"] {
+        let i = j["intrusions"].as_array().unwrap();
+        assert!(i.iter().any(|x| x["message"] == m), "{m} diagnosed: {i:?}");
+    }
+    let j = stop_with_babblers(
+        &[&["-g", "0.2", "-I", "r", "-L", "r", "-D", "r"]],
+        &path("flood.log"),
+    );
     same_stop(&j, &clean, "cangen on random IDs");
+    same_stream(&path("flood.log"), &stream, "cangen on random IDs");
+    // A real bus does not say who sent a frame: the report says it does not know.
+    assert!(j["forged_acted"].is_null(), "{}", j["forged_acted"]);
+
+    // Another run's whole capture, replayed in phase by canplayer as this run starts: every
+    // frame of it is under freshness values older than this run's window, and is refused.
+    let node = spawn_node(&[&STOP[..], &["--candump", &path("replayed.log")]].concat());
+    let player = Command::new("canplayer")
+        .args(["-I", &path("clean.log")])
+        .spawn()
+        .expect("canplayer runs");
+    let j = finish(node);
+    stop_tool(player);
+    same_stop(&j, &clean, "canplayer replaying another run's capture");
+    same_stream(
+        &path("replayed.log"),
+        &stream,
+        "canplayer replaying another run's capture",
+    );
+    let r = &j["e2e_rejections"];
+    let refused = r["stale"].as_u64().unwrap() + r["unauthentic"].as_u64().unwrap();
+    assert!(refused > 5_000, "the replayed frames are refused: {r}");
 }

@@ -85,10 +85,7 @@ fn every_role_receives_only_what_the_dbc_says_its_node_receives() {
         }
     }
     // A TCU hears its unit's command and the motion: not the 100-odd IDs of a 24-car bus.
-    let tcu = roles
-        .iter()
-        .find(|r| r.id() == RoleId::Tcu(2))
-        .unwrap();
+    let tcu = roles.iter().find(|r| r.id() == RoleId::Tcu(2)).unwrap();
     assert_eq!(tcu.rx_ids().len(), 2);
     assert!(total < 120, "{total}");
 }
