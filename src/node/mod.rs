@@ -11,6 +11,7 @@
 //! step, `model::unit::step`).
 
 pub mod ccu;
+pub mod config;
 pub mod driver;
 pub mod ebcu;
 pub mod event;

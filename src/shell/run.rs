@@ -5,7 +5,7 @@
 
 use super::bus::{Port, PortStats, VirtualBus};
 use super::clock::{ClockKind, Epoch, LatencyStats};
-use super::instruments::{Instruments, Jitter, Lateness};
+use super::instruments::{instruments, ledger};
 use super::log::BusLog;
 use super::options::{BusChoice, RunOptions};
 pub use super::report::RunReport;
@@ -16,7 +16,7 @@ use super::watching::Watching;
 use crate::model::{Model, trace};
 use crate::node::monitor::Monitor;
 use crate::node::plan::PlanError;
-use crate::node::{NodeConfig, NodeError, RoleId, RoleReport};
+use crate::node::{NodeError, RoleId, RoleReport};
 use crate::wire::e2e;
 use std::sync::{Arc, Mutex, PoisonError};
 use std::time::Duration;
@@ -169,70 +169,6 @@ fn open_logs(opts: &RunOptions, epoch: &Epoch) -> Result<Vec<BusLog>, RunError> 
         .collect()
 }
 
-/// When a role's task is made late: the stalls that hold it, and the seeded jitter.
-fn lateness(cfg: &NodeConfig, opts: &RunOptions, role: RoleId, stream: u64) -> Lateness {
-    let stalls = opts
-        .stalls
-        .iter()
-        .filter(|s| s.holds(role))
-        .map(|s| (cfg.tick_at(s.at_s), cfg.tick_at(s.at_s + s.ms / 1000.0)))
-        .collect();
-    let jitter = opts.miss_ticks.map(|(p, seed)| Jitter {
-        p,
-        seed,
-        // Never as many in a row as the timeout: that would be a sender silent for N cycles.
-        max_run: opts.timeout_ticks.saturating_sub(1),
-    });
-    Lateness::new(stalls, jitter, stream)
-}
-
-/// The instruments a run asks for, on one tap: `None` if it asks for none. The roles'
-/// lateness is by slot, the injections are judged against the IDs the roles send.
-fn instruments(
-    cfg: &NodeConfig,
-    opts: &RunOptions,
-    roles: &[Box<dyn crate::node::Role>],
-) -> Result<Option<Instruments>, RunError> {
-    let virtual_only = |what: &str| -> Result<(), RunError> {
-        match &opts.bus {
-            BusChoice::Virtual => Ok(()),
-            BusChoice::Iface(_) => Err(RunError::Usage(format!("{what}: it needs --bus virtual"))),
-        }
-    };
-    let mut ins = Instruments::default();
-    if let Some(a) = &opts.attack {
-        virtual_only("a threat run stands in the middle of the virtual bus")?;
-        ins.attacker = Some(crate::wire::threat::Attacker::new(*a));
-    }
-    if let Some(seed) = opts.shuffle_senders {
-        virtual_only("--shuffle-senders orders the virtual bus's frames")?;
-        ins.shuffle = Some(super::arbiter::Stage::new(seed, opts.tick_s));
-    }
-    let late: Vec<Lateness> = roles
-        .iter()
-        .enumerate()
-        .map(|(i, r)| lateness(cfg, opts, r.id(), i as u64))
-        .collect();
-    let any_late = late
-        .iter()
-        .any(|l| !l.stalls.is_empty() || l.jitter.is_some());
-    let injects = opts.inject.is_some() || !opts.babblers.is_empty();
-    if ins.attacker.is_none() && ins.shuffle.is_none() && !any_late && !injects {
-        return Ok(None);
-    }
-    ins.late = if any_late { late } else { Vec::new() };
-    let ids: Vec<RoleId> = roles.iter().map(|r| r.id()).collect();
-    let mut runs_here = vec![false; 0x800];
-    for m in crate::wire::MESSAGES {
-        let sender = crate::node::keys::sender(m.id, &cfg.model);
-        if let (Some(x), Some(s)) = (runs_here.get_mut(m.id as usize), sender) {
-            *x = ids.contains(&s);
-        }
-    }
-    ins.runs_here = runs_here;
-    Ok(Some(ins))
-}
-
 /// What a run cannot do: the virtual clock on a real bus.
 fn usable(opts: &RunOptions) -> Result<(), RunError> {
     if opts.clock == ClockKind::Virtual && matches!(opts.bus, BusChoice::Iface(_)) {
@@ -358,28 +294,6 @@ pub async fn run(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, RunEr
     r.rss_kb = (rss0, super::clock::process_rss_kb());
     r.injected = injected;
     Ok(r)
-}
-
-/// The injected frames of a sender that runs here that each task acted on, from the tap's
-/// ledger (none injected: 0); the monitor's. Unknown (`None`) on a real bus, which does not
-/// know who sent a frame.
-fn ledger(
-    opts: &RunOptions,
-    tap: Option<&SharedTap>,
-    tasks: &mut [TaskReport],
-    monitor: Option<usize>,
-) -> Option<u64> {
-    if !matches!(opts.bus, BusChoice::Virtual) {
-        return None;
-    }
-    let of = |port: Option<usize>| match (tap, port) {
-        (Some(t), Some(p)) => t.lock().injected_acted(p),
-        _ => 0,
-    };
-    for t in tasks.iter_mut() {
-        t.forged_acted = Some(of(t.bus_id));
-    }
-    Some(of(monitor))
 }
 
 fn failed_task(e: &tokio::task::JoinError) -> TaskReport {
