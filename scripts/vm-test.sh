@@ -12,8 +12,11 @@
 #
 # Environment: EMU_BRAKE_VM_TIMEOUT (s, default 1500), EMU_BRAKE_VM_MODULES (a folder of the four
 # .ko files, to use instead of the kernel package's), EMU_BRAKE_VM_HOGS (CPU hogs to run on the
-# host while the guest runs, default 0: the suite must pass with them).
+# host while the guest runs, default 0: the suite must pass with them), EMU_BRAKE_VM_CPU (QEMU's
+# CPU model, default qemu64, which has no AES instructions: the MAC runs in software; `max` gives
+# the guest AES-NI, as a rig's x86 or ARMv8 CPU has).
 set -euo pipefail
+cpu=${EMU_BRAKE_VM_CPU:-qemu64}
 cd "$(dirname "$0")/.."
 top=$PWD
 cache=.cache/vm
@@ -182,7 +185,7 @@ done
 trap '[ ${#hog_pids[@]} -eq 0 ] || kill "${hog_pids[@]}" 2>/dev/null' EXIT
 [ "$hogs" -eq 0 ] || echo "vm-test: $hogs CPU hogs running on the host" >&2
 start=$(date +%s)
-timeout "${EMU_BRAKE_VM_TIMEOUT:-1500}" qemu-system-x86_64 -accel tcg -icount shift=0,sleep=off,align=off \
+timeout "${EMU_BRAKE_VM_TIMEOUT:-1500}" qemu-system-x86_64 -accel tcg -cpu "$cpu" -icount shift=0,sleep=off,align=off \
   -smp 1 -m 1536 -nographic -no-reboot \
   -kernel "$vmlinuz" -initrd "$cache/initrd.gz" -append "console=ttyS0 quiet panic=-1" \
   < /dev/null > "$console" 2>&1 || true

@@ -7,7 +7,10 @@ use common::json;
 
 #[test]
 fn every_threat_is_caught_and_no_forged_frame_is_acted_on() {
-    let rows = json(&common::validation_7n_args("threats", &["--json"]));
+    let rows = json(&common::validation_7n_args(
+        "threats",
+        &["--rows", "threats", "--json"],
+    ));
     let rows = rows.as_array().unwrap();
     assert_eq!(rows.len(), 7 * 6);
     for r in rows {
@@ -70,6 +73,67 @@ fn the_matrix_is_printed_as_a_table() {
         6
     );
     assert!(out.contains("forged frames acted on, in all: 0"), "{out}");
+}
+
+/// Issue 29's rows: the bus recorded and replayed 1-3 ticks late (and into a stalled sender's
+/// silence), another run's capture in phase from the first tick, and a run under another key
+/// with the same session. None passes, on either clock (the real one with `--ignored`: each
+/// stop takes its own 40 s).
+fn replays_are_refused(clock: &str) {
+    let rows = json(&common::validation_7n_args(
+        "threats",
+        &["--rows", "replays", "--clock", clock, "--json"],
+    ));
+    let rows = rows.as_array().unwrap();
+    assert_eq!(rows.len(), 6, "{rows:?}");
+    for r in rows {
+        let what = format!("{} ({clock} clock)", r["threat"]);
+        assert_eq!(r["forged_acted"], 0, "{what}: {r}");
+        assert_eq!(r["message"], "every ID");
+        assert!(r["reactions"].as_array().unwrap().is_empty(), "{what}: {r}");
+        let delta = r["delta_pct"].as_f64().unwrap();
+        assert!(delta.abs() <= 0.5, "{what}: {delta} %");
+        let caught = r["defences"].to_string();
+        let must = if r["threat"].as_str().unwrap().starts_with("replay") {
+            // Within the window a copy repeats a freshness value; past it, it is too old.
+            ["sequence", "freshness"]
+        } else {
+            ["MAC", "MAC"]
+        };
+        assert!(must.iter().any(|m| caught.contains(m)), "{what}: {caught}");
+    }
+}
+
+#[test]
+fn recordings_replayed_steer_nothing_on_the_virtual_clock() {
+    replays_are_refused("virtual");
+}
+
+#[test]
+#[ignore = "the real clock: six stops of 40 s each"]
+fn recordings_replayed_steer_nothing_on_the_real_clock() {
+    replays_are_refused("real");
+}
+
+#[test]
+fn the_campaigns_options_are_refused_by_name() {
+    for (args, says) in [
+        (
+            ["--rows", "some"],
+            "--rows `some`: expected all, threats or replays",
+        ),
+        (
+            ["--clock", "wall"],
+            "--clock `wall`: expected virtual or real",
+        ),
+    ] {
+        let o = common::run(&[&["threats"][..], &args].concat());
+        assert_eq!(o.status.code(), Some(2));
+        assert!(
+            String::from_utf8_lossy(&o.stderr).contains(says),
+            "{args:?}"
+        );
+    }
 }
 
 #[test]

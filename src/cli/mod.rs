@@ -12,6 +12,7 @@ mod output;
 mod outputs;
 mod params;
 mod progress;
+mod replays;
 mod scenario;
 mod simulate;
 mod threats;

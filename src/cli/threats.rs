@@ -1,16 +1,18 @@
 //! `threats`: the EN 50159 campaign. Each of the seven threats against each protected message
-//! family in turn, by a man in the middle on the virtual bus during a stop; a row each: the
-//! defence that caught it, the reaction and its latency, the stop against a clean one, and the
-//! forged frames acted on (the virtual bus knows each frame's true sender).
+//! family in turn, by a man in the middle on the virtual bus during a stop, then the replays of
+//! recordings (`replays`); a row each: the defence that caught it, the reaction and its latency,
+//! the stop against a clean one, and the forged frames acted on (the virtual bus's ledger).
 
 use super::node::run_error;
 use super::params::{ParamArgs, resolve};
 use super::{InputError, completed, print_json};
 use anyhow::Result;
 use clap::Args;
+use emu_brake::model::Model;
 use emu_brake::model::consist::CarKind;
 use emu_brake::node::role::DEFAULT_TIMEOUT_TICKS;
 use emu_brake::node::scenario::Scenario;
+use emu_brake::shell::clock::ClockKind;
 use emu_brake::shell::options::RunOptions;
 use emu_brake::shell::report::RunReport;
 use emu_brake::shell::run::run_blocking;
@@ -27,9 +29,35 @@ pub struct ThreatsArgs {
     /// When each attack starts, s of node time (it lasts 2 s).
     #[arg(long, default_value_t = 5.0, allow_negative_numbers = true)]
     pub at: f64,
+    /// `virtual` (the default) or `real`: the clock the campaign's runs keep, on the virtual
+    /// bus either way (on the real one each stop takes its own time).
+    #[arg(long, default_value = "virtual")]
+    pub clock: String,
+    /// `all` (the default), `threats` (the seven threats on each family) or `replays` (the
+    /// recordings of the bus replayed).
+    #[arg(long, default_value = "all")]
+    pub rows: String,
     /// Print the matrix as JSON.
     #[arg(long)]
     pub json: bool,
+}
+
+/// Which rows `--rows` asks for: the threats', the replays'.
+fn which_rows(rows: &str) -> Result<(bool, bool)> {
+    match rows {
+        "all" => Ok((true, true)),
+        "threats" => Ok((true, false)),
+        "replays" => Ok((false, true)),
+        o => Err(InputError(format!("--rows `{o}`: expected all, threats or replays")).into()),
+    }
+}
+
+fn clock_of(clock: &str) -> Result<ClockKind> {
+    match clock {
+        "virtual" => Ok(ClockKind::Virtual),
+        "real" => Ok(ClockKind::Real),
+        o => Err(InputError(format!("--clock `{o}`: expected virtual or real")).into()),
+    }
 }
 
 /// One protected family, by the instance attacked and the message masqueraded as it.
@@ -39,8 +67,8 @@ struct Target {
 }
 
 #[derive(Debug, Serialize)]
-struct Row {
-    threat: Threat,
+pub(super) struct Row {
+    threat: &'static str,
     message: &'static str,
     /// Which checks rejected frames: counter, timeout, CRC/Data ID, plausibility, sequence.
     defences: Vec<&'static str>,
@@ -144,15 +172,15 @@ fn defences(c: &e2e::Counts, clean: &e2e::Counts) -> Vec<&'static str> {
     .collect()
 }
 
-fn row(
-    threat: Threat,
-    t: &Target,
-    a: &Attack,
+/// A row: the run `r` of `what` on `message`, its attack from `from_s`, against `clean`.
+pub(super) fn row_of(
+    what: &'static str,
+    message: &'static str,
+    from_s: f64,
     r: &RunReport,
     clean: &RunReport,
     tick_s: f64,
 ) -> Row {
-    let from_s = a.from_us as f64 / 1e6;
     let base: Vec<String> = clean
         .events()
         .iter()
@@ -172,8 +200,8 @@ fn row(
         .collect();
     reactions.dedup();
     Row {
-        threat,
-        message: t.msg.name,
+        threat: what,
+        message,
         defences: defences(&r.e2e, &clean.e2e),
         latency_ticks: new
             .first()
@@ -197,6 +225,8 @@ pub fn threats(a: ThreatsArgs) -> Result<()> {
         ))
         .into());
     }
+    let (threat_rows, replay_rows) = which_rows(&a.rows)?;
+    let clock = clock_of(&a.clock)?;
     let model = Arc::new(p.model()?);
     let tick_s = 0.01;
     let targets = targets(model.consist.kinds())?;
@@ -209,36 +239,29 @@ pub fn threats(a: ThreatsArgs) -> Result<()> {
             p.run.t_max_s,
         );
         o.attack = attack;
+        o.clock = clock;
         o
     };
-    let clean = run_blocking(model.clone(), options(None)).map_err(run_error)?;
-    let clean = completed(clean, || "the clean stop".into())?;
-    if !clean.stopped {
-        return Err(InputError(format!(
-            "the clean run does not stop within --t-max {} s: the campaign judges each threat by its stop; expected a --t-max the stop fits in",
-            p.run.t_max_s
-        ))
-        .into());
-    }
-    if a.at + 2.0 > clean.stop_time_s {
-        return Err(InputError(format!(
-            "--at {}: the clean run stops at {:.2} s, and the 2 s attack must end by then; expected --at {:.2} or earlier",
-            a.at,
-            clean.stop_time_s,
-            clean.stop_time_s - 2.0
-        ))
-        .into());
-    }
+    let clean = clean_stop(&model, options(None), p.run.t_max_s, a.at)?;
     let mut rows = Vec::new();
     let progress = !a.json && std::io::IsTerminal::is_terminal(&std::io::stderr());
-    for (i, threat) in Threat::ALL.into_iter().enumerate() {
+    let threats = if threat_rows { &Threat::ALL[..] } else { &[] };
+    for (i, &threat) in threats.iter().enumerate() {
         for (j, t) in targets.iter().enumerate() {
             let att = attack(threat, t, a.at, tick_s, (i * 16 + j) as u64 + 1);
             let r = run_blocking(model.clone(), options(Some(att))).map_err(run_error)?;
             let r = completed(r, || {
                 format!("the run of {} on {}", threat.name(), t.msg.name)
             })?;
-            rows.push(row(threat, t, &att, &r, &clean, tick_s));
+            let from_s = att.from_us as f64 / 1e6;
+            rows.push(row_of(
+                threat.name(),
+                t.msg.name,
+                from_s,
+                &r,
+                &clean,
+                tick_s,
+            ));
             if progress {
                 eprint!(
                     "\rthreats: {} of {}",
@@ -247,6 +270,9 @@ pub fn threats(a: ThreatsArgs) -> Result<()> {
                 );
             }
         }
+    }
+    if replay_rows {
+        rows.extend(super::replays::rows(&model, &options(None), &clean, a.at)?);
     }
     if a.json {
         print_json(&rows)?;
@@ -260,6 +286,30 @@ pub fn threats(a: ThreatsArgs) -> Result<()> {
         eprintln!();
     }
     print_matrix(&rows, &clean)
+}
+
+/// The campaign's clean stop, refused if it does not stop in time or stops before the attack
+/// ends.
+fn clean_stop(model: &Arc<Model>, o: RunOptions, t_max_s: f64, at: f64) -> Result<RunReport> {
+    let clean = run_blocking(model.clone(), o).map_err(run_error)?;
+    let clean = completed(clean, || "the clean stop".into())?;
+    if !clean.stopped {
+        return Err(InputError(format!(
+            "the clean run does not stop within --t-max {} s: the campaign judges each threat by its stop; expected a --t-max the stop fits in",
+            t_max_s
+        ))
+        .into());
+    }
+    if at + 2.0 > clean.stop_time_s {
+        return Err(InputError(format!(
+            "--at {}: the clean run stops at {:.2} s, and the 2 s attack must end by then; expected --at {:.2} or earlier",
+            at,
+            clean.stop_time_s,
+            clean.stop_time_s - 2.0
+        ))
+        .into());
+    }
+    Ok(clean)
 }
 
 /// A campaign that could test nothing is refused: a level that does not stop. (An attack from
@@ -300,11 +350,7 @@ fn print_matrix(rows: &[Row], clean: &RunReport) -> Result<()> {
         writeln!(
             out,
             "| {} | {} | {caught} | {reaction} | {:.1} ({:+.2}) | {} |",
-            r.threat.name(),
-            r.message,
-            r.stop_m,
-            r.delta_pct,
-            r.forged_acted
+            r.threat, r.message, r.stop_m, r.delta_pct, r.forged_acted
         )?;
     }
     let forged: u64 = rows.iter().map(|r| r.forged_acted).sum();

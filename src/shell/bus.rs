@@ -26,6 +26,23 @@ pub struct Stamped {
     pub(super) from: usize,
 }
 
+/// Where a frame came from on the bus, and its ID: what a port's reader hands back for a
+/// frame it acted on ([`Port::acted`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Origin {
+    pub(super) from: usize,
+    pub(super) id: u32,
+}
+
+impl Stamped {
+    pub fn origin(&self) -> Origin {
+        Origin {
+            from: self.from,
+            id: self.frame.id,
+        }
+    }
+}
+
 /// What a port counted.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
 pub struct PortStats {
@@ -134,9 +151,9 @@ impl Port {
     }
 
     /// Its reader acted on `s`: a virtual bus's tap keeps the ledger; a real bus has none.
-    pub fn acted(&self, s: &Stamped) {
+    pub fn acted(&self, o: Origin) {
         if let Backend::Virtual { id, hub, .. } = &self.backend {
-            hub.acted(*id, s);
+            hub.acted(*id, o);
         }
     }
 

@@ -146,9 +146,9 @@ impl Hub {
     }
 
     /// The reader of `port` acted on `s`: the tap's ledger.
-    pub(super) fn acted(&self, port: usize, s: &Stamped) {
+    pub(super) fn acted(&self, port: usize, o: super::bus::Origin) {
         if let Some(tap) = &self.tap {
-            tap.lock().acted(port, s);
+            tap.lock().acted(port, o);
         }
     }
 

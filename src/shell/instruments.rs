@@ -6,7 +6,7 @@
 //! (a desk log replayed as the rig's desk) is an input, not a forgery.
 
 use super::arbiter::Stage;
-use super::bus::Stamped;
+use super::bus::{Origin, Stamped};
 use super::options::{BusChoice, RunOptions};
 use super::run::RunError;
 use super::tap::{SharedTap, TAP_ORIGIN, Tap};
@@ -121,9 +121,9 @@ impl Tap for Instruments {
         self.late.get_mut(slot).is_none_or(|l| !l.misses(k))
     }
 
-    fn acted(&mut self, port: usize, s: &Stamped) {
-        let spoken_for = self.runs_here.get(s.frame.id as usize) == Some(&true);
-        if !(spoken_for && self.injected(s.from)) {
+    fn acted(&mut self, port: usize, o: Origin) {
+        let spoken_for = self.runs_here.get(o.id as usize) == Some(&true);
+        if !(spoken_for && self.injected(o.from)) {
             return;
         }
         match self.forged.iter_mut().find(|(p, _)| *p == port) {

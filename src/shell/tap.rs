@@ -7,7 +7,7 @@
 //! read; a role's ticker asks [`Tap::wakes`]; a port tells [`Tap::acted`] which frames its
 //! reader acted on, from which the tap counts the injections acted on.
 
-use super::bus::Stamped;
+use super::bus::{Origin, Stamped};
 use crate::node::Tick;
 use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
 
@@ -27,8 +27,8 @@ pub trait Tap: Send {
     fn wakes(&mut self, _slot: usize, _k: Tick) -> bool {
         true
     }
-    /// The reader of bus port `port` acted on `s` (a receiver delivered it).
-    fn acted(&mut self, _port: usize, _s: &Stamped) {}
+    /// The reader of bus port `port` acted on the frame of `origin` (a receiver delivered it).
+    fn acted(&mut self, _port: usize, _origin: Origin) {}
     /// The injected frames of a sender that runs here that the reader of `port` acted on.
     fn injected_acted(&self, _port: usize) -> u64 {
         0

@@ -3,7 +3,7 @@
 //! bus; then log its new events. The task knows of no test: a stalled host is a tap on its
 //! ticker, an injection a tap on the bus.
 
-use super::bus::{Port, PortStats, Stamped};
+use super::bus::{Origin, Port, PortStats};
 use super::clock::{ClockKind, Epoch, LatencyStats, Ticker};
 use super::run::Stop;
 use super::tap::SharedTap;
@@ -35,14 +35,14 @@ struct PortInlet<'a> {
 }
 
 impl Inlet for PortInlet<'_> {
-    type Token = Stamped;
-    fn next(&mut self) -> Option<(u64, Frame, Stamped)> {
+    type Token = Origin;
+    fn next(&mut self) -> Option<(u64, Frame, Origin)> {
         let epoch = self.epoch;
         let s = self.port.try_recv(|| epoch.elapsed_s())?;
-        Some((crate::wire::us_of(s.t_s), s.frame, s))
+        Some((crate::wire::us_of(s.t_s), s.frame, s.origin()))
     }
-    fn acted(&mut self, s: Stamped) {
-        self.port.acted(&s);
+    fn acted(&mut self, o: Origin) {
+        self.port.acted(o);
     }
 }
 
@@ -63,7 +63,7 @@ pub struct TaskSetup {
 struct Loop {
     role: Box<dyn Role>,
     port: Port,
-    handover: Handover<Stamped>,
+    handover: Handover<Origin>,
     out: Vec<Frame>,
     logged: usize,
     bus_off_seen: u64,

@@ -28,7 +28,7 @@ impl Watching {
         }
         self.node_time = s.t_s;
         if self.mon.on(s.t_s, &s.frame) {
-            self.port.acted(s);
+            self.port.acted(s.origin());
         }
         if self.keep_ids.contains(&s.frame.id) {
             self.kept.push((s.t_s, s.frame));

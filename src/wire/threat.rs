@@ -24,6 +24,9 @@ pub enum Threat {
     Delay,
     /// Another message's frames sent under this ID.
     Masquerade,
+    /// A recording of the whole bus as it goes: every frame on every ID sent again `delay_us`
+    /// later (not one of `ALL`: it has no target).
+    Replay,
 }
 
 impl Threat {
@@ -46,6 +49,7 @@ impl Threat {
             Threat::Corruption => "corruption",
             Threat::Delay => "delay",
             Threat::Masquerade => "masquerade",
+            Threat::Replay => "replay",
         }
     }
 }
@@ -98,7 +102,7 @@ impl Attacker {
         // Held frames whose time has come go first (delay), and all of them once it is over.
         let over = t_us >= a.until_us;
         while let Some(&(due, h)) = self.held.front() {
-            let due_now = a.threat == Threat::Delay && due <= t_us;
+            let due_now = matches!(a.threat, Threat::Delay | Threat::Replay) && due <= t_us;
             if !(over || due_now) {
                 break;
             }
@@ -106,7 +110,10 @@ impl Attacker {
             self.out.push((t_us, h, true));
         }
         let active = (a.from_us..a.until_us).contains(&t_us) && !forged;
-        if active && f.id == a.target {
+        if active && a.threat == Threat::Replay {
+            self.out.push((t_us, f, false));
+            self.held.push_back((t_us + a.delay_us, f));
+        } else if active && f.id == a.target {
             self.on_target(t_us, f);
         } else if active && a.threat == Threat::Masquerade && f.id == a.source {
             self.out.push((t_us, f, false));
@@ -157,7 +164,7 @@ impl Attacker {
                 self.out.push((t_us, x, self.n.is_multiple_of(2)));
             }
             Threat::Delay => self.held.push_back((t_us + a.delay_us, f)),
-            Threat::Masquerade => self.out.push((t_us, f, false)),
+            Threat::Masquerade | Threat::Replay => self.out.push((t_us, f, false)),
         }
     }
 }
@@ -244,5 +251,37 @@ mod tests {
             .map(|x| (x.0, x.1.data[0]))
             .collect();
         assert_eq!(late, [(4_000, 1), (5_000, 2), (5_000, 3), (5_000, 4)]);
+    }
+
+    #[test]
+    fn a_replay_sends_every_frame_of_every_id_again_later_and_the_originals_on_time() {
+        let mut a = Attacker::new(attack(Threat::Replay));
+        let mut all = Vec::new();
+        for i in 0..7u64 {
+            let t = i * 1_000;
+            all.extend_from_slice(a.on_send(t, f(0x100, i as u8), false));
+            all.extend_from_slice(a.on_send(t, f(0x80, 0xA0 + i as u8), false));
+        }
+        let on_time: Vec<_> = all.iter().filter(|x| !x.2).map(|x| x.1.data[0]).collect();
+        assert_eq!(on_time.len(), 14, "every original, on time");
+        let copies: Vec<_> = all
+            .iter()
+            .filter(|x| x.2)
+            .map(|x| (x.0, x.1.id, x.1.data[0]))
+            .collect();
+        // Frames 1-4 of both IDs, each 2.5 ms later (at the first send after), all by the end.
+        assert_eq!(
+            copies,
+            [
+                (4_000, 0x100, 1),
+                (4_000, 0x80, 0xA1),
+                (5_000, 0x100, 2),
+                (5_000, 0x80, 0xA2),
+                (5_000, 0x100, 3),
+                (5_000, 0x80, 0xA3),
+                (5_000, 0x100, 4),
+                (5_000, 0x80, 0xA4),
+            ]
+        );
     }
 }

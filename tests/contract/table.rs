@@ -361,6 +361,8 @@ pub const OTHER_OPTIONS: &[(&str, &str, &str)] = &[
     ("run", "--shuffle-senders", "a seed: node_virtual"),
     ("run", "--session", "1 to 16 hex digits: inputs_cli"),
     ("run", "--rail", "dry, wet or low: adhesion_node"),
+    ("threats", "--clock", "virtual or real: threats_cli"),
+    ("threats", "--rows", "all, threats or replays: threats_cli"),
     ("simulate", "--rail", "dry, wet or low: adhesion"),
     ("scenario", "--iface", "an interface name, only written"),
     ("plot", "--title", "free text, only drawn"),

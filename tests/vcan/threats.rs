@@ -26,14 +26,15 @@ fn stop_with_babblers(babblers: &[&[&str]], cap: &str) -> serde_json::Value {
 
 /// The data of every UnitBrakeCommand_01 frame in a capture (its pressures and modes, after
 /// the E2E CRC and counter and before the SecOC trailer, whose freshness and MAC are the
-/// run's own), in bus order.
+/// run's own), in bus order. A random-ID flood's classic frames that land on its ID are not
+/// of its kind and length, and are not its.
 fn unit_command_stream(cap: &str) -> Vec<Vec<u8>> {
     let text = std::fs::read_to_string(cap).unwrap();
     let id = emu_brake::wire::sig::unit_brake_command::IDS[0];
     emu_brake::wire::candump::parse(&text)
         .unwrap()
         .into_iter()
-        .filter(|f| f.id == id)
+        .filter(|f| f.id == id && f.fd && f.data.len() == 16)
         .map(|f| f.data[2..8].to_vec())
         .collect()
 }
