@@ -13,10 +13,10 @@
 # Environment: EMU_BRAKE_VM_TIMEOUT (s, default 1500), EMU_BRAKE_VM_MODULES (a folder of the four
 # .ko files, to use instead of the kernel package's), EMU_BRAKE_VM_HOGS (CPU hogs to run on the
 # host while the guest runs, default 0: the suite must pass with them), EMU_BRAKE_VM_CPU (QEMU's
-# CPU model, default qemu64, which has no AES instructions: the MAC runs in software; `max` gives
-# the guest AES-NI, as a rig's x86 or ARMv8 CPU has).
+# CPU model: `max`, the default, has AES-NI, as a rig's x86 or ARMv8 CPU has its AES
+# instructions; `qemu64` has none, and the MAC runs in software).
 set -euo pipefail
-cpu=${EMU_BRAKE_VM_CPU:-qemu64}
+cpu=${EMU_BRAKE_VM_CPU:-max}
 cd "$(dirname "$0")/.."
 top=$PWD
 cache=.cache/vm

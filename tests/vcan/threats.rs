@@ -24,24 +24,35 @@ fn stop_with_babblers(babblers: &[&[&str]], cap: &str) -> serde_json::Value {
     report
 }
 
-/// The data of every UnitBrakeCommand_01 frame in a capture (its pressures and modes, after
-/// the E2E CRC and counter and before the SecOC trailer, whose freshness and MAC are the
-/// run's own), in bus order. A random-ID flood's classic frames that land on its ID are not
-/// of its kind and length, and are not its.
-fn unit_command_stream(cap: &str) -> Vec<Vec<u8>> {
+/// Every UnitBrakeCommand_01 frame in a capture, whole, in bus order. A random-ID flood's
+/// classic frames that land on its ID are not of its kind and length, and are not its.
+fn unit_commands(cap: &str) -> Vec<Vec<u8>> {
     let text = std::fs::read_to_string(cap).unwrap();
     let id = emu_brake::wire::sig::unit_brake_command::IDS[0];
     emu_brake::wire::candump::parse(&text)
         .unwrap()
         .into_iter()
         .filter(|f| f.id == id && f.fd && f.data.len() == 16)
-        .map(|f| f.data[2..8].to_vec())
+        .map(|f| f.data)
         .collect()
+}
+
+/// Their data (the pressures and modes, after the E2E CRC and counter and before the SecOC
+/// trailer, whose freshness and MAC are the run's own).
+fn data_of(frames: &[Vec<u8>]) -> Vec<Vec<u8>> {
+    frames.iter().map(|f| f[2..8].to_vec()).collect()
+}
+
+fn unit_command_stream(cap: &str) -> Vec<Vec<u8>> {
+    data_of(&unit_commands(cap))
 }
 
 /// The stream is the clean run's, frame for frame (a frame a tick).
 fn same_stream(cap: &str, clean: &[Vec<u8>], what: &str) {
-    let got = unit_command_stream(cap);
+    same_frames(&unit_command_stream(cap), clean, what);
+}
+
+fn same_frames(got: &[Vec<u8>], clean: &[Vec<u8>], what: &str) {
     let first_diff = got.iter().zip(clean).position(|(a, b)| a != b);
     assert_eq!(
         first_diff, None,
