@@ -94,9 +94,14 @@ fn replays_are_refused(clock: &str) {
         let delta = r["delta_pct"].as_f64().unwrap();
         assert!(delta.abs() <= 0.5, "{what}: {delta} %");
         let caught = r["defences"].to_string();
-        let must = if r["threat"].as_str().unwrap().starts_with("replay") {
+        let threat = r["threat"].as_str().unwrap();
+        let must = if threat.starts_with("replay") {
             // Within the window a copy repeats a freshness value; past it, it is too old.
             ["sequence", "freshness"]
+        } else if threat.starts_with("another run") {
+            // Another session on the virtual clock; on the real one, every run's session is 0
+            // and its freshness the Unix time's ticks: the copy is authentic, and old.
+            ["MAC", "freshness"]
         } else {
             ["MAC", "MAC"]
         };

@@ -18,6 +18,7 @@ use emu_brake::model::Model;
 use emu_brake::node::RoleId;
 use emu_brake::node::keys::Keys;
 use emu_brake::node::plan::StallSpec;
+use emu_brake::shell::capture::CaptureReader;
 use emu_brake::shell::options::{InjectLog, RunOptions};
 use emu_brake::shell::report::RunReport;
 use emu_brake::shell::run::run_blocking;
@@ -43,20 +44,32 @@ fn replay(at_s: f64, tick_s: f64, ticks: u64) -> Attack {
     }
 }
 
-/// A clean run's capture to `path`; `keys` and `session` as given.
+/// A clean run's capture to `path`, `keys` and `session` as given; the capture to inject in
+/// phase: its first frame (its sender's first tick) at the first tick of the run it goes into
+/// (on the real clock a capture's times are Unix times).
 fn record(
     model: &Arc<Model>,
     mut o: RunOptions,
     path: &Path,
     keys: Keys,
     session: Option<u64>,
-) -> Result<()> {
+) -> Result<InjectLog> {
+    let tick_us = (o.tick_s * 1e6).round() as u64;
     o.captures = vec![path.to_path_buf()];
     o.keys = keys;
     o.session = session;
     let r = run_blocking(model.clone(), o).map_err(run_error)?;
     completed(r, || format!("the recording {}", path.display()))?;
-    Ok(())
+    let first = CaptureReader::open(path)
+        .map_err(|e| InputError(e.to_string()))?
+        .next()
+        .and_then(Result::ok)
+        .and_then(|f| f.time_us)
+        .ok_or_else(|| InputError(format!("the recording {}: no frame", path.display())))?;
+    Ok(InjectLog {
+        path: path.to_path_buf(),
+        t0_us: first.saturating_sub(tick_us),
+    })
 }
 
 fn judged(
@@ -102,29 +115,16 @@ pub(super) fn rows(
     let what = "replay, 1 tick late, the vehicle stalled 200 ms";
     rows.push(judged(model, o, what, clean, (at_s, tick_s))?);
     let other = dir.path().join("other-run.log");
-    record(model, base.clone(), &other, Keys::demo(), None)?;
     let mut o = base.clone();
-    o.inject = Some(InjectLog {
-        path: other,
-        t0_us: 0,
-    });
+    o.inject = Some(record(model, base.clone(), &other, Keys::demo(), None)?);
     let what = "another run's capture, in phase from the first tick";
     rows.push(judged(model, o, what, clean, (0.0, tick_s))?);
     let keyless = dir.path().join("other-key.log");
     let other_key = Keys::new(Some(Key([0x5A; 16])), Vec::new());
-    record(
-        model,
-        base.clone(),
-        &keyless,
-        other_key,
-        Some(SHARED_SESSION),
-    )?;
     let mut o = base.clone();
     o.session = Some(SHARED_SESSION);
-    o.inject = Some(InjectLog {
-        path: keyless,
-        t0_us: 0,
-    });
+    let shared = Some(SHARED_SESSION);
+    o.inject = Some(record(model, base.clone(), &keyless, other_key, shared)?);
     let what = "a masquerader without the key (same session), in phase";
     rows.push(judged(model, o, what, clean, (0.0, tick_s))?);
     Ok(rows)
