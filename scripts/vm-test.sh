@@ -14,7 +14,8 @@
 # .ko files, to use instead of the kernel package's), EMU_BRAKE_VM_HOGS (CPU hogs to run on the
 # host while the guest runs, default 0: the suite must pass with them), EMU_BRAKE_VM_CPU (QEMU's
 # CPU model: `max`, the default, has AES-NI, as a rig's x86 or ARMv8 CPU has its AES
-# instructions; `qemu64` has none, and the MAC runs in software).
+# instructions; `qemu64` has none, and the MAC runs in software), EMU_BRAKE_VM_FILTER (a test
+# name filter: only the suite's tests it matches run).
 set -euo pipefail
 cpu=${EMU_BRAKE_VM_CPU:-max}
 cd "$(dirname "$0")/.."
@@ -137,7 +138,7 @@ if [ "${EMU_BRAKE_VM_BENCH:-}" = 1 ]; then
   done
   guest_job+="true"
 else
-  guest_job="EMU_BRAKE_VCAN=vcan0 EMU_BRAKE_VCAN_OUT=/out EMU_BRAKE_VCAN_ICOUNT=1 RUST_BACKTRACE=1 $suite --ignored --test-threads=1 --nocapture"
+  guest_job="EMU_BRAKE_VCAN=vcan0 EMU_BRAKE_VCAN_OUT=/out EMU_BRAKE_VCAN_ICOUNT=1 RUST_BACKTRACE=1 $suite --ignored --test-threads=1 --nocapture ${EMU_BRAKE_VM_FILTER:-}"
 fi
 cat > "$root/init" <<INIT
 #!/bin/busybox sh
@@ -226,6 +227,10 @@ for name in ("paper", "validation", "24cars"):
         rejected = sum(j["e2e_rejections"].values())
         print(f"| {name} | {label} | {l['p50']:.0f} | {l['p99']:.0f} | {j['missed_ticks']} | {f['received']} | {f['sent']} | {cpu * 1000 / j['node_time_s']:.1f} | {j['stop_distance_m']:.1f} | {rejected} |")
 PY
+  exit 0
+fi
+if [ -n "${EMU_BRAKE_VM_FILTER:-}" ]; then
+  echo "vm-test: the vcan suite's tests matching '$EMU_BRAKE_VM_FILTER' passed on vcan0 in the guest (kernel $kver); the captures' check is the whole suite's"
   exit 0
 fi
 scripts/check-capture.sh "$out"

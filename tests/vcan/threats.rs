@@ -54,10 +54,14 @@ fn same_stream(cap: &str, clean: &[Vec<u8>], what: &str) {
 
 fn same_frames(got: &[Vec<u8>], clean: &[Vec<u8>], what: &str) {
     let first_diff = got.iter().zip(clean).position(|(a, b)| a != b);
-    assert_eq!(
-        first_diff, None,
-        "{what}: UnitBrakeCommand_01 differs from the clean run's at frame {first_diff:?}"
-    );
+    if let Some(i) = first_diff {
+        let around = |v: &[Vec<u8>]| v[i.saturating_sub(2)..(i + 3).min(v.len())].to_vec();
+        panic!(
+            "{what}: UnitBrakeCommand_01 differs from the clean run's at frame {i}: {:02x?} against the clean {:02x?}",
+            around(got),
+            around(clean)
+        );
+    }
     assert!(
         got.len().abs_diff(clean.len()) <= 2 && got.len() > 2_000,
         "{what}: {} frames against the clean run's {}",
@@ -129,12 +133,25 @@ fn cangen_babblers_on_every_safety_id_take_over_nothing() {
         .expect("canplayer runs");
     let j = finish(node);
     stop_tool(player);
-    same_stop(&j, &clean, "canplayer replaying another run's capture");
-    same_stream(
-        &path("replayed.log"),
-        &stream,
-        "canplayer replaying another run's capture",
+    let what = "canplayer replaying another run's capture";
+    same_stop(&j, &clean, what);
+    // The capture holds the copies too, byte for byte the clean run's frames (the node's own
+    // carry this run's freshness, and so another trailer): the node's stream is the rest.
+    let copies: std::collections::HashSet<Vec<u8>> =
+        unit_commands(&path("clean.log")).into_iter().collect();
+    let all = unit_commands(&path("replayed.log"));
+    let own: Vec<Vec<u8>> = all
+        .iter()
+        .filter(|f| !copies.contains(*f))
+        .cloned()
+        .collect();
+    assert!(
+        all.len() - own.len() > 1_000,
+        "the copies were on the bus: {} of {}",
+        all.len() - own.len(),
+        all.len()
     );
+    same_frames(&data_of(&own), &stream, what);
     let r = &j["e2e_rejections"];
     let refused = r["stale"].as_u64().unwrap() + r["unauthentic"].as_u64().unwrap();
     assert!(refused > 5_000, "the replayed frames are refused: {r}");
