@@ -276,7 +276,7 @@ pub fn threats(a: ThreatsArgs) -> Result<()> {
     }
     if a.json {
         print_json(&rows)?;
-        let forged: u64 = rows.iter().map(|r| r.forged_acted).sum();
+        let forged = total_forged(&rows);
         if forged > 0 {
             anyhow::bail!("{forged} forged frames were acted on: a forged frame steered the train");
         }
@@ -310,6 +310,13 @@ fn clean_stop(model: &Arc<Model>, o: RunOptions, t_max_s: f64, at: f64) -> Resul
         .into());
     }
     Ok(clean)
+}
+
+/// The forged frames acted on in all rows; a row that could not say (`u64::MAX`) keeps the
+/// total at `u64::MAX` rather than wrap it to a pass.
+fn total_forged(rows: &[Row]) -> u64 {
+    rows.iter()
+        .fold(0u64, |all, r| all.saturating_add(r.forged_acted))
 }
 
 /// A campaign that could test nothing is refused: a level that does not stop. (An attack from
@@ -353,7 +360,7 @@ fn print_matrix(rows: &[Row], clean: &RunReport) -> Result<()> {
             r.threat, r.message, r.stop_m, r.delta_pct, r.forged_acted
         )?;
     }
-    let forged: u64 = rows.iter().map(|r| r.forged_acted).sum();
+    let forged = total_forged(rows);
     writeln!(out, "forged frames acted on, in all: {forged}")?;
     if forged > 0 {
         anyhow::bail!("{forged} forged frames were acted on: a forged frame steered the train");

@@ -1,15 +1,16 @@
 //! The driving contract, in one place for the shell's tasks and for `lockstep`: how a bus's
 //! frames and a tick reach a role.
 //!
-//! - **Stamping.** A frame is stamped with a tick from its bus time: the nearest tick on the
-//!   virtual bus, where a frame carries its sender's tick time; the tick it arrived in on
-//!   SocketCAN, where it carries its arrival. Never after the tick being handled.
+//! - **Stamping.** A frame is stamped with a tick from its bus time: on the virtual clock the
+//!   nearest tick (a frame carries its sender's tick time); on the real clock the tick its time
+//!   falls in (on SocketCAN its arrival; on the virtual bus its sender's tick time, which falls
+//!   in that tick). Never after the tick being handled.
 //! - **Batching.** At tick k the role is handed, in bus order, every frame stamped before k. A
 //!   frame stamped at k (sent in it, on the virtual bus; arrived since its start, on SocketCAN)
 //!   waits for the next tick, so that the outcome does not depend on which of two tasks woken
 //!   at one instant ran first.
-//! - **Delivery.** Then the role steps over tick k (a late tick catches up, `Role::on_tick`),
-//!   and what it sends goes to the bus.
+//! - **Delivery.** Then a bus-off the controller saw is the role's to report, and the role
+//!   steps over tick k (a late tick catches up, `Role::on_tick`); what it sends goes to the bus.
 //!
 //! The bus is an [`Inlet`]: frames in bus order, each with a token the bus gives back for the
 //! frames the role acted on (the virtual bus's tap counts injections acted on from them).
@@ -26,7 +27,7 @@ pub struct Stamping {
 }
 
 impl Stamping {
-    /// Frames that carry their sender's tick time (the virtual bus, lockstep).
+    /// The virtual clock (and lockstep): a frame carries its sender's tick time.
     pub fn sender_ticks(tick_us: u64) -> Self {
         Self {
             tick_us: tick_us.max(1),
@@ -34,7 +35,7 @@ impl Stamping {
         }
     }
 
-    /// Frames that carry their arrival time (SocketCAN).
+    /// The real clock: a frame's time is its arrival (SocketCAN), or its sender's tick time.
     pub fn arrival(tick_us: u64) -> Self {
         Self {
             tick_us: tick_us.max(1),
@@ -57,6 +58,10 @@ pub trait Inlet {
     fn next(&mut self) -> Option<(u64, Frame, Self::Token)>;
     /// The role acted on the frame of `token` (a receiver delivered it).
     fn acted(&mut self, _token: Self::Token) {}
+    /// Whether the controller went bus-off since the last look (an error frame).
+    fn bus_off(&mut self) -> bool {
+        false
+    }
 }
 
 /// One role's side of the contract: the frame that came too early for the tick handled.
@@ -95,7 +100,8 @@ impl<T: Copy> Handover<T> {
         }
     }
 
-    /// The tick: the frames before it, then the role's step, its frames to `out`.
+    /// The tick: the frames before it, a bus-off the controller saw, then the role's step, its
+    /// frames to `out`.
     pub fn tick<I: Inlet<Token = T>>(
         &mut self,
         role: &mut dyn Role,
@@ -104,6 +110,9 @@ impl<T: Copy> Handover<T> {
         out: &mut dyn FnMut(Frame),
     ) {
         self.receive(role, k, bus);
+        if bus.bus_off() {
+            role.on_bus_off(k);
+        }
         role.on_tick(k, out);
     }
 }

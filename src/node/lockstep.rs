@@ -79,7 +79,9 @@ impl Lockstep {
         self.bus.push(Sent { from: None, frame });
     }
 
-    /// The injected frames role `i` acted on (the lockstep bus knows who sent what).
+    /// The injected frames role `i` acted on (the lockstep bus knows who sent what). Every
+    /// injected frame counts, whoever's ID it carries: a run's ledger counts only the IDs of
+    /// senders that run (`shell::instruments`), and the roles' tests inject only those.
     pub fn injected_acted(&self, i: usize) -> u64 {
         self.queues.get(i).map_or(0, |q| q.injected_acted)
     }

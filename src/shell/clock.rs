@@ -158,6 +158,9 @@ pub struct Tick {
     pub t_s: f64,
     /// Ticks skipped since the previous wake-up.
     pub missed: u64,
+    /// A tap held the task back at this tick (a stalled host): it does nothing in it, and its
+    /// next tick catches up.
+    pub held: bool,
 }
 
 /// `AsyncFd` wants `AsRawFd`, which nix's TimerFd only offers as `AsFd`.
@@ -273,17 +276,17 @@ impl Ticker {
         }
     }
 
-    /// Waits for the next tick the task wakes at.
+    /// Waits for the next tick; one a tap holds the task back at comes `held`, so that the
+    /// task still sees a stop in it.
     pub async fn tick(&mut self) -> io::Result<Tick> {
-        loop {
-            let tk = self.next_tick().await?;
-            match &self.gate {
-                Some((tap, slot)) if !tap.lock().wakes(*slot, crate::node::Tick(tk.k)) => {
-                    self.stats.missed += 1;
-                }
-                _ => return Ok(tk),
-            }
+        let mut tk = self.next_tick().await?;
+        if let Some((tap, slot)) = &self.gate
+            && !tap.lock().wakes(*slot, crate::node::Tick(tk.k))
+        {
+            self.stats.missed += 1;
+            tk.held = true;
         }
+        Ok(tk)
     }
 
     async fn next_tick(&mut self) -> io::Result<Tick> {
@@ -297,6 +300,7 @@ impl Ticker {
                     k,
                     t_s: self.t_of(k),
                     missed: 0,
+                    held: false,
                 })
             }
             Inner::Real(fd) => loop {
@@ -322,6 +326,7 @@ impl Ticker {
                             k: self.k,
                             t_s: self.t_of(self.k),
                             missed: n - 1,
+                            held: false,
                         });
                     }
                     Ok(_) => continue,
@@ -345,6 +350,7 @@ impl Ticker {
                         k,
                         t_s: self.t_of(k),
                         missed: n - 1,
+                        held: false,
                     });
                 }
             },

@@ -132,6 +132,10 @@ impl Tap for Instruments {
         }
     }
 
+    fn injected_acted_in_all(&self) -> u64 {
+        self.forged.iter().map(|(_, n)| n).sum()
+    }
+
     fn injected_acted(&self, port: usize) -> u64 {
         self.forged
             .iter()
@@ -205,13 +209,13 @@ pub(super) fn instruments(
 }
 
 /// The injected frames of a sender that runs here that each task acted on, from the tap's
-/// ledger (none injected: 0); the monitor's. Unknown (`None`) on a real bus, which does not
+/// ledger (none injected: 0), set in each task's report; those of the whole run (the
+/// monitor's among them). Unknown (`None`) on a real bus, which does not
 /// know who sent a frame.
 pub(super) fn ledger(
     opts: &RunOptions,
     tap: Option<&SharedTap>,
     tasks: &mut [TaskReport],
-    monitor: Option<usize>,
 ) -> Option<u64> {
     if !matches!(opts.bus, BusChoice::Virtual) {
         return None;
@@ -223,5 +227,6 @@ pub(super) fn ledger(
     for t in tasks.iter_mut() {
         t.forged_acted = Some(of(t.bus_id));
     }
-    Some(of(monitor))
+    // The whole ledger: a task that failed has no port number to be counted by.
+    Some(tap.map_or(0, |t| t.lock().injected_acted_in_all()))
 }

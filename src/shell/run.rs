@@ -286,10 +286,9 @@ pub async fn run(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, RunEr
     }
     let injected = injector.await.unwrap_or_default();
     w.drain(epoch)?;
-    let monitor_forged = ledger(&opts, tap.as_ref(), &mut tasks, w.port.bus_id());
+    let forged = ledger(&opts, tap.as_ref(), &mut tasks);
     let mut r = report(&model, w, tasks, wall.elapsed().as_secs_f64());
-    r.forged_acted =
-        monitor_forged.map(|m| m + r.tasks.iter().filter_map(|t| t.forged_acted).sum::<u64>());
+    r.forged_acted = forged;
     r.cpu_s = super::clock::process_cpu_s() - cpu0;
     r.rss_kb = (rss0, super::clock::process_rss_kb());
     r.injected = injected;

@@ -1,7 +1,9 @@
 //! The one seam through which a test's instruments reach a run, part of the I/O shell: a man in
 //! the middle, a seeded arbitration order, a host that stalls, and the bus's knowledge of who
-//! really sent a frame. Without a tap, the virtual bus delivers every frame as sent, every
-//! task wakes at every tick, and nothing in the ports, the task loop or the roles knows of one.
+//! really sent a frame. Without a tap, the virtual bus delivers every frame as sent and every
+//! task wakes at every tick. With one, what the rest sees of it is narrow: a ticker may hand a
+//! task a held tick, and a port hands the bus a receipt (`bus::Origin`) for each frame its
+//! reader acted on; no instrument's type or rule is in the ports, the task loop or the roles.
 //!
 //! The virtual bus calls [`Tap::sent`] on every frame put on it and [`Tap::release`] before a
 //! read; a role's ticker asks [`Tap::wakes`]; a port tells [`Tap::acted`] which frames its
@@ -31,6 +33,10 @@ pub trait Tap: Send {
     fn acted(&mut self, _port: usize, _origin: Origin) {}
     /// The injected frames of a sender that runs here that the reader of `port` acted on.
     fn injected_acted(&self, _port: usize) -> u64 {
+        0
+    }
+    /// The same, of every port.
+    fn injected_acted_in_all(&self) -> u64 {
         0
     }
 }

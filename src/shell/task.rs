@@ -1,7 +1,8 @@
 //! One role's tokio task: wait for the tick, and drive the role through the node's contract
 //! (`node::handover`): the frames received before the tick, its step, what it sends to the
-//! bus; then log its new events. The task knows of no test: a stalled host is a tap on its
-//! ticker, an injection a tap on the bus.
+//! bus; then log its new events. What a test does to it comes through a tap (`shell::tap`): a
+//! tick its ticker says was held (a stalled host) does nothing, and its port hands the bus a
+//! receipt of the frames the role acted on; that is all the task sees of one.
 
 use super::bus::{Origin, Port, PortStats};
 use super::clock::{ClockKind, Epoch, LatencyStats, Ticker};
@@ -32,6 +33,8 @@ pub struct TaskReport {
 struct PortInlet<'a> {
     port: &'a mut Port,
     epoch: &'a Epoch,
+    /// The bus-off count the role was last told of.
+    bus_off_seen: &'a mut u64,
 }
 
 impl Inlet for PortInlet<'_> {
@@ -43,6 +46,14 @@ impl Inlet for PortInlet<'_> {
     }
     fn acted(&mut self, o: Origin) {
         self.port.acted(o);
+    }
+    fn bus_off(&mut self) -> bool {
+        if self.port.stats.bus_off <= *self.bus_off_seen {
+            return false;
+        }
+        *self.bus_off_seen = self.port.stats.bus_off;
+        tracing::warn!("bus-off error frame: reporting BUS_ERROR in the heartbeat");
+        true
     }
 }
 
@@ -77,17 +88,10 @@ impl Loop {
         let mut bus = PortInlet {
             port: &mut self.port,
             epoch,
+            bus_off_seen: &mut self.bus_off_seen,
         };
-        self.handover.receive(self.role.as_mut(), k, &mut bus);
-        if self.port.stats.bus_off > self.bus_off_seen {
-            self.bus_off_seen = self.port.stats.bus_off;
-            tracing::warn!(
-                k = k.0,
-                "bus-off error frame: reporting BUS_ERROR in the heartbeat"
-            );
-            self.role.on_bus_off(k);
-        }
-        self.role.on_tick(k, &mut |f| out.push(f));
+        self.handover
+            .tick(self.role.as_mut(), k, &mut bus, &mut |f| out.push(f));
         self.send_out(t).await;
         let events = self.role.events();
         for e in events.iter().skip(self.logged) {
@@ -156,6 +160,9 @@ pub async fn role_task(role: Box<dyn Role>, port: Port, mut s: TaskSetup) -> Tas
                 break;
             }
         };
+        if tk.held {
+            continue;
+        }
         (last_t, ticks) = (tk.t_s, ticks + 1);
         l.step(&s.epoch, Tick(tk.k), tk.t_s).await;
         if *s.stop.borrow() != Stop::Run {
