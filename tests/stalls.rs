@@ -14,6 +14,10 @@ fn a_run_ends_at_its_time_limit_while_every_task_is_held() {
     for r in j["roles"].as_array().unwrap() {
         // Held from tick 100 to the stop at tick 300 or so, not for the stall's 60 000 ticks.
         let missed = r["missed_ticks"].as_u64().unwrap();
-        assert!((150..=260).contains(&missed), "{}: {missed} ticks held", r["name"]);
+        assert!(
+            (150..=260).contains(&missed),
+            "{}: {missed} ticks held",
+            r["name"]
+        );
     }
 }

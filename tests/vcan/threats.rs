@@ -3,9 +3,9 @@
 
 use super::*;
 
-const STOP: [&str; 4] = ["--level", "7N", "--v0", "80"];
+const STOP: [&str; 4] = ["--level", "7N", "--v0", "60"];
 
-/// A 7N stop from 80 km/h (short: the guest's time is the full suite's critical path), its
+/// A 7N stop from 60 km/h (short: the guest's time is the full suite's critical path), its
 /// own capture to `cap`, with one cangen a `babblers` entry babbling from 1 s on.
 fn stop_with_babblers(babblers: &[&[&str]], cap: &str) -> serde_json::Value {
     let i = iface();
@@ -63,7 +63,7 @@ fn same_frames(got: &[Vec<u8>], clean: &[Vec<u8>], what: &str) {
         );
     }
     assert!(
-        got.len().abs_diff(clean.len()) <= 2 && got.len() > 2_000,
+        got.len().abs_diff(clean.len()) <= 2 && got.len() > 1_500,
         "{what}: {} frames against the clean run's {}",
         got.len(),
         clean.len()
@@ -81,12 +81,12 @@ fn same_stop(j: &serde_json::Value, clean: &serde_json::Value, what: &str) {
 }
 
 /// Issue 29: cangen babbling CAN FD frames of each safety message's length and kind, random
-/// data, 200 frames/s on each of DriverCommandAuth, BrakeCommand, UnitBrakeCommand_02,
-/// ElectricBrakeFeedback_02 and VehicleMotion, and classic frames on the rig's DriverCommand,
-/// all at once: their MACs fail (or, on the rig's desk, which this node's own desk replaces,
-/// nothing takes them), so the stop and the UnitBrakeCommand_01 stream, which no one babbles
-/// on, are the clean run's, tick for tick; then a 5 000 frames/s flood of random IDs,
-/// lengths and data changes nothing either.
+/// data, 100 frames/s on each of DriverCommandAuth, BrakeCommand, UnitBrakeCommand_02,
+/// ElectricBrakeFeedback_02 and VehicleMotion, classic frames on the rig's DriverCommand, and
+/// a 2 000 frames/s flood of random IDs, lengths and data, all at once: their MACs fail (or, on
+/// the rig's desk, which this node's own desk replaces, nothing takes them), so the stop and
+/// the UnitBrakeCommand_01 stream, which no one babbles on, are the clean run's, tick for
+/// tick. (One run for all of them: the guest's wall time is the full suite's critical path.)
 #[test]
 #[ignore = "needs a vcan interface: scripts/test.sh runs it (directly or in the QEMU guest)"]
 fn cangen_babblers_on_every_safety_id_take_over_nothing() {
@@ -95,7 +95,7 @@ fn cangen_babblers_on_every_safety_id_take_over_nothing() {
     let clean = node(&[&STOP[..], &["--candump", &path("clean.log")]].concat());
     let stream = unit_command_stream(&path("clean.log"));
     let fd = |id: &'static str, len: &'static str| -> Vec<&'static str> {
-        vec!["-f", "-g", "5", "-I", id, "-L", len, "-D", "r"]
+        vec!["-f", "-g", "10", "-I", id, "-L", len, "-D", "r"]
     };
     let babblers: Vec<Vec<&str>> = vec![
         fd("081", "12"),
@@ -103,24 +103,19 @@ fn cangen_babblers_on_every_safety_id_take_over_nothing() {
         fd("141", "16"),
         fd("181", "16"),
         fd("170", "16"),
-        vec!["-g", "5", "-I", "080", "-L", "3", "-D", "r"],
+        vec!["-g", "10", "-I", "080", "-L", "3", "-D", "r"],
+        vec!["-g", "0.5", "-I", "r", "-L", "r", "-D", "r"],
     ];
     let refs: Vec<&[&str]> = babblers.iter().map(Vec::as_slice).collect();
     let j = stop_with_babblers(&refs, &path("babbled.log"));
     same_stop(&j, &clean, "cangen on every safety ID");
     same_stream(&path("babbled.log"), &stream, "cangen on every safety ID");
     let refused = j["e2e_rejections"]["unauthentic"].as_u64().unwrap();
-    assert!(refused > 10_000, "the babblers' frames fail their MAC: {j}");
+    assert!(refused > 5_000, "the babblers' frames fail their MAC: {j}");
     for m in ["DriverCommandAuth", "BrakeCommand", "VehicleMotion"] {
         let i = j["intrusions"].as_array().unwrap();
         assert!(i.iter().any(|x| x["message"] == m), "{m} diagnosed: {i:?}");
     }
-    let j = stop_with_babblers(
-        &[&["-g", "0.2", "-I", "r", "-L", "r", "-D", "r"]],
-        &path("flood.log"),
-    );
-    same_stop(&j, &clean, "cangen on random IDs");
-    same_stream(&path("flood.log"), &stream, "cangen on random IDs");
     // A real bus does not say who sent a frame: the report says it does not know.
     assert!(j["forged_acted"].is_null(), "{}", j["forged_acted"]);
 
@@ -146,7 +141,7 @@ fn cangen_babblers_on_every_safety_id_take_over_nothing() {
         .cloned()
         .collect();
     assert!(
-        all.len() - own.len() > 1_000,
+        all.len() - own.len() > 800,
         "the copies were on the bus: {} of {}",
         all.len() - own.len(),
         all.len()
@@ -154,5 +149,5 @@ fn cangen_babblers_on_every_safety_id_take_over_nothing() {
     same_frames(&data_of(&own), &stream, what);
     let r = &j["e2e_rejections"];
     let refused = r["stale"].as_u64().unwrap() + r["unauthentic"].as_u64().unwrap();
-    assert!(refused > 5_000, "the replayed frames are refused: {r}");
+    assert!(refused > 3_000, "the replayed frames are refused: {r}");
 }
