@@ -10,6 +10,7 @@
 //! arrives as a [`Tick`]; each role calls the same core as `simulate` (the EBCU the very unit
 //! step, `model::unit::step`).
 
+pub mod canopen;
 pub mod ccu;
 pub mod config;
 pub mod driver;

@@ -1,0 +1,12 @@
+//! CANopen on the brake bus (IEC 61375-3-3, CiA 301), issue 30: the pieces that are pure state
+//! and numbers, ahead of the bus's move to CANopen's identifiers (the DBC's NodeStatus frames
+//! still hold the heartbeat range, 0x700 + node, so none of this is on the bus yet).
+//!
+//! - [`node_id`]: which CANopen node each role is;
+//! - [`nmt`]: the NMT slave state machine every node runs.
+
+pub mod nmt;
+pub mod node_id;
+
+pub use nmt::{Command, Nmt, NmtChange, State};
+pub use node_id::{NodeIdError, node_id, role_of};
