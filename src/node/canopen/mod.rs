@@ -3,10 +3,12 @@
 //! still hold the heartbeat range, 0x700 + node, so none of this is on the bus yet).
 //!
 //! - [`node_id`]: which CANopen node each role is;
-//! - [`nmt`]: the NMT slave state machine every node runs.
+//! - [`nmt`]: the NMT slave state machine every node runs;
+//! - [`sdo`]: the SDO server, expedited and segmented, against a node's object dictionary.
 
 pub mod nmt;
 pub mod node_id;
+pub mod sdo;
 
 pub use nmt::{Command, Nmt, NmtChange, State};
 pub use node_id::{NodeIdError, node_id, role_of};
