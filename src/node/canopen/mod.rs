@@ -4,8 +4,11 @@
 //!
 //! - [`node_id`]: which CANopen node each role is;
 //! - [`nmt`]: the NMT slave state machine every node runs;
-//! - [`sdo`]: the SDO server, expedited and segmented, against a node's object dictionary.
+//! - [`sdo`]: the SDO server, expedited and segmented, against a node's object dictionary;
+//! - [`emcy`]: the emergency object of each fault the roles detect, the error register and
+//!   the error history.
 
+pub mod emcy;
 pub mod nmt;
 pub mod node_id;
 pub mod sdo;
