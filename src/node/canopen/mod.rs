@@ -7,8 +7,10 @@
 //! - [`sdo`]: the SDO server, expedited and segmented, against a node's object dictionary;
 //! - [`emcy`]: the emergency object of each fault the roles detect, the error register and
 //!   the error history.
+//! - [`heartbeat`]: the heartbeat consumer (0x1016), in the alive ticks the receivers count.
 
 pub mod emcy;
+pub mod heartbeat;
 pub mod nmt;
 pub mod node_id;
 pub mod sdo;
