@@ -5,17 +5,18 @@
 //! | CCU | 1 |
 //! | vehicle (the HIL stand-in) | 2 |
 //! | driver's desk (the node's own) | 3 |
-//! | EBCU of unit u (1-16) | 16 + u: 17-32 |
-//! | TCU of car c (1-32) | 32 + c: 33-64 |
+//! | EBCU of unit u (1-16) | 15 + u: 16-31 (0x10-0x1F) |
+//! | TCU of car c (1-32) | 31 + c: 32-63 (0x20-0x3F) |
 //!
-//! 65-127 are left to a rig (its NMT master, an analyser, a configuration tool). The blocks
-//! leave a unit's or a car's number readable in the ID, as a brake engineer reads a candump.
+//! 4-15 and 64-127 are left to a rig (its NMT master, an analyser, a configuration tool). The
+//! blocks are those the NodeStatus frames already use (0x700 + node: 0x710 is EBCU01's, 0x720
+//! TCU01's), so a heartbeat keeps the identifier a rig's captures know.
 
 use crate::node::RoleId;
 use thiserror::Error;
 
-const EBCU_BASE: u8 = 16;
-const TCU_BASE: u8 = 32;
+const EBCU_BASE: u8 = 15;
+const TCU_BASE: u8 = 31;
 const UNITS: usize = 16;
 const CARS: usize = 32;
 
@@ -47,8 +48,8 @@ pub fn role_of(id: u8) -> Option<RoleId> {
         1 => Some(RoleId::Ccu),
         2 => Some(RoleId::Vehicle),
         3 => Some(RoleId::Driver),
-        _ if (17..=32).contains(&id) => Some(RoleId::Ebcu(n - usize::from(EBCU_BASE))),
-        _ if (33..=64).contains(&id) => Some(RoleId::Tcu(n - usize::from(TCU_BASE))),
+        _ if (16..=31).contains(&id) => Some(RoleId::Ebcu(n - usize::from(EBCU_BASE))),
+        _ if (32..=63).contains(&id) => Some(RoleId::Tcu(n - usize::from(TCU_BASE))),
         _ => None,
     }
 }
@@ -70,9 +71,9 @@ mod tests {
             assert_eq!(role_of(id), Some(r));
         }
         assert_eq!(seen.len(), 3 + UNITS + CARS);
-        assert_eq!(node_id(RoleId::Ebcu(2)), Ok(18));
-        assert_eq!(node_id(RoleId::Tcu(3)), Ok(35));
-        for free in [0, 4, 16, 65, 127] {
+        assert_eq!(node_id(RoleId::Ebcu(2)), Ok(17));
+        assert_eq!(node_id(RoleId::Tcu(3)), Ok(34));
+        for free in [0, 4, 15, 64, 127] {
             assert_eq!(role_of(free), None, "{free}");
         }
     }
