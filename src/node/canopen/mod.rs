@@ -8,11 +8,15 @@
 //! - [`emcy`]: the emergency object of each fault the roles detect, the error register and
 //!   the error history.
 //! - [`heartbeat`]: the heartbeat consumer (0x1016), in the alive ticks the receivers count.
+//! - [`od`]: the communication profile's objects every node has, one table, and [`eds`]: a
+//!   node's EDS written from it.
 
+pub mod eds;
 pub mod emcy;
 pub mod heartbeat;
 pub mod nmt;
 pub mod node_id;
+pub mod od;
 pub mod sdo;
 
 pub use nmt::{Command, Nmt, NmtChange, State};

@@ -1,0 +1,246 @@
+//! The objects every node's dictionary has (CiA 301's communication profile), one table that
+//! the SDO server answers from ([`Common`], a [`Dictionary`]) and that an EDS is written from
+//! (`eds`), so the two cannot differ.
+
+use super::emcy::{Errors, HISTORY};
+use super::nmt::State;
+use super::sdo::{Abort, Dictionary, Value};
+use crate::node::RoleId;
+
+/// CiA 301's data types (Table 44) that these objects use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DataType {
+    Unsigned8,
+    Unsigned16,
+    Unsigned32,
+    VisibleString,
+}
+
+impl DataType {
+    /// Its index in the dictionary's data-type area, as an EDS writes it.
+    pub fn code(self) -> u16 {
+        match self {
+            DataType::Unsigned8 => 0x0005,
+            DataType::Unsigned16 => 0x0006,
+            DataType::Unsigned32 => 0x0007,
+            DataType::VisibleString => 0x0009,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Access {
+    ReadOnly,
+    ReadWrite,
+    Const,
+}
+
+impl Access {
+    pub fn eds(self) -> &'static str {
+        match self {
+            Access::ReadOnly => "ro",
+            Access::ReadWrite => "rw",
+            Access::Const => "const",
+        }
+    }
+}
+
+/// One entry: an index and sub-index, its name, type and access.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Entry {
+    pub index: u16,
+    pub sub: u8,
+    pub name: &'static str,
+    pub ty: DataType,
+    pub access: Access,
+}
+
+const fn e(index: u16, sub: u8, name: &'static str, ty: DataType, access: Access) -> Entry {
+    Entry {
+        index,
+        sub,
+        name,
+        ty,
+        access,
+    }
+}
+
+use Access::*;
+use DataType::*;
+
+/// The communication profile's objects a node has. 0x1003's sub-indices 1-8 are the history.
+pub const ENTRIES: [Entry; 17] = [
+    e(0x1000, 0, "Device type", Unsigned32, ReadOnly),
+    e(0x1001, 0, "Error register", Unsigned8, ReadOnly),
+    e(0x1003, 0, "Number of errors", Unsigned8, ReadWrite),
+    e(0x1003, 1, "Standard error field 1", Unsigned32, ReadOnly),
+    e(0x1003, 2, "Standard error field 2", Unsigned32, ReadOnly),
+    e(0x1003, 3, "Standard error field 3", Unsigned32, ReadOnly),
+    e(0x1003, 4, "Standard error field 4", Unsigned32, ReadOnly),
+    e(0x1003, 5, "Standard error field 5", Unsigned32, ReadOnly),
+    e(0x1003, 6, "Standard error field 6", Unsigned32, ReadOnly),
+    e(0x1003, 7, "Standard error field 7", Unsigned32, ReadOnly),
+    e(0x1003, 8, "Standard error field 8", Unsigned32, ReadOnly),
+    e(0x1008, 0, "Manufacturer device name", VisibleString, Const),
+    e(0x1017, 0, "Producer heartbeat time", Unsigned16, ReadWrite),
+    e(0x1018, 1, "Vendor-ID", Unsigned32, ReadOnly),
+    e(0x1018, 2, "Product code", Unsigned32, ReadOnly),
+    e(0x1018, 3, "Revision number", Unsigned32, ReadOnly),
+    e(0x1018, 4, "Serial number", Unsigned32, ReadOnly),
+];
+
+/// The product code a role has in its identity (0x1018 sub 2).
+pub fn product_code(role: RoleId) -> u32 {
+    match role {
+        RoleId::Ccu => 1,
+        RoleId::Vehicle => 2,
+        RoleId::Driver => 3,
+        RoleId::Ebcu(_) => 4,
+        RoleId::Tcu(_) => 5,
+    }
+}
+
+/// The common objects of one node: its identity, name, errors and heartbeat time.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Common {
+    pub role: RoleId,
+    pub node: u8,
+    pub name: Value,
+    pub errors: Errors,
+    pub heartbeat_ms: u16,
+    /// The revision number: the crate's major version in the high 16 bits, minor in the low.
+    pub revision: u32,
+}
+
+impl Common {
+    fn u32s(v: u32) -> Result<Value, Abort> {
+        Value::of(&v.to_le_bytes()).ok_or(Abort::LengthMismatch)
+    }
+}
+
+impl Dictionary for Common {
+    fn read(&self, index: u16, sub: u8) -> Result<Value, Abort> {
+        let history = self.errors.history();
+        match (index, sub) {
+            (0x1000, 0) => Self::u32s(0),
+            (0x1001, 0) => Value::of(&[self.errors.register()]).ok_or(Abort::LengthMismatch),
+            (0x1003, 0) => Value::of(&[history.len() as u8]).ok_or(Abort::LengthMismatch),
+            (0x1003, s) if usize::from(s) <= HISTORY => match history.get(usize::from(s) - 1) {
+                Some(code) => Self::u32s(*code),
+                None => Err(Abort::NoSubIndex),
+            },
+            (0x1008, 0) => Ok(self.name),
+            (0x1017, 0) => Value::of(&self.heartbeat_ms.to_le_bytes()).ok_or(Abort::LengthMismatch),
+            (0x1018, 0) => Value::of(&[4]).ok_or(Abort::LengthMismatch),
+            (0x1018, 1) => Self::u32s(0),
+            (0x1018, 2) => Self::u32s(product_code(self.role)),
+            (0x1018, 3) => Self::u32s(self.revision),
+            (0x1018, 4) => Self::u32s(u32::from(self.node)),
+            (0x1000 | 0x1001 | 0x1003 | 0x1008 | 0x1017 | 0x1018, _) => Err(Abort::NoSubIndex),
+            _ => Err(Abort::NoObject),
+        }
+    }
+
+    fn write(&mut self, index: u16, sub: u8, data: &[u8], state: State) -> Result<(), Abort> {
+        match (index, sub) {
+            // Only 0 may be written: it clears the history (CiA 301 §7.5.2.5).
+            (0x1003, 0) => match data {
+                [0] => {
+                    self.errors.clear_history();
+                    Ok(())
+                }
+                [_] => Err(Abort::ValueRange),
+                _ => Err(Abort::LengthMismatch),
+            },
+            (0x1017, 0) => {
+                if state != State::PreOperational {
+                    return Err(Abort::DeviceState);
+                }
+                let b = <[u8; 2]>::try_from(data).map_err(|_| Abort::LengthMismatch)?;
+                self.heartbeat_ms = u16::from_le_bytes(b);
+                Ok(())
+            }
+            _ => match ENTRIES.iter().find(|e| e.index == index && e.sub == sub) {
+                Some(_) => Err(Abort::WriteOfReadOnly),
+                None if ENTRIES.iter().any(|e| e.index == index) => Err(Abort::NoSubIndex),
+                None => Err(Abort::NoObject),
+            },
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::node::canopen::emcy::Emcy;
+    use crate::node::canopen::sdo::SdoServer;
+
+    fn tcu() -> Common {
+        Common {
+            role: RoleId::Tcu(3),
+            node: 34,
+            name: Value::of(b"emu-brake TCU03").unwrap(),
+            errors: Errors::default(),
+            heartbeat_ms: 100,
+            revision: 1,
+        }
+    }
+
+    #[test]
+    fn every_entry_of_the_table_reads_and_what_is_not_in_it_does_not() {
+        let mut od = tcu();
+        od.errors.record(Emcy {
+            code: 0x5000,
+            bit: 1,
+        });
+        for e in ENTRIES {
+            let v = od.read(e.index, e.sub);
+            if e.index == 0x1003 && e.sub > 1 {
+                assert_eq!(v, Err(Abort::NoSubIndex), "an empty history entry");
+                continue;
+            }
+            let v = v.unwrap_or_else(|a| panic!("{:04X}.{}: {a:?}", e.index, e.sub));
+            let want = match e.ty {
+                DataType::Unsigned8 => Some(1),
+                DataType::Unsigned16 => Some(2),
+                DataType::Unsigned32 => Some(4),
+                DataType::VisibleString => None,
+            };
+            if let Some(n) = want {
+                assert_eq!(v.as_slice().len(), n, "{:04X}.{}", e.index, e.sub);
+            }
+        }
+        assert_eq!(od.read(0x1018, 4).unwrap().as_slice(), [34, 0, 0, 0]);
+        assert_eq!(od.read(0x2000, 0), Err(Abort::NoObject));
+        assert_eq!(od.read(0x1018, 9), Err(Abort::NoSubIndex));
+    }
+
+    #[test]
+    fn through_the_sdo_server_identity_reads_and_the_heartbeat_time_writes_in_pre_operational() {
+        let (mut s, mut od) = (SdoServer::default(), tcu());
+        let up = |s: &mut SdoServer, od: &mut Common, sub: u8| {
+            s.on_request(&[0x40, 0x18, 0x10, sub, 0, 0, 0, 0], od, State::Operational)
+        };
+        assert_eq!(
+            up(&mut s, &mut od, 2),
+            Some([0x43, 0x18, 0x10, 2, 5, 0, 0, 0])
+        );
+        let write = [0x2B, 0x17, 0x10, 0, 0xF4, 0x01, 0, 0];
+        let r = s.on_request(&write, &mut od, State::Operational).unwrap();
+        assert_eq!(r[0], 0x80, "refused in operational");
+        let r = s
+            .on_request(&write, &mut od, State::PreOperational)
+            .unwrap();
+        assert_eq!(r[0], 0x60);
+        assert_eq!(od.heartbeat_ms, 500);
+        let r = s.on_request(
+            &[0x2F, 0x18, 0x10, 4, 9, 0, 0, 0],
+            &mut od,
+            State::PreOperational,
+        );
+        assert_eq!(
+            r.map(|r| r[4..8].to_vec()),
+            Some(Abort::WriteOfReadOnly.code().to_le_bytes().to_vec())
+        );
+    }
+}
