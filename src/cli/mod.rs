@@ -4,6 +4,7 @@
 mod analysis;
 mod demo;
 mod diff;
+mod eds;
 mod monitor;
 mod montecarlo;
 mod node;
@@ -77,6 +78,8 @@ enum Command {
     Montecarlo(montecarlo::MonteCarloArgs),
     /// The EN 50159 campaign: seven threats against each protected message, on the virtual bus.
     Threats(threats::ThreatsArgs),
+    /// Write each node's CANopen EDS (CiA 306), from the table its SDO server answers from.
+    Eds(eds::EdsArgs),
 }
 
 /// A problem with what the user gave us (exit code 2), as opposed to a failure of ours.
@@ -183,6 +186,7 @@ pub fn main() -> Result<()> {
         Command::Sweep(a) => analysis::sweep(a),
         Command::Montecarlo(a) => montecarlo::montecarlo(a),
         Command::Threats(a) => threats::threats(a),
+        Command::Eds(a) => eds::eds(a),
     }
 }
 

@@ -109,8 +109,8 @@ fn node_time(t: &str) -> Result<f64, &'static str> {
     }
 }
 
-/// `ROLE[:INDEX]`.
-fn role_of(who: &str) -> Result<RoleId, &'static str> {
+/// `ROLE[:INDEX]`: `driver`, `ccu`, `vehicle`, `ebcu:U`, `tcu:C`.
+pub fn role_of(who: &str) -> Result<RoleId, &'static str> {
     match who.split_once(':') {
         Some((n, i)) => fault_role(n, Some(i.parse().map_err(|_| "the index is not a number")?)),
         None => fault_role(who, None),

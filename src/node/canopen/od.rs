@@ -113,6 +113,25 @@ pub struct Common {
 }
 
 impl Common {
+    /// `role`'s common objects as it starts: no error, a heartbeat each `heartbeat_ms`,
+    /// `revision` its build's (major << 16 | minor).
+    pub fn of(
+        role: RoleId,
+        heartbeat_ms: u16,
+        revision: u32,
+    ) -> Result<Self, super::node_id::NodeIdError> {
+        let node = super::node_id::node_id(role)?;
+        let name = format!("emu-brake {role}");
+        Ok(Self {
+            role,
+            node,
+            name: Value::of(name.as_bytes()).unwrap_or(Value::of(b"emu-brake").unwrap_or_default()),
+            errors: Errors::default(),
+            heartbeat_ms,
+            revision,
+        })
+    }
+
     fn u32s(v: u32) -> Result<Value, Abort> {
         Value::of(&v.to_le_bytes()).ok_or(Abort::LengthMismatch)
     }

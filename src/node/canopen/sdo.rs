@@ -60,6 +60,15 @@ pub struct Value {
     len: usize,
 }
 
+impl Default for Value {
+    fn default() -> Self {
+        Self {
+            bytes: [0; MAX_VALUE],
+            len: 0,
+        }
+    }
+}
+
 impl Value {
     /// `data` as a value; `None` if it is longer than [`MAX_VALUE`].
     pub fn of(data: &[u8]) -> Option<Self> {

@@ -1,0 +1,74 @@
+//! Issue 30: `emu-brake eds` writes each node's EDS, and python-canopen 2.4.1 (the rig's
+//! CANopen master, from the suite's virtual environment: tests/python/requirements.txt) loads
+//! every one with `canopen.import_od`, its identity and name as the node's.
+
+mod common;
+
+use common::{ok_stdout, run};
+use std::path::PathBuf;
+use std::process::Command;
+
+fn python() -> PathBuf {
+    let p = std::env::var_os("EMU_BRAKE_PYTHON")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| {
+            PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(".cache/venv/bin/python")
+        });
+    assert!(
+        p.exists(),
+        "no python with canopen at {} (run scripts/test.sh, or set EMU_BRAKE_PYTHON)",
+        p.display()
+    );
+    p
+}
+
+#[test]
+fn every_nodes_eds_loads_in_python_canopen_with_its_identity() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("eds");
+    let text = ok_stdout(&["eds", "--out-dir", out.to_str().unwrap()]);
+    assert_eq!(
+        text.lines().count(),
+        8,
+        "driver, CCU, 2 EBCUs, 3 TCUs, vehicle: {text}"
+    );
+    let script = r#"
+import canopen, glob, sys
+for f in sorted(glob.glob(sys.argv[1] + "/*.eds")):
+    od = canopen.import_od(f)
+    print(f.rsplit("/", 1)[-1], od[0x1018][4].default, od[0x1018][2].default, od[0x1008].default, len(list(od)))
+"#;
+    let o = Command::new(python())
+        .args(["-c", script, out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let got = String::from_utf8_lossy(&o.stdout);
+    for (file, id, product) in [
+        ("CCU.eds", 1, 1),
+        ("vehicle.eds", 2, 2),
+        ("driver.eds", 3, 3),
+        ("EBCU02.eds", 17, 4),
+        ("TCU04.eds", 35, 5),
+    ] {
+        let name = file.trim_end_matches(".eds");
+        let line = format!("{file} {id} {product} emu-brake {name} 6");
+        assert!(got.lines().any(|l| l == line), "{line} not in:\n{got}");
+    }
+}
+
+#[test]
+fn a_node_that_is_not_the_trains_is_refused_by_name() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path().to_str().unwrap();
+    let o = run(&["eds", "--node", "tcu:1", "--out-dir", d]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("--node `tcu:1`: TCU01 is not a node of consist TM+MMT"),
+        "{err}"
+    );
+    let o = run(&["eds", "--node", "tcu:2", "--out-dir", d]);
+    assert!(o.status.success());
+    assert!(dir.path().join("TCU02.eds").exists());
+}
