@@ -5,22 +5,7 @@
 mod common;
 
 use common::{ok_stdout, run};
-use std::path::PathBuf;
 use std::process::Command;
-
-fn python() -> PathBuf {
-    let p = std::env::var_os("EMU_BRAKE_PYTHON")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| {
-            PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(".cache/venv/bin/python")
-        });
-    assert!(
-        p.exists(),
-        "no python with canopen at {} (run scripts/test.sh, or set EMU_BRAKE_PYTHON)",
-        p.display()
-    );
-    p
-}
 
 #[test]
 fn every_nodes_eds_loads_in_python_canopen_with_its_identity() {
@@ -38,7 +23,7 @@ for f in sorted(glob.glob(sys.argv[1] + "/*.eds")):
     od = canopen.import_od(f)
     print(f.rsplit("/", 1)[-1], od[0x1018][4].default, od[0x1018][2].default, od[0x1008].default, len(list(od)))
 "#;
-    let o = Command::new(python())
+    let o = Command::new(common::python("canopen"))
         .args(["-c", script, out.to_str().unwrap()])
         .output()
         .unwrap();

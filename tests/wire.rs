@@ -15,17 +15,9 @@ fn python() -> Option<PathBuf> {
     if std::env::var("EMU_BRAKE_SKIP_CANTOOLS").is_ok_and(|v| v == "1") {
         return None;
     }
-    let p = std::env::var_os("EMU_BRAKE_PYTHON")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| {
-            PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(".cache/venv/bin/python")
-        });
-    assert!(
-        p.exists(),
-        "no python with cantools at {} (run scripts/test.sh, set EMU_BRAKE_PYTHON, or EMU_BRAKE_SKIP_CANTOOLS=1)",
-        p.display()
-    );
-    Some(p)
+    Some(common::python(
+        "cantools (EMU_BRAKE_SKIP_CANTOOLS=1 skips these tests)",
+    ))
 }
 
 /// A deterministic value inside a signal's range, on its raw grid.

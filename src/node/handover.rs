@@ -81,7 +81,7 @@ impl<T: Copy> Handover<T> {
 
     /// Hands `role` the frames stamped before tick `k`, in bus order; the first one stamped
     /// at `k` or later waits, with everything after it, for a later tick.
-    pub fn receive<I: Inlet<Token = T>>(&mut self, role: &mut dyn Role, k: Tick, bus: &mut I) {
+    fn receive<I: Inlet<Token = T>>(&mut self, role: &mut dyn Role, k: Tick, bus: &mut I) {
         loop {
             let (at, frame, token) = match self.pending.take() {
                 Some(p) => p,

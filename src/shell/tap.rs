@@ -52,10 +52,6 @@ impl std::fmt::Debug for SharedTap {
 }
 
 impl SharedTap {
-    pub fn new(tap: impl Tap + 'static) -> Self {
-        Self(Arc::new(Mutex::new(tap)))
-    }
-
     /// A tap its maker keeps a typed handle on.
     pub fn of<T: Tap + 'static>(tap: Arc<Mutex<T>>) -> Self {
         Self(tap)

@@ -137,3 +137,19 @@ pub fn validation_7n_args<'a>(cmd: &'a str, more: &[&'a str]) -> Vec<&'a str> {
     v.extend_from_slice(more);
     v
 }
+
+/// The suite's python (`.cache/venv`, which scripts/test.sh makes from
+/// tests/python/requirements.txt), or `EMU_BRAKE_PYTHON`; `with` names what the test needs of it.
+pub fn python(with: &str) -> PathBuf {
+    let p = std::env::var_os("EMU_BRAKE_PYTHON")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| {
+            PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(".cache/venv/bin/python")
+        });
+    assert!(
+        p.exists(),
+        "no python with {with} at {} (run scripts/test.sh, or set EMU_BRAKE_PYTHON)",
+        p.display()
+    );
+    p
+}

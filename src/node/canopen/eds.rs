@@ -37,21 +37,18 @@ fn var(out: &mut String, section: &str, name: &str, ty: DataType, access: &str, 
     let _ = writeln!(out, "DefaultValue={default}\nPDOMapping=0");
 }
 
+/// An entry of the table as a variable of its own section.
+fn entry(out: &mut String, section: &str, od: &Common, e: &Entry) {
+    let default = default_of(od, e);
+    var(out, section, e.name, e.ty, e.access.eds(), &default);
+}
+
 fn object(out: &mut String, od: &Common, index: u16) {
     let subs: Vec<&Entry> = ENTRIES.iter().filter(|e| e.index == index).collect();
     if let [only] = subs[..]
         && only.sub == 0
     {
-        let section = format!("{index:04X}");
-        var(
-            out,
-            &section,
-            only.name,
-            only.ty,
-            only.access.eds(),
-            &default_of(od, only),
-        );
-        return;
+        return entry(out, &format!("{index:04X}"), od, only);
     }
     let (kind, name) = match index {
         0x1003 => ("0x8", "Pre-defined error field"),
@@ -77,15 +74,7 @@ fn object(out: &mut String, od: &Common, index: u16) {
         );
     }
     for e in subs {
-        let section = format!("{index:04X}sub{:X}", e.sub);
-        var(
-            out,
-            &section,
-            e.name,
-            e.ty,
-            e.access.eds(),
-            &default_of(od, e),
-        );
+        entry(out, &format!("{index:04X}sub{:X}", e.sub), od, e);
     }
 }
 

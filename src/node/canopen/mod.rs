@@ -20,4 +20,4 @@ pub mod od;
 pub mod sdo;
 
 pub use nmt::{Command, Nmt, NmtChange, State};
-pub use node_id::{NodeIdError, node_id, role_of};
+pub use node_id::{NodeIdError, node_id, role_of_node};

@@ -42,7 +42,7 @@ pub fn node_id(role: RoleId) -> Result<u8, NodeIdError> {
 }
 
 /// The role of node-ID `id`, if the map gives it one.
-pub fn role_of(id: u8) -> Option<RoleId> {
+pub fn role_of_node(id: u8) -> Option<RoleId> {
     let n = usize::from(id);
     match id {
         1 => Some(RoleId::Ccu),
@@ -68,13 +68,13 @@ mod tests {
             let id = node_id(r).unwrap();
             assert!((1..=127).contains(&id), "{r}: {id}");
             assert!(seen.insert(id), "{r}: {id} twice");
-            assert_eq!(role_of(id), Some(r));
+            assert_eq!(role_of_node(id), Some(r));
         }
         assert_eq!(seen.len(), 3 + UNITS + CARS);
         assert_eq!(node_id(RoleId::Ebcu(2)), Ok(17));
         assert_eq!(node_id(RoleId::Tcu(3)), Ok(34));
         for free in [0, 4, 15, 64, 127] {
-            assert_eq!(role_of(free), None, "{free}");
+            assert_eq!(role_of_node(free), None, "{free}");
         }
     }
 

@@ -125,15 +125,19 @@ impl Common {
         Ok(Self {
             role,
             node,
-            name: Value::of(name.as_bytes()).unwrap_or(Value::of(b"emu-brake").unwrap_or_default()),
+            name: Value::of(name.as_bytes()).unwrap_or_default(),
             errors: Errors::default(),
             heartbeat_ms,
             revision,
         })
     }
 
+    fn bytes(b: &[u8]) -> Result<Value, Abort> {
+        Value::of(b).ok_or(Abort::LengthMismatch)
+    }
+
     fn u32s(v: u32) -> Result<Value, Abort> {
-        Value::of(&v.to_le_bytes()).ok_or(Abort::LengthMismatch)
+        Self::bytes(&v.to_le_bytes())
     }
 }
 
@@ -142,15 +146,15 @@ impl Dictionary for Common {
         let history = self.errors.history();
         match (index, sub) {
             (0x1000, 0) => Self::u32s(0),
-            (0x1001, 0) => Value::of(&[self.errors.register()]).ok_or(Abort::LengthMismatch),
-            (0x1003, 0) => Value::of(&[history.len() as u8]).ok_or(Abort::LengthMismatch),
+            (0x1001, 0) => Self::bytes(&[self.errors.register()]),
+            (0x1003, 0) => Self::bytes(&[history.len() as u8]),
             (0x1003, s) if usize::from(s) <= HISTORY => match history.get(usize::from(s) - 1) {
                 Some(code) => Self::u32s(*code),
                 None => Err(Abort::NoSubIndex),
             },
             (0x1008, 0) => Ok(self.name),
-            (0x1017, 0) => Value::of(&self.heartbeat_ms.to_le_bytes()).ok_or(Abort::LengthMismatch),
-            (0x1018, 0) => Value::of(&[4]).ok_or(Abort::LengthMismatch),
+            (0x1017, 0) => Self::bytes(&self.heartbeat_ms.to_le_bytes()),
+            (0x1018, 0) => Self::bytes(&[4]),
             (0x1018, 1) => Self::u32s(0),
             (0x1018, 2) => Self::u32s(product_code(self.role)),
             (0x1018, 3) => Self::u32s(self.revision),

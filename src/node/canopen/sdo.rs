@@ -242,10 +242,7 @@ impl SdoServer {
         }
         self.transfer = Transfer::Downloading {
             at,
-            value: Value {
-                bytes: [0; MAX_VALUE],
-                len: 0,
-            },
+            value: Value::default(),
             size,
             toggle: 0,
         };
