@@ -178,15 +178,15 @@ fn receivers(m: &can_dbc::Message) -> Vec<String> {
 /// The `MESSAGES` table: each message's signals as a const, and its row.
 fn message_table(out: &mut String, dbc: &Dbc) {
     let mut messages = String::new();
-    let mut index = vec![u8::MAX; 2048];
+    let mut index = vec![u16::MAX; 2048];
     for (mi, m) in dbc.messages.iter().enumerate() {
         let MessageId::Standard(id) = m.id else {
             fail(format!("{}: only 11-bit IDs are used", m.name));
         };
-        match (index.get_mut(usize::from(id)), u8::try_from(mi)) {
-            (Some(slot), Ok(i)) if i < u8::MAX => *slot = i,
+        match (index.get_mut(usize::from(id)), u16::try_from(mi)) {
+            (Some(slot), Ok(i)) if i < u16::MAX => *slot = i,
             _ => fail(format!(
-                "{}: more than 254 messages, or an ID past 0x7FF",
+                "{}: more than 65534 messages, or an ID past 0x7FF",
                 m.name
             )),
         }
@@ -210,13 +210,14 @@ fn message_table(out: &mut String, dbc: &Dbc) {
             .unwrap_or_default();
         let cycle = attr_int(dbc, m.id, "GenMsgCycleTime").unwrap_or(0);
         let tick = attr_int(dbc, m.id, "EmuTickMultiple").unwrap_or(0);
+        let event = attr_int(dbc, m.id, "GenMsgSendType") == Some(1);
         let delay = attr_int(dbc, m.id, "GenMsgStartDelayTime").unwrap_or(0);
         let data_id = attr_int(dbc, m.id, "EmuE2EDataId")
             .map_or("None".to_string(), |d| format!("Some({d})"));
         let _ = writeln!(out, "const SIGNALS_{mi}: &[SignalDef] = &[\n{sigs}];");
         let _ = writeln!(
             messages,
-            "    MessageDef {{ id: {id:#05x}, name: {:?}, dlc: {}, fd: {fd}, secoc: {secoc}, reserved: {:#018x}, ranged: {:#x}, transmitter: {:?}, receivers: &{:?}, cycle_ms: {cycle}, tick_multiple: {tick}, start_delay_ms: {delay}, e2e_data_id: {data_id}, comment: {:?}, signals: SIGNALS_{mi} }},",
+            "    MessageDef {{ id: {id:#05x}, name: {:?}, dlc: {}, fd: {fd}, secoc: {secoc}, reserved: {:#018x}, ranged: {:#x}, transmitter: {:?}, receivers: &{:?}, cycle_ms: {cycle}, event: {event}, tick_multiple: {tick}, start_delay_ms: {delay}, e2e_data_id: {data_id}, comment: {:?}, signals: SIGNALS_{mi} }},",
             m.name,
             m.size,
             limits::reserved(
@@ -231,7 +232,7 @@ fn message_table(out: &mut String, dbc: &Dbc) {
     }
     let _ = writeln!(
         out,
-        "\n/// Every message of the DBC, in file order.\npub static MESSAGES: &[MessageDef] = &[\n{messages}];\n\n/// Each 11-bit ID's index in `MESSAGES` (255: none): a frame's message without a search.\npub static INDEX_BY_ID: [u8; 2048] = {index:?};"
+        "\n/// Every message of the DBC, in file order.\npub static MESSAGES: &[MessageDef] = &[\n{messages}];\n\n/// Each 11-bit ID's index in `MESSAGES` (65535: none): a frame's message without a search.\npub static INDEX_BY_ID: [u16; 2048] = {index:?};"
     );
 }
 

@@ -28,7 +28,7 @@ emu=$out/emu-brake
 inject=$out/inject.log
 : > "$inject"
 for s in 2 7 12 17 22; do
-  printf '(%d.000000) vcan0 100#FF0108\n(%d.100000) vcan0 080#000000\n(%d.200000) vcan0 7AB#DEADBEEF\n(%d.300000) vcan0 00000080#00\n(%d.400000) vcan0 20000040#0000000000000000\n' \
+  printf '(%d.000000) vcan0 181#FF0108\n(%d.100000) vcan0 201#000000\n(%d.200000) vcan0 7AB#DEADBEEF\n(%d.300000) vcan0 00000080#00\n(%d.400000) vcan0 20000040#0000000000000000\n' \
     "$s" "$s" "$s" "$s" "$s" >> "$inject"
 done
 

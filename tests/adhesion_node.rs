@@ -71,7 +71,7 @@ fn without_adhesion_nothing_goes_on_the_bus_for_it() {
     let log = dir.path().join("dry.log");
     let j = stop("run", &["--v0", "120", "--candump", log.to_str().unwrap()]);
     let text = std::fs::read_to_string(&log).unwrap();
-    assert!(!text.contains(" 1C0#") && !text.contains(" 1C1#"));
+    assert!(!text.contains(" 680#") && !text.contains(" 681#"));
     let decoded = ok_stdout(&["decode", log.to_str().unwrap()]);
     assert!(!decoded.contains("Slide=YES"));
     assert_eq!(j["stopped"], true);

@@ -66,7 +66,7 @@ fn the_report_says_which_id_was_babbled_on() {
         &["--babble", "BrakeCommand:500@2s"],
     ));
     assert!(
-        out.contains("foreign frames on 0x100 BrakeCommand:") && out.contains("from 2.000 s"),
+        out.contains("foreign frames on 0x181 BrakeCommand:") && out.contains("from 2.000 s"),
         "{out}"
     );
     assert!(!out.contains("FORGED FRAMES ACTED ON"), "{out}");

@@ -138,7 +138,7 @@ fn garbage_a_signal_and_the_end_leave_a_sane_terminal() {
     // Unknown IDs, short frames, error frames, 29-bit frames and bytes of noise, all as log lines.
     let mut text = String::new();
     for k in 0..3000u64 {
-        let id = [0x080, 0x100, 0x7FF, 0x123, 0x700, 0x300][(k % 6) as usize];
+        let id = [0x201, 0x181, 0x7FF, 0x123, 0x700, 0x690][(k % 6) as usize];
         let data: String = (0..(k % 9))
             .map(|b| format!("{:02X}", (k * 37 + b * 11) % 256))
             .collect();

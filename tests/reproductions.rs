@@ -54,7 +54,7 @@ fn rows_3_9_10_27_text_captures_and_diff() {
     let log = std::fs::read_to_string(p("base.log")).unwrap();
     let mut lines: Vec<&str> = log.lines().collect();
     let vm: Vec<usize> = (0..lines.len())
-        .filter(|&i| lines[i].contains(" 170#"))
+        .filter(|&i| lines[i].contains(" 182#"))
         .take(2)
         .collect();
     lines.swap(vm[0], vm[1]);
@@ -132,14 +132,14 @@ fn rows_4_11_12_24_formats_frames_and_values() {
     write_file(
         d,
         "kinds.log",
-        "(1.000000) vcan0 20000004#0000000000000000\n(1.100000) vcan0 100#R\n(1.200000) vcan0 100##1\n(1.300000) vcan0 1ABCDEF0#00\n",
+        "(1.000000) vcan0 20000004#0000000000000000\n(1.100000) vcan0 181#R\n(1.200000) vcan0 181##1\n(1.300000) vcan0 1ABCDEF0#00\n",
     );
     let o = run(&["decode", &p("kinds.log")]);
     assert!(o.status.success(), "row 12: {}", err(&o));
     assert!(
         out(&o).contains("ERRORFRAME")
             && out(&o).contains("(1 entry skipped")
-            && out(&o).contains("100##1 BrakeCommand MALFORMED"),
+            && out(&o).contains("181##1 BrakeCommand MALFORMED"),
         "rows 11-12: {}",
         out(&o)
     );

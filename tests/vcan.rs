@@ -299,7 +299,7 @@ fn injected_bad_frames_and_a_bus_off_error_frame_change_nothing_and_are_counted(
         .find_map(|l| {
             l.split_whitespace()
                 .nth(2)
-                .filter(|f| f.starts_with("100#"))
+                .filter(|f| f.starts_with("181#"))
         })
         .expect("a BrakeCommand on the bus")
         .to_string();
@@ -315,7 +315,7 @@ fn injected_bad_frames_and_a_bus_off_error_frame_change_nothing_and_are_counted(
         );
     };
     send(&old); // replayed, a second late: past the freshness window
-    send("100#FF0108"); // the old classic layout, a REL level: not the message's kind
+    send("181#FF0108"); // the old classic layout, a REL level: not the message's kind
     send("7AB#DEADBEEF"); // unknown ID
     send("20000040#0000000000000000"); // an error frame: bus-off
     let report = finish(node);

@@ -6,7 +6,7 @@ use super::params::{ParamArgs, resolve};
 use anyhow::Result;
 use clap::Args;
 use emu_brake::node::canopen::eds::eds as eds_text;
-use emu_brake::node::canopen::od::Common;
+use emu_brake::node::canopen::od::{Common, revision};
 use emu_brake::node::plan::{Plan, RoleSet, role_of};
 use emu_brake::node::scenario::Scenario;
 use emu_brake::node::{NodeConfig, RoleId};
@@ -24,12 +24,6 @@ pub struct EdsArgs {
     /// The folder the files go to, one `NODE.eds` a node (made if it is missing).
     #[arg(long, default_value = "eds")]
     pub out_dir: PathBuf,
-}
-
-/// The build's revision number: its major version in the high 16 bits, its minor in the low.
-fn revision() -> u32 {
-    let v = |s: &str| s.parse::<u32>().unwrap_or(0);
-    (v(env!("CARGO_PKG_VERSION_MAJOR")) << 16) | v(env!("CARGO_PKG_VERSION_MINOR"))
 }
 
 pub fn eds(a: EdsArgs) -> Result<()> {

@@ -71,8 +71,14 @@ impl Ccu {
             "DriverCommandAuth",
         )?;
         let hb = Heartbeat::new(ids::node_status(RoleId::Ccu), "NodeStatus of the CCU", cfg)?;
+        let mut core = RoleCore::new(RoleId::Ccu, Some(hb), cfg);
+        if let Some(co) = &mut core.co {
+            // The NMT master hears the boot-ups of the train's nodes, the desk's among them.
+            let train = nodes.iter().map(|w| w.node).chain([RoleId::Driver]);
+            co.hear_heartbeats(train.filter_map(|r| super::canopen::node_id(r).ok()));
+        }
         Ok(Self {
-            core: RoleCore::new(RoleId::Ccu, Some(hb), cfg),
+            core,
             grace: cfg.tick_at(GRACE_S),
             cmd_msg: ids::message(Some(sig::brake_command::FIRST_ID), "BrakeCommand")?,
             // The desk sends at its own cycle: its timeout counts its cycles, not ticks.
@@ -186,6 +192,7 @@ impl Ccu {
         use sig::vehicle_motion as vm;
         self.standstill =
             vm::Standstill::from_phys(v.at(vm::STANDSTILL)) == Some(vm::Standstill::Standstill);
+        self.core.set_moving(!self.standstill);
     }
 
     /// Node `i`'s status, handed at tick `k`.

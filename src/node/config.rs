@@ -30,6 +30,8 @@ pub struct NodeConfig {
     pub feedback_delay_ticks: usize,
     /// The keys, freshness and window every sender signs and every receiver verifies with.
     pub auth: Arc<Auth>,
+    /// Who starts the nodes (`--nmt`).
+    pub nmt: super::canopen::slave::Startup,
 }
 
 impl NodeConfig {
@@ -72,6 +74,7 @@ impl NodeConfig {
             tcu_time_constant_s: 0.0,
             feedback_delay_ticks: FEEDBACK_DELAY_TICKS,
             auth: Arc::new(Auth::default()),
+            nmt: Default::default(),
         }
     }
 }

@@ -266,6 +266,7 @@ impl Ebcu {
         self.v_kmh = v.at(vm::SPEED);
         self.standstill =
             vm::Standstill::from_phys(v.at(vm::STANDSTILL)) == Some(vm::Standstill::Standstill);
+        self.core.set_moving(!self.standstill);
     }
 }
 

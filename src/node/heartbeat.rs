@@ -106,18 +106,23 @@ impl Heartbeat {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::wire::sig;
 
     #[test]
     fn a_cadence_starts_at_its_dbc_start_delay_whatever_the_tick() {
         let m = |id| MessageDef::by_id(id).unwrap();
-        // NodeStatus_CCU: 100 ms, 30 ms late; CarBrakeStatus_01: every 10 ticks, 80 ms late at
+        let (status, car9) = (sig::node_status::CCU_ID, sig::car_brake_status::IDS[8]);
+        // NodeStatus_CCU: 100 ms, 30 ms late; CarBrakeStatus_09: every 10 ticks, 80 ms late at
         // the default tick; BrakeCommand: every tick.
-        assert_eq!(Cadence::of(m(0x701), 10_000), Cadence(10, 3));
-        assert_eq!(Cadence::of(m(0x701), 1_000), Cadence(100, 30));
-        assert_eq!(Cadence::of(m(0x300), 10_000), Cadence(10, 8));
-        assert_eq!(Cadence::of(m(0x300), 1_000), Cadence(10, 8));
-        assert_eq!(Cadence::of(m(0x100), 10_000), Cadence(1, 0));
-        let c = Cadence::of(m(0x701), 10_000);
+        assert_eq!(Cadence::of(m(status), 10_000), Cadence(10, 3));
+        assert_eq!(Cadence::of(m(status), 1_000), Cadence(100, 30));
+        assert_eq!(Cadence::of(m(car9), 10_000), Cadence(10, 8));
+        assert_eq!(Cadence::of(m(car9), 1_000), Cadence(10, 8));
+        assert_eq!(
+            Cadence::of(m(sig::brake_command::FIRST_ID), 10_000),
+            Cadence(1, 0)
+        );
+        let c = Cadence::of(m(status), 10_000);
         let due: Vec<u64> = (1..=30)
             .filter(|k| c.due(Tick(*k), Passed { ticks: 1, dead: 0 }))
             .collect();

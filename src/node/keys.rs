@@ -103,6 +103,9 @@ impl Signer {
 /// The role that sends `id` in a train of `model` (the DBC's transmitter and instance).
 pub fn sender(id: u32, model: &Model) -> Option<RoleId> {
     let pos = |ids: &[u32]| ids.iter().position(|&i| i == id);
+    if let Some(service) = super::canopen::cob::sender(id) {
+        return service;
+    }
     if id == sig::brake_command::FIRST_ID || id == sig::node_status::CCU_ID {
         return Some(RoleId::Ccu);
     }
@@ -147,7 +150,7 @@ mod tests {
     }
 
     #[test]
-    fn every_authenticated_message_has_a_sender_and_only_the_desk_has_none() {
+    fn every_message_has_a_sender_and_only_the_rigs_desk_and_the_services_are_not_authenticated() {
         let cfg = crate::node::lockstep::fixtures::config();
         let auth = Auth::default();
         for m in crate::wire::MESSAGES {
@@ -156,10 +159,15 @@ mod tests {
             if car.is_some_and(|c| c >= cfg.model.consist.cars()) {
                 continue;
             }
+            // A rig's SDO client sends the requests.
+            if m.family() == "SdoRx" {
+                assert_eq!(sender(m.id, &cfg.model), None, "{}", m.name);
+                continue;
+            }
             assert!(sender(m.id, &cfg.model).is_some(), "{}", m.name);
             assert_eq!(
                 verifier(m, &cfg.model, &auth).is_some(),
-                m.name != "DriverCommand",
+                m.name != "DriverCommand" && !crate::node::canopen::cob::is_service(m.id),
                 "{}",
                 m.name
             );

@@ -149,10 +149,14 @@ pub(crate) mod fixtures {
     use crate::wire::frame;
     use std::sync::Arc;
 
-    /// paper-tm-mmt (TM+MMT) at a 10 ms tick from 300 km/h.
+    /// paper-tm-mmt (TM+MMT) at a 10 ms tick from 300 km/h; each node starts itself, so that
+    /// a role on its own runs.
     pub fn config() -> NodeConfig {
         let model = Arc::new(Params::default().model().expect("the default model"));
-        NodeConfig::new(model, 0.01, 300.0)
+        NodeConfig {
+            nmt: crate::node::canopen::slave::Startup::SelfStart,
+            ..NodeConfig::new(model, 0.01, 300.0)
+        }
     }
 
     /// The roles of `roles` for a scenario, in the plan's order.

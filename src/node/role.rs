@@ -1,6 +1,8 @@
 //! What every role is: its identity, what it is built from, the trait the shell drives, and
 //! the part every role shares (name, heartbeat, TX counters, events).
 
+use super::canopen::od::{Common, revision};
+use super::canopen::slave::{Heard, Slave, heartbeat_ms};
 use super::event::{Cause, RoleEvent};
 use super::heartbeat::{Heartbeat, fault_bits};
 use super::keys::Signer;
@@ -111,6 +113,8 @@ pub struct RoleCore {
     pub events: Vec<RoleEvent>,
     pub live: Liveness,
     pub signer: Signer,
+    /// The node's CANopen part: NMT, heartbeat, SDO (none for a role with no node-ID).
+    pub co: Option<Slave>,
     tick_s: f64,
     /// Fault bits for the next heartbeat only (a tick overrun).
     pending: u16,
@@ -135,11 +139,32 @@ impl RoleCore {
             events: Vec::new(),
             live: Liveness::new(cfg.window()),
             signer: Signer::new(id, cfg),
+            co: Self::canopen(id, cfg),
             tick_s: cfg.tick_s,
             pending: 0,
             silent_from: None,
             silenced: false,
         }
+    }
+
+    fn canopen(id: RoleId, cfg: &NodeConfig) -> Option<Slave> {
+        let od = Common::of(id, heartbeat_ms(), revision()).ok()?;
+        let mut co = Slave::new(id, od, cfg.nmt, cfg.tick_us());
+        // The desk hears no motion: it is never held operational.
+        co.set_moving(cfg.v0_kmh > 0.0 && id != RoleId::Driver);
+        Some(co)
+    }
+
+    /// What the role last heard of the train's motion (an NMT stop waits for standstill).
+    pub fn set_moving(&mut self, moving: bool) {
+        if let Some(co) = &mut self.co {
+            co.set_moving(moving);
+        }
+    }
+
+    /// PDOs pass: the node is operational (a role with no node-ID always is).
+    pub fn pdos(&self) -> bool {
+        self.co.as_ref().is_none_or(Slave::pdos)
     }
 
     /// The role falls silent from tick `k` on: it still hears the bus, and sends nothing, not
@@ -253,12 +278,25 @@ pub trait Role: Send {
     }
     /// The IDs it receives: its port's filter (on SocketCAN, `CAN_RAW_FILTER` in the kernel).
     fn rx_ids(&self) -> Vec<u32> {
-        self.receivers().iter().map(|w| w.msg.id).collect()
+        let mut ids: Vec<u32> = self.receivers().iter().map(|w| w.msg.id).collect();
+        if let Some(co) = &self.core().co {
+            co.rx_ids(&mut ids);
+        }
+        ids
     }
 
-    /// A frame from the bus; whether the role acts on it.
+    /// A frame from the bus; whether the role acts on it. Its CANopen part takes the service
+    /// frames; the role, the PDOs while the node is operational.
     fn on_frame(&mut self, rx: &Received) -> bool {
-        self.core_mut().live.saw(rx.at);
+        let core = self.core_mut();
+        core.live.saw(rx.at);
+        if let Some(co) = &mut core.co {
+            match co.on_frame(&rx.frame) {
+                Heard::Service => return true,
+                Heard::Pdo if !co.pdos() => return false,
+                Heard::Pdo => {}
+            }
+        }
         self.frame(rx)
     }
     /// Tick `k`; a tick at or before the last one handled, or one the role is silent in, does
@@ -278,11 +316,18 @@ pub trait Role: Send {
         if passed.ticks > 1 {
             core.skip_missed(k, passed);
         }
+        if let Some(co) = &mut core.co {
+            co.tick(k, passed, out);
+        }
         // Lent out for the step, which borrows the whole role.
         let mut signer = std::mem::take(&mut core.signer);
+        let pdos = core.pdos();
+        // The step runs in every NMT state; its PDOs leave in operational only.
         self.step(k, passed, &mut |mut f| {
-            signer.sign(k, &mut f);
-            out(f)
+            if pdos {
+                signer.sign(k, &mut f);
+                out(f)
+            }
         });
         self.core_mut().signer = signer;
     }
@@ -293,9 +338,12 @@ pub trait Role: Send {
             return;
         }
         let mut signer = std::mem::take(&mut self.core_mut().signer);
+        let pdos = self.core().pdos();
         self.safe_state(&mut |mut f| {
-            signer.sign(k, &mut f);
-            out(f)
+            if pdos {
+                signer.sign(k, &mut f);
+                out(f)
+            }
         });
         self.core_mut().signer = signer;
     }

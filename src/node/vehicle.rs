@@ -199,6 +199,7 @@ impl Vehicle {
             self.a_total = force / m + self.model.resistance.decel(v_kmh, self.motion.x, m);
             if let Advance::Stopped { .. } = self.motion.advance(self.a_total, self.tick_s) {
                 self.standstill = true;
+                self.core.set_moving(false);
                 let x_m = self.motion.x;
                 self.core.event(k, Cause::Standstill { x_m });
             }

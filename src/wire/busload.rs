@@ -45,7 +45,7 @@ pub fn is_active(m: &MessageDef, consist: &Consist) -> bool {
         ("UnitBrakeCommand" | "RailAdhesion", Some(s)) => index(s).is_some_and(|u| u <= units),
         ("ElectricBrakeFeedback", Some(s)) => index(s).is_some_and(motor),
         ("CarBrakeStatus", Some(s)) => index(s).is_some_and(|n| n <= consist.cars()),
-        ("NodeStatus", Some(node)) => {
+        ("NodeStatus" | "Heartbeat", Some(node)) => {
             if let Some(u) = node.strip_prefix("EBCU") {
                 index(u).is_some_and(|u| u <= units)
             } else if let Some(n) = node.strip_prefix("TCU") {

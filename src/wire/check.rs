@@ -9,8 +9,11 @@ pub fn check(messages: &[MessageDef]) -> Vec<String> {
         if messages.iter().skip(i + 1).any(|o| o.id == m.id) {
             problems.push(format!("{} (0x{:03X}): ID is not unique", m.name, m.id));
         }
-        if m.cycle_ms == 0 {
-            problems.push(format!("{}: no GenMsgCycleTime", m.name));
+        if (m.cycle_ms == 0) != m.event {
+            problems.push(format!(
+                "{}: a cyclic message has a GenMsgCycleTime, an event one none",
+                m.name
+            ));
         }
         if m.transmitter.is_empty() || m.transmitter == "Vector__XXX" {
             problems.push(format!("{}: no transmitter", m.name));
@@ -100,14 +103,18 @@ mod tests {
 
     #[test]
     fn a_broken_table_is_caught() {
-        let mut ms: Vec<MessageDef> = MESSAGES.iter().take(3).copied().collect();
+        let by = |n| *MessageDef::by_name(n).unwrap();
+        let mut ms = vec![by("BrakeCommand"), by("VehicleMotion"), by("DriverCommand"), by("NMT")];
         ms[1].id = ms[0].id;
         ms[2].cycle_ms = 0;
         ms[2].e2e_data_id = Some(1);
         ms[2].signals = &[];
+        ms[3].cycle_ms = 10;
         let p = check(&ms);
         assert!(p.iter().any(|l| l.contains("not unique")), "{p:?}");
-        assert!(p.iter().any(|l| l.contains("no GenMsgCycleTime")), "{p:?}");
+        let cycle = "a cyclic message has a GenMsgCycleTime, an event one none";
+        assert!(p.iter().any(|l| l.starts_with("DriverCommand:") && l.contains(cycle)), "{p:?}");
+        assert!(p.iter().any(|l| l.starts_with("NMT:") && l.contains(cycle)), "{p:?}");
         assert!(p.iter().any(|l| l.contains("no E2E_CRC")), "{p:?}");
     }
 }

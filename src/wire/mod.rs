@@ -65,6 +65,8 @@ pub struct MessageDef {
     pub receivers: &'static [&'static str],
     /// `GenMsgCycleTime` at the default 10 ms tick.
     pub cycle_ms: u32,
+    /// Sent on an event (`GenMsgSendType` "Event": CiA 301's services), not on a cycle.
+    pub event: bool,
     /// Sent every N ticks (`EmuTickMultiple`); 0 = a fixed `cycle_ms`.
     pub tick_multiple: u32,
     /// `GenMsgStartDelayTime` at the default 10 ms tick: the first frame comes this long after
@@ -129,7 +131,7 @@ impl MessageDef {
     /// The message's index in `MESSAGES`.
     pub fn index_of(id: u32) -> Option<usize> {
         let i = *INDEX_BY_ID.get(usize::try_from(id).ok()?)?;
-        (i != u8::MAX).then_some(usize::from(i))
+        (i != u16::MAX).then_some(usize::from(i))
     }
     pub fn by_name(name: &str) -> Option<&'static MessageDef> {
         MESSAGES.iter().find(|m| m.name == name)

@@ -6,8 +6,8 @@ pub const CAPTURE_CASES: &[(&str, &str)] = &[
     ("empty", ""),
     ("garbage", "hello\nworld\n"),
     ("binary", "\u{0}\u{1}\u{2}\u{fffd}\u{7f}PK\u{3}\u{4}"),
-    ("negative time", "(-0.500000) vcan0 100#00\n"),
-    ("comma time", "(1,500000) vcan0 100#00\n"),
+    ("negative time", "(-0.500000) vcan0 181#00\n"),
+    ("comma time", "(1,500000) vcan0 181#00\n"),
     (
         "time backwards",
         "(2.000000) vcan0 7F0#00\n(1.000000) vcan0 7F0#00\n",
@@ -17,11 +17,11 @@ pub const CAPTURE_CASES: &[(&str, &str)] = &[
     ("truncated line", "(1.000000) vcan0 10"),
     ("a 5 kB line", ""),
     ("an ID of 4 digits", "(1.000000) vcan0 1000#11\n"),
-    ("a bad FD line", "(1.000000) vcan0 100##G11\n"),
+    ("a bad FD line", "(1.000000) vcan0 181##G11\n"),
     // Valid, and not data: read as the contract says (`FRAME_KINDS`).
     (
         "remote, error and FD frames",
-        "(1.000000) vcan0 100#R\n(1.100000) vcan0 20000004#0000000000000000\n(1.200000) vcan0 7F1##1112233445566778899AABBCC\n(1.300000) vcan0 18FEF100#11\n",
+        "(1.000000) vcan0 181#R\n(1.100000) vcan0 20000004#0000000000000000\n(1.200000) vcan0 7F1##1112233445566778899AABBCC\n(1.300000) vcan0 18FEF100#11\n",
     ),
 ];
 
@@ -101,7 +101,7 @@ pub const TEXT_CASES: &[(&str, &str)] = &[
     ("nan", "v0_kmh = nan\n"),
     (
         "a valid file of another format",
-        "(1.000000) vcan0 100#00\n",
+        "(1.000000) vcan0 181#00\n",
     ),
 ];
 

@@ -88,9 +88,9 @@ def test_emu_brake_reads_what_python_cans_writers_made(emu_brake, capture, tmp_p
 
 
 def test_remote_and_error_frames_python_can_wrote_are_skipped_or_counted(emu_brake, tmp_path):
-    """Issue 28, row 1: a BLF remote frame of 0x100 is no BrakeCommand; ASC and BLF agree."""
+    """Issue 28, row 1: a BLF remote frame of 0x181 is no BrakeCommand; ASC and BLF agree."""
     msgs = [
-        can.Message(timestamp=BASE_S + 1.0, arbitration_id=0x100, is_extended_id=False,
+        can.Message(timestamp=BASE_S + 1.0, arbitration_id=0x181, is_extended_id=False,
                     is_remote_frame=True, dlc=3, channel=0),
         can.Message(timestamp=BASE_S + 1.1, arbitration_id=0, is_error_frame=True, channel=0),
         can.Message(timestamp=BASE_S + 1.2, arbitration_id=0x7F0, is_extended_id=False,

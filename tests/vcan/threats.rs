@@ -98,12 +98,12 @@ fn cangen_babblers_on_every_safety_id_take_over_nothing() {
         vec!["-f", "-g", "10", "-I", id, "-L", len, "-D", "r"]
     };
     let babblers: Vec<Vec<&str>> = vec![
-        fd("081", "12"),
-        fd("100", "12"),
-        fd("141", "16"),
-        fd("181", "16"),
-        fd("170", "16"),
-        vec!["-g", "10", "-I", "080", "-L", "3", "-D", "r"],
+        fd("183", "12"),
+        fd("181", "12"),
+        fd("191", "16"),
+        fd("1A1", "16"),
+        fd("182", "16"),
+        vec!["-g", "10", "-I", "201", "-L", "3", "-D", "r"],
         vec!["-g", "0.5", "-I", "r", "-L", "r", "-D", "r"],
     ];
     let refs: Vec<&[&str]> = babblers.iter().map(Vec::as_slice).collect();

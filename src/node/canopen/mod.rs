@@ -11,6 +11,7 @@
 //! - [`od`]: the communication profile's objects every node has, one table, and [`eds`]: a
 //!   node's EDS written from it.
 
+pub mod cob;
 pub mod eds;
 pub mod emcy;
 pub mod heartbeat;
@@ -18,6 +19,7 @@ pub mod nmt;
 pub mod node_id;
 pub mod od;
 pub mod sdo;
+pub mod slave;
 
 pub use nmt::{Command, Nmt, NmtChange, State};
 pub use node_id::{NodeIdError, node_id, role_of_node};

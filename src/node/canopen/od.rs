@@ -100,6 +100,12 @@ pub fn product_code(role: RoleId) -> u32 {
     }
 }
 
+/// The build's revision number: its major version in the high 16 bits, its minor in the low.
+pub fn revision() -> u32 {
+    let v = |s: &str| s.parse::<u32>().unwrap_or(0);
+    (v(env!("CARGO_PKG_VERSION_MAJOR")) << 16) | v(env!("CARGO_PKG_VERSION_MINOR"))
+}
+
 /// The common objects of one node: its identity, name, errors and heartbeat time.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Common {

@@ -81,11 +81,16 @@ fn every_role_receives_only_what_the_dbc_says_its_node_receives() {
                 m.name,
                 m.receivers
             );
-            total += 1;
+            total += usize::from(!crate::node::canopen::cob::is_service(id));
         }
     }
-    // A TCU hears its unit's command and the motion: not the 100-odd IDs of a 24-car bus.
+    // A TCU hears its unit's command, the motion, NMT and its SDO requests: not the 100-odd
+    // IDs of a 24-car bus.
     let tcu = roles.iter().find(|r| r.id() == RoleId::Tcu(2)).unwrap();
-    assert_eq!(tcu.rx_ids().len(), 2);
-    assert!(total < 120, "{total}");
+    assert_eq!(tcu.rx_ids().len(), 4);
+    assert!(total < 120, "{total} PDOs");
+    // The CCU, the NMT master, hears every node's heartbeat (the boot-ups), its own aside.
+    let ccu = roles.iter().find(|r| r.id() == RoleId::Ccu).unwrap();
+    let services = ccu.rx_ids().into_iter().filter(|&i| crate::node::canopen::cob::is_service(i));
+    assert_eq!(services.count(), 2 + roles.len() - 1);
 }

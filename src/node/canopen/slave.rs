@@ -1,0 +1,227 @@
+//! A role as a CANopen node on the bus: its NMT slave, its heartbeat producer, its SDO server
+//! over the common objects, and in the CCU the NMT master. Pure: frames and ticks in, frames
+//! out. The role's own step runs in every NMT state (its physics and timers do not depend on
+//! a master); what it sends and takes are PDOs, which pass in `Operational` only.
+
+use super::cob;
+use super::nmt::{Command, Nmt, NmtChange, State};
+use super::od::Common;
+use super::sdo::SdoServer;
+use crate::node::heartbeat::Cadence;
+use crate::node::liveness::Passed;
+use crate::node::role::{RoleId, Tick};
+use crate::wire::frame::Frame;
+use serde::Serialize;
+
+/// Who starts the nodes (`--nmt`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Startup {
+    /// The CCU is the NMT master: it starts every node at its boot and each node whose boot-up
+    /// it hears later. Without a CCU on the bus, the nodes wait in pre-operational.
+    #[default]
+    Master,
+    /// Every node enters operational by itself after its boot-up (a bus without a master).
+    SelfStart,
+    /// A rig's NMT master starts the nodes; the CCU sends no NMT command.
+    Rig,
+}
+
+impl Startup {
+    pub const NAMES: [&'static str; 3] = ["master", "self", "rig"];
+
+    pub fn parse(s: &str) -> Option<Self> {
+        match s {
+            "master" => Some(Startup::Master),
+            "self" => Some(Startup::SelfStart),
+            "rig" => Some(Startup::Rig),
+            _ => None,
+        }
+    }
+}
+
+/// What a frame was to the node's CANopen part.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Heard {
+    /// A PDO: the role's, if the node is operational.
+    Pdo,
+    /// A service frame the CANopen part took (NMT, SDO, a heartbeat).
+    Service,
+}
+
+/// The most frames one tick's services send: boot-up, a heartbeat, an SDO response, and the
+/// master's start commands. Fixed, so that a tick does not allocate.
+const OUTBOX: usize = 8;
+
+/// One node's CANopen part.
+#[derive(Debug, Clone)]
+pub struct Slave {
+    nmt: Nmt,
+    sdo: SdoServer,
+    od: Common,
+    startup: Startup,
+    /// The CCU: the NMT master, unless a rig's master stands in.
+    master: bool,
+    every: Cadence,
+    /// The train moves, as the role last heard: NMT stop, pre-operational and reset wait.
+    moving: bool,
+    out: [Option<Frame>; OUTBOX],
+    /// The boot-up message is due at the next tick.
+    announce: bool,
+    /// The heartbeats the master hears (the train's nodes').
+    heartbeats: Vec<u32>,
+    /// NMT commands refused while the train moved.
+    pub refused: u64,
+}
+
+impl Slave {
+    /// `role`'s CANopen part: node `od.node`, a heartbeat at `od.heartbeat_ms` at a tick of
+    /// `tick_us`.
+    pub fn new(role: RoleId, od: Common, startup: Startup, tick_us: u64) -> Self {
+        let every = heartbeat_cadence(od.heartbeat_ms, tick_us);
+        let mut s = Self {
+            nmt: Nmt::new(od.node),
+            sdo: SdoServer::default(),
+            od,
+            startup,
+            master: role == RoleId::Ccu && startup == Startup::Master,
+            every,
+            moving: false,
+            out: [None; OUTBOX],
+            announce: false,
+            heartbeats: Vec::new(),
+            refused: 0,
+        };
+        s.boot();
+        s
+    }
+
+    /// Initialisation ends at once (at power-on, and after a reset), so that no frame is lost
+    /// to a first tick that came late: the node is pre-operational, and operational if it
+    /// starts itself. Its boot-up message goes out at its next tick.
+    fn boot(&mut self) {
+        if self.nmt.boot().is_some() {
+            self.announce = true;
+            if self.master || self.startup == Startup::SelfStart {
+                self.nmt.on_command(&Command::Start.bytes(self.node()));
+            }
+        }
+    }
+
+    pub fn state(&self) -> State {
+        self.nmt.state()
+    }
+
+    pub fn node(&self) -> u8 {
+        self.nmt.id()
+    }
+
+    /// PDOs go out and are taken.
+    pub fn pdos(&self) -> bool {
+        self.nmt.pdos()
+    }
+
+    /// Whether the train moves, as the role heard it last.
+    pub fn set_moving(&mut self, moving: bool) {
+        self.moving = moving;
+    }
+
+    /// The master hears the heartbeats of `nodes`.
+    pub fn hear_heartbeats(&mut self, nodes: impl Iterator<Item = u8>) {
+        self.heartbeats = nodes.map(|n| cob::heartbeat(u32::from(n))).collect();
+    }
+
+    /// The IDs the node takes besides its role's: NMT, its SDO requests, and (the master) the
+    /// heartbeats of every node.
+    pub fn rx_ids(&self, out: &mut Vec<u32>) {
+        out.push(cob::NMT);
+        out.push(cob::sdo_rx(self.node()));
+        if self.master {
+            out.extend_from_slice(&self.heartbeats);
+        }
+    }
+
+    /// A frame from the bus.
+    pub fn on_frame(&mut self, f: &Frame) -> Heard {
+        let data = f.payload();
+        if f.id == cob::NMT {
+            self.on_nmt(data);
+            return Heard::Service;
+        }
+        if f.id == cob::sdo_rx(self.node()) {
+            if let (Ok(req), true) = (<[u8; 8]>::try_from(data), self.nmt.sdo()) {
+                let state = self.nmt.state();
+                if let Some(resp) = self.sdo.on_request(&req, &mut self.od, state) {
+                    self.push(cob::sdo_tx(self.node()), &resp);
+                }
+            }
+            return Heard::Service;
+        }
+        if let Some(from) = cob::heartbeat_node(f.id) {
+            // The master starts a node that booted after it (a reset, a late power-on).
+            if self.master && data == [0] && self.nmt.state() != State::Initialising {
+                self.push(cob::NMT, &Command::Start.bytes(from));
+            }
+            return Heard::Service;
+        }
+        Heard::Pdo
+    }
+
+    fn on_nmt(&mut self, data: &[u8]) {
+        let leaves = data
+            .first()
+            .and_then(|&cs| Command::of_specifier(cs))
+            .is_some_and(|c| c != Command::Start);
+        let ours = data.get(1).is_some_and(|&to| to == 0 || to == self.node());
+        // One unauthenticated frame must not take a brake node out of the loop at speed.
+        if leaves && ours && self.moving {
+            self.refused = self.refused.saturating_add(1);
+            return;
+        }
+        // A reset node keeps its control state (a latched EB is not a frame's to forget):
+        // its communication boots again.
+        if let NmtChange::Reset { .. } = self.nmt.on_command(data) {
+            self.boot();
+        }
+    }
+
+    /// The services' frames for tick `k`: boot-up (and the master's start), the heartbeat if
+    /// one fell due in the ticks `passed`, the SDO response.
+    pub fn tick(&mut self, k: Tick, passed: Passed, send: &mut dyn FnMut(Frame)) {
+        let node = self.node();
+        if std::mem::take(&mut self.announce) {
+            self.push(cob::heartbeat(u32::from(node)), &[State::Initialising.heartbeat_byte()]);
+            if self.master {
+                self.push(cob::NMT, &Command::Start.bytes(0));
+            }
+        } else if self.every.due(k, passed) {
+            let b = self.nmt.state().heartbeat_byte();
+            self.push(cob::heartbeat(u32::from(node)), &[b]);
+        }
+        for f in self.out.iter_mut().filter_map(Option::take) {
+            send(f);
+        }
+    }
+
+    fn push(&mut self, id: u32, data: &[u8]) {
+        if let (Some(slot), Some(f)) = (
+            self.out.iter_mut().find(|s| s.is_none()),
+            Frame::from_parts(id, data),
+        ) {
+            *slot = Some(f);
+        }
+    }
+}
+
+/// The producer heartbeat time a node starts with: the DBC's cycle of the heartbeats.
+pub fn heartbeat_ms() -> u16 {
+    crate::wire::MessageDef::by_id(cob::heartbeat(1))
+        .and_then(|m| u16::try_from(m.cycle_ms).ok())
+        .unwrap_or(100)
+}
+
+/// The heartbeat every `ms` at a tick of `tick_us`, in phase with the node's NodeStatus.
+fn heartbeat_cadence(ms: u16, tick_us: u64) -> Cadence {
+    let n = (u64::from(ms) * 1000).div_ceil(tick_us.max(1)).max(1);
+    Cadence(n, 0)
+}
