@@ -3,6 +3,7 @@
 
 use super::InputError;
 use anyhow::{Context, Result};
+use emu_brake::node::canopen::{State, role_of_node};
 use emu_brake::model::Model;
 use emu_brake::model::simulator::{self, Outcome, RunSpec};
 use emu_brake::shell::atomic::AtomicFile;
@@ -99,6 +100,7 @@ pub fn node_report_json(r: &RunReport) -> serde_json::Value {
                 "faulty_at_end": t.role.faulty_at_end,
                 "forged_acted": t.forged_acted,
                 "intrusions": t.role.intrusions,
+                "canopen": t.role.canopen,
                 "port": t.port,
                 "error": t.error,
             })
@@ -164,6 +166,38 @@ fn e2e_line(c: &emu_brake::wire::e2e::Counts) -> String {
     )
 }
 
+/// The nodes' NMT states at the end, and the emergencies the CCU heard.
+fn canopen_lines(r: &RunReport) -> Vec<String> {
+    let nodes: Vec<_> = r.tasks.iter().filter_map(|t| t.role.canopen.as_ref()).collect();
+    if nodes.is_empty() {
+        return Vec::new();
+    }
+    let not_op: Vec<String> = r
+        .tasks
+        .iter()
+        .filter_map(|t| Some((t.role.role, t.role.canopen.as_ref()?)))
+        .filter(|(_, c)| c.state != State::Operational)
+        .map(|(role, c)| format!("{role} (node {}) {:?}", c.node, c.state))
+        .collect();
+    let mut out = vec![if not_op.is_empty() {
+        format!("CANopen: all {} nodes here operational at the end", nodes.len())
+    } else {
+        format!("CANopen: NOT OPERATIONAL at the end: {}", not_op.join(", "))
+    }];
+    for c in &nodes {
+        for h in c.heard.iter().filter(|h| h.emergencies > 0) {
+            let role = role_of_node(h.node).map_or_else(|| format!("node {}", h.node), |r| r.to_string());
+            out.push(format!(
+                "CANopen: EMCY heard from {role} (node {}): {} frames, the last 0x{:04X} (unauthenticated)",
+                h.node,
+                h.emergencies,
+                h.last_emcy.unwrap_or(0)
+            ));
+        }
+    }
+    out
+}
+
 pub fn print_node_report(r: &RunReport) -> Result<()> {
     let mut out = std::io::stdout().lock();
     if r.stopped {
@@ -211,6 +245,9 @@ pub fn print_node_report(r: &RunReport) -> Result<()> {
     }
     if let Some(w) = r.realtime_warning() {
         writeln!(out, "{w}")?;
+    }
+    for l in canopen_lines(r) {
+        writeln!(out, "{l}")?;
     }
     for t in &r.tasks {
         let name = t.role.role;

@@ -73,9 +73,10 @@ impl Ccu {
         let hb = Heartbeat::new(ids::node_status(RoleId::Ccu), "NodeStatus of the CCU", cfg)?;
         let mut core = RoleCore::new(RoleId::Ccu, Some(hb), cfg);
         if let Some(co) = &mut core.co {
-            // The NMT master hears the boot-ups of the train's nodes, the desk's among them.
+            // The CCU hears the heartbeats (the boot-ups, for the NMT master) and emergencies
+            // of the train's nodes, the desk's among them.
             let train = nodes.iter().map(|w| w.node).chain([RoleId::Driver]);
-            co.hear_heartbeats(train.filter_map(|r| super::canopen::node_id(r).ok()));
+            co.watch(train.filter_map(|r| super::canopen::node_id(r).ok()));
         }
         Ok(Self {
             core,

@@ -2,6 +2,8 @@
 //! frames it saw.
 
 use super::event::RoleEvent;
+use super::canopen::nmt::State;
+use super::canopen::watch::Heard;
 use super::role::RoleId;
 use crate::wire::e2e;
 use serde::Serialize;
@@ -28,6 +30,21 @@ pub struct RoleReport {
     /// The IDs it received foreign frames on: a MAC that fails, a stale or repeated freshness, or (the desk) a bad CRC or counter.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub intrusions: Vec<Intrusion>,
+    /// Its CANopen node at the end of the run.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub canopen: Option<CanopenReport>,
+}
+
+/// A role's CANopen node at the end of a run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CanopenReport {
+    pub node: u8,
+    pub state: State,
+    /// NMT commands that would have taken it out of operational while the train moved.
+    pub nmt_refused: u64,
+    /// The CCU: what it heard of the other nodes (unauthenticated, as heard).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub heard: Vec<Heard>,
 }
 
 /// Foreign frames on one ID, as one receiver saw them: a babbler, an impostor, corruption.
@@ -53,6 +70,7 @@ impl RoleReport {
             ticks_dead: 0,
             host_stalls: 0,
             intrusions: Vec::new(),
+            canopen: None,
         }
     }
 }

@@ -1,6 +1,7 @@
 //! What every role is: its identity, what it is built from, the trait the shell drives, and
 //! the part every role shares (name, heartbeat, TX counters, events).
 
+use super::canopen::emcy::Emcy;
 use super::canopen::od::{Common, revision};
 use super::canopen::slave::{Heard, Slave, heartbeat_ms};
 use super::event::{Cause, RoleEvent};
@@ -190,6 +191,9 @@ impl RoleCore {
 
     /// Records a state change at tick `k`.
     pub fn event(&mut self, k: Tick, cause: Cause) {
+        if let (Some(co), Some(e)) = (&mut self.co, Emcy::of(&cause)) {
+            co.emergency(e);
+        }
         self.events.push(RoleEvent {
             k,
             t_s: self.t_of(k),
@@ -291,7 +295,7 @@ pub trait Role: Send {
         let core = self.core_mut();
         core.live.saw(rx.at);
         if let Some(co) = &mut core.co {
-            match co.on_frame(&rx.frame) {
+            match co.on_frame(&rx.frame, rx.at) {
                 Heard::Service => return true,
                 Heard::Pdo if !co.pdos() => return false,
                 Heard::Pdo => {}
@@ -329,7 +333,11 @@ pub trait Role: Send {
                 out(f)
             }
         });
-        self.core_mut().signer = signer;
+        let core = self.core_mut();
+        core.signer = signer;
+        if let Some(co) = &mut core.co {
+            co.flush(out);
+        }
     }
     /// On shutdown: the role's safe state, signed at the last tick handled.
     fn on_safe_state(&mut self, out: &mut dyn FnMut(Frame)) {
@@ -380,6 +388,7 @@ pub trait Role: Send {
                 });
             }
         }
+        r.canopen = self.core().co.as_ref().map(Slave::report);
         self.finish_report(&mut r);
         r
     }

@@ -111,9 +111,9 @@ impl Role for Tcu {
             self.on_request(&d.v);
         } else if let Some(d) = self.motion.accept(rx) {
             self.v_kmh = d.v.at(sig::vehicle_motion::SPEED);
-            let still = sig::vehicle_motion::Standstill::from_phys(
-                d.v.at(sig::vehicle_motion::STANDSTILL),
-            ) == Some(sig::vehicle_motion::Standstill::Standstill);
+            let still =
+                sig::vehicle_motion::Standstill::from_phys(d.v.at(sig::vehicle_motion::STANDSTILL))
+                    == Some(sig::vehicle_motion::Standstill::Standstill);
             self.core.set_moving(!still);
         } else {
             return false;

@@ -22,6 +22,7 @@ pub(super) fn node_config(model: &Arc<Model>, opts: &RunOptions, epoch: &Epoch) 
         max_lost: opts.max_lost,
         tcu_time_constant_s: opts.tcu_time_constant_s,
         auth: Arc::new(auth),
+        nmt: opts.nmt,
         ..NodeConfig::new(model.clone(), opts.tick_s, opts.v0_kmh)
     }
 }

@@ -66,6 +66,8 @@ pub struct RunOptions {
     /// Real clock: the roles' timers spread over the tick (role i of n at i/n of it) instead of
     /// all at its start (`--phases staggered`).
     pub staggered: bool,
+    /// Who starts the CANopen nodes (`--nmt`).
+    pub nmt: crate::node::canopen::slave::Startup,
     /// Real clock: the runtime's worker threads (`--workers`).
     pub workers: usize,
     /// Keep every frame of these IDs seen on the bus, with its node time, for the report
@@ -111,6 +113,7 @@ impl RunOptions {
             shared_socket: true,
             shuffle_senders: None,
             staggered: false,
+            nmt: Default::default(),
             workers: 1,
             keep_ids: Vec::new(),
             keys: Keys::demo(),

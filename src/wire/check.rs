@@ -104,7 +104,12 @@ mod tests {
     #[test]
     fn a_broken_table_is_caught() {
         let by = |n| *MessageDef::by_name(n).unwrap();
-        let mut ms = vec![by("BrakeCommand"), by("VehicleMotion"), by("DriverCommand"), by("NMT")];
+        let mut ms = vec![
+            by("BrakeCommand"),
+            by("VehicleMotion"),
+            by("DriverCommand"),
+            by("NMT"),
+        ];
         ms[1].id = ms[0].id;
         ms[2].cycle_ms = 0;
         ms[2].e2e_data_id = Some(1);
@@ -113,8 +118,15 @@ mod tests {
         let p = check(&ms);
         assert!(p.iter().any(|l| l.contains("not unique")), "{p:?}");
         let cycle = "a cyclic message has a GenMsgCycleTime, an event one none";
-        assert!(p.iter().any(|l| l.starts_with("DriverCommand:") && l.contains(cycle)), "{p:?}");
-        assert!(p.iter().any(|l| l.starts_with("NMT:") && l.contains(cycle)), "{p:?}");
+        assert!(
+            p.iter()
+                .any(|l| l.starts_with("DriverCommand:") && l.contains(cycle)),
+            "{p:?}"
+        );
+        assert!(
+            p.iter().any(|l| l.starts_with("NMT:") && l.contains(cycle)),
+            "{p:?}"
+        );
         assert!(p.iter().any(|l| l.contains("no E2E_CRC")), "{p:?}");
     }
 }

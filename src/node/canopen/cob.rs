@@ -99,7 +99,11 @@ mod tests {
         for n in [1u8, 3, 16, 63] {
             let name = |id| MessageDef::by_id(id).unwrap().name;
             let role = crate::node::canopen::role_of_node(n).unwrap().key_name();
-            let role = if role == "DriverDesk" { "Desk".to_string() } else { role };
+            let role = if role == "DriverDesk" {
+                "Desk".to_string()
+            } else {
+                role
+            };
             assert_eq!(name(sdo_tx(n)), format!("SdoTx_{role}"));
             assert_eq!(name(sdo_rx(n)), format!("SdoRx_{role}"));
             assert_eq!(name(emcy(n)), format!("EMCY_{role}"));

@@ -20,6 +20,7 @@ pub mod node_id;
 pub mod od;
 pub mod sdo;
 pub mod slave;
+pub mod watch;
 
 pub use nmt::{Command, Nmt, NmtChange, State};
 pub use node_id::{NodeIdError, node_id, role_of_node};

@@ -4,8 +4,11 @@
 //! a master); what it sends and takes are PDOs, which pass in `Operational` only.
 
 use super::cob;
+use super::emcy::Emcy;
 use super::nmt::{Command, Nmt, NmtChange, State};
 use super::od::Common;
+use super::watch::NodeWatch;
+use crate::node::report::CanopenReport;
 use super::sdo::SdoServer;
 use crate::node::heartbeat::Cadence;
 use crate::node::liveness::Passed;
@@ -68,8 +71,8 @@ pub struct Slave {
     out: [Option<Frame>; OUTBOX],
     /// The boot-up message is due at the next tick.
     announce: bool,
-    /// The heartbeats the master hears (the train's nodes').
-    heartbeats: Vec<u32>,
+    /// The CCU: the other nodes' heartbeats and emergencies.
+    pub watch: NodeWatch,
     /// NMT commands refused while the train moved.
     pub refused: u64,
 }
@@ -89,7 +92,7 @@ impl Slave {
             moving: false,
             out: [None; OUTBOX],
             announce: false,
-            heartbeats: Vec::new(),
+            watch: NodeWatch::default(),
             refused: 0,
         };
         s.boot();
@@ -126,9 +129,19 @@ impl Slave {
         self.moving = moving;
     }
 
-    /// The master hears the heartbeats of `nodes`.
-    pub fn hear_heartbeats(&mut self, nodes: impl Iterator<Item = u8>) {
-        self.heartbeats = nodes.map(|n| cob::heartbeat(u32::from(n))).collect();
+    /// What the report gives of the node.
+    pub fn report(&self) -> CanopenReport {
+        CanopenReport {
+            node: self.node(),
+            state: self.state(),
+            nmt_refused: self.refused,
+            heard: self.watch.nodes.clone(),
+        }
+    }
+
+    /// The node hears the heartbeats and emergencies of `nodes` (the CCU: the train's).
+    pub fn watch(&mut self, nodes: impl Iterator<Item = u8>) {
+        self.watch = NodeWatch::of(nodes);
     }
 
     /// The IDs the node takes besides its role's: NMT, its SDO requests, and (the master) the
@@ -136,13 +149,11 @@ impl Slave {
     pub fn rx_ids(&self, out: &mut Vec<u32>) {
         out.push(cob::NMT);
         out.push(cob::sdo_rx(self.node()));
-        if self.master {
-            out.extend_from_slice(&self.heartbeats);
-        }
+        self.watch.ids(out);
     }
 
     /// A frame from the bus.
-    pub fn on_frame(&mut self, f: &Frame) -> Heard {
+    pub fn on_frame(&mut self, f: &Frame, at: Tick) -> Heard {
         let data = f.payload();
         if f.id == cob::NMT {
             self.on_nmt(data);
@@ -157,10 +168,10 @@ impl Slave {
             }
             return Heard::Service;
         }
-        if let Some(from) = cob::heartbeat_node(f.id) {
+        if let Some(booted) = self.watch.on_frame(f.id, data, at) {
             // The master starts a node that booted after it (a reset, a late power-on).
-            if self.master && data == [0] && self.nmt.state() != State::Initialising {
-                self.push(cob::NMT, &Command::Start.bytes(from));
+            if let (Some(n), true) = (booted, self.master) {
+                self.push(cob::NMT, &Command::Start.bytes(n));
             }
             return Heard::Service;
         }
@@ -190,7 +201,10 @@ impl Slave {
     pub fn tick(&mut self, k: Tick, passed: Passed, send: &mut dyn FnMut(Frame)) {
         let node = self.node();
         if std::mem::take(&mut self.announce) {
-            self.push(cob::heartbeat(u32::from(node)), &[State::Initialising.heartbeat_byte()]);
+            self.push(
+                cob::heartbeat(u32::from(node)),
+                &[State::Initialising.heartbeat_byte()],
+            );
             if self.master {
                 self.push(cob::NMT, &Command::Start.bytes(0));
             }
@@ -198,6 +212,18 @@ impl Slave {
             let b = self.nmt.state().heartbeat_byte();
             self.push(cob::heartbeat(u32::from(node)), &[b]);
         }
+        self.flush(send);
+    }
+
+    /// A fault began or ended: the error register and history follow, and the EMCY goes out
+    /// with the services' next frames (not in `Initialising`, which no node is in at a tick).
+    pub fn emergency(&mut self, e: Emcy) {
+        let data = self.od.errors.record(e);
+        self.push(cob::emcy(self.node()), &data);
+    }
+
+    /// The frames raised since the last tick (an EMCY from the role's step), now.
+    pub fn flush(&mut self, send: &mut dyn FnMut(Frame)) {
         for f in self.out.iter_mut().filter_map(Option::take) {
             send(f);
         }

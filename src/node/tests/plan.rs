@@ -91,6 +91,9 @@ fn every_role_receives_only_what_the_dbc_says_its_node_receives() {
     assert!(total < 120, "{total} PDOs");
     // The CCU, the NMT master, hears every node's heartbeat (the boot-ups), its own aside.
     let ccu = roles.iter().find(|r| r.id() == RoleId::Ccu).unwrap();
-    let services = ccu.rx_ids().into_iter().filter(|&i| crate::node::canopen::cob::is_service(i));
+    let services = ccu
+        .rx_ids()
+        .into_iter()
+        .filter(|&i| crate::node::canopen::cob::is_service(i));
     assert_eq!(services.count(), 2 + roles.len() - 1);
 }
