@@ -3,9 +3,9 @@
 
 use super::InputError;
 use anyhow::{Context, Result};
-use emu_brake::node::canopen::{State, role_of_node};
 use emu_brake::model::Model;
 use emu_brake::model::simulator::{self, Outcome, RunSpec};
+use emu_brake::node::canopen::{State, role_of_node};
 use emu_brake::shell::atomic::AtomicFile;
 use emu_brake::shell::run::RunReport;
 use serde_json::json;
@@ -168,7 +168,11 @@ fn e2e_line(c: &emu_brake::wire::e2e::Counts) -> String {
 
 /// The nodes' NMT states at the end, and the emergencies the CCU heard.
 fn canopen_lines(r: &RunReport) -> Vec<String> {
-    let nodes: Vec<_> = r.tasks.iter().filter_map(|t| t.role.canopen.as_ref()).collect();
+    let nodes: Vec<_> = r
+        .tasks
+        .iter()
+        .filter_map(|t| t.role.canopen.as_ref())
+        .collect();
     if nodes.is_empty() {
         return Vec::new();
     }
@@ -180,13 +184,17 @@ fn canopen_lines(r: &RunReport) -> Vec<String> {
         .map(|(role, c)| format!("{role} (node {}) {:?}", c.node, c.state))
         .collect();
     let mut out = vec![if not_op.is_empty() {
-        format!("CANopen: all {} nodes here operational at the end", nodes.len())
+        format!(
+            "CANopen: all {} nodes here operational at the end",
+            nodes.len()
+        )
     } else {
         format!("CANopen: NOT OPERATIONAL at the end: {}", not_op.join(", "))
     }];
     for c in &nodes {
         for h in c.heard.iter().filter(|h| h.emergencies > 0) {
-            let role = role_of_node(h.node).map_or_else(|| format!("node {}", h.node), |r| r.to_string());
+            let role =
+                role_of_node(h.node).map_or_else(|| format!("node {}", h.node), |r| r.to_string());
             out.push(format!(
                 "CANopen: EMCY heard from {role} (node {}): {} frames, the last 0x{:04X} (unauthenticated)",
                 h.node,

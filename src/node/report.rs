@@ -1,9 +1,9 @@
 //! What a role tells at the end of a run: its E2E counts, events, overruns, and the foreign
 //! frames it saw.
 
-use super::event::RoleEvent;
 use super::canopen::nmt::State;
 use super::canopen::watch::Heard;
+use super::event::RoleEvent;
 use super::role::RoleId;
 use crate::wire::e2e;
 use serde::Serialize;

@@ -151,8 +151,9 @@ impl RoleCore {
     fn canopen(id: RoleId, cfg: &NodeConfig) -> Option<Slave> {
         let od = Common::of(id, heartbeat_ms(), revision()).ok()?;
         let mut co = Slave::new(id, od, cfg.nmt, cfg.tick_us());
-        // The desk hears no motion: it is never held operational.
-        co.set_moving(cfg.v0_kmh > 0.0 && id != RoleId::Driver);
+        // Until the role hears the motion, the train moves if it starts with a speed. The desk
+        // never hears it: from speed, it refuses NMT's stop throughout.
+        co.set_moving(cfg.v0_kmh > 0.0);
         Some(co)
     }
 

@@ -363,6 +363,7 @@ pub const OTHER_OPTIONS: &[(&str, &str, &str)] = &[
     ("run", "--stall", "ROLE@T:S: shell stall tests"),
     ("run", "--tick-source", "per-role or shared: inputs_cli"),
     ("run", "--phases", "aligned or staggered: inputs_cli"),
+    ("run", "--nmt", "master, self or rig: canopen_cli"),
     ("run", "--sockets", "shared or per-role: inputs_cli"),
     ("run", "--shuffle-senders", "a seed: node_virtual"),
     ("run", "--session", "1 to 16 hex digits: inputs_cli"),

@@ -7,11 +7,11 @@ use super::cob;
 use super::emcy::Emcy;
 use super::nmt::{Command, Nmt, NmtChange, State};
 use super::od::Common;
-use super::watch::NodeWatch;
-use crate::node::report::CanopenReport;
 use super::sdo::SdoServer;
+use super::watch::NodeWatch;
 use crate::node::heartbeat::Cadence;
 use crate::node::liveness::Passed;
+use crate::node::report::CanopenReport;
 use crate::node::role::{RoleId, Tick};
 use crate::wire::frame::Frame;
 use serde::Serialize;
@@ -52,8 +52,9 @@ pub enum Heard {
     Service,
 }
 
-/// The most frames one tick's services send: boot-up, a heartbeat, an SDO response, and the
-/// master's start commands. Fixed, so that a tick does not allocate.
+/// The frames one tick's services send beside the watched nodes' (an EMCY, a start each):
+/// boot-up, a heartbeat, an SDO response, the node's own EMCY. The outbox is this large from
+/// the start, so that a tick does not allocate.
 const OUTBOX: usize = 8;
 
 /// One node's CANopen part.
@@ -68,7 +69,7 @@ pub struct Slave {
     every: Cadence,
     /// The train moves, as the role last heard: NMT stop, pre-operational and reset wait.
     moving: bool,
-    out: [Option<Frame>; OUTBOX],
+    out: Vec<Frame>,
     /// The boot-up message is due at the next tick.
     announce: bool,
     /// The CCU: the other nodes' heartbeats and emergencies.
@@ -90,7 +91,7 @@ impl Slave {
             master: role == RoleId::Ccu && startup == Startup::Master,
             every,
             moving: false,
-            out: [None; OUTBOX],
+            out: Vec::with_capacity(OUTBOX),
             announce: false,
             watch: NodeWatch::default(),
             refused: 0,
@@ -142,6 +143,7 @@ impl Slave {
     /// The node hears the heartbeats and emergencies of `nodes` (the CCU: the train's).
     pub fn watch(&mut self, nodes: impl Iterator<Item = u8>) {
         self.watch = NodeWatch::of(nodes);
+        self.out.reserve(OUTBOX + 2 * self.watch.nodes.len());
     }
 
     /// The IDs the node takes besides its role's: NMT, its SDO requests, and (the master) the
@@ -216,25 +218,25 @@ impl Slave {
     }
 
     /// A fault began or ended: the error register and history follow, and the EMCY goes out
-    /// with the services' next frames (not in `Initialising`, which no node is in at a tick).
+    /// with the services' next frames, but not from a stopped node (CiA 301: NMT and the
+    /// heartbeat only).
     pub fn emergency(&mut self, e: Emcy) {
         let data = self.od.errors.record(e);
-        self.push(cob::emcy(self.node()), &data);
+        if self.nmt.sdo() {
+            self.push(cob::emcy(self.node()), &data);
+        }
     }
 
     /// The frames raised since the last tick (an EMCY from the role's step), now.
     pub fn flush(&mut self, send: &mut dyn FnMut(Frame)) {
-        for f in self.out.iter_mut().filter_map(Option::take) {
+        for f in self.out.drain(..) {
             send(f);
         }
     }
 
     fn push(&mut self, id: u32, data: &[u8]) {
-        if let (Some(slot), Some(f)) = (
-            self.out.iter_mut().find(|s| s.is_none()),
-            Frame::from_parts(id, data),
-        ) {
-            *slot = Some(f);
+        if let Some(f) = Frame::from_parts(id, data) {
+            self.out.push(f);
         }
     }
 }

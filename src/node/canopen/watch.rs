@@ -56,9 +56,10 @@ impl NodeWatch {
     /// A frame on `id`; whether it was a watched node's heartbeat or EMCY. A boot-up gives
     /// its node, for the master to start.
     pub fn on_frame(&mut self, id: u32, data: &[u8], at: Tick) -> Option<Option<u8>> {
-        let h = self.nodes.iter_mut().find(|h| {
-            cob::heartbeat(u32::from(h.node)) == id || cob::emcy(h.node) == id
-        })?;
+        let h = self
+            .nodes
+            .iter_mut()
+            .find(|h| cob::heartbeat(u32::from(h.node)) == id || cob::emcy(h.node) == id)?;
         if id == cob::emcy(h.node) {
             h.emergencies = h.emergencies.saturating_add(1);
             h.last_emcy = data.get(..2).map(|c| u16::from_le_bytes([c[0], c[1]]));
@@ -89,10 +90,20 @@ mod tests {
         assert_eq!(w.on_frame(hb(16), &[0x7F], Tick(2)), Some(None));
         assert_eq!(w.nodes[1].state, Some(State::PreOperational));
         assert_eq!(w.on_frame(hb(16), &[0x05, 0], Tick(3)), Some(None));
-        assert_eq!(w.nodes[1].state, Some(State::PreOperational), "not a heartbeat");
-        assert_eq!(w.on_frame(cob::emcy(2), &[0x50, 0x81, 0x11, 0, 0, 0, 0, 0], Tick(4)), Some(None));
+        assert_eq!(
+            w.nodes[1].state,
+            Some(State::PreOperational),
+            "not a heartbeat"
+        );
+        assert_eq!(
+            w.on_frame(cob::emcy(2), &[0x50, 0x81, 0x11, 0, 0, 0, 0, 0], Tick(4)),
+            Some(None)
+        );
         assert_eq!(w.nodes[0].last_emcy, Some(0x8150));
-        assert_eq!((w.nodes[0].emergencies, w.nodes[0].first_emcy), (1, Some(Tick(4))));
+        assert_eq!(
+            (w.nodes[0].emergencies, w.nodes[0].first_emcy),
+            (1, Some(Tick(4)))
+        );
         assert_eq!(w.on_frame(hb(17), &[0], Tick(5)), None, "not watched");
         assert_eq!(w.nodes[1].boot_ups, 1);
         let mut ids = Vec::new();
