@@ -89,11 +89,11 @@ fn every_role_receives_only_what_the_dbc_says_its_node_receives() {
     let tcu = roles.iter().find(|r| r.id() == RoleId::Tcu(2)).unwrap();
     assert_eq!(tcu.rx_ids().len(), 4);
     assert!(total < 120, "{total} PDOs");
-    // The CCU, the NMT master, hears every node's heartbeat (the boot-ups), its own aside.
+    // The CCU hears every other node's heartbeat (the boot-ups, for the NMT master) and EMCY.
     let ccu = roles.iter().find(|r| r.id() == RoleId::Ccu).unwrap();
     let services = ccu
         .rx_ids()
         .into_iter()
         .filter(|&i| crate::node::canopen::cob::is_service(i));
-    assert_eq!(services.count(), 2 + roles.len() - 1);
+    assert_eq!(services.count(), 2 + 2 * (roles.len() - 1));
 }
