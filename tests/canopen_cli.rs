@@ -13,6 +13,10 @@ fn lines(p: &std::path::Path) -> Vec<(f64, String, String)> {
             let mut w = l.split_whitespace();
             let t = w.next()?.trim_matches(['(', ')']).parse().ok()?;
             let (id, data) = w.nth(1)?.split_once('#')?;
+            // A CAN FD frame: `##`, its flags' nibble, then the data.
+            let data = data
+                .strip_prefix('#')
+                .map_or(data, |d| d.get(1..).unwrap_or(""));
             Some((t, id.to_string(), data.to_string()))
         })
         .collect()
@@ -157,7 +161,7 @@ fn an_sdo_upload_is_answered_and_an_nmt_stop_at_speed_is_refused() {
     let log = d.path().join("rig.log");
     std::fs::write(
         &log,
-        "(1.000000) vcan0 621#4018100400000000\n(2.000000) vcan0 000#0200\n",
+        "(1.000000) vcan0 621#4018100400000000\n(1.500000) vcan0 602#4000200300000000\n(2.000000) vcan0 000#0200\n",
     )
     .unwrap();
     let cap = capture_7n(d.path(), "sdo.log", &["--inject", log.to_str().unwrap()]);
@@ -165,6 +169,22 @@ fn an_sdo_upload_is_answered_and_an_nmt_stop_at_speed_is_refused() {
     let resp: Vec<_> = l.iter().filter(|(_, id, _)| id == "5A1").collect();
     assert_eq!(resp.len(), 1, "{resp:?}");
     assert_eq!(resp[0].2, "4318100421000000", "expedited, 4 bytes: node 33");
+    // The vehicle's live value 0x2000.3, VehicleMotion's Speed, is the raw value of the last
+    // VehicleMotion on the bus before the response.
+    let at = l
+        .iter()
+        .position(|(_, id, _)| id == "582")
+        .expect("the vehicle's response");
+    let (_, _, resp) = &l[at];
+    assert_eq!(&resp[..8], "43002003", "{resp}");
+    let sdo = u32::from_str_radix(&resp[8..], 16).unwrap().swap_bytes();
+    let vm = l[..at].iter().rev().find(|(_, id, _)| id == "182").unwrap();
+    let b: Vec<u8> = (0..8)
+        .map(|i| u8::from_str_radix(&vm.2[2 * i..2 * i + 2], 16).unwrap())
+        .collect();
+    let speed = (u64::from_le_bytes(b.try_into().unwrap()) >> 12) & 0xFFFF;
+    assert_eq!(u64::from(sdo), speed, "SDO {resp}, PDO {}", vm.2);
+    assert!(speed > 8_000, "about 100 km/h at 1.5 s: {speed}");
     // Every node went on sending after the stop at 2 s.
     for hb in HEARTBEATS {
         let last = l.iter().rev().find(|(_, id, _)| id == hb).unwrap();

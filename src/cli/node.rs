@@ -7,7 +7,6 @@ use anyhow::Result;
 use clap::Args;
 use emu_brake::analysis::verdict::{self, Expectation};
 use emu_brake::config::Params;
-use emu_brake::node::canopen::slave::Startup;
 use emu_brake::node::plan::{FaultSpec, Plan, PlanError, RoleSet, StallSpec};
 use emu_brake::node::scenario::Scenario;
 use emu_brake::shell::clock::ClockKind;
@@ -98,9 +97,7 @@ pub struct NodeArgs {
     /// at i/n of the tick).
     #[arg(long, default_value = "aligned")]
     pub phases: String,
-    /// Who starts the CANopen nodes: `master` (the CCU, NMT master, starts every node that
-    /// boots), `self` (every node enters operational by itself), `rig` (a rig's NMT master
-    /// does; the CCU sends no NMT command). docs/canopen.md.
+    /// Who starts the CANopen nodes: `master` (the CCU), `self`, or `rig` (docs/canopen.md).
     #[arg(long, default_value = "master")]
     pub nmt: String,
     /// SocketCAN: `shared` (one socket for the process, its frames handed to each role by the
@@ -318,13 +315,7 @@ pub fn node_options(p: &Params, a: &NodeArgs) -> Result<(RunOptions, Vec<Expecta
         verdict::watched_ids(&expect)
     };
     o.staggered = either("--phases", &a.phases, ["aligned", "staggered"])?;
-    o.nmt = Startup::parse(&a.nmt).ok_or_else(|| {
-        InputError(format!(
-            "--nmt {:?}: expected one of {}",
-            a.nmt,
-            Startup::NAMES.join(", ")
-        ))
-    })?;
+    o.nmt = super::node_values::nmt(&a.nmt)?;
     o.keys = super::node_values::keys(a.key_file.as_deref())?;
     o.session = super::node_values::session(a.session.as_deref())?;
     Ok((o, expect))

@@ -3,6 +3,7 @@
 
 use super::InputError;
 use anyhow::Result;
+use emu_brake::node::canopen::slave::Startup;
 use emu_brake::node::keys::Keys;
 use std::path::Path;
 
@@ -40,4 +41,14 @@ pub fn parse_miss_ticks(s: &str) -> Result<(f64, u64)> {
         return Err(bad().into());
     }
     Ok((p, seed))
+}
+
+/// `--nmt`: who starts the CANopen nodes.
+pub fn nmt(s: &str) -> Result<Startup, InputError> {
+    Startup::parse(s).ok_or_else(|| {
+        InputError(format!(
+            "--nmt {s:?}: expected one of {}",
+            Startup::NAMES.join(", ")
+        ))
+    })
 }

@@ -28,6 +28,7 @@ pub mod plan;
 mod rail;
 pub mod report;
 pub mod role;
+pub mod role_core;
 pub mod scenario;
 pub mod tcu;
 pub mod vehicle;

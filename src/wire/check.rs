@@ -9,15 +9,7 @@ pub fn check(messages: &[MessageDef]) -> Vec<String> {
         if messages.iter().skip(i + 1).any(|o| o.id == m.id) {
             problems.push(format!("{} (0x{:03X}): ID is not unique", m.name, m.id));
         }
-        if (m.cycle_ms == 0) != m.event {
-            problems.push(format!(
-                "{}: a cyclic message has a GenMsgCycleTime, an event one none",
-                m.name
-            ));
-        }
-        if m.transmitter.is_empty() || m.transmitter == "Vector__XXX" {
-            problems.push(format!("{}: no transmitter", m.name));
-        }
+        sending(m, &mut problems);
         if m.dlc > 8 && !(m.fd && super::frame::fd_length(usize::from(m.dlc))) {
             problems.push(format!(
                 "{}: {} bytes is neither classic CAN nor a CAN FD length",
@@ -85,6 +77,19 @@ pub fn check(messages: &[MessageDef]) -> Vec<String> {
         }
     }
     problems
+}
+
+/// Who sends a message, and when.
+fn sending(m: &MessageDef, problems: &mut Vec<String>) {
+    if (m.cycle_ms == 0) != m.event {
+        problems.push(format!(
+            "{}: a cyclic message has a GenMsgCycleTime, an event one none",
+            m.name
+        ));
+    }
+    if m.transmitter.is_empty() || m.transmitter == "Vector__XXX" {
+        problems.push(format!("{}: no transmitter", m.name));
+    }
 }
 
 /// The compiled-in DBC's problems.

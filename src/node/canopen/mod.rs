@@ -15,6 +15,7 @@ pub mod cob;
 pub mod eds;
 pub mod emcy;
 pub mod heartbeat;
+pub mod live;
 pub mod nmt;
 pub mod node_id;
 pub mod od;

@@ -34,6 +34,8 @@ pub enum Abort {
     ValueRange,
     /// The node's state forbids it (a parameter written outside pre-operational).
     DeviceState,
+    /// No data available (a live value before its PDO was first sent).
+    NoData,
 }
 
 impl Abort {
@@ -49,6 +51,7 @@ impl Abort {
             Abort::NoSubIndex => 0x0609_0011,
             Abort::ValueRange => 0x0609_0030,
             Abort::DeviceState => 0x0800_0022,
+            Abort::NoData => 0x0800_0024,
         }
     }
 }

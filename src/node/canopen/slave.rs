@@ -5,9 +5,11 @@
 
 use super::cob;
 use super::emcy::Emcy;
+use super::live::Live;
 use super::nmt::{Command, Nmt, NmtChange, State};
 use super::od::Common;
 use super::sdo::SdoServer;
+use super::sdo::{Abort, Dictionary, Value};
 use super::watch::NodeWatch;
 use crate::node::heartbeat::Cadence;
 use crate::node::liveness::Passed;
@@ -63,10 +65,13 @@ pub struct Slave {
     nmt: Nmt,
     sdo: SdoServer,
     od: Common,
+    live: Live,
     startup: Startup,
     /// The CCU: the NMT master, unless a rig's master stands in.
     master: bool,
-    every: Cadence,
+    /// The heartbeat's cadence (none: a producer time of 0), at a tick of `tick_us`.
+    every: Option<Cadence>,
+    tick_us: u64,
     /// The train moves, as the role last heard: NMT stop, pre-operational and reset wait.
     moving: bool,
     out: Vec<Frame>,
@@ -87,9 +92,11 @@ impl Slave {
             nmt: Nmt::new(od.node),
             sdo: SdoServer::default(),
             od,
+            live: Live::default(),
             startup,
             master: role == RoleId::Ccu && startup == Startup::Master,
             every,
+            tick_us,
             moving: false,
             out: Vec::with_capacity(OUTBOX),
             announce: false,
@@ -140,6 +147,21 @@ impl Slave {
         }
     }
 
+    /// The node's PDOs, whose signals it serves as live values (0x2000 + i).
+    pub fn serve_live(&mut self, pdos: Vec<&'static crate::wire::MessageDef>) {
+        self.live = Live::of(pdos);
+    }
+
+    /// The live objects, for the EDS.
+    pub fn live(&self) -> &Live {
+        &self.live
+    }
+
+    /// Lent out for the role's step, which records the PDOs it sends.
+    pub fn live_mut(&mut self) -> &mut Live {
+        &mut self.live
+    }
+
     /// The node hears the heartbeats and emergencies of `nodes` (the CCU: the train's).
     pub fn watch(&mut self, nodes: impl Iterator<Item = u8>) {
         self.watch = NodeWatch::of(nodes);
@@ -164,9 +186,15 @@ impl Slave {
         if f.id == cob::sdo_rx(self.node()) {
             if let (Ok(req), true) = (<[u8; 8]>::try_from(data), self.nmt.sdo()) {
                 let state = self.nmt.state();
-                if let Some(resp) = self.sdo.on_request(&req, &mut self.od, state) {
+                let mut dict = NodeDict {
+                    common: &mut self.od,
+                    live: &self.live,
+                };
+                if let Some(resp) = self.sdo.on_request(&req, &mut dict, state) {
                     self.push(cob::sdo_tx(self.node()), &resp);
                 }
+                // A producer heartbeat time written takes effect at once (0: none).
+                self.every = heartbeat_cadence(self.od.heartbeat_ms, self.tick_us);
             }
             return Heard::Service;
         }
@@ -210,7 +238,7 @@ impl Slave {
             if self.master {
                 self.push(cob::NMT, &Command::Start.bytes(0));
             }
-        } else if self.every.due(k, passed) {
+        } else if self.every.is_some_and(|c| c.due(k, passed)) {
             let b = self.nmt.state().heartbeat_byte();
             self.push(cob::heartbeat(u32::from(node)), &[b]);
         }
@@ -241,6 +269,27 @@ impl Slave {
     }
 }
 
+/// The common objects and the live values, as one dictionary.
+struct NodeDict<'a> {
+    common: &'a mut Common,
+    live: &'a Live,
+}
+
+impl Dictionary for NodeDict<'_> {
+    fn read(&self, index: u16, sub: u8) -> Result<Value, Abort> {
+        self.live
+            .read(index, sub)
+            .unwrap_or_else(|| self.common.read(index, sub))
+    }
+
+    fn write(&mut self, index: u16, sub: u8, data: &[u8], state: State) -> Result<(), Abort> {
+        match self.live.write(index, sub) {
+            Some(a) => Err(a),
+            None => self.common.write(index, sub, data, state),
+        }
+    }
+}
+
 /// The producer heartbeat time a node starts with: the DBC's cycle of the heartbeats.
 pub fn heartbeat_ms() -> u16 {
     crate::wire::MessageDef::by_id(cob::heartbeat(1))
@@ -249,7 +298,7 @@ pub fn heartbeat_ms() -> u16 {
 }
 
 /// The heartbeat every `ms` at a tick of `tick_us`, in phase with the node's NodeStatus.
-fn heartbeat_cadence(ms: u16, tick_us: u64) -> Cadence {
-    let n = (u64::from(ms) * 1000).div_ceil(tick_us.max(1)).max(1);
-    Cadence(n, 0)
+fn heartbeat_cadence(ms: u16, tick_us: u64) -> Option<Cadence> {
+    let n = (u64::from(ms) * 1000).div_ceil(tick_us.max(1));
+    (n > 0).then_some(Cadence(n, 0))
 }

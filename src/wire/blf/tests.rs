@@ -8,7 +8,7 @@ fn frames(n: u64, t0: u64) -> Vec<LogFrame> {
             id: if i % 5 == 0 {
                 0x1ABC_DEF0
             } else {
-                0x5A0 + (i % 40) as u32
+                0x7C0 + (i % 40) as u32
             },
             extended: i % 5 == 0,
             // Every sixth an FD frame, as the node's authenticated messages are.
