@@ -97,7 +97,7 @@ fn the_check_itself_sees_a_forbidden_import() {
     assert!(!code("fn a() {}\n#[cfg(test)]\nmod tests { use tokio; }").contains("tokio"));
 }
 
-/// Every ID the DBC defines, and the NodeStatus range (0x700 + node).
+/// Every ID the DBC defines.
 fn dbc_ids() -> Vec<u32> {
     let dbc =
         std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("dbc/emu_brake.dbc"))
@@ -141,7 +141,8 @@ fn hex_literals(text: &str) -> Vec<u32> {
 #[test]
 fn no_can_id_is_written_by_hand() {
     let ids = dbc_ids();
-    let is_id = |v: u32| ids.contains(&v) || v == 0x700;
+    // CiA 301's bases (heartbeat, SDO) are the DBC's too: node 1's ID less one.
+    let is_id = |v: u32| ids.contains(&v) || [0x700, 0x580, 0x600].contains(&v);
     let mut bad = Vec::new();
     for (path, text) in sources("src") {
         for v in hex_literals(&code(&text)) {
@@ -156,8 +157,8 @@ fn no_can_id_is_written_by_hand() {
     );
     // The scan finds what it looks for.
     assert_eq!(
-        hex_literals("let a = 0x100; b(0x7_01) & 0x80"),
-        vec![0x100, 0x701]
+        hex_literals("let a = 0x181; b(0x7_01) & 0x80"),
+        vec![0x181, 0x701]
     );
-    assert!(is_id(0x100) && is_id(0x701));
+    assert!(is_id(0x181) && is_id(0x701) && is_id(0x600) && !is_id(0x100));
 }
