@@ -37,7 +37,8 @@ pub fn eds(a: EdsArgs) -> Result<()> {
         scenario: Scenario::constant(p.run.level, 1.0),
         faults: Vec::new(),
     };
-    let nodes: Vec<RoleId> = plan.build(&cfg)?.iter().map(|r| r.id()).collect();
+    let roles = plan.build(&cfg)?;
+    let nodes: Vec<RoleId> = roles.iter().map(|r| r.id()).collect();
     let chosen = match &a.node {
         None => nodes,
         Some(n) => {
@@ -62,7 +63,13 @@ pub fn eds(a: EdsArgs) -> Result<()> {
     for r in chosen {
         let od = Common::of(r, 100, revision()).map_err(|e| InputError(e.to_string()))?;
         let path = a.out_dir.join(format!("{r}.eds"));
-        std::fs::write(&path, eds_text(&od))
+        let live = roles
+            .iter()
+            .find(|role| role.id() == r)
+            .and_then(|role| role.core().co.as_ref())
+            .map(|co| co.live().clone())
+            .unwrap_or_default();
+        std::fs::write(&path, eds_text(&od, &live))
             .map_err(|e| InputError(format!("--out-dir: `{}`: {e}", path.display())))?;
         println!("wrote {} (node-ID {})", path.display(), od.node);
     }

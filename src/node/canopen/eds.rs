@@ -2,6 +2,7 @@
 //! from (`od::ENTRIES`) and with the node's values as the defaults, so that a CANopen tool's
 //! view of a node is the node's own.
 
+use super::live::Live;
 use super::od::{Common, DataType, ENTRIES, Entry, product_code};
 use super::sdo::Dictionary;
 use std::fmt::Write;
@@ -78,8 +79,47 @@ fn object(out: &mut String, od: &Common, index: u16) {
     }
 }
 
-/// The EDS of the node `od` describes.
-pub fn eds(od: &Common) -> String {
+/// The live objects (`live`): a record each, a signal of the PDO a sub-index, read-only.
+fn live_objects(out: &mut String, live: &Live) {
+    for (index, msg) in live.objects() {
+        let n = msg.signals.len();
+        let _ = writeln!(
+            out,
+            "\n[{index:04X}]\nParameterName={}, as last sent\nObjectType=0x9\nSubNumber={}",
+            msg.name,
+            n + 1
+        );
+        let section = format!("{index:04X}sub0");
+        let highest = n.to_string();
+        var(
+            out,
+            &section,
+            "Highest sub-index supported",
+            DataType::Unsigned8,
+            "const",
+            &highest,
+        );
+        for (s, sig) in msg.signals.iter().enumerate() {
+            // The raw value; the DBC's scaling, given in the name, makes it physical.
+            let name = format!(
+                "{} (raw: x {} + {} {})",
+                sig.name, sig.factor, sig.offset, sig.unit
+            );
+            let section = format!("{index:04X}sub{:X}", s + 1);
+            var(
+                out,
+                &section,
+                name.trim_end(),
+                DataType::Unsigned32,
+                "ro",
+                "0",
+            );
+        }
+    }
+}
+
+/// The EDS of the node `od` describes, with its live values `live`.
+pub fn eds(od: &Common, live: &Live) -> String {
     let mut out = String::new();
     let product = od.name.as_slice();
     let product = String::from_utf8_lossy(product);
@@ -121,10 +161,19 @@ pub fn eds(od: &Common) -> String {
             let _ = writeln!(out, "{}=0x{i:04X}", n + 1);
         }
     }
-    let _ = writeln!(out, "\n[ManufacturerObjects]\nSupportedObjects=0");
+    let objects: Vec<u16> = live.objects().map(|(i, _)| i).collect();
+    let _ = writeln!(
+        out,
+        "\n[ManufacturerObjects]\nSupportedObjects={}",
+        objects.len()
+    );
+    for (n, i) in objects.iter().enumerate() {
+        let _ = writeln!(out, "{}=0x{i:04X}", n + 1);
+    }
     for i in all {
         object(&mut out, od, i);
     }
+    live_objects(&mut out, live);
     out
 }
 
@@ -145,7 +194,8 @@ mod tests {
             heartbeat_ms: 100,
             revision: 0x0001_0000,
         };
-        let text = eds(&od);
+        let ubc = crate::wire::MessageDef::by_id(crate::wire::sig::unit_brake_command::IDS[1]);
+        let text = eds(&od, &Live::of(ubc.into_iter().collect()));
         let section = |s: &str| text.contains(&format!("\n[{s}]\n"));
         for e in ENTRIES {
             let s =
@@ -165,5 +215,11 @@ mod tests {
         assert!(text.contains("ParameterName=Serial number\nObjectType=0x7\nDataType=0x0007\nAccessType=ro\nDefaultValue=0x11\n"), "{text}");
         assert!(text.contains("DefaultValue=emu-brake EBCU02\n"));
         assert!(text.contains("ProductNumber=0x4\n"));
+        assert!(text.contains("[ManufacturerObjects]\nSupportedObjects=1\n1=0x2000\n"));
+        assert!(section("2000") && section("2000sub0") && section("2000sub3"));
+        assert!(
+            text.contains("ParameterName=ElectricRequest (raw: x 0.1 + 0 kN)\n"),
+            "{text}"
+        );
     }
 }
