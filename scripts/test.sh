@@ -67,7 +67,7 @@ case $tier in
     cargo test --locked --lib --bins $(printf -- '--test %s ' "${QUICK_TESTS[@]}")
     took "quick"
     exit 0 ;;
-  vm) vcan_suite; took "vm"; exit 0 ;;
+  vm) venv; vcan_suite; took "vm"; exit 0 ;;
   soak) soak; took "soak"; exit 0 ;;
 esac
 

@@ -10,7 +10,7 @@
 # down but cannot make the node in the guest late. What this proves and does not: docs/testing.md,
 # "The vcan suite".
 #
-# Environment: EMU_BRAKE_VM_TIMEOUT (s, default 1500), EMU_BRAKE_VM_MODULES (a folder of the four
+# Environment: EMU_BRAKE_VM_TIMEOUT (s, default 1500), EMU_BRAKE_VM_MODULES (a folder of the five
 # .ko files, to use instead of the kernel package's), EMU_BRAKE_VM_HOGS (CPU hogs to run on the
 # host while the guest runs, default 0: the suite must pass with them), EMU_BRAKE_VM_CPU (QEMU's
 # CPU model: `max`, the default, has AES-NI, as a rig's x86 or ARMv8 CPU has its AES
@@ -58,7 +58,8 @@ vmlinuz="$kdir/boot/vmlinuz-$kver"
 [ -r "$vmlinuz" ] || die "no kernel at $vmlinuz"
 mods=${EMU_BRAKE_VM_MODULES:-}
 declare -A modpath
-for m in can can-raw can-dev vcan; do
+# can-bcm: python-can's periodic send (python-canopen's SYNC producer) needs it.
+for m in can can-raw can-bcm can-dev vcan; do
   if [ -n "$mods" ]; then
     p="$mods/$m.ko"
   else
@@ -103,7 +104,26 @@ for p in "$ipbin" "$(command -v candump)" "$(command -v cansend)" "$(command -v 
 done
 mkdir -p "$root$top/scripts"
 cp scripts/scenario-4n-7n-eb.log scripts/scenario-*.toml "$root$top/scripts/"
-for m in can can-raw can-dev vcan; do cp "${modpath[$m]}" "$root/lib/can/$m.ko"; done
+for m in can can-raw can-bcm can-dev vcan; do cp "${modpath[$m]}" "$root/lib/can/$m.ko"; done
+# Python for the suite's pytest (python-canopen as the rig's master): Debian's interpreter with
+# its standard library and the libraries of its modules, and the suite venv's site-packages
+# (the folder: the venv's bin/python is a symlink). ../shared/notes/vcan-on-this-kernel.md.
+py_env=""
+if [ "${EMU_BRAKE_VM_BENCH:-}" != 1 ]; then
+  venv_site=$(ls -d .cache/venv/lib/python3*/site-packages 2>/dev/null | head -n1)
+  [ -n "$venv_site" ] || die "no .cache/venv (scripts/test.sh makes it from tests/python/requirements.txt)"
+  pyver=$(basename "$(dirname "$venv_site")")
+  pybin=/usr/bin/$pyver
+  [ -x "$pybin" ] && [ -d "/usr/lib/$pyver" ] || die "the venv is $pyver, but $pybin or /usr/lib/$pyver is not here"
+  copy "$pybin"
+  mkdir -p "$root/usr/lib"
+  cp -a "/usr/lib/$pyver" "$root/usr/lib/"
+  for so in "/usr/lib/$pyver"/lib-dynload/*.so; do copy "$so"; done
+  mkdir -p "$root/py" && cp -a "$venv_site" "$root/py/site-packages"
+  mkdir -p "$root$top/tests/vcan/python"
+  cp tests/vcan/python/*.py "$root$top/tests/vcan/python/"
+  py_env="EMU_BRAKE_PYTHON=$pybin PYTHONHOME=/usr PYTHONPATH=/py/site-packages PYTHONDONTWRITEBYTECODE=1"
+fi
 # The guest's job: the vcan suite, or (EMU_BRAKE_VM_BENCH=1) the CPU-per-tick report's runs.
 if [ "${EMU_BRAKE_VM_BENCH:-}" = 1 ]; then
   # Each build and wake path in turn, on the same guest: the default, `--phases staggered`, and
@@ -138,7 +158,7 @@ if [ "${EMU_BRAKE_VM_BENCH:-}" = 1 ]; then
   done
   guest_job+="true"
 else
-  guest_job="EMU_BRAKE_VCAN=vcan0 EMU_BRAKE_VCAN_OUT=/out EMU_BRAKE_VCAN_ICOUNT=1 RUST_BACKTRACE=1 $suite --ignored --test-threads=1 --nocapture ${EMU_BRAKE_VM_FILTER:-}"
+  guest_job="$py_env EMU_BRAKE_VCAN=vcan0 EMU_BRAKE_VCAN_OUT=/out EMU_BRAKE_VCAN_ICOUNT=1 RUST_BACKTRACE=1 $suite --ignored --test-threads=1 --nocapture ${EMU_BRAKE_VM_FILTER:-}"
 fi
 cat > "$root/init" <<INIT
 #!/bin/busybox sh
@@ -148,7 +168,7 @@ mount -t proc proc /proc
 mount -t sysfs sys /sys
 mount -t devtmpfs dev /dev
 rc=0
-for m in can can-raw can-dev vcan; do
+for m in can can-raw can-bcm can-dev vcan; do
   insmod /lib/can/\$m.ko || { echo "EMU-VCAN-ERROR insmod \$m.ko failed"; rc=97; }
 done
 if [ \$rc -eq 0 ]; then
@@ -187,7 +207,7 @@ trap '[ ${#hog_pids[@]} -eq 0 ] || kill "${hog_pids[@]}" 2>/dev/null' EXIT
 [ "$hogs" -eq 0 ] || echo "vm-test: $hogs CPU hogs running on the host" >&2
 start=$(date +%s)
 timeout "${EMU_BRAKE_VM_TIMEOUT:-1500}" qemu-system-x86_64 -accel tcg -cpu "$cpu" -icount shift=0,sleep=off,align=off \
-  -smp 1 -m 1536 -nographic -no-reboot \
+  -smp 1 -m 2048 -nographic -no-reboot \
   -kernel "$vmlinuz" -initrd "$cache/initrd.gz" -append "console=ttyS0 quiet panic=-1" \
   < /dev/null > "$console" 2>&1 || true
 echo "vm-test: guest ran $(( $(date +%s) - start )) s (host wall time)" >&2

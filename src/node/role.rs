@@ -146,13 +146,16 @@ pub trait Role: Send {
     }
 
     /// A frame from the bus; whether the role acts on it. Its CANopen part takes the service
-    /// frames; the role, the PDOs while the node is operational.
+    /// frames; the role, the PDOs while the node is operational. A service frame is never
+    /// "acted on" in the ledger's sense: CiA 301 authenticates none, and none steers the
+    /// brake (an NMT stop waits for standstill, a parameter for pre-operational; heartbeats and
+    /// EMCY reach the report as heard). docs/canopen.md, "What a forged service frame can do".
     fn on_frame(&mut self, rx: &Received) -> bool {
         let core = self.core_mut();
         core.live.saw(rx.at);
         if let Some(co) = &mut core.co {
             match co.on_frame(&rx.frame, rx.at) {
-                Heard::Service => return true,
+                Heard::Service => return false,
                 Heard::Pdo if !co.pdos() => return false,
                 Heard::Pdo => {}
             }

@@ -1,0 +1,167 @@
+"""Issue 30: python-canopen 2.4.1 as the rig's NMT master and SDO client, on a real vcan0.
+
+The vcan suite runs this (tests/vcan/canopen.rs): in the icount guest, or directly on a host
+with CAN. The node runs every role but the desk (the rig stands for the desk, as rigs do) with
+`--nmt rig`: its nodes wait in pre-operational for this master. The steps run in file order on
+one node process:
+
+1. every node's boot-up is seen, then its heartbeat says pre-operational;
+2. each node's EDS, written by `emu-brake eds`, loads with `canopen.import_od`, and the SDO
+   client reads each node's identity and name through it;
+3. the producer heartbeat time (0x1017), a parameter, is written in pre-operational and takes
+   effect;
+4. NMT start: every heartbeat says operational; the same write is now refused with 0x08000022;
+5. a live value (the vehicle's 0x2000.3, VehicleMotion's Speed) uploaded by SDO is the raw
+   value of the last VehicleMotion PDO before the response;
+6. the TCU fault of the run (`--fault tcu:3@…`) arrives as an EMCY (0x5000) from node 34;
+7. at standstill, NMT stop moves every heartbeat to stopped, and NMT reset brings every boot-up
+   again, then pre-operational.
+"""
+
+import json
+import os
+import subprocess
+import threading
+import time
+
+import can
+import canopen
+import pytest
+
+BIN = os.environ["EMU_BRAKE_BIN"]
+IFACE = os.environ.get("EMU_BRAKE_VCAN", "vcan0")
+OUT = os.environ.get("EMU_BRAKE_VCAN_OUT", "/tmp")
+# paper-tm-mmt, TM+MMT: its CCU, vehicle, two EBCUs and three motor cars' TCUs.
+NODES = {1: "CCU", 2: "vehicle", 16: "EBCU01", 17: "EBCU02", 33: "TCU02", 34: "TCU03", 35: "TCU04"}
+VEHICLE_MOTION, VEHICLE_SDO_TX = 0x182, 0x582
+
+
+class Recorder(can.Listener):
+    """Every frame on the bus, in the order the notifier hands them over."""
+
+    def __init__(self):
+        self.frames = []
+        self.lock = threading.Lock()
+
+    def on_message_received(self, m):
+        with self.lock:
+            self.frames.append((m.timestamp, m.arbitration_id, bytes(m.data)))
+
+    def snapshot(self):
+        with self.lock:
+            return list(self.frames)
+
+
+def wait_for(what, cond, timeout=30.0):
+    end = time.time() + timeout
+    while time.time() < end:
+        if cond():
+            return
+        time.sleep(0.02)
+    raise AssertionError(f"timed out after {timeout} s waiting for {what}")
+
+
+@pytest.fixture(scope="module")
+def rig(tmp_path_factory):
+    eds = tmp_path_factory.mktemp("eds")
+    subprocess.run([BIN, "eds", "--preset", "paper-tm-mmt", "--out-dir", str(eds)], check=True)
+    net = canopen.Network()
+    net.connect(interface="socketcan", channel=IFACE, fd=True)
+    rec = Recorder()
+    net.notifier.add_listener(rec)
+    nodes = {n: net.add_node(n, str(eds / f"{name}.eds")) for n, name in NODES.items()}
+    report = open(os.path.join(OUT, "canopen-rig.json"), "w")
+    proc = subprocess.Popen(
+        [BIN, "run", "--bus", IFACE, "--nmt", "rig", "--roles", "ccu,ebcu,tcu,vehicle",
+         "--preset", "paper-tm-mmt", "--v0", "30", "--level", "7N", "--hold", "120",
+         "--fault", "tcu:3@4s", "--candump", os.path.join(OUT, "canopen-rig.log"), "--json"],
+        stdout=report, stderr=subprocess.PIPE, text=True)
+    yield net, nodes, rec, proc
+    if proc.poll() is None:
+        proc.terminate()
+    proc.wait(timeout=30)
+    report.close()
+    net.disconnect()
+
+
+def heartbeats(rec, node, since=0):
+    return [d for (_, i, d) in rec.snapshot()[since:] if i == 0x700 + node]
+
+
+def wait_states(nodes, state, timeout=10.0):
+    for n, node in nodes.items():
+        wait_for(f"node {n} {state}", lambda: node.nmt.state == state, timeout)
+
+
+def test_1_every_node_boots_up_into_pre_operational(rig):
+    _, nodes, rec, _ = rig
+    for n in NODES:
+        wait_for(f"node {n}'s boot-up", lambda: b"\x00" in heartbeats(rec, n))
+    wait_states(nodes, "PRE-OPERATIONAL")
+    # No PDO leaves a node that no master started.
+    pdos = [i for (_, i, _) in rec.snapshot() if 0x180 < i < 0x580 or 0x680 <= i < 0x700]
+    assert pdos == [], [hex(i) for i in pdos[:5]]
+
+
+def test_2_the_sdo_client_reads_identity_and_name_through_each_eds(rig):
+    _, nodes, _, _ = rig
+    for n, node in nodes.items():
+        assert node.sdo["Identity object"]["Serial number"].raw == n
+        assert node.sdo[0x1018][1].raw == 0
+        # 15 bytes and more: a segmented upload.
+        assert node.sdo["Manufacturer device name"].raw == f"emu-brake {NODES[n]}"
+
+
+def test_3_a_parameter_writes_in_pre_operational_and_takes_effect(rig):
+    _, nodes, rec, _ = rig
+    tcu = nodes[33]
+    tcu.sdo[0x1017].raw = 50
+    assert tcu.sdo[0x1017].raw == 50
+    start = len(rec.snapshot())
+    wait_for("10 heartbeats of node 33", lambda: len(heartbeats(rec, 33, start)) >= 10)
+    times = [t for (t, i, _) in rec.snapshot()[start:] if i == 0x700 + 33]
+    gaps = [b - a for a, b in zip(times[1:], times[2:])]
+    assert all(0.03 < g < 0.07 for g in gaps), gaps
+
+
+def test_4_start_makes_every_node_operational_and_the_parameter_read_only(rig):
+    net, nodes, _, _ = rig
+    net.nmt.state = "OPERATIONAL"
+    wait_states(nodes, "OPERATIONAL")
+    with pytest.raises(canopen.SdoAbortedError) as e:
+        nodes[33].sdo[0x1017].raw = 100
+    assert e.value.code == 0x08000022
+
+
+def test_5_a_live_value_is_the_pdo_as_sent(rig):
+    _, nodes, rec, _ = rig
+    wait_for("VehicleMotion", lambda: any(i == VEHICLE_MOTION for (_, i, _) in rec.snapshot()))
+    before = len(rec.snapshot())
+    speed = nodes[2].sdo[0x2000][3].raw
+    frames = rec.snapshot()
+    at = next(k for k in range(before, len(frames)) if frames[k][1] == VEHICLE_SDO_TX)
+    vm = next(d for (_, i, d) in reversed(frames[:at]) if i == VEHICLE_MOTION)
+    pdo = (int.from_bytes(vm[:8], "little") >> 12) & 0xFFFF
+    assert speed == pdo, (speed, vm.hex())
+    assert speed > 500, f"moving: {speed / 100} km/h"
+
+
+def test_6_the_tcu_fault_arrives_as_an_emcy(rig):
+    _, nodes, _, _ = rig
+    # The log, not wait(): the fault may come before this step does.
+    log = nodes[34].emcy.log
+    wait_for("TCU03's EMCY", lambda: any(e.code == 0x5000 for e in log), timeout=30)
+    assert all(e.register & 0x01 for e in log if e.code == 0x5000)
+
+
+def test_7_at_standstill_stop_and_reset_move_every_heartbeat(rig):
+    net, nodes, rec, _ = rig
+    standstill = lambda: any(i == VEHICLE_MOTION and (d[7] >> 4) & 1 for (_, i, d) in rec.snapshot())
+    wait_for("standstill", standstill, timeout=60)
+    net.nmt.state = "STOPPED"
+    wait_states(nodes, "STOPPED")
+    start = len(rec.snapshot())
+    net.nmt.state = "RESET"
+    for n in NODES:
+        wait_for(f"node {n}'s boot-up after the reset", lambda: b"\x00" in heartbeats(rec, n, start))
+    wait_states(nodes, "PRE-OPERATIONAL")
