@@ -92,10 +92,11 @@ copy() {
   local f=$1
   mkdir -p "$root$(dirname "$f")"
   cp -L "$f" "$root$f"
-  ldd "$f" 2>/dev/null | grep -o '/[^ ]*' | while read -r lib; do
+  # A module with no library of its own (ldd: "statically linked") has nothing to add.
+  { ldd "$f" 2>/dev/null || true; } | { grep -o '/[^ ]*' || true; } | while read -r lib; do
     [ -f "$lib" ] || continue
     mkdir -p "$root$(dirname "$lib")"
-    cp -Ln "$lib" "$root$lib"
+    [ -e "$root$lib" ] || cp -L "$lib" "$root$lib"
   done
 }
 for p in "$ipbin" "$(command -v candump)" "$(command -v cansend)" "$(command -v canplayer)" "$(command -v cangen)" \

@@ -89,14 +89,18 @@ pub struct NodeArgs {
     /// Exit 1 if any tick was missed: the run did not keep real time.
     #[arg(long)]
     pub require_realtime: bool,
-    /// Real clock: `per-role` (a timer each) or `shared` (one timer for the process, its ticks
-    /// handed to every role's task).
+    /// Real clock: `per-role` (a timer each), `shared` (one timer for the process), or `sync`
+    /// (the bus's SYNC frames: CANopen's cycle, docs/canopen.md).
     #[arg(long, default_value = "per-role")]
     pub tick_source: String,
     /// Real clock: `aligned` (every role's timer at the tick's start) or `staggered` (role i of n
     /// at i/n of the tick).
     #[arg(long, default_value = "aligned")]
     pub phases: String,
+    /// With `--tick-source sync`: who produces the SYNC, `ccu` (this process's CCU, on its
+    /// timer) or `rig` (a rig's master; it owns the clock).
+    #[arg(long, default_value = "ccu")]
+    pub sync: String,
     /// Who starts the CANopen nodes: `master` (the CCU), `self`, or `rig` (docs/canopen.md).
     #[arg(long, default_value = "master")]
     pub nmt: String,
@@ -302,7 +306,8 @@ pub fn node_options(p: &Params, a: &NodeArgs) -> Result<(RunOptions, Vec<Expecta
         .map(super::node_values::parse_miss_ticks)
         .transpose()?;
     o.require_realtime = a.require_realtime;
-    o.shared_tick = either("--tick-source", &a.tick_source, ["per-role", "shared"])?;
+    (o.shared_tick, o.sync_tick) = super::node_values::tick_source(&a.tick_source)?;
+    o.sync_by_ccu = !either("--sync", &a.sync, ["ccu", "rig"])?;
     o.shared_socket = either("--sockets", &a.sockets, ["per-role", "shared"])?;
     o.shuffle_senders = a.shuffle_senders;
     if !(1..=64).contains(&a.workers) {

@@ -52,3 +52,15 @@ pub fn nmt(s: &str) -> Result<Startup, InputError> {
         ))
     })
 }
+
+/// `--tick-source`: (one timer for the process, the bus's SYNC).
+pub fn tick_source(s: &str) -> Result<(bool, bool), InputError> {
+    match s {
+        "per-role" => Ok((false, false)),
+        "shared" => Ok((true, false)),
+        "sync" => Ok((false, true)),
+        _ => Err(InputError(format!(
+            "--tick-source {s:?}: expected per-role, shared or sync"
+        ))),
+    }
+}

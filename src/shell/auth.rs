@@ -33,12 +33,14 @@ pub(super) fn node_config(model: &Arc<Model>, opts: &RunOptions, epoch: &Epoch) 
 /// after its sender's tick on a busy host; on the virtual bus with its sender's tick.
 fn auth(opts: &RunOptions, epoch: &Epoch) -> Auth {
     let base = match opts.clock {
+        // SYNC's index is the bus's, from 1: processes on one bus share `--session`.
+        _ if opts.sync_tick => 0,
         ClockKind::Real => epoch.grid_index(opts.tick_s),
         ClockKind::Virtual => 0,
     };
     let session = opts.session.unwrap_or_else(|| match opts.clock {
-        ClockKind::Real => 0,
-        ClockKind::Virtual => super::clock::random_u64(),
+        ClockKind::Real if !opts.sync_tick => 0,
+        _ => super::clock::random_u64(),
     });
     let window = match opts.bus {
         BusChoice::Virtual => 0,

@@ -20,6 +20,7 @@ use std::time::Duration;
 use tokio::io::unix::AsyncFd;
 
 pub use super::latency::LatencyStats;
+pub use super::process::{process_cpu_s, process_rss_kb, random_u64};
 use super::ticks::{Beat, Follow};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -40,7 +41,7 @@ pub struct Epoch {
     pub kind: ClockKind,
 }
 
-fn mono_ns() -> i128 {
+pub(super) fn mono_ns() -> i128 {
     clock_gettime(ClockId::CLOCK_MONOTONIC)
         .map(|t| i128::from(t.tv_sec()) * 1_000_000_000 + i128::from(t.tv_nsec()))
         .unwrap_or(0)
@@ -97,40 +98,6 @@ impl Epoch {
     }
 }
 
-/// 64 random bits from the OS (a run's session); the time's nanoseconds if the OS has none.
-pub fn random_u64() -> u64 {
-    let mut b = [0u8; 8];
-    match getrandom::fill(&mut b) {
-        Ok(()) => u64::from_le_bytes(b),
-        Err(_) => mono_ns() as u64 ^ 0x9E37_79B9_7F4A_7C15,
-    }
-}
-
-/// The process's CPU time so far, user and system, s (getrusage).
-pub fn process_cpu_s() -> f64 {
-    let mut u = std::mem::MaybeUninit::<nix::libc::rusage>::zeroed();
-    // SAFETY: getrusage writes a whole rusage into the buffer it is given, which lives here.
-    let r = unsafe { nix::libc::getrusage(nix::libc::RUSAGE_SELF, u.as_mut_ptr()) };
-    if r != 0 {
-        return 0.0;
-    }
-    // SAFETY: initialised by the successful call above (and zeroed before it).
-    let u = unsafe { u.assume_init() };
-    let s = |t: nix::libc::timeval| t.tv_sec as f64 + t.tv_usec as f64 / 1e6;
-    s(u.ru_utime) + s(u.ru_stime)
-}
-
-/// The process's resident memory, kB (Linux's /proc/self/statm; 0 where there is none).
-pub fn process_rss_kb() -> u64 {
-    let pages = std::fs::read_to_string("/proc/self/statm")
-        .ok()
-        .and_then(|s| s.split_whitespace().nth(1)?.parse::<u64>().ok())
-        .unwrap_or(0);
-    // SAFETY: sysconf only reads a system constant.
-    let page = unsafe { nix::libc::sysconf(nix::libc::_SC_PAGESIZE) };
-    pages * u64::try_from(page).unwrap_or(4096) / 1024
-}
-
 /// Records the wake latency and lateness of tick `k` seen now, `n` ticks after the last wake.
 fn record_real(
     stats: &mut LatencyStats,
@@ -184,6 +151,8 @@ enum Inner {
     Shared(tokio::sync::watch::Receiver<u64>),
     /// The virtual clock's pacer, whose beat this ticker's `slot` follows.
     Paced(Arc<Beat>, usize),
+    /// The bus's SYNC frames (`--tick-source sync`), as the SYNC task counted them.
+    Sync(tokio::sync::watch::Receiver<super::sync::SyncTick>),
 }
 
 pub struct Ticker {
@@ -257,6 +226,7 @@ impl Ticker {
             inner: match follow {
                 Follow::Shared(rx) => Inner::Shared(rx),
                 Follow::Paced(beat) => Inner::Paced(beat, slot),
+                Follow::Sync(rx) => Inner::Sync(rx),
             },
             stats: LatencyStats::default(),
             gate: None,
@@ -335,6 +305,29 @@ impl Ticker {
                         continue;
                     }
                     Err(e) => return Err(e.into()),
+                }
+            },
+            Inner::Sync(rx) => loop {
+                rx.changed()
+                    .await
+                    .map_err(|_| io::Error::other("the SYNC task stopped"))?;
+                let (k, arrived) = *rx.borrow_and_update();
+                if k > self.k {
+                    let n = k - self.k;
+                    self.k = k;
+                    // Late against the SYNC's arrival: the bus, not a schedule, sets the time.
+                    let late_us = (mono_ns() - arrived) as f64 / 1000.0;
+                    self.stats.record(late_us);
+                    self.stats.late += u64::from(late_us > self.period.as_secs_f64() * 0.5e6);
+                    self.stats.missed += n - 1;
+                    self.stats.past_period += u64::from(n > 1);
+                    let t_s = self.t_of(k);
+                    return Ok(Tick {
+                        k,
+                        t_s,
+                        missed: n - 1,
+                        held: false,
+                    });
                 }
             },
             Inner::Shared(rx) => loop {

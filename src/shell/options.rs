@@ -58,6 +58,10 @@ pub struct RunOptions {
     /// Real clock: one timer for the process, its ticks handed to every role's task, instead of
     /// one timer a role (`--tick-source shared`).
     pub shared_tick: bool,
+    /// The real clock: every role ticks on the bus's SYNC frames (`--tick-source sync`).
+    pub sync_tick: bool,
+    /// The CCU's producer puts the SYNC on the bus (`--sync ccu`), not a rig (`--sync rig`).
+    pub sync_by_ccu: bool,
     /// SocketCAN: one socket for the process, read for every role (`--sockets shared`), not a
     /// socket a role.
     pub shared_socket: bool,
@@ -110,6 +114,8 @@ impl RunOptions {
             miss_ticks: None,
             require_realtime: false,
             shared_tick: false,
+            sync_tick: false,
+            sync_by_ccu: true,
             shared_socket: true,
             shuffle_senders: None,
             staggered: false,

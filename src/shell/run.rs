@@ -14,6 +14,7 @@ use super::tap::SharedTap;
 use super::task::{TaskReport, TaskSetup, role_task};
 use super::watching::Watching;
 use crate::model::{Model, trace};
+use crate::node::canopen::cob;
 use crate::node::monitor::Monitor;
 use crate::node::plan::PlanError;
 use crate::node::{NodeError, RoleId, RoleReport};
@@ -126,6 +127,8 @@ struct Ports {
     mon: Port,
     roles: Vec<Port>,
     inject: Port,
+    /// The SYNC task's (`--tick-source sync`): it sends and hears the SYNC.
+    sync: Option<Port>,
 }
 
 /// The monitor sees every frame; each role only the IDs it receives (`rx`, role by role); the
@@ -143,17 +146,30 @@ fn open_ports(
         })?;
         let mon = Port::shared(&socket, true, None);
         let roles = rx.map(|ids| Port::shared(&socket, false, Some(&ids)));
+        let sync = opts
+            .sync_tick
+            .then(|| Port::shared(&socket, true, Some(&[cob::SYNC])));
         return Ok(Ports {
             mon,
             roles: roles.collect(),
             inject,
+            sync,
         });
     }
     let mon = open_port(&opts.bus, vbus, true, None, true)?;
     let roles = rx
         .map(|ids| open_port(&opts.bus, vbus, false, Some(&ids), false))
         .collect::<Result<_, _>>()?;
-    Ok(Ports { mon, roles, inject })
+    let sync = opts
+        .sync_tick
+        .then(|| open_port(&opts.bus, vbus, true, Some(&[cob::SYNC]), true))
+        .transpose()?;
+    Ok(Ports {
+        mon,
+        roles,
+        inject,
+        sync,
+    })
 }
 
 /// The captures asked for: stamped with the Unix time on a real clock.
@@ -169,12 +185,26 @@ fn open_logs(opts: &RunOptions, epoch: &Epoch) -> Result<Vec<BusLog>, RunError> 
         .collect()
 }
 
-/// What a run cannot do: the virtual clock on a real bus.
+/// What a run cannot do: the virtual clock on a real bus; SYNC ticks on the virtual clock,
+/// from a CCU that is not here, or through a socket a role (which hears no frame of its own).
 fn usable(opts: &RunOptions) -> Result<(), RunError> {
+    let usage = |s: &str| Err(RunError::Usage(s.into()));
     if opts.clock == ClockKind::Virtual && matches!(opts.bus, BusChoice::Iface(_)) {
-        return Err(RunError::Usage(
-            "--clock virtual runs faster than real time and needs --bus virtual; a real interface needs --clock real".into(),
-        ));
+        return usage(
+            "--clock virtual runs faster than real time and needs --bus virtual; a real interface needs --clock real",
+        );
+    }
+    if !opts.sync_tick {
+        return Ok(());
+    }
+    if opts.clock == ClockKind::Virtual {
+        return usage("--tick-source sync needs the real clock (--clock real)");
+    }
+    if opts.sync_by_ccu && !opts.plan.roles.ccu {
+        return usage("--sync ccu needs the CCU in --roles; with a rig's SYNC give --sync rig");
+    }
+    if matches!(opts.bus, BusChoice::Iface(_)) && !opts.shared_socket {
+        return usage("--tick-source sync needs --sockets shared");
     }
     Ok(())
 }
@@ -238,6 +268,7 @@ pub async fn run(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, RunEr
         mon: mut mon_port,
         roles: mut ports,
         inject: inject_port,
+        sync: sync_port,
     } = open_ports(&opts, &vbus, roles.iter().map(|r| r.rx_ids()))?;
     if let (Some(i), Some(id)) = (&ins, inject_port.bus_id()) {
         i.lock()
@@ -250,7 +281,7 @@ pub async fn run(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, RunEr
     }
     let logs = open_logs(&opts, &epoch)?;
     let (stop_tx, stop_rx) = watch::channel(Stop::Run);
-    let follow = super::ticks::spawn_clocks(&opts, epoch, &stop_rx)?;
+    let follow = super::ticks::spawn_clocks(&opts, epoch, &stop_rx, sync_port)?;
     let gate = tap.clone().filter(|_| {
         ins.as_ref()
             .is_some_and(|i| i.lock().is_ok_and(|i| !i.late.is_empty()))

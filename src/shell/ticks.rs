@@ -51,6 +51,8 @@ pub enum Follow {
     Shared(watch::Receiver<u64>),
     /// The virtual clock's pacer.
     Paced(Arc<Beat>),
+    /// The SYNC frames on the bus (`--tick-source sync`).
+    Sync(watch::Receiver<super::sync::SyncTick>),
 }
 
 /// The virtual clock's last tick, and the roles waiting for the next, a slot each.
@@ -99,10 +101,16 @@ pub(super) fn spawn_clocks(
     opts: &RunOptions,
     epoch: Epoch,
     stop: &watch::Receiver<Stop>,
+    sync: Option<super::bus::Port>,
 ) -> Result<Option<Follow>, RunError> {
     let tick = Duration::from_secs_f64(opts.tick_s);
     if opts.clock == ClockKind::Virtual {
         return Ok(Some(Follow::Paced(spawn_pacer(&epoch, tick))));
+    }
+    if let Some(port) = sync {
+        let produce = opts.sync_by_ccu;
+        return super::sync::spawn_sync(epoch, tick, stop.clone(), port, produce)
+            .map(|rx| Some(Follow::Sync(rx)));
     }
     opts.shared_tick
         .then(|| spawn_clock(epoch, tick, stop.clone()).map(Follow::Shared))

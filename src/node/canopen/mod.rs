@@ -21,6 +21,7 @@ pub mod node_id;
 pub mod od;
 pub mod sdo;
 pub mod slave;
+pub mod sync;
 pub mod watch;
 
 pub use nmt::{Command, Nmt, NmtChange, State};

@@ -71,16 +71,20 @@ def rig(tmp_path_factory):
     net.notifier.add_listener(rec)
     nodes = {n: net.add_node(n, str(eds / f"{name}.eds")) for n, name in NODES.items()}
     report = open(os.path.join(OUT, "canopen-rig.json"), "w")
+    errors = open(os.path.join(OUT, "canopen-rig.err"), "w")
     proc = subprocess.Popen(
         [BIN, "run", "--bus", IFACE, "--nmt", "rig", "--roles", "ccu,ebcu,tcu,vehicle",
-         "--preset", "paper-tm-mmt", "--v0", "30", "--level", "7N", "--hold", "120",
+         "--preset", "paper-tm-mmt", "--v0", "30", "--level", "7N", "--hold", "60",
          "--fault", "tcu:3@4s", "--candump", os.path.join(OUT, "canopen-rig.log"), "--json"],
-        stdout=report, stderr=subprocess.PIPE, text=True)
+        stdout=report, stderr=errors)
+    time.sleep(0.5)
+    assert proc.poll() is None, open(errors.name).read()
     yield net, nodes, rec, proc
     if proc.poll() is None:
         proc.terminate()
     proc.wait(timeout=30)
     report.close()
+    errors.close()
     net.disconnect()
 
 
