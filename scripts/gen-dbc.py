@@ -64,7 +64,7 @@ MESSAGES = [
       ("PressureCar2", 34, 10, False, 1, 0, 0, 1023, "kPa", "Brake cylinder pressure command, unit car 2", None),
       ("PressureCar3", 44, 10, False, 1, 0, 0, 1023, "kPa", "Brake cylinder pressure command, unit car 3", None),
       ("PressureCar4", 54, 10, False, 1, 0, 0, 1023, "kPa", "Brake cylinder pressure command, unit car 4", None)]),
-    ("VehicleMotion", 0x182, 1, 8, "Vehicle", "CCU,EBCU,TCU", ("tick", 1), True,
+    ("VehicleMotion", 0x182, 1, 8, "Vehicle", "CCU,EBCU,TCU,DriverDesk", ("tick", 1), True,
      "Train motion from the vehicle (node 2, TPDO1; the HIL stand-in for the train), every tick.",
      [CRC, CTR,
       ("Speed", 12, 16, False, 0.01, 0, 0, 655.35, "km/h", "Train speed", None),

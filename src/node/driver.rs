@@ -6,6 +6,7 @@ use super::ids;
 use super::liveness::Passed;
 use super::role::{NodeConfig, NodeError, Received, Role, RoleCore, RoleId, Tick, role_core};
 use super::scenario::Scenario;
+use super::watched::Watched;
 use crate::model::curves::BrakeLevel;
 use crate::wire::frame::{self, Frame, TxCounters};
 use crate::wire::{MessageDef, e2e, sig};
@@ -17,6 +18,9 @@ pub struct Driver {
     step_ticks: Vec<Tick>,
     msg: &'static MessageDef,
     every: Cadence,
+    /// The motion, which a desk shows the driver, and which holds its node operational while
+    /// the train moves (an NMT stop waits for standstill).
+    motion: Watched,
 }
 
 impl Driver {
@@ -32,6 +36,10 @@ impl Driver {
             scenario,
             every: Cadence::of(msg, cfg.tick_us()),
             msg,
+            motion: Watched::new(
+                ids::message(Some(sig::vehicle_motion::FIRST_ID), "VehicleMotion")?,
+                cfg,
+            ),
         })
     }
 
@@ -66,10 +74,21 @@ impl Driver {
 
 impl Role for Driver {
     role_core!();
-    fn frame(&mut self, _rx: &Received) -> bool {
-        false
+    fn frame(&mut self, rx: &Received) -> bool {
+        use sig::vehicle_motion as vm;
+        let Some(d) = self.motion.accept(rx) else {
+            return false;
+        };
+        let still = vm::Standstill::from_phys(d.v.at(vm::STANDSTILL));
+        self.core
+            .set_moving(still != Some(vm::Standstill::Standstill));
+        true
+    }
+    fn receivers(&self) -> Vec<&Watched> {
+        vec![&self.motion]
     }
     fn step(&mut self, k: Tick, passed: Passed, out: &mut dyn FnMut(Frame)) {
+        let _ = self.motion.judge(&self.core.live);
         if self.every.due(k, passed) {
             let now = self.at_tick(k);
             out(Self::command(self.msg, now, &mut self.core.tx));
@@ -77,7 +96,7 @@ impl Role for Driver {
     }
     fn safe_state(&mut self, _out: &mut dyn FnMut(Frame)) {}
     fn e2e(&self) -> e2e::Counts {
-        e2e::Counts::default()
+        self.motion.counts()
     }
 }
 

@@ -1,8 +1,8 @@
 """Issue 30: python-canopen 2.4.1 as the rig's NMT master and SDO client, on a real vcan0.
 
 The vcan suite runs this (tests/vcan/canopen.rs): in the icount guest, or directly on a host
-with CAN. The node runs every role but the desk (the rig stands for the desk, as rigs do) with
-`--nmt rig`: its nodes wait in pre-operational for this master. The steps run in file order on
+with CAN. The node runs every role, its own desk among them, with `--nmt rig`: its nodes wait in
+pre-operational for this master. The steps run in file order on
 one node process:
 
 1. every node's boot-up is seen, then its heartbeat says pre-operational;
@@ -15,7 +15,9 @@ one node process:
    value of the last VehicleMotion PDO before the response;
 6. the TCU fault of the run (`--fault tcu:3@…`) arrives as an EMCY (0x5000) from node 34;
 7. at standstill, NMT stop moves every heartbeat to stopped, and NMT reset brings every boot-up
-   again, then pre-operational.
+   again, then pre-operational;
+8. a second node process ticks on the rig's SYNC alone (`network.sync.start(0.01)`): its 7N stop
+   from 120 km/h is simulate's within 0.5 %.
 """
 
 import json
@@ -31,8 +33,9 @@ import pytest
 BIN = os.environ["EMU_BRAKE_BIN"]
 IFACE = os.environ.get("EMU_BRAKE_VCAN", "vcan0")
 OUT = os.environ.get("EMU_BRAKE_VCAN_OUT", "/tmp")
-# paper-tm-mmt, TM+MMT: its CCU, vehicle, two EBCUs and three motor cars' TCUs.
-NODES = {1: "CCU", 2: "vehicle", 16: "EBCU01", 17: "EBCU02", 33: "TCU02", 34: "TCU03", 35: "TCU04"}
+# paper-tm-mmt, TM+MMT: its CCU, vehicle, desk, two EBCUs and three motor cars' TCUs.
+NODES = {1: "CCU", 2: "vehicle", 3: "driver", 16: "EBCU01", 17: "EBCU02", 33: "TCU02", 34: "TCU03",
+         35: "TCU04"}
 VEHICLE_MOTION, VEHICLE_SDO_TX = 0x182, 0x582
 
 
@@ -73,7 +76,7 @@ def rig(tmp_path_factory):
     report = open(os.path.join(OUT, "canopen-rig.json"), "w")
     errors = open(os.path.join(OUT, "canopen-rig.err"), "w")
     proc = subprocess.Popen(
-        [BIN, "run", "--bus", IFACE, "--nmt", "rig", "--roles", "ccu,ebcu,tcu,vehicle",
+        [BIN, "run", "--bus", IFACE, "--nmt", "rig",
          "--preset", "paper-tm-mmt", "--v0", "30", "--level", "7N", "--hold", "60",
          "--fault", "tcu:3@4s", "--candump", os.path.join(OUT, "canopen-rig.log"), "--json"],
         stdout=report, stderr=errors)
@@ -169,3 +172,31 @@ def test_7_at_standstill_stop_and_reset_move_every_heartbeat(rig):
     for n in NODES:
         wait_for(f"node {n}'s boot-up after the reset", lambda: b"\x00" in heartbeats(rec, n, start))
     wait_states(nodes, "PRE-OPERATIONAL")
+
+
+def test_8_the_rigs_sync_drives_a_stop_as_simulate_has_it(rig):
+    """The rig's `network.sync.start(0.01)` is the only clock: the node's own timers are off
+    (`--tick-source sync --sync rig`). A 7N stop from 120 km/h stops within 0.5 % of simulate."""
+    net, _, _, proc = rig
+    proc.terminate()
+    proc.wait(timeout=30)
+    args = ["--preset", "paper-tm-mmt", "--v0", "120", "--level", "7N"]
+    sim = json.loads(subprocess.run([BIN, "simulate", *args, "--json"], capture_output=True,
+                                    text=True, check=True).stdout)
+    with open(os.path.join(OUT, "canopen-sync.err"), "w") as errors:
+        node = subprocess.Popen(
+            [BIN, "run", "--bus", IFACE, "--tick-source", "sync", "--sync", "rig", "--nmt", "self",
+             *args, "--hold", "0.2", "--t-max", "120", "--json",
+             "--candump", os.path.join(OUT, "canopen-sync.log")],
+            stdout=subprocess.PIPE, stderr=errors, text=True)
+        time.sleep(1.0)
+        assert node.poll() is None, open(errors.name).read()
+        net.sync.start(0.01)
+        try:
+            out, _ = node.communicate(timeout=300)
+        finally:
+            net.sync.stop()
+    j = json.loads(out)
+    assert j["stopped"], out
+    d, s = j["stop_distance_m"], sim["stop_distance_m"]
+    assert abs(d - s) / s < 0.005, (d, s)
