@@ -44,6 +44,12 @@ fn every_node_boots_once_is_started_by_the_ccu_and_heartbeats_operational() {
             "{hb}: every 100 ms"
         );
     }
+    let once = run(&["monitor", cap.to_str().unwrap(), "--once"]);
+    let text = String::from_utf8_lossy(&once.stdout);
+    assert!(
+        text.contains("node TCU03: OPERATIONAL, fault bits 0x0000, NMT OPERATIONAL"),
+        "{text}"
+    );
     // The CCU starts every node at its boot; no node sends a PDO before it is started.
     let start = l
         .iter()
@@ -108,6 +114,13 @@ fn with_a_rigs_master_and_none_there_no_node_sends_a_pdo() {
                 .iter()
                 .all(|(_, id, d)| id == "081" && d.starts_with("3081")),
         "{other:?}"
+    );
+    // The monitor shows each node's NMT state from its heartbeat.
+    let once = run(&["monitor", cap.to_str().unwrap(), "--once"]);
+    let text = String::from_utf8_lossy(&once.stdout);
+    assert!(
+        text.contains("node CCU: MISSING (never heard), NMT PRE_OPERATIONAL"),
+        "{text}"
     );
     let o = run(&["run", "--nmt", "bogus"]);
     let err = String::from_utf8_lossy(&o.stderr);

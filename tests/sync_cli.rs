@@ -47,8 +47,8 @@ fn the_ccus_sync_drives_the_stop_the_virtual_clock_makes() {
     }
 }
 
-/// A rig's SYNC, 0x080 every 10 ms with its counter, but the one of tick 300 lost, tick 500's
-/// doubled, and tick 700's 8 ms late: the node steps over the lost tick at the next, ignores
+/// A rig's SYNC, 0x080 every 10 ms with its counter from 1 s on, but the one of tick 300 lost,
+/// tick 500's doubled, and tick 700's 8 ms late: the node steps over the lost tick at the next, ignores
 /// the copy, and is late once. The stop is the one the CCU's own SYNC gives.
 #[test]
 fn a_lost_a_doubled_and_a_late_sync_do_not_change_the_stop() {
@@ -56,7 +56,8 @@ fn a_lost_a_doubled_and_a_late_sync_do_not_change_the_stop() {
     let mut log = String::new();
     for k in 1..=1500u64 {
         let c = (k - 1) % 240 + 1;
-        let t = k as f64 * 0.01 + if k == 700 { 0.008 } else { 0.0 };
+        // A second after the node's start, as a rig's master starts its SYNC when it will.
+        let t = 1.0 + k as f64 * 0.01 + if k == 700 { 0.008 } else { 0.0 };
         match k {
             300 => continue,
             500 => log.push_str(&format!(
@@ -86,6 +87,7 @@ fn a_lost_a_doubled_and_a_late_sync_do_not_change_the_stop() {
         j["missed_ticks"].as_u64().unwrap() >= 1,
         "the lost SYNC: {j}"
     );
+    assert_eq!(j["e2e_rejections"]["stale"], 0, "stamped in SYNC time: {j}");
 }
 
 #[test]

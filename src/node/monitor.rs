@@ -114,6 +114,8 @@ impl Monitor {
         MESSAGES
             .iter()
             .zip(&self.rx)
+            // CiA 301's services are not authenticated: none of their frames is foreign.
+            .filter(|(m, _)| !super::canopen::cob::is_service(m.id))
             .filter_map(|(m, w)| {
                 let f = w.foreign();
                 Some(super::Intrusion {

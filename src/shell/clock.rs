@@ -226,7 +226,7 @@ impl Ticker {
             inner: match follow {
                 Follow::Shared(rx) => Inner::Shared(rx),
                 Follow::Paced(beat) => Inner::Paced(beat, slot),
-                Follow::Sync(rx) => Inner::Sync(rx),
+                Follow::Sync(rx, _) => Inner::Sync(rx),
             },
             stats: LatencyStats::default(),
             gate: None,

@@ -24,7 +24,7 @@ pub mod run;
 mod shared;
 pub mod shutdown;
 mod socket;
-mod sync;
+pub(crate) mod sync;
 pub mod tap;
 pub mod task;
 mod ticks;

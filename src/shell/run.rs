@@ -287,6 +287,10 @@ pub async fn run(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, RunEr
             .is_some_and(|i| i.lock().is_ok_and(|i| !i.late.is_empty()))
     });
     let handles = spawn_roles(&opts, epoch, roles, ports, (&stop_rx, follow.clone(), gate));
+    let sync = match &follow {
+        Some(super::ticks::Follow::Sync(_, tl)) => tl.clone(),
+        _ => None,
+    };
     // The pacer ticks for as long as a role follows it.
     drop(follow);
     let injector = super::inject::spawn_injector(&opts, inject_port, epoch, stop_rx.clone());
@@ -298,6 +302,7 @@ pub async fn run(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, RunEr
         node_time: 0.0,
         keep_ids: opts.keep_ids.clone(),
         kept: Vec::new(),
+        sync,
     };
     let (limits, seen) = ((opts.t_max_s, opts.hold_s), listening.seen());
     let mut w = tokio::spawn(async move {

@@ -9,11 +9,57 @@ use super::run::{RunError, Stop};
 use crate::node::canopen::cob;
 use crate::node::canopen::sync::{SyncCount, SyncStep};
 use crate::wire::frame::Frame;
+use std::collections::VecDeque;
+use std::sync::{Arc, Mutex, PoisonError};
 use std::time::Duration;
 use tokio::sync::watch;
 
 /// A tick of the bus: its index, and when its SYNC arrived (monotonic ns).
 pub type SyncTick = (u64, i128);
+
+/// The SYNCs' arrivals: a frame's bus time becomes SYNC time, the tick of the last SYNC that
+/// came before it (and how long after it), so that a frame is stamped with the tick it was sent
+/// in, whenever the rig's SYNC began.
+#[derive(Debug)]
+pub struct SyncTimeline {
+    tick_s: f64,
+    /// The last SYNCs: (arrival, s since the epoch; tick).
+    recent: Mutex<VecDeque<(f64, u64)>>,
+}
+
+/// The SYNCs kept: more than a frame waits in a queue.
+const KEPT: usize = 256;
+
+impl SyncTimeline {
+    pub fn new(tick_s: f64) -> Self {
+        Self {
+            tick_s,
+            recent: Mutex::new(VecDeque::with_capacity(KEPT)),
+        }
+    }
+
+    fn record(&self, t_s: f64, k: u64) {
+        let mut r = self.recent.lock().unwrap_or_else(PoisonError::into_inner);
+        if r.len() == KEPT {
+            r.pop_front();
+        }
+        r.push_back((t_s, k));
+    }
+
+    /// Bus time `t_s` as SYNC time: tick k's time plus the time since SYNC k, within the tick
+    /// (before the first SYNC: tick 0).
+    pub fn time_of(&self, t_s: f64) -> f64 {
+        let r = self.recent.lock().unwrap_or_else(PoisonError::into_inner);
+        let (at, k) = r
+            .iter()
+            .rev()
+            .find(|(at, _)| *at <= t_s)
+            .copied()
+            .unwrap_or((t_s, 0));
+        let within = (t_s - at).clamp(0.0, self.tick_s * 0.999);
+        k as f64 * self.tick_s + within
+    }
+}
 
 async fn next(t: &mut Option<Ticker>) -> Option<u64> {
     match t {
@@ -31,6 +77,7 @@ pub(super) fn spawn_sync(
     mut stop: watch::Receiver<Stop>,
     mut port: Port,
     produce: bool,
+    timeline: Option<Arc<SyncTimeline>>,
 ) -> Result<watch::Receiver<SyncTick>, RunError> {
     let mut producer = if produce {
         Some(Ticker::new(epoch, tick).map_err(RunError::Runtime)?)
@@ -58,10 +105,13 @@ pub(super) fn spawn_sync(
                     if s.frame.id != cob::SYNC {
                         continue;
                     }
-                    if let SyncStep::Tick { k, .. } = count.on_sync(s.frame.payload())
-                        && tx.send((k, mono_ns())).is_err()
-                    {
-                        break;
+                    if let SyncStep::Tick { k, .. } = count.on_sync(s.frame.payload()) {
+                        if let Some(tl) = &timeline {
+                            tl.record(s.t_s, k);
+                        }
+                        if tx.send((k, mono_ns())).is_err() {
+                            break;
+                        }
                     }
                 }
             }

@@ -7,11 +7,13 @@
 use super::bus::{Origin, Port, PortStats};
 use super::clock::{ClockKind, Epoch, LatencyStats, Ticker};
 use super::run::Stop;
+use super::sync::SyncTimeline;
 use super::tap::SharedTap;
 use super::ticks::Follow;
 use crate::node::handover::{Handover, Inlet, Stamping};
 use crate::node::{Role, RoleReport, Tick};
 use crate::wire::frame::Frame;
+use std::sync::Arc;
 use std::time::Duration;
 use tokio::sync::watch;
 
@@ -33,6 +35,8 @@ pub struct TaskReport {
 struct PortInlet<'a> {
     port: &'a mut Port,
     epoch: &'a Epoch,
+    /// `--tick-source sync`: bus time as SYNC time.
+    sync: Option<&'a SyncTimeline>,
     /// The bus-off count the role was last told of.
     bus_off_seen: &'a mut u64,
 }
@@ -42,7 +46,8 @@ impl Inlet for PortInlet<'_> {
     fn next(&mut self) -> Option<(u64, Frame, Origin)> {
         let epoch = self.epoch;
         let s = self.port.try_recv(|| epoch.elapsed_s())?;
-        Some((crate::wire::us_of(s.t_s), s.frame, s.origin()))
+        let t_s = self.sync.map_or(s.t_s, |tl| tl.time_of(s.t_s));
+        Some((crate::wire::us_of(t_s), s.frame, s.origin()))
     }
     fn acted(&mut self, o: Origin) {
         self.port.acted(o);
@@ -75,6 +80,7 @@ struct Loop {
     role: Box<dyn Role>,
     port: Port,
     handover: Handover<Origin>,
+    sync: Option<Arc<SyncTimeline>>,
     out: Vec<Frame>,
     logged: usize,
     bus_off_seen: u64,
@@ -88,6 +94,7 @@ impl Loop {
         let mut bus = PortInlet {
             port: &mut self.port,
             epoch,
+            sync: self.sync.as_deref(),
             bus_off_seen: &mut self.bus_off_seen,
         };
         self.handover
@@ -127,6 +134,10 @@ pub async fn role_task(role: Box<dyn Role>, port: Port, mut s: TaskSetup) -> Tas
         role,
         port,
         handover: Handover::new(stamping),
+        sync: match &s.follow {
+            Some((Follow::Sync(_, tl), _)) => tl.clone(),
+            _ => None,
+        },
         out: Vec::with_capacity(256),
         logged: 0,
         bus_off_seen: 0,

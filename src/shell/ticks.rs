@@ -51,8 +51,12 @@ pub enum Follow {
     Shared(watch::Receiver<u64>),
     /// The virtual clock's pacer.
     Paced(Arc<Beat>),
-    /// The SYNC frames on the bus (`--tick-source sync`).
-    Sync(watch::Receiver<super::sync::SyncTick>),
+    /// The SYNC frames on the bus (`--tick-source sync`), and on SocketCAN their arrivals (on
+    /// the virtual bus a frame's time is its sender's tick already).
+    Sync(
+        watch::Receiver<super::sync::SyncTick>,
+        Option<Arc<super::sync::SyncTimeline>>,
+    ),
 }
 
 /// The virtual clock's last tick, and the roles waiting for the next, a slot each.
@@ -109,8 +113,10 @@ pub(super) fn spawn_clocks(
     }
     if let Some(port) = sync {
         let produce = opts.sync_by_ccu;
-        return super::sync::spawn_sync(epoch, tick, stop.clone(), port, produce)
-            .map(|rx| Some(Follow::Sync(rx)));
+        let tl = matches!(opts.bus, super::options::BusChoice::Iface(_))
+            .then(|| Arc::new(super::sync::SyncTimeline::new(opts.tick_s)));
+        return super::sync::spawn_sync(epoch, tick, stop.clone(), port, produce, tl.clone())
+            .map(|rx| Some(Follow::Sync(rx, tl)));
     }
     opts.shared_tick
         .then(|| spawn_clock(epoch, tick, stop.clone()).map(Follow::Shared))

@@ -19,20 +19,25 @@ pub(super) struct Watching {
     pub(super) node_time: f64,
     pub(super) keep_ids: Vec<u32>,
     pub(super) kept: Vec<(f64, Frame)>,
+    /// `--tick-source sync`: the monitor's time is SYNC time (the captures keep the bus's).
+    pub(super) sync: Option<std::sync::Arc<super::sync::SyncTimeline>>,
 }
 
 impl Watching {
-    fn on(&mut self, s: &super::bus::Stamped) {
+    /// A frame; its node time.
+    fn on(&mut self, s: &super::bus::Stamped) -> f64 {
         for log in &mut self.logs {
             log.write(s);
         }
-        self.node_time = s.t_s;
-        if self.mon.on(s.t_s, &s.frame) {
+        let t = self.sync.as_ref().map_or(s.t_s, |tl| tl.time_of(s.t_s));
+        self.node_time = t;
+        if self.mon.on(t, &s.frame) {
             self.port.acted(s.origin());
         }
         if self.keep_ids.contains(&s.frame.id) {
-            self.kept.push((s.t_s, s.frame));
+            self.kept.push((t, s.frame));
         }
+        t
     }
 
     /// The last frames (a safe state among them) still go to the log, which is then closed.
@@ -112,9 +117,9 @@ impl Watching {
 impl Watching {
     /// Takes a frame; whether the standstill has now been held for `hold_s`.
     fn held_to_the_end(&mut self, s: &super::bus::Stamped, hold_s: f64) -> bool {
-        self.on(s);
+        let now = self.on(s);
         self.mon
             .standstill_at()
-            .is_some_and(|(t, _)| s.t_s >= t + hold_s)
+            .is_some_and(|(t, _)| now >= t + hold_s)
     }
 }

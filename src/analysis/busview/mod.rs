@@ -70,6 +70,8 @@ pub struct BusView {
     pub now: f64,
     pub cars: Vec<Option<CarView>>,
     pub nodes: BTreeMap<u32, NodeView>,
+    /// Each node's NMT state as its last heartbeat gave it, by the node's key in `nodes`.
+    pub nmt: BTreeMap<u32, &'static str>,
     pub motion: Motion,
     pub command: Command,
     pub speed_history: VecDeque<(f64, f64)>,
@@ -220,6 +222,10 @@ impl BusView {
                 use sig::node_status as ns;
                 let state = named(msg, v, ns::STATE);
                 self.seen_node(t, msg.id, state, v[ns::FAULT_BITS] as u16);
+            }
+            "Heartbeat" => {
+                let nmt = named(msg, v, sig::heartbeat::NMT_STATE);
+                self.seen_heartbeat(msg.id, nmt);
             }
             _ => {}
         }

@@ -76,6 +76,23 @@ impl BusView {
         }
     }
 
+    /// A CANopen heartbeat (`id`): its node's NMT state, by the node's NodeStatus ID (the
+    /// desk's by its DriverCommand's). Its presence stays NodeStatus's, which is authenticated.
+    pub(super) fn seen_heartbeat(&mut self, id: u32, nmt: Option<&'static str>) {
+        let Some(node) = id.checked_sub(sig::heartbeat::CCU_ID - 1) else {
+            return;
+        };
+        let key = if id == sig::heartbeat::DESK_ID {
+            sig::driver_command::FIRST_ID
+        } else {
+            sig::node_status::CCU_ID - 1 + node
+        };
+        match nmt {
+            Some(s) => self.nmt.insert(key, s),
+            None => self.nmt.remove(&key),
+        };
+    }
+
     /// Whether a node is heard, and since when it is not. Also marks a node that went missing.
     pub fn presence(&mut self, id: u32) -> Presence {
         let now = self.now;

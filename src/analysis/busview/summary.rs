@@ -82,9 +82,13 @@ impl BusView {
 
     fn node_lines(&mut self, s: &mut String) {
         for id in self.expected_nodes() {
+            let nmt = self
+                .nmt
+                .get(&id)
+                .map_or(String::new(), |s| format!(", NMT {s}"));
             let line = match self.presence(id) {
                 Presence::NeverSeen => {
-                    format!("node {}: MISSING (never heard)", Self::node_label(id))
+                    format!("node {}: MISSING (never heard){nmt}", Self::node_label(id))
                 }
                 p => {
                     let n = self.nodes.get(&id).cloned();
@@ -92,13 +96,14 @@ impl BusView {
                     let name = n.map_or_else(|| Self::node_label(id), |n| n.name.clone());
                     let state = n.and_then(|n| n.state).unwrap_or("heard");
                     let bits = n.map_or(0, |n| n.fault_bits);
+
                     match p {
                         Presence::Missing { since_s } => {
                             format!(
-                                "node {name}: MISSING since {since_s:.3} s (last state {state})"
+                                "node {name}: MISSING since {since_s:.3} s (last state {state}){nmt}"
                             )
                         }
-                        _ => format!("node {name}: {state}, fault bits 0x{bits:04X}"),
+                        _ => format!("node {name}: {state}, fault bits 0x{bits:04X}{nmt}"),
                     }
                 }
             };

@@ -216,10 +216,18 @@ fn nodes(f: &mut Frame, area: Rect, view: &mut BusView) {
                 } else {
                     format!(" 0x{:04X}", n.fault_bits)
                 };
+                // The NMT state, where a CANopen heartbeat gave one: op, pre-op, stopped.
+                let nmt = match view.nmt.get(&id).copied() {
+                    Some("OPERATIONAL") => " op",
+                    Some("PRE_OPERATIONAL") => " pre-op",
+                    Some("STOPPED") => " STOPPED",
+                    Some("BOOT_UP") => " boot",
+                    _ => "",
+                };
                 Line::from(vec![
                     Span::raw(format!("{name:<8}")),
                     Span::styled(format!("{state:<9}"), style),
-                    Span::raw(format!("{:>4.1}s{bits}", now - n.last_s)),
+                    Span::raw(format!("{:>4.1}s{bits}{nmt}", now - n.last_s)),
                 ])
             }
             (Presence::Missing { since_s }, _) => Line::from(Span::styled(
