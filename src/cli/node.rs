@@ -43,9 +43,8 @@ pub struct NodeArgs {
     /// Frames to put on the bus at their log times (candump -L, ASC or BLF), as canplayer would.
     #[arg(long)]
     pub inject: Option<PathBuf>,
-    /// A babbling idiot: seeded random data on one ID, MESSAGE[:RATE][@FROM], e.g.
-    /// BrakeCommand:1000@2s (a DBC message or an 11-bit ID; 1 000 frames/s from 0 s by default).
-    /// Repeatable.
+    /// A babbling idiot, MESSAGE[:RATE][@FROM], e.g. BrakeCommand:1000@2s (a DBC message or an
+    /// 11-bit ID; 1 000 frames/s from 0 s by default). Repeatable.
     #[arg(long)]
     pub babble: Vec<String>,
     /// The babblers' seed (babbler i uses SEED + i).
@@ -89,23 +88,19 @@ pub struct NodeArgs {
     /// Exit 1 if any tick was missed: the run did not keep real time.
     #[arg(long)]
     pub require_realtime: bool,
-    /// Real clock: `per-role` (a timer each), `shared` (one timer for the process), or `sync`
-    /// (the bus's SYNC frames: CANopen's cycle, docs/canopen.md).
+    /// Real clock: `per-role` (a timer each), `shared` (one for the process), or `sync` (SYNC).
     #[arg(long, default_value = "per-role")]
     pub tick_source: String,
-    /// Real clock: `aligned` (every role's timer at the tick's start) or `staggered` (role i of n
-    /// at i/n of the tick).
+    /// Real clock: `aligned` (timers at the tick's start) or `staggered` (role i of n at i/n).
     #[arg(long, default_value = "aligned")]
     pub phases: String,
-    /// With `--tick-source sync`: who produces the SYNC, `ccu` (this process's CCU, on its
-    /// timer) or `rig` (a rig's master; it owns the clock).
+    /// With `--tick-source sync`, who sends the SYNC: `ccu` (on its timer) or `rig`.
     #[arg(long, default_value = "ccu")]
     pub sync: String,
     /// Who starts the CANopen nodes: `master` (the CCU), `self`, or `rig` (docs/canopen.md).
     #[arg(long, default_value = "master")]
     pub nmt: String,
-    /// SocketCAN: `shared` (one socket for the process, its frames handed to each role by the
-    /// role's filter) or `per-role` (a socket each, filtered in the kernel).
+    /// SocketCAN: `shared` (one socket for the process) or `per-role` (kernel-filtered each).
     #[arg(long, default_value = "shared")]
     pub sockets: String,
     /// Virtual bus: each tick's frames in an order of their senders drawn from SEED, the same

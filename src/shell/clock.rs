@@ -259,6 +259,37 @@ impl Ticker {
         Ok(tk)
     }
 
+    /// The next SYNC the SYNC task counted; late against the SYNC's arrival: the bus, not a
+    /// schedule, sets the time.
+    async fn sync_tick(&mut self) -> io::Result<Tick> {
+        let Inner::Sync(rx) = &mut self.inner else {
+            return Err(io::Error::other("not a SYNC ticker"));
+        };
+        loop {
+            rx.changed()
+                .await
+                .map_err(|_| io::Error::other("the SYNC task stopped"))?;
+            let (k, arrived) = *rx.borrow_and_update();
+            if k <= self.k {
+                continue;
+            }
+            let n = k - self.k;
+            self.k = k;
+            let late_us = (mono_ns() - arrived) as f64 / 1000.0;
+            self.stats.record(late_us);
+            self.stats.late += u64::from(late_us > self.period.as_secs_f64() * 0.5e6);
+            self.stats.missed += n - 1;
+            self.stats.past_period += u64::from(n > 1);
+            let t_s = self.t_of(k);
+            return Ok(Tick {
+                k,
+                t_s,
+                missed: n - 1,
+                held: false,
+            });
+        }
+    }
+
     async fn next_tick(&mut self) -> io::Result<Tick> {
         match &mut self.inner {
             Inner::Paced(beat, slot) => {
@@ -307,29 +338,7 @@ impl Ticker {
                     Err(e) => return Err(e.into()),
                 }
             },
-            Inner::Sync(rx) => loop {
-                rx.changed()
-                    .await
-                    .map_err(|_| io::Error::other("the SYNC task stopped"))?;
-                let (k, arrived) = *rx.borrow_and_update();
-                if k > self.k {
-                    let n = k - self.k;
-                    self.k = k;
-                    // Late against the SYNC's arrival: the bus, not a schedule, sets the time.
-                    let late_us = (mono_ns() - arrived) as f64 / 1000.0;
-                    self.stats.record(late_us);
-                    self.stats.late += u64::from(late_us > self.period.as_secs_f64() * 0.5e6);
-                    self.stats.missed += n - 1;
-                    self.stats.past_period += u64::from(n > 1);
-                    let t_s = self.t_of(k);
-                    return Ok(Tick {
-                        k,
-                        t_s,
-                        missed: n - 1,
-                        held: false,
-                    });
-                }
-            },
+            Inner::Sync(_) => self.sync_tick().await,
             Inner::Shared(rx) => loop {
                 rx.changed()
                     .await
