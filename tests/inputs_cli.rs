@@ -75,7 +75,7 @@ fn busload_says_when_the_bus_cannot_carry_the_train() {
         "--tick-ms",
         "1",
     ]);
-    assert!(out.contains("OVERLOAD: 482 %"), "{out}");
+    assert!(out.contains("OVERLOAD: 495 %"), "{out}");
     let out = ok_stdout(&["busload", "--consist", "TM+MMT"]);
     assert!(!out.contains("OVERLOAD"), "{out}");
 }

@@ -90,7 +90,13 @@ pub fn bus_load(consist: &Consist, tick_ms: f64, bitrate: u32, data_bitrate: u32
     let ratio = f64::from(data_bitrate) / f64::from(bitrate.max(1));
     let mut rows: Vec<Row> = Vec::new();
     for m in MESSAGES.iter().filter(|m| is_active(m, consist)) {
-        let cycle = m.cycle_at(tick_ms);
+        // SYNC is an event message, once a tick when it is the tick (`--tick-source sync`):
+        // counted, so that the budget holds with it. NMT, EMCY and SDO come on events only.
+        let cycle = if m.id == super::sig::sync::FIRST_ID {
+            tick_ms
+        } else {
+            m.cycle_at(tick_ms)
+        };
         if cycle <= 0.0 {
             continue;
         }

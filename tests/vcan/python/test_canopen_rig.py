@@ -196,6 +196,8 @@ def test_8_the_rigs_sync_drives_a_stop_as_simulate_has_it(rig):
             out, _ = node.communicate(timeout=300)
         finally:
             net.sync.stop()
+    with open(os.path.join(OUT, "canopen-sync.json"), "w") as f:
+        f.write(out)
     j = json.loads(out)
     assert j["stopped"], out
     d, s = j["stop_distance_m"], sim["stop_distance_m"]
