@@ -2,7 +2,7 @@
 """Writes dbc/emu_brake.dbc, the one source of truth for the wire.
 
 The DBC is long because every unit, car and node instance has its own frame (base ID + index,
-so that candump filters and arbitration work per instance); writing 133 near-identical BO_
+so that candump filters and arbitration work per instance); writing 356 near-identical BO_
 blocks by hand would invite typos. This script is only an authoring aid: the committed DBC is
 what the codec is generated from and what cantools reads. Run it after editing the tables below:
 

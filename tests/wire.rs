@@ -191,7 +191,7 @@ fn decode_marks_each_e2e_failure_and_shows_unknown_ids() {
 #[test]
 fn dbc_check_and_busload_budgets() {
     let out = common::ok_stdout(&["dbc", "--check"]);
-    assert!(out.contains("150 messages"), "{out}");
+    assert!(out.contains("356 messages"), "{out}");
     let j = common::json(&[
         "busload",
         "--consist",
