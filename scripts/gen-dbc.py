@@ -212,8 +212,8 @@ def main():
         # the slow messages spread over the ticks of their cycle instead of all coming in one
         # (real ECUs are not in phase, and one crowded tick set the node's worst wake).
         cycle_ticks = max(ms // 10, 1)
-        # The node's own desk keeps the phase of the rig's desk it stands for (DriverCommand).
-        if cycle_ticks > 1 and fid % cycle_ticks and fname != "DriverCommandAuth":
+        # The desks, the rig's and the node's own, send at the start of the cycle.
+        if cycle_ticks > 1 and fid % cycle_ticks and fname not in ("DriverCommand", "DriverCommandAuth"):
             out.append(f'BA_ "GenMsgStartDelayTime" BO_ {fid} {fid % cycle_ticks * 10};')
         if kind == "tick":
             out.append(f'BA_ "EmuTickMultiple" BO_ {fid} {n};')

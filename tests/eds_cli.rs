@@ -29,15 +29,19 @@ for f in sorted(glob.glob(sys.argv[1] + "/*.eds")):
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let got = String::from_utf8_lossy(&o.stdout);
-    for (file, id, product) in [
-        ("CCU.eds", 1, 1),
-        ("vehicle.eds", 2, 2),
-        ("driver.eds", 3, 3),
-        ("EBCU02.eds", 17, 4),
-        ("TCU04.eds", 35, 5),
+    // The 6 common objects, and a live object for each PDO the node sends: the CCU's
+    // BrakeCommand and NodeStatus, the vehicle's motion, status and its 2 units' rails, the
+    // desk's command, EBCU02's unit command, status and its 3 cars' status, a TCU's feedback
+    // and status.
+    for (file, id, product, objects) in [
+        ("CCU.eds", 1, 1, 8),
+        ("vehicle.eds", 2, 2, 10),
+        ("driver.eds", 3, 3, 7),
+        ("EBCU02.eds", 17, 4, 11),
+        ("TCU04.eds", 35, 5, 8),
     ] {
         let name = file.trim_end_matches(".eds");
-        let line = format!("{file} {id} {product} emu-brake {name} 6");
+        let line = format!("{file} {id} {product} emu-brake {name} {objects}");
         assert!(got.lines().any(|l| l == line), "{line} not in:\n{got}");
     }
 }

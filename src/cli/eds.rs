@@ -7,6 +7,7 @@ use anyhow::Result;
 use clap::Args;
 use emu_brake::node::canopen::eds::eds as eds_text;
 use emu_brake::node::canopen::od::{Common, revision};
+use emu_brake::node::canopen::slave::heartbeat_ms;
 use emu_brake::node::plan::{Plan, RoleSet, role_of};
 use emu_brake::node::scenario::Scenario;
 use emu_brake::node::{NodeConfig, RoleId};
@@ -61,7 +62,8 @@ pub fn eds(a: EdsArgs) -> Result<()> {
     std::fs::create_dir_all(&a.out_dir)
         .map_err(|e| InputError(format!("--out-dir `{}`: {e}", a.out_dir.display())))?;
     for r in chosen {
-        let od = Common::of(r, 100, revision()).map_err(|e| InputError(e.to_string()))?;
+        let od =
+            Common::of(r, heartbeat_ms(), revision()).map_err(|e| InputError(e.to_string()))?;
         let path = a.out_dir.join(format!("{r}.eds"));
         let live = roles
             .iter()

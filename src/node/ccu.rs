@@ -193,7 +193,6 @@ impl Ccu {
         use sig::vehicle_motion as vm;
         self.standstill =
             vm::Standstill::from_phys(v.at(vm::STANDSTILL)) == Some(vm::Standstill::Standstill);
-        self.core.set_moving(!self.standstill);
     }
 
     /// Node `i`'s status, handed at tick `k`.
@@ -228,6 +227,7 @@ impl Role for Ccu {
             self.on_driver(&d.v);
         } else if let Some(d) = self.motion.accept(rx) {
             self.on_motion(&d.v);
+            self.core.heard_motion(rx.at, !self.standstill);
         } else if let Some(i) = self.nodes.iter().position(|n| n.rx.msg.id == f.id)
             && let Some(d) = self.nodes.get_mut(i).and_then(|n| n.rx.accept(rx))
         {

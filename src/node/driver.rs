@@ -80,8 +80,8 @@ impl Role for Driver {
             return false;
         };
         let still = vm::Standstill::from_phys(d.v.at(vm::STANDSTILL));
-        self.core
-            .set_moving(still != Some(vm::Standstill::Standstill));
+        let moving = still != Some(vm::Standstill::Standstill);
+        self.core.heard_motion(rx.at, moving);
         true
     }
     fn receivers(&self) -> Vec<&Watched> {

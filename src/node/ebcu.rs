@@ -266,7 +266,6 @@ impl Ebcu {
         self.v_kmh = v.at(vm::SPEED);
         self.standstill =
             vm::Standstill::from_phys(v.at(vm::STANDSTILL)) == Some(vm::Standstill::Standstill);
-        self.core.set_moving(!self.standstill);
     }
 }
 
@@ -279,6 +278,7 @@ impl Role for Ebcu {
             self.on_command(&d.v);
         } else if let Some(d) = self.motion.accept(rx) {
             self.on_motion(&d.v);
+            self.core.heard_motion(rx.at, !self.standstill);
         } else if let Some(m) = self.motors.iter_mut().find(|m| m.fb.msg.id == f.id) {
             let Some(d) = m.fb.accept(rx) else {
                 return false;

@@ -153,7 +153,8 @@ pub trait Role: Send {
     fn on_frame(&mut self, rx: &Received) -> bool {
         let core = self.core_mut();
         core.live.saw(rx.at);
-        if let Some(co) = &mut core.co {
+        // A silent node answers nothing: its services queue nothing it would never send.
+        if let (Some(co), false) = (&mut core.co, core.silenced) {
             match co.on_frame(&rx.frame, rx.at) {
                 Heard::Service => return false,
                 Heard::Pdo if !co.pdos() => return false,
@@ -219,6 +220,10 @@ pub trait Role: Send {
                 out(f)
             }
         });
+        // The last EMCY and SDO response go out with the safe state.
+        if let Some(co) = &mut self.core_mut().co {
+            co.flush(out);
+        }
         self.core_mut().signer = signer;
     }
     fn id(&self) -> RoleId {

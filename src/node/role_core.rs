@@ -57,18 +57,18 @@ impl RoleCore {
 
     fn canopen(id: RoleId, cfg: &NodeConfig) -> Option<Slave> {
         let od = Common::of(id, heartbeat_ms(), revision()).ok()?;
-        let mut co = Slave::new(id, od, cfg.nmt, cfg.tick_us());
+        // The motion is stale past the receivers' timeout; until it is heard, the train moves.
+        let stale = u64::from(cfg.timeout_ticks.max(1)) + 1;
+        let mut co = Slave::new(id, od, cfg.nmt, cfg.tick_us(), stale);
         co.serve_live(own_pdos(id, cfg));
-        // Until the role hears the motion, the train moves if it starts with a speed. The desk
-        // never hears it: from speed, it refuses NMT's stop throughout.
-        co.set_moving(cfg.v0_kmh > 0.0);
         Some(co)
     }
 
-    /// What the role last heard of the train's motion (an NMT stop waits for standstill).
-    pub fn set_moving(&mut self, moving: bool) {
+    /// What the role heard of the train's motion at tick `k` (an NMT stop waits for
+    /// standstill).
+    pub fn heard_motion(&mut self, k: Tick, moving: bool) {
         if let Some(co) = &mut self.co {
-            co.set_moving(moving);
+            co.heard_motion(k, moving);
         }
     }
 

@@ -114,7 +114,7 @@ impl Role for Tcu {
             let still =
                 sig::vehicle_motion::Standstill::from_phys(d.v.at(sig::vehicle_motion::STANDSTILL))
                     == Some(sig::vehicle_motion::Standstill::Standstill);
-            self.core.set_moving(!still);
+            self.core.heard_motion(rx.at, !still);
         } else {
             return false;
         }

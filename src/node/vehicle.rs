@@ -199,7 +199,6 @@ impl Vehicle {
             self.a_total = force / m + self.model.resistance.decel(v_kmh, self.motion.x, m);
             if let Advance::Stopped { .. } = self.motion.advance(self.a_total, self.tick_s) {
                 self.standstill = true;
-                self.core.set_moving(false);
                 let x_m = self.motion.x;
                 self.core.event(k, Cause::Standstill { x_m });
             }
@@ -269,6 +268,8 @@ impl Role for Vehicle {
     }
 
     fn step(&mut self, k: Tick, passed: Passed, out: &mut dyn FnMut(Frame)) {
+        // The vehicle knows its own motion, every tick.
+        self.core.heard_motion(k, !self.standstill);
         let _ = self.cmd.judge(&self.core.live);
         let v_kmh = self.motion.v * 3.6;
         let faults = self.pneumatic_forces(k, v_kmh) | self.electric_forces();

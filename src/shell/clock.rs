@@ -259,8 +259,8 @@ impl Ticker {
         Ok(tk)
     }
 
-    /// The next SYNC the SYNC task counted; late against the SYNC's arrival: the bus, not a
-    /// schedule, sets the time.
+    /// The next SYNC the SYNC task counted, late against what the task gives: the CCU's
+    /// SYNC's due time, or a rig's SYNC's arrival (the rig, not a schedule, sets the time).
     async fn sync_tick(&mut self) -> io::Result<Tick> {
         let Inner::Sync(rx) = &mut self.inner else {
             return Err(io::Error::other("not a SYNC ticker"));

@@ -14,7 +14,8 @@ use std::sync::{Arc, Mutex, PoisonError};
 use std::time::Duration;
 use tokio::sync::watch;
 
-/// A tick of the bus: its index, and when its SYNC arrived (monotonic ns).
+/// A tick of the bus: its index, and what its wake is late against (monotonic ns): the CCU's
+/// SYNC's due time, or a rig's SYNC's arrival.
 pub type SyncTick = (u64, i128);
 
 /// The SYNCs' arrivals: a frame's bus time becomes SYNC time, the tick of the last SYNC that
@@ -109,7 +110,11 @@ pub(super) fn spawn_sync(
                         if let Some(tl) = &timeline {
                             tl.record(s.t_s, k);
                         }
-                        if tx.send((k, mono_ns())).is_err() {
+                        // The CCU's SYNC is due on its schedule, so a wake is late against that,
+                        // as a timer's is (and as cyclictest's); a rig's, against its arrival.
+                        let due = epoch.mono_ns + tick.as_nanos() as i128 * i128::from(k);
+                        let reference = if produce { due } else { mono_ns() };
+                        if tx.send((k, reference)).is_err() {
                             break;
                         }
                     }
@@ -125,4 +130,28 @@ pub(super) fn spawn_sync(
         );
     });
     Ok(rx)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_frames_arrival_becomes_the_tick_of_the_last_sync_before_it() {
+        let tl = SyncTimeline::new(0.01);
+        // The rig's SYNC began 1.234 s after the node's start: ticks 1, 2, 3.
+        for (k, t) in [(1, 1.234), (2, 1.244), (3, 1.2545)] {
+            tl.record(t, k);
+        }
+        let tick = |t: f64| (tl.time_of(t) / 0.01).floor() as u64;
+        assert_eq!(tick(1.0), 0, "before the first SYNC");
+        assert_eq!(tick(1.2341), 1);
+        assert_eq!(tick(1.2439), 1);
+        assert_eq!(tick(1.2441), 2);
+        assert_eq!(tick(1.30), 3, "long after the last: still within its tick");
+        assert!(
+            tl.time_of(1.2441) < tl.time_of(1.2442),
+            "order within a tick kept"
+        );
+    }
 }

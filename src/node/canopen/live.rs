@@ -49,7 +49,8 @@ impl Live {
                 // Not sent yet: the value is not there (CiA 301: no data available).
                 match (msg.signals.get(s - 1), last) {
                     (Some(sig), Some(f)) => {
-                        let raw = get_raw(f.payload(), sig) as u32;
+                        // Its bits as sent: a signed signal's two's complement in its length.
+                        let raw = (get_raw(f.payload(), sig) as u64 & sig.mask) as u32;
                         Value::of(&raw.to_le_bytes()).ok_or(Abort::LengthMismatch)
                     }
                     _ => Err(Abort::NoData),

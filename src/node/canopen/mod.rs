@@ -1,15 +1,17 @@
-//! CANopen on the brake bus (IEC 61375-3-3, CiA 301), issue 30: the pieces that are pure state
-//! and numbers, ahead of the bus's move to CANopen's identifiers (the DBC's NodeStatus frames
-//! still hold the heartbeat range, 0x700 + node, so none of this is on the bus yet).
+//! CANopen on the brake bus (IEC 61375-3-3, CiA 301), issue 30: every role a CANopen node.
+//! Pure: frames and ticks in, frames out (docs/canopen.md).
 //!
-//! - [`node_id`]: which CANopen node each role is;
-//! - [`nmt`]: the NMT slave state machine every node runs;
-//! - [`sdo`]: the SDO server, expedited and segmented, against a node's object dictionary;
+//! - [`node_id`]: which CANopen node each role is; [`cob`]: the services' COB-IDs, from the DBC;
+//! - [`nmt`]: the NMT slave state machine; [`slave`]: a role's node (NMT, heartbeat, SDO, EMCY,
+//!   the CCU's NMT master), which `RoleCore` holds;
+//! - [`sdo`]: the SDO server, expedited and segmented, against a node's dictionary: [`od`], the
+//!   common objects, and [`live`], each TPDO's signals as last sent; [`eds`]: a node's EDS;
 //! - [`emcy`]: the emergency object of each fault the roles detect, the error register and
-//!   the error history.
-//! - [`heartbeat`]: the heartbeat consumer (0x1016), in the alive ticks the receivers count.
-//! - [`od`]: the communication profile's objects every node has, one table, and [`eds`]: a
-//!   node's EDS written from it.
+//!   the error history;
+//! - [`watch`]: what the CCU hears of each node's heartbeat and EMCY, for the report;
+//! - [`sync`]: the tick index from SYNC counters (`--tick-source sync`);
+//! - [`heartbeat`]: a heartbeat consumer (0x1016), in the alive ticks the receivers count (no
+//!   role uses it yet).
 
 pub mod cob;
 pub mod eds;

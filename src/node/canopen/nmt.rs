@@ -12,7 +12,7 @@
 //! `Initialising` is left at once, by [`Nmt::boot`], which gives the boot-up message's byte: a
 //! node in it hears no command. A command addressed to another node is not this one's; node-ID
 //! 0 addresses every node. PDOs go out in `Operational` only; SDO is served in
-//! `PreOperational` and `Operational`; heartbeats and EMCY in every state but `Initialising`.
+//! `PreOperational` and `Operational`, and EMCY too; a `Stopped` node sends its heartbeat only.
 
 use serde::Serialize;
 

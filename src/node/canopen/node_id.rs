@@ -9,8 +9,8 @@
 //! | TCU of car c (1-32) | 31 + c: 32-63 (0x20-0x3F) |
 //!
 //! 4-15 and 64-127 are left to a rig (its NMT master, an analyser, a configuration tool). The
-//! blocks are those the NodeStatus frames already use (0x700 + node: 0x710 is EBCU01's, 0x720
-//! TCU01's), so a heartbeat keeps the identifier a rig's captures know.
+//! blocks keep the heartbeats' identifiers of the node's earlier captures (0x710 is EBCU01's,
+//! 0x720 TCU01's).
 
 use crate::node::RoleId;
 use thiserror::Error;

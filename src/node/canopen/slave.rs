@@ -72,8 +72,14 @@ pub struct Slave {
     /// The heartbeat's cadence (none: a producer time of 0), at a tick of `tick_us`.
     every: Option<Cadence>,
     tick_us: u64,
-    /// The train moves, as the role last heard: NMT stop, pre-operational and reset wait.
+    /// The train moves, as the role last heard, and the tick it heard it at: NMT stop,
+    /// pre-operational and reset wait for standstill. What is older than `stale` ticks (the
+    /// motion lost) counts as moving.
     moving: bool,
+    heard_at: Option<Tick>,
+    stale: u64,
+    /// The producer heartbeat time a reset restores (CiA 301: its power-on value).
+    hb_default: u16,
     out: Vec<Frame>,
     /// The boot-up message is due at the next tick.
     announce: bool,
@@ -86,8 +92,9 @@ pub struct Slave {
 impl Slave {
     /// `role`'s CANopen part: node `od.node`, a heartbeat at `od.heartbeat_ms` at a tick of
     /// `tick_us`.
-    pub fn new(role: RoleId, od: Common, startup: Startup, tick_us: u64) -> Self {
-        let every = heartbeat_cadence(od.heartbeat_ms, tick_us);
+    pub fn new(role: RoleId, od: Common, startup: Startup, tick_us: u64, stale: u64) -> Self {
+        let every = heartbeat_cadence(od.heartbeat_ms, tick_us, od.node);
+        let hb_default = od.heartbeat_ms;
         let mut s = Self {
             nmt: Nmt::new(od.node),
             sdo: SdoServer::default(),
@@ -97,7 +104,10 @@ impl Slave {
             master: role == RoleId::Ccu && startup == Startup::Master,
             every,
             tick_us,
-            moving: false,
+            moving: true,
+            heard_at: None,
+            stale,
+            hb_default,
             out: Vec::with_capacity(OUTBOX),
             announce: false,
             watch: NodeWatch::default(),
@@ -111,6 +121,10 @@ impl Slave {
     /// to a first tick that came late: the node is pre-operational, and operational if it
     /// starts itself. Its boot-up message goes out at its next tick.
     fn boot(&mut self) {
+        // A reset restores the communication parameters and ends a transfer under way.
+        self.od.heartbeat_ms = self.hb_default;
+        self.every = heartbeat_cadence(self.hb_default, self.tick_us, self.nmt.id());
+        self.sdo = SdoServer::default();
         if self.nmt.boot().is_some() {
             self.announce = true;
             if self.master || self.startup == Startup::SelfStart {
@@ -132,9 +146,15 @@ impl Slave {
         self.nmt.pdos()
     }
 
-    /// Whether the train moves, as the role heard it last.
-    pub fn set_moving(&mut self, moving: bool) {
+    /// The role heard at tick `k` whether the train moves (its own motion, for the vehicle).
+    pub fn heard_motion(&mut self, k: Tick, moving: bool) {
         self.moving = moving;
+        self.heard_at = Some(k);
+    }
+
+    /// Whether the train may move at tick `at`: it moved when last heard, or that is stale.
+    fn moving_at(&self, at: Tick) -> bool {
+        self.moving || self.heard_at.is_none_or(|t| at.0 > t.0 + self.stale)
     }
 
     /// What the report gives of the node.
@@ -180,7 +200,7 @@ impl Slave {
     pub fn on_frame(&mut self, f: &Frame, at: Tick) -> Heard {
         let data = f.payload();
         if f.id == cob::NMT {
-            self.on_nmt(data);
+            self.on_nmt(data, at);
             return Heard::Service;
         }
         if f.id == cob::sdo_rx(self.node()) {
@@ -194,7 +214,7 @@ impl Slave {
                     self.push(cob::sdo_tx(self.node()), &resp);
                 }
                 // A producer heartbeat time written takes effect at once (0: none).
-                self.every = heartbeat_cadence(self.od.heartbeat_ms, self.tick_us);
+                self.every = heartbeat_cadence(self.od.heartbeat_ms, self.tick_us, self.nmt.id());
             }
             return Heard::Service;
         }
@@ -208,14 +228,15 @@ impl Slave {
         Heard::Pdo
     }
 
-    fn on_nmt(&mut self, data: &[u8]) {
+    fn on_nmt(&mut self, data: &[u8], at: Tick) {
         let leaves = data
             .first()
             .and_then(|&cs| Command::of_specifier(cs))
             .is_some_and(|c| c != Command::Start);
-        let ours = data.get(1).is_some_and(|&to| to == 0 || to == self.node());
-        // One unauthenticated frame must not take a brake node out of the loop at speed.
-        if leaves && ours && self.moving {
+        let ours = data.len() == 2 && data.get(1).is_some_and(|&to| to == 0 || to == self.node());
+        // One unauthenticated frame must not take a brake node out of the loop at speed (a
+        // node already out of it, pre-operational or stopped, may reset).
+        if leaves && ours && self.nmt.pdos() && self.moving_at(at) {
             self.refused = self.refused.saturating_add(1);
             return;
         }
@@ -297,8 +318,78 @@ pub fn heartbeat_ms() -> u16 {
         .unwrap_or(100)
 }
 
-/// The heartbeat every `ms` at a tick of `tick_us`, in phase with the node's NodeStatus.
-fn heartbeat_cadence(ms: u16, tick_us: u64) -> Option<Cadence> {
+/// The heartbeat every `ms` at a tick of `tick_us`, in the phase its DBC start delay gives (the
+/// heartbeats of a tick's nodes spread over their cycle).
+fn heartbeat_cadence(ms: u16, tick_us: u64, node: u8) -> Option<Cadence> {
     let n = (u64::from(ms) * 1000).div_ceil(tick_us.max(1));
-    (n > 0).then_some(Cadence(n, 0))
+    let phase = crate::wire::MessageDef::by_id(cob::heartbeat(u32::from(node)))
+        .map_or(0, |m| Cadence::of(m, tick_us).1);
+    (n > 0).then_some(Cadence(n, phase % n))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::node::canopen::cob;
+
+    fn operational_tcu() -> Slave {
+        let od = Common::of(RoleId::Tcu(2), 100, 1).unwrap();
+        Slave::new(RoleId::Tcu(2), od, Startup::SelfStart, 10_000, 4)
+    }
+
+    fn nmt(s: &mut Slave, cmd: Command, at: u64) {
+        let f = Frame::from_parts(cob::NMT, &cmd.bytes(0)).unwrap();
+        s.on_frame(&f, Tick(at));
+    }
+
+    #[test]
+    fn a_stop_waits_for_a_standstill_heard_lately_and_a_stopped_node_may_reset() {
+        let mut s = operational_tcu();
+        nmt(&mut s, Command::Stop, 1);
+        assert_eq!(
+            (s.state(), s.refused),
+            (State::Operational, 1),
+            "moving until heard"
+        );
+        s.heard_motion(Tick(10), false);
+        nmt(&mut s, Command::Stop, 20);
+        assert_eq!(
+            (s.state(), s.refused),
+            (State::Operational, 2),
+            "standstill gone stale"
+        );
+        nmt(&mut s, Command::Stop, 12);
+        assert_eq!(s.state(), State::Stopped, "standstill heard 2 ticks ago");
+        nmt(&mut s, Command::ResetCommunication, 100);
+        assert_eq!(
+            s.state(),
+            State::Operational,
+            "a stopped node resets, and starts itself"
+        );
+        let malformed = Frame::from_parts(cob::NMT, &[2, 0, 0]).unwrap();
+        s.on_frame(&malformed, Tick(101));
+        assert_eq!(s.refused, 2, "a malformed command is no refused one");
+    }
+
+    #[test]
+    fn a_reset_restores_the_heartbeat_time_and_the_heartbeats_keep_their_dbc_phase() {
+        let mut s = operational_tcu();
+        nmt(&mut s, Command::EnterPreOperational, 1);
+        assert_eq!(s.state(), State::Operational, "refused: moving");
+        s.heard_motion(Tick(1), false);
+        nmt(&mut s, Command::EnterPreOperational, 2);
+        assert_eq!(s.state(), State::PreOperational);
+        let write = [0x2B, 0x17, 0x10, 0, 50, 0, 0, 0];
+        let req = Frame::from_parts(cob::sdo_rx(s.node()), &write).unwrap();
+        s.on_frame(&req, Tick(3));
+        assert_eq!(s.od.heartbeat_ms, 50);
+        nmt(&mut s, Command::ResetNode, 4);
+        assert_eq!(s.od.heartbeat_ms, 100, "its power-on value");
+        let phase = |node| heartbeat_cadence(100, 10_000, node).unwrap().1;
+        assert_ne!(
+            phase(33),
+            phase(34),
+            "the heartbeats spread over their cycle"
+        );
+    }
 }
