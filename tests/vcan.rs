@@ -148,7 +148,8 @@ fn node_on_vcan_stops_like_simulate_and_its_capture_decodes() {
         .as_array()
         .unwrap()
         .iter()
-        .filter(|r| r["family"] == "RailAdhesion")
+        // Not sent in this run: the rails (no adhesion), SYNC (the roles' own timers).
+        .filter(|r| r["family"] == "RailAdhesion" || r["family"] == "SYNC")
         .map(|r| r["frames_per_s"].as_f64().unwrap())
         .sum();
     let expect = load["frames_per_s"].as_f64().unwrap() - rail;

@@ -64,7 +64,14 @@ impl RoleCore {
         Some(co)
     }
 
-    /// What the role heard of the train's motion at tick `k` (an NMT stop waits for
+    /// The vehicle's own motion (an NMT stop waits for standstill).
+    pub fn own_motion(&mut self, moving: bool) {
+        if let Some(co) = &mut self.co {
+            co.own_motion(moving);
+        }
+    }
+
+    /// What the role heard of the train's motion in a frame stamped `k` (an NMT stop waits for
     /// standstill).
     pub fn heard_motion(&mut self, k: Tick, moving: bool) {
         if let Some(co) = &mut self.co {

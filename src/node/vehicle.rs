@@ -268,8 +268,7 @@ impl Role for Vehicle {
     }
 
     fn step(&mut self, k: Tick, passed: Passed, out: &mut dyn FnMut(Frame)) {
-        // The vehicle knows its own motion, every tick.
-        self.core.heard_motion(k, !self.standstill);
+        self.core.own_motion(!self.standstill);
         let _ = self.cmd.judge(&self.core.live);
         let v_kmh = self.motion.v * 3.6;
         let faults = self.pneumatic_forces(k, v_kmh) | self.electric_forces();

@@ -78,6 +78,9 @@ pub struct Slave {
     moving: bool,
     heard_at: Option<Tick>,
     stale: u64,
+    /// The vehicle's own motion, never stale (and its tick is not a frame's stamp: on SocketCAN
+    /// a stamp is the kernel's arrival time, another clock).
+    own: bool,
     /// The producer heartbeat time a reset restores (CiA 301: its power-on value).
     hb_default: u16,
     out: Vec<Frame>,
@@ -107,6 +110,7 @@ impl Slave {
             moving: true,
             heard_at: None,
             stale,
+            own: false,
             hb_default,
             out: Vec::with_capacity(OUTBOX),
             announce: false,
@@ -146,15 +150,21 @@ impl Slave {
         self.nmt.pdos()
     }
 
-    /// The role heard at tick `k` whether the train moves (its own motion, for the vehicle).
+    /// The role heard at tick `k` (a frame's stamp) whether the train moves.
     pub fn heard_motion(&mut self, k: Tick, moving: bool) {
         self.moving = moving;
         self.heard_at = Some(k);
     }
 
+    /// The vehicle knows whether the train moves: its own motion, not a frame's.
+    pub fn own_motion(&mut self, moving: bool) {
+        self.moving = moving;
+        self.own = true;
+    }
+
     /// Whether the train may move at tick `at`: it moved when last heard, or that is stale.
     fn moving_at(&self, at: Tick) -> bool {
-        self.moving || self.heard_at.is_none_or(|t| at.0 > t.0 + self.stale)
+        self.moving || (!self.own && self.heard_at.is_none_or(|t| at.0 > t.0 + self.stale))
     }
 
     /// What the report gives of the node.
