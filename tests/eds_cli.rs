@@ -29,16 +29,17 @@ for f in sorted(glob.glob(sys.argv[1] + "/*.eds")):
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let got = String::from_utf8_lossy(&o.stdout);
-    // The 6 common objects, and a live object for each PDO the node sends: the CCU's
-    // BrakeCommand and NodeStatus, the vehicle's motion, status and its 2 units' rails, the
-    // desk's command, EBCU02's unit command, status and its 3 cars' status, a TCU's feedback
-    // and status.
+    // The 6 common objects, the 4 dummy types the mappings use, and for each PDO a live object,
+    // a communication and a mapping object. TPDOs: the CCU's BrakeCommand and NodeStatus; the
+    // vehicle's motion, status and its 2 units' rails; the desk's command; EBCU02's unit
+    // command, status and its 3 cars' status; a TCU's feedback and status. RPDOs: what each
+    // node's receivers take (the CCU: the motion, both desks' commands, 6 nodes' status).
     for (file, id, product, objects) in [
-        ("CCU.eds", 1, 1, 8),
-        ("vehicle.eds", 2, 2, 10),
-        ("driver.eds", 3, 3, 7),
-        ("EBCU02.eds", 17, 4, 11),
-        ("TCU04.eds", 35, 5, 8),
+        ("CCU.eds", 1, 1, 6 + 4 + 3 * (2 + 9)),
+        ("vehicle.eds", 2, 2, 6 + 4 + 3 * (4 + 6)),
+        ("driver.eds", 3, 3, 6 + 4 + 3 * (1 + 1)),
+        ("EBCU02.eds", 17, 4, 6 + 4 + 3 * (5 + 4)),
+        ("TCU04.eds", 35, 5, 6 + 4 + 3 * (2 + 2)),
     ] {
         let name = file.trim_end_matches(".eds");
         let line = format!("{file} {id} {product} emu-brake {name} {objects}");

@@ -6,8 +6,6 @@ use super::params::{ParamArgs, resolve};
 use anyhow::Result;
 use clap::Args;
 use emu_brake::node::canopen::eds::eds as eds_text;
-use emu_brake::node::canopen::od::{Common, revision};
-use emu_brake::node::canopen::slave::heartbeat_ms;
 use emu_brake::node::plan::{Plan, RoleSet, role_of};
 use emu_brake::node::scenario::Scenario;
 use emu_brake::node::{NodeConfig, RoleId};
@@ -62,18 +60,16 @@ pub fn eds(a: EdsArgs) -> Result<()> {
     std::fs::create_dir_all(&a.out_dir)
         .map_err(|e| InputError(format!("--out-dir `{}`: {e}", a.out_dir.display())))?;
     for r in chosen {
-        let od =
-            Common::of(r, heartbeat_ms(), revision()).map_err(|e| InputError(e.to_string()))?;
-        let path = a.out_dir.join(format!("{r}.eds"));
-        let live = roles
+        // The node's own dictionary: the EDS and the SDO server answer from one table.
+        let co = roles
             .iter()
             .find(|role| role.id() == r)
             .and_then(|role| role.core().co.as_ref())
-            .map(|co| co.live().clone())
-            .unwrap_or_default();
-        std::fs::write(&path, eds_text(&od, &live))
+            .ok_or_else(|| InputError(format!("--node {r}: it is no CANopen node")))?;
+        let path = a.out_dir.join(format!("{r}.eds"));
+        std::fs::write(&path, eds_text(co.od(), co.live(), co.pdo()))
             .map_err(|e| InputError(format!("--out-dir: `{}`: {e}", path.display())))?;
-        println!("wrote {} (node-ID {})", path.display(), od.node);
+        println!("wrote {} (node-ID {})", path.display(), co.od().node);
     }
     Ok(())
 }

@@ -281,6 +281,13 @@ impl Role for Ccu {
             .collect()
     }
 
+    fn receivers_mut(&mut self) -> Vec<&mut Watched> {
+        [&mut self.desk, &mut self.driver, &mut self.motion]
+            .into_iter()
+            .chain(self.nodes.iter_mut().map(|n| &mut n.rx))
+            .collect()
+    }
+
     fn e2e(&self) -> e2e::Counts {
         sum_counts(
             [&self.desk, &self.driver, &self.motion]

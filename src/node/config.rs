@@ -32,6 +32,8 @@ pub struct NodeConfig {
     pub auth: Arc<Auth>,
     /// Who starts the nodes (`--nmt`).
     pub nmt: super::canopen::slave::Startup,
+    /// The tick is SYNC's (`--tick-source sync`): the PDOs are synchronous ones.
+    pub sync_pdos: bool,
 }
 
 impl NodeConfig {
@@ -75,6 +77,7 @@ impl NodeConfig {
             feedback_delay_ticks: FEEDBACK_DELAY_TICKS,
             auth: Arc::new(Auth::default()),
             nmt: Default::default(),
+            sync_pdos: false,
         }
     }
 }

@@ -87,6 +87,9 @@ impl Role for Driver {
     fn receivers(&self) -> Vec<&Watched> {
         vec![&self.motion]
     }
+    fn receivers_mut(&mut self) -> Vec<&mut Watched> {
+        vec![&mut self.motion]
+    }
     fn step(&mut self, k: Tick, passed: Passed, out: &mut dyn FnMut(Frame)) {
         let _ = self.motion.judge(&self.core.live);
         if self.every.due(k, passed) {

@@ -350,6 +350,14 @@ impl Role for Ebcu {
             .collect()
     }
 
+    fn receivers_mut(&mut self) -> Vec<&mut Watched> {
+        [&mut self.cmd, &mut self.motion]
+            .into_iter()
+            .chain(self.motors.iter_mut().map(|m| &mut m.fb))
+            .chain(self.rail.as_mut().map(|r| &mut r.rx))
+            .collect()
+    }
+
     fn e2e(&self) -> e2e::Counts {
         sum_counts(
             self.motors

@@ -257,6 +257,7 @@ impl Plan {
                 if let Some(t) = silent {
                     r.core_mut().silent_from(cfg.tick_at(t));
                 }
+                super::role::serve_rpdos(r.as_mut(), cfg);
                 r
             })
             .collect())

@@ -136,6 +136,10 @@ pub trait Role: Send {
     fn receivers(&self) -> Vec<&Watched> {
         Vec::new()
     }
+    /// Its receivers, to retime (a parameter written by SDO, which allocates: rarely).
+    fn receivers_mut(&mut self) -> Vec<&mut Watched> {
+        Vec::new()
+    }
     /// The IDs it receives: its port's filter (on SocketCAN, `CAN_RAW_FILTER` in the kernel).
     fn rx_ids(&self) -> Vec<u32> {
         let mut ids: Vec<u32> = self.receivers().iter().map(|w| w.msg.id).collect();
@@ -156,12 +160,30 @@ pub trait Role: Send {
         // A silent node answers nothing: its services queue nothing it would never send.
         if let (Some(co), false) = (&mut core.co, core.silenced) {
             match co.on_frame(&rx.frame, rx.at) {
-                Heard::Service => return false,
+                Heard::Service => {
+                    if let Some(t) = co.take_retime() {
+                        self.retime(t);
+                    }
+                    return false;
+                }
                 Heard::Pdo if !co.pdos() => return false,
-                Heard::Pdo => {}
+                Heard::Pdo => co.live_mut().heard(&rx.frame),
             }
         }
         self.frame(rx)
+    }
+    /// The receivers' timeout is `timeout_ticks` of each one's cycles, and the RPDOs'
+    /// deadlines follow.
+    fn retime(&mut self, timeout_ticks: u32) {
+        let mut deadlines: Vec<(u32, u64)> = Vec::new();
+        for w in self.receivers_mut() {
+            w.retime(timeout_ticks);
+            deadlines.push((w.msg.id, w.deadline_ticks()));
+        }
+        if let Some(co) = &mut self.core_mut().co {
+            let of = |id: u32| deadlines.iter().find(|(i, _)| *i == id).map(|(_, d)| *d);
+            co.retime_rpdos(&of);
+        }
     }
     /// Tick `k`; a tick at or before the last one handled, or one the role is silent in, does
     /// nothing.
@@ -262,5 +284,19 @@ pub trait Role: Send {
         r.canopen = self.core().co.as_ref().map(Slave::report);
         self.finish_report(&mut r);
         r
+    }
+}
+
+/// A role's node serves the PDOs its receivers take (its RPDOs), each with its deadline.
+pub fn serve_rpdos(r: &mut dyn Role, cfg: &NodeConfig) {
+    use super::canopen::cob::is_service;
+    let heard: Vec<_> = (r.receivers().iter())
+        .filter(|w| !is_service(w.msg.id))
+        .map(|w| (w.msg, w.deadline_ticks()))
+        .collect();
+    let core = r.core_mut();
+    if let Some(co) = &mut core.co {
+        let sent = co.live().sent_objects().map(|(_, m)| m).collect();
+        co.serve_pdos(sent, &heard, cfg.sync_pdos);
     }
 }

@@ -56,11 +56,20 @@ impl RoleCore {
     }
 
     fn canopen(id: RoleId, cfg: &NodeConfig) -> Option<Slave> {
-        let od = Common::of(id, heartbeat_ms(), revision()).ok()?;
+        let params = super::canopen::od::NodeParams {
+            tick_us: u32::try_from(cfg.tick_us()).unwrap_or(u32::MAX),
+            timeout_ticks: cfg.timeout_ticks,
+            max_timeout: cfg.timeout_ticks,
+            max_lost: cfg.max_lost,
+        };
+        let od = Common::of(id, heartbeat_ms(), revision())
+            .ok()?
+            .with_params(params);
         // The motion is stale past the receivers' timeout; until it is heard, the train moves.
         let stale = u64::from(cfg.timeout_ticks.max(1)) + 1;
         let mut co = Slave::new(id, od, cfg.nmt, cfg.tick_us(), stale);
-        co.serve_live(own_pdos(id, cfg));
+        // Its RPDOs come with its receivers (`Plan::build`).
+        co.serve_pdos(own_pdos(id, cfg), &[], cfg.sync_pdos);
         Some(co)
     }
 

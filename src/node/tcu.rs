@@ -166,6 +166,10 @@ impl Role for Tcu {
         vec![&self.request_rx, &self.motion]
     }
 
+    fn receivers_mut(&mut self) -> Vec<&mut Watched> {
+        vec![&mut self.request_rx, &mut self.motion]
+    }
+
     fn e2e(&self) -> e2e::Counts {
         sum_counts([&self.request_rx, &self.motion])
     }
@@ -252,5 +256,51 @@ mod tests {
         let e = b.roles[0].events();
         assert_eq!(e.len(), 1);
         assert_eq!((e[0].k, e[0].cause), (Tick(5), Cause::ConverterFault));
+    }
+
+    #[test]
+    fn a_receive_timeout_written_in_pre_operational_retimes_the_receivers_and_their_rpdos() {
+        use crate::node::canopen::{cob, slave::Startup};
+        let cfg = NodeConfig {
+            nmt: Startup::Rig,
+            ..config()
+        };
+        let mut t = Tcu::new(&cfg, 2, None).unwrap();
+        crate::node::role::serve_rpdos(&mut t, &cfg);
+        let deadlines =
+            |t: &Tcu| -> Vec<u64> { t.receivers().iter().map(|w| w.deadline_ticks()).collect() };
+        let before = deadlines(&t);
+        assert!(before.iter().all(|d| *d >= 3), "{before:?}");
+        let sdo = |t: &mut Tcu, req: [u8; 8], k: u64| {
+            let f = Frame::from_parts(cob::sdo_rx(33), &req).unwrap();
+            t.on_frame(&Received::at_tick(Tick(k), Tick(k), f));
+            let mut resp = None;
+            t.on_tick(Tick(k), &mut |f| {
+                if f.id == cob::sdo_tx(33) {
+                    resp = Some(<[u8; 8]>::try_from(f.payload()).unwrap());
+                }
+            });
+            resp.unwrap()
+        };
+        // Past the run's --timeout-ticks (3): too high; 0: too low; 1: written.
+        let r = sdo(&mut t, [0x23, 0x00, 0x30, 2, 4, 0, 0, 0], 1);
+        assert_eq!(
+            (r[0], u32::from_le_bytes(r[4..].try_into().unwrap())),
+            (0x80, 0x0609_0031)
+        );
+        let r = sdo(&mut t, [0x23, 0x00, 0x30, 2, 0, 0, 0, 0], 2);
+        assert_eq!(u32::from_le_bytes(r[4..].try_into().unwrap()), 0x0609_0032);
+        assert_eq!(deadlines(&t), before, "a refused write changes nothing");
+        assert_eq!(sdo(&mut t, [0x23, 0x00, 0x30, 2, 1, 0, 0, 0], 3)[0], 0x60);
+        let after = deadlines(&t);
+        let cycles: Vec<u64> = before.iter().map(|d| d / 3).collect();
+        assert_eq!(after, cycles, "one cycle of each message");
+        let r = sdo(&mut t, [0x40, 0x00, 0x14, 5, 0, 0, 0, 0], 4);
+        let ms = u16::from_le_bytes([r[4], r[5]]);
+        assert_eq!(
+            u64::from(ms),
+            after[0] * 10,
+            "the first RPDO's deadline, ms"
+        );
     }
 }

@@ -313,6 +313,14 @@ impl Role for Vehicle {
             .collect()
     }
 
+    fn receivers_mut(&mut self) -> Vec<&mut Watched> {
+        [&mut self.cmd]
+            .into_iter()
+            .chain(self.units.iter_mut().map(|u| &mut u.rx))
+            .chain(self.motors.iter_mut().map(|m| &mut m.rx))
+            .collect()
+    }
+
     fn e2e(&self) -> e2e::Counts {
         sum_counts(
             [&self.cmd]

@@ -153,6 +153,16 @@ impl Watched {
         )
     }
 
+    /// A new timeout: `timeout_ticks` of the message's cycles (a parameter written by SDO).
+    pub fn retime(&mut self, timeout_ticks: u32) {
+        self.timeout = u64::from(timeout_ticks).saturating_mul(self.cycle).max(1);
+    }
+
+    /// Ticks without a frame before the source counts as lost (its RPDO's deadline).
+    pub fn deadline_ticks(&self) -> u64 {
+        self.timeout
+    }
+
     fn with_timeout(msg: &'static MessageDef, cfg: &NodeConfig, ticks: u64, cycle: u64) -> Self {
         Self {
             msg,

@@ -23,6 +23,7 @@ pub(super) fn node_config(model: &Arc<Model>, opts: &RunOptions, epoch: &Epoch) 
         tcu_time_constant_s: opts.tcu_time_constant_s,
         auth: Arc::new(auth),
         nmt: opts.nmt,
+        sync_pdos: opts.sync_tick,
         ..NodeConfig::new(model.clone(), opts.tick_s, opts.v0_kmh)
     }
 }

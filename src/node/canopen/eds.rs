@@ -2,8 +2,9 @@
 //! from (`od::ENTRIES`) and with the node's values as the defaults, so that a CANopen tool's
 //! view of a node is the node's own.
 
-use super::live::Live;
+use super::live::{Live, type_of};
 use super::od::{Common, DataType, ENTRIES, Entry, product_code};
+use super::pdo::{self, Pdos};
 use super::sdo::Dictionary;
 use std::fmt::Write;
 
@@ -33,9 +34,40 @@ fn default_of(od: &Common, e: &Entry) -> String {
 }
 
 fn var(out: &mut String, section: &str, name: &str, ty: DataType, access: &str, default: &str) {
+    mappable(out, section, name, ty, access, default, false);
+}
+
+fn mappable(
+    out: &mut String,
+    section: &str,
+    name: &str,
+    ty: DataType,
+    access: &str,
+    default: &str,
+    pdo: bool,
+) {
     let _ = writeln!(out, "\n[{section}]\nParameterName={name}\nObjectType=0x7");
     let _ = writeln!(out, "DataType=0x{:04X}\nAccessType={access}", ty.code());
-    let _ = writeln!(out, "DefaultValue={default}\nPDOMapping=0");
+    let _ = writeln!(out, "DefaultValue={default}\nPDOMapping={}", u8::from(pdo));
+}
+
+/// A record's header and its sub-index 0 (the highest sub-index).
+fn record(out: &mut String, index: u16, name: &str, highest: u8, subs: usize) {
+    let _ = writeln!(
+        out,
+        "\n[{index:04X}]\nParameterName={name}\nObjectType=0x9\nSubNumber={}",
+        subs + 1
+    );
+    let h = highest.to_string();
+    let section = format!("{index:04X}sub0");
+    var(
+        out,
+        &section,
+        "Highest sub-index supported",
+        DataType::Unsigned8,
+        "const",
+        &h,
+    );
 }
 
 /// An entry of the table as a variable of its own section.
@@ -54,6 +86,7 @@ fn object(out: &mut String, od: &Common, index: u16) {
     let (kind, name) = match index {
         0x1003 => ("0x8", "Pre-defined error field"),
         0x1018 => ("0x9", "Identity object"),
+        0x3000 => ("0x9", "Node parameters"),
         _ => ("0x9", "Record"),
     };
     let highest = subs.iter().map(|e| e.sub).max().unwrap_or(0);
@@ -79,26 +112,18 @@ fn object(out: &mut String, od: &Common, index: u16) {
     }
 }
 
-/// The live objects (`live`): a record each, a signal of the PDO a sub-index, read-only.
+/// The live objects (`live`): a record each, a signal of the PDO a sub-index, read-only and
+/// mappable.
 fn live_objects(out: &mut String, live: &Live) {
     for (index, msg) in live.objects() {
         let n = msg.signals.len();
-        let _ = writeln!(
-            out,
-            "\n[{index:04X}]\nParameterName={}, as last sent\nObjectType=0x9\nSubNumber={}",
-            msg.name,
-            n + 1
-        );
-        let section = format!("{index:04X}sub0");
-        let highest = n.to_string();
-        var(
-            out,
-            &section,
-            "Highest sub-index supported",
-            DataType::Unsigned8,
-            "const",
-            &highest,
-        );
+        let how = if index >= super::live::HEARD {
+            "taken"
+        } else {
+            "sent"
+        };
+        let name = format!("{}, as last {how}", msg.name);
+        record(out, index, &name, n as u8, n);
         for (s, sig) in msg.signals.iter().enumerate() {
             // The raw value; the DBC's scaling, given in the name, makes it physical.
             let name = format!(
@@ -106,20 +131,76 @@ fn live_objects(out: &mut String, live: &Live) {
                 sig.name, sig.factor, sig.offset, sig.unit
             );
             let section = format!("{index:04X}sub{:X}", s + 1);
-            var(
+            mappable(
                 out,
                 &section,
                 name.trim_end(),
-                DataType::Unsigned32,
+                type_of(sig),
                 "ro",
                 "0",
+                true,
             );
         }
     }
 }
 
-/// The EDS of the node `od` describes, with its live values `live`.
-pub fn eds(od: &Common, live: &Live) -> String {
+/// The PDOs' communication and mapping objects (`pdo`), read-only, with the node's values.
+fn pdo_objects(out: &mut String, pdos: &Pdos) {
+    use DataType::{Unsigned8 as U8, Unsigned16 as U16, Unsigned32 as U32};
+    let lists = [
+        (
+            pdos.rx(),
+            pdo::RX_COMM,
+            pdo::RX_MAP,
+            "RPDO",
+            super::live::HEARD,
+        ),
+        (
+            pdos.tx(),
+            pdo::TX_COMM,
+            pdo::TX_MAP,
+            "TPDO",
+            super::live::SENT,
+        ),
+    ];
+    for (list, comm, map, what, live) in lists {
+        for (i, c) in (0u16..).zip(list) {
+            let tpdo = what == "TPDO";
+            let mut subs = vec![
+                (
+                    1,
+                    "COB-ID used by PDO",
+                    U32,
+                    format!("0x{:X}", c.msg.id | 1 << 30),
+                ),
+                (2, "Transmission type", U8, c.trans.to_string()),
+                (3, "Inhibit time", U16, "0".into()),
+                (5, "Event timer", U16, c.timer_ms.to_string()),
+            ];
+            if tpdo {
+                subs.push((6, "SYNC start value", U8, c.start.to_string()));
+            }
+            let name = format!("{what} {} communication parameter ({})", i + 1, c.msg.name);
+            let highest = subs.last().map_or(0, |s| s.0);
+            record(out, comm + i, &name, highest, subs.len());
+            for (sub, n, ty, v) in subs {
+                var(out, &format!("{:04X}sub{sub:X}", comm + i), n, ty, "ro", &v);
+            }
+            let mut entries = Vec::new();
+            pdo::entries(c.msg, live + i, &mut |e| entries.push(e));
+            let name = format!("{what} {} mapping parameter ({})", i + 1, c.msg.name);
+            record(out, map + i, &name, entries.len() as u8, entries.len());
+            for (k, e) in entries.iter().enumerate() {
+                let section = format!("{:04X}sub{:X}", map + i, k + 1);
+                let n = format!("PDO mapping entry {}", k + 1);
+                var(out, &section, &n, U32, "ro", &format!("0x{e:08X}"));
+            }
+        }
+    }
+}
+
+/// The EDS of the node `od` describes, with its live values `live` and PDO objects `pdos`.
+pub fn eds(od: &Common, live: &Live, pdos: &Pdos) -> String {
     let mut out = String::new();
     let product = od.name.as_slice();
     let product = String::from_utf8_lossy(product);
@@ -146,33 +227,49 @@ pub fn eds(od: &Common, live: &Live) -> String {
     let _ = writeln!(out, "RevisionNumber=0x{:X}\nBaudRate_1000=1", od.revision);
     let _ = writeln!(
         out,
-        "SimpleBootUpSlave=1\nSimpleBootUpMaster=0\nGranularity=8"
+        "SimpleBootUpSlave=1\nSimpleBootUpMaster=0\nGranularity=1"
     );
-    let _ = writeln!(out, "NrOfRxPDO=0\nNrOfTxPDO=0\nLSS_Supported=0");
-    let all = indices();
-    let (mandatory, optional): (Vec<u16>, Vec<u16>) =
-        all.iter().partition(|i| MANDATORY.contains(i));
+    let (rx, tx) = (pdos.rx().len(), pdos.tx().len());
+    let _ = writeln!(out, "NrOfRxPDO={rx}\nNrOfTxPDO={tx}\nLSS_Supported=0");
+    // The dummy types the mappings fill gaps with (`pdo::entries`).
+    let _ = writeln!(out, "\n[DummyUsage]");
+    for d in 1..=7 {
+        let _ = writeln!(out, "Dummy{d:04}={}", u8::from(matches!(d, 1 | 5 | 6 | 7)));
+    }
+    let common = indices();
+    let mut all = common.clone();
+    let pdo_index = |list: &[pdo::Comm], base: u16| (base..).take(list.len());
+    all.extend(pdo_index(pdos.rx(), pdo::RX_COMM));
+    all.extend(pdo_index(pdos.rx(), pdo::RX_MAP));
+    all.extend(pdo_index(pdos.tx(), pdo::TX_COMM));
+    all.extend(pdo_index(pdos.tx(), pdo::TX_MAP));
+    all.extend(live.objects().map(|(i, _)| i));
+    all.sort_unstable();
+    // CiA 306: the mandatory three, the rest of the communication profile (below 0x2000),
+    // and the manufacturer's segment (0x2000-0x5FFF).
+    let mandatory: Vec<u16> = all
+        .iter()
+        .copied()
+        .filter(|i| MANDATORY.contains(i))
+        .collect();
+    let optional: Vec<u16> = (all.iter().copied())
+        .filter(|i| !MANDATORY.contains(i) && *i < 0x2000)
+        .collect();
+    let manufacturer: Vec<u16> = all.iter().copied().filter(|i| *i >= 0x2000).collect();
     for (section, list) in [
         ("MandatoryObjects", &mandatory),
         ("OptionalObjects", &optional),
+        ("ManufacturerObjects", &manufacturer),
     ] {
         let _ = writeln!(out, "\n[{section}]\nSupportedObjects={}", list.len());
         for (n, i) in list.iter().enumerate() {
             let _ = writeln!(out, "{}=0x{i:04X}", n + 1);
         }
     }
-    let objects: Vec<u16> = live.objects().map(|(i, _)| i).collect();
-    let _ = writeln!(
-        out,
-        "\n[ManufacturerObjects]\nSupportedObjects={}",
-        objects.len()
-    );
-    for (n, i) in objects.iter().enumerate() {
-        let _ = writeln!(out, "{}=0x{i:04X}", n + 1);
-    }
-    for i in all {
+    for i in common {
         object(&mut out, od, i);
     }
+    pdo_objects(&mut out, pdos);
     live_objects(&mut out, live);
     out
 }
@@ -193,9 +290,13 @@ mod tests {
             errors: Errors::default(),
             heartbeat_ms: 100,
             revision: 0x0001_0000,
+            params: Default::default(),
+            retimed: false,
         };
         let ubc = crate::wire::MessageDef::by_id(crate::wire::sig::unit_brake_command::IDS[1]);
-        let text = eds(&od, &Live::of(ubc.into_iter().collect()));
+        let live = Live::of(ubc.into_iter().collect(), Vec::new());
+        let pdos = Pdos::default().with_tx(live.sent_objects().map(|(_, m)| m), 10_000, false);
+        let text = eds(&od, &live, &pdos);
         let section = |s: &str| text.contains(&format!("\n[{s}]\n"));
         for e in ENTRIES {
             let s =
@@ -215,8 +316,14 @@ mod tests {
         assert!(text.contains("ParameterName=Serial number\nObjectType=0x7\nDataType=0x0007\nAccessType=ro\nDefaultValue=0x11\n"), "{text}");
         assert!(text.contains("DefaultValue=emu-brake EBCU02\n"));
         assert!(text.contains("ProductNumber=0x4\n"));
-        assert!(text.contains("[ManufacturerObjects]\nSupportedObjects=1\n1=0x2000\n"));
+        assert!(text.contains("[ManufacturerObjects]\nSupportedObjects=2\n1=0x2000\n2=0x3000\n"));
         assert!(section("2000") && section("2000sub0") && section("2000sub3"));
+        assert!(section("1800sub1") && section("1A00sub1") && !section("1400"));
+        assert!(text.contains("NrOfRxPDO=0\nNrOfTxPDO=1\n"));
+        assert!(
+            text.contains("\n[OptionalObjects]\nSupportedObjects=5\n"),
+            "{text}"
+        );
         assert!(
             text.contains("ParameterName=ElectricRequest (raw: x 0.1 + 0 kN)\n"),
             "{text}"

@@ -5,7 +5,8 @@
 //! - [`nmt`]: the NMT slave state machine; [`slave`]: a role's node (NMT, heartbeat, SDO, EMCY,
 //!   the CCU's NMT master), which `RoleCore` holds;
 //! - [`sdo`]: the SDO server, expedited and segmented, against a node's dictionary: [`od`], the
-//!   common objects, and [`live`], each TPDO's signals as last sent; [`eds`]: a node's EDS;
+//!   common objects, [`live`], each PDO's signals as last sent or taken, and [`pdo`], the PDOs'
+//!   communication and mapping objects; [`eds`]: a node's EDS;
 //! - [`emcy`]: the emergency object of each fault the roles detect, the error register and
 //!   the error history;
 //! - [`watch`]: what the CCU hears of each node's heartbeat and EMCY, for the report;
@@ -21,6 +22,7 @@ pub mod live;
 pub mod nmt;
 pub mod node_id;
 pub mod od;
+pub mod pdo;
 pub mod sdo;
 pub mod slave;
 pub mod sync;

@@ -10,20 +10,66 @@ use crate::node::RoleId;
 /// CiA 301's data types (Table 44) that these objects use.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum DataType {
+    Boolean,
+    Integer8,
+    Integer16,
+    Integer32,
+    Integer64,
     Unsigned8,
     Unsigned16,
     Unsigned32,
+    Unsigned40,
+    Unsigned48,
+    Unsigned64,
     VisibleString,
 }
 
 impl DataType {
-    /// Its index in the dictionary's data-type area, as an EDS writes it.
+    /// Its index in the dictionary's data-type area, as an EDS writes it (and a dummy mapping
+    /// entry names it).
     pub fn code(self) -> u16 {
         match self {
+            DataType::Boolean => 0x0001,
+            DataType::Integer8 => 0x0002,
+            DataType::Integer16 => 0x0003,
+            DataType::Integer32 => 0x0004,
             DataType::Unsigned8 => 0x0005,
             DataType::Unsigned16 => 0x0006,
             DataType::Unsigned32 => 0x0007,
             DataType::VisibleString => 0x0009,
+            DataType::Integer64 => 0x0015,
+            DataType::Unsigned40 => 0x0018,
+            DataType::Unsigned48 => 0x0019,
+            DataType::Unsigned64 => 0x001B,
+        }
+    }
+
+    /// The bytes a value of it has (a string: none fixed).
+    pub fn bytes(self) -> usize {
+        match self {
+            DataType::Boolean | DataType::Integer8 | DataType::Unsigned8 => 1,
+            DataType::Integer16 | DataType::Unsigned16 => 2,
+            DataType::Integer32 | DataType::Unsigned32 => 4,
+            DataType::Unsigned40 => 5,
+            DataType::Unsigned48 => 6,
+            DataType::Integer64 | DataType::Unsigned64 => 8,
+            DataType::VisibleString => 0,
+        }
+    }
+
+    /// The smallest type that holds a DBC signal of `len` bits, signed or not.
+    pub fn holding(len: u32, signed: bool) -> Self {
+        match (len, signed) {
+            (0..=8, true) => DataType::Integer8,
+            (9..=16, true) => DataType::Integer16,
+            (17..=32, true) => DataType::Integer32,
+            (_, true) => DataType::Integer64,
+            (0..=8, false) => DataType::Unsigned8,
+            (9..=16, false) => DataType::Unsigned16,
+            (17..=32, false) => DataType::Unsigned32,
+            (33..=40, false) => DataType::Unsigned40,
+            (41..=48, false) => DataType::Unsigned48,
+            _ => DataType::Unsigned64,
         }
     }
 }
@@ -69,7 +115,7 @@ use Access::*;
 use DataType::*;
 
 /// The communication profile's objects a node has. 0x1003's sub-indices 1-8 are the history.
-pub const ENTRIES: [Entry; 17] = [
+pub const ENTRIES: [Entry; 20] = [
     e(0x1000, 0, "Device type", Unsigned32, ReadOnly),
     e(0x1001, 0, "Error register", Unsigned8, ReadOnly),
     e(0x1003, 0, "Number of errors", Unsigned8, ReadWrite),
@@ -87,7 +133,41 @@ pub const ENTRIES: [Entry; 17] = [
     e(0x1018, 2, "Product code", Unsigned32, ReadOnly),
     e(0x1018, 3, "Revision number", Unsigned32, ReadOnly),
     e(0x1018, 4, "Serial number", Unsigned32, ReadOnly),
+    e(0x3000, 1, "Tick (us)", Unsigned32, ReadOnly),
+    e(0x3000, 2, "Receive timeout (ticks)", Unsigned32, ReadWrite),
+    e(
+        0x3000,
+        3,
+        "Frames lost in a row that the next may follow",
+        Unsigned8,
+        ReadOnly,
+    ),
 ];
+
+/// The node's own parameters (0x3000): its tick, and its receivers' timeout, which a write in
+/// pre-operational may shorten but never lengthen past the run's (`--timeout-ticks`): the
+/// receivers' windows were sized for it, and an unauthenticated write can make the node
+/// stricter, never laxer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct NodeParams {
+    pub tick_us: u32,
+    pub timeout_ticks: u32,
+    /// The longest timeout that may be written: the run's.
+    pub max_timeout: u32,
+    pub max_lost: u8,
+}
+
+impl Default for NodeParams {
+    fn default() -> Self {
+        let t = crate::node::config::DEFAULT_TIMEOUT_TICKS;
+        Self {
+            tick_us: 10_000,
+            timeout_ticks: t,
+            max_timeout: t,
+            max_lost: crate::node::config::DEFAULT_MAX_LOST,
+        }
+    }
+}
 
 /// The product code a role has in its identity (0x1018 sub 2).
 pub fn product_code(role: RoleId) -> u32 {
@@ -116,6 +196,9 @@ pub struct Common {
     pub heartbeat_ms: u16,
     /// The revision number: the crate's major version in the high 16 bits, minor in the low.
     pub revision: u32,
+    pub params: NodeParams,
+    /// The receive timeout was written: the role's receivers follow it.
+    pub retimed: bool,
 }
 
 impl Common {
@@ -135,7 +218,14 @@ impl Common {
             errors: Errors::default(),
             heartbeat_ms,
             revision,
+            params: NodeParams::default(),
+            retimed: false,
         })
+    }
+
+    /// With the node's own parameters.
+    pub fn with_params(self, params: NodeParams) -> Self {
+        Self { params, ..self }
     }
 
     fn bytes(b: &[u8]) -> Result<Value, Abort> {
@@ -165,7 +255,13 @@ impl Dictionary for Common {
             (0x1018, 2) => Self::u32s(product_code(self.role)),
             (0x1018, 3) => Self::u32s(self.revision),
             (0x1018, 4) => Self::u32s(u32::from(self.node)),
-            (0x1000 | 0x1001 | 0x1003 | 0x1008 | 0x1017 | 0x1018, _) => Err(Abort::NoSubIndex),
+            (0x3000, 0) => Self::bytes(&[3]),
+            (0x3000, 1) => Self::u32s(self.params.tick_us),
+            (0x3000, 2) => Self::u32s(self.params.timeout_ticks),
+            (0x3000, 3) => Self::bytes(&[self.params.max_lost]),
+            (0x1000 | 0x1001 | 0x1003 | 0x1008 | 0x1017 | 0x1018 | 0x3000, _) => {
+                Err(Abort::NoSubIndex)
+            }
             _ => Err(Abort::NoObject),
         }
     }
@@ -188,6 +284,21 @@ impl Dictionary for Common {
                 let b = <[u8; 2]>::try_from(data).map_err(|_| Abort::LengthMismatch)?;
                 self.heartbeat_ms = u16::from_le_bytes(b);
                 Ok(())
+            }
+            (0x3000, 2) => {
+                if state != State::PreOperational {
+                    return Err(Abort::DeviceState);
+                }
+                let b = <[u8; 4]>::try_from(data).map_err(|_| Abort::LengthMismatch)?;
+                match u32::from_le_bytes(b) {
+                    0 => Err(Abort::ValueTooLow),
+                    t if t > self.params.max_timeout => Err(Abort::ValueTooHigh),
+                    t => {
+                        self.params.timeout_ticks = t;
+                        self.retimed = true;
+                        Ok(())
+                    }
+                }
             }
             _ => match ENTRIES.iter().find(|e| e.index == index && e.sub == sub) {
                 Some(_) => Err(Abort::WriteOfReadOnly),
@@ -212,6 +323,8 @@ mod tests {
             errors: Errors::default(),
             heartbeat_ms: 100,
             revision: 1,
+            params: NodeParams::default(),
+            retimed: false,
         }
     }
 
@@ -234,6 +347,7 @@ mod tests {
                 DataType::Unsigned16 => Some(2),
                 DataType::Unsigned32 => Some(4),
                 DataType::VisibleString => None,
+                other => Some(other.bytes()),
             };
             if let Some(n) = want {
                 assert_eq!(v.as_slice().len(), n, "{:04X}.{}", e.index, e.sub);

@@ -32,6 +32,8 @@ pub enum Abort {
     LengthMismatch,
     NoSubIndex,
     ValueRange,
+    ValueTooHigh,
+    ValueTooLow,
     /// The node's state forbids it (a parameter written outside pre-operational).
     DeviceState,
     /// No data available (a live value before its PDO was first sent).
@@ -50,6 +52,8 @@ impl Abort {
             Abort::LengthMismatch => 0x0607_0010,
             Abort::NoSubIndex => 0x0609_0011,
             Abort::ValueRange => 0x0609_0030,
+            Abort::ValueTooHigh => 0x0609_0031,
+            Abort::ValueTooLow => 0x0609_0032,
             Abort::DeviceState => 0x0800_0022,
             Abort::NoData => 0x0800_0024,
         }

@@ -8,6 +8,7 @@ use super::emcy::Emcy;
 use super::live::Live;
 use super::nmt::{Command, Nmt, NmtChange, State};
 use super::od::Common;
+use super::pdo::Pdos;
 use super::sdo::SdoServer;
 use super::sdo::{Abort, Dictionary, Value};
 use super::watch::NodeWatch;
@@ -66,6 +67,7 @@ pub struct Slave {
     sdo: SdoServer,
     od: Common,
     live: Live,
+    pdo: Pdos,
     startup: Startup,
     /// The CCU: the NMT master, unless a rig's master stands in.
     master: bool,
@@ -83,6 +85,8 @@ pub struct Slave {
     own: bool,
     /// The producer heartbeat time a reset restores (CiA 301: its power-on value).
     hb_default: u16,
+    /// The node's parameters a reset node restores.
+    params_default: super::od::NodeParams,
     out: Vec<Frame>,
     /// The boot-up message is due at the next tick.
     announce: bool,
@@ -98,11 +102,13 @@ impl Slave {
     pub fn new(role: RoleId, od: Common, startup: Startup, tick_us: u64, stale: u64) -> Self {
         let every = heartbeat_cadence(od.heartbeat_ms, tick_us, od.node);
         let hb_default = od.heartbeat_ms;
+        let params_default = od.params;
         let mut s = Self {
             nmt: Nmt::new(od.node),
             sdo: SdoServer::default(),
             od,
             live: Live::default(),
+            pdo: Pdos::default(),
             startup,
             master: role == RoleId::Ccu && startup == Startup::Master,
             every,
@@ -112,6 +118,7 @@ impl Slave {
             stale,
             own: false,
             hb_default,
+            params_default,
             out: Vec::with_capacity(OUTBOX),
             announce: false,
             watch: NodeWatch::default(),
@@ -177,14 +184,56 @@ impl Slave {
         }
     }
 
-    /// The node's PDOs, whose signals it serves as live values (0x2000 + i).
-    pub fn serve_live(&mut self, pdos: Vec<&'static crate::wire::MessageDef>) {
-        self.live = Live::of(pdos);
+    /// The node's PDOs: those it sends and those it takes, each of these with its receiver's
+    /// deadline in ticks; on SYNC if `sync`. Their signals are its live values (0x2000 + i,
+    /// 0x2100 + i), which its PDO mapping objects map.
+    pub fn serve_pdos(
+        &mut self,
+        sent: Vec<&'static crate::wire::MessageDef>,
+        heard: &[(&'static crate::wire::MessageDef, u64)],
+        sync: bool,
+    ) {
+        self.live = Live::of(sent, heard.iter().map(|(m, _)| *m).collect());
+        let deadline = |m: &crate::wire::MessageDef| {
+            heard
+                .iter()
+                .find(|(h, _)| h.id == m.id)
+                .map_or(0, |(_, d)| *d)
+        };
+        self.pdo = Pdos::default()
+            .with_tx(self.live.sent_objects().map(|(_, m)| m), self.tick_us, sync)
+            .with_rx(
+                self.live.heard_objects().map(|(_, m)| (m, deadline(m))),
+                self.tick_us,
+                sync,
+            );
+    }
+
+    /// The receive timeout, in ticks, if a write (or a reset node) changed it since the last
+    /// call: the role's receivers follow it, and so do the RPDOs' deadlines (`deadline` gives
+    /// an RPDO's, in ticks, once the receivers have it).
+    pub fn take_retime(&mut self) -> Option<u32> {
+        std::mem::take(&mut self.od.retimed).then_some(self.od.params.timeout_ticks)
+    }
+
+    /// The RPDOs' deadlines follow the receivers'.
+    pub fn retime_rpdos(&mut self, deadline: &dyn Fn(u32) -> Option<u64>) {
+        self.pdo.retime_rx(deadline, self.tick_us);
     }
 
     /// The live objects, for the EDS.
     pub fn live(&self) -> &Live {
         &self.live
+    }
+
+    /// The PDO objects, for the EDS.
+    pub fn pdo(&self) -> &Pdos {
+        &self.pdo
+    }
+
+    /// The common objects, for the EDS.
+    pub fn od(&self) -> &Common {
+        &self.od
     }
 
     /// Lent out for the role's step, which records the PDOs it sends.
@@ -219,6 +268,7 @@ impl Slave {
                 let mut dict = NodeDict {
                     common: &mut self.od,
                     live: &self.live,
+                    pdo: &self.pdo,
                 };
                 if let Some(resp) = self.sdo.on_request(&req, &mut dict, state) {
                     self.push(cob::sdo_tx(self.node()), &resp);
@@ -252,7 +302,12 @@ impl Slave {
         }
         // A reset node keeps its control state (a latched EB is not a frame's to forget):
         // its communication boots again.
-        if let NmtChange::Reset { .. } = self.nmt.on_command(data) {
+        if let NmtChange::Reset { node } = self.nmt.on_command(data) {
+            // A reset node restores its application's parameters too (CiA 301 §7.3.2.2.3).
+            if node && self.od.params != self.params_default {
+                self.od.params = self.params_default;
+                self.od.retimed = true;
+            }
             self.boot();
         }
     }
@@ -300,21 +355,27 @@ impl Slave {
     }
 }
 
-/// The common objects and the live values, as one dictionary.
+/// The common objects, the PDO objects and the live values, as one dictionary.
 struct NodeDict<'a> {
     common: &'a mut Common,
     live: &'a Live,
+    pdo: &'a Pdos,
 }
 
 impl Dictionary for NodeDict<'_> {
     fn read(&self, index: u16, sub: u8) -> Result<Value, Abort> {
         self.live
             .read(index, sub)
+            .or_else(|| self.pdo.read(index, sub))
             .unwrap_or_else(|| self.common.read(index, sub))
     }
 
     fn write(&mut self, index: u16, sub: u8, data: &[u8], state: State) -> Result<(), Abort> {
-        match self.live.write(index, sub) {
+        match self
+            .live
+            .write(index, sub)
+            .or_else(|| self.pdo.write(index, sub))
+        {
             Some(a) => Err(a),
             None => self.common.write(index, sub, data, state),
         }
@@ -401,5 +462,39 @@ mod tests {
             phase(34),
             "the heartbeats spread over their cycle"
         );
+    }
+
+    #[test]
+    fn the_sdo_server_answers_the_pdo_objects_and_the_live_values_of_what_it_took() {
+        use crate::wire::{MessageDef, sig};
+        let mut s = operational_tcu();
+        let ubc = MessageDef::by_id(sig::unit_brake_command::IDS[0]).unwrap();
+        let ebf = MessageDef::by_id(sig::electric_brake_feedback::IDS[1]).unwrap();
+        s.serve_pdos(vec![ebf], &[(ubc, 3)], false);
+        let upload = |s: &mut Slave, index: u16, sub: u8, at: u64| {
+            let [lo, hi] = index.to_le_bytes();
+            let req = [0x40, lo, hi, sub, 0, 0, 0, 0];
+            s.on_frame(&Frame::from_parts(cob::sdo_rx(33), &req).unwrap(), Tick(at));
+            let mut out = Vec::new();
+            s.tick(Tick(at), Passed { ticks: 1, dead: 0 }, &mut |f| out.push(f));
+            let resp = out.iter().find(|f| f.id == cob::sdo_tx(33)).unwrap();
+            <[u8; 8]>::try_from(resp.payload()).unwrap()
+        };
+        let cob_id = upload(&mut s, 0x1400, 1, 1);
+        assert_eq!(cob_id[4..], (ubc.id | 1 << 30).to_le_bytes());
+        let first = upload(&mut s, 0x1600, 1, 2);
+        assert_eq!(first[4..], [8, 1, 0x00, 0x21], "0x2100.1, 8 bits");
+        assert_eq!(
+            upload(&mut s, 0x1800, 1, 3)[4..],
+            (ebf.id | 1 << 30).to_le_bytes()
+        );
+        let none = upload(&mut s, 0x2100, 1, 4);
+        assert_eq!(none[0], 0x80, "no data before the first frame");
+        let mut v = [0.0; 8];
+        v[0] = 12.3;
+        let f = crate::wire::frame::build(ubc, &v, &mut Default::default());
+        s.live_mut().heard(&f);
+        let crc = upload(&mut s, 0x2100, 1, 5);
+        assert_eq!((crc[0], crc[4]), (0x4F, f.payload()[0]), "E2E_CRC, 1 byte");
     }
 }

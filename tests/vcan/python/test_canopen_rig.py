@@ -8,11 +8,13 @@ one node process:
 1. every node's boot-up is seen, then its heartbeat says pre-operational;
 2. each node's EDS, written by `emu-brake eds`, loads with `canopen.import_od`, and the SDO
    client reads each node's identity and name through it;
-3. the producer heartbeat time (0x1017), a parameter, is written in pre-operational and takes
-   effect;
-4. NMT start: every heartbeat says operational; the same write is now refused with 0x08000022;
+3. the producer heartbeat time (0x1017) is written in pre-operational and takes effect; the
+   desk's receive timeout (0x3000.2) is refused out of range (0x06090031, 0x06090032), then
+   written, and its RPDO's deadline (0x1400.5) follows;
+4. NMT start: every heartbeat says operational; the same writes are now refused with 0x08000022;
 5. a live value (the vehicle's 0x2000.3, VehicleMotion's Speed) uploaded by SDO is the raw
-   value of the last VehicleMotion PDO before the response;
+   value of the last VehicleMotion PDO before the response; every node's PDO communication and
+   mapping objects, uploaded by SDO, are its EDS's, and decode its PDOs;
 6. the TCU fault of the run (`--fault tcu:3@…`) arrives as an EMCY (0x5000) from node 34;
 7. at standstill, NMT stop moves every heartbeat to stopped, and NMT reset brings every boot-up
    again, then pre-operational;
@@ -129,15 +131,26 @@ def test_3_a_parameter_writes_in_pre_operational_and_takes_effect(rig):
     times = [t for (t, i, _) in rec.snapshot()[start:] if i == 0x700 + 33]
     gaps = [b - a for a, b in zip(times[1:], times[2:])]
     assert all(0.03 < g < 0.07 for g in gaps), gaps
+    # The desk's receive timeout (0x3000.2), validated: at most the run's --timeout-ticks (3),
+    # at least 1. Its RPDO's deadline (0x1400.5) follows: 2 ticks of 10 ms.
+    desk = nodes[3]
+    assert desk.sdo[0x1400][5].raw == 30
+    for bad, code in [(4, 0x06090031), (0, 0x06090032)]:
+        with pytest.raises(canopen.SdoAbortedError) as e:
+            desk.sdo[0x3000][2].raw = bad
+        assert e.value.code == code, hex(e.value.code)
+    desk.sdo[0x3000][2].raw = 2
+    assert desk.sdo[0x3000][2].raw == 2 and desk.sdo[0x1400][5].raw == 20
 
 
 def test_4_start_makes_every_node_operational_and_the_parameter_read_only(rig):
     net, nodes, _, _ = rig
     net.nmt.state = "OPERATIONAL"
     wait_states(nodes, "OPERATIONAL")
-    with pytest.raises(canopen.SdoAbortedError) as e:
-        nodes[33].sdo[0x1017].raw = 100
-    assert e.value.code == 0x08000022
+    for obj, value in [(nodes[33].sdo[0x1017], 100), (nodes[3].sdo[0x3000][2], 3)]:
+        with pytest.raises(canopen.SdoAbortedError) as e:
+            obj.raw = value
+        assert e.value.code == 0x08000022
 
 
 def test_5_a_live_value_is_the_pdo_as_sent(rig):
@@ -151,6 +164,29 @@ def test_5_a_live_value_is_the_pdo_as_sent(rig):
     pdo = (int.from_bytes(vm[:8], "little") >> 12) & 0xFFFF
     assert speed == pdo, (speed, vm.hex())
     assert speed > 500, f"moving: {speed / 100} km/h"
+
+
+def test_5b_the_pdo_objects_read_by_sdo_are_the_eds_and_decode_the_pdos(rig):
+    """Every node's PDO communication and mapping objects (0x1400/0x1600, 0x1800/0x1A00),
+    uploaded by SDO, are the EDS's; the vehicle's VehicleMotion, decoded through the mapping
+    read by SDO, gives the Speed bits of the frame."""
+    net, nodes, _, _ = rig
+    for n, node in nodes.items():
+        for pdos in (node.tpdo, node.rpdo):
+            pdos.read(from_od=True)
+            want = {k: (m.cob_id, m.trans_type, m.event_timer, [(v.index, v.subindex, v.length)
+                                                               for v in m.map])
+                    for k, m in pdos.map.items() if m.cob_id}
+            pdos.read()  # by SDO
+            got = {k: (m.cob_id, m.trans_type, m.event_timer, [(v.index, v.subindex, v.length)
+                                                              for v in m.map])
+                   for k, m in pdos.map.items() if m.cob_id}
+            assert got == want and got, (n, got, want)
+    vm = next(m for m in nodes[2].tpdo.map.values() if m.cob_id == VEHICLE_MOTION)
+    assert vm.wait_for_reception(timeout=5.0) is not None
+    speed = next(v for v in vm.map if v.index == 0x2000 and v.subindex == 3)
+    frame = int.from_bytes(bytes(vm.data)[:8], "little")
+    assert speed.raw == (frame >> 12) & 0xFFFF, (speed.raw, bytes(vm.data).hex())
 
 
 def test_6_the_tcu_fault_arrives_as_an_emcy(rig):
