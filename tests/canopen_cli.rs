@@ -189,8 +189,9 @@ fn an_sdo_upload_is_answered_and_an_nmt_stop_at_speed_is_refused() {
         .position(|(_, id, _)| id == "582")
         .expect("the vehicle's response");
     let (_, _, resp) = &l[at];
-    assert_eq!(&resp[..8], "43002003", "{resp}");
-    let sdo = u32::from_str_radix(&resp[8..], 16).unwrap().swap_bytes();
+    // Expedited, 2 bytes: Speed is 16 bits, an Unsigned16.
+    assert_eq!(&resp[..8], "4B002003", "{resp}");
+    let sdo = u16::from_str_radix(&resp[8..12], 16).unwrap().swap_bytes();
     let vm = l[..at].iter().rev().find(|(_, id, _)| id == "182").unwrap();
     let b: Vec<u8> = (0..8)
         .map(|i| u8::from_str_radix(&vm.2[2 * i..2 * i + 2], 16).unwrap())
