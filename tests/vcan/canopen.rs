@@ -23,5 +23,5 @@ fn python_canopen_as_the_rigs_master_boots_starts_reads_and_resets_every_node() 
     );
     println!("{out}");
     assert!(o.status.success(), "pytest failed:\n{out}\n{err}");
-    assert!(out.contains("8 passed"), "{out}");
+    assert!(out.contains("9 passed"), "{out}");
 }

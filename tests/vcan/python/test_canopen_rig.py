@@ -177,6 +177,10 @@ def test_5b_the_pdo_objects_read_by_sdo_are_the_eds_and_decode_the_pdos(rig):
             want = {k: (m.cob_id, m.trans_type, m.event_timer, [(v.index, v.subindex, v.length)
                                                                for v in m.map])
                     for k, m in pdos.map.items() if m.cob_id}
+            if n == 3 and pdos is node.rpdo:
+                # Step 3 wrote the desk's receive timeout: 2 ticks, its RPDO's deadline 20 ms.
+                cob, trans, _, mapping = want[1]
+                want[1] = (cob, trans, 20, mapping)
             pdos.read()  # by SDO
             got = {k: (m.cob_id, m.trans_type, m.event_timer, [(v.index, v.subindex, v.length)
                                                               for v in m.map])
