@@ -6,7 +6,7 @@
 # cyclictest skipped, the wakes later than a period by both, and the virtual clock's speed
 # beside `simulate`'s.
 # Usage: scripts/bench-tick.sh [SLICE_SECONDS] [ROUNDS]   (default 5 s × 6 rounds per period)
-# VARIANTS="default;--phases staggered;--workers 2" runs each wake path in every round, in turn
+# VARIANTS="default;--phases aligned;--tick-source sync" runs each wake path in every round, in turn
 # with cyclictest (default: the default alone).
 # Writes target/bench/tick-latency.md and prints it, and writes it into docs/bench/tick.md under
 # a header of the date, the host and the commit.
@@ -42,7 +42,7 @@ for ms in 1 10; do
     # Staggered, the roles wake the process $roles times a period, and a vCPU woken that
     # often is not put to sleep by its host between wakes: cyclictest at the same wake rate is
     # the like-for-like anchor for that wake path.
-    if [[ "${VARIANTS:-}" == *staggered* ]]; then
+    if [[ "${VARIANTS:-default}" == *staggered* || "${VARIANTS:-default}" == *default* ]]; then
       cyclictest -m -p 80 -i "$((us / roles))" -D "$slice" -q -h 20000 > "target/bench/slices/rate-$ms-$r.txt" 2>/dev/null || true
     fi
   done
@@ -114,7 +114,9 @@ for ms, (v, variant) in ((ms, v) for ms in (1, 10) for v in enumerate(variants))
     print(f"| {ms} ms | emu-brake `{variant}` ({cpu:.1f} ms CPU per node s) | {nticks} role ticks, {nwakes} wakes | {n50} | {n99} | {nmax:.0f} | {1e6 * missed / max(nticks, 1):.0f} (missed ticks) | {1e6 * npast / max(nwakes, 1):.0f} | {n50 / max(c50, 1):.2f} | {n99 / max(c99, 1):.2f} |")
     print(f"| {ms} ms | cyclictest | {cn} | {c50} | {c99} | {cmax} | {1e6 * cskip / (cn + cskip):.0f} (skipped periods) | {1e6 * clate / cn:.0f} | | |")
     rate, rmax, _ = cyclic(glob.glob(f"target/bench/slices/rate-{ms}-*.txt"))
-    if "staggered" in variant and rate:
+    # The default is staggered (a timer a role, role i of n at i/n of the tick).
+    staggered = "staggered" in variant or variant == "default"
+    if staggered and rate:
         r50, r99 = quant(rate, .5), quant(rate, .99)
         print(f"| {ms} ms | cyclictest at {ms * 1000 // roles} µs, the staggered roles' wake rate | {sum(rate.values())} | {r50} | {r99} | {rmax} | | | {n50 / max(r50, 1):.2f} | {n99 / max(r99, 1):.2f} |")
 PY

@@ -127,13 +127,13 @@ if [ "${EMU_BRAKE_VM_BENCH:-}" != 1 ]; then
 fi
 # The guest's job: the vcan suite, or (EMU_BRAKE_VM_BENCH=1) the CPU-per-tick report's runs.
 if [ "${EMU_BRAKE_VM_BENCH:-}" = 1 ]; then
-  # Each build and wake path in turn, on the same guest: the default, `--phases staggered`, and
+  # Each build and wake path in turn, on the same guest: the default, `--phases aligned`, and
   # (EMU_BRAKE_VM_OLD=path) an earlier build's default, each run timed (user + sys) by busybox.
   v24=TMM+MMT+TMM+MMT+TMM+MMT+TMM+MMT
   # EMU_BRAKE_VM_VARIANTS: other runs of this build, as label:--option_value pairs, for
   # example "new: shared:--tick-source_shared" (an underscore is a space).
   variants=""
-  for v in ${EMU_BRAKE_VM_VARIANTS:-new: staggered:--phases_staggered workers2:--workers_2}; do
+  for v in ${EMU_BRAKE_VM_VARIANTS:-new: aligned:--phases_aligned workers2:--workers_2}; do
     [[ "$v" =~ ^[a-z0-9]+:[-a-z0-9_]*$ ]] || die "EMU_BRAKE_VM_VARIANTS: '$v' is not label:--option_value"
     variants="$variants ${v%%:*}:$emu:${v#*:}"
   done

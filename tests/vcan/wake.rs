@@ -36,7 +36,7 @@ fn every_wake_path_stops_like_the_virtual_bus_and_rejects_no_genuine_frame() {
     let paths: [&[&str]; 5] = [
         &[],
         &["--workers", "2"],
-        &["--phases", "staggered"],
+        &["--phases", "aligned"],
         &["--sockets", "per-role"],
         &["--sockets", "per-role", "--workers", "2"],
     ];
