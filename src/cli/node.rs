@@ -91,8 +91,7 @@ pub struct NodeArgs {
     /// Real clock: `per-role` (a timer each), `shared` (one for the process), or `sync` (SYNC).
     #[arg(long, default_value = "per-role")]
     pub tick_source: String,
-    /// Real clock, a timer a role: `staggered` (role i of n at i/n of the tick: the sharper
-    /// wake, for 1.5-1.7× the CPU) or `aligned` (every timer at the tick's start).
+    /// Real clock: `staggered` (role i of n at i/n of the tick) or `aligned` (all at its start).
     #[arg(long, default_value = "staggered")]
     pub phases: String,
     /// With `--tick-source sync`, who sends the SYNC: `ccu` (on its timer) or `rig`.
