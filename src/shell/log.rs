@@ -11,6 +11,8 @@ pub struct BusLog {
     frame: LogFrame,
     /// Added to the node time of a frame: the Unix time of the epoch on a real clock.
     base_s: f64,
+    /// The last time written, µs.
+    last_us: u64,
 }
 
 impl BusLog {
@@ -26,6 +28,7 @@ impl BusLog {
                 data: Vec::with_capacity(64),
             },
             base_s,
+            last_us: 0,
         })
     }
 
@@ -35,7 +38,13 @@ impl BusLog {
 
     pub fn write(&mut self, s: &Stamped) {
         let f = &mut self.frame;
-        f.time_us = Some(((self.base_s + s.t_s) * 1e6).round().max(0.0) as u64);
+        // A frame is on the bus after the one before it: on the virtual bus a frame carries
+        // its sender's tick, and a sender a tick behind another (a staggered role's last tick
+        // as the run ends, or a late one) comes after frames of the next tick. Its time in the
+        // log is then the one before it, never earlier: a log's times are the bus's order.
+        let t = ((self.base_s + s.t_s) * 1e6).round().max(0.0) as u64;
+        self.last_us = self.last_us.max(t);
+        f.time_us = Some(self.last_us);
         f.id = s.frame.id;
         f.fd = s.frame.fd;
         f.data.clear();
