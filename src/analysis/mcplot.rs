@@ -1,6 +1,9 @@
-//! The Monte-Carlo study's figure: the stopping distances' histogram and their cumulative
-//! distribution, with the report's percentiles marked. PNG or SVG, DejaVu Sans compiled in.
+//! The Monte-Carlo study's figure: the stopping distances' histogram, their cumulative
+//! distribution, with the report's percentiles marked, and the survival curve P(stop > d) on a
+//! log scale with its Clopper–Pearson band and the limits drawn, where a tail can be read off.
+//! PNG or SVG, DejaVu Sans compiled in.
 
+use super::exceedance::{Exceedance, survival};
 use super::montecarlo::Report;
 use plotters::prelude::*;
 use std::path::Path;
@@ -25,15 +28,28 @@ fn histogram(sorted: &[f64]) -> (f64, f64, Vec<u64>) {
     (lo, hi, counts)
 }
 
+/// What the figure shows.
+pub struct Figure<'a> {
+    /// The stopping distances of the draws that stopped, any order.
+    pub distances: &'a [f64],
+    /// The draws, those that did not stop included.
+    pub n: u64,
+    pub report: &'a Report,
+    pub limits: &'a [Exceedance],
+    pub title: &'a str,
+}
+
 fn draw<DB: DrawingBackend>(
     root: DrawingArea<DB, plotters::coord::Shift>,
     sorted: &[f64],
-    r: &Report,
-    title: &str,
+    fig: &Figure,
 ) -> Result<(), String> {
+    let (r, title) = (fig.report, fig.title);
     let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
     let body = super::plot::titled(&root, title)?;
-    let (left, right) = body.split_horizontally(body.dim_in_pixel().0 / 2);
+    let third = body.dim_in_pixel().0 / 3;
+    let (left, rest) = body.split_horizontally(third);
+    let (right, tail) = rest.split_horizontally(third);
     let (lo, hi, counts) = histogram(sorted);
     let w = (hi - lo) / BINS as f64;
     let top_count = counts.iter().copied().max().unwrap_or(1) as f64 * 1.08;
@@ -78,7 +94,62 @@ fn draw<DB: DrawingBackend>(
         .map_err(e)?;
     }
     cumulative(&right, sorted, lo, hi, &marks)?;
+    survival_panel(&tail, sorted, fig.n, lo, hi, fig.limits)?;
     root.present().map_err(e)
+}
+
+/// P(stop > d) on a log scale, its 95 % band, and each limit with its estimate.
+fn survival_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    sorted: &[f64],
+    n: u64,
+    lo: f64,
+    hi: f64,
+    limits: &[Exceedance],
+) -> Result<(), String> {
+    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    let curve = survival(sorted, n, 400);
+    // Down to a tenth of one stop in n: the last point's band still shows.
+    let floor = (0.1 / n.max(1) as f64).max(1e-12);
+    let xhi = limits.iter().map(|l| l.limit_m).fold(hi, f64::max);
+    let mut c = ChartBuilder::on(area)
+        .caption("survival P(stop > d), 95 % band", ("sans-serif", 18))
+        .margin(10)
+        .x_label_area_size(40)
+        .y_label_area_size(70)
+        .build_cartesian_2d(lo..xhi, (floor..1.0).log_scale())
+        .map_err(e)?;
+    c.configure_mesh()
+        .x_desc("stopping distance d [m]")
+        .y_desc("P(stop > d)")
+        .y_label_formatter(&|y| format!("{y:.0e}"))
+        .label_style(("sans-serif", 13))
+        .draw()
+        .map_err(e)?;
+    let band = |f: fn(&(f64, f64, f64, f64)) -> f64| -> Vec<(f64, f64)> {
+        curve.iter().map(|p| (p.0, f(p).max(floor))).collect()
+    };
+    for side in [band(|p| p.2), band(|p| p.3)] {
+        c.draw_series(LineSeries::new(side, BLUE.mix(0.5).stroke_width(1)))
+            .map_err(e)?;
+    }
+    c.draw_series(LineSeries::new(band(|p| p.1), BLACK.stroke_width(2)))
+        .map_err(e)?;
+    for l in limits {
+        c.draw_series(LineSeries::new(
+            [(l.limit_m, floor), (l.limit_m, 1.0)],
+            RED.stroke_width(1),
+        ))
+        .map_err(e)?;
+        let label = format!("{:.0} m: {:.1e}", l.limit_m, l.p);
+        c.draw_series(std::iter::once(Text::new(
+            label,
+            (l.limit_m, 0.5),
+            ("sans-serif", 12),
+        )))
+        .map_err(e)?;
+    }
+    Ok(())
 }
 
 /// The cumulative distribution of sorted distances, the percentiles marked.
@@ -120,24 +191,14 @@ fn cumulative<DB: DrawingBackend>(
     Ok(())
 }
 
-/// Writes the figure of `distances` (any order) and its report to `out` (.png or .svg).
-pub fn render(distances: &[f64], r: &Report, title: &str, out: &Path) -> Result<(), String> {
+/// Writes the figure to `out` (.png or .svg).
+pub fn render(fig: &Figure, out: &Path) -> Result<(), String> {
     use super::plot::{Format, format_of};
-    let mut sorted = distances.to_vec();
+    let mut sorted = fig.distances.to_vec();
     sorted.sort_by(f64::total_cmp);
-    let size = (1600, 700);
+    let size = (2100, 700);
     match format_of(out)? {
-        Format::Png => draw(
-            BitMapBackend::new(out, size).into_drawing_area(),
-            &sorted,
-            r,
-            title,
-        ),
-        Format::Svg => draw(
-            SVGBackend::new(out, size).into_drawing_area(),
-            &sorted,
-            r,
-            title,
-        ),
+        Format::Png => draw(BitMapBackend::new(out, size).into_drawing_area(), &sorted, fig),
+        Format::Svg => draw(SVGBackend::new(out, size).into_drawing_area(), &sorted, fig),
     }
 }

@@ -65,7 +65,7 @@ pub fn shard(i: u64, k: u64, n: u64) -> std::ops::Range<u64> {
 }
 
 /// splitmix64: draw i's generator is seeded from (seed, i) alone.
-fn mix(seed: u64, i: u64) -> u64 {
+pub(crate) fn mix(seed: u64, i: u64) -> u64 {
     let mut z = seed ^ i.wrapping_mul(0x9E37_79B9_7F4A_7C15);
     z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
@@ -91,19 +91,54 @@ fn sample(d: &Dist, rng: &mut fastrand::Rng) -> f64 {
     }
 }
 
+/// The parameters a study may draw (`MonteCarloParams::named`): the dimensions of the space
+/// the rare-event estimator walks in.
+pub const DIMS: usize = 7;
+
+/// The value of `d` at a standard normal `z`: its quantile at Φ(z) (a bounded normal's within
+/// its bounds), so that z ~ N(0, 1) gives a value of `d`.
+pub fn at_normal(d: &Dist, z: f64) -> f64 {
+    use statrs::distribution::{ContinuousCDF, Normal};
+    let n = Normal::standard();
+    let u = n.cdf(z);
+    match *d {
+        Dist::Uniform { min, max } => (min + (max - min) * u).clamp(min, max),
+        Dist::Normal { mean, sd, min, max } => {
+            let (a, b) = (n.cdf((min - mean) / sd), n.cdf((max - mean) / sd));
+            (mean + sd * n.inverse_cdf(a + u * (b - a))).clamp(min, max)
+        }
+    }
+}
+
 impl Study {
     /// Draw i, each parameter from its own stream so that adding a distribution to the study
     /// leaves the others' values as they were.
     pub fn draw(&self, i: u64) -> Draw {
+        self.draw_with(&|k, d| {
+            let mut rng = fastrand::Rng::with_seed(mix(mix(self.seed, i), k as u64 + 1));
+            sample(d, &mut rng)
+        })
+    }
+
+    /// The draw at the point `z` of the standard normal space (a coordinate a parameter).
+    pub fn draw_at(&self, z: &[f64; DIMS]) -> Draw {
+        self.draw_with(&|k, d| at_normal(d, z.get(k).copied().unwrap_or(0.0)))
+    }
+
+    /// Which of the `DIMS` parameters the study draws.
+    pub fn drawn(&self) -> [bool; DIMS] {
+        self.base.montecarlo.named().map(|(_, d)| d.is_some())
+    }
+
+    fn draw_with(&self, of: &dyn Fn(usize, &Dist) -> f64) -> Draw {
         let mc: &MonteCarloParams = &self.base.montecarlo;
         let p = &self.base;
         let named = mc.named();
         let value = |k: usize, given: f64| -> f64 {
-            let Some((_, Some(d))) = named.get(k) else {
-                return given;
-            };
-            let mut rng = fastrand::Rng::with_seed(mix(mix(self.seed, i), k as u64 + 1));
-            sample(d, &mut rng)
+            match named.get(k) {
+                Some((_, Some(d))) => of(k, d),
+                _ => given,
+            }
         };
         Draw {
             tau_s: value(0, p.response.tau_s),
@@ -157,7 +192,11 @@ impl Study {
 
     /// Stop i.
     pub fn stop(&self, i: u64) -> Result<Sample, MonteCarloError> {
-        let draw = self.draw(i);
+        self.stop_of(i, self.draw(i))
+    }
+
+    /// The stop of `draw`, numbered `i`.
+    pub fn stop_of(&self, i: u64, draw: Draw) -> Result<Sample, MonteCarloError> {
         let model = self
             .params(&draw)
             .model()

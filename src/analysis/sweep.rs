@@ -155,10 +155,12 @@ pub struct Row {
     pub peak_pressure_kpa: Vec<f64>,
 }
 
-/// Runs every stop of the grid on every core. `done` is called after each run (for progress).
+/// Runs the stops `range` of the grid (its order: consist, load, level, speed) on every core,
+/// in that order. `done` is called after each run (for progress).
 pub fn run(
     params: &Params,
     grid: &Grid,
+    range: std::ops::Range<usize>,
     done: &(dyn Fn() + Sync),
 ) -> Result<Vec<Row>, ConfigError> {
     // Every model first: a bad consist or load stops the sweep before any run.
@@ -179,6 +181,8 @@ pub fn run(
         }
     }
     let rows = jobs
+        .get(range)
+        .unwrap_or(&[])
         .par_iter()
         .filter_map(|&(mi, level, v0_kmh)| {
             let (model, load) = models.get(mi)?;
@@ -262,7 +266,7 @@ mod tests {
             v0_kmh: vec![200.0],
             loads: parse_loads("AW0,AW3", &p).unwrap(),
         };
-        let rows = run(&p, &grid, &|| {}).unwrap();
+        let rows = run(&p, &grid, 0..grid.runs(), &|| {}).unwrap();
         assert_eq!(rows.len(), 2);
         // The curves are load-compensated: nearly the same stop, but more air on car 1.
         let (empty, full) = (&rows[0], &rows[1]);

@@ -1,12 +1,10 @@
-//! `plot` and `sweep`.
+//! `plot`.
 
 use super::InputError;
 use super::output::trace_rows;
-use super::params::{ParamArgs, base_params, resolve, source_name};
-use super::progress::Progress;
-use anyhow::{Context, Result};
+use super::params::{ParamArgs, resolve, source_name};
+use anyhow::Result;
 use clap::Args;
-use emu_brake::config::ConfigError;
 use std::path::{Path, PathBuf};
 
 #[derive(Args)]
@@ -26,34 +24,6 @@ pub struct PlotArgs {
     /// The figure's title (default: the consist, level and v0, or the CSV's name).
     #[arg(long)]
     pub title: Option<String>,
-}
-
-#[derive(Args)]
-pub struct SweepArgs {
-    /// A built-in parameter set. Default: paper-tm-mmt.
-    #[arg(long, conflicts_with = "config")]
-    pub preset: Option<String>,
-    /// A TOML parameter file (its consist, level and v0 are replaced by the grid's).
-    #[arg(long)]
-    pub config: Option<PathBuf>,
-    /// Consists, comma-separated: `TM+MMT,TMM+M+M+MMT`.
-    #[arg(long)]
-    pub consists: String,
-    /// Levels: `1N..7N,EB`.
-    #[arg(long, allow_negative_numbers = true, default_value = "1N..7N,EB")]
-    pub levels: String,
-    /// Initial speeds, km/h: `FROM:TO:STEP` or a list.
-    #[arg(long, default_value = "80:350:10", allow_negative_numbers = true)]
-    pub v0: String,
-    /// Loads: AW0…AW3 (the file's `[load]`, t a car) or tonnes a car.
-    #[arg(long, allow_negative_numbers = true, default_value = "AW0")]
-    pub load: String,
-    /// The step, s.
-    #[arg(long, allow_negative_numbers = true)]
-    pub dt: Option<f64>,
-    /// The CSV to write (default: standard output).
-    #[arg(long)]
-    pub out: Option<PathBuf>,
 }
 
 pub fn plot(a: PlotArgs) -> Result<()> {
@@ -187,108 +157,4 @@ fn capture_trace(path: &Path) -> Result<(emu_brake::analysis::plot::Trace, Strin
     };
     let title = format!("{}: {consist}, from the frames", path.display());
     Ok((trace, title))
-}
-
-fn sweep_header(cars: usize) -> Vec<String> {
-    let mut header: Vec<String> = [
-        "consist",
-        "level",
-        "v0_kmh",
-        "load",
-        "load_t_per_car",
-        "stopped",
-        "stop_distance_m",
-        "stop_time_s",
-        "mean_decel_mps2",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
-    header.extend((1..=cars).map(|n| format!("peak_fab_car{n}_kn")));
-    header.extend((1..=cars).map(|n| format!("peak_pbc_car{n}_kpa")));
-    header
-}
-
-fn write_sweep(
-    out: Option<&Path>,
-    cars: usize,
-    rows: &[emu_brake::analysis::sweep::Row],
-) -> Result<()> {
-    let mut file = out
-        .map(|path| super::output::create(path, "sweep CSV"))
-        .transpose()?;
-    let sink: Box<dyn std::io::Write + '_> = match file.as_mut() {
-        Some(f) => Box::new(std::io::BufWriter::new(f.file())),
-        None => Box::new(std::io::stdout().lock()),
-    };
-    let mut w = csv::Writer::from_writer(sink);
-    let written = (|| -> Result<()> {
-        w.write_record(sweep_header(cars))?;
-        let cell = |v: &Vec<f64>, i: usize| v.get(i).map(|x| x.to_string()).unwrap_or_default();
-        for r in rows {
-            let mut rec = vec![
-                r.consist.clone(),
-                r.level.to_string(),
-                r.v0_kmh.to_string(),
-                r.load.clone(),
-                r.added_t.to_string(),
-                r.stopped.to_string(),
-                r.stop_distance_m.to_string(),
-                r.stop_time_s.to_string(),
-                r.mean_decel_mps2.to_string(),
-            ];
-            rec.extend((0..cars).map(|i| cell(&r.peak_pneumatic_kn, i)));
-            rec.extend((0..cars).map(|i| cell(&r.peak_pressure_kpa, i)));
-            w.write_record(&rec)?;
-        }
-        Ok(w.flush()?)
-    })();
-    let name = out.map_or("standard output".into(), |p| format!("`{}`", p.display()));
-    written.with_context(|| format!("writing {name}"))?;
-    drop(w);
-    file.map_or(Ok(()), super::output::commit)
-}
-
-pub fn sweep(a: SweepArgs) -> Result<()> {
-    use emu_brake::analysis::sweep::{self, Grid};
-    let outs: Vec<_> = a
-        .out
-        .iter()
-        .map(|p| super::outputs::file("--out", p))
-        .collect();
-    super::outputs::check(&outs)?;
-    let mut p = base_params(a.preset.as_deref(), a.config.as_deref(), "paper-tm-mmt")?;
-    if let Some(dt) = a.dt {
-        p.run.dt_s = dt;
-    }
-    p.validate().map_err(ConfigError::from)?;
-    let grid = Grid {
-        consists: sweep::parse_consists(&a.consists)?,
-        levels: sweep::parse_levels(&a.levels)?,
-        v0_kmh: sweep::parse_speeds(&a.v0).map_err(ConfigError::from)?,
-        loads: sweep::parse_loads(&a.load, &p).map_err(ConfigError::from)?,
-    };
-    let n = grid.runs();
-    // Said once the whole grid is known good, and before the first stop runs.
-    eprintln!(
-        "sweep: {n} stops ({} consists × {} levels × {} speeds × {} loads) on {} threads",
-        grid.consists.len(),
-        grid.levels.len(),
-        grid.v0_kmh.len(),
-        grid.loads.len(),
-        rayon::current_num_threads()
-    );
-    let progress = Progress::new("sweep", n);
-    let t0 = std::time::Instant::now();
-    let rows = sweep::run(&p, &grid, &|| progress.inc())?;
-    progress.bar.finish_and_clear();
-    let wall = t0.elapsed().as_secs_f64();
-    let cars = grid.consists.iter().map(|c| c.cars()).max().unwrap_or(0);
-    write_sweep(a.out.as_deref(), cars, &rows)?;
-    eprintln!(
-        "{n} stops in {wall:.2} s ({:.0} stops/s on {} threads)",
-        n as f64 / wall.max(1e-9),
-        rayon::current_num_threads()
-    );
-    Ok(())
 }

@@ -7,6 +7,7 @@ mod diff;
 mod eds;
 mod monitor;
 mod montecarlo;
+mod sweep;
 mod node;
 mod node_values;
 mod output;
@@ -19,7 +20,7 @@ mod simulate;
 mod threats;
 mod wire;
 
-use analysis::{PlotArgs, SweepArgs};
+use analysis::PlotArgs;
 use anyhow::Result;
 use clap::{Parser, Subcommand};
 use demo::DemoArgs;
@@ -72,7 +73,7 @@ enum Command {
     /// for a run, or for a CSV that `simulate` or `run` wrote.
     Plot(PlotArgs),
     /// Run a grid of stops (consists × levels × speeds × loads) on every core.
-    Sweep(SweepArgs),
+    Sweep(sweep::SweepCommand),
     /// A seeded Monte-Carlo study of stopping distances on every core (`montecarlo merge`
     /// joins a study's shards).
     Montecarlo(montecarlo::MonteCarloArgs),
@@ -183,7 +184,7 @@ pub fn main() -> Result<()> {
         Command::Demo(a) => demo::demo(a),
         Command::Scenario(a) => scenario::scenario(a),
         Command::Plot(a) => analysis::plot(a),
-        Command::Sweep(a) => analysis::sweep(a),
+        Command::Sweep(a) => sweep::sweep(a),
         Command::Montecarlo(a) => montecarlo::montecarlo(a),
         Command::Threats(a) => threats::threats(a),
         Command::Eds(a) => eds::eds(a),

@@ -6,6 +6,7 @@ use super::params::{ParamArgs, read_bounded, resolve, source_name};
 use super::progress::Progress;
 use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
+use emu_brake::analysis::exceedance::{self, Exceedance};
 use emu_brake::analysis::montecarlo::{self, Report, Sample, Study};
 use emu_brake::config::ConfigError;
 use emu_brake::config::params::MonteCarloParams;
@@ -26,6 +27,11 @@ pub struct MonteCarloArgs {
 pub enum MergeCommand {
     /// Join the draws of a study's shards (their --out files) into the report of one run.
     Merge(MergeArgs),
+    /// P(stop > D) down to one in a million by subset simulation, in runs that shard.
+    Rare(rare::RareArgs),
+    /// Join the runs of `montecarlo rare` shards (their --out files) into one report.
+    #[command(name = "rare-merge")]
+    RareMerge(rare::RareMergeArgs),
 }
 
 #[derive(Args)]
@@ -66,12 +72,24 @@ pub struct Outputs {
     /// Draw the histogram and the cumulative distribution (.png or .svg).
     #[arg(long)]
     pub plot: Option<PathBuf>,
+    /// A limit D, m: report P(stop > D), its count and its Clopper–Pearson 95 % interval
+    /// (repeatable).
+    #[arg(long = "limit-m", allow_negative_numbers = true)]
+    pub limit_m: Vec<f64>,
     #[arg(long)]
     pub json: bool,
 }
 
+/// Limits in metres: each finite and above 0.
+pub(crate) fn parse_limits(limits: &[f64]) -> Result<()> {
+    match limits.iter().find(|d| !(d.is_finite() && **d > 0.0 && **d <= 1e6)) {
+        Some(d) => Err(InputError(format!("--limit-m {d}: expected a distance above 0 and at most 1000000 m")).into()),
+        None => Ok(()),
+    }
+}
+
 /// `I/N` with 1 ≤ I ≤ N ≤ 100 000: the 0-based slice and the count.
-fn parse_shard(s: &str) -> Result<(u64, u64)> {
+pub(crate) fn parse_shard(s: &str) -> Result<(u64, u64)> {
     let bad = || {
         InputError(format!(
             "--shard `{s}`: expected I/N with 1 ≤ I ≤ N ≤ 100000"
@@ -89,9 +107,10 @@ fn parse_shard(s: &str) -> Result<(u64, u64)> {
 }
 
 mod draws;
+mod rare;
 use draws::{Header, read_draws, write_draws};
 
-fn study_section(path: &Path) -> Result<MonteCarloParams> {
+pub(crate) fn study_section(path: &Path) -> Result<MonteCarloParams> {
     #[derive(serde::Deserialize)]
     #[serde(deny_unknown_fields)]
     struct File {
@@ -111,6 +130,8 @@ fn study_section(path: &Path) -> Result<MonteCarloParams> {
 pub fn montecarlo(a: MonteCarloArgs) -> Result<()> {
     match a.merge {
         Some(MergeCommand::Merge(m)) => merge(m),
+        Some(MergeCommand::Rare(r)) => rare::rare(r),
+        Some(MergeCommand::RareMerge(m)) => rare::merge(m),
         None => study(a.run),
     }
 }
@@ -118,6 +139,7 @@ pub fn montecarlo(a: MonteCarloArgs) -> Result<()> {
 /// A study's outputs, checked before its first draw; none may be one of its inputs.
 fn check_outputs(to: &Outputs, inputs: &[(&str, &Path)]) -> Result<()> {
     use super::outputs::{check_with_inputs, figure, file};
+    parse_limits(&to.limit_m)?;
     let outs: Vec<_> = (to.out.iter().map(|p| file("--out", p)))
         .chain(to.plot.iter().map(|p| figure("--plot", p)))
         .collect();
@@ -187,7 +209,7 @@ fn study(a: StudyArgs) -> Result<()> {
         s.base.run.level,
         s.base.run.v0_kmh
     );
-    finish(&samples, &name, shards > 1, a.to.plot.as_deref(), a.to.json)
+    finish(&samples, &name, shards > 1, &a.to)
 }
 
 fn merge(a: MergeArgs) -> Result<()> {
@@ -226,32 +248,19 @@ fn merge(a: MergeArgs) -> Result<()> {
         .into());
     }
     if all.len() as u64 != h.n {
-        return Err(InputError(format!(
-            "the files hold {} of the study's {} draws: a shard is missing",
-            all.len(),
-            h.n
-        ))
-        .into());
+        return Err(InputError(missing_shards(&all, &h)).into());
     }
     if let Some(path) = &a.to.out {
         write_draws(path, &Header { shard: (1, 1), ..h }, &all)?;
     }
-    finish(
-        &all,
-        &format!("{} files merged", a.files.len()),
-        false,
-        a.to.plot.as_deref(),
-        a.to.json,
-    )
+    finish(&all, &format!("{} files merged", a.files.len()), false, &a.to)
 }
 
-fn finish(
-    samples: &[Sample],
-    name: &str,
-    partial: bool,
-    plot: Option<&Path>,
-    json: bool,
-) -> Result<()> {
+fn finish(samples: &[Sample], name: &str, partial: bool, to: &Outputs) -> Result<()> {
+    let (plot, json) = (to.plot.as_deref(), to.json);
+    let exceed: Vec<Exceedance> = (to.limit_m.iter())
+        .map(|d| exceedance::of(samples, *d))
+        .collect();
     let Some(r) = montecarlo::report(samples) else {
         if samples.is_empty() && partial {
             // A shard's slice may be empty (`--n 3 --shard 1/4`): its file is still a part.
@@ -279,7 +288,9 @@ fn finish(
             .collect();
         let ext = super::outputs::figure_ext(path);
         let file = super::output::create_with_suffix(path, "figure", &format!(".{ext}"))?;
-        emu_brake::analysis::mcplot::render(&d, &r, name, file.working_path()).map_err(|e| {
+        let n = samples.len() as u64;
+        let fig = emu_brake::analysis::mcplot::Figure { distances: &d, n, report: &r, limits: &exceed, title: name };
+        emu_brake::analysis::mcplot::render(&fig, file.working_path()).map_err(|e| {
             anyhow::anyhow!(
                 "writing `{}`: {}",
                 path.display(),
@@ -290,9 +301,20 @@ fn finish(
         eprintln!("wrote {}", path.display());
     }
     if json {
-        return super::print_json(&json!({ "study": name, "shard_only": partial, "report": r }));
+        return super::print_json(
+            &json!({ "study": name, "shard_only": partial, "report": r, "exceedance": exceed }),
+        );
     }
-    print_report(&r, name, partial)
+    print_report(&r, name, partial)?;
+    let mut out = std::io::stdout().lock();
+    for e in &exceed {
+        writeln!(
+            out,
+            "P(stop > {:.1} m) = {:.3e}: {} of {} stops; 95 % interval {:.3e} to {:.3e} (Clopper-Pearson)",
+            e.limit_m, e.p, e.exceedances, e.n, e.lo, e.hi
+        )?;
+    }
+    Ok(())
 }
 
 fn print_report(r: &Report, name: &str, partial: bool) -> Result<()> {
@@ -340,4 +362,22 @@ fn print_report(r: &Report, name: &str, partial: bool) -> Result<()> {
         d.gradient_permille
     )?;
     Ok(())
+}
+
+/// Which of the study's shards are not all in the files (as the first file's `--shard` cut
+/// the draws), to run again.
+fn missing_shards(all: &[Sample], h: &Header) -> String {
+    let k = h.shard.1;
+    let have = |i: u64| all.binary_search_by_key(&i, |s| s.i).is_ok();
+    let gone: Vec<String> = (0..k)
+        .filter(|j| montecarlo::shard(*j, k, h.n).any(|i| !have(i)))
+        .map(|j| format!("{}/{k}", j + 1))
+        .take(20)
+        .collect();
+    format!(
+        "the files hold {} of the study's {} draws: shard {} missing (run it again with --shard and the same options)",
+        all.len(),
+        h.n,
+        gone.join(", ")
+    )
 }
