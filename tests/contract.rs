@@ -15,6 +15,8 @@ mod complete;
 #[path = "contract/corpus.rs"]
 mod corpus;
 use corpus::capture_case;
+#[path = "contract/numbers.rs"]
+mod numbers;
 #[path = "contract/table.rs"]
 mod table;
 use std::path::{Path, PathBuf};

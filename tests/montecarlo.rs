@@ -53,7 +53,8 @@ fn the_merged_shards_are_the_single_run_exactly() {
     // A shard missing, or given twice, is said.
     let o = run(&["montecarlo", "merge", &files[0], &files[1]]);
     assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("a shard is missing"));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("shard 2/3 missing"), "{err}");
     let o = run(&[
         "montecarlo",
         "merge",

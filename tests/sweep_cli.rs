@@ -114,3 +114,64 @@ fn simulate_gives_the_en14531_mean_value_figures() {
     let text = ok_stdout(&["simulate", "--preset", "paper-tm-mmt"]);
     assert!(text.contains("EN 14531-1 mean value: te 1.30 s"), "{text}");
 }
+
+/// Issue 32: a sweep's shards (a Slurm array's tasks) merge into the one-process CSV byte for
+/// byte; a missing shard, one given twice, or one of another grid is named.
+#[test]
+fn a_sweeps_shards_merge_into_the_one_process_csv_byte_for_byte() {
+    let d = tempfile::tempdir().unwrap();
+    let grid = [
+        "sweep",
+        "--consists",
+        "TM+MMT,TM",
+        "--levels",
+        "4N,EB",
+        "--v0",
+        "60:140:20",
+    ];
+    let one = ok_stdout(&grid);
+    let mut files = Vec::new();
+    for i in [4, 2, 1, 3] {
+        let p = d.path().join(format!("s{i}.csv"));
+        let shard = format!("{i}/4");
+        let ps = p.to_str().unwrap().to_string();
+        let mut a = grid.to_vec();
+        a.extend(["--shard", &shard, "--out", &ps]);
+        let o = run(&a);
+        assert!(o.status.success(), "{o:?}");
+        let text = std::fs::read_to_string(&p).unwrap();
+        assert!(text.starts_with("# emu-brake sweep grid "), "{text}");
+        files.push(ps);
+    }
+    let mut merge = vec!["sweep", "merge"];
+    merge.extend(files.iter().map(String::as_str));
+    assert_eq!(ok_stdout(&merge), one, "byte for byte");
+    let o = run(&["sweep", "merge", &files[0], &files[1], &files[3]]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("shard 1/4 missing"), "{err}");
+    let o = run(&[
+        "sweep", "merge", &files[0], &files[0], &files[1], &files[2], &files[3],
+    ]);
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("in two of the files"),
+        "{o:?}"
+    );
+    let other = d.path().join("other.csv");
+    let mut a = grid.to_vec();
+    a[6] = "60:160:20";
+    a.extend(["--shard", "1/4", "--out", other.to_str().unwrap()]);
+    assert!(run(&a).status.success());
+    let o = run(&[
+        "sweep",
+        "merge",
+        other.to_str().unwrap(),
+        &files[0],
+        &files[1],
+        &files[3],
+    ]);
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("another grid"),
+        "{o:?}"
+    );
+}

@@ -42,14 +42,16 @@ fn the_ccus_sync_drives_the_stop_the_virtual_clock_makes() {
         .map(|d| u8::from_str_radix(d, 16).unwrap())
         .collect();
     assert!(counters.len() > 1000, "{}", counters.len());
-    // A producer's late wake skips the counters of the ticks it missed (a busy host), so each
-    // SYNC is one or a few on; never the same, never back.
+    // A producer's late wake skips the counters of the ticks it missed (a busy host: 10 on,
+    // with a stall of 100 ms, was seen with 3 builds beside the suite on 2 cores), so each SYNC
+    // is one or more on; never the same, never back (a step of more than half the cycle of 240
+    // would be one back).
     assert_eq!(counters[0], 1);
     let steps: Vec<u16> = counters
         .windows(2)
         .map(|w| (u16::from(w[1]) + 240 - u16::from(w[0])) % 240)
         .collect();
-    assert!(steps.iter().all(|s| (1..=5).contains(s)), "{steps:?}");
+    assert!(steps.iter().all(|s| (1..120).contains(s)), "{steps:?}");
     let wraps = counters.windows(2).filter(|w| w[1] < w[0]).count();
     assert!(wraps >= 4, "the counter wraps at 240: {wraps}");
 }

@@ -5,7 +5,7 @@
 
 use super::montecarlo::Sample;
 use serde::Serialize;
-use statrs::distribution::{Beta, ContinuousCDF};
+use statrs::function::beta::beta_reg;
 
 /// The intervals' confidence.
 pub const CONFIDENCE: f64 = 0.95;
@@ -32,13 +32,29 @@ pub fn clopper_pearson(k: u64, n: u64) -> (f64, f64) {
     let (kf, nf) = (k as f64, n as f64);
     let lo = match k {
         0 => 0.0,
-        _ => Beta::new(kf, nf - kf + 1.0).map_or(0.0, |b| b.inverse_cdf(a)),
+        _ => beta_quantile(kf, nf - kf + 1.0, a),
     };
     let hi = match k >= n {
         true => 1.0,
-        false => Beta::new(kf + 1.0, nf - kf).map_or(1.0, |b| b.inverse_cdf(1.0 - a)),
+        false => beta_quantile(kf + 1.0, nf - kf, 1.0 - a),
     };
     (lo, hi)
+}
+
+/// The `q` quantile of Beta(a, b), by bisection on its distribution function (statrs's
+/// regularized incomplete beta): statrs's own `inverse_cdf` is 1e-4 off at Beta(1, 10⁶)'s
+/// tail, which a one-in-a-million study reads. 200 halvings take the interval below 1e-60.
+fn beta_quantile(a: f64, b: f64, q: f64) -> f64 {
+    let (mut lo, mut hi) = (0.0f64, 1.0f64);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if beta_reg(a, b, mid) < q {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
 }
 
 fn passes(s: &Sample, limit_m: f64) -> bool {
@@ -54,7 +70,11 @@ pub fn of(samples: &[Sample], limit_m: f64) -> Exceedance {
         limit_m,
         exceedances: k,
         n,
-        p: if n == 0 { f64::NAN } else { k as f64 / n as f64 },
+        p: if n == 0 {
+            f64::NAN
+        } else {
+            k as f64 / n as f64
+        },
         lo,
         hi,
     }
@@ -92,16 +112,25 @@ mod tests {
             let (lo, hi) = clopper_pearson(0, n);
             let want = 1.0 - 0.025f64.powf(1.0 / n as f64);
             assert_eq!(lo, 0.0);
-            assert!((hi - want).abs() <= 1e-9 * want, "n {n}: {hi} against {want}");
+            assert!(
+                (hi - want).abs() <= 1e-9 * want,
+                "n {n}: {hi} against {want}"
+            );
             let (lo, hi) = clopper_pearson(n, n);
             assert!((lo - 0.025f64.powf(1.0 / n as f64)).abs() < 1e-9 && hi == 1.0);
         }
         // 10 in 1000: the interval of R's binom.test, 0.004805 to 0.018313.
         let (lo, hi) = clopper_pearson(10, 1000);
-        assert!((lo - 0.004_805).abs() < 2e-6 && (hi - 0.018_313).abs() < 2e-6, "{lo} {hi}");
+        assert!(
+            (lo - 0.004_805).abs() < 2e-6 && (hi - 0.018_313).abs() < 2e-6,
+            "{lo} {hi}"
+        );
         // 1 in a million: 2.53e-8 to 5.57e-6.
         let (lo, hi) = clopper_pearson(1, 1_000_000);
-        assert!((lo / 2.532e-8 - 1.0).abs() < 1e-3 && (hi / 5.572e-6 - 1.0).abs() < 1e-3, "{lo} {hi}");
+        assert!(
+            (lo / 2.532e-8 - 1.0).abs() < 1e-3 && (hi / 5.572e-6 - 1.0).abs() < 1e-3,
+            "{lo} {hi}"
+        );
     }
 
     #[test]
@@ -121,10 +150,19 @@ mod tests {
             stop_distance_m: d,
             stop_time_s: 0.0,
         };
-        let samples = [s(100.0, true), s(200.0, true), s(50.0, false), s(300.0, true)];
+        let samples = [
+            s(100.0, true),
+            s(200.0, true),
+            s(50.0, false),
+            s(300.0, true),
+        ];
         let e = of(&samples, 150.0);
         assert_eq!((e.exceedances, e.n, e.p), (3, 4, 0.75));
-        assert_eq!(of(&samples, 1e9).exceedances, 1, "the one that did not stop");
+        assert_eq!(
+            of(&samples, 1e9).exceedances,
+            1,
+            "the one that did not stop"
+        );
         let curve = survival(&[100.0, 200.0, 300.0], 4, 10);
         assert_eq!(curve[0].0, 100.0);
         assert_eq!(curve[0].1, 0.75, "200, 300 and the one that did not stop");

@@ -198,7 +198,11 @@ pub fn render(fig: &Figure, out: &Path) -> Result<(), String> {
     sorted.sort_by(f64::total_cmp);
     let size = (2100, 700);
     match format_of(out)? {
-        Format::Png => draw(BitMapBackend::new(out, size).into_drawing_area(), &sorted, fig),
+        Format::Png => draw(
+            BitMapBackend::new(out, size).into_drawing_area(),
+            &sorted,
+            fig,
+        ),
         Format::Svg => draw(SVGBackend::new(out, size).into_drawing_area(), &sorted, fig),
     }
 }

@@ -13,6 +13,9 @@
 //! own spread instead (`combine`).
 
 use super::montecarlo::{DIMS, MonteCarloError, Sample, Study, mix};
+
+#[cfg(test)]
+mod tests;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -89,8 +92,11 @@ fn normal(rng: &mut fastrand::Rng) -> f64 {
     (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
 }
 
-fn stop_at(study: &Study, z: &[f64; DIMS]) -> Result<f64, MonteCarloError> {
-    study.stop_of(0, study.draw_at(z)).map(|s| g_of(&s))
+/// What a run evaluates: the performance of a point of the standard normal space (the stop
+/// of the study's draw there), and which of its dimensions are drawn.
+pub struct Performance<'a> {
+    pub g: &'a (dyn Fn(&[f64; DIMS]) -> Result<f64, MonteCarloError> + Sync),
+    pub drawn: [bool; DIMS],
 }
 
 /// γ of the indicator {g > b} along the chains (Au & Beck eqs 27-29).
@@ -121,8 +127,7 @@ fn gamma(pop: &Population, b: f64, p: f64) -> f64 {
 
 /// One chain of `len` states from `seed`, each state's stop past `b` (modified Metropolis).
 fn chain(
-    study: &Study,
-    drawn: &[bool; DIMS],
+    perf: &Performance,
     start: ([f64; DIMS], f64),
     b: f64,
     len: usize,
@@ -135,7 +140,7 @@ fn chain(
     states.push((x, gx));
     for _ in 1..len {
         let mut cand = x;
-        for k in (0..DIMS).filter(|k| drawn.get(*k) == Some(&true)) {
+        for k in (0..DIMS).filter(|k| perf.drawn.get(*k) == Some(&true)) {
             let xi = x[k] + normal(&mut rng);
             let ratio = (-(xi * xi - x[k] * x[k]) / 2.0).exp();
             if rng.f64() < ratio.min(1.0) {
@@ -143,7 +148,7 @@ fn chain(
             }
         }
         if cand != x {
-            let gc = stop_at(study, &cand)?;
+            let gc = (perf.g)(&cand)?;
             stops += 1;
             if gc > b {
                 (x, gx) = (cand, gc);
@@ -161,14 +166,14 @@ fn estimate(pop: &Population, limit_m: f64, p_before: f64, cov2: f64) -> Estimat
     let pl = pop.g.iter().filter(|g| **g > limit_m).count() as f64 / n;
     let cov2 = cov2 + (1.0 - pl) / (pl * n) * (1.0 + gamma(pop, limit_m, pl));
     let p = p_before * pl;
-    lognormal(limit_m, p, cov2.sqrt())
+    lognormal(limit_m, p, cov2.sqrt(), 1.96)
 }
 
-/// The 95 % interval of an estimate of c.o.v. `cov`, lognormal.
-fn lognormal(limit_m: f64, p: f64, cov: f64) -> Estimate {
+/// The 95 % interval of an estimate of c.o.v. `cov`, lognormal, at the quantile `q` (1.96).
+fn lognormal(limit_m: f64, p: f64, cov: f64, q: f64) -> Estimate {
     let s = (1.0 + cov * cov).ln().sqrt();
     let (lo, hi) = if p > 0.0 && s.is_finite() {
-        (p * (-1.96 * s).exp(), p * (1.96 * s).exp())
+        (p * (-q * s).exp(), p * (q * s).exp())
     } else {
         (0.0, f64::NAN)
     };
@@ -190,9 +195,26 @@ pub fn run(
     run: u64,
     done: &(dyn Fn(u64) + Sync),
 ) -> Result<Run, MonteCarloError> {
+    let g = |z: &[f64; DIMS]| study.stop_of(0, study.draw_at(z)).map(|s| g_of(&s));
+    let perf = Performance {
+        g: &g,
+        drawn: study.drawn(),
+    };
+    run_on(&perf, set, limits, seed, run, done)
+}
+
+/// Run `run` of subset simulation on `perf` with `seed`.
+pub fn run_on(
+    perf: &Performance,
+    set: &Settings,
+    limits: &[f64],
+    seed: u64,
+    run: u64,
+    done: &(dyn Fn(u64) + Sync),
+) -> Result<Run, MonteCarloError> {
     let n = set.per_level.max(10);
     let seeds = ((n as f64 * set.p0).round() as usize).clamp(1, n - 1);
-    let drawn = study.drawn();
+    let drawn = perf.drawn;
     let base = mix(seed, run);
     let first: Vec<([f64; DIMS], f64)> = (0..n as u64)
         .into_par_iter()
@@ -202,7 +224,7 @@ pub fn run(
             for k in (0..DIMS).filter(|k| drawn[*k]) {
                 z[k] = normal(&mut rng);
             }
-            let g = stop_at(study, &z)?;
+            let g = (perf.g)(&z)?;
             done(1);
             Ok((z, g))
         })
@@ -246,7 +268,7 @@ pub fn run(
                 // The first chains one state longer, so that the level holds N.
                 let len = len + usize::from(c < n - len * seeds);
                 let s = mix(mix(base, level as u64 + 1), c as u64);
-                let r = chain(study, &drawn, (pop.z[i], pop.g[i]), b, len, s)?;
+                let r = chain(perf, (pop.z[i], pop.g[i]), b, len, s)?;
                 done(r.1);
                 Ok(r)
             })
@@ -266,30 +288,34 @@ pub fn run(
     })
 }
 
-/// Runs combined: the mean of their estimates, and an interval from their spread (Student's t
-/// with R − 1 degrees of freedom), or a single run's own.
+/// Runs combined: the mean of their estimates. Its c.o.v. is the larger of the runs' own
+/// (pooled: the variance of a mean of R runs is Σ (δ_r p_r)² / R²) and their spread's (the
+/// standard error over the mean), and its interval lognormal with it; with the spread's, at
+/// Student's t for R − 1 degrees of freedom rather than 1.96, which a few runs need.
 pub fn combine(runs: &[Run], limits: &[f64]) -> Vec<Estimate> {
     use statrs::distribution::{ContinuousCDF, StudentsT};
-    limits
-        .iter()
-        .enumerate()
-        .filter_map(|(k, limit)| {
-            let ps: Vec<f64> = runs.iter().filter_map(|r| r.estimates.get(k)).map(|e| e.p).collect();
-            if let [one] = runs {
-                return one.estimates.get(k).copied();
-            }
-            let r = ps.len() as f64;
-            let mean = ps.iter().sum::<f64>() / r;
-            let sd = (ps.iter().map(|p| (p - mean).powi(2)).sum::<f64>() / (r - 1.0)).sqrt();
-            let se = sd / r.sqrt();
-            let t = StudentsT::new(0.0, 1.0, r - 1.0).map_or(1.96, |t| t.inverse_cdf(0.975));
-            Some(Estimate {
-                limit_m: *limit,
-                p: mean,
-                cov: if mean > 0.0 { se / mean } else { f64::NAN },
-                lo: (mean - t * se).max(0.0),
-                hi: (mean + t * se).min(1.0),
-            })
-        })
-        .collect()
+    let mut out = Vec::with_capacity(limits.len());
+    for (k, limit) in limits.iter().enumerate() {
+        let es: Vec<&Estimate> = runs.iter().filter_map(|r| r.estimates.get(k)).collect();
+        if let [one] = es[..] {
+            out.push(*one);
+            continue;
+        }
+        let r = es.len() as f64;
+        let mean = es.iter().map(|e| e.p).sum::<f64>() / r;
+        if es.is_empty() || mean <= 0.0 {
+            out.push(lognormal(*limit, 0.0, f64::NAN, 1.96));
+            continue;
+        }
+        let within = es.iter().map(|e| (e.cov * e.p).powi(2)).sum::<f64>().sqrt() / r / mean;
+        let var = es.iter().map(|e| (e.p - mean).powi(2)).sum::<f64>() / (r - 1.0);
+        let spread = (var / r).sqrt() / mean;
+        let t = StudentsT::new(0.0, 1.0, r - 1.0).map_or(1.96, |t| t.inverse_cdf(0.975));
+        out.push(if spread >= within {
+            lognormal(*limit, mean, spread, t)
+        } else {
+            lognormal(*limit, mean, within, 1.96)
+        });
+    }
+    out
 }

@@ -7,7 +7,6 @@ mod diff;
 mod eds;
 mod monitor;
 mod montecarlo;
-mod sweep;
 mod node;
 mod node_values;
 mod output;
@@ -17,6 +16,7 @@ mod progress;
 mod replays;
 mod scenario;
 mod simulate;
+mod sweep;
 mod threats;
 mod wire;
 

@@ -154,7 +154,9 @@ fn fingerprint(p: &Params, a: &SweepArgs) -> u64 {
 }
 
 fn run(a: SweepArgs) -> Result<()> {
-    let outs: Vec<_> = (a.out.iter()).map(|p| super::outputs::file("--out", p)).collect();
+    let outs: Vec<_> = (a.out.iter())
+        .map(|p| super::outputs::file("--out", p))
+        .collect();
     super::outputs::check(&outs)?;
     let (shard, shards) = (a.shard.as_deref())
         .map(super::montecarlo::parse_shard)
@@ -218,22 +220,34 @@ fn shard_line(line: &str, path: &Path) -> Result<(String, u64, u64, u64, u64, u6
         ))
     };
     let w: Vec<&str> = line.split_whitespace().collect();
-    let (Some(grid), Some(shard), Some(range), Some(of)) = (w.get(4), w.get(6), w.get(8), w.get(10)) else {
+    let (Some(grid), Some(shard), Some(range), Some(of)) =
+        (w.get(4), w.get(6), w.get(8), w.get(10))
+    else {
         return Err(bad().into());
     };
     let num = |s: &str| s.parse::<u64>().map_err(|_| bad());
     let (i, k) = shard.split_once('/').ok_or_else(bad)?;
     let (from, to) = range.split_once("..").ok_or_else(bad)?;
-    Ok((grid.to_string(), num(i)?, num(k)?, num(from)?, num(to)?, num(of)?))
+    Ok((
+        grid.to_string(),
+        num(i)?,
+        num(k)?,
+        num(from)?,
+        num(to)?,
+        num(of)?,
+    ))
 }
 
 fn merge(a: SweepMergeArgs) -> Result<()> {
     let inputs: Vec<(&str, &Path)> = a.files.iter().map(|p| ("FILES", p.as_path())).collect();
-    let outs: Vec<_> = (a.out.iter()).map(|p| super::outputs::file("--out", p)).collect();
+    let outs: Vec<_> = (a.out.iter())
+        .map(|p| super::outputs::file("--out", p))
+        .collect();
     super::outputs::check_with_inputs(&outs, &inputs)?;
     let mut parts = Vec::new();
     for path in &a.files {
-        let text = super::params::read_at_most(path, "sweep CSV", 1 << 32, "a `sweep --shard` CSV")?;
+        let text =
+            super::params::read_at_most(path, "sweep CSV", 1 << 32, "a `sweep --shard` CSV")?;
         let (first, rest) = text.split_once('\n').unwrap_or((&text, ""));
         let line = shard_line(first, path)?;
         let (head, body) = rest.split_once('\n').unwrap_or((rest, ""));
@@ -249,16 +263,28 @@ fn merge(a: SweepMergeArgs) -> Result<()> {
             return Err(InputError(format!("`{}` is shard {i}/{kk} of another grid (grid {g}, {nn} stops) than the first file's (grid {grid}, {n} stops, {k} shards)", path.display())).into());
         }
         if rows != to - from || !body.is_empty() && !body.ends_with('\n') {
-            return Err(InputError(format!("`{}`: shard {i}/{kk} holds {rows} rows of its {} (cut short?)", path.display(), to - from)).into());
+            return Err(InputError(format!(
+                "`{}`: shard {i}/{kk} holds {rows} rows of its {} (cut short?)",
+                path.display(),
+                to - from
+            ))
+            .into());
         }
     }
     let have: Vec<u64> = parts.iter().map(|p| p.0.1).collect();
     if let Some(w) = have.windows(2).find(|w| w[0] == w[1]) {
         return Err(InputError(format!("shard {}/{k} is in two of the files", w[0])).into());
     }
-    let missing: Vec<String> = (1..=k).filter(|i| !have.contains(i)).map(|i| format!("{i}/{k}")).collect();
+    let missing: Vec<String> = (1..=k)
+        .filter(|i| !have.contains(i))
+        .map(|i| format!("{i}/{k}"))
+        .collect();
     if !missing.is_empty() {
-        return Err(InputError(format!("shard {} missing: run it again with --shard and the same options", missing.join(", "))).into());
+        return Err(InputError(format!(
+            "shard {} missing: run it again with --shard and the same options",
+            missing.join(", ")
+        ))
+        .into());
     }
     let mut out = format!("{head}\n").into_bytes();
     for (_, _, body, _) in &parts {

@@ -36,6 +36,10 @@ fn every_option_of_every_command_has_a_row() {
         &["sweep"],
         &["montecarlo"],
         &["montecarlo", "merge"],
+        &["montecarlo", "rare"],
+        &["montecarlo", "rare-merge"],
+        &["sweep", "merge"],
+        &["eds"],
         &["threats"],
     ];
     let mut missing = Vec::new();

@@ -82,8 +82,14 @@ pub struct Outputs {
 
 /// Limits in metres: each finite and above 0.
 pub(crate) fn parse_limits(limits: &[f64]) -> Result<()> {
-    match limits.iter().find(|d| !(d.is_finite() && **d > 0.0 && **d <= 1e6)) {
-        Some(d) => Err(InputError(format!("--limit-m {d}: expected a distance above 0 and at most 1000000 m")).into()),
+    match limits
+        .iter()
+        .find(|d| !(d.is_finite() && **d > 0.0 && **d <= 1e6))
+    {
+        Some(d) => Err(InputError(format!(
+            "--limit-m {d}: expected a distance above 0 and at most 1000000 m"
+        ))
+        .into()),
         None => Ok(()),
     }
 }
@@ -253,7 +259,12 @@ fn merge(a: MergeArgs) -> Result<()> {
     if let Some(path) = &a.to.out {
         write_draws(path, &Header { shard: (1, 1), ..h }, &all)?;
     }
-    finish(&all, &format!("{} files merged", a.files.len()), false, &a.to)
+    finish(
+        &all,
+        &format!("{} files merged", a.files.len()),
+        false,
+        &a.to,
+    )
 }
 
 fn finish(samples: &[Sample], name: &str, partial: bool, to: &Outputs) -> Result<()> {
@@ -289,7 +300,13 @@ fn finish(samples: &[Sample], name: &str, partial: bool, to: &Outputs) -> Result
         let ext = super::outputs::figure_ext(path);
         let file = super::output::create_with_suffix(path, "figure", &format!(".{ext}"))?;
         let n = samples.len() as u64;
-        let fig = emu_brake::analysis::mcplot::Figure { distances: &d, n, report: &r, limits: &exceed, title: name };
+        let fig = emu_brake::analysis::mcplot::Figure {
+            distances: &d,
+            n,
+            report: &r,
+            limits: &exceed,
+            title: name,
+        };
         emu_brake::analysis::mcplot::render(&fig, file.working_path()).map_err(|e| {
             anyhow::anyhow!(
                 "writing `{}`: {}",

@@ -89,9 +89,17 @@ fn check(a: &RareArgs) -> Result<Settings> {
 
 pub fn rare(a: RareArgs) -> Result<()> {
     let set = check(&a)?;
-    let (shard, shards) = a.shard.as_deref().map(parse_shard).transpose()?.unwrap_or((0, 1));
+    let (shard, shards) = a
+        .shard
+        .as_deref()
+        .map(parse_shard)
+        .transpose()?
+        .unwrap_or((0, 1));
     if let Some(out) = &a.out {
-        super::super::outputs::check_with_inputs(&[super::super::outputs::file("--out", out)], &[])?;
+        super::super::outputs::check_with_inputs(
+            &[super::super::outputs::file("--out", out)],
+            &[],
+        )?;
     }
     let mut base = resolve(&a.params)?;
     if let Some(path) = &a.study {
@@ -100,7 +108,11 @@ pub fn rare(a: RareArgs) -> Result<()> {
     if base.montecarlo.is_empty() {
         return Err(InputError("no distributions: give `[montecarlo]` in the parameter file or --study FILE (docs/montecarlo.md)".into()).into());
     }
-    let s = Study { base, seed: a.seed, n: a.runs };
+    let s = Study {
+        base,
+        seed: a.seed,
+        n: a.runs,
+    };
     s.stop(0)?;
     let runs = montecarlo::shard(shard, shards, a.runs);
     let name = format!(
@@ -110,10 +122,16 @@ pub fn rare(a: RareArgs) -> Result<()> {
         s.base.run.level,
         s.base.run.v0_kmh
     );
-    eprintln!("montecarlo rare: runs {}..{} of {} (seed {}), N = {} a level, p0 = {}", runs.start, runs.end, a.runs, a.seed, set.per_level, set.p0);
+    eprintln!(
+        "montecarlo rare: runs {}..{} of {} (seed {}), N = {} a level, p0 = {}",
+        runs.start, runs.end, a.runs, a.seed, set.per_level, set.p0
+    );
     // About N a level and 1 + log10(1/P) levels: the progress's estimate.
     let deepest = 2 + (1.0 / a.p0).log10().recip().ceil() as usize * 6;
-    let progress = Progress::new("montecarlo rare", runs.clone().count() * set.per_level * deepest);
+    let progress = Progress::new(
+        "montecarlo rare",
+        runs.clone().count() * set.per_level * deepest,
+    );
     let mut done = Vec::new();
     for r in runs {
         let tick = |k: u64| (0..k).for_each(|_| progress.inc());
@@ -142,14 +160,28 @@ pub fn rare(a: RareArgs) -> Result<()> {
 pub fn merge(a: RareMergeArgs) -> Result<()> {
     let mut parts: Vec<Part> = Vec::new();
     for path in &a.files {
-        let text = super::super::params::read_at_most(path, "runs JSON", 1 << 28, "a montecarlo rare --out file")?;
+        let text = super::super::params::read_at_most(
+            path,
+            "runs JSON",
+            1 << 28,
+            "a montecarlo rare --out file",
+        )?;
         let p: Part = serde_json::from_str(&text).map_err(|e| {
-            InputError(format!("`{}`: {e}; expected a `montecarlo rare --out` file", path.display()))
+            InputError(format!(
+                "`{}`: {e}; expected a `montecarlo rare --out` file",
+                path.display()
+            ))
         })?;
         if let Some(f) = parts.first()
-            && (&f.study, f.seed, f.runs, &f.limits, f.settings) != (&p.study, p.seed, p.runs, &p.limits, p.settings)
+            && (&f.study, f.seed, f.runs, &f.limits, f.settings)
+                != (&p.study, p.seed, p.runs, &p.limits, p.settings)
         {
-            return Err(InputError(format!("`{}` is another study or other settings than `{}`'s", path.display(), a.files[0].display())).into());
+            return Err(InputError(format!(
+                "`{}` is another study or other settings than `{}`'s",
+                path.display(),
+                a.files[0].display()
+            ))
+            .into());
         }
         parts.push(p);
     }
@@ -162,10 +194,16 @@ pub fn merge(a: RareMergeArgs) -> Result<()> {
     }
     all.done.sort_by_key(|r| r.run);
     if let Some(w) = all.done.windows(2).find(|w| w[0].run == w[1].run) {
-        return Err(InputError(format!("run {} is in two of the files: a shard given twice?", w[0].run)).into());
+        return Err(InputError(format!(
+            "run {} is in two of the files: a shard given twice?",
+            w[0].run
+        ))
+        .into());
     }
     let missing: Vec<String> = (0..shards)
-        .filter(|k| montecarlo::shard(*k, shards, all.runs).any(|r| !all.done.iter().any(|d| d.run == r)))
+        .filter(|k| {
+            montecarlo::shard(*k, shards, all.runs).any(|r| !all.done.iter().any(|d| d.run == r))
+        })
         .map(|k| format!("{}/{shards}", k + 1))
         .collect();
     if !missing.is_empty() {
@@ -186,15 +224,44 @@ fn report(p: &Part, partial: bool, json: bool) -> Result<()> {
         }));
     }
     let mut out = std::io::stdout().lock();
-    let of = if partial { " (this shard only: merge the shards for the study)" } else { "" };
-    writeln!(out, "{}: subset simulation, {} runs of N = {} a level, p0 = {}: {stops} stops{of}", p.name, p.done.len(), p.settings.per_level, p.settings.p0)?;
-    let how = if p.done.len() > 1 { "from the runs' spread" } else { "lognormal, the run's own c.o.v." };
+    let of = if partial {
+        " (this shard only: merge the shards for the study)"
+    } else {
+        ""
+    };
+    writeln!(
+        out,
+        "{}: subset simulation, {} runs of N = {} a level, p0 = {}: {stops} stops{of}",
+        p.name,
+        p.done.len(),
+        p.settings.per_level,
+        p.settings.p0
+    )?;
+    let how = if p.done.len() > 1 {
+        "from the runs' spread"
+    } else {
+        "lognormal, the run's own c.o.v."
+    };
     for e in &combined {
-        writeln!(out, "P(stop > {:.1} m) = {:.3e}, c.o.v. {:.2}; 95 % interval {:.3e} to {:.3e} ({how})", e.limit_m, e.p, e.cov, e.lo, e.hi)?;
+        writeln!(
+            out,
+            "P(stop > {:.1} m) = {:.3e}, c.o.v. {:.2}; 95 % interval {:.3e} to {:.3e} ({how})",
+            e.limit_m, e.p, e.cov, e.lo, e.hi
+        )?;
     }
     for r in &p.done {
-        let b: Vec<String> = r.levels.iter().map(|l| format!("{:.1}", l.threshold_m)).collect();
-        writeln!(out, "run {}: {} stops, thresholds {} m", r.run, r.stops, b.join(", "))?;
+        let b: Vec<String> = r
+            .levels
+            .iter()
+            .map(|l| format!("{:.1}", l.threshold_m))
+            .collect();
+        writeln!(
+            out,
+            "run {}: {} stops, thresholds {} m",
+            r.run,
+            r.stops,
+            b.join(", ")
+        )?;
     }
     Ok(())
 }
