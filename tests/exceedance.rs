@@ -47,15 +47,22 @@ fn the_exceedances_are_the_draws_past_the_limit_with_their_exact_interval() {
         o,
     ];
     let j = json(&study(&["montecarlo"], &more));
-    let (head, rows) = common::read_csv(&out);
-    let col = |name: &str| head.iter().position(|h| h == name).unwrap();
+    // The draws' file: a comment line naming the study, then a header, `stopped` true/false.
+    let body = std::fs::read_to_string(&out).unwrap();
+    let mut lines = body.lines().filter(|l| !l.starts_with('#'));
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| head.iter().position(|h| *h == name).unwrap();
     let (dist, stopped) = (col("stop_distance_m"), col("stopped"));
+    let rows: Vec<(bool, f64)> = lines
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            (f[stopped] == "true", f[dist].parse().unwrap())
+        })
+        .collect();
+    assert_eq!(rows.len(), 3000);
     for (k, limit) in [1700.0, 1950.0].iter().enumerate() {
         let e = &j["exceedance"][k];
-        let past = rows
-            .iter()
-            .filter(|r| r[stopped] == 0.0 || r[dist] > *limit)
-            .count();
+        let past = rows.iter().filter(|(s, d)| !s || d > limit).count();
         assert_eq!(e["exceedances"], past as u64, "{e}");
         assert_eq!(e["n"], 3000);
         let (p, lo, hi) = (

@@ -125,14 +125,19 @@ fn gamma(pop: &Population, b: f64, p: f64) -> f64 {
     gamma.max(0.0)
 }
 
+/// A point of the standard-normal space and its stop distance.
+type State = ([f64; DIMS], f64);
+/// A chain's states and the stops it ran.
+type Chain = (Vec<State>, u64);
+
 /// One chain of `len` states from `seed`, each state's stop past `b` (modified Metropolis).
 fn chain(
     perf: &Performance,
-    start: ([f64; DIMS], f64),
+    start: State,
     b: f64,
     len: usize,
     rng_seed: u64,
-) -> Result<(Vec<([f64; DIMS], f64)>, u64), MonteCarloError> {
+) -> Result<Chain, MonteCarloError> {
     let mut rng = fastrand::Rng::with_seed(rng_seed);
     let mut states = Vec::with_capacity(len);
     let (mut x, mut gx) = start;
@@ -216,7 +221,7 @@ pub fn run_on(
     let seeds = ((n as f64 * set.p0).round() as usize).clamp(1, n - 1);
     let drawn = perf.drawn;
     let base = mix(seed, run);
-    let first: Vec<([f64; DIMS], f64)> = (0..n as u64)
+    let first: Vec<State> = (0..n as u64)
         .into_par_iter()
         .map(|j| {
             let mut rng = fastrand::Rng::with_seed(mix(base, j));
@@ -261,7 +266,7 @@ pub fn run_on(
         }
         (p_before, cov2) = (p_before * p, cov2 + cov * cov);
         let len = n / seeds;
-        let grown: Vec<(Vec<([f64; DIMS], f64)>, u64)> = order[..seeds]
+        let grown: Vec<Chain> = order[..seeds]
             .par_iter()
             .enumerate()
             .map(|(c, &i)| {

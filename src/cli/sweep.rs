@@ -177,9 +177,12 @@ fn run(a: SweepArgs) -> Result<()> {
     let slice = emu_brake::analysis::montecarlo::shard(shard, shards, n as u64);
     let slice = slice.start as usize..slice.end as usize;
     // Said once the whole grid is known good, and before the first stop runs.
+    let share = match a.shard {
+        Some(_) => format!("{} of {n}", slice.len()),
+        None => n.to_string(),
+    };
     eprintln!(
-        "sweep: {} of {n} stops ({} consists × {} levels × {} speeds × {} loads) on {} threads",
-        slice.len(),
+        "sweep: {share} stops ({} consists × {} levels × {} speeds × {} loads) on {} threads",
         grid.consists.len(),
         grid.levels.len(),
         grid.v0_kmh.len(),

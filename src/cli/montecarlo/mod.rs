@@ -381,8 +381,7 @@ fn print_report(r: &Report, name: &str, partial: bool) -> Result<()> {
     Ok(())
 }
 
-/// Which of the study's shards are not all in the files (as the first file's `--shard` cut
-/// the draws), to run again.
+/// The shards (as the first file's `--shard` cut the draws) not all in the files.
 fn missing_shards(all: &[Sample], h: &Header) -> String {
     let k = h.shard.1;
     let have = |i: u64| all.binary_search_by_key(&i, |s| s.i).is_ok();
