@@ -76,7 +76,7 @@ enum Command {
     Sweep(sweep::SweepCommand),
     /// A seeded Monte-Carlo study of stopping distances on every core (`montecarlo merge`
     /// joins a study's shards).
-    Montecarlo(montecarlo::MonteCarloArgs),
+    Montecarlo(Box<montecarlo::MonteCarloArgs>),
     /// The EN 50159 campaign: seven threats against each protected message, on the virtual bus.
     Threats(threats::ThreatsArgs),
     /// Write each node's CANopen EDS (CiA 306), from the table its SDO server answers from.
@@ -185,7 +185,7 @@ pub fn main() -> Result<()> {
         Command::Scenario(a) => scenario::scenario(a),
         Command::Plot(a) => analysis::plot(a),
         Command::Sweep(a) => sweep::sweep(a),
-        Command::Montecarlo(a) => montecarlo::montecarlo(a),
+        Command::Montecarlo(a) => montecarlo::montecarlo(*a),
         Command::Threats(a) => threats::threats(a),
         Command::Eds(a) => eds::eds(a),
     }
