@@ -2,7 +2,8 @@
 # The test tiers (README, "Test tiers"):
 #   scripts/test.sh quick   debug build: the unit tests and the fast integration tests
 #   scripts/test.sh         the full suite, what CI runs: formatting, the size rule, clippy,
-#                           every cargo test, pytest, the vcan suite and the 60 s soak
+#                           every cargo test, pytest, the Slurm test, the vcan suite and the
+#                           60 s soak
 #   scripts/test.sh vm      the vcan suite alone (on vcan0, or in the QEMU guest)
 #   scripts/test.sh soak    the 60 s soak alone
 # In the full suite the vcan suite runs beside clippy, the other tests and the soak (its guest
@@ -109,6 +110,10 @@ cargo test --locked --release --no-fail-fast
 took "cargo test"
 echo "== python: python-can 4.6.1 against the node's ASC and BLF; a rig's pytest over JUnit"
 EMU_BRAKE_BIN="$PWD/target/release/emu-brake" "$EMU_BRAKE_PYTHON" -m pytest -q tests/python
+took "pytest"
+echo "== Slurm: a 4-task array and its merge for each kind of study, a lost shard resumed"
+EMU_BRAKE="$PWD/target/release/emu-brake" scripts/slurm/test.sh
+took "the Slurm test"
 echo "== waiting for the soak (its output: $soak_log)"
 soak_rc=0
 wait "$soak_pid" || soak_rc=$?
