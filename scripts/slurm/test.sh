@@ -29,7 +29,7 @@ figures() { python3 -c 'import json, sys; r = json.load(open(sys.argv[1])); r.po
 r1=(--preset r1 --level 7N --v0 200 --study scripts/montecarlo-r1.toml)
 
 # A Monte-Carlo study with an exceedance, in 4 shards.
-mc=(montecarlo "${r1[@]}" --n 4000 --seed 11 --limit-m 1400 --limit-m 1500)
+mc=(montecarlo "${r1[@]}" --n 4000 --seed 11 --limit-m 1700 --limit-m 1950)
 scripts/slurm/submit.sh montecarlo 4 "$tmp/mc" --wait -- "${mc[@]:1}"
 "$bin" "${mc[@]}" --json > "$tmp/mc-one.json" 2>/dev/null
 # The one process names itself; the merge names its files: compare the figures.
@@ -49,7 +49,7 @@ figures "$tmp/mc/report.json" > "$tmp/mc-resumed.json"
 same "montecarlo after --resume" "$tmp/mc-resumed.json" "$tmp/mc-one-figures.json"
 
 # Subset simulation, 4 runs in 4 shards.
-rare=("${r1[@]}" --limit-m 1400 --per-level 200 --runs 4 --seed 5)
+rare=("${r1[@]}" --limit-m 1950 --per-level 200 --runs 4 --seed 5)
 scripts/slurm/submit.sh rare 4 "$tmp/rare" --wait -- "${rare[@]}"
 "$bin" montecarlo rare "${rare[@]}" --json > "$tmp/rare-one.json" 2>/dev/null
 same "montecarlo rare" "$tmp/rare/report.json" "$tmp/rare-one.json"

@@ -81,15 +81,23 @@ pub fn of(samples: &[Sample], limit_m: f64) -> Exceedance {
 }
 
 /// The survival curve of sorted stopping distances of `n` draws: (d, P(stop > d), its
-/// interval) at up to `points` distances, from the shortest stop to the longest.
+/// interval) at about `points` distances evenly by rank, and as many again in the tail, the
+/// k-th longest stop for k growing by 5 % (a log scale's tail is where the curve is read).
 pub fn survival(sorted: &[f64], n: u64, points: usize) -> Vec<(f64, f64, f64, f64)> {
     let m = sorted.len();
     let step = (m / points.max(1)).max(1);
     // The stops that did not stop pass every distance.
     let never = n.saturating_sub(m as u64);
-    (0..m)
-        .step_by(step)
-        .chain((m > 0).then(|| m - 1))
+    let mut tail = Vec::new();
+    let mut k = 1.0f64;
+    while (k as usize) <= m && tail.len() < points.max(1) {
+        tail.push(m - k as usize);
+        k = (k * 1.05).max(k + 1.0);
+    }
+    let mut at: Vec<usize> = (0..m).step_by(step).chain(tail).collect();
+    at.sort_unstable();
+    at.dedup();
+    at.into_iter()
         .filter_map(|i| {
             let d = *sorted.get(i)?;
             // Stops longer than d: past the last of the ties at d.
@@ -167,5 +175,18 @@ mod tests {
         assert_eq!(curve[0].0, 100.0);
         assert_eq!(curve[0].1, 0.75, "200, 300 and the one that did not stop");
         assert_eq!(curve.last().unwrap().1, 0.25);
+        // The tail is drawn stop by stop: 10 points evenly, and the 10 longest stops each.
+        let d: Vec<f64> = (0..100_000).map(f64::from).collect();
+        let curve = survival(&d, 100_000, 10);
+        for k in 1..=10 {
+            let want = 100_000.0 - k as f64;
+            assert!(curve.iter().any(|p| p.0 == want), "the {k}-th longest stop");
+        }
+        assert!(
+            curve
+                .windows(2)
+                .all(|w| w[0].0 < w[1].0 && w[0].1 >= w[1].1)
+        );
+        assert!(curve.len() <= 20, "{} points", curve.len());
     }
 }

@@ -126,8 +126,14 @@ fn survival_panel<DB: DrawingBackend>(
         .label_style(("sans-serif", 13))
         .draw()
         .map_err(e)?;
+    // A log scale has no 0: each line ends where its value does (past the longest stop the
+    // estimate and the lower bound are 0; the upper bound goes on).
     let band = |f: fn(&(f64, f64, f64, f64)) -> f64| -> Vec<(f64, f64)> {
-        curve.iter().map(|p| (p.0, f(p).max(floor))).collect()
+        curve
+            .iter()
+            .filter(|p| f(p) > 0.0)
+            .map(|p| (p.0, f(p).max(floor)))
+            .collect()
     };
     for side in [band(|p| p.2), band(|p| p.3)] {
         c.draw_series(LineSeries::new(side, BLUE.mix(0.5).stroke_width(1)))
@@ -135,16 +141,18 @@ fn survival_panel<DB: DrawingBackend>(
     }
     c.draw_series(LineSeries::new(band(|p| p.1), BLACK.stroke_width(2)))
         .map_err(e)?;
-    for l in limits {
+    for (j, l) in limits.iter().enumerate() {
         c.draw_series(LineSeries::new(
             [(l.limit_m, floor), (l.limit_m, 1.0)],
             RED.stroke_width(1),
         ))
         .map_err(e)?;
-        let label = format!("{:.0} m: {:.1e}", l.limit_m, l.p);
+        let label = format!(" {:.0} m: {:.1e} ({} stops)", l.limit_m, l.p, l.exceedances);
+        // Each label a step lower than the last, so that near limits do not overwrite.
+        let y = (0.5 * 0.3f64.powi(j as i32)).max(floor);
         c.draw_series(std::iter::once(Text::new(
             label,
-            (l.limit_m, 0.5),
+            (l.limit_m, y),
             ("sans-serif", 12),
         )))
         .map_err(e)?;

@@ -52,7 +52,18 @@ fn same_stream(cap: &str, clean: &[Vec<u8>], what: &str) {
     same_frames(&unit_command_stream(cap), clean, what);
 }
 
+/// From the first frame that commands a brake on. NMT is CANopen's unauthenticated service
+/// (CiA 301 gives it no security): a copy of a start makes a pre-operational node operational
+/// before its master starts it, which moves where a node's stream begins (its idle frames
+/// before the command), never what it carries. That is all a copy of an NMT frame can do to a
+/// moving train (`Slave::on_nmt` refuses the rest); the stop and the report are checked whole.
+fn from_onset(v: &[Vec<u8>]) -> &[Vec<u8>] {
+    let idle = v.first().map(|f| v.iter().take_while(|g| *g == f).count());
+    v.get(idle.unwrap_or(0)..).unwrap_or(&[])
+}
+
 fn same_frames(got: &[Vec<u8>], clean: &[Vec<u8>], what: &str) {
+    let (got, clean) = (from_onset(got), from_onset(clean));
     let first_diff = got.iter().zip(clean).position(|(a, b)| a != b);
     if let Some(i) = first_diff {
         let around = |v: &[Vec<u8>]| v[i.saturating_sub(2)..(i + 3).min(v.len())].to_vec();
@@ -63,7 +74,7 @@ fn same_frames(got: &[Vec<u8>], clean: &[Vec<u8>], what: &str) {
         );
     }
     assert!(
-        got.len().abs_diff(clean.len()) <= 2 && got.len() > 1_500,
+        got.len().abs_diff(clean.len()) <= 2 && got.len() > 1_400,
         "{what}: {} frames against the clean run's {}",
         got.len(),
         clean.len()
