@@ -6,6 +6,7 @@
 use super::exceedance::{Exceedance, survival};
 use super::montecarlo::Report;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 use std::path::Path;
 
 const BINS: usize = 60;
@@ -147,15 +148,23 @@ fn survival_panel<DB: DrawingBackend>(
             RED.stroke_width(1),
         ))
         .map_err(e)?;
-        let label = format!(" {:.0} m: {:.1e} ({} stops)", l.limit_m, l.p, l.exceedances);
-        // Each label a step lower than the last, so that near limits do not overwrite.
+        // Each label a step lower than the last, so that near limits do not overwrite, and
+        // left of its line in the right half, so that it stays in the panel.
         let y = (0.5 * 0.3f64.powi(j as i32)).max(floor);
-        c.draw_series(std::iter::once(Text::new(
-            label,
-            (l.limit_m, y),
-            ("sans-serif", 12),
-        )))
-        .map_err(e)?;
+        let right = l.limit_m > lo + 0.5 * (xhi - lo);
+        let (label, h) = match right {
+            true => (
+                format!("{:.0} m: {:.1e} ({} stops) ", l.limit_m, l.p, l.exceedances),
+                HPos::Right,
+            ),
+            false => (
+                format!(" {:.0} m: {:.1e} ({} stops)", l.limit_m, l.p, l.exceedances),
+                HPos::Left,
+            ),
+        };
+        let style = TextStyle::from(("sans-serif", 12)).pos(Pos::new(h, VPos::Center));
+        c.draw_series(std::iter::once(Text::new(label, (l.limit_m, y), style)))
+            .map_err(e)?;
     }
     Ok(())
 }

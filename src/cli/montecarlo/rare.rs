@@ -238,11 +238,22 @@ fn report(p: &Part, partial: bool, json: bool) -> Result<()> {
         p.settings.p0
     )?;
     let how = if p.done.len() > 1 {
-        "from the runs' spread"
+        "of the runs: their spread or their own c.o.v., the larger"
     } else {
         "lognormal, the run's own c.o.v."
     };
+    let deepest = p.done.iter().map(|r| r.levels.len()).max().unwrap_or(0);
     for e in &combined {
+        if e.p <= 0.0 {
+            // No run's levels reached it: say how deep they went, not a c.o.v. of nothing.
+            writeln!(
+                out,
+                "P(stop > {:.1} m): not reached in {deepest} levels (P below about {:.0e}, or past the longest stop the study can make)",
+                e.limit_m,
+                p.settings.p0.powi(deepest as i32)
+            )?;
+            continue;
+        }
         writeln!(
             out,
             "P(stop > {:.1} m) = {:.3e}, c.o.v. {:.2}; 95 % interval {:.3e} to {:.3e} ({how})",
