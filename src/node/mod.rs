@@ -20,6 +20,7 @@ mod feedback;
 pub mod handover;
 pub mod heartbeat;
 pub mod ids;
+pub mod inauguration;
 pub mod keys;
 pub mod liveness;
 pub mod lockstep;
