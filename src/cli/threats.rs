@@ -18,6 +18,7 @@ use emu_brake::shell::report::RunReport;
 use emu_brake::shell::run::run_blocking;
 use emu_brake::wire::threat::{Attack, Threat};
 use emu_brake::wire::{MessageDef, e2e, sig};
+use rayon::prelude::*;
 use serde::Serialize;
 use std::io::Write;
 use std::sync::Arc;
@@ -243,34 +244,39 @@ pub fn threats(a: ThreatsArgs) -> Result<()> {
         o
     };
     let clean = clean_stop(&model, options(None), p.run.t_max_s, a.at)?;
-    let mut rows = Vec::new();
     let progress = !a.json && std::io::IsTerminal::is_terminal(&std::io::stderr());
     let threats = if threat_rows { &Threat::ALL[..] } else { &[] };
-    for (i, &threat) in threats.iter().enumerate() {
-        for (j, t) in targets.iter().enumerate() {
+    let cells: Vec<(usize, Threat, usize, &Target)> = threats
+        .iter()
+        .enumerate()
+        .flat_map(|(i, &th)| targets.iter().enumerate().map(move |(j, t)| (i, th, j, t)))
+        .collect();
+    // Each row is a run of its own on the virtual clock (the same whichever thread runs it): on
+    // every core, in the matrix's order.
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let mut rows = cells
+        .par_iter()
+        .map(|&(i, threat, j, t)| {
             let att = attack(threat, t, a.at, tick_s, (i * 16 + j) as u64 + 1);
             let r = run_blocking(model.clone(), options(Some(att))).map_err(run_error)?;
             let r = completed(r, || {
                 format!("the run of {} on {}", threat.name(), t.msg.name)
             })?;
             let from_s = att.from_us as f64 / 1e6;
-            rows.push(row_of(
+            let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+            if progress {
+                eprint!("\rthreats: {n} of {}", cells.len());
+            }
+            Ok(row_of(
                 threat.name(),
                 t.msg.name,
                 from_s,
                 &r,
                 &clean,
                 tick_s,
-            ));
-            if progress {
-                eprint!(
-                    "\rthreats: {} of {}",
-                    rows.len(),
-                    Threat::ALL.len() * targets.len()
-                );
-            }
-        }
-    }
+            ))
+        })
+        .collect::<Result<Vec<Row>>>()?;
     if replay_rows {
         rows.extend(super::replays::rows(&model, &options(None), &clean, a.at)?);
     }
