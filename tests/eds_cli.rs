@@ -29,7 +29,8 @@ for f in sorted(glob.glob(sys.argv[1] + "/*.eds")):
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let got = String::from_utf8_lossy(&o.stdout);
-    // The 7 common objects (0x3000, the node's parameters, among them), the 4 dummy types the
+    // The 7 common objects (0x3000, the node's parameters, among them; an EBCU's unit, 0x2200,
+    // beside them), the 4 dummy types the
     // mappings use, and for each PDO a live object, a communication and a mapping object. TPDOs: the CCU's BrakeCommand and NodeStatus; the
     // vehicle's motion, status and its 2 units' rails; the desk's command; EBCU02's unit
     // command, status and its 3 cars' status; a TCU's feedback and status. RPDOs: what each
@@ -38,7 +39,7 @@ for f in sorted(glob.glob(sys.argv[1] + "/*.eds")):
         ("CCU.eds", 1, 1, 7 + 4 + 3 * (2 + 9)),
         ("vehicle.eds", 2, 2, 7 + 4 + 3 * (4 + 6)),
         ("driver.eds", 3, 3, 7 + 4 + 3 * (1 + 1)),
-        ("EBCU02.eds", 17, 4, 7 + 4 + 3 * (5 + 4)),
+        ("EBCU02.eds", 17, 4, 7 + 1 + 4 + 3 * (5 + 4)),
         ("TCU04.eds", 35, 5, 7 + 4 + 3 * (2 + 2)),
     ] {
         let name = file.trim_end_matches(".eds");

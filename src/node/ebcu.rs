@@ -10,14 +10,17 @@
 //! is taken to have achieved it: the wire cannot tell the two apart. When the request the TCU is
 //! carrying out now is below what it last reported, the lower one is blended.
 
+use super::canopen::own::{Own, UnitObjects};
+use super::canopen::sdo::Value;
 use super::feedback::{self, MotorCar};
+use super::formation::Place;
 use super::heartbeat::Cadence;
 use super::liveness::Passed;
 use super::rail::RailIn;
 use super::role::{NodeConfig, NodeError, Received, Role, RoleCore, RoleId, Tick, role_core};
 use super::{Cause, Heartbeat, Link, NodeState, Values, Watched, fault_bits, ids, sum_counts};
 use crate::model::Model;
-use crate::model::consist::CarKind;
+use crate::model::consist::{CarKind, MAX_CARS_PER_UNIT, Unit};
 use crate::model::curves::BrakeLevel;
 use crate::model::dynamics::Response;
 use crate::model::unit::{self, Electric, UnitBuffers, UnitCars, UnitCommand};
@@ -57,8 +60,21 @@ pub struct Ebcu {
 }
 
 impl Ebcu {
-    /// The EBCU of `unit` (1-based).
+    /// The EBCU of `unit` (1-based), in the slot of its position.
     pub fn new(cfg: &NodeConfig, unit: usize) -> Result<Self, NodeError> {
+        let place = super::formation::fixed(&cfg.model.consist)
+            .get(unit.wrapping_sub(1))
+            .copied();
+        let place = place.ok_or_else(|| NodeError::NoSuchInstance {
+            what: "unit",
+            index: unit,
+            consist: cfg.model.consist.to_string(),
+        })?;
+        Self::placed(cfg, unit, place)
+    }
+
+    /// The EBCU of the model's `unit` (1-based) at `place` on the wire.
+    pub fn placed(cfg: &NodeConfig, unit: usize, place: Place) -> Result<Self, NodeError> {
         let c = &cfg.model.consist;
         let u = c
             .units()
@@ -70,8 +86,8 @@ impl Ebcu {
             })?;
         let mut motors = Vec::new();
         let mut status_msgs = Vec::new();
-        for (slot, car) in u.cars().enumerate() {
-            let n = car + 1;
+        for slot in 0..u.len() {
+            let n = place.car(slot);
             let status = ids::message(ids::car_status(n), &format!("CarBrakeStatus of car {n}"))?;
             status_msgs.push((status, Cadence::of(status, cfg.tick_us())));
             if u.kinds.get(slot) == Some(&CarKind::Motor) {
@@ -86,8 +102,8 @@ impl Ebcu {
             }
         }
         let m = &cfg.model;
-        let id = RoleId::Ebcu(unit);
-        Ok(Self {
+        let id = RoleId::Ebcu(place.slot);
+        let mut ebcu = Self {
             core: RoleCore::new(
                 id,
                 Some(Heartbeat::new(
@@ -97,8 +113,8 @@ impl Ebcu {
                 )?),
                 cfg,
             ),
-            unit,
-            first_car: u.first,
+            unit: place.slot,
+            first_car: place.first_car - 1,
             kinds: u.kinds.clone(),
             mass: m
                 .mass_dyn_kg
@@ -115,8 +131,8 @@ impl Ebcu {
             ),
             motors,
             unit_msg: ids::message(
-                ids::unit_command(unit),
-                &format!("UnitBrakeCommand of unit {unit}"),
+                ids::unit_command(place.slot),
+                &format!("UnitBrakeCommand of unit slot {}", place.slot),
             )?,
             status_msgs,
             response: Response::new(cfg.tick_s, m.tau_s, m.t1_s, m.t2_s),
@@ -130,9 +146,27 @@ impl Ebcu {
             delay: cfg.feedback_delay_ticks.clamp(0, 7),
             buf: UnitBuffers::new(u.len()),
             faults: 0,
-            rail: RailIn::for_unit(cfg, unit)?,
+            rail: RailIn::for_unit(cfg, place.slot)?,
             model: cfg.model.clone(),
-        })
+        };
+        ebcu.describe(u, place);
+        Ok(ebcu)
+    }
+
+    /// Its unit's self-description in its dictionary (0x2200), which the CCU reads.
+    fn describe(&mut self, u: &Unit, place: Place) {
+        let kind: String = u.kinds.iter().map(|k| k.letter()).collect();
+        let mut mass_g = [0u32; MAX_CARS_PER_UNIT];
+        for (g, kg) in mass_g.iter_mut().zip(&self.mass) {
+            *g = (kg * 1000.0).round().clamp(0.0, f64::from(u32::MAX)) as u32;
+        }
+        if let Some(co) = &mut self.core.co {
+            co.describe(Own::Unit(UnitObjects {
+                kind: Value::of(kind.as_bytes()).unwrap_or_default(),
+                first_car: u8::try_from(place.first_car).unwrap_or(0),
+                mass_g,
+            }));
+        }
     }
 
     /// The level this unit brakes at now.

@@ -1,7 +1,7 @@
-//! Inauguration (issue 31, its pure core; the CCU does not run it yet): the train forms itself
-//! from the units on the bus. The CCU's task hands it what the bus said — a unit's EBCU booted,
-//! described itself (its kind string and its identity's serial number, read by SDO), one of its
-//! TCUs was heard, it fell silent — and, at each tick, whether the train stands. It answers with
+//! Inauguration (issue 31): the train forms itself from the units on the bus. The CCU hands it
+//! what the bus said — a unit's EBCU booted, described itself (its kind, first car slot and
+//! masses, read by SDO: `canopen::own`), a TCU was heard or fell silent, two servers answered
+//! as one node, a unit fell silent — and, at each tick, whether the train stands. It answers with
 //! the consist, a refusal with its cause, or a fault when the train changed in motion.
 //!
 //! **The order rule.** Units are ordered by their EBCU's node-ID: the lowest is unit 1, at the
@@ -15,32 +15,49 @@
 //! | `Formed(C)` | a unit joins or leaves in motion | `ChangedInMotion` (a fault), C kept |
 //! | `Refused(cause)` | a unit joins or leaves: `Forming` again | — |
 
-use crate::model::consist::{CarKind, Consist, MAX_CARS, MAX_UNITS};
+use super::formation::{self, Place};
+use crate::model::consist::{CarKind, Consist, MAX_CARS, MAX_CARS_PER_UNIT, MAX_UNITS};
 use crate::model::error::ConsistError;
 use std::collections::BTreeMap;
 use thiserror::Error;
 
-/// What the bus said of a unit.
+/// The EBCU of slot s is node 15 + s; the TCU of car slot c is node 31 + c (`canopen::node_id`).
+const EBCU_BASE: u8 = 15;
+const TCU_BASE: usize = 31;
+
+/// A unit's self-description, as its EBCU's dictionary gives it (0x2200).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Described {
+    pub kind: String,
+    pub first_car: usize,
+    /// Each car's dynamic mass, g; 0 past the unit's last car.
+    pub mass_g: [u32; MAX_CARS_PER_UNIT],
+}
+
+/// What the bus said.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum Heard {
-    /// Its EBCU's boot-up message (or its first heartbeat).
+    /// A unit's EBCU booted (its boot-up message, or a heartbeat before it was known).
     Booted { node: u8 },
-    /// Its self-description: the unit's kind (`MMT`) and its identity's serial (0x1018:4).
-    Described { node: u8, kind: String, serial: u32 },
-    /// The TCU of its `car`-th car (1-based within the unit) was heard.
-    Tcu { node: u8, car: usize },
+    /// Its self-description.
+    Described { node: u8, unit: Described },
+    /// Two servers answered as node `node`: two units with one node-ID.
+    Twice { node: u8 },
     /// Its heartbeat stopped.
     Silent { node: u8 },
+    /// The TCU of node `node` was heard (`alive`) or fell silent.
+    Tcu { node: u8, alive: bool },
 }
 
 impl Heard {
-    /// The unit it is of, by its EBCU's node-ID.
+    /// The node it is of.
     pub fn node(&self) -> u8 {
         match self {
             Heard::Booted { node }
             | Heard::Described { node, .. }
-            | Heard::Tcu { node, .. }
-            | Heard::Silent { node } => *node,
+            | Heard::Twice { node }
+            | Heard::Silent { node }
+            | Heard::Tcu { node, .. } => *node,
         }
     }
 }
@@ -48,28 +65,39 @@ impl Heard {
 /// Why a train was not formed: each names the unit (by its EBCU's node-ID) or the count.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum Refusal {
-    #[error("two units answer as node {node} (serials {first:#010x} and {second:#010x})")]
-    DuplicateNode { node: u8, first: u32, second: u32 },
+    #[error("two units answer as node {node}")]
+    DuplicateNode { node: u8 },
     #[error("{units} units: a train has at most {MAX_UNITS}")]
     TooManyUnits { units: usize },
     #[error("{cars} cars: a train has at most {MAX_CARS}")]
     TooManyCars { cars: usize },
     #[error("node {node} describes itself as `{kind}`: {why}")]
-    BadUnit {
-        node: u8,
-        kind: String,
-        why: ConsistError,
-    },
-    #[error("node {node} describes itself as `{kind}`, {units} units: a unit describes one")]
-    NotOneUnit {
-        node: u8,
-        kind: String,
-        units: usize,
-    },
-    #[error("node {node}: car {car} is a motor car and its TCU was not heard")]
-    TcuMissing { node: u8, car: usize },
+    BadUnit { node: u8, kind: String, why: String },
+    #[error("node {node}: car {car} is a motor car and its TCU (node {tcu}) was not heard")]
+    TcuMissing { node: u8, car: usize, tcu: usize },
     #[error("the units do not make a train: {0}")]
-    Train(ConsistError),
+    Train(String),
+}
+
+/// A formed train: the consist, each unit's node and place (front first), each car's mass.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Formed {
+    pub consist: Consist,
+    pub nodes: Vec<u8>,
+    pub places: Vec<Place>,
+    /// Each car's dynamic mass by position, g.
+    pub mass_g: Vec<u32>,
+}
+
+impl Formed {
+    /// The node-IDs of the train's TCUs.
+    pub fn tcus(&self) -> impl Iterator<Item = u8> + '_ {
+        (self.consist.units().iter().zip(&self.places)).flat_map(|(u, p)| {
+            (u.kinds.iter().enumerate())
+                .filter(|(_, k)| **k == CarKind::Motor)
+                .filter_map(move |(i, _)| u8::try_from(TCU_BASE + p.car(i)).ok())
+        })
+    }
 }
 
 /// What a tick decided.
@@ -78,33 +106,33 @@ pub enum Decision {
     /// Nothing new.
     Same,
     /// A train formed, or re-formed at standstill.
-    Formed(Consist),
+    Formed(Formed),
     /// The units on the bus do not make a train: it does not move.
     Refused(Refusal),
-    /// A unit joined or left while the train moved: a fault, and the consist is kept.
+    /// A unit (or a TCU) joined or left while the train moved: a fault, and the train is kept.
     ChangedInMotion { node: u8 },
 }
 
 #[derive(Debug, Clone, Default)]
 struct Seen {
-    kind: Option<(String, u32)>,
-    /// A second serial under the same node-ID.
-    clash: Option<u32>,
-    /// The cars (1-based) whose TCU was heard, as bits.
-    tcus: u32,
+    unit: Option<Described>,
+    /// A second server answered as this node, or a second description differed.
+    twice: bool,
 }
 
 /// The CCU's view of the units, and the train they form.
 #[derive(Debug, Clone)]
 pub struct Inauguration {
     units: BTreeMap<u8, Seen>,
+    /// The TCU node-IDs heard, as bits.
+    tcus: u128,
     settle: u64,
     quiet: u64,
     changed: bool,
     /// A change in motion, to report at the next tick.
     in_motion: Option<u8>,
-    formed: Option<Consist>,
-    said: Option<Result<Consist, Refusal>>,
+    formed: Option<Formed>,
+    said: Option<Result<Formed, Refusal>>,
 }
 
 impl Inauguration {
@@ -112,6 +140,7 @@ impl Inauguration {
     pub fn new(settle: u64) -> Self {
         Self {
             units: BTreeMap::new(),
+            tcus: 0,
             settle,
             quiet: 0,
             changed: false,
@@ -121,41 +150,66 @@ impl Inauguration {
         }
     }
 
-    /// The consist in force, if one formed.
-    pub fn consist(&self) -> Option<&Consist> {
+    /// The train in force, if one formed.
+    pub fn formed(&self) -> Option<&Formed> {
         self.formed.as_ref()
+    }
+
+    /// Whether `node` is a unit heard (booted and not silent since).
+    pub fn knows(&self, node: u8) -> bool {
+        self.units.contains_key(&node)
+    }
+
+    /// Whether `h` changes who is on the bus.
+    fn changes(&self, h: &Heard) -> bool {
+        let tcu_bit = |n: u8| 1u128.checked_shl(u32::from(n)).unwrap_or(0);
+        match h {
+            Heard::Booted { node } | Heard::Described { node, .. } => !self.knows(*node),
+            Heard::Silent { node } => self.knows(*node),
+            Heard::Tcu { node, alive } => (self.tcus & tcu_bit(*node) != 0) != *alive,
+            Heard::Twice { .. } => true,
+        }
     }
 
     /// What the bus said. `standing`: whether the train stands now.
     pub fn heard(&mut self, h: Heard, standing: bool) {
         let node = h.node();
-        let joins = !self.units.contains_key(&node) && !matches!(h, Heard::Silent { .. });
-        let leaves = matches!(h, Heard::Silent { .. }) && self.units.contains_key(&node);
-        if self.formed.is_some() && !standing && (joins || leaves) {
+        if self.formed.is_some() && !standing && self.changes(&h) {
             // In motion the train is what it was: a change is a fault, never a re-formation.
             self.in_motion = Some(node);
             return;
         }
+        let news = match &h {
+            Heard::Described { unit, .. } => {
+                (self.units.get(&node)).is_none_or(|s| s.unit.as_ref() != Some(unit))
+            }
+            _ => self.changes(&h),
+        };
         match h {
             Heard::Booted { .. } => {
                 self.units.entry(node).or_default();
             }
-            Heard::Described { kind, serial, .. } => {
+            Heard::Described { unit, .. } => {
                 let seen = self.units.entry(node).or_default();
-                match &seen.kind {
-                    Some((_, first)) if *first != serial => seen.clash = Some(serial),
-                    _ => seen.kind = Some((kind, serial)),
+                match &seen.unit {
+                    Some(first) if *first != unit => seen.twice = true,
+                    _ => seen.unit = Some(unit),
                 }
             }
-            Heard::Tcu { car, .. } => {
-                let seen = self.units.entry(node).or_default();
-                seen.tcus |= 1u32.checked_shl(car as u32).unwrap_or(0);
-            }
+            Heard::Twice { .. } => self.units.entry(node).or_default().twice = true,
             Heard::Silent { .. } => {
                 self.units.remove(&node);
             }
+            Heard::Tcu { alive, .. } => {
+                let bit = 1u128.checked_shl(u32::from(node)).unwrap_or(0);
+                self.tcus = if alive {
+                    self.tcus | bit
+                } else {
+                    self.tcus & !bit
+                };
+            }
         }
-        self.changed = true;
+        self.changed |= news;
     }
 
     /// A tick: a train formed, refused or changed in motion, or nothing new.
@@ -168,7 +222,7 @@ impl Inauguration {
             return Decision::Same;
         }
         self.quiet = self.quiet.saturating_add(1);
-        let described = self.units.values().all(|s| s.kind.is_some());
+        let described = self.units.values().all(|s| s.unit.is_some() || s.twice);
         if self.quiet < self.settle || self.units.is_empty() || !described {
             return Decision::Same;
         }
@@ -178,9 +232,9 @@ impl Inauguration {
         }
         self.said = Some(now.clone());
         match now {
-            Ok(c) => {
-                self.formed = Some(c.clone());
-                Decision::Formed(c)
+            Ok(f) => {
+                self.formed = Some(f.clone());
+                Decision::Formed(f)
             }
             Err(r) => {
                 self.formed = None;
@@ -189,61 +243,78 @@ impl Inauguration {
         }
     }
 
-    /// C from the units in node-ID order, checked.
-    fn form(&self) -> Result<Consist, Refusal> {
+    /// The train from the units in node-ID order, checked.
+    fn form(&self) -> Result<Formed, Refusal> {
         if self.units.len() > MAX_UNITS {
             return Err(Refusal::TooManyUnits {
                 units: self.units.len(),
             });
         }
-        let mut kinds = Vec::with_capacity(self.units.len());
-        let mut cars = 0;
+        let mut f = Formed {
+            consist: Consist::tm_mmt(),
+            nodes: Vec::new(),
+            places: Vec::new(),
+            mass_g: Vec::new(),
+        };
+        let mut kinds = Vec::new();
+        let mut sized = Vec::new();
         for (&node, seen) in &self.units {
-            let Some((kind, first)) = &seen.kind else {
-                continue;
+            let Some(d) = seen.unit.as_ref().filter(|_| !seen.twice) else {
+                return Err(Refusal::DuplicateNode { node });
             };
-            if let Some(second) = seen.clash {
-                let (first, second) = (*first, second);
-                return Err(Refusal::DuplicateNode {
-                    node,
-                    first,
-                    second,
-                });
+            let (place, cars) = check_unit(node, d)?;
+            for (i, k) in cars.iter().enumerate() {
+                let tcu = TCU_BASE + place.car(i);
+                let heard = self.tcus & 1u128.checked_shl(tcu as u32).unwrap_or(0) != 0;
+                if *k == CarKind::Motor && !heard {
+                    return Err(Refusal::TcuMissing {
+                        node,
+                        car: i + 1,
+                        tcu,
+                    });
+                }
             }
-            let unit = unit_kinds(node, kind)?;
-            let motor_without = unit
-                .iter()
-                .enumerate()
-                .find(|(i, k)| **k == CarKind::Motor && seen.tcus & (1u32 << (i + 1)) == 0);
-            if let Some((i, _)) = motor_without {
-                return Err(Refusal::TcuMissing { node, car: i + 1 });
-            }
-            cars += unit.len();
-            kinds.push(kind.clone());
+            f.mass_g.extend(&d.mass_g[..cars.len()]);
+            sized.push((place, cars.len()));
+            f.nodes.push(node);
+            f.places.push(place);
+            kinds.push(d.kind.clone());
         }
-        if cars > MAX_CARS {
-            return Err(Refusal::TooManyCars { cars });
+        if f.mass_g.len() > MAX_CARS {
+            return Err(Refusal::TooManyCars {
+                cars: f.mass_g.len(),
+            });
         }
-        Consist::parse(&kinds.join("+")).map_err(Refusal::Train)
+        formation::check_apart(&sized).map_err(|e| Refusal::Train(e.to_string()))?;
+        f.consist = Consist::parse(&kinds.join("+")).map_err(|e| Refusal::Train(e.to_string()))?;
+        Ok(f)
     }
 }
 
-/// One unit's cars from its description, which must be a consist of exactly one unit.
-fn unit_kinds(node: u8, kind: &str) -> Result<Vec<CarKind>, Refusal> {
-    let bad = |why| Refusal::BadUnit {
+/// A unit's description checked: one unit of its kind, its place, a mass for each car.
+fn check_unit(node: u8, d: &Described) -> Result<(Place, Vec<CarKind>), Refusal> {
+    let bad = |why: String| Refusal::BadUnit {
         node,
-        kind: kind.to_string(),
+        kind: d.kind.clone(),
         why,
     };
-    let c = Consist::parse(kind).map_err(bad)?;
-    match c.units() {
-        [one] => Ok(one.kinds.clone()),
-        more => Err(Refusal::NotOneUnit {
-            node,
-            kind: kind.to_string(),
-            units: more.len(),
-        }),
+    let c = Consist::parse(&d.kind).map_err(|e: ConsistError| bad(e.to_string()))?;
+    let [one] = c.units() else {
+        return Err(bad(format!(
+            "{} units: a unit describes one",
+            c.units().len()
+        )));
+    };
+    let slot = usize::from(node.saturating_sub(EBCU_BASE));
+    let place = Place::new(slot, d.first_car, one.len()).map_err(|e| bad(e.to_string()))?;
+    let (cars, rest) = d.mass_g.split_at(one.len().min(MAX_CARS_PER_UNIT));
+    if let Some(i) = cars.iter().position(|m| *m == 0) {
+        return Err(bad(format!("car {} has no mass", i + 1)));
     }
+    if rest.iter().any(|m| *m != 0) {
+        return Err(bad(format!("a mass past its {} cars", one.len())));
+    }
+    Ok((place, one.kinds.clone()))
 }
 
 #[cfg(test)]

@@ -17,6 +17,7 @@ pub mod driver;
 pub mod ebcu;
 pub mod event;
 mod feedback;
+pub mod formation;
 pub mod handover;
 pub mod heartbeat;
 pub mod ids;

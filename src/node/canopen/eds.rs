@@ -3,7 +3,7 @@
 //! view of a node is the node's own.
 
 use super::live::{Live, type_of};
-use super::od::{Common, DataType, ENTRIES, Entry, product_code};
+use super::od::{Common, DataType, Entry, product_code};
 use super::pdo::{self, Pdos};
 use super::sdo::Dictionary;
 use std::fmt::Write;
@@ -11,8 +11,8 @@ use std::fmt::Write;
 /// The objects CiA 301 makes mandatory; the rest of the table is optional.
 const MANDATORY: [u16; 3] = [0x1000, 0x1001, 0x1018];
 
-fn indices() -> Vec<u16> {
-    let mut v: Vec<u16> = ENTRIES.iter().map(|e| e.index).collect();
+fn indices(entries: &[Entry]) -> Vec<u16> {
+    let mut v: Vec<u16> = entries.iter().map(|e| e.index).collect();
     v.dedup();
     v
 }
@@ -76,8 +76,8 @@ fn entry(out: &mut String, section: &str, od: &Common, e: &Entry) {
     var(out, section, e.name, e.ty, e.access.eds(), &default);
 }
 
-fn object(out: &mut String, od: &Common, index: u16) {
-    let subs: Vec<&Entry> = ENTRIES.iter().filter(|e| e.index == index).collect();
+fn object(out: &mut String, od: &Common, entries: &[Entry], index: u16) {
+    let subs: Vec<&Entry> = entries.iter().filter(|e| e.index == index).collect();
     if let [only] = subs[..]
         && only.sub == 0
     {
@@ -87,6 +87,9 @@ fn object(out: &mut String, od: &Common, index: u16) {
         0x1003 => ("0x8", "Pre-defined error field"),
         0x1018 => ("0x9", "Identity object"),
         0x3000 => ("0x9", "Node parameters"),
+        0x2200 => ("0x9", "Unit self-description"),
+        0x2210 => ("0x8", "Train directory"),
+        0x2211 => ("0x8", "Train car masses"),
         _ => ("0x9", "Record"),
     };
     let highest = subs.iter().map(|e| e.sub).max().unwrap_or(0);
@@ -236,7 +239,8 @@ pub fn eds(od: &Common, live: &Live, pdos: &Pdos) -> String {
     for d in 1..=7 {
         let _ = writeln!(out, "Dummy{d:04}={}", u8::from(matches!(d, 1 | 5 | 6 | 7)));
     }
-    let common = indices();
+    let entries = od.entries();
+    let common = indices(&entries);
     let mut all = common.clone();
     let pdo_index = |list: &[pdo::Comm], base: u16| (base..).take(list.len());
     all.extend(pdo_index(pdos.rx(), pdo::RX_COMM));
@@ -267,7 +271,7 @@ pub fn eds(od: &Common, live: &Live, pdos: &Pdos) -> String {
         }
     }
     for i in common {
-        object(&mut out, od, i);
+        object(&mut out, od, &entries, i);
     }
     pdo_objects(&mut out, pdos);
     live_objects(&mut out, live);
@@ -292,13 +296,14 @@ mod tests {
             revision: 0x0001_0000,
             params: Default::default(),
             retimed: false,
+            own: Default::default(),
         };
         let ubc = crate::wire::MessageDef::by_id(crate::wire::sig::unit_brake_command::IDS[1]);
         let live = Live::of(ubc.into_iter().collect(), Vec::new());
         let pdos = Pdos::default().with_tx(live.sent_objects().map(|(_, m)| m), 10_000, false);
         let text = eds(&od, &live, &pdos);
         let section = |s: &str| text.contains(&format!("\n[{s}]\n"));
-        for e in ENTRIES {
+        for e in super::super::od::ENTRIES {
             let s =
                 if e.index == 0x1000 || e.index == 0x1001 || e.index == 0x1008 || e.index == 0x1017
                 {

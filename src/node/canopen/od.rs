@@ -199,6 +199,8 @@ pub struct Common {
     pub params: NodeParams,
     /// The receive timeout was written: the role's receivers follow it.
     pub retimed: bool,
+    /// The role's own objects (an EBCU's unit, the vehicle's train).
+    pub own: super::own::Own,
 }
 
 impl Common {
@@ -220,7 +222,15 @@ impl Common {
             revision,
             params: NodeParams::default(),
             retimed: false,
+            own: super::own::Own::None,
         })
+    }
+
+    /// Every entry it has: the common table's and its own.
+    pub fn entries(&self) -> Vec<Entry> {
+        let mut v = ENTRIES.to_vec();
+        v.extend(self.own.entries());
+        v
     }
 
     /// With the node's own parameters.
@@ -239,6 +249,9 @@ impl Common {
 
 impl Dictionary for Common {
     fn read(&self, index: u16, sub: u8) -> Result<Value, Abort> {
+        if let Some(r) = self.own.read(index, sub) {
+            return r;
+        }
         let history = self.errors.history();
         match (index, sub) {
             (0x1000, 0) => Self::u32s(0),
@@ -267,6 +280,9 @@ impl Dictionary for Common {
     }
 
     fn write(&mut self, index: u16, sub: u8, data: &[u8], state: State) -> Result<(), Abort> {
+        if let Some(r) = self.own.write(index, sub, data, state) {
+            return r;
+        }
         match (index, sub) {
             // Only 0 may be written: it clears the history (CiA 301 §7.5.2.5).
             (0x1003, 0) => match data {
@@ -325,6 +341,7 @@ mod tests {
             revision: 1,
             params: NodeParams::default(),
             retimed: false,
+            own: crate::node::canopen::own::Own::None,
         }
     }
 

@@ -239,6 +239,22 @@ impl Slave {
         &mut self.live
     }
 
+    /// The role's own objects (an EBCU's unit, the vehicle's train directory).
+    pub fn describe(&mut self, own: super::own::Own) {
+        self.od.own = own;
+    }
+
+    /// The train directory, when one was written since the last call.
+    pub fn take_train(&mut self) -> Option<super::own::TrainObjects> {
+        match &mut self.od.own {
+            super::own::Own::Train(t) if t.written => {
+                t.written = false;
+                Some(t.clone())
+            }
+            _ => None,
+        }
+    }
+
     /// The node hears the heartbeats and emergencies of `nodes` (the CCU: the train's).
     pub fn watch(&mut self, nodes: impl Iterator<Item = u8>) {
         self.watch = NodeWatch::of(nodes);

@@ -1,27 +1,44 @@
 use super::*;
 use proptest::prelude::*;
 
-/// Unit `node` boots, describes itself as `kind` and its motor cars' TCUs are heard, in that
-/// order.
-fn unit(node: u8, kind: &str) -> Vec<Heard> {
+const T_KG: u32 = 43_200_000;
+
+/// Unit `node` (slot node − 15, its cars from `first`) boots, describes itself as `kind` and
+/// its motor cars' TCUs are heard, in that order.
+fn placed(node: u8, kind: &str, first: usize) -> Vec<Heard> {
+    let kinds: Vec<CarKind> = Consist::parse(kind)
+        .map(|c| c.kinds().to_vec())
+        .unwrap_or_default();
+    let mut mass_g = [0; MAX_CARS_PER_UNIT];
+    for m in mass_g.iter_mut().take(kind.len().min(MAX_CARS_PER_UNIT)) {
+        *m = T_KG;
+    }
     let mut v = vec![
         Heard::Booted { node },
         Heard::Described {
             node,
-            kind: kind.into(),
-            serial: 1000 + u32::from(node),
+            unit: Described {
+                kind: kind.into(),
+                first_car: first,
+                mass_g,
+            },
         },
     ];
-    // A description that is not a unit has no TCUs to hear.
-    let kinds = Consist::parse(kind)
-        .map(|c| c.kinds().to_vec())
-        .unwrap_or_default();
     for (i, k) in kinds.iter().enumerate() {
         if *k == CarKind::Motor {
-            v.push(Heard::Tcu { node, car: i + 1 });
+            v.push(Heard::Tcu {
+                node: (TCU_BASE + first + i) as u8,
+                alive: true,
+            });
         }
     }
     v
+}
+
+/// A unit whose cars follow the slots before it, 3 a slot.
+fn unit(node: u8, kind: &str) -> Vec<Heard> {
+    let slot = usize::from(node) - 15;
+    placed(node, kind, 3 * (slot - 1) + 1)
 }
 
 /// Feeds `heard` one a tick, then ticks until something is decided (or 50 ticks pass).
@@ -45,7 +62,8 @@ fn settle(i: &mut Inauguration, heard: Vec<Heard>, standing: bool) -> Decision {
 
 fn formed(d: &Decision) -> String {
     match d {
-        Decision::Formed(c) => c
+        Decision::Formed(f) => f
+            .consist
             .units()
             .iter()
             .map(|u| u.kinds.iter().map(|k| k.letter()).collect::<String>())
@@ -66,7 +84,10 @@ fn two_units_form_tm_mmt_in_node_id_order_whichever_boots_first() {
         };
         let mut i = Inauguration::new(5);
         assert_eq!(formed(&settle(&mut i, heard, true)), "TM+MMT");
-        assert_eq!(i.consist().map(|c| c.code()), Some(vec![0, 1, 1, 1, 0]));
+        assert_eq!(
+            i.formed().map(|f| f.consist.code()),
+            Some(vec![0, 1, 1, 1, 0])
+        );
     }
 }
 
@@ -90,27 +111,21 @@ fn nothing_forms_before_every_unit_is_described_and_the_bus_settles() {
 
 #[test]
 fn each_refusal_names_its_cause_and_forms_no_train() {
-    let dup = vec![
-        Heard::Described {
-            node: 16,
-            kind: "TM".into(),
-            serial: 1,
-        },
-        Heard::Described {
-            node: 16,
-            kind: "MMT".into(),
-            serial: 2,
-        },
-    ];
+    let mut dup = unit(16, "TM");
+    dup.extend(placed(16, "MMT", 1).into_iter().skip(1));
+    let mut answered_twice = unit(16, "TM");
+    answered_twice.push(Heard::Twice { node: 16 });
     let seventeen: Vec<Heard> = (16..33).flat_map(|n| unit(n, "T")).collect();
     let too_many_cars: Vec<Heard> = (16..25).flat_map(|n| unit(n, "TTTT")).collect();
-    let no_tcu = vec![Heard::Described {
-        node: 16,
-        kind: "TM".into(),
-        serial: 1,
-    }];
+    let no_tcu = unit(16, "TM")[..2].to_vec();
+    let mut massless = unit(16, "TM");
+    if let Some(Heard::Described { unit, .. }) = massless.get_mut(1) {
+        unit.mass_g[1] = 0;
+    }
+    let overlap = [unit(16, "TMM"), placed(17, "MT", 3)].concat();
     let cases: Vec<(Vec<Heard>, &str)> = vec![
         (dup, "two units answer as node 16"),
+        (answered_twice, "two units answer as node 16"),
         (seventeen, "17 units: a train has at most 16"),
         (too_many_cars, "36 cars: a train has at most 32"),
         (
@@ -122,9 +137,15 @@ fn each_refusal_names_its_cause_and_forms_no_train() {
             "node 16 describes itself as `TX`",
         ),
         (
-            no_tcu,
-            "node 16: car 2 is a motor car and its TCU was not heard",
+            placed(16, "TTT", 31),
+            "node 16 describes itself as `TTT`: unit in slot 1: its 3 cars from car slot 31 pass",
         ),
+        (massless, "`TM`: car 2 has no mass"),
+        (
+            no_tcu,
+            "node 16: car 2 is a motor car and its TCU (node 33) was not heard",
+        ),
+        (overlap, "units in slots 1 and 2 both claim car slot 3"),
     ];
     for (heard, want) in cases {
         let mut i = Inauguration::new(3);
@@ -132,7 +153,7 @@ fn each_refusal_names_its_cause_and_forms_no_train() {
             Decision::Refused(r) => assert!(r.to_string().contains(want), "{r} / {want}"),
             other => panic!("{want}: {other:?}"),
         }
-        assert!(i.consist().is_none(), "{want}: no train");
+        assert!(i.formed().is_none(), "{want}: no train");
     }
 }
 
@@ -152,18 +173,34 @@ fn a_unit_coupled_or_uncoupled_at_standstill_reforms_the_train_and_in_motion_is_
     for _ in 0..10 {
         assert_eq!(i.tick(), Decision::Same);
     }
-    assert_eq!(i.consist().map(|c| c.code()), Some(vec![0, 1, 0, 1, 1]));
+    assert_eq!(
+        i.formed().map(|f| f.consist.code()),
+        Some(vec![0, 1, 0, 1, 1])
+    );
+    // A TCU that falls silent at standstill leaves a motor car without its TCU: refused.
+    let d = settle(
+        &mut i,
+        vec![Heard::Tcu {
+            node: 39,
+            alive: false,
+        }],
+        true,
+    );
+    assert!(
+        matches!(d, Decision::Refused(Refusal::TcuMissing { .. })),
+        "{d:?}"
+    );
 }
 
 proptest! {
     /// R1's 8 cars in 4 units, their messages in any order: the same consist every time.
     #[test]
     fn any_boot_order_forms_the_same_train(order in Just((0..16usize).collect::<Vec<_>>()).prop_shuffle()) {
-        let all: Vec<Heard> = [unit(16, "TM"), unit(17, "MT"), unit(18, "TM"), unit(19, "MT")].concat();
+        let units = [unit(16, "TM"), unit(17, "MT"), unit(18, "TM"), unit(19, "MT")];
+        let all = units.concat();
         // A unit's own messages keep their order (boot, description, TCUs); units interleave.
-        let mut per: Vec<std::collections::VecDeque<Heard>> = (16..20u8)
-            .map(|n| all.iter().filter(|h| h.node() == n).cloned().collect())
-            .collect();
+        let mut per: Vec<std::collections::VecDeque<Heard>> =
+            units.into_iter().map(Into::into).collect();
         let mut heard = Vec::new();
         for k in order.iter().cycle().take(64) {
             if let Some(h) = per.get_mut(k % 4).and_then(|q| q.pop_front()) {
