@@ -18,7 +18,7 @@ pub enum Latch {
 }
 
 /// A state change of a role.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(tag = "cause", rename_all = "snake_case")]
 #[non_exhaustive]
 pub enum Cause {
@@ -50,12 +50,23 @@ pub enum Cause {
     UnitCommandLost { first_car: usize, lost: bool },
     /// Vehicle: standstill.
     Standstill { x_m: f64 },
+    /// CCU: the units on the bus formed this train (`TM+MMT`), front first, and their EBCUs'
+    /// node-IDs in that order.
+    TrainFormed { consist: String, nodes: Vec<u8> },
+    /// CCU: the units on the bus do not make a train, and why: it is not started.
+    FormationRefused { why: String },
+    /// CCU: a unit (or a TCU) joined or left while the train moved: a fault, never a
+    /// re-formation.
+    UnitChangedInMotion { node: u8 },
+    /// Vehicle: it took the train the CCU wrote into it, and stands at v0 for its next stop.
+    TrainTaken { consist: String },
 }
 
 impl Cause {
     /// The names of the causes that are safety reactions, as the report's `cause` spells them.
-    pub const SAFETY_NAMES: [&'static str; 10] = [
+    pub const SAFETY_NAMES: [&'static str; 11] = [
         "bus_off",
+        "unit_changed_in_motion",
         "eb_latched",
         "driver_lost",
         "node_missing",
@@ -84,6 +95,10 @@ impl Cause {
             Cause::BrakeApplied { .. } => "brake_applied",
             Cause::UnitCommandLost { .. } => "unit_command_lost",
             Cause::Standstill { .. } => "standstill",
+            Cause::TrainFormed { .. } => "train_formed",
+            Cause::FormationRefused { .. } => "formation_refused",
+            Cause::UnitChangedInMotion { .. } => "unit_changed_in_motion",
+            Cause::TrainTaken { .. } => "train_taken",
         }
     }
 
@@ -137,12 +152,20 @@ impl fmt::Display for Cause {
                 write!(f, "unit at car {first_car} {what}")
             }
             Cause::Standstill { x_m } => write!(f, "standstill after {x_m:.1} m"),
+            Cause::TrainFormed { consist, nodes } => {
+                write!(f, "train formed: {consist} (EBCU nodes {nodes:?})")
+            }
+            Cause::FormationRefused { why } => write!(f, "train not formed: {why}"),
+            Cause::UnitChangedInMotion { node } => {
+                write!(f, "node {node} joined or left in motion: a fault, no re-formation")
+            }
+            Cause::TrainTaken { consist } => write!(f, "took train {consist}, at v0"),
         }
     }
 }
 
 /// One state change of one role, at a tick.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct RoleEvent {
     pub k: Tick,
     /// Node time of the tick, s.
@@ -194,8 +217,17 @@ mod tests {
                 lost: true,
             },
             Cause::Standstill { x_m: 1.0 },
+            Cause::TrainFormed {
+                consist: "TM+MMT".into(),
+                nodes: vec![16, 17],
+            },
+            Cause::FormationRefused { why: "x".into() },
+            Cause::UnitChangedInMotion { node: 17 },
+            Cause::TrainTaken {
+                consist: "TM".into(),
+            },
         ];
-        for c in all {
+        for c in &all {
             let v = serde_json::to_value(c).unwrap();
             assert_eq!(v["cause"], c.name(), "{c:?}");
         }
@@ -204,7 +236,7 @@ mod tests {
             safety,
             [
                 true, false, true, false, true, true, false, true, false, true, true, true, false,
-                true, false
+                true, false, false, false, true, false
             ]
         );
     }

@@ -118,6 +118,12 @@ impl Liveness {
         self.count(self.last) - self.count(since)
     }
 
+    /// The role is powered on at tick `k` (a unit coupled later): the ticks before it were
+    /// not its own to miss.
+    pub fn power_on(&mut self, k: Tick) {
+        self.last = Tick(k.0.saturating_sub(1)).max(self.last);
+    }
+
     /// The last tick handled.
     pub fn last(&self) -> Tick {
         self.last

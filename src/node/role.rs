@@ -156,6 +156,9 @@ pub trait Role: Send {
     /// EMCY reach the report as heard). docs/canopen.md, "What a forged service frame can do".
     fn on_frame(&mut self, rx: &Received) -> bool {
         let core = self.core_mut();
+        if core.off_for(rx.k) {
+            return false;
+        }
         core.live.saw(rx.at);
         // A silent node answers nothing: its services queue nothing it would never send.
         if let (Some(co), false) = (&mut core.co, core.silenced) {
@@ -166,6 +169,8 @@ pub trait Role: Send {
                     }
                     return false;
                 }
+                // The CCU's own client: the formation's, in any NMT state.
+                Heard::Client => return self.frame(rx),
                 Heard::Pdo if !co.pdos() => return false,
                 Heard::Pdo => co.live_mut().heard(&rx.frame),
             }
@@ -189,7 +194,7 @@ pub trait Role: Send {
     /// nothing.
     fn on_tick(&mut self, k: Tick, out: &mut dyn FnMut(Frame)) {
         let core = self.core_mut();
-        if core.silent_at(k) {
+        if core.off_at(k) || core.silent_at(k) {
             return;
         }
         let passed = core.live.tick(k);
@@ -231,7 +236,7 @@ pub trait Role: Send {
     /// On shutdown: the role's safe state, signed at the last tick handled.
     fn on_safe_state(&mut self, out: &mut dyn FnMut(Frame)) {
         let k = self.core().live.last();
-        if self.core().silenced {
+        if self.core().silenced || self.core().never_on() {
             return;
         }
         let mut signer = std::mem::take(&mut self.core_mut().signer);

@@ -30,6 +30,8 @@ pub struct RoleCore {
     silent_from: Option<Tick>,
     /// It reached that tick.
     pub(super) silenced: bool,
+    /// The role is off the bus before this tick (a unit coupled later: `--couple`).
+    powered_from: Option<Tick>,
 }
 
 impl RoleCore {
@@ -52,6 +54,7 @@ impl RoleCore {
             pending: 0,
             silent_from: None,
             silenced: false,
+            powered_from: None,
         }
     }
 
@@ -97,6 +100,34 @@ impl RoleCore {
     /// even its safe state.
     pub fn silent_from(&mut self, k: Tick) {
         self.silent_from = Some(k);
+    }
+
+    /// The role is off the bus (hears and sends nothing) before tick `k`; it boots there.
+    pub fn powered_from(&mut self, k: Tick) {
+        self.powered_from = Some(k);
+    }
+
+    /// Whether the role is off the bus at tick `k`; the first tick on it powers it on.
+    pub(super) fn off_at(&mut self, k: Tick) -> bool {
+        match self.powered_from {
+            Some(p) if k < p => true,
+            Some(p) => {
+                self.live.power_on(p);
+                self.powered_from = None;
+                false
+            }
+            None => false,
+        }
+    }
+
+    /// Whether the role never came on the bus.
+    pub(super) fn never_on(&self) -> bool {
+        self.powered_from.is_some()
+    }
+
+    /// Whether a frame handed at tick `k` finds the role off the bus.
+    pub(super) fn off_for(&self, k: Tick) -> bool {
+        self.powered_from.is_some_and(|p| k < p)
     }
 
     /// The tick the role falls silent from, if it does.

@@ -6,6 +6,7 @@
 use super::liveness::Passed;
 use super::role::{NodeConfig, NodeError, Received, Role, RoleCore, RoleId, Tick, role_core};
 use super::{Cause, Heartbeat, Link, NodeState, Values, Watched, fault_bits, ids, sum_counts};
+use super::formation::Place;
 use crate::model::consist::CarKind;
 use crate::model::dynamics::Lag;
 use crate::model::traction::ElectricBrake;
@@ -31,10 +32,31 @@ pub struct Tcu {
 }
 
 impl Tcu {
-    /// The TCU of car `car` (1-based), which must be a motor car.
+    /// The TCU of car `car` (1-based), which must be a motor car, in the slot of its position.
     pub fn new(cfg: &NodeConfig, car: usize, fail_at_s: Option<f64>) -> Result<Self, NodeError> {
         let c = &cfg.model.consist;
-        let unit = c.unit_of(car.wrapping_sub(1));
+        let places = super::formation::fixed(c);
+        let place = c
+            .unit_of(car.wrapping_sub(1))
+            .and_then(|u| places.get(u))
+            .copied();
+        let place = place.ok_or_else(|| NodeError::NoSuchInstance {
+            what: "motor car",
+            index: car,
+            consist: c.to_string(),
+        })?;
+        Self::placed(cfg, car, place, fail_at_s)
+    }
+
+    /// The TCU of the model's car `car` (1-based), a motor car of the unit at `place`.
+    pub fn placed(
+        cfg: &NodeConfig,
+        car: usize,
+        place: Place,
+        fail_at_s: Option<f64>,
+    ) -> Result<Self, NodeError> {
+        let c = &cfg.model.consist;
+        let unit = c.unit_of(car.wrapping_sub(1)).and_then(|u| c.units().get(u));
         let (Some(unit), Some(CarKind::Motor)) = (unit, c.kinds().get(car.wrapping_sub(1))) else {
             return Err(NodeError::NoSuchInstance {
                 what: "motor car",
@@ -42,13 +64,14 @@ impl Tcu {
                 consist: c.to_string(),
             });
         };
+        let car = place.car(car - 1 - unit.first);
         let id = RoleId::Tcu(car);
         let hb = Heartbeat::new(ids::node_status(id), &format!("NodeStatus of {id}"), cfg)?;
         Ok(Self {
             core: RoleCore::new(id, Some(hb), cfg),
             electric: cfg.model.electric,
             request_rx: Watched::new(
-                ids::message(ids::unit_command(unit + 1), "UnitBrakeCommand")?,
+                ids::message(ids::unit_command(place.slot), "UnitBrakeCommand")?,
                 cfg,
             ),
             motion: Watched::new(
@@ -232,7 +255,7 @@ mod tests {
             (v[fb::FORCE_ACHIEVED], v[fb::STATE]),
             (0.0, State::Off.phys())
         );
-        let causes: Vec<Cause> = b.roles[0].events().iter().map(|e| e.cause).collect();
+        let causes: Vec<Cause> = b.roles[0].events().iter().map(|e| e.cause.clone()).collect();
         assert_eq!(causes, vec![Cause::RequestLost]);
     }
 
@@ -255,7 +278,7 @@ mod tests {
         }
         let e = b.roles[0].events();
         assert_eq!(e.len(), 1);
-        assert_eq!((e[0].k, e[0].cause), (Tick(5), Cause::ConverterFault));
+        assert_eq!((e[0].k, e[0].cause.clone()), (Tick(5), Cause::ConverterFault));
     }
 
     #[test]

@@ -55,7 +55,7 @@ impl RunReport {
         let mut all: Vec<_> = self
             .tasks
             .iter()
-            .flat_map(|t| t.role.events.iter().copied())
+            .flat_map(|t| t.role.events.iter().cloned())
             .collect();
         all.sort_by(|a, b| a.t_s.total_cmp(&b.t_s));
         all

@@ -1,7 +1,7 @@
 //! The objects of inauguration (issue 31), in the manufacturer's segment: an EBCU's
 //! self-description (0x2200, read-only), which the CCU reads by SDO, and the vehicle's train
-//! directory (0x2210 and 0x2211, written in pre-operational only), which the CCU writes
-//! before it starts the vehicle.
+//! directory (0x2210 and 0x2211, written in pre-operational, or in operational while the
+//! vehicle stands), which the CCU writes before it starts the vehicle and at each re-formation.
 //!
 //! | index | sub | what | type |
 //! | --- | --- | --- | --- |
@@ -35,8 +35,10 @@ pub struct TrainObjects {
     pub units: [u32; MAX_UNITS],
     pub mass_g: [u32; MAX_CARS],
     pub count: u8,
-    /// A directory was completed (0x2100:0 written): the role takes it at its next tick.
+    /// A directory was completed (0x2210:0 written): the role takes it at its next tick.
     pub written: bool,
+    /// The vehicle stands: the directory may change in operational too.
+    pub standing: bool,
 }
 
 /// A node's objects of its own beside the common ones.
@@ -134,7 +136,8 @@ impl Own {
         if !matches!(index, TRAIN | TRAIN_MASS) {
             return None;
         }
-        if state != State::PreOperational {
+        // The train changes at standstill only: in pre-operational, or standing.
+        if state != State::PreOperational && !(state == State::Operational && t.standing) {
             return Some(Err(Abort::DeviceState));
         }
         Some(t.write(index, sub, data))

@@ -52,6 +52,8 @@ pub enum Heard {
     Pdo,
     /// A service frame the CANopen part took (NMT, SDO, a heartbeat).
     Service,
+    /// A response to the role's own SDO client (the CCU's, forming the train).
+    Client,
 }
 
 /// The frames one tick's services send beside the watched nodes' (an EMCY, a start each):
@@ -93,6 +95,9 @@ pub struct Slave {
     pub watch: NodeWatch,
     /// NMT commands refused while the train moved.
     pub refused: u64,
+    /// The CCU forming the train: it starts the nodes itself, once formed, and these are the
+    /// SDO responses its client takes.
+    forming: Vec<u32>,
 }
 
 impl Slave {
@@ -121,6 +126,7 @@ impl Slave {
             announce: false,
             watch: NodeWatch::default(),
             refused: 0,
+            forming: Vec::new(),
         };
         s.boot();
         s
@@ -163,6 +169,9 @@ impl Slave {
 
     /// The vehicle knows whether the train moves: its own motion, not a frame's.
     pub fn own_motion(&mut self, moving: bool) {
+        if let super::own::Own::Train(t) = &mut self.od.own {
+            t.standing = !moving;
+        }
         self.moving = moving;
         self.own = true;
     }
@@ -244,6 +253,18 @@ impl Slave {
         self.od.own = own;
     }
 
+    /// The master forms the train: it starts no node by itself (`send` does, once formed),
+    /// and its SDO client hears the responses of `servers`.
+    pub fn form_train(&mut self, servers: impl Iterator<Item = u8>) {
+        self.forming = servers.map(cob::sdo_tx).collect();
+    }
+
+    /// A service frame of the role's own (the CCU's NMT commands and SDO requests); it
+    /// allocates only when a formation sends more than the outbox holds.
+    pub fn send(&mut self, id: u32, data: &[u8]) {
+        self.push(id, data);
+    }
+
     /// The train directory, when one was written since the last call.
     pub fn take_train(&mut self) -> Option<super::own::TrainObjects> {
         match &mut self.od.own {
@@ -267,6 +288,7 @@ impl Slave {
         out.push(cob::NMT);
         out.push(cob::sdo_rx(self.node()));
         self.watch.ids(out);
+        out.extend(&self.forming);
     }
 
     /// A frame from the bus.
@@ -292,9 +314,13 @@ impl Slave {
             }
             return Heard::Service;
         }
+        if self.forming.contains(&f.id) {
+            return Heard::Client;
+        }
         if let Some(booted) = self.watch.on_frame(f.id, data, at) {
-            // The master starts a node that booted after it (a reset, a late power-on).
-            if let (Some(n), true) = (booted, self.master) {
+            // The master starts a node that booted after it (a reset, a late power-on); forming
+            // the train, it starts the train's nodes once formed.
+            if let (Some(n), true, true) = (booted, self.master, self.forming.is_empty()) {
                 self.push(cob::NMT, &Command::Start.bytes(n));
             }
             return Heard::Service;
@@ -335,7 +361,7 @@ impl Slave {
                 cob::heartbeat(u32::from(node)),
                 &[State::Initialising.heartbeat_byte()],
             );
-            if self.master {
+            if self.master && self.forming.is_empty() {
                 self.push(cob::NMT, &Command::Start.bytes(0));
             }
         } else if self.every.is_some_and(|c| c.due(k, passed)) {

@@ -21,6 +21,9 @@ pub struct Heard {
     pub last_emcy: Option<u16>,
     #[serde(skip)]
     pub first_emcy: Option<Tick>,
+    /// The stamp of its last heartbeat (or boot-up).
+    #[serde(skip)]
+    pub last_at: Option<Tick>,
 }
 
 /// The watched nodes, fixed at the start (a tick does not allocate).
@@ -40,6 +43,7 @@ impl NodeWatch {
                     emergencies: 0,
                     last_emcy: None,
                     first_emcy: None,
+                    last_at: None,
                 })
                 .collect(),
         }
@@ -70,6 +74,7 @@ impl NodeWatch {
             return Some(None);
         };
         h.state = State::of_heartbeat(b);
+        h.last_at = Some(at);
         if h.state == Some(State::Initialising) {
             h.boot_ups = h.boot_ups.saturating_add(1);
             return Some(Some(h.node));

@@ -83,7 +83,7 @@ fn a_lost_feedback_hands_that_car_to_the_air_and_the_unit_total_holds() {
     let lost = b.roles[EBCU02]
         .events()
         .iter()
-        .map(|e| e.cause)
+        .map(|e| e.cause.clone())
         .collect::<Vec<_>>();
     assert_eq!(lost, vec![Cause::FeedbackLost { car: 3 }]);
     let mut after = before.clone();
