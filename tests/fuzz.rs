@@ -96,6 +96,7 @@ fn frames_to_every_role(n: u64) {
         units: None,
         scenario: Scenario::constant(emu_brake::model::curves::BrakeLevel::Service(7), 1e6),
         faults: Vec::new(),
+        train: Default::default(),
     };
     let roles = plan.build(&cfg).unwrap();
     let mut bus = Lockstep::new(roles);

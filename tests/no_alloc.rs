@@ -83,6 +83,7 @@ fn steady_ticks_of_every_role_allocate_nothing() {
         units: None,
         scenario: Scenario::emergency(600.0),
         faults: Vec::new(),
+        train: Default::default(),
     };
     let roles: Vec<Box<dyn Role>> = plan.build(&cfg).unwrap();
     assert_eq!(roles.len(), 8, "driver, CCU, 2 EBCUs, 3 TCUs, vehicle");

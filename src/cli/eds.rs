@@ -35,6 +35,7 @@ pub fn eds(a: EdsArgs) -> Result<()> {
         units: None,
         scenario: Scenario::constant(p.run.level, 1.0),
         faults: Vec::new(),
+        train: Default::default(),
     };
     let roles = plan.build(&cfg)?;
     let nodes: Vec<RoleId> = roles.iter().map(|r| r.id()).collect();

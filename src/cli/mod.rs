@@ -18,6 +18,7 @@ mod scenario;
 mod simulate;
 mod sweep;
 mod threats;
+mod train;
 mod wire;
 
 use analysis::PlotArgs;

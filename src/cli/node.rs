@@ -135,6 +135,8 @@ pub struct RunArgs {
     /// car's force and sends RailAdhesion; the EBCUs blend within it; docs/adhesion.md).
     #[arg(long)]
     pub rail: Option<String>,
+    #[command(flatten)]
+    pub train: super::train::TrainArgs,
 }
 
 fn usage(e: PlanError) -> anyhow::Error {
@@ -233,6 +235,7 @@ fn plan(p: &Params, a: &NodeArgs) -> Result<(Plan, Vec<Expectation>)> {
         units: a.units.clone(),
         scenario,
         faults,
+        train: Default::default(),
     };
     Ok((plan, expect))
 }
@@ -349,13 +352,24 @@ pub fn node_run(a: RunArgs) -> Result<()> {
         )
         .into());
     }
-    let params = super::scenario::with_train(&a.params, a.node.scenario.as_deref())?;
+    let mut params = super::scenario::with_train(&a.params, a.node.scenario.as_deref())?;
+    let auto = params.consist.as_deref() == Some("auto");
+    if auto {
+        params.consist = super::train::hosted_consist(&a.train)?;
+        if a.rail.is_some() || a.node.units.is_some() {
+            return Err(InputError(
+                "--consist auto: with --rail or --units; a train formed on the bus has no adhesion yet, and its units are given by --unit".into(),
+            )
+            .into());
+        }
+    }
     let mut p = super::simulate::with_rail(resolve(&params)?, a.rail.as_deref())?;
     super::scenario::lay_patches(&mut p, a.node.scenario.as_deref())?;
     let model = std::sync::Arc::new(p.model()?);
     emu_brake::config::wirefit::check(&model, p.run.spec())
         .map_err(emu_brake::config::ConfigError::from)?;
-    let (opts, expect) = node_options(&p, &a.node)?;
+    let (mut opts, expect) = node_options(&p, &a.node)?;
+    opts.plan.train = super::train::train_plan(&a.train, auto, &p.consist)?;
     let first_fault_s = opts.plan.faults.iter().map(|f| f.at_s).reduce(f64::min);
     let report = run_blocking(model, opts).map_err(run_error)?;
     if let Some(path) = &a.node.csv {

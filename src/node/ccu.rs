@@ -21,6 +21,10 @@ struct Watch {
     rx: Watched,
     missing: bool,
     faulty: bool,
+    /// A node of the train (all of a consist given; those formed, on a train formed on the
+    /// bus), and the tick it became one: its grace counts from there.
+    expected: bool,
+    from: Tick,
 }
 
 pub struct Ccu {
@@ -41,6 +45,8 @@ pub struct Ccu {
     grace: Tick,
     /// The node plays its own desk in this process: a rig's DriverCommand is never taken.
     own_desk: bool,
+    /// The train forms on the bus (`--consist auto`).
+    forming: Option<Box<forming::Forming>>,
 }
 
 impl Ccu {
@@ -62,6 +68,8 @@ impl Ccu {
                     rx: Watched::per_cycle(msg, cfg),
                     missing: false,
                     faulty: false,
+                    expected: true,
+                    from: Tick(0),
                 })
             })
             .collect::<Result<Vec<_>, NodeError>>()?;
@@ -97,6 +105,7 @@ impl Ccu {
             latched: None,
             driver_seen: false,
             own_desk: false,
+            forming: None,
         })
     }
 
@@ -121,16 +130,23 @@ impl Ccu {
     }
 
     fn missing_any(&self) -> bool {
-        self.nodes.iter().any(|n| n.missing || n.faulty)
+        self.nodes
+            .iter()
+            .any(|n| n.expected && (n.missing || n.faulty))
     }
 
     /// A node is missing when its heartbeat is lost (the watched timeout, N of its cycles), or
     /// when it has sent none by the end of the grace.
     fn watch_nodes(&mut self, k: Tick) {
         for n in &mut self.nodes {
-            let missing = match n.rx.judge(&self.core.live) {
+            let link = n.rx.judge(&self.core.live);
+            if !n.expected {
+                (n.missing, n.faulty) = (false, false);
+                continue;
+            }
+            let missing = match link {
                 Link::Lost => true,
-                Link::Waiting => k > self.grace,
+                Link::Waiting => k.0 > n.from.0 + self.grace.0,
                 Link::Fresh => false,
             };
             if missing != n.missing {
@@ -199,6 +215,7 @@ impl Ccu {
     fn on_status(&mut self, i: usize, v: &Values, k: Tick) {
         let faulty = NodeState::from_phys(v.at(sig::node_status::STATE)) == Some(NodeState::Fault);
         if let Some(n) = self.nodes.get_mut(i)
+            && n.expected
             && faulty != n.faulty
         {
             n.faulty = faulty;
@@ -213,6 +230,9 @@ impl Role for Ccu {
 
     fn frame(&mut self, rx: &Received) -> bool {
         let f = &rx.frame;
+        if self.forming.is_some() && super::canopen::cob::is_sdo_tx(f.id) {
+            return self.on_sdo(rx);
+        }
         if let Some(d) = self.desk.accept(rx) {
             self.on_driver(&d.v);
         } else if rx.frame.id == self.driver.msg.id {
@@ -249,6 +269,7 @@ impl Role for Ccu {
             self.core.event(k, Cause::DriverLost);
         }
         self.motion.judge(&self.core.live);
+        self.form(k);
         self.watch_nodes(k);
         self.latch(k);
         let f = self.command();
@@ -301,17 +322,20 @@ impl Role for Ccu {
         r.missing_at_end = self
             .nodes
             .iter()
-            .filter(|n| n.missing)
+            .filter(|n| n.expected && n.missing)
             .map(|n| n.node)
             .collect();
         r.faulty_at_end = self
             .nodes
             .iter()
-            .filter(|n| !n.missing && n.faulty)
+            .filter(|n| n.expected && !n.missing && n.faulty)
             .map(|n| n.node)
             .collect();
     }
 }
+
+mod forming;
+mod train;
 
 #[cfg(test)]
 mod tests;

@@ -157,7 +157,10 @@ impl fmt::Display for Cause {
             }
             Cause::FormationRefused { why } => write!(f, "train not formed: {why}"),
             Cause::UnitChangedInMotion { node } => {
-                write!(f, "node {node} joined or left in motion: a fault, no re-formation")
+                write!(
+                    f,
+                    "node {node} joined or left in motion: a fault, no re-formation"
+                )
             }
             Cause::TrainTaken { consist } => write!(f, "took train {consist}, at v0"),
         }

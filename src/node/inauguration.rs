@@ -43,6 +43,8 @@ pub enum Heard {
     Described { node: u8, unit: Described },
     /// Two servers answered as node `node`: two units with one node-ID.
     Twice { node: u8 },
+    /// Its self-description could not be read (an abort, or no answer).
+    Unreadable { node: u8, why: String },
     /// Its heartbeat stopped.
     Silent { node: u8 },
     /// The TCU of node `node` was heard (`alive`) or fell silent.
@@ -56,6 +58,7 @@ impl Heard {
             Heard::Booted { node }
             | Heard::Described { node, .. }
             | Heard::Twice { node }
+            | Heard::Unreadable { node, .. }
             | Heard::Silent { node }
             | Heard::Tcu { node, .. } => *node,
         }
@@ -118,6 +121,7 @@ struct Seen {
     unit: Option<Described>,
     /// A second server answered as this node, or a second description differed.
     twice: bool,
+    unreadable: Option<String>,
 }
 
 /// The CCU's view of the units, and the train they form.
@@ -164,7 +168,9 @@ impl Inauguration {
     fn changes(&self, h: &Heard) -> bool {
         let tcu_bit = |n: u8| 1u128.checked_shl(u32::from(n)).unwrap_or(0);
         match h {
-            Heard::Booted { node } | Heard::Described { node, .. } => !self.knows(*node),
+            Heard::Booted { node }
+            | Heard::Described { node, .. }
+            | Heard::Unreadable { node, .. } => !self.knows(*node),
             Heard::Silent { node } => self.knows(*node),
             Heard::Tcu { node, alive } => (self.tcus & tcu_bit(*node) != 0) != *alive,
             Heard::Twice { .. } => true,
@@ -183,6 +189,7 @@ impl Inauguration {
             Heard::Described { unit, .. } => {
                 (self.units.get(&node)).is_none_or(|s| s.unit.as_ref() != Some(unit))
             }
+            Heard::Unreadable { .. } => true,
             _ => self.changes(&h),
         };
         match h {
@@ -197,6 +204,9 @@ impl Inauguration {
                 }
             }
             Heard::Twice { .. } => self.units.entry(node).or_default().twice = true,
+            Heard::Unreadable { why, .. } => {
+                self.units.entry(node).or_default().unreadable = Some(why);
+            }
             Heard::Silent { .. } => {
                 self.units.remove(&node);
             }
@@ -222,7 +232,8 @@ impl Inauguration {
             return Decision::Same;
         }
         self.quiet = self.quiet.saturating_add(1);
-        let described = self.units.values().all(|s| s.unit.is_some() || s.twice);
+        let described =
+            (self.units.values()).all(|s| s.unit.is_some() || s.twice || s.unreadable.is_some());
         if self.quiet < self.settle || self.units.is_empty() || !described {
             return Decision::Same;
         }
@@ -259,8 +270,13 @@ impl Inauguration {
         let mut kinds = Vec::new();
         let mut sized = Vec::new();
         for (&node, seen) in &self.units {
-            let Some(d) = seen.unit.as_ref().filter(|_| !seen.twice) else {
+            if seen.twice {
                 return Err(Refusal::DuplicateNode { node });
+            }
+            let Some(d) = seen.unit.as_ref() else {
+                let why = seen.unreadable.clone().unwrap_or_default();
+                let kind = String::new();
+                return Err(Refusal::BadUnit { node, kind, why });
             };
             let (place, cars) = check_unit(node, d)?;
             for (i, k) in cars.iter().enumerate() {

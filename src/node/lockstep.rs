@@ -166,6 +166,7 @@ pub(crate) mod fixtures {
             units: None,
             scenario,
             faults: Vec::new(),
+            train: Default::default(),
         };
         Lockstep::new(plan.build(cfg).expect("the roles build"))
     }

@@ -13,6 +13,7 @@
 pub mod canopen;
 pub mod ccu;
 pub mod config;
+pub mod coupling;
 pub mod driver;
 pub mod ebcu;
 pub mod event;

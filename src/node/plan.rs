@@ -2,6 +2,7 @@
 //! and the roles built from them. A role left out is expected on the bus.
 
 use super::ccu::Ccu;
+use super::coupling::{self, TrainPlan};
 use super::driver::Driver;
 use super::ebcu::Ebcu;
 use super::role::{NodeConfig, NodeError, Role, RoleId};
@@ -97,7 +98,7 @@ fn fault_role(name: &str, index: Option<usize>) -> Result<RoleId, &'static str> 
 }
 
 /// `TIME[s]`: node time from 0 to a day, s.
-fn node_time(t: &str) -> Result<f64, &'static str> {
+pub fn node_time(t: &str) -> Result<f64, &'static str> {
     let t: f64 = t
         .trim_end_matches('s')
         .parse()
@@ -222,6 +223,8 @@ pub struct Plan {
     pub units: Option<Vec<usize>>,
     pub scenario: Scenario,
     pub faults: Vec<FaultSpec>,
+    /// A train formed on the bus, and this process's units' places and couplings.
+    pub train: TrainPlan,
 }
 
 impl Plan {
@@ -251,11 +254,25 @@ impl Plan {
     /// falls silent does so at its tick.
     pub fn build(&self, cfg: &NodeConfig) -> Result<Vec<Box<dyn Role>>, PlanError> {
         let planned = self.planned(cfg)?;
+        let c = &cfg.model.consist;
+        let fixed = super::formation::fixed(c);
+        let placed: Vec<_> = (1..=c.units().len())
+            .filter_map(|u| Some((self.train.place(u, &fixed)?, c.units().get(u - 1)?.len())))
+            .collect();
         Ok(planned
             .into_iter()
             .map(|(mut r, silent)| {
+                let slot = coupling::slot_of(r.id(), &placed);
+                let uncoupled = slot.and_then(|s| self.train.uncoupled_at(s));
+                let silent = match (silent, uncoupled) {
+                    (Some(a), Some(b)) => Some(a.min(b)),
+                    (a, b) => a.or(b),
+                };
                 if let Some(t) = silent {
                     r.core_mut().silent_from(cfg.tick_at(t));
+                }
+                if let Some(t) = slot.and_then(|s| self.train.coupled_at(s)) {
+                    r.core_mut().powered_from(cfg.tick_at(t));
                 }
                 super::role::serve_rpdos(r.as_mut(), cfg);
                 r
@@ -265,8 +282,12 @@ impl Plan {
 
     fn planned(&self, cfg: &NodeConfig) -> Result<Vec<PlannedRole>, PlanError> {
         let c = &cfg.model.consist;
-        for f in &self.faults {
-            f.check(c)?;
+        let fixed = super::formation::fixed(c);
+        if self.train.places.is_none() {
+            // Placed units are checked by the role each fault names running here.
+            for f in &self.faults {
+                f.check(c)?;
+            }
         }
         let mut roles: Vec<PlannedRole> = Vec::new();
         if self.roles.driver {
@@ -279,12 +300,20 @@ impl Plan {
         }
         if self.roles.ccu {
             // With its own desk here, the CCU takes no rig's DriverCommand at all.
-            let ccu = Ccu::new(cfg)?.with_own_desk(self.roles.driver);
+            let ccu = match self.train.auto {
+                true => Ccu::forming(cfg)?,
+                false => Ccu::new(cfg)?,
+            };
+            let ccu = ccu.with_own_desk(self.roles.driver);
             roles.push((Box::new(ccu), self.silent(RoleId::Ccu)));
         }
         for u in self.units(c)? {
+            let place = self.train.place(u, &fixed).ok_or_else(|| {
+                PlanError::Usage(format!("unit {u} of {c} has no place on the wire"))
+            })?;
             if self.roles.ebcu {
-                roles.push((Box::new(Ebcu::new(cfg, u)?), self.silent(RoleId::Ebcu(u))));
+                let id = RoleId::Ebcu(place.slot);
+                roles.push((Box::new(Ebcu::placed(cfg, u, place)?), self.silent(id)));
             }
             let Some(unit) = c.units().get(u - 1).filter(|_| self.roles.tcu) else {
                 continue;
@@ -293,20 +322,24 @@ impl Plan {
                 if unit.kinds.get(slot) != Some(&CarKind::Motor) {
                     continue;
                 }
-                let n = car + 1;
+                let n = place.car(slot);
                 let fail = self
                     .faults
                     .iter()
                     .find(|f| f.role == RoleId::Tcu(n) && f.mode == FaultMode::Fault)
                     .map(|f| f.at_s);
                 roles.push((
-                    Box::new(Tcu::new(cfg, n, fail)?),
+                    Box::new(Tcu::placed(cfg, car + 1, place, fail)?),
                     self.silent(RoleId::Tcu(n)),
                 ));
             }
         }
         if self.roles.vehicle {
-            roles.push((Box::new(Vehicle::new(cfg)?), self.silent(RoleId::Vehicle)));
+            let v = match self.train.auto {
+                true => Vehicle::unformed(cfg)?,
+                false => Vehicle::new(cfg)?,
+            };
+            roles.push((Box::new(v), self.silent(RoleId::Vehicle)));
         }
         if let Some(f) = self
             .faults

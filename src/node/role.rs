@@ -22,6 +22,8 @@ pub struct Tick(pub u64);
 pub enum NodeError {
     #[error("the DBC has no {what}")]
     NoMessage { what: String },
+    #[error("{what}: not supported yet")]
+    Unsupported { what: &'static str },
     #[error("{what} {index} does not exist in consist {consist}")]
     NoSuchInstance {
         what: &'static str,

@@ -3,10 +3,10 @@
 //! at the changeover), through an optional first-order response, and feeds back what it achieved
 //! and what it could give.
 
+use super::formation::Place;
 use super::liveness::Passed;
 use super::role::{NodeConfig, NodeError, Received, Role, RoleCore, RoleId, Tick, role_core};
 use super::{Cause, Heartbeat, Link, NodeState, Values, Watched, fault_bits, ids, sum_counts};
-use super::formation::Place;
 use crate::model::consist::CarKind;
 use crate::model::dynamics::Lag;
 use crate::model::traction::ElectricBrake;
@@ -56,7 +56,9 @@ impl Tcu {
         fail_at_s: Option<f64>,
     ) -> Result<Self, NodeError> {
         let c = &cfg.model.consist;
-        let unit = c.unit_of(car.wrapping_sub(1)).and_then(|u| c.units().get(u));
+        let unit = c
+            .unit_of(car.wrapping_sub(1))
+            .and_then(|u| c.units().get(u));
         let (Some(unit), Some(CarKind::Motor)) = (unit, c.kinds().get(car.wrapping_sub(1))) else {
             return Err(NodeError::NoSuchInstance {
                 what: "motor car",
@@ -255,7 +257,11 @@ mod tests {
             (v[fb::FORCE_ACHIEVED], v[fb::STATE]),
             (0.0, State::Off.phys())
         );
-        let causes: Vec<Cause> = b.roles[0].events().iter().map(|e| e.cause.clone()).collect();
+        let causes: Vec<Cause> = b.roles[0]
+            .events()
+            .iter()
+            .map(|e| e.cause.clone())
+            .collect();
         assert_eq!(causes, vec![Cause::RequestLost]);
     }
 
@@ -278,7 +284,10 @@ mod tests {
         }
         let e = b.roles[0].events();
         assert_eq!(e.len(), 1);
-        assert_eq!((e[0].k, e[0].cause.clone()), (Tick(5), Cause::ConverterFault));
+        assert_eq!(
+            (e[0].k, e[0].cause.clone()),
+            (Tick(5), Cause::ConverterFault)
+        );
     }
 
     #[test]

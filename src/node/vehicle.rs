@@ -25,12 +25,15 @@ struct UnitIn {
     len: usize,
     pressure: [f64; 4],
     emergency: bool,
+    /// In the train: a unit slot the train has (a train formed on the bus has every slot's).
+    placed: bool,
 }
 
 struct MotorIn {
     car: usize,
     rx: Watched,
     achieved_n: f64,
+    placed: bool,
 }
 
 pub struct Vehicle {
@@ -51,6 +54,7 @@ pub struct Vehicle {
     pneumatic: Vec<f64>,
     /// The wheels on the rail, when the run models adhesion.
     rail: Option<RailOut>,
+    v0_kmh: f64,
 }
 
 impl Vehicle {
@@ -70,6 +74,7 @@ impl Vehicle {
                     len: u.len(),
                     pressure: [0.0; 4],
                     emergency: false,
+                    placed: true,
                 })
             })
             .collect::<Result<Vec<_>, NodeError>>()?;
@@ -86,6 +91,7 @@ impl Vehicle {
                         cfg,
                     ),
                     achieved_n: 0.0,
+                    placed: true,
                 })
             })
             .collect::<Result<Vec<_>, NodeError>>()?;
@@ -123,6 +129,7 @@ impl Vehicle {
                     Ok(RailOut::new(a, c, &cfg.model.cylinder.linear(), msgs))
                 })
                 .transpose()?,
+            v0_kmh: cfg.v0_kmh,
         })
     }
 
@@ -152,7 +159,7 @@ impl Vehicle {
         // Ticks of motion so far, this one included.
         let moving = self.applied_at.map_or(0, |a| k.0 + 1 - a.0.min(k.0));
         let a_eb = self.model.curves.target(BrakeLevel::Emergency, v_kmh);
-        for u in &mut self.units {
+        for u in self.units.iter_mut().filter(|u| u.placed) {
             let link = u.rx.judge(&self.core.live);
             // Lost, or never heard of since the application: emergency pressure on its cars.
             let emergency = link == Link::Lost
@@ -207,7 +214,7 @@ impl Vehicle {
 
     fn electric_forces(&mut self) -> u16 {
         let mut faults = 0;
-        for m in &mut self.motors {
+        for m in self.motors.iter_mut().filter(|m| m.placed) {
             let link = m.rx.judge(&self.core.live);
             if link != Link::Fresh {
                 m.achieved_n = 0.0;
@@ -268,6 +275,9 @@ impl Role for Vehicle {
     }
 
     fn step(&mut self, k: Tick, passed: Passed, out: &mut dyn FnMut(Frame)) {
+        if let Some(t) = self.core.co.as_mut().and_then(|co| co.take_train()) {
+            self.take_train(k, &t);
+        }
         self.core.own_motion(!self.standstill);
         let _ = self.cmd.judge(&self.core.live);
         let v_kmh = self.motion.v * 3.6;
@@ -330,6 +340,9 @@ impl Role for Vehicle {
         )
     }
 }
+
+#[path = "vehicle/formed.rs"]
+mod formed;
 
 #[cfg(test)]
 #[path = "tests/vehicle.rs"]

@@ -94,6 +94,7 @@ impl RunOptions {
                 units: None,
                 scenario,
                 faults: Vec::new(),
+                train: Default::default(),
             },
             tick_s,
             clock: ClockKind::Virtual,

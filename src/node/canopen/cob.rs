@@ -67,6 +67,19 @@ pub fn sender(id: u32) -> Option<Option<RoleId>> {
 }
 
 /// Whether `id` is one of CiA 301's services (not a PDO).
+/// Whether `id` is a node's SDO response.
+pub fn is_sdo_tx(id: u32) -> bool {
+    MessageDef::by_id(id).is_some_and(|m| m.family() == "SdoTx")
+}
+
+/// The node an SDO response `id` is of.
+pub fn sdo_tx_node(id: u32) -> Option<u8> {
+    let base = sdo_tx(1).checked_sub(1)?;
+    u8::try_from(id.checked_sub(base)?)
+        .ok()
+        .filter(|_| is_sdo_tx(id))
+}
+
 pub fn is_service(id: u32) -> bool {
     MessageDef::by_id(id).is_some_and(|m| {
         matches!(

@@ -6,12 +6,12 @@
 //!
 //! | state | a tick | the server's response | no response for `timeout` ticks |
 //! | --- | --- | --- | --- |
-//! | idle | sends the next request, if any: waiting | `Stray` (no request of ours) | — |
+//! | idle | sends the next request, if any: waiting | `Twice` or `Stray` | — |
 //! | waiting | — | `Done` (its multiplexer) or `Failed`; idle | `Failed` (timed out); idle |
 //!
-//! A response from a node that is not being asked, or for another object, is `Stray`: on one
+//! A second response to the request just answered, within the timeout, is `Twice`: on one
 //! bus it is a second server answering as that node, which the CCU takes as two units with one
-//! node-ID.
+//! node-ID. Any other response is `Stray` (a rig's client talking to the node) and is ignored.
 
 use super::cob;
 use crate::node::role::Tick;
@@ -34,7 +34,9 @@ pub enum Reply {
     Done { job: Job, value: u32, len: u8 },
     /// Aborted by the server (its abort code), or not answered in time (`None`).
     Failed { job: Job, abort: Option<u32> },
-    /// A response that answers no request of ours.
+    /// A second response to the request just answered: two servers answer as `node`.
+    Twice { node: u8 },
+    /// A response that answers no request of ours (another client's, a rig's).
     Stray { node: u8 },
 }
 
@@ -42,6 +44,11 @@ pub enum Reply {
 pub struct SdoClient {
     queue: VecDeque<Job>,
     waiting: Option<(Job, Tick)>,
+    /// The transfer last answered, and the tick it was sent at: a second answer to it within
+    /// the timeout is a second server's.
+    answered: Option<(Job, Tick)>,
+    /// The tick last seen.
+    now: Tick,
     timeout: u64,
 }
 
@@ -51,6 +58,8 @@ impl SdoClient {
         Self {
             queue: VecDeque::new(),
             waiting: None,
+            answered: None,
+            now: Tick(0),
             timeout: timeout.max(1),
         }
     }
@@ -79,6 +88,7 @@ impl SdoClient {
 
     /// Tick `k`: a transfer that timed out fails; if idle, the next request goes out.
     pub fn tick(&mut self, k: Tick, send: &mut dyn FnMut(u32, [u8; 8])) -> Option<Reply> {
+        self.now = k;
         if let Some((job, at)) = self.waiting
             && k.0 >= at.0.saturating_add(self.timeout)
         {
@@ -96,19 +106,20 @@ impl SdoClient {
 
     /// A frame on node `node`'s SDO response channel.
     pub fn on_response(&mut self, node: u8, data: &[u8]) -> Reply {
-        let stray = Reply::Stray { node };
-        let (Some((job, _)), Ok(d)) = (self.waiting, <[u8; 8]>::try_from(data)) else {
-            return stray;
+        let Ok(d) = <[u8; 8]>::try_from(data) else {
+            return Reply::Stray { node };
         };
-        let mux = [
-            job.index.to_le_bytes()[0],
-            job.index.to_le_bytes()[1],
-            job.sub,
-        ];
-        if job.node != node || d[1..4] != mux {
-            return stray;
-        }
+        let answers = |j: &Job| j.node == node && d[1..4] == mux(j);
+        let Some((job, at)) = self.waiting.filter(|(j, _)| answers(j)) else {
+            let again = (self.answered)
+                .is_some_and(|(j, at)| answers(&j) && self.now.0 < at.0 + self.timeout);
+            return match again {
+                true => Reply::Twice { node },
+                false => Reply::Stray { node },
+            };
+        };
         self.waiting = None;
+        self.answered = Some((job, at));
         let value = u32::from_le_bytes([d[4], d[5], d[6], d[7]]);
         match (d[0], job.write) {
             (0x80, _) => Reply::Failed {
@@ -149,6 +160,12 @@ impl SdoClient {
             (_, Some(_)) => Reply::Failed { job, abort: None },
         }
     }
+}
+
+/// The multiplexer (index, sub-index) a response to `job` carries.
+fn mux(job: &Job) -> [u8; 3] {
+    let [lo, hi] = job.index.to_le_bytes();
+    [lo, hi, job.sub]
 }
 
 /// The request of `job`: initiate upload, or an expedited initiate download with its size.
@@ -250,8 +267,19 @@ mod tests {
         assert!(matches!(c.on_response(16, &answer), Reply::Done { .. }));
         assert_eq!(
             c.on_response(16, &answer),
-            Reply::Stray { node: 16 },
+            Reply::Twice { node: 16 },
             "a second server's answer"
+        );
+        assert_eq!(
+            c.on_response(16, &[0x4F, 0x18, 0x10, 1, 0, 0, 0, 0]),
+            Reply::Stray { node: 16 },
+            "another client's"
+        );
+        c.tick(Tick(9), &mut |_, _| {});
+        assert_eq!(
+            c.on_response(16, &answer),
+            Reply::Stray { node: 16 },
+            "long after"
         );
         // A segmented answer is more than this client takes.
         c.ask(up(16, 1));

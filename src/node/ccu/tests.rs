@@ -64,7 +64,11 @@ fn a_silent_desk_latches_eb_after_its_timeout_of_its_own_cycles() {
         after, 7,
         "latched {after} ticks after the last DriverCommand"
     );
-    let causes: Vec<Cause> = b.roles[1].events().iter().map(|e| e.cause.clone()).collect();
+    let causes: Vec<Cause> = b.roles[1]
+        .events()
+        .iter()
+        .map(|e| e.cause.clone())
+        .collect();
     assert!(causes.contains(&Cause::DriverLost), "{causes:?}");
     assert!(
         causes.contains(&Cause::EbLatched {

@@ -66,6 +66,7 @@ fn every_role_receives_only_what_the_dbc_says_its_node_receives() {
         units: None,
         scenario: Scenario::emergency(60.0),
         faults: Vec::new(),
+        train: Default::default(),
     };
     let roles = plan.build(&cfg).unwrap();
     assert_eq!(roles.len(), 1 + 1 + 8 + 16 + 1);

@@ -33,7 +33,11 @@ fn the_train_stops_where_simulate_stops_it() {
         "{x} m vs {}",
         sim.stop_distance_m
     );
-    let causes: Vec<Cause> = b.roles[VEHICLE].events().iter().map(|e| e.cause.clone()).collect();
+    let causes: Vec<Cause> = b.roles[VEHICLE]
+        .events()
+        .iter()
+        .map(|e| e.cause.clone())
+        .collect();
     assert!(matches!(
         causes.first(),
         Some(Cause::BrakeApplied {
@@ -62,7 +66,11 @@ fn a_lost_unit_command_puts_emergency_pressure_on_its_cars() {
     for _ in 0..5 {
         b.step_with(|to, s| !(to == VEHICLE && s.frame.id == unit1));
     }
-    let causes: Vec<Cause> = b.roles[VEHICLE].events().iter().map(|e| e.cause.clone()).collect();
+    let causes: Vec<Cause> = b.roles[VEHICLE]
+        .events()
+        .iter()
+        .map(|e| e.cause.clone())
+        .collect();
     assert!(
         causes.contains(&Cause::UnitCommandLost {
             first_car: 1,
