@@ -96,7 +96,17 @@ pub fn safety_events(report: &serde_json::Value) -> Vec<String> {
                 .filter(|e| e["why"] != "Handle")
                 .map(move |e| format!("{} {}", r["name"], e["cause"]))
         })
-        .filter(|e| !e.ends_with("\"brake_applied\"") && !e.ends_with("\"standstill\""))
+        .filter(|e| {
+            ![
+                "brake_applied",
+                "standstill",
+                "train_formed",
+                "train_taken",
+                "eb_released",
+            ]
+            .iter()
+            .any(|c| e.ends_with(&format!("\"{c}\"")))
+        })
         .collect()
 }
 

@@ -305,6 +305,21 @@ pub const OTHER_OPTIONS: &[(&str, &str, &str)] = &[
     ("run", "--shuffle-senders", "a seed: node_virtual"),
     ("run", "--session", "1 to 16 hex digits: inputs_cli"),
     ("run", "--rail", "dry, wet or low: adhesion_node"),
+    (
+        "run",
+        "--unit",
+        "KIND@SLOT:FIRST_CAR, places apart, with --consist auto: inauguration",
+    ),
+    (
+        "run",
+        "--couple",
+        "SLOT@TIME of a unit that runs here: inauguration",
+    ),
+    (
+        "run",
+        "--uncouple",
+        "SLOT@TIME of a unit that runs here: inauguration",
+    ),
     ("threats", "--clock", "virtual or real: threats_cli"),
     ("eds", "--node", "ROLE[:INDEX] of the train: eds_cli"),
     ("eds", "--out-dir", "a folder: eds creates it; eds_cli"),
