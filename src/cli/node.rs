@@ -305,8 +305,8 @@ pub fn node_options(p: &Params, a: &NodeArgs) -> Result<(RunOptions, Vec<Expecta
         .transpose()?;
     o.require_realtime = a.require_realtime;
     (o.shared_tick, o.sync_tick) = super::node_values::tick_source(&a.tick_source)?;
-    o.sync_by_ccu = !either("--sync", &a.sync, ["ccu", "rig"])?;
-    o.shared_socket = either("--sockets", &a.sockets, ["per-role", "shared"])?;
+    o.sync_by_ccu = !super::node_values::either("--sync", &a.sync, ["ccu", "rig"])?;
+    o.shared_socket = super::node_values::either("--sockets", &a.sockets, ["per-role", "shared"])?;
     o.shuffle_senders = a.shuffle_senders;
     if !(1..=64).contains(&a.workers) {
         return Err(InputError(format!("--workers {}: expected 1 to 64", a.workers)).into());
@@ -317,20 +317,11 @@ pub fn node_options(p: &Params, a: &NodeArgs) -> Result<(RunOptions, Vec<Expecta
     } else {
         verdict::watched_ids(&expect)
     };
-    o.staggered = either("--phases", &a.phases, ["aligned", "staggered"])?;
+    o.staggered = super::node_values::either("--phases", &a.phases, ["aligned", "staggered"])?;
     o.nmt = super::node_values::nmt(&a.nmt)?;
     o.keys = super::node_values::keys(a.key_file.as_deref())?;
     o.session = super::node_values::session(a.session.as_deref())?;
     Ok((o, expect))
-}
-
-/// A two-way option: false for the first value, true for the second.
-fn either(flag: &str, value: &str, [a, b]: [&str; 2]) -> Result<bool> {
-    match value {
-        v if v == a => Ok(false),
-        v if v == b => Ok(true),
-        other => Err(InputError(format!("{flag} `{other}`: expected {a} or {b}")).into()),
-    }
 }
 
 /// A run's error: a usage error exits 2 like every input error.
@@ -353,16 +344,7 @@ pub fn node_run(a: RunArgs) -> Result<()> {
         .into());
     }
     let mut params = super::scenario::with_train(&a.params, a.node.scenario.as_deref())?;
-    let auto = params.consist.as_deref() == Some("auto");
-    if auto {
-        params.consist = super::train::hosted_consist(&a.train)?;
-        if a.rail.is_some() || a.node.units.is_some() {
-            return Err(InputError(
-                "--consist auto: with --rail or --units; a train formed on the bus has no adhesion yet, and its units are given by --unit".into(),
-            )
-            .into());
-        }
-    }
+    let auto = super::train::take_auto(&mut params, &a)?;
     let mut p = super::simulate::with_rail(resolve(&params)?, a.rail.as_deref())?;
     super::scenario::lay_patches(&mut p, a.node.scenario.as_deref())?;
     let model = std::sync::Arc::new(p.model()?);

@@ -64,3 +64,12 @@ pub fn tick_source(s: &str) -> Result<(bool, bool), InputError> {
         ))),
     }
 }
+
+/// A two-way option: false for the first value, true for the second.
+pub fn either(flag: &str, value: &str, [a, b]: [&str; 2]) -> Result<bool> {
+    match value {
+        v if v == a => Ok(false),
+        v if v == b => Ok(true),
+        other => Err(InputError(format!("{flag} `{other}`: expected {a} or {b}")).into()),
+    }
+}

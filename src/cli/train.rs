@@ -2,6 +2,8 @@
 //! The grammar of `--unit`, `--couple` and `--uncouple`, checked once, into the plan.
 
 use super::InputError;
+use super::node::RunArgs;
+use super::params::ParamArgs;
 use anyhow::Result;
 use clap::Args;
 use emu_brake::model::consist::Consist;
@@ -68,9 +70,25 @@ fn timed(flag: &str, s: &str, places: &[Place]) -> Result<(usize, f64)> {
     Ok((slot, t))
 }
 
+/// Whether the train forms on the bus (`--consist auto`); if so, the parameters' consist
+/// becomes the units this process runs (or stays the file's, when no `--unit` is given).
+pub fn take_auto(params: &mut ParamArgs, a: &RunArgs) -> Result<bool> {
+    if params.consist.as_deref() != Some("auto") {
+        return Ok(false);
+    }
+    params.consist = hosted_consist(&a.train)?;
+    if a.rail.is_some() || a.node.units.is_some() {
+        return Err(InputError(
+            "--consist auto: with --rail or --units; a train formed on the bus has no adhesion yet, and its units are given by --unit".into(),
+        )
+        .into());
+    }
+    Ok(true)
+}
+
 /// The consist this process's model is built for (its units, in the order given), when the
 /// train forms on the bus; `None`: the parameter file's.
-pub fn hosted_consist(a: &TrainArgs) -> Result<Option<String>> {
+fn hosted_consist(a: &TrainArgs) -> Result<Option<String>> {
     if a.unit.is_empty() {
         return Ok(None);
     }

@@ -11,7 +11,6 @@
 //! carrying out now is below what it last reported, the lower one is blended.
 
 use super::canopen::own::{Own, UnitObjects};
-use super::canopen::sdo::Value;
 use super::feedback::{self, MotorCar};
 use super::formation::Place;
 use super::heartbeat::Cadence;
@@ -20,7 +19,7 @@ use super::rail::RailIn;
 use super::role::{NodeConfig, NodeError, Received, Role, RoleCore, RoleId, Tick, role_core};
 use super::{Cause, Heartbeat, Link, NodeState, Values, Watched, fault_bits, ids, sum_counts};
 use crate::model::Model;
-use crate::model::consist::{CarKind, MAX_CARS_PER_UNIT, Unit};
+use crate::model::consist::{CarKind, Unit};
 use crate::model::curves::BrakeLevel;
 use crate::model::dynamics::Response;
 use crate::model::unit::{self, Electric, UnitBuffers, UnitCars, UnitCommand};
@@ -155,17 +154,8 @@ impl Ebcu {
 
     /// Its unit's self-description in its dictionary (0x2200), which the CCU reads.
     fn describe(&mut self, u: &Unit, place: Place) {
-        let kind: String = u.kinds.iter().map(|k| k.letter()).collect();
-        let mut mass_g = [0u32; MAX_CARS_PER_UNIT];
-        for (g, kg) in mass_g.iter_mut().zip(&self.mass) {
-            *g = (kg * 1000.0).round().clamp(0.0, f64::from(u32::MAX)) as u32;
-        }
         if let Some(co) = &mut self.core.co {
-            co.describe(Own::Unit(UnitObjects {
-                kind: Value::of(kind.as_bytes()).unwrap_or_default(),
-                first_car: u8::try_from(place.first_car).unwrap_or(0),
-                mass_g,
-            }));
+            co.describe(Own::Unit(UnitObjects::of(&u.kinds, place, &self.mass)));
         }
     }
 

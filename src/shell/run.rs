@@ -364,12 +364,14 @@ fn report(model: &Model, w: Watching, tasks: Vec<TaskReport>, wall_s: f64) -> Ru
     let cars = model.consist.cars();
     let intrusions = w.mon.intrusions();
     // A train formed on the bus is the one the CCU formed last.
-    let formed = (tasks.iter().flat_map(|t| &t.role.events)).filter_map(|e| match &e.cause {
+    let mut formed = (tasks.iter().flat_map(|t| &t.role.events)).filter_map(|e| match &e.cause {
         crate::node::Cause::TrainFormed { consist, .. } => Some(consist.clone()),
         _ => None,
     });
     RunReport {
-        consist: formed.last().unwrap_or_else(|| model.consist.to_string()),
+        consist: formed
+            .next_back()
+            .unwrap_or_else(|| model.consist.to_string()),
         cars,
         stopped,
         shutdown: w.shutdown,

@@ -15,7 +15,8 @@
 use super::nmt::State;
 use super::od::{Access, DataType, Entry};
 use super::sdo::{Abort, Value};
-use crate::model::consist::{MAX_CARS, MAX_CARS_PER_UNIT, MAX_UNITS};
+use crate::model::consist::{CarKind, MAX_CARS, MAX_CARS_PER_UNIT, MAX_UNITS};
+use crate::node::formation::Place;
 
 pub const UNIT: u16 = 0x2200;
 pub const TRAIN: u16 = 0x2210;
@@ -27,6 +28,22 @@ pub struct UnitObjects {
     pub kind: Value,
     pub first_car: u8,
     pub mass_g: [u32; MAX_CARS_PER_UNIT],
+}
+
+impl UnitObjects {
+    /// A unit of `kinds` at `place`, its cars' dynamic masses `mass_kg`.
+    pub fn of(kinds: &[CarKind], place: Place, mass_kg: &[f64]) -> Self {
+        let kind: String = kinds.iter().map(|k| k.letter()).collect();
+        let mut mass_g = [0u32; MAX_CARS_PER_UNIT];
+        for (g, kg) in mass_g.iter_mut().zip(mass_kg) {
+            *g = (kg * 1000.0).round().clamp(0.0, f64::from(u32::MAX)) as u32;
+        }
+        Self {
+            kind: Value::of(kind.as_bytes()).unwrap_or_default(),
+            first_car: u8::try_from(place.first_car).unwrap_or(0),
+            mass_g,
+        }
+    }
 }
 
 /// The train the CCU wrote into the vehicle.

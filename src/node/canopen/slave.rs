@@ -9,7 +9,7 @@ use super::live::Live;
 use super::nmt::{Command, Nmt, NmtChange, State};
 use super::od::Common;
 use super::pdo::Pdos;
-use super::sdo::{Abort, Dictionary, SdoServer, Value};
+use super::sdo::SdoServer;
 use super::watch::NodeWatch;
 use crate::node::heartbeat::Cadence;
 use crate::node::liveness::Passed;
@@ -248,34 +248,6 @@ impl Slave {
         &mut self.live
     }
 
-    /// The role's own objects (an EBCU's unit, the vehicle's train directory).
-    pub fn describe(&mut self, own: super::own::Own) {
-        self.od.own = own;
-    }
-
-    /// The master forms the train: it starts no node by itself (`send` does, once formed),
-    /// and its SDO client hears the responses of `servers`.
-    pub fn form_train(&mut self, servers: impl Iterator<Item = u8>) {
-        self.forming = servers.map(cob::sdo_tx).collect();
-    }
-
-    /// A service frame of the role's own (the CCU's NMT commands and SDO requests); it
-    /// allocates only when a formation sends more than the outbox holds.
-    pub fn send(&mut self, id: u32, data: &[u8]) {
-        self.push(id, data);
-    }
-
-    /// The train directory, when one was written since the last call.
-    pub fn take_train(&mut self) -> Option<super::own::TrainObjects> {
-        match &mut self.od.own {
-            super::own::Own::Train(t) if t.written => {
-                t.written = false;
-                Some(t.clone())
-            }
-            _ => None,
-        }
-    }
-
     /// The node hears the heartbeats and emergencies of `nodes` (the CCU: the train's).
     pub fn watch(&mut self, nodes: impl Iterator<Item = u8>) {
         self.watch = NodeWatch::of(nodes);
@@ -395,48 +367,12 @@ impl Slave {
     }
 }
 
-/// The common objects, the PDO objects and the live values, as one dictionary.
-struct NodeDict<'a> {
-    common: &'a mut Common,
-    live: &'a Live,
-    pdo: &'a Pdos,
-}
-
-impl Dictionary for NodeDict<'_> {
-    fn read(&self, index: u16, sub: u8) -> Result<Value, Abort> {
-        self.live
-            .read(index, sub)
-            .or_else(|| self.pdo.read(index, sub))
-            .unwrap_or_else(|| self.common.read(index, sub))
-    }
-
-    fn write(&mut self, index: u16, sub: u8, data: &[u8], state: State) -> Result<(), Abort> {
-        match self
-            .live
-            .write(index, sub)
-            .or_else(|| self.pdo.write(index, sub))
-        {
-            Some(a) => Err(a),
-            None => self.common.write(index, sub, data, state),
-        }
-    }
-}
-
-/// The producer heartbeat time a node starts with: the DBC's cycle of the heartbeats.
-pub fn heartbeat_ms() -> u16 {
-    crate::wire::MessageDef::by_id(cob::heartbeat(1))
-        .and_then(|m| u16::try_from(m.cycle_ms).ok())
-        .unwrap_or(100)
-}
-
-/// The heartbeat every `ms` at a tick of `tick_us`, in the phase its DBC start delay gives (the
-/// heartbeats of a tick's nodes spread over their cycle).
-fn heartbeat_cadence(ms: u16, tick_us: u64, node: u8) -> Option<Cadence> {
-    let n = (u64::from(ms) * 1000).div_ceil(tick_us.max(1));
-    let phase = crate::wire::MessageDef::by_id(cob::heartbeat(u32::from(node)))
-        .map_or(0, |m| Cadence::of(m, tick_us).1);
-    (n > 0).then_some(Cadence(n, phase % n))
-}
+#[path = "slave/dict.rs"]
+mod dict;
+#[path = "slave/train.rs"]
+mod train;
+pub use dict::heartbeat_ms;
+use dict::{NodeDict, heartbeat_cadence};
 
 #[cfg(test)]
 mod tests;
