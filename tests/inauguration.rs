@@ -143,7 +143,7 @@ fn stops(j: &Value) -> Vec<f64> {
 fn two_stops(units: &[&str], more: &[&str]) -> Value {
     let dir = tempfile::tempdir().unwrap();
     let s = write_file(dir.path(), "two-stops.toml", TWO_STOPS);
-    let mut args = strings(&["--v0", "120", "--hold", "60", "--scenario"]);
+    let mut args = strings(&["--v0", "120", "--hold", "20", "--scenario"]);
     args.push(s.display().to_string());
     for u in units {
         args.extend(["--unit".to_string(), u.to_string()]);

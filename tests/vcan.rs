@@ -423,6 +423,8 @@ fn the_shipped_scenarios_meet_their_expectations_on_vcan() {
 
 #[path = "vcan/canopen.rs"]
 mod canopen;
+#[path = "vcan/inauguration.rs"]
+mod inauguration;
 #[path = "vcan/threats.rs"]
 mod threats;
 #[path = "vcan/wake.rs"]

@@ -47,6 +47,8 @@ pub struct Monitor {
     level: BrakeLevel,
     applied_at: Option<f64>,
     standstill_at: Option<(f64, f64)>,
+    /// Node time of the standstill the train is at now, if it stands after a stop.
+    resting_since: Option<f64>,
     last_v: f64,
     rows: Vec<Vec<f64>>,
     /// One receiver a message, by its index in `MESSAGES`.
@@ -71,6 +73,7 @@ impl Monitor {
             level: BrakeLevel::Release,
             applied_at: None,
             standstill_at: None,
+            resting_since: None,
             last_v: cfg.v0_kmh,
             rows: Vec::new(),
             rx: MESSAGES
@@ -99,6 +102,11 @@ impl Monitor {
     /// Node time and distance of the standstill.
     pub fn standstill_at(&self) -> Option<(f64, f64)> {
         self.standstill_at
+    }
+
+    /// Node time of the standstill the train stands at now, if it stands after a stop.
+    pub fn resting_since(&self) -> Option<f64> {
+        self.resting_since
     }
 
     pub fn rows(&self) -> &[Vec<f64>] {
@@ -213,6 +221,15 @@ impl Monitor {
     fn on_motion(&mut self, t: f64, v: impl Fn(usize) -> f64) {
         use sig::vehicle_motion as vm;
         let Some(t0) = self.applied_at else { return };
+        // A train formed on the bus stops again after each re-formation: the run holds from
+        // the latest standstill (`resting_since`); the trace and the report keep the first.
+        let still =
+            vm::Standstill::from_phys(v(vm::STANDSTILL)) == Some(vm::Standstill::Standstill);
+        match (still, self.resting_since) {
+            (true, None) if t > t0 => self.resting_since = Some(t),
+            (false, Some(_)) => self.resting_since = None,
+            _ => {}
+        }
         if self.standstill_at.is_some() || t <= t0 {
             return;
         }

@@ -115,11 +115,9 @@ impl Watching {
 }
 
 impl Watching {
-    /// Takes a frame; whether the standstill has now been held for `hold_s`.
+    /// Takes a frame; whether the standstill the train stands at has now been held for `hold_s`.
     fn held_to_the_end(&mut self, s: &super::bus::Stamped, hold_s: f64) -> bool {
         let now = self.on(s);
-        self.mon
-            .standstill_at()
-            .is_some_and(|(t, _)| now >= t + hold_s)
+        self.mon.resting_since().is_some_and(|t| now >= t + hold_s)
     }
 }

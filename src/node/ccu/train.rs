@@ -8,8 +8,9 @@ use crate::node::watched::State;
 use crate::node::{Cause, Watched, ids};
 use crate::wire::sig;
 
-/// Ticks a train waits with nothing new before it forms, at least this long, s.
-const SETTLE_S: f64 = 0.2;
+/// A train forms once nothing new was heard for this long, s: units a rig powers on within
+/// it form one train, not several (separate processes take a few hundred ms to start).
+const SETTLE_S: f64 = 1.0;
 /// Heartbeat periods missed before a node counts as gone.
 const MISSED_HEARTBEATS: u64 = 3;
 

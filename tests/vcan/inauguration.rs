@@ -1,0 +1,227 @@
+//! Issue 31 on a real vcan0: the CCU and the vehicle start alone, each unit is a process of its
+//! own, and the train forms, re-forms and refuses on the bus.
+
+use super::*;
+
+/// `emu-brake run --consist auto` on the interface with `args` (no preset: the units say).
+fn auto_command(args: &[&str]) -> Command {
+    let mut c = bin();
+    c.args(["run", "--bus", &iface(), "--consist", "auto", "--json"])
+        .args(args);
+    c
+}
+
+fn spawn_auto(args: &[&str]) -> Child {
+    auto_command(args).stdout(Stdio::piped()).spawn().unwrap()
+}
+
+/// A unit's process: its EBCU and TCUs.
+fn unit(spec: &str, more: &[&str]) -> Child {
+    let mut args = vec!["--roles", "ebcu,tcu", "--unit", spec];
+    args.extend(more);
+    auto_command(&args).stdout(Stdio::null()).spawn().unwrap()
+}
+
+fn kill(mut c: Child) {
+    let _ = c.kill();
+    let _ = c.wait();
+}
+
+fn events<'a>(j: &'a serde_json::Value, role: &str, cause: &str) -> Vec<&'a serde_json::Value> {
+    (j["roles"].as_array().expect("roles").iter())
+        .filter(|r| r["name"] == role)
+        .flat_map(|r| r["events"].as_array().expect("events"))
+        .filter(|e| e["cause"] == cause)
+        .collect()
+}
+
+fn formed(j: &serde_json::Value) -> Vec<String> {
+    events(j, "CCU", "train_formed")
+        .iter()
+        .map(|e| e["consist"].as_str().unwrap().to_string())
+        .collect()
+}
+
+fn stops(j: &serde_json::Value) -> Vec<f64> {
+    events(j, "vehicle", "standstill")
+        .iter()
+        .map(|e| e["x_m"].as_f64().unwrap())
+        .collect()
+}
+
+fn simulate_eb_120(consist: &str) -> f64 {
+    let j = json(&[
+        "simulate",
+        "--consist",
+        consist,
+        "--v0",
+        "120",
+        "--level",
+        "EB",
+        "--json",
+    ]);
+    j["stop_distance_m"].as_f64().unwrap()
+}
+
+fn within(x: f64, sim: f64, what: &str) {
+    assert!(
+        ((x - sim) / sim).abs() < 0.005,
+        "{what}: {x} m vs simulate {sim} m"
+    );
+}
+
+#[test]
+#[ignore = "needs a vcan interface: scripts/test.sh runs it (directly or in the QEMU guest)"]
+fn units_started_as_processes_in_three_seeded_orders_form_tm_mmt_and_stop_as_simulate() {
+    let sim = simulate_eb_120("TM+MMT");
+    // Seeded orders and gaps (ms) of the two units' processes after the train's.
+    for (seed, order, gaps) in [
+        (1, ["TM@1:1", "MMT@2:3"], [300, 200]),
+        (2, ["MMT@2:3", "TM@1:1"], [100, 400]),
+        (3, ["MMT@2:3", "TM@1:1"], [500, 50]),
+    ] {
+        let train = spawn_auto(&[
+            "--roles",
+            "driver,ccu,vehicle",
+            "--level",
+            "EB",
+            "--v0",
+            "120",
+        ]);
+        let mut units = Vec::new();
+        for (spec, gap) in order.iter().zip(gaps) {
+            std::thread::sleep(Duration::from_millis(gap));
+            units.push(unit(spec, &["--level", "EB", "--v0", "120"]));
+        }
+        let j = finish(train);
+        units.into_iter().for_each(kill);
+        assert_eq!(formed(&j), ["TM+MMT"], "seed {seed}: {order:?}");
+        assert_eq!(j["consist"], "TM+MMT");
+        within(
+            j["stop_distance_m"].as_f64().unwrap(),
+            sim,
+            &format!("seed {seed}"),
+        );
+    }
+}
+
+/// Three stops: TM+MMT; a TMM coupled at standstill; the MMT uncoupled at standstill.
+const THREE_STOPS: &str = r#"
+description = "EB, release, couple, EB, release, uncouple, EB"
+end_s = 140.0
+[[step]]
+t_s = 0.0
+level = "REL"
+[[step]]
+t_s = 2.0
+level = "EB"
+[[step]]
+t_s = 40.0
+level = "REL"
+[[step]]
+t_s = 50.0
+level = "EB"
+[[step]]
+t_s = 88.0
+level = "REL"
+[[step]]
+t_s = 98.0
+level = "EB"
+"#;
+
+#[test]
+#[ignore = "needs a vcan interface: scripts/test.sh runs it (directly or in the QEMU guest)"]
+fn a_unit_coupled_then_one_uncoupled_at_standstill_reform_the_train_on_the_bus() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = write_file(dir.path(), "three.toml", THREE_STOPS);
+    let train = spawn_auto(&[
+        "--roles",
+        "driver,ccu,vehicle",
+        "--v0",
+        "120",
+        "--hold",
+        "20",
+        "--scenario",
+        s.to_str().unwrap(),
+    ]);
+    let tm = unit("TM@1:1", &["--v0", "120", "--t-max", "150"]);
+    let mmt = unit("MMT@2:3", &["--v0", "120", "--t-max", "150"]);
+    // Standing from about 31 s to 50 s: the TMM is powered on at 44 s.
+    std::thread::sleep(Duration::from_secs(44));
+    let tmm = unit("TMM@3:6", &["--v0", "120", "--t-max", "150"]);
+    // Standing from about 79 s to 98 s: the MMT's power goes at 92 s.
+    std::thread::sleep(Duration::from_secs(48));
+    kill(mmt);
+    let j = finish(train);
+    [tm, tmm].into_iter().for_each(kill);
+    assert_eq!(formed(&j), ["TM+MMT", "TM+MMT+TMM", "TM+TMM"], "{j}");
+    let s = stops(&j);
+    assert_eq!(s.len(), 3, "{s:?}");
+    for (x, c) in s.iter().zip(["TM+MMT", "TM+MMT+TMM", "TM+TMM"]) {
+        within(*x, simulate_eb_120(c), c);
+    }
+    assert!(events(&j, "CCU", "unit_changed_in_motion").is_empty());
+}
+
+#[test]
+#[ignore = "needs a vcan interface: scripts/test.sh runs it (directly or in the QEMU guest)"]
+fn a_unit_killed_in_motion_gives_the_safe_reaction_and_two_with_one_node_id_are_refused() {
+    let train = spawn_auto(&[
+        "--roles",
+        "driver,ccu,vehicle",
+        "--level",
+        "EB",
+        "--v0",
+        "120",
+    ]);
+    let tm = unit("TM@1:1", &["--level", "EB", "--v0", "120"]);
+    let mmt = unit("MMT@2:3", &["--level", "EB", "--v0", "120"]);
+    // Formed after about 1.5 s, braking from then: the MMT's process dies at 8 s.
+    std::thread::sleep(Duration::from_secs(8));
+    kill(mmt);
+    let j = finish(train);
+    kill(tm);
+    assert_eq!(formed(&j), ["TM+MMT"], "no re-formation");
+    assert!(
+        !events(&j, "CCU", "unit_changed_in_motion").is_empty(),
+        "{j}"
+    );
+    assert!(!events(&j, "CCU", "node_missing").is_empty());
+    assert!(!events(&j, "vehicle", "unit_command_lost").is_empty());
+    assert_eq!(
+        j["stopped"], true,
+        "the lost unit's cars on emergency pressure"
+    );
+
+    // Two units answer as node 17: refused, and nothing moves.
+    let train = spawn_auto(&[
+        "--roles",
+        "driver,ccu,vehicle",
+        "--level",
+        "EB",
+        "--v0",
+        "120",
+        "--t-max",
+        "6",
+    ]);
+    let units = [
+        unit("TM@1:1", &["--t-max", "8"]),
+        unit("MMT@2:3", &["--t-max", "8"]),
+        unit("TMM@2:6", &["--t-max", "8"]),
+    ];
+    let j = finish(train);
+    units.into_iter().for_each(kill);
+    let refused = events(&j, "CCU", "formation_refused");
+    assert!(
+        refused.iter().any(|e| e["why"]
+            .as_str()
+            .unwrap()
+            .contains("two units answer as node 17")),
+        "{refused:?}"
+    );
+    assert!(formed(&j).is_empty());
+    assert!(
+        events(&j, "vehicle", "brake_applied").is_empty(),
+        "it moved"
+    );
+}
