@@ -141,8 +141,14 @@ fn stops(j: &Value) -> Vec<f64> {
 }
 
 fn two_stops(units: &[&str], more: &[&str]) -> Value {
+    two_stops_with(units, more, "")
+}
+
+/// The two stops, with more keys in the scenario file (`couple`, `uncouple`).
+fn two_stops_with(units: &[&str], more: &[&str], keys: &str) -> Value {
     let dir = tempfile::tempdir().unwrap();
-    let s = write_file(dir.path(), "two-stops.toml", TWO_STOPS);
+    let text = format!("{keys}\n{TWO_STOPS}");
+    let s = write_file(dir.path(), "two-stops.toml", &text);
     let mut args = strings(&["--v0", "120", "--hold", "20", "--scenario"]);
     args.push(s.display().to_string());
     for u in units {
@@ -175,7 +181,12 @@ fn a_unit_coupled_at_standstill_lengthens_the_train_and_its_stop_is_simulates() 
 
 #[test]
 fn uncoupling_the_middle_unit_at_standstill_gives_tm_tmm_and_its_stop() {
-    let j = two_stops(&["TM@1:1", "MMT@2:3", "TMM@3:6"], &["--uncouple", "2@45s"]);
+    // The scenario uncouples it (its `uncouple` key).
+    let j = two_stops_with(
+        &["TM@1:1", "MMT@2:3", "TMM@3:6"],
+        &[],
+        r#"uncouple = ["2@45s"]"#,
+    );
     assert_eq!(formed(&j), ["TM+MMT+TMM", "TM+TMM"]);
     let s = stops(&j);
     assert_eq!(s.len(), 2, "{s:?}");
@@ -262,6 +273,34 @@ fn a_node_that_boots_but_does_not_describe_itself_is_refused() {
         &j,
         "node 20 describes itself as ``: its 0x2200:1 was not answered",
     );
+}
+
+#[test]
+fn a_scenario_couples_only_at_standstill_as_its_timeline_has_it() {
+    let dir = tempfile::tempdir().unwrap();
+    for (entry, want) in [
+        (
+            "3@10s",
+            "`couple[0]` = 3@10s: expected a time at standstill",
+        ),
+        ("3@10s", "at 10 s the desk commands EB"),
+        ("3@0.5s", "and nothing braked yet"),
+        ("17@45s", "a unit slot from 1 to 16"),
+        ("3@200s", "before end_s (100 s); at 200 s"),
+    ] {
+        let text = format!("couple = [\"{entry}\"]\n{TWO_STOPS}");
+        let s = write_file(dir.path(), "bad.toml", &text);
+        let o = run(&[
+            "run",
+            "--consist",
+            "auto",
+            "--scenario",
+            s.to_str().unwrap(),
+        ]);
+        assert_eq!(o.status.code(), Some(2), "{entry}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains(want), "{entry}: {err}");
+    }
 }
 
 #[test]

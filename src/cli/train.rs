@@ -101,7 +101,20 @@ fn hosted_consist(a: &TrainArgs) -> Result<Option<String>> {
 }
 
 /// The train side of the plan: `auto` is `--consist auto`; `model` the consist built.
-pub fn train_plan(a: &TrainArgs, auto: bool, model: &Consist) -> Result<TrainPlan> {
+pub fn train_plan(
+    a: &TrainArgs,
+    auto: bool,
+    model: &Consist,
+    from_scenario: (&[(usize, f64)], &[(usize, f64)]),
+) -> Result<TrainPlan> {
+    let scenario_given = !from_scenario.0.is_empty() || !from_scenario.1.is_empty();
+    if !auto && scenario_given {
+        return Err(InputError(
+            "the scenario's couple or uncouple: for a train formed on the bus; give --consist auto"
+                .into(),
+        )
+        .into());
+    }
     if !auto {
         let given = [
             ("--unit", &a.unit),
@@ -130,12 +143,16 @@ pub fn train_plan(a: &TrainArgs, auto: bool, model: &Consist) -> Result<TrainPla
         .map(|(p, u)| (*p, u.len()))
         .collect();
     formation::check_apart(&sized).map_err(|e| InputError(format!("--unit: {e}")))?;
-    let couples = (a.couple.iter())
+    let mut couples: Vec<(usize, f64)> = (a.couple.iter())
         .map(|s| timed("--couple", s, &places))
         .collect::<Result<_>>()?;
-    let uncouples = (a.uncouple.iter())
+    let mut uncouples: Vec<(usize, f64)> = (a.uncouple.iter())
         .map(|s| timed("--uncouple", s, &places))
         .collect::<Result<_>>()?;
+    // The scenario names slots that may run in other processes: those here take effect here.
+    let here = |c: &&(usize, f64)| places.iter().any(|p| p.slot == c.0);
+    couples.extend(from_scenario.0.iter().filter(here));
+    uncouples.extend(from_scenario.1.iter().filter(here));
     Ok(TrainPlan {
         auto,
         places: Some(places),

@@ -18,6 +18,9 @@ pub struct ScenarioFile {
     pub rail: Vec<super::params::SectionParams>,
     /// The train its expectations were written for (`[train]`), if it names one.
     pub train: Option<Train>,
+    /// (unit slot, node time s) of each unit coupled and uncoupled (`couple`, `uncouple`).
+    pub couples: Vec<(usize, f64)>,
+    pub uncouples: Vec<(usize, f64)>,
 }
 
 /// `[train]`: the parameter set and the speed a scenario's expectations assume (its level is
@@ -41,6 +44,10 @@ struct Raw {
     step: Vec<Step>,
     #[serde(default)]
     fault: Vec<String>,
+    #[serde(default)]
+    couple: Vec<String>,
+    #[serde(default)]
+    uncouple: Vec<String>,
     #[serde(default)]
     expect: Vec<toml::Table>,
     #[serde(default)]
@@ -196,13 +203,45 @@ pub fn parse_file(text: &str) -> Result<ScenarioFile, ConfigError> {
         )
         .into());
     }
+    let couples = coupling("couple", &raw.couple, &scenario)?;
+    let uncouples = coupling("uncouple", &raw.uncouple, &scenario)?;
     Ok(ScenarioFile {
+        couples,
+        uncouples,
         scenario,
         faults,
         expect,
         rail: raw.adhesion.map(|a| a.section).unwrap_or_default(),
         train: raw.train.map(check_train).transpose()?,
     })
+}
+
+/// `couple` / `uncouple`: `SLOT@TIME` entries, each at standstill as the timeline has it: after
+/// a step that brakes, with the handle at REL (a change the run finds in motion is a fault).
+fn coupling(key: &str, list: &[String], sc: &Scenario) -> Result<Vec<(usize, f64)>, ConfigError> {
+    let mut out = Vec::with_capacity(list.len());
+    for (i, e) in list.iter().enumerate() {
+        let bad = |why: String| FieldError::new(format!("{key}[{i}]"), e, why);
+        let (slot, t) = e
+            .split_once('@')
+            .ok_or_else(|| bad("SLOT@TIME, e.g. 3@45s".into()))?;
+        let slot: usize = (slot.parse().ok())
+            .filter(|s| (1..=16).contains(s))
+            .ok_or_else(|| bad("a unit slot from 1 to 16, then @TIME".into()))?;
+        let t = crate::node::plan::node_time(t).map_err(|w| bad(w.into()))?;
+        let braked = sc.steps.iter().any(|s| s.t_s < t && s.level.is_braking());
+        let (level, _) = sc.at(t);
+        if t > sc.end_s || !braked || level.is_braking() {
+            return Err(bad(format!(
+                "a time at standstill, after a stop and its release, before end_s ({} s); at {t} s the desk commands {level}{}",
+                sc.end_s,
+                if braked { "" } else { " and nothing braked yet" },
+            ))
+            .into());
+        }
+        out.push((slot, t));
+    }
+    Ok(out)
 }
 
 fn check_train(t: Train) -> Result<Train, ConfigError> {

@@ -144,11 +144,13 @@ fn a_unit_coupled_then_one_uncoupled_at_standstill_reform_the_train_on_the_bus()
         "--scenario",
         s.to_str().unwrap(),
     ]);
-    let tm = unit("TM@1:1", &["--v0", "120", "--t-max", "150"]);
-    let mmt = unit("MMT@2:3", &["--v0", "120", "--t-max", "150"]);
+    // A unit's process, too, runs until it has stood for the hold after its last stop.
+    let held = ["--v0", "120", "--t-max", "150", "--hold", "20"];
+    let tm = unit("TM@1:1", &held);
+    let mmt = unit("MMT@2:3", &held);
     // Standing from about 31 s to 50 s: the TMM is powered on at 44 s.
     std::thread::sleep(Duration::from_secs(44));
-    let tmm = unit("TMM@3:6", &["--v0", "120", "--t-max", "150"]);
+    let tmm = unit("TMM@3:6", &held);
     // Standing from about 79 s to 98 s: the MMT's power goes at 92 s.
     std::thread::sleep(Duration::from_secs(48));
     kill(mmt);
