@@ -340,3 +340,24 @@ fn the_trains_options_are_checked_and_named() {
         assert!(err.contains(want), "{args:?}: {err}");
     }
 }
+
+#[test]
+fn the_monitor_shows_the_train_forming_and_re_forming_from_the_capture() {
+    let dir = tempfile::tempdir().unwrap();
+    let cap = dir.path().join("couple.log");
+    let _ = two_stops(
+        &["TM@1:1", "MMT@2:3", "TMM@3:6"],
+        &["--couple", "3@45s", "--candump", cap.to_str().unwrap()],
+    );
+    let out = ok_stdout(&["monitor", "--once", cap.to_str().unwrap()]);
+    assert!(
+        out.starts_with("train: TM+MMT+TMM (8 cars in 3 units)"),
+        "{out}"
+    );
+    let formed: Vec<&str> = out
+        .lines()
+        .filter(|l| l.contains("train formed:"))
+        .collect();
+    assert_eq!(formed.len(), 2, "{out}");
+    assert!(formed[0].ends_with("train formed: TM+MMT") && formed[1].ends_with("TM+MMT+TMM"));
+}

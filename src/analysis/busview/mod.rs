@@ -89,6 +89,9 @@ pub struct BusView {
     /// `simulate --csv` rows from the application on, one a VehicleMotion frame.
     pub rows: Vec<Vec<f64>>,
     curves: Option<BrakeCurves>,
+    /// The train the CCU last wrote into the vehicle (`train`), and the directory being written.
+    train: Option<String>,
+    directory: [u32; 16],
 }
 
 /// Signal `i` of a message, by its value-table name.
@@ -137,6 +140,9 @@ impl BusView {
         self.window.push_back((t, bits_of(data.len())));
         while self.window.front().is_some_and(|(w, _)| *w < t - RATE_S) {
             self.window.pop_front();
+        }
+        if !extended && self.on_vehicle_sdo(t, id, data) {
+            return;
         }
         let msg = (!extended).then(|| MessageDef::by_id(id)).flatten();
         let f = |m: &MessageDef| {
@@ -330,8 +336,12 @@ impl BusView {
         )
     }
 
-    /// The consist as found: `TM+MMT`, or `None` before any CarBrakeStatus.
+    /// The consist as found: the train the CCU formed, or `TM+MMT` from the CarBrakeStatus
+    /// frames, or `None` before any.
     pub fn consist(&self) -> Option<String> {
+        if let Some(t) = &self.train {
+            return Some(t.clone());
+        }
         let mut units: BTreeMap<usize, String> = BTreeMap::new();
         for c in self.cars.iter().flatten() {
             units
@@ -342,6 +352,8 @@ impl BusView {
         (!units.is_empty()).then(|| units.into_values().collect::<Vec<_>>().join("+"))
     }
 }
+
+mod train;
 
 #[cfg(test)]
 mod tests;
