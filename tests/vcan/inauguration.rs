@@ -227,3 +227,25 @@ fn a_unit_killed_in_motion_gives_the_safe_reaction_and_two_with_one_node_id_are_
         "it moved"
     );
 }
+
+#[test]
+#[ignore = "needs a vcan interface: scripts/test.sh runs it (directly or in the QEMU guest)"]
+fn python_canopen_watches_the_ccu_form_the_train_and_reads_it_back() {
+    let test = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/vcan/python/test_inauguration_watch.py"
+    );
+    let o = Command::new(python("python-canopen and pytest"))
+        .args(["-m", "pytest", "-x", "-v", "-p", "no:cacheprovider", test])
+        .env("EMU_BRAKE_BIN", env!("CARGO_BIN_EXE_emu-brake"))
+        .env("EMU_BRAKE_VCAN", iface())
+        .output()
+        .unwrap_or_else(|e| panic!("cannot start python: {e}"));
+    let (out, err) = (
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr),
+    );
+    println!("{out}");
+    assert!(o.status.success(), "pytest failed:\n{out}\n{err}");
+    assert!(out.contains("1 passed"), "{out}");
+}
