@@ -77,6 +77,12 @@ pub fn take_auto(params: &mut ParamArgs, a: &RunArgs) -> Result<bool> {
         return Ok(false);
     }
     params.consist = hosted_consist(&a.train)?;
+    if a.node.nmt == "self" {
+        return Err(InputError(
+            "--consist auto with --nmt self: the nodes would start before the train forms; the CCU (--nmt master) or a rig's master (--nmt rig) starts them".into(),
+        )
+        .into());
+    }
     if a.rail.is_some() || a.node.units.is_some() {
         return Err(InputError(
             "--consist auto: with --rail or --units; a train formed on the bus has no adhesion yet, and its units are given by --unit".into(),

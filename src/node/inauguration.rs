@@ -80,6 +80,8 @@ pub enum Refusal {
     TcuMissing { node: u8, car: usize, tcu: usize },
     #[error("the units do not make a train: {0}")]
     Train(String),
+    #[error("every unit has left the bus")]
+    NoUnits,
 }
 
 /// A formed train: the consist, each unit's node and place (front first), each car's mass.
@@ -234,10 +236,15 @@ impl Inauguration {
         self.quiet = self.quiet.saturating_add(1);
         let described =
             (self.units.values()).all(|s| s.unit.is_some() || s.twice || s.unreadable.is_some());
-        if self.quiet < self.settle || self.units.is_empty() || !described {
+        // A bus that never had a unit waits; one whose units all left has no train.
+        let empty = self.units.is_empty() && self.said.is_none();
+        if self.quiet < self.settle || empty || !described {
             return Decision::Same;
         }
-        let now = self.form();
+        let now = match self.units.is_empty() {
+            true => Err(Refusal::NoUnits),
+            false => self.form(),
+        };
         if self.said.as_ref() == Some(&now) {
             return Decision::Same;
         }

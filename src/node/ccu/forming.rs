@@ -62,12 +62,14 @@ pub(super) struct Forming {
     /// The nodes to start once the vehicle took the train.
     to_start: Option<Vec<u8>>,
     train: Option<Formed>,
+    /// The CCU is the NMT master (`--nmt master`); otherwise a rig's master starts the nodes.
+    starts: bool,
 }
 
 impl Forming {
     /// `settle`: the quiet ticks before a train forms; `silence`: the alive ticks without a
     /// heartbeat after which a node has left; `timeout`: ticks an SDO server has to answer.
-    pub(super) fn new(settle: u64, silence: u64, timeout: u64) -> Self {
+    pub(super) fn new(settle: u64, silence: u64, timeout: u64, starts: bool) -> Self {
         Self {
             inaug: Inauguration::new(settle),
             client: SdoClient::new(timeout),
@@ -77,6 +79,7 @@ impl Forming {
             reading: Vec::new(),
             to_start: None,
             train: None,
+            starts,
         }
     }
 
@@ -119,15 +122,18 @@ impl Forming {
         }
     }
 
-    /// The vehicle or the desk booted again: a formed train takes it back.
+    /// The vehicle or the desk booted again: a formed train takes it back. A vehicle that
+    /// comes late (or again) is written the train, and then the whole train is started.
     fn rejoined(&mut self, n: u8) {
         let Some(t) = self.train.clone() else {
             return;
         };
         if n == VEHICLE {
             self.configure(&t);
+            self.to_start = Some(train_nodes(&t));
+        } else {
+            self.to_start.get_or_insert_with(Vec::new).push(n);
         }
-        self.to_start.get_or_insert_with(Vec::new).push(n);
     }
 
     fn read(&mut self, node: u8) {
@@ -247,7 +253,7 @@ impl Forming {
         if self.client.idle()
             && let Some(nodes) = self.to_start.take()
         {
-            for n in nodes {
+            for n in nodes.into_iter().filter(|_| self.starts) {
                 send(cob::NMT, &Command::Start.bytes(n));
             }
             return Outcome::Started;
@@ -256,10 +262,7 @@ impl Forming {
             Decision::Same => Outcome::Quiet,
             Decision::Formed(t) => {
                 self.configure(&t);
-                let mut nodes = vec![VEHICLE, DESK];
-                nodes.extend(&t.nodes);
-                nodes.extend(t.tcus());
-                self.to_start = Some(nodes);
+                self.to_start = Some(train_nodes(&t));
                 self.train = Some(t.clone());
                 Outcome::Formed(t)
             }
@@ -271,4 +274,12 @@ impl Forming {
             Decision::ChangedInMotion { node } => Outcome::InMotion(node),
         }
     }
+}
+
+/// The nodes a formed train starts: the vehicle, the desk, each unit's EBCU and TCUs.
+fn train_nodes(t: &Formed) -> Vec<u8> {
+    let mut nodes = vec![VEHICLE, DESK];
+    nodes.extend(&t.nodes);
+    nodes.extend(t.tcus());
+    nodes
 }

@@ -3,6 +3,7 @@
 
 use super::forming::{self, Forming, Outcome};
 use super::{Ccu, Watch};
+use crate::node::canopen::slave::Startup;
 use crate::node::role::{NodeConfig, NodeError, Received, RoleId, Tick};
 use crate::node::watched::State;
 use crate::node::{Cause, Watched, ids};
@@ -41,7 +42,8 @@ impl Ccu {
         let settle = cfg.tick_at(SETTLE_S).0.max(2 * hb_ticks);
         let silence = MISSED_HEARTBEATS * hb_ticks;
         let timeout = cfg.cycle_ticks(100).max(5);
-        ccu.forming = Some(Box::new(Forming::new(settle, silence, timeout)));
+        let starts = cfg.nmt == Startup::Master;
+        ccu.forming = Some(Box::new(Forming::new(settle, silence, timeout, starts)));
         if let Some(co) = &mut ccu.core.co {
             co.watch(forming::watched());
             co.form_train(forming::servers());

@@ -190,6 +190,14 @@ fn a_unit_coupled_or_uncoupled_at_standstill_reforms_the_train_and_in_motion_is_
         matches!(d, Decision::Refused(Refusal::TcuMissing { .. })),
         "{d:?}"
     );
+    // Every unit gone at standstill: no train, said once.
+    let gone = [16, 18].map(|node| Heard::Silent { node }).to_vec();
+    assert_eq!(
+        settle(&mut i, gone, true),
+        Decision::Refused(Refusal::NoUnits)
+    );
+    assert!(i.formed().is_none());
+    assert_eq!(i.tick(), Decision::Same);
 }
 
 proptest! {
