@@ -351,16 +351,8 @@ pub fn node_run(a: RunArgs) -> Result<()> {
     emu_brake::config::wirefit::check(&model, p.run.spec())
         .map_err(emu_brake::config::ConfigError::from)?;
     let (mut opts, expect) = node_options(&p, &a.node)?;
-    let file = a
-        .node
-        .scenario
-        .as_deref()
-        .map(super::scenario::read_scenario);
-    let file = file.transpose()?;
-    let coupled = file
-        .as_ref()
-        .map_or((&[][..], &[][..]), |f| (&f.couples[..], &f.uncouples[..]));
-    opts.plan.train = super::train::train_plan(&a.train, auto, &p.consist, coupled)?;
+    let scenario = a.node.scenario.as_deref();
+    opts.plan.train = super::train::train_plan(&a.train, auto, &p.consist, scenario)?;
     let first_fault_s = opts.plan.faults.iter().map(|f| f.at_s).reduce(f64::min);
     let report = run_blocking(model, opts).map_err(run_error)?;
     if let Some(path) = &a.node.csv {

@@ -111,8 +111,14 @@ pub fn train_plan(
     a: &TrainArgs,
     auto: bool,
     model: &Consist,
-    from_scenario: (&[(usize, f64)], &[(usize, f64)]),
+    scenario: Option<&std::path::Path>,
 ) -> Result<TrainPlan> {
+    let file = scenario.map(super::scenario::read_scenario).transpose()?;
+    let none: &[(usize, f64)] = &[];
+    let from_scenario = match &file {
+        Some(f) => (&f.couples[..], &f.uncouples[..]),
+        None => (none, none),
+    };
     let scenario_given = !from_scenario.0.is_empty() || !from_scenario.1.is_empty();
     if !auto && scenario_given {
         return Err(InputError(
