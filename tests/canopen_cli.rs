@@ -126,7 +126,8 @@ fn with_a_rigs_master_and_none_there_no_node_sends_a_pdo() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(
-        err.contains("--nmt \"bogus\": expected one of master, self, rig"),
+        err.contains("invalid value 'bogus' for '--nmt <NMT>'")
+            && err.contains("[possible values: master, self, rig]"),
         "{err}"
     );
 }

@@ -395,7 +395,7 @@ fn run_rejects_bad_node_options_with_exit_2() {
         (vec!["run", "--workers", "0"], "--workers 0"),
         (
             vec!["run", "--sockets", "one"],
-            "--sockets `one`: expected per-role or shared",
+            "invalid value 'one' for '--sockets <SOCKETS>'",
         ),
         (
             vec!["run", "--bus", "vcan0", "--shuffle-senders", "1"],
@@ -403,7 +403,7 @@ fn run_rejects_bad_node_options_with_exit_2() {
         ),
         (
             vec!["run", "--phases", "late"],
-            "--phases `late`: expected aligned or staggered",
+            "invalid value 'late' for '--phases <PHASES>'",
         ),
         (
             vec!["run", "--bus", "vcan0", "--clock", "virtual"],

@@ -120,7 +120,8 @@ fn sync_needs_the_real_clock_and_its_producer() {
     assert!(e.contains("--sync ccu needs the CCU in --roles"), "{e}");
     let e = err(&["run", "--tick-source", "clock"]);
     assert!(
-        e.contains("--tick-source \"clock\": expected per-role, shared or sync"),
+        e.contains("invalid value 'clock' for '--tick-source <TICK_SOURCE>'")
+            && e.contains("[possible values: per-role, shared, sync]"),
         "{e}"
     );
     let e = err(&["run", "--sync", "desk"]);

@@ -2,6 +2,7 @@
 //! terminals; the library below them does neither.
 
 mod analysis;
+mod choices;
 mod demo;
 mod diff;
 mod eds;

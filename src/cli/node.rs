@@ -1,5 +1,6 @@
 //! `run` and `scenario`: the node, and a scenario as a log for canplayer.
 
+use super::choices::{Clock, Nmt, Phases, Sockets, SyncBy, TickSource};
 use super::output::{node_report_json, print_node_report, write_rows};
 use super::params::{ParamArgs, resolve};
 use super::{InputError, check_tick_ms, print_json};
@@ -31,8 +32,8 @@ pub struct NodeArgs {
     #[arg(long, default_value_t = 10.0, allow_negative_numbers = true)]
     pub tick_ms: f64,
     /// `real` or `virtual`. Default: virtual on the virtual bus, real on an interface.
-    #[arg(long)]
-    pub clock: Option<String>,
+    #[arg(long, value_enum)]
+    pub clock: Option<Clock>,
     /// The driver's timeline (TOML), with its faults and expectations. Default: the run's level
     /// from t = 0.
     #[arg(long)]
@@ -89,20 +90,20 @@ pub struct NodeArgs {
     #[arg(long)]
     pub require_realtime: bool,
     /// Real clock: `per-role` (a timer each), `shared` (one for the process), or `sync` (SYNC).
-    #[arg(long, default_value = "per-role")]
-    pub tick_source: String,
+    #[arg(long, value_enum, default_value_t = TickSource::PerRole)]
+    pub tick_source: TickSource,
     /// Real clock: `staggered` (role i of n at i/n of the tick) or `aligned` (all at its start).
-    #[arg(long, default_value = "staggered")]
-    pub phases: String,
+    #[arg(long, value_enum, default_value_t = Phases::Staggered)]
+    pub phases: Phases,
     /// With `--tick-source sync`, who sends the SYNC: `ccu` (on its timer) or `rig`.
-    #[arg(long, default_value = "ccu")]
-    pub sync: String,
+    #[arg(long, value_enum, default_value_t = SyncBy::Ccu)]
+    pub sync: SyncBy,
     /// Who starts the CANopen nodes: `master` (the CCU), `self`, or `rig` (docs/canopen.md).
-    #[arg(long, default_value = "master")]
-    pub nmt: String,
+    #[arg(long, value_enum, default_value_t = Nmt::Master)]
+    pub nmt: Nmt,
     /// SocketCAN: `shared` (one socket for the process) or `per-role` (kernel-filtered each).
-    #[arg(long, default_value = "shared")]
-    pub sockets: String,
+    #[arg(long, value_enum, default_value_t = Sockets::Shared)]
+    pub sockets: Sockets,
     /// Virtual bus: each tick's frames in an order of their senders drawn from SEED, the same
     /// at every port (each sender's own in its order): a verdict must not depend on it.
     #[arg(long, allow_negative_numbers = true, value_name = "SEED")]
@@ -149,14 +150,10 @@ fn bus_and_clock(a: &NodeArgs) -> Result<(BusChoice, ClockKind)> {
     } else {
         BusChoice::Iface(a.bus.clone())
     };
-    let clock = match a.clock.as_deref() {
+    let clock = match a.clock {
         None if matches!(bus, BusChoice::Virtual) => ClockKind::Virtual,
         None => ClockKind::Real,
-        Some("real") => ClockKind::Real,
-        Some("virtual") => ClockKind::Virtual,
-        Some(o) => {
-            return Err(InputError(format!("--clock `{o}`: expected real or virtual")).into());
-        }
+        Some(c) => c.into(),
     };
     Ok((bus, clock))
 }
@@ -304,9 +301,13 @@ pub fn node_options(p: &Params, a: &NodeArgs) -> Result<(RunOptions, Vec<Expecta
         .map(super::node_values::parse_miss_ticks)
         .transpose()?;
     o.require_realtime = a.require_realtime;
-    (o.shared_tick, o.sync_tick) = super::node_values::tick_source(&a.tick_source)?;
-    o.sync_by_ccu = !super::node_values::either("--sync", &a.sync, ["ccu", "rig"])?;
-    o.shared_socket = super::node_values::either("--sockets", &a.sockets, ["per-role", "shared"])?;
+    (o.shared_tick, o.sync_tick) = match a.tick_source {
+        TickSource::PerRole => (false, false),
+        TickSource::Shared => (true, false),
+        TickSource::Sync => (false, true),
+    };
+    o.sync_by_ccu = a.sync == SyncBy::Ccu;
+    o.shared_socket = a.sockets == Sockets::Shared;
     o.shuffle_senders = a.shuffle_senders;
     if !(1..=64).contains(&a.workers) {
         return Err(InputError(format!("--workers {}: expected 1 to 64", a.workers)).into());
@@ -317,8 +318,8 @@ pub fn node_options(p: &Params, a: &NodeArgs) -> Result<(RunOptions, Vec<Expecta
     } else {
         verdict::watched_ids(&expect)
     };
-    o.staggered = super::node_values::either("--phases", &a.phases, ["aligned", "staggered"])?;
-    o.nmt = super::node_values::nmt(&a.nmt)?;
+    o.staggered = a.phases == Phases::Staggered;
+    o.nmt = a.nmt.into();
     o.keys = super::node_values::keys(a.key_file.as_deref())?;
     o.session = super::node_values::session(a.session.as_deref())?;
     Ok((o, expect))

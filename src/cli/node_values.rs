@@ -3,7 +3,6 @@
 
 use super::InputError;
 use anyhow::Result;
-use emu_brake::node::canopen::slave::Startup;
 use emu_brake::node::keys::Keys;
 use std::path::Path;
 
@@ -41,35 +40,4 @@ pub fn parse_miss_ticks(s: &str) -> Result<(f64, u64)> {
         return Err(bad().into());
     }
     Ok((p, seed))
-}
-
-/// `--nmt`: who starts the CANopen nodes.
-pub fn nmt(s: &str) -> Result<Startup, InputError> {
-    Startup::parse(s).ok_or_else(|| {
-        InputError(format!(
-            "--nmt {s:?}: expected one of {}",
-            Startup::NAMES.join(", ")
-        ))
-    })
-}
-
-/// `--tick-source`: (one timer for the process, the bus's SYNC).
-pub fn tick_source(s: &str) -> Result<(bool, bool), InputError> {
-    match s {
-        "per-role" => Ok((false, false)),
-        "shared" => Ok((true, false)),
-        "sync" => Ok((false, true)),
-        _ => Err(InputError(format!(
-            "--tick-source {s:?}: expected per-role, shared or sync"
-        ))),
-    }
-}
-
-/// A two-way option: false for the first value, true for the second.
-pub fn either(flag: &str, value: &str, [a, b]: [&str; 2]) -> Result<bool> {
-    match value {
-        v if v == a => Ok(false),
-        v if v == b => Ok(true),
-        other => Err(InputError(format!("{flag} `{other}`: expected {a} or {b}")).into()),
-    }
 }

@@ -77,7 +77,7 @@ pub fn take_auto(params: &mut ParamArgs, a: &RunArgs) -> Result<bool> {
         return Ok(false);
     }
     params.consist = hosted_consist(&a.train)?;
-    if a.node.nmt == "self" {
+    if a.node.nmt == super::choices::Nmt::SelfStart {
         return Err(InputError(
             "--consist auto with --nmt self: the nodes would start before the train forms; the CCU (--nmt master) or a rig's master (--nmt rig) starts them".into(),
         )

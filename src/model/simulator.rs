@@ -64,11 +64,6 @@ impl Step<'_> {
     }
 }
 
-/// The columns of `simulate --csv` (and `run --csv`, which rebuilds them from frames).
-pub fn csv_columns(cars: usize) -> Vec<String> {
-    trace::columns(cars)
-}
-
 /// The columns of a run of `model`: with adhesion, each car's slide and adhesion used follow.
 pub fn csv_columns_of(model: &Model) -> Vec<String> {
     let cars = model.consist.cars();

@@ -16,6 +16,15 @@ use crate::wire::{MessageDef, e2e, sig};
 /// s: every node sends its first one at its first tick, and this leaves them five cycles.
 const GRACE_S: f64 = 0.5;
 
+/// The driver's command as the CCU has it: never heard (no desk yet: nothing to lose), heard,
+/// or lost after it was heard (EB latches).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum CommandLink {
+    Unheard,
+    Heard,
+    Lost,
+}
+
 struct Watch {
     node: RoleId,
     rx: Watched,
@@ -38,10 +47,9 @@ pub struct Ccu {
     nodes: Vec<Watch>,
     handle: BrakeLevel,
     loop_closed: bool,
-    driver_ok: bool,
+    command: CommandLink,
     standstill: bool,
     latched: Option<Latch>,
-    driver_seen: bool,
     grace: Tick,
     /// The node plays its own desk in this process: a rig's DriverCommand is never taken.
     own_desk: bool,
@@ -100,10 +108,9 @@ impl Ccu {
             nodes,
             handle: BrakeLevel::Release,
             loop_closed: true,
-            driver_ok: false,
+            command: CommandLink::Unheard,
             standstill: false,
             latched: None,
-            driver_seen: false,
             own_desk: false,
             forming: None,
         })
@@ -158,7 +165,7 @@ impl Ccu {
     }
 
     fn latch(&mut self, k: Tick) {
-        let cause = if self.driver_seen && !self.driver_ok {
+        let cause = if self.command == CommandLink::Lost {
             Some(Latch::DriverLost)
         } else if !self.loop_closed {
             Some(Latch::LoopOpen)
@@ -201,8 +208,7 @@ impl Ccu {
         self.handle = frame::level_from_code(v.at(dc::BRAKE_HANDLE));
         self.loop_closed = dc::EmergencyLoop::from_phys(v.at(dc::EMERGENCY_LOOP))
             == Some(dc::EmergencyLoop::Closed);
-        self.driver_seen = true;
-        self.driver_ok = true;
+        self.command = CommandLink::Heard;
     }
 
     fn on_motion(&mut self, v: &Values) {
@@ -264,8 +270,8 @@ impl Role for Ccu {
             self.driver.judge(&self.core.live),
         );
         let link = if self.rig_desk() { rig } else { desk };
-        if link == Link::Lost && self.driver_ok {
-            self.driver_ok = false;
+        if link == Link::Lost && self.command == CommandLink::Heard {
+            self.command = CommandLink::Lost;
             self.core.event(k, Cause::DriverLost);
         }
         self.motion.judge(&self.core.live);
@@ -279,7 +285,7 @@ impl Role for Ccu {
         } else {
             (NodeState::Operational, 0)
         };
-        if self.driver_seen && !self.driver_ok {
+        if self.command == CommandLink::Lost {
             bits |= fault_bits::COMMAND_LOST;
         }
         self.core.heartbeat(k, passed, state, bits, out);

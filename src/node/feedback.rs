@@ -29,11 +29,20 @@ impl MotorCar {
     }
 }
 
+/// The ticks of requests an EBCU keeps, a ring by tick: longer than any feedback delay.
+pub(super) const REQUESTS_KEPT: usize = 8;
+const _: () = assert!(crate::node::config::FEEDBACK_DELAY_TICKS < REQUESTS_KEPT);
+
+/// The ring slot of tick `k`.
+pub(super) fn slot_of(k: u64) -> usize {
+    (k % REQUESTS_KEPT as u64) as usize
+}
+
 /// Fills each motor car's capacity and the electric force to blend with at tick `k`, from the
 /// requests `sent` (a ring by tick) `delay` ticks back.
 pub(super) fn achieved(
     motors: &[MotorCar],
-    sent: &[f64; 8],
+    sent: &[f64; REQUESTS_KEPT],
     (k, delay): (u64, usize),
     pneumatic_only: bool,
     b: &mut UnitBuffers,
@@ -41,7 +50,7 @@ pub(super) fn achieved(
     // The request whose feedback arrives now, and the one the TCU is carrying out while this
     // tick's pneumatic command applies: when that one is lower (a neighbour failed, the
     // demand fell), the air must cover it now, not a loop delay later.
-    let slot = |back: u64| k.wrapping_sub(back) as usize % 8;
+    let slot = |back: u64| slot_of(k.wrapping_sub(back));
     let asked = sent.get(slot(delay as u64)).copied().unwrap_or(0.0);
     let now_asked = if delay >= 2 {
         sent.get(slot(1)).copied().unwrap_or(0.0)

@@ -3,6 +3,8 @@
 use super::bus::PortStats;
 use super::clock::LatencyStats;
 use super::task::TaskReport;
+use super::watching::Watching;
+use crate::model::{Model, trace};
 use crate::wire::e2e;
 
 /// The run, as the frames tell it.
@@ -111,5 +113,67 @@ impl RunReport {
             100.0 * self.missed_ticks as f64 / all.max(1) as f64,
             self.late_ticks
         ))
+    }
+}
+
+/// The run's report from the watcher's view of the bus and every task's own report.
+pub(super) fn assemble(
+    model: &Model,
+    w: Watching,
+    tasks: Vec<TaskReport>,
+    wall_s: f64,
+) -> RunReport {
+    let mut latency = LatencyStats::default();
+    let mut ports = PortStats::default();
+    let mut e2e_total = e2e::Counts::default();
+    for t in &tasks {
+        latency.merge(&t.latency);
+        ports.add(&t.port);
+        e2e_total.merge(&t.role.e2e);
+    }
+    let applied_at_s = w.mon.applied_at();
+    let (stopped, stop_time_s, stop_distance_m) = match w.mon.standstill_at() {
+        Some((t, x)) => (true, t - applied_at_s.unwrap_or(0.0), x),
+        None => {
+            let last = w.mon.rows().last();
+            let at = |i: usize| last.and_then(|r| r.get(i)).copied().unwrap_or(0.0);
+            (false, at(trace::col::T), at(trace::col::X))
+        }
+    };
+    let cars = model.consist.cars();
+    let intrusions = w.mon.intrusions();
+    // A train formed on the bus is the one the CCU formed last.
+    let mut formed = (tasks.iter().flat_map(|t| &t.role.events)).filter_map(|e| match &e.cause {
+        crate::node::Cause::TrainFormed { consist, .. } => Some(consist.clone()),
+        _ => None,
+    });
+    RunReport {
+        consist: formed
+            .next_back()
+            .unwrap_or_else(|| model.consist.to_string()),
+        cars,
+        stopped,
+        shutdown: w.shutdown,
+        stop_distance_m,
+        stop_time_s,
+        applied_at_s,
+        node_time_s: w.node_time,
+        wall_s,
+        cpu_s: 0.0,
+        rss_kb: (0, 0),
+        injected: Default::default(),
+        columns: trace::columns(cars),
+        rows: w.mon.into_rows(),
+        missed_ticks: latency.missed,
+        late_ticks: latency.late,
+        role_ticks: tasks.iter().map(|t| t.ticks).sum(),
+        latency,
+        ports,
+        monitor: w.port.stats,
+        e2e: e2e_total,
+        forged_acted: None,
+        intrusions,
+        tasks,
+        kept: w.kept,
     }
 }

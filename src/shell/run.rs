@@ -13,7 +13,7 @@ use super::shared::SharedSocket;
 use super::tap::SharedTap;
 use super::task::{TaskReport, TaskSetup, role_task};
 use super::watching::Watching;
-use crate::model::{Model, trace};
+use crate::model::Model;
 use crate::node::canopen::cob;
 use crate::node::monitor::Monitor;
 use crate::node::plan::PlanError;
@@ -222,7 +222,7 @@ fn spawn_roles(
     roles: Vec<Box<dyn crate::node::Role>>,
     ports: Vec<Port>,
     (stop, follow, gate): Clocks<'_>,
-) -> Vec<tokio::task::JoinHandle<TaskReport>> {
+) -> Vec<(RoleId, tokio::task::JoinHandle<TaskReport>)> {
     let n = roles.len() as u32;
     let tick = Duration::from_secs_f64(opts.tick_s);
     let mut handles = Vec::new();
@@ -244,7 +244,11 @@ fn spawn_roles(
             phase,
             gate: gate.clone().map(|t| (t, i)),
         };
-        handles.push(tokio::spawn(role_task(role, port, setup).instrument(span)));
+        let id = role.id();
+        handles.push((
+            id,
+            tokio::spawn(role_task(role, port, setup).instrument(span)),
+        ));
     }
     handles
 }
@@ -317,13 +321,13 @@ pub async fn run(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, RunEr
         Stop::Finish
     });
     let mut tasks = Vec::new();
-    for h in handles {
-        tasks.push(h.await.unwrap_or_else(|e| failed_task(&e)));
+    for (id, h) in handles {
+        tasks.push(h.await.unwrap_or_else(|e| failed_task(id, &e)));
     }
     let injected = injector.await.unwrap_or_default();
     w.drain(epoch)?;
     let forged = ledger(&opts, tap.as_ref(), &mut tasks);
-    let mut r = report(&model, w, tasks, wall.elapsed().as_secs_f64());
+    let mut r = super::report::assemble(&model, w, tasks, wall.elapsed().as_secs_f64());
     r.forged_acted = forged;
     r.cpu_s = super::clock::process_cpu_s() - cpu0;
     r.rss_kb = (rss0, super::clock::process_rss_kb());
@@ -331,9 +335,10 @@ pub async fn run(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, RunEr
     Ok(r)
 }
 
-fn failed_task(e: &tokio::task::JoinError) -> TaskReport {
+/// The report of a task that panicked or was cancelled: the role it ran, and why.
+fn failed_task(id: RoleId, e: &tokio::task::JoinError) -> TaskReport {
     TaskReport {
-        role: RoleReport::new(RoleId::Driver, e2e::Counts::default(), Vec::new()),
+        role: RoleReport::new(id, e2e::Counts::default(), Vec::new()),
         latency: LatencyStats::default(),
         port: PortStats::default(),
         ticks: 0,
@@ -343,58 +348,20 @@ fn failed_task(e: &tokio::task::JoinError) -> TaskReport {
     }
 }
 
-fn report(model: &Model, w: Watching, tasks: Vec<TaskReport>, wall_s: f64) -> RunReport {
-    let mut latency = LatencyStats::default();
-    let mut ports = PortStats::default();
-    let mut e2e_total = e2e::Counts::default();
-    for t in &tasks {
-        latency.merge(&t.latency);
-        ports.add(&t.port);
-        e2e_total.merge(&t.role.e2e);
-    }
-    let applied_at_s = w.mon.applied_at();
-    let (stopped, stop_time_s, stop_distance_m) = match w.mon.standstill_at() {
-        Some((t, x)) => (true, t - applied_at_s.unwrap_or(0.0), x),
-        None => {
-            let last = w.mon.rows().last();
-            let at = |i: usize| last.and_then(|r| r.get(i)).copied().unwrap_or(0.0);
-            (false, at(trace::col::T), at(trace::col::X))
-        }
-    };
-    let cars = model.consist.cars();
-    let intrusions = w.mon.intrusions();
-    // A train formed on the bus is the one the CCU formed last.
-    let mut formed = (tasks.iter().flat_map(|t| &t.role.events)).filter_map(|e| match &e.cause {
-        crate::node::Cause::TrainFormed { consist, .. } => Some(consist.clone()),
-        _ => None,
-    });
-    RunReport {
-        consist: formed
-            .next_back()
-            .unwrap_or_else(|| model.consist.to_string()),
-        cars,
-        stopped,
-        shutdown: w.shutdown,
-        stop_distance_m,
-        stop_time_s,
-        applied_at_s,
-        node_time_s: w.node_time,
-        wall_s,
-        cpu_s: 0.0,
-        rss_kb: (0, 0),
-        injected: Default::default(),
-        columns: trace::columns(cars),
-        rows: w.mon.into_rows(),
-        missed_ticks: latency.missed,
-        late_ticks: latency.late,
-        role_ticks: tasks.iter().map(|t| t.ticks).sum(),
-        latency,
-        ports,
-        monitor: w.port.stats,
-        e2e: e2e_total,
-        forged_acted: None,
-        intrusions,
-        tasks,
-        kept: w.kept,
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_task_that_panicked_is_reported_as_its_own_role_with_why() {
+        let rt = tokio::runtime::Builder::new_current_thread()
+            .build()
+            .unwrap();
+        let e = rt
+            .block_on(async { tokio::spawn(async { panic!("boom") }).await })
+            .unwrap_err();
+        let r = failed_task(RoleId::Tcu(3), &e);
+        assert_eq!(r.role.role, RoleId::Tcu(3));
+        assert!(r.error.is_some_and(|e| e.contains("task failed")));
     }
 }

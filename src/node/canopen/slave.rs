@@ -32,19 +32,6 @@ pub enum Startup {
     Rig,
 }
 
-impl Startup {
-    pub const NAMES: [&'static str; 3] = ["master", "self", "rig"];
-
-    pub fn parse(s: &str) -> Option<Self> {
-        match s {
-            "master" => Some(Startup::Master),
-            "self" => Some(Startup::SelfStart),
-            "rig" => Some(Startup::Rig),
-            _ => None,
-        }
-    }
-}
-
 /// What a frame was to the node's CANopen part.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Heard {
