@@ -117,9 +117,9 @@ fn record_real(
     stats.past_period += u64::from(n > 1);
 }
 
-/// One wake-up.
+/// One wake-up of a role's ticker: the tick index it is for, and how it came.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Tick {
+pub struct Wake {
     pub k: u64,
     /// The scheduled time of this tick, s since the epoch.
     pub t_s: f64,
@@ -248,7 +248,7 @@ impl Ticker {
 
     /// Waits for the next tick; one a tap holds the task back at comes `held`, so that the
     /// task still sees a stop in it.
-    pub async fn tick(&mut self) -> io::Result<Tick> {
+    pub async fn tick(&mut self) -> io::Result<Wake> {
         let mut tk = self.next_tick().await?;
         if let Some((tap, slot)) = &self.gate
             && !tap.lock().wakes(*slot, crate::node::Tick(tk.k))
@@ -261,7 +261,7 @@ impl Ticker {
 
     /// The next SYNC the SYNC task counted, late against what the task gives: the CCU's
     /// SYNC's due time, or a rig's SYNC's arrival (the rig, not a schedule, sets the time).
-    async fn sync_tick(&mut self) -> io::Result<Tick> {
+    async fn sync_tick(&mut self) -> io::Result<Wake> {
         let Inner::Sync(rx) = &mut self.inner else {
             return Err(io::Error::other("not a SYNC ticker"));
         };
@@ -281,7 +281,7 @@ impl Ticker {
             self.stats.missed += n - 1;
             self.stats.past_period += u64::from(n > 1);
             let t_s = self.t_of(k);
-            return Ok(Tick {
+            return Ok(Wake {
                 k,
                 t_s,
                 missed: n - 1,
@@ -290,14 +290,14 @@ impl Ticker {
         }
     }
 
-    async fn next_tick(&mut self) -> io::Result<Tick> {
+    async fn next_tick(&mut self) -> io::Result<Wake> {
         match &mut self.inner {
             Inner::Paced(beat, slot) => {
                 self.k += 1;
                 let (k, slot) = (self.k, *slot);
                 std::future::poll_fn(|cx| beat.poll_tick(k, slot, cx)).await;
                 self.stats.record(0.0);
-                Ok(Tick {
+                Ok(Wake {
                     k,
                     t_s: self.t_of(k),
                     missed: 0,
@@ -323,7 +323,7 @@ impl Ticker {
                             self.k,
                             n,
                         );
-                        return Ok(Tick {
+                        return Ok(Wake {
                             k: self.k,
                             t_s: self.t_of(self.k),
                             missed: n - 1,
@@ -348,7 +348,7 @@ impl Ticker {
                     let n = k - self.k;
                     self.k = k;
                     record_real(&mut self.stats, &self.epoch, self.period, self.phase, k, n);
-                    return Ok(Tick {
+                    return Ok(Wake {
                         k,
                         t_s: self.t_of(k),
                         missed: n - 1,
