@@ -32,29 +32,6 @@ fn couples(order: &[(usize, f64)]) -> Vec<String> {
         .collect()
 }
 
-/// Every event of `role` (the report's name) with this cause.
-fn events<'a>(j: &'a Value, role: &str, cause: &str) -> Vec<&'a Value> {
-    (j["roles"].as_array().expect("roles").iter())
-        .filter(|r| r["name"] == role)
-        .flat_map(|r| r["events"].as_array().expect("events"))
-        .filter(|e| e["cause"] == cause)
-        .collect()
-}
-
-fn simulate_m(consist: &str) -> f64 {
-    let j = json(&[
-        "simulate",
-        "--consist",
-        consist,
-        "--v0",
-        "120",
-        "--level",
-        "EB",
-        "--json",
-    ]);
-    j["stop_distance_m"].as_f64().expect("a stop")
-}
-
 fn auto(args: &[String]) -> Value {
     let mut all: Vec<String> = ["run", "--consist", "auto", "--json"]
         .map(String::from)
@@ -70,7 +47,7 @@ fn strings(v: &[&str]) -> Vec<String> {
 
 #[test]
 fn paper_tm_mmt_forms_from_its_two_units_in_three_seeded_boot_orders_and_stops_as_simulate() {
-    let sim = simulate_m("TM+MMT");
+    let sim = simulate_eb_120("TM+MMT");
     for seed in [1, 2, 3] {
         let order = boot_order(seed, 2);
         let mut args = strings(&["--v0", "120", "--level", "EB"]);
@@ -132,14 +109,6 @@ t_s = 50.0
 level = "EB"
 "#;
 
-/// The vehicle's standstills, m.
-fn stops(j: &Value) -> Vec<f64> {
-    events(j, "vehicle", "standstill")
-        .iter()
-        .map(|e| e["x_m"].as_f64().unwrap())
-        .collect()
-}
-
 fn two_stops(units: &[&str], more: &[&str]) -> Value {
     two_stops_with(units, more, "")
 }
@@ -158,13 +127,6 @@ fn two_stops_with(units: &[&str], more: &[&str], keys: &str) -> Value {
     auto(&args)
 }
 
-fn formed(j: &Value) -> Vec<String> {
-    events(j, "CCU", "train_formed")
-        .iter()
-        .map(|e| e["consist"].as_str().unwrap().to_string())
-        .collect()
-}
-
 #[test]
 fn a_unit_coupled_at_standstill_lengthens_the_train_and_its_stop_is_simulates() {
     let j = two_stops(&["TM@1:1", "MMT@2:3", "TMM@3:6"], &["--couple", "3@45s"]);
@@ -172,7 +134,7 @@ fn a_unit_coupled_at_standstill_lengthens_the_train_and_its_stop_is_simulates() 
     let s = stops(&j);
     assert_eq!(s.len(), 2, "{s:?}");
     for (x, c) in s.iter().zip(["TM+MMT", "TM+MMT+TMM"]) {
-        let sim = simulate_m(c);
+        let sim = simulate_eb_120(c);
         assert!(((x - sim) / sim).abs() < 0.005, "{c}: {x} m vs {sim} m");
     }
     assert_eq!(events(&j, "vehicle", "train_taken").len(), 2);
@@ -190,7 +152,7 @@ fn uncoupling_the_middle_unit_at_standstill_gives_tm_tmm_and_its_stop() {
     assert_eq!(formed(&j), ["TM+MMT+TMM", "TM+TMM"]);
     let s = stops(&j);
     assert_eq!(s.len(), 2, "{s:?}");
-    let sim = simulate_m("TM+TMM");
+    let sim = simulate_eb_120("TM+TMM");
     assert!(((s[1] - sim) / sim).abs() < 0.005, "{} m vs {sim} m", s[1]);
     // Its nodes were missed until the heartbeats said it had left; not at the end.
     let ccu = (j["roles"].as_array().unwrap().iter())

@@ -421,6 +421,27 @@ fn the_shipped_scenarios_meet_their_expectations_on_vcan() {
     }
 }
 
+/// A pytest of tests/vcan/python against the real binary on the interface; its stdout, once
+/// it passed with `passed` (pytest's summary, e.g. `9 passed`).
+fn pytest(file: &str, passed: &str) -> String {
+    let test = format!("{}/tests/vcan/python/{file}", env!("CARGO_MANIFEST_DIR"));
+    let o = Command::new(python("python-canopen and pytest"))
+        .args(["-m", "pytest", "-x", "-v", "-p", "no:cacheprovider", &test])
+        .env("EMU_BRAKE_BIN", env!("CARGO_BIN_EXE_emu-brake"))
+        .env("EMU_BRAKE_VCAN", iface())
+        .env("EMU_BRAKE_VCAN_OUT", out_dir())
+        .output()
+        .unwrap_or_else(|e| panic!("cannot start python: {e}"));
+    let (out, err) = (
+        String::from_utf8_lossy(&o.stdout).into_owned(),
+        String::from_utf8_lossy(&o.stderr),
+    );
+    println!("{out}");
+    assert!(o.status.success(), "pytest failed:\n{out}\n{err}");
+    assert!(out.contains(passed), "{out}");
+    out
+}
+
 #[path = "vcan/canopen.rs"]
 mod canopen;
 #[path = "vcan/inauguration.rs"]

@@ -36,6 +36,21 @@ struct Watch {
     from: Tick,
 }
 
+impl Watch {
+    /// The watch of `node`'s NodeStatus; `expected`: a node of the train from the start.
+    fn of(node: RoleId, cfg: &NodeConfig, expected: bool) -> Result<Self, NodeError> {
+        let msg = ids::message(ids::node_status(node), &format!("NodeStatus of {node}"))?;
+        Ok(Self {
+            node,
+            rx: Watched::per_cycle(msg, cfg),
+            missing: false,
+            faulty: false,
+            expected,
+            from: Tick(0),
+        })
+    }
+}
+
 pub struct Ccu {
     core: RoleCore,
     cmd_msg: &'static MessageDef,
@@ -67,19 +82,8 @@ impl Ccu {
                 expected.push(RoleId::Tcu(i + 1));
             }
         }
-        let nodes = expected
-            .into_iter()
-            .map(|node| {
-                let msg = ids::message(ids::node_status(node), &format!("NodeStatus of {node}"))?;
-                Ok(Watch {
-                    node,
-                    rx: Watched::per_cycle(msg, cfg),
-                    missing: false,
-                    faulty: false,
-                    expected: true,
-                    from: Tick(0),
-                })
-            })
+        let nodes = (expected.into_iter())
+            .map(|node| Watch::of(node, cfg, true))
             .collect::<Result<Vec<_>, NodeError>>()?;
         let driver_msg = ids::message(Some(sig::driver_command::FIRST_ID), "DriverCommand")?;
         let desk_msg = ids::message(

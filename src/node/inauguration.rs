@@ -139,6 +139,9 @@ pub struct Inauguration {
     in_motion: Option<u8>,
     formed: Option<Formed>,
     said: Option<Result<Formed, Refusal>>,
+    /// The units as heard now were judged: nothing is formed again until the bus says more
+    /// (a tick of a settled train allocates nothing).
+    judged: bool,
 }
 
 impl Inauguration {
@@ -153,6 +156,7 @@ impl Inauguration {
             in_motion: None,
             formed: None,
             said: None,
+            judged: false,
         }
     }
 
@@ -222,6 +226,7 @@ impl Inauguration {
             }
         }
         self.changed |= news;
+        self.judged &= !news;
     }
 
     /// A tick: a train formed, refused or changed in motion, or nothing new.
@@ -238,9 +243,10 @@ impl Inauguration {
             (self.units.values()).all(|s| s.unit.is_some() || s.twice || s.unreadable.is_some());
         // A bus that never had a unit waits; one whose units all left has no train.
         let empty = self.units.is_empty() && self.said.is_none();
-        if self.quiet < self.settle || empty || !described {
+        if self.quiet < self.settle || empty || !described || self.judged {
             return Decision::Same;
         }
+        self.judged = true;
         let now = match self.units.is_empty() {
             true => Err(Refusal::NoUnits),
             false => self.form(),

@@ -163,3 +163,43 @@ pub fn python(with: &str) -> PathBuf {
     );
     p
 }
+
+/// Every event of `role` (the report's name) with this cause.
+pub fn events<'a>(j: &'a serde_json::Value, role: &str, cause: &str) -> Vec<&'a serde_json::Value> {
+    (j["roles"].as_array().expect("roles").iter())
+        .filter(|r| r["name"] == role)
+        .flat_map(|r| r["events"].as_array().expect("events"))
+        .filter(|e| e["cause"] == cause)
+        .collect()
+}
+
+/// The trains the CCU formed, in order (`run --consist auto`).
+pub fn formed(j: &serde_json::Value) -> Vec<String> {
+    events(j, "CCU", "train_formed")
+        .iter()
+        .map(|e| e["consist"].as_str().unwrap().to_string())
+        .collect()
+}
+
+/// The vehicle's standstills, m.
+pub fn stops(j: &serde_json::Value) -> Vec<f64> {
+    events(j, "vehicle", "standstill")
+        .iter()
+        .map(|e| e["x_m"].as_f64().unwrap())
+        .collect()
+}
+
+/// `simulate`'s EB stop of `consist` from 120 km/h, m.
+pub fn simulate_eb_120(consist: &str) -> f64 {
+    let j = json(&[
+        "simulate",
+        "--consist",
+        consist,
+        "--v0",
+        "120",
+        "--level",
+        "EB",
+        "--json",
+    ]);
+    j["stop_distance_m"].as_f64().expect("a stop")
+}

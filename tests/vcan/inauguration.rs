@@ -27,42 +27,6 @@ fn kill(mut c: Child) {
     let _ = c.wait();
 }
 
-fn events<'a>(j: &'a serde_json::Value, role: &str, cause: &str) -> Vec<&'a serde_json::Value> {
-    (j["roles"].as_array().expect("roles").iter())
-        .filter(|r| r["name"] == role)
-        .flat_map(|r| r["events"].as_array().expect("events"))
-        .filter(|e| e["cause"] == cause)
-        .collect()
-}
-
-fn formed(j: &serde_json::Value) -> Vec<String> {
-    events(j, "CCU", "train_formed")
-        .iter()
-        .map(|e| e["consist"].as_str().unwrap().to_string())
-        .collect()
-}
-
-fn stops(j: &serde_json::Value) -> Vec<f64> {
-    events(j, "vehicle", "standstill")
-        .iter()
-        .map(|e| e["x_m"].as_f64().unwrap())
-        .collect()
-}
-
-fn simulate_eb_120(consist: &str) -> f64 {
-    let j = json(&[
-        "simulate",
-        "--consist",
-        consist,
-        "--v0",
-        "120",
-        "--level",
-        "EB",
-        "--json",
-    ]);
-    j["stop_distance_m"].as_f64().unwrap()
-}
-
 fn within(x: f64, sim: f64, what: &str) {
     assert!(
         ((x - sim) / sim).abs() < 0.005,
@@ -231,21 +195,5 @@ fn a_unit_killed_in_motion_gives_the_safe_reaction_and_two_with_one_node_id_are_
 #[test]
 #[ignore = "needs a vcan interface: scripts/test.sh runs it (directly or in the QEMU guest)"]
 fn python_canopen_watches_the_ccu_form_the_train_and_reads_it_back() {
-    let test = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/tests/vcan/python/test_inauguration_watch.py"
-    );
-    let o = Command::new(python("python-canopen and pytest"))
-        .args(["-m", "pytest", "-x", "-v", "-p", "no:cacheprovider", test])
-        .env("EMU_BRAKE_BIN", env!("CARGO_BIN_EXE_emu-brake"))
-        .env("EMU_BRAKE_VCAN", iface())
-        .output()
-        .unwrap_or_else(|e| panic!("cannot start python: {e}"));
-    let (out, err) = (
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr),
-    );
-    println!("{out}");
-    assert!(o.status.success(), "pytest failed:\n{out}\n{err}");
-    assert!(out.contains("1 passed"), "{out}");
+    pytest("test_inauguration_watch.py", "1 passed");
 }

@@ -101,7 +101,13 @@ pub struct Entry {
     pub access: Access,
 }
 
-const fn e(index: u16, sub: u8, name: &'static str, ty: DataType, access: Access) -> Entry {
+pub(super) const fn e(
+    index: u16,
+    sub: u8,
+    name: &'static str,
+    ty: DataType,
+    access: Access,
+) -> Entry {
     Entry {
         index,
         sub,

@@ -13,7 +13,7 @@
 //! | 0x2211 | 1-32 | each car's dynamic mass by position, g | UNSIGNED32 |
 
 use super::nmt::State;
-use super::od::{Access, DataType, Entry};
+use super::od::{Access, DataType, Entry, e};
 use super::sdo::{Abort, Value};
 use crate::model::consist::{CarKind, MAX_CARS, MAX_CARS_PER_UNIT, MAX_UNITS};
 use crate::node::formation::Place;
@@ -69,16 +69,6 @@ pub enum Own {
 
 fn u32s(v: u32) -> Result<Value, Abort> {
     Value::of(&v.to_le_bytes()).ok_or(Abort::LengthMismatch)
-}
-
-fn e(index: u16, sub: u8, name: &'static str, ty: DataType, access: Access) -> Entry {
-    Entry {
-        index,
-        sub,
-        name,
-        ty,
-        access,
-    }
 }
 
 impl Own {

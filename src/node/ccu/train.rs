@@ -3,10 +3,10 @@
 
 use super::forming::{self, Forming, Outcome};
 use super::{Ccu, Watch};
+use crate::node::Cause;
 use crate::node::canopen::slave::Startup;
 use crate::node::role::{NodeConfig, NodeError, Received, RoleId, Tick};
 use crate::node::watched::State;
-use crate::node::{Cause, Watched, ids};
 use crate::wire::sig;
 
 /// A train forms once nothing new was heard for this long, s: units a rig powers on within
@@ -23,19 +23,8 @@ impl Ccu {
         let mut all = vec![RoleId::Vehicle];
         all.extend((1..=sig::unit_brake_command::IDS.len()).map(RoleId::Ebcu));
         all.extend((1..=sig::electric_brake_feedback::IDS.len()).map(RoleId::Tcu));
-        ccu.nodes = all
-            .into_iter()
-            .map(|node| {
-                let msg = ids::message(ids::node_status(node), &format!("NodeStatus of {node}"))?;
-                Ok(Watch {
-                    node,
-                    rx: Watched::per_cycle(msg, cfg),
-                    missing: false,
-                    faulty: false,
-                    expected: false,
-                    from: Tick(0),
-                })
-            })
+        ccu.nodes = (all.into_iter())
+            .map(|node| Watch::of(node, cfg, false))
             .collect::<Result<_, NodeError>>()?;
         let hb = u64::from(crate::node::canopen::slave::heartbeat_ms());
         let hb_ticks = cfg.cycle_ticks(u32::try_from(hb).unwrap_or(u32::MAX));
