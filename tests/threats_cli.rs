@@ -125,11 +125,11 @@ fn the_campaigns_options_are_refused_by_name() {
     for (args, says) in [
         (
             ["--rows", "some"],
-            "--rows `some`: expected all, threats or replays",
+            "invalid value 'some' for '--rows <ROWS>'",
         ),
         (
             ["--clock", "wall"],
-            "--clock `wall`: expected virtual or real",
+            "invalid value 'wall' for '--clock <CLOCK>'",
         ),
     ] {
         let o = common::run(&[&["threats"][..], &args].concat());

@@ -3,8 +3,8 @@
 //! the kernel (`syscw` of /proc/self/io), the only test of this file so that nothing else writes.
 
 use emu_brake::config::presets;
+use emu_brake::config::run::RunOptions;
 use emu_brake::node::scenario::Scenario;
-use emu_brake::shell::options::RunOptions;
 use std::sync::Arc;
 
 fn write_syscalls() -> u64 {
@@ -26,7 +26,7 @@ fn a_virtual_stop_does_not_write_a_syscall_a_tick() {
         p.run.t_max_s,
     );
     let before = write_syscalls();
-    let r = emu_brake::shell::run::run_blocking(model, opts).unwrap();
+    let r = emu_brake::shell::run::run_blocking(model, opts.checked().unwrap()).unwrap();
     let writes = write_syscalls() - before;
     let ticks: u64 = r.tasks.iter().map(|t| t.ticks).sum();
     assert!(r.stopped, "the stop ran");

@@ -2,6 +2,8 @@
 //! with the list of those it takes (exit 2), and the run gets a type, not a string.
 
 use clap::ValueEnum;
+use emu_brake::config::params::Rail as Curve;
+use emu_brake::config::run as opts;
 use emu_brake::node::canopen::slave::Startup;
 use emu_brake::shell::clock::ClockKind;
 
@@ -65,6 +67,52 @@ impl From<Nmt> for Startup {
             Nmt::Master => Startup::Master,
             Nmt::SelfStart => Startup::SelfStart,
             Nmt::Rig => Startup::Rig,
+        }
+    }
+}
+
+impl From<Sockets> for opts::Sockets {
+    fn from(s: Sockets) -> Self {
+        match s {
+            Sockets::Shared => opts::Sockets::Shared,
+            Sockets::PerRole => opts::Sockets::PerRole,
+        }
+    }
+}
+
+impl From<SyncBy> for opts::SyncBy {
+    fn from(s: SyncBy) -> Self {
+        match s {
+            SyncBy::Ccu => opts::SyncBy::Ccu,
+            SyncBy::Rig => opts::SyncBy::Rig,
+        }
+    }
+}
+
+impl From<Phases> for opts::Phases {
+    fn from(p: Phases) -> Self {
+        match p {
+            Phases::Staggered => opts::Phases::Staggered,
+            Phases::Aligned => opts::Phases::Aligned,
+        }
+    }
+}
+
+/// `--rail`: the adhesion model's line curve.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+#[value(rename_all = "lower")]
+pub enum Rail {
+    Dry,
+    Wet,
+    Low,
+}
+
+impl From<Rail> for Curve {
+    fn from(r: Rail) -> Self {
+        match r {
+            Rail::Dry => Curve::Dry,
+            Rail::Wet => Curve::Wet,
+            Rail::Low => Curve::Low,
         }
     }
 }

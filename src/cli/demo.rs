@@ -5,10 +5,10 @@ use super::{InputError, print_json};
 use anyhow::Result;
 use clap::Args;
 use emu_brake::config::presets;
+use emu_brake::config::run::RunOptions;
 use emu_brake::model::simulator::Outcome;
 use emu_brake::model::trace::{CarColumn, car_column, col};
 use emu_brake::node::scenario::Scenario;
-use emu_brake::shell::options::RunOptions;
 use emu_brake::shell::run::RunReport;
 use serde_json::json;
 use std::io::Write;
@@ -61,7 +61,8 @@ pub fn demo(a: DemoArgs) -> Result<()> {
         p.run.v0_kmh,
         p.run.t_max_s,
     );
-    opts.captures = vec![candump.clone()];
+    opts.record.captures = vec![candump.clone()];
+    let opts = super::run_config::checked(opts)?;
     let node = emu_brake::shell::run::run_blocking(model.clone(), opts)?;
     let node = super::completed(node, || "the demo's node run".into())?;
     write_rows(&node_csv, &node.columns, &node.rows)?;

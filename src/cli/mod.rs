@@ -15,6 +15,7 @@ mod outputs;
 mod params;
 mod progress;
 mod replays;
+mod run_config;
 mod scenario;
 mod simulate;
 mod sweep;

@@ -102,7 +102,7 @@ pub fn node_report_json(r: &RunReport) -> serde_json::Value {
                 "intrusions": t.role.intrusions,
                 "canopen": t.role.canopen,
                 "port": t.port,
-                "error": t.error,
+                "error": t.error.as_ref().map(ToString::to_string),
             })
         })
         .collect();

@@ -11,15 +11,16 @@
 //!   same session, in phase.
 
 use super::node::run_error;
+use super::run_config::checked;
 use super::threats::{Row, row_of};
 use super::{InputError, completed};
 use anyhow::Result;
+use emu_brake::config::run::{InjectLog, RunOptions};
 use emu_brake::model::Model;
 use emu_brake::node::RoleId;
 use emu_brake::node::keys::Keys;
 use emu_brake::node::plan::StallSpec;
 use emu_brake::shell::capture::CaptureReader;
-use emu_brake::shell::options::{InjectLog, RunOptions};
 use emu_brake::shell::report::RunReport;
 use emu_brake::shell::run::run_blocking;
 use emu_brake::wire::secoc::Key;
@@ -55,10 +56,10 @@ fn record(
     session: Option<u64>,
 ) -> Result<InjectLog> {
     let tick_us = (o.tick_s * 1e6).round() as u64;
-    o.captures = vec![path.to_path_buf()];
+    o.record.captures = vec![path.to_path_buf()];
     o.keys = keys;
     o.session = session;
-    let r = run_blocking(model.clone(), o).map_err(run_error)?;
+    let r = run_blocking(model.clone(), checked(o)?).map_err(run_error)?;
     completed(r, || format!("the recording {}", path.display()))?;
     let first = CaptureReader::open(path)
         .map_err(|e| InputError(e.to_string()))?
@@ -79,7 +80,7 @@ fn judged(
     clean: &RunReport,
     (from_s, tick_s): (f64, f64),
 ) -> Result<Row> {
-    let r = run_blocking(model.clone(), o).map_err(run_error)?;
+    let r = run_blocking(model.clone(), checked(o)?).map_err(run_error)?;
     let r = completed(r, || format!("the run of {what}"))?;
     Ok(row_of(what, "every ID", from_s, &r, clean, tick_s))
 }
@@ -102,12 +103,12 @@ pub(super) fn rows(
     ];
     for (d, what) in (1..=3).zip(late) {
         let mut o = base.clone();
-        o.attack = Some(replay(at_s, tick_s, d));
+        o.harness.attack = Some(replay(at_s, tick_s, d));
         rows.push(judged(model, o, what, clean, (at_s, tick_s))?);
     }
     let mut o = base.clone();
-    o.attack = Some(replay(at_s, tick_s, 1));
-    o.stalls = vec![StallSpec {
+    o.harness.attack = Some(replay(at_s, tick_s, 1));
+    o.harness.stalls = vec![StallSpec {
         who: Some(RoleId::Vehicle),
         at_s: at_s + 0.5,
         ms: 200.0,
@@ -116,7 +117,7 @@ pub(super) fn rows(
     rows.push(judged(model, o, what, clean, (at_s, tick_s))?);
     let other = dir.path().join("other-run.log");
     let mut o = base.clone();
-    o.inject = Some(record(model, base.clone(), &other, Keys::demo(), None)?);
+    o.harness.inject = Some(record(model, base.clone(), &other, Keys::demo(), None)?);
     let what = "another run's capture, in phase from the first tick";
     rows.push(judged(model, o, what, clean, (0.0, tick_s))?);
     let keyless = dir.path().join("other-key.log");
@@ -124,7 +125,7 @@ pub(super) fn rows(
     let mut o = base.clone();
     o.session = Some(SHARED_SESSION);
     let shared = Some(SHARED_SESSION);
-    o.inject = Some(record(model, base.clone(), &keyless, other_key, shared)?);
+    o.harness.inject = Some(record(model, base.clone(), &keyless, other_key, shared)?);
     let what = "a masquerader without the key (same session), in phase";
     rows.push(judged(model, o, what, clean, (0.0, tick_s))?);
     Ok(rows)

@@ -184,12 +184,9 @@ pub fn read_scenario(path: &Path) -> Result<ScenarioFile> {
 /// both: the expectations were written for that train.
 pub fn with_train(
     a: &super::params::ParamArgs,
-    scenario: Option<&Path>,
+    scenario: Option<(&Path, &ScenarioFile)>,
 ) -> Result<super::params::ParamArgs> {
-    let Some(path) = scenario else {
-        return Ok(a.clone());
-    };
-    let Some(t) = read_scenario(path)?.train else {
+    let Some((path, Some(t))) = scenario.map(|(p, f)| (p, f.train.as_ref())) else {
         return Ok(a.clone());
     };
     let mut out = a.clone();
@@ -238,8 +235,8 @@ pub fn with_train(
         out.preset = t.preset.clone();
         out.config = config;
     }
-    check_consist(a.consist.as_deref(), &t, &out, &clash)?;
-    out.consist = out.consist.or(t.consist);
+    check_consist(a.consist.as_deref(), t, &out, &clash)?;
+    out.consist = out.consist.or(t.consist.clone());
     if let (Some(g), Some(v)) = (a.v0, t.v0_kmh)
         && g != v
     {
@@ -276,17 +273,6 @@ fn check_consist(
             "consist (or its parameter set's)",
             format!("{train:?}"),
         ));
-    }
-    Ok(())
-}
-
-/// A scenario's patches of rail, which turn adhesion on (on the parameter set's line curve).
-pub fn lay_patches(p: &mut emu_brake::config::Params, scenario: Option<&Path>) -> Result<()> {
-    let Some(path) = scenario else { return Ok(()) };
-    let patches = read_scenario(path)?.rail;
-    if !patches.is_empty() {
-        p.adhesion.enabled = true;
-        p.adhesion.section.extend(patches);
     }
     Ok(())
 }

@@ -7,7 +7,6 @@ use super::print_json;
 use anyhow::Result;
 use clap::Args;
 use emu_brake::analysis::validation;
-use emu_brake::config::params::{Params, Rail};
 use emu_brake::model::Model;
 use emu_brake::model::simulator::{self, Outcome, RunSpec};
 use serde_json::json;
@@ -26,8 +25,8 @@ pub struct SimulateArgs {
     pub json: bool,
     /// Brake on a rail of limited adhesion, with WSP: `dry`, `wet` or `low` (turns the
     /// file's `[adhesion]` on with that line curve; docs/adhesion.md).
-    #[arg(long)]
-    pub rail: Option<String>,
+    #[arg(long, value_enum, ignore_case = true)]
+    pub rail: Option<super::choices::Rail>,
     /// With adhesion on: draw each car's brake force against its adhesion limit (.png, .svg).
     #[arg(long)]
     pub adhesion_plot: Option<PathBuf>,
@@ -54,29 +53,16 @@ pub struct ValidateArgs {
     pub json: bool,
 }
 
-/// `--rail`: the line curve of the adhesion model, which it turns on.
-pub(super) fn with_rail(mut p: Params, rail: Option<&str>) -> Result<Params> {
-    let Some(r) = rail else { return Ok(p) };
-    p.adhesion.curve = Some(match r.trim().to_ascii_lowercase().as_str() {
-        "dry" => Rail::Dry,
-        "wet" => Rail::Wet,
-        "low" => Rail::Low,
-        _ => {
-            return Err(InputError(format!("--rail `{r}`: expected dry, wet or low")).into());
-        }
-    });
-    p.adhesion.enabled = true;
-    p.adhesion.table = None;
-    Ok(p)
-}
-
 pub fn simulate(a: SimulateArgs) -> Result<()> {
     use super::outputs::{check, figure, file};
     let outs: Vec<_> = (a.csv.iter().map(|p| file("--csv", p)))
         .chain(a.adhesion_plot.iter().map(|p| figure("--adhesion-plot", p)))
         .collect();
     check(&outs)?;
-    let p = with_rail(resolve(&a.params)?, a.rail.as_deref())?;
+    let mut p = resolve(&a.params)?;
+    if let Some(r) = a.rail {
+        p.adhesion.on_rail(r.into());
+    }
     let model = p.model()?;
     if a.adhesion_plot.is_some() && model.adhesion.is_none() {
         return Err(InputError(

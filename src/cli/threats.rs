@@ -3,17 +3,19 @@
 //! recordings (`replays`); a row each: the defence that caught it, the reaction and its latency,
 //! the stop against a clean one, and the forged frames acted on (the virtual bus's ledger).
 
+use super::choices::Clock;
 use super::node::run_error;
 use super::params::{ParamArgs, resolve};
+use super::run_config::checked;
 use super::{InputError, completed, print_json};
 use anyhow::Result;
 use clap::Args;
+use emu_brake::config::run::RunOptions;
 use emu_brake::model::Model;
 use emu_brake::model::consist::CarKind;
 use emu_brake::node::role::DEFAULT_TIMEOUT_TICKS;
 use emu_brake::node::scenario::Scenario;
 use emu_brake::shell::clock::ClockKind;
-use emu_brake::shell::options::RunOptions;
 use emu_brake::shell::report::RunReport;
 use emu_brake::shell::run::run_blocking;
 use emu_brake::wire::threat::{Attack, Threat};
@@ -32,33 +34,23 @@ pub struct ThreatsArgs {
     pub at: f64,
     /// `virtual` (the default) or `real`: the clock the campaign's runs keep, on the virtual
     /// bus either way (on the real one each stop takes its own time).
-    #[arg(long, default_value = "virtual")]
-    pub clock: String,
+    #[arg(long, value_enum, default_value_t = Clock::Virtual)]
+    pub clock: Clock,
     /// `all` (the default), `threats` (the seven threats on each family) or `replays` (the
     /// recordings of the bus replayed).
-    #[arg(long, default_value = "all")]
-    pub rows: String,
+    #[arg(long, value_enum, default_value_t = Rows::All)]
+    pub rows: Rows,
     /// Print the matrix as JSON.
     #[arg(long)]
     pub json: bool,
 }
 
-/// Which rows `--rows` asks for: the threats', the replays'.
-fn which_rows(rows: &str) -> Result<(bool, bool)> {
-    match rows {
-        "all" => Ok((true, true)),
-        "threats" => Ok((true, false)),
-        "replays" => Ok((false, true)),
-        o => Err(InputError(format!("--rows `{o}`: expected all, threats or replays")).into()),
-    }
-}
-
-fn clock_of(clock: &str) -> Result<ClockKind> {
-    match clock {
-        "virtual" => Ok(ClockKind::Virtual),
-        "real" => Ok(ClockKind::Real),
-        o => Err(InputError(format!("--clock `{o}`: expected virtual or real")).into()),
-    }
+/// `--rows`: which rows of the matrix to run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Rows {
+    All,
+    Threats,
+    Replays,
 }
 
 /// One protected family, by the instance attacked and the message masqueraded as it.
@@ -226,8 +218,8 @@ pub fn threats(a: ThreatsArgs) -> Result<()> {
         ))
         .into());
     }
-    let (threat_rows, replay_rows) = which_rows(&a.rows)?;
-    let clock = clock_of(&a.clock)?;
+    let (threat_rows, replay_rows) = (a.rows != Rows::Replays, a.rows != Rows::Threats);
+    let clock: ClockKind = a.clock.into();
     let model = Arc::new(p.model()?);
     let tick_s = 0.01;
     let targets = targets(model.consist.kinds())?;
@@ -239,7 +231,7 @@ pub fn threats(a: ThreatsArgs) -> Result<()> {
             p.run.v0_kmh,
             p.run.t_max_s,
         );
-        o.attack = attack;
+        o.harness.attack = attack;
         o.clock = clock;
         o
     };
@@ -258,7 +250,7 @@ pub fn threats(a: ThreatsArgs) -> Result<()> {
         .par_iter()
         .map(|&(i, threat, j, t)| {
             let att = attack(threat, t, a.at, tick_s, (i * 16 + j) as u64 + 1);
-            let r = run_blocking(model.clone(), options(Some(att))).map_err(run_error)?;
+            let r = run_blocking(model.clone(), checked(options(Some(att)))?).map_err(run_error)?;
             let r = completed(r, || {
                 format!("the run of {} on {}", threat.name(), t.msg.name)
             })?;
@@ -297,7 +289,7 @@ pub fn threats(a: ThreatsArgs) -> Result<()> {
 /// The campaign's clean stop, refused if it does not stop in time or stops before the attack
 /// ends.
 fn clean_stop(model: &Arc<Model>, o: RunOptions, t_max_s: f64, at: f64) -> Result<RunReport> {
-    let clean = run_blocking(model.clone(), o).map_err(run_error)?;
+    let clean = run_blocking(model.clone(), checked(o)?).map_err(run_error)?;
     let clean = completed(clean, || "the clean stop".into())?;
     if !clean.stopped {
         return Err(InputError(format!(

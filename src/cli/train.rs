@@ -6,10 +6,11 @@ use super::node::RunArgs;
 use super::params::ParamArgs;
 use anyhow::Result;
 use clap::Args;
+use emu_brake::config::grammar::node_time;
+use emu_brake::config::scenario::ScenarioFile;
 use emu_brake::model::consist::Consist;
 use emu_brake::node::coupling::TrainPlan;
 use emu_brake::node::formation::{self, Place};
-use emu_brake::node::plan::node_time;
 
 #[derive(Args, Default)]
 pub struct TrainArgs {
@@ -111,11 +112,10 @@ pub fn train_plan(
     a: &TrainArgs,
     auto: bool,
     model: &Consist,
-    scenario: Option<&std::path::Path>,
+    file: Option<&ScenarioFile>,
 ) -> Result<TrainPlan> {
-    let file = scenario.map(super::scenario::read_scenario).transpose()?;
     let none: &[(usize, f64)] = &[];
-    let from_scenario = match &file {
+    let from_scenario = match file {
         Some(f) => (&f.couples[..], &f.uncouples[..]),
         None => (none, none),
     };

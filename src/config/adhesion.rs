@@ -53,6 +53,24 @@ impl Default for AdhesionParams {
     }
 }
 
+impl AdhesionParams {
+    /// Adhesion on, on the named line curve (`--rail`), in place of the file's curve or table.
+    pub fn on_rail(&mut self, r: Rail) {
+        self.curve = Some(r);
+        self.table = None;
+        self.enabled = true;
+    }
+
+    /// A scenario's patches of rail, added to the parameter set's; any turns adhesion on (on
+    /// the set's line curve).
+    pub fn lay(&mut self, patches: &[SectionParams]) {
+        if !patches.is_empty() {
+            self.enabled = true;
+            self.section.extend_from_slice(patches);
+        }
+    }
+}
+
 /// `[[adhesion.section]]`: `from_m`, `to_m` and one of `curve`, `table` or `factor`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

@@ -7,11 +7,13 @@
 
 mod adhesion;
 pub mod error;
+pub mod grammar;
 pub mod keys;
 mod montecarlo;
 pub mod params;
 pub mod presets;
 mod resolve;
+pub mod run;
 pub mod scenario;
 mod validate;
 pub mod wirefit;

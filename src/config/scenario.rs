@@ -172,8 +172,10 @@ pub fn parse_file(text: &str) -> Result<ScenarioFile, ConfigError> {
         .iter()
         .enumerate()
         .map(|(i, f)| {
-            FaultSpec::parse(f)
-                .map_err(|e| FieldError::new(format!("fault[{i}]"), f, e.to_string()))
+            super::grammar::fault(f).map_err(|e| {
+                let why = format!("{}; expected {}", e.why, e.grammar);
+                FieldError::new(format!("fault[{i}]"), f, why)
+            })
         })
         .collect::<Result<Vec<_>, _>>()?;
     // A role fails once: a second fault for it would silently win or lose against the first.
@@ -228,7 +230,7 @@ fn coupling(key: &str, list: &[String], sc: &Scenario) -> Result<Vec<(usize, f64
         let slot: usize = (slot.parse().ok())
             .filter(|s| (1..=16).contains(s))
             .ok_or_else(|| bad("a unit slot from 1 to 16, then @TIME".into()))?;
-        let t = crate::node::plan::node_time(t).map_err(|w| bad(w.into()))?;
+        let t = super::grammar::node_time(t).map_err(|w| bad(w.into()))?;
         let braked = sc.steps.iter().any(|s| s.t_s < t && s.level.is_braking());
         let (level, _) = sc.at(t);
         if t > sc.end_s || !braked || level.is_braking() {

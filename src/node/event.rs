@@ -54,7 +54,7 @@ pub enum Cause {
     /// node-IDs in that order.
     TrainFormed { consist: String, nodes: Vec<u8> },
     /// CCU: the units on the bus do not make a train, and why: it is not started.
-    FormationRefused { why: String },
+    FormationRefused { why: super::inauguration::Refusal },
     /// CCU: a unit (or a TCU) joined or left while the train moved: a fault, never a
     /// re-formation.
     UnitChangedInMotion { node: u8 },
@@ -224,7 +224,9 @@ mod tests {
                 consist: "TM+MMT".into(),
                 nodes: vec![16, 17],
             },
-            Cause::FormationRefused { why: "x".into() },
+            Cause::FormationRefused {
+                why: super::super::inauguration::Refusal::NoUnits,
+            },
             Cause::UnitChangedInMotion { node: 17 },
             Cause::TrainTaken {
                 consist: "TM".into(),

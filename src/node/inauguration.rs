@@ -44,7 +44,7 @@ pub enum Heard {
     /// Two servers answered as node `node`: two units with one node-ID.
     Twice { node: u8 },
     /// Its self-description could not be read (an abort, or no answer).
-    Unreadable { node: u8, why: String },
+    Unreadable { node: u8, why: Unanswered },
     /// Its heartbeat stopped.
     Silent { node: u8 },
     /// The TCU of node `node` was heard (`alive`) or fell silent.
@@ -75,13 +75,57 @@ pub enum Refusal {
     #[error("{cars} cars: a train has at most {MAX_CARS}")]
     TooManyCars { cars: usize },
     #[error("node {node} describes itself as `{kind}`: {why}")]
-    BadUnit { node: u8, kind: String, why: String },
+    BadUnit { node: u8, kind: String, why: Unfit },
     #[error("node {node}: car {car} is a motor car and its TCU (node {tcu}) was not heard")]
     TcuMissing { node: u8, car: usize, tcu: usize },
     #[error("the units do not make a train: {0}")]
-    Train(String),
+    Apart(#[from] formation::PlaceError),
+    #[error("the units do not make a train: {0}")]
+    Consist(#[from] ConsistError),
     #[error("every unit has left the bus")]
     NoUnits,
+    #[error("the vehicle (node {node}) did not take the train at {index:#06x}:{sub} ({})", match abort { Some(a) => format!("abort {a:#010x}"), None => "no answer".into() })]
+    NotTaken {
+        node: u8,
+        index: u16,
+        sub: u8,
+        abort: Option<u32>,
+    },
+    #[error("car {car} of {consist} has no mass")]
+    NoMass { car: usize, consist: String },
+}
+
+/// An event's cause carries the refusal as its text.
+impl serde::Serialize for Refusal {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_str(self)
+    }
+}
+
+/// A unit's self-description (0x2200) that a transfer did not bring.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Error)]
+pub enum Unanswered {
+    #[error("its 0x2200:{sub} was refused (abort {abort:#010x})")]
+    Aborted { sub: u8, abort: u32 },
+    #[error("its 0x2200:{sub} was not answered")]
+    Silent { sub: u8 },
+}
+
+/// Why a unit's self-description does not describe a unit.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum Unfit {
+    #[error(transparent)]
+    Unread(#[from] Unanswered),
+    #[error(transparent)]
+    Kind(#[from] ConsistError),
+    #[error("{0} units: a unit describes one")]
+    Units(usize),
+    #[error(transparent)]
+    Place(#[from] formation::PlaceError),
+    #[error("car {0} has no mass")]
+    NoMass(usize),
+    #[error("a mass past its {0} cars")]
+    MassPast(usize),
 }
 
 /// A formed train: the consist, each unit's node and place (front first), each car's mass.
@@ -123,7 +167,7 @@ struct Seen {
     unit: Option<Described>,
     /// A second server answered as this node, or a second description differed.
     twice: bool,
-    unreadable: Option<String>,
+    unreadable: Option<Unanswered>,
 }
 
 /// The CCU's view of the units, and the train they form.
@@ -287,7 +331,9 @@ impl Inauguration {
                 return Err(Refusal::DuplicateNode { node });
             }
             let Some(d) = seen.unit.as_ref() else {
-                let why = seen.unreadable.clone().unwrap_or_default();
+                // A view is judged once each unit is described, twice or unreadable: this one
+                // is unreadable.
+                let why = Unfit::Unread(seen.unreadable.unwrap_or(Unanswered::Silent { sub: 1 }));
                 let kind = String::new();
                 return Err(Refusal::BadUnit { node, kind, why });
             };
@@ -314,34 +360,31 @@ impl Inauguration {
                 cars: f.mass_g.len(),
             });
         }
-        formation::check_apart(&sized).map_err(|e| Refusal::Train(e.to_string()))?;
-        f.consist = Consist::parse(&kinds.join("+")).map_err(|e| Refusal::Train(e.to_string()))?;
+        formation::check_apart(&sized)?;
+        f.consist = Consist::parse(&kinds.join("+"))?;
         Ok(f)
     }
 }
 
 /// A unit's description checked: one unit of its kind, its place, a mass for each car.
 fn check_unit(node: u8, d: &Described) -> Result<(Place, Vec<CarKind>), Refusal> {
-    let bad = |why: String| Refusal::BadUnit {
+    let bad = |why: Unfit| Refusal::BadUnit {
         node,
         kind: d.kind.clone(),
         why,
     };
-    let c = Consist::parse(&d.kind).map_err(|e: ConsistError| bad(e.to_string()))?;
+    let c = Consist::parse(&d.kind).map_err(|e| bad(e.into()))?;
     let [one] = c.units() else {
-        return Err(bad(format!(
-            "{} units: a unit describes one",
-            c.units().len()
-        )));
+        return Err(bad(Unfit::Units(c.units().len())));
     };
     let slot = usize::from(node.saturating_sub(EBCU_BASE));
-    let place = Place::new(slot, d.first_car, one.len()).map_err(|e| bad(e.to_string()))?;
+    let place = Place::new(slot, d.first_car, one.len()).map_err(|e| bad(e.into()))?;
     let (cars, rest) = d.mass_g.split_at(one.len().min(MAX_CARS_PER_UNIT));
     if let Some(i) = cars.iter().position(|m| *m == 0) {
-        return Err(bad(format!("car {} has no mass", i + 1)));
+        return Err(bad(Unfit::NoMass(i + 1)));
     }
     if rest.iter().any(|m| *m != 0) {
-        return Err(bad(format!("a mass past its {} cars", one.len())));
+        return Err(bad(Unfit::MassPast(one.len())));
     }
     Ok((place, one.kinds.clone()))
 }

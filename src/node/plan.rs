@@ -1,5 +1,6 @@
-//! Which roles run in this process, and which fail when: the grammar of `--roles` and `--fault`,
-//! and the roles built from them. A role left out is expected on the bus.
+//! Which roles run in this process, and which fail when, and the roles built from them,
+//! checked against the consist. A role left out is expected on the bus. (The text a person
+//! writes these in is `config::grammar`'s and cli's.)
 
 use super::ccu::Ccu;
 use super::coupling::{self, TrainPlan};
@@ -13,11 +14,41 @@ use crate::model::consist::{CarKind, Consist};
 use serde::Serialize;
 use thiserror::Error;
 
-/// A `--roles`, `--fault` or `--units` that does not fit the grammar or the consist.
+/// A unit or car the plan names that the consist does not have.
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+pub enum Missing {
+    #[error("unit {unit} does not exist; consist {consist} has units 1 to {units}")]
+    Unit {
+        unit: usize,
+        consist: String,
+        units: usize,
+    },
+    #[error("car {car} does not exist; consist {consist} has cars 1 to {cars}")]
+    Car {
+        car: usize,
+        consist: String,
+        cars: usize,
+    },
+    #[error("car {car} of consist {consist} is a trailer (T); TCUs sit on motor cars (M)")]
+    Trailer { car: usize, consist: String },
+}
+
+/// A plan that does not fit the consist or this process.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum PlanError {
+    /// A fault on a role the consist does not have.
+    #[error("{role}: {missing}")]
+    Fault { role: RoleId, missing: Missing },
+    /// A unit to run here that the consist does not have.
     #[error("{0}")]
-    Usage(String),
+    Units(Missing),
+    /// A fault on a role that does not run in this process.
+    #[error(
+        "{0}: that role does not run in this process (see --roles and --units); a fault is injected into a role that runs here"
+    )]
+    NotHere(RoleId),
+    #[error("unit {unit} of {consist} has no place on the wire")]
+    Unplaced { unit: usize, consist: String },
     #[error(transparent)]
     Node(#[from] NodeError),
 }
@@ -47,27 +78,6 @@ impl RoleSet {
         tcu: false,
         vehicle: false,
     };
-
-    /// `ccu,ebcu,tcu,vehicle,driver` (any subset, any order).
-    pub fn parse(s: &str) -> Result<Self, PlanError> {
-        let mut r = RoleSet::NONE;
-        for part in s.split(',').map(str::trim).filter(|p| !p.is_empty()) {
-            match part.to_ascii_lowercase().as_str() {
-                "driver" => r.driver = true,
-                "ccu" => r.ccu = true,
-                "ebcu" => r.ebcu = true,
-                "tcu" => r.tcu = true,
-                "vehicle" => r.vehicle = true,
-                "all" => r = RoleSet::ALL,
-                other => {
-                    return Err(PlanError::Usage(format!(
-                        "--roles: unknown role `{other}`; expected a list of driver, ccu, ebcu, tcu, vehicle"
-                    )));
-                }
-            }
-        }
-        Ok(r)
-    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -85,91 +95,31 @@ pub struct FaultSpec {
     pub mode: FaultMode,
 }
 
-fn fault_role(name: &str, index: Option<usize>) -> Result<RoleId, &'static str> {
-    match (name.to_ascii_lowercase().as_str(), index) {
-        ("driver", None) => Ok(RoleId::Driver),
-        ("ccu", None) => Ok(RoleId::Ccu),
-        ("vehicle", None) => Ok(RoleId::Vehicle),
-        ("ebcu", Some(u)) if u >= 1 => Ok(RoleId::Ebcu(u)),
-        ("tcu", Some(c)) if c >= 1 => Ok(RoleId::Tcu(c)),
-        ("ebcu" | "tcu", _) => Err("ebcu and tcu need an index (unit or car number, from 1)"),
-        _ => Err("unknown role"),
-    }
-}
-
-/// `TIME[s]`: node time from 0 to a day, s.
-pub fn node_time(t: &str) -> Result<f64, &'static str> {
-    let t: f64 = t
-        .trim_end_matches('s')
-        .parse()
-        .map_err(|_| "the time is not a number of seconds")?;
-    if t.is_finite() && (0.0..=86_400.0).contains(&t) {
-        Ok(t)
-    } else {
-        Err("the time is from 0 to 86400 s")
-    }
-}
-
-/// `ROLE[:INDEX]`: `driver`, `ccu`, `vehicle`, `ebcu:U`, `tcu:C`.
-pub fn role_of(who: &str) -> Result<RoleId, &'static str> {
-    match who.split_once(':') {
-        Some((n, i)) => fault_role(n, Some(i.parse().map_err(|_| "the index is not a number")?)),
-        None => fault_role(who, None),
-    }
-}
-
 impl FaultSpec {
-    /// `ROLE[:INDEX]@TIME[s][:silent|:fault]`, e.g. `tcu:3@20s` (the TCU of car 3 reports FAULT
-    /// from 20 s on node time), `ccu@20s` (the CCU falls silent), `ebcu:2@5s:silent`.
-    /// A TCU fails as `fault` unless told `silent`; every other role falls silent.
-    pub fn parse(s: &str) -> Result<Self, PlanError> {
-        let bad = |why: &str| {
-            PlanError::Usage(format!(
-                "--fault `{s}`: {why}; expected ROLE[:INDEX]@TIME[s][:silent|:fault], e.g. tcu:3@20s or ccu@20s"
-            ))
-        };
-        let (who, rest) = s.split_once('@').ok_or_else(|| bad("no `@TIME`"))?;
-        let (time, mode) = match rest.split_once(':') {
-            Some((t, m)) => (t, Some(m)),
-            None => (rest, None),
-        };
-        let at_s = node_time(time).map_err(bad)?;
-        let role = role_of(who).map_err(bad)?;
-        let mode = match (mode, role) {
-            (Some("silent"), _) => FaultMode::Silent,
-            (Some("fault"), RoleId::Tcu(_)) => FaultMode::Fault,
-            (Some("fault"), _) => {
-                return Err(bad("only a TCU can report FAULT; other roles fall silent"));
-            }
-            (Some(_), _) => return Err(bad("the mode is `silent` or `fault`")),
-            (None, RoleId::Tcu(_)) => FaultMode::Fault,
-            (None, _) => FaultMode::Silent,
-        };
-        Ok(Self { role, at_s, mode })
-    }
-
     /// Whether the consist has the role this fault names.
     fn check(&self, c: &Consist) -> Result<(), PlanError> {
-        let why = match self.role {
-            RoleId::Ebcu(u) if u > c.units().len() => {
-                format!(
-                    "unit {u} does not exist; consist {c} has units 1 to {}",
-                    c.units().len()
-                )
-            }
-            RoleId::Tcu(car) => match c.kinds().get(car - 1) {
-                None => format!(
-                    "car {car} does not exist; consist {c} has cars 1 to {}",
-                    c.cars()
-                ),
-                Some(CarKind::Trailer) => {
-                    format!("car {car} of consist {c} is a trailer (T); TCUs sit on motor cars (M)")
-                }
+        let consist = c.to_string();
+        let missing = match self.role {
+            RoleId::Ebcu(unit) if unit > c.units().len() => Missing::Unit {
+                unit,
+                consist,
+                units: c.units().len(),
+            },
+            RoleId::Tcu(car) => match car.checked_sub(1).and_then(|i| c.kinds().get(i)) {
+                None => Missing::Car {
+                    car,
+                    consist,
+                    cars: c.cars(),
+                },
+                Some(CarKind::Trailer) => Missing::Trailer { car, consist },
                 Some(CarKind::Motor) => return Ok(()),
             },
             _ => return Ok(()),
         };
-        Err(PlanError::Usage(format!("--fault {}: {why}", self.role)))
+        Err(PlanError::Fault {
+            role: self.role,
+            missing,
+        })
     }
 }
 
@@ -183,29 +133,6 @@ pub struct StallSpec {
 }
 
 impl StallSpec {
-    pub fn parse(s: &str) -> Result<Self, PlanError> {
-        let bad = |why: &str| {
-            PlanError::Usage(format!(
-                "--stall `{s}`: {why}; expected ROLE[:INDEX]@TIME[s]:MS or all@TIME[s]:MS, e.g. ccu@5s:100"
-            ))
-        };
-        let (who, rest) = s.split_once('@').ok_or_else(|| bad("no `@TIME`"))?;
-        let (time, ms) = rest.split_once(':').ok_or_else(|| bad("no `:MS`"))?;
-        let at_s = node_time(time).map_err(bad)?;
-        let ms: f64 = ms
-            .parse()
-            .map_err(|_| bad("the stall is not a number of milliseconds"))?;
-        if !(ms.is_finite() && (1e-3..=600_000.0).contains(&ms)) {
-            return Err(bad("the stall is from 0.001 to 600000 ms"));
-        }
-        let who = if who.eq_ignore_ascii_case("all") {
-            None
-        } else {
-            Some(role_of(who).map_err(bad)?)
-        };
-        Ok(Self { who, at_s, ms })
-    }
-
     /// Whether this stall holds `role`.
     pub fn holds(&self, role: RoleId) -> bool {
         self.who.is_none_or(|w| w == role)
@@ -241,10 +168,11 @@ impl Plan {
         };
         for &x in units {
             if x < 1 || x > c.units().len() {
-                return Err(PlanError::Usage(format!(
-                    "--units: unit {x} does not exist; consist {c} has units 1 to {}",
-                    c.units().len()
-                )));
+                return Err(PlanError::Units(Missing::Unit {
+                    unit: x,
+                    consist: c.to_string(),
+                    units: c.units().len(),
+                }));
             }
         }
         Ok(units.clone())
@@ -308,9 +236,13 @@ impl Plan {
             roles.push((Box::new(ccu), self.silent(RoleId::Ccu)));
         }
         for u in self.units(c)? {
-            let place = self.train.place(u, &fixed).ok_or_else(|| {
-                PlanError::Usage(format!("unit {u} of {c} has no place on the wire"))
-            })?;
+            let place = self
+                .train
+                .place(u, &fixed)
+                .ok_or_else(|| PlanError::Unplaced {
+                    unit: u,
+                    consist: c.to_string(),
+                })?;
             if self.roles.ebcu {
                 let id = RoleId::Ebcu(place.slot);
                 roles.push((Box::new(Ebcu::placed(cfg, u, place)?), self.silent(id)));
@@ -346,10 +278,7 @@ impl Plan {
             .iter()
             .find(|f| !roles.iter().any(|(r, _)| r.id() == f.role))
         {
-            return Err(PlanError::Usage(format!(
-                "--fault {}: that role does not run in this process (see --roles and --units); a fault is injected into a role that runs here",
-                f.role
-            )));
+            return Err(PlanError::NotHere(f.role));
         }
         Ok(roles)
     }

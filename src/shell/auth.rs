@@ -2,7 +2,7 @@
 //! run's clock, and the window a frame may be older than its stamp.
 
 use super::clock::{ClockKind, Epoch};
-use super::options::{BusChoice, RunOptions};
+use crate::config::run::{BusChoice, RunOptions};
 use crate::model::Model;
 use crate::node::NodeConfig;
 use crate::node::keys::Auth;
@@ -12,7 +12,7 @@ use std::sync::Arc;
 /// The node's configuration for a run; warns when the public demo key signs on an interface.
 pub(super) fn node_config(model: &Arc<Model>, opts: &RunOptions, epoch: &Epoch) -> NodeConfig {
     let auth = auth(opts, epoch);
-    if auth.keys.demo && matches!(opts.bus, BusChoice::Iface(_)) {
+    if auth.keys.demo && !opts.bus.is_virtual() {
         tracing::warn!(
             "signing with the built-in demo key, which is public: give --key-file on a rig"
         );
@@ -23,7 +23,7 @@ pub(super) fn node_config(model: &Arc<Model>, opts: &RunOptions, epoch: &Epoch) 
         tcu_time_constant_s: opts.tcu_time_constant_s,
         auth: Arc::new(auth),
         nmt: opts.nmt,
-        sync_pdos: opts.sync_tick,
+        sync_pdos: opts.sync_ticks(),
         ..NodeConfig::new(model.clone(), opts.tick_s, opts.v0_kmh)
     }
 }
@@ -35,17 +35,17 @@ pub(super) fn node_config(model: &Arc<Model>, opts: &RunOptions, epoch: &Epoch) 
 fn auth(opts: &RunOptions, epoch: &Epoch) -> Auth {
     let base = match opts.clock {
         // SYNC's index is the bus's, from 1: processes on one bus share `--session`.
-        _ if opts.sync_tick => 0,
+        _ if opts.sync_ticks() => 0,
         ClockKind::Real => epoch.grid_index(opts.tick_s),
         ClockKind::Virtual => 0,
     };
     let session = opts.session.unwrap_or_else(|| match opts.clock {
-        ClockKind::Real if !opts.sync_tick => 0,
+        ClockKind::Real if !opts.sync_ticks() => 0,
         _ => super::clock::random_u64(),
     });
     let window = match opts.bus {
         BusChoice::Virtual => 0,
-        BusChoice::Iface(_) => 2,
+        BusChoice::Iface { .. } => 2,
     };
     Auth {
         keys: opts.keys.clone(),

@@ -12,7 +12,6 @@ use nix::sys::timerfd::{
     ClockId as TimerClock, Expiration, TimerFd, TimerFlags, TimerSetTimeFlags,
 };
 use nix::time::{ClockId, clock_gettime};
-use serde::Serialize;
 use std::io;
 use std::os::fd::{AsFd, AsRawFd, BorrowedFd, RawFd};
 use std::sync::Arc;
@@ -23,12 +22,7 @@ pub use super::latency::LatencyStats;
 pub use super::process::{process_cpu_s, process_rss_kb, random_u64};
 use super::ticks::{Beat, Follow};
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum ClockKind {
-    Real,
-    Virtual,
-}
+pub use crate::config::run::ClockKind;
 
 /// The common start of every task's schedule.
 #[derive(Debug, Clone, Copy)]

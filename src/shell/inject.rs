@@ -5,8 +5,8 @@
 use super::bus::Port;
 use super::capture::CaptureReader;
 use super::clock::Epoch;
-use super::options::RunOptions;
 use super::run::Stop;
+use crate::config::run::RunOptions;
 use crate::wire::babble::Babbler;
 use crate::wire::candump::LogFrame;
 use crate::wire::frame::Frame;
@@ -42,17 +42,18 @@ pub(super) fn spawn_injector(
     epoch: Epoch,
     mut stop: watch::Receiver<Stop>,
 ) -> tokio::task::JoinHandle<InjectStats> {
-    let t0 = opts.inject.as_ref().map_or(0, |i| i.t0_us);
-    let mut reader = opts
+    let h = &opts.harness;
+    let t0 = h.inject.as_ref().map_or(0, |i| i.t0_us);
+    let mut reader = h
         .inject
         .as_ref()
         .and_then(|i| CaptureReader::open(&i.path).ok());
-    let mut babblers: Vec<(u64, Frame, Babbler)> = opts
+    let mut babblers: Vec<(u64, Frame, Babbler)> = h
         .babblers
         .iter()
         .enumerate()
         .map(|(i, s)| {
-            let mut b = Babbler::new(*s, opts.babble_seed.wrapping_add(i as u64));
+            let mut b = Babbler::new(*s, h.babble_seed.wrapping_add(i as u64));
             let (t, f) = b.next_frame();
             (t, f, b)
         })

@@ -7,10 +7,9 @@
 
 use super::arbiter::Stage;
 use super::bus::{Origin, Stamped};
-use super::options::{BusChoice, RunOptions};
-use super::run::RunError;
 use super::tap::{SharedTap, TAP_ORIGIN, Tap};
 use super::task::TaskReport;
+use crate::config::run::RunOptions;
 use crate::node::{NodeConfig, Role, RoleId, Tick};
 use crate::wire::threat::Attacker;
 
@@ -147,12 +146,13 @@ impl Tap for Instruments {
 /// When a role's task is made late: the stalls that hold it, and the seeded jitter.
 fn lateness(cfg: &NodeConfig, opts: &RunOptions, role: RoleId, stream: u64) -> Lateness {
     let stalls = opts
+        .harness
         .stalls
         .iter()
         .filter(|s| s.holds(role))
         .map(|s| (cfg.tick_at(s.at_s), cfg.tick_at(s.at_s + s.ms / 1000.0)))
         .collect();
-    let jitter = opts.miss_ticks.map(|(p, seed)| Jitter {
+    let jitter = opts.harness.miss_ticks.map(|(p, seed)| Jitter {
         p,
         seed,
         // Never as many in a row as the timeout: that would be a sender silent for N cycles.
@@ -167,20 +167,13 @@ pub(super) fn instruments(
     cfg: &NodeConfig,
     opts: &RunOptions,
     roles: &[Box<dyn Role>],
-) -> Result<Option<Instruments>, RunError> {
-    let virtual_only = |what: &str| -> Result<(), RunError> {
-        match &opts.bus {
-            BusChoice::Virtual => Ok(()),
-            BusChoice::Iface(_) => Err(RunError::Usage(format!("{what}: it needs --bus virtual"))),
-        }
-    };
+) -> Option<Instruments> {
+    let h = &opts.harness;
     let mut ins = Instruments::default();
-    if let Some(a) = &opts.attack {
-        virtual_only("a threat run stands in the middle of the virtual bus")?;
+    if let Some(a) = &h.attack {
         ins.attacker = Some(crate::wire::threat::Attacker::new(*a));
     }
-    if let Some(seed) = opts.shuffle_senders {
-        virtual_only("--shuffle-senders orders the virtual bus's frames")?;
+    if let Some(seed) = h.shuffle_senders {
         ins.shuffle = Some(super::arbiter::Stage::new(seed, opts.tick_s));
     }
     let late: Vec<Lateness> = roles
@@ -191,9 +184,9 @@ pub(super) fn instruments(
     let any_late = late
         .iter()
         .any(|l| !l.stalls.is_empty() || l.jitter.is_some());
-    let injects = opts.inject.is_some() || !opts.babblers.is_empty();
+    let injects = h.inject.is_some() || !h.babblers.is_empty();
     if ins.attacker.is_none() && ins.shuffle.is_none() && !any_late && !injects {
-        return Ok(None);
+        return None;
     }
     ins.late = if any_late { late } else { Vec::new() };
     let ids: Vec<RoleId> = roles.iter().map(|r| r.id()).collect();
@@ -205,7 +198,7 @@ pub(super) fn instruments(
         }
     }
     ins.runs_here = runs_here;
-    Ok(Some(ins))
+    Some(ins)
 }
 
 /// The injected frames of a sender that runs here that each task acted on, from the tap's
@@ -217,7 +210,7 @@ pub(super) fn ledger(
     tap: Option<&SharedTap>,
     tasks: &mut [TaskReport],
 ) -> Option<u64> {
-    if !matches!(opts.bus, BusChoice::Virtual) {
+    if !opts.bus.is_virtual() {
         return None;
     }
     let of = |port: Option<usize>| match (tap, port) {

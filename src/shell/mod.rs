@@ -16,7 +16,7 @@ pub mod inject;
 mod instruments;
 mod latency;
 pub mod log;
-pub mod options;
+
 mod process;
 mod realtime;
 pub mod report;

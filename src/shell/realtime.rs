@@ -1,6 +1,15 @@
 //! SCHED_FIFO and locked memory for rigs, as `cyclictest -m -p`.
 
-use super::run::RunError;
+use thiserror::Error;
+
+/// Why the tick threads cannot run SCHED_FIFO with memory locked.
+#[derive(Debug, Error)]
+pub enum RealtimeError {
+    #[error("--rt-priority: mlockall failed ({0}); it needs root or CAP_IPC_LOCK")]
+    Lock(nix::errno::Errno),
+    #[error("--rt-priority {prio}: SCHED_FIFO refused ({source}); it needs root or CAP_SYS_NICE")]
+    Fifo { prio: i32, source: std::io::Error },
+}
 
 /// SCHED_FIFO at `prio` for the calling thread.
 pub fn set_fifo(prio: i32) -> std::io::Result<()> {
@@ -16,22 +25,11 @@ pub fn set_fifo(prio: i32) -> std::io::Result<()> {
     }
 }
 
-/// Locks memory and checks that this process may use SCHED_FIFO at `prio`.
-pub fn setup(prio: i32) -> Result<(), RunError> {
+/// Locks memory and checks that this process may use SCHED_FIFO at `prio` (1 to 99, as
+/// `config::run` checked).
+pub fn setup(prio: i32) -> Result<(), RealtimeError> {
     use nix::sys::mman::{MlockAllFlags, mlockall};
-    if !(1..=99).contains(&prio) {
-        return Err(RunError::Usage(format!(
-            "--rt-priority {prio}: expected 1 to 99"
-        )));
-    }
-    mlockall(MlockAllFlags::MCL_CURRENT | MlockAllFlags::MCL_FUTURE).map_err(|e| {
-        RunError::Usage(format!(
-            "--rt-priority: mlockall failed ({e}); it needs root or CAP_IPC_LOCK"
-        ))
-    })?;
-    set_fifo(prio).map_err(|e| {
-        RunError::Usage(format!(
-            "--rt-priority {prio}: SCHED_FIFO refused ({e}); it needs root or CAP_SYS_NICE"
-        ))
-    })
+    mlockall(MlockAllFlags::MCL_CURRENT | MlockAllFlags::MCL_FUTURE)
+        .map_err(RealtimeError::Lock)?;
+    set_fifo(prio).map_err(|source| RealtimeError::Fifo { prio, source })
 }

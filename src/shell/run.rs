@@ -7,12 +7,12 @@ use super::bus::{Port, PortStats, VirtualBus};
 use super::clock::{ClockKind, Epoch, LatencyStats};
 use super::instruments::{instruments, ledger};
 use super::log::BusLog;
-use super::options::{BusChoice, RunOptions};
 pub use super::report::RunReport;
 use super::shared::SharedSocket;
 use super::tap::SharedTap;
 use super::task::{TaskReport, TaskSetup, role_task};
 use super::watching::Watching;
+use crate::config::run::{BusChoice, Checked, Phases, RunOptions, Sockets};
 use crate::model::Model;
 use crate::node::canopen::cob;
 use crate::node::monitor::Monitor;
@@ -43,17 +43,10 @@ pub enum RunError {
     Capture(#[from] super::capture::CaptureError),
     #[error("runtime: {0}")]
     Runtime(std::io::Error),
-    #[error("{0}")]
-    Usage(String),
-}
-
-impl From<PlanError> for RunError {
-    fn from(e: PlanError) -> Self {
-        match e {
-            PlanError::Usage(m) => RunError::Usage(m),
-            PlanError::Node(n) => RunError::Node(n),
-        }
-    }
+    #[error(transparent)]
+    Plan(#[from] PlanError),
+    #[error(transparent)]
+    Realtime(#[from] super::realtime::RealtimeError),
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -68,14 +61,15 @@ pub enum Stop {
 /// call; signals come through `shutdown::Listening`'s flag); the real clock
 /// on this thread too with one worker (`--workers 1`, the default: no wake ever crosses to
 /// another thread), or on that many worker threads.
-pub fn run_blocking(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, RunError> {
+pub fn run_blocking(model: Arc<Model>, opts: Checked) -> Result<RunReport, RunError> {
+    let real = opts.real;
     let rt = match opts.clock {
         ClockKind::Virtual => tokio::runtime::Builder::new_current_thread()
             .enable_time()
             .start_paused(true)
             .build(),
-        ClockKind::Real if opts.workers <= 1 => {
-            if let Some(prio) = opts.rt_priority {
+        ClockKind::Real if real.workers <= 1 => {
+            if let Some(prio) = real.rt_priority {
                 super::realtime::setup(prio)?;
             }
             tokio::runtime::Builder::new_current_thread()
@@ -84,8 +78,8 @@ pub fn run_blocking(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, Ru
         }
         ClockKind::Real => {
             let mut b = tokio::runtime::Builder::new_multi_thread();
-            b.worker_threads(opts.workers.max(1)).enable_all();
-            if let Some(prio) = opts.rt_priority {
+            b.worker_threads(real.workers.max(1)).enable_all();
+            if let Some(prio) = real.rt_priority {
                 super::realtime::setup(prio)?;
                 b.on_thread_start(move || {
                     // Checked on the main thread by realtime::setup; a worker that cannot follow
@@ -115,8 +109,8 @@ fn open_port(
     };
     match bus {
         BusChoice::Virtual => Ok(Port::virtual_port(vbus, echo, ids)),
-        BusChoice::Iface(i) => socket(i, ids).map_err(|source| RunError::Bus {
-            iface: i.clone(),
+        BusChoice::Iface { name, .. } => socket(name, ids).map_err(|source| RunError::Bus {
+            iface: name.clone(),
             source,
         }),
     }
@@ -139,15 +133,19 @@ fn open_ports(
     rx: impl Iterator<Item = Vec<u32>>,
 ) -> Result<Ports, RunError> {
     let inject = open_port(&opts.bus, vbus, false, Some(&[]), false)?;
-    if let (BusChoice::Iface(i), true) = (&opts.bus, opts.shared_socket) {
-        let socket = SharedSocket::open(i).map_err(|source| RunError::Bus {
-            iface: i.clone(),
+    if let BusChoice::Iface {
+        name,
+        sockets: Sockets::Shared,
+    } = &opts.bus
+    {
+        let socket = SharedSocket::open(name).map_err(|source| RunError::Bus {
+            iface: name.clone(),
             source,
         })?;
         let mon = Port::shared(&socket, true, None);
         let roles = rx.map(|ids| Port::shared(&socket, false, Some(&ids)));
         let sync = opts
-            .sync_tick
+            .sync_ticks()
             .then(|| Port::shared(&socket, true, Some(&[cob::SYNC])));
         return Ok(Ports {
             mon,
@@ -161,7 +159,7 @@ fn open_ports(
         .map(|ids| open_port(&opts.bus, vbus, false, Some(&ids), false))
         .collect::<Result<_, _>>()?;
     let sync = opts
-        .sync_tick
+        .sync_ticks()
         .then(|| open_port(&opts.bus, vbus, true, Some(&[cob::SYNC]), true))
         .transpose()?;
     Ok(Ports {
@@ -179,34 +177,11 @@ fn open_logs(opts: &RunOptions, epoch: &Epoch) -> Result<Vec<BusLog>, RunError> 
     } else {
         0.0
     };
-    opts.captures
+    let r = &opts.record;
+    r.captures
         .iter()
-        .map(|p| BusLog::create(p, &opts.log_iface, base_s).map_err(RunError::Capture))
+        .map(|p| BusLog::create(p, &r.log_iface, base_s).map_err(RunError::Capture))
         .collect()
-}
-
-/// What a run cannot do: the virtual clock on a real bus; SYNC ticks on the virtual clock,
-/// from a CCU that is not here, or through a socket a role (which hears no frame of its own).
-fn usable(opts: &RunOptions) -> Result<(), RunError> {
-    let usage = |s: &str| Err(RunError::Usage(s.into()));
-    if opts.clock == ClockKind::Virtual && matches!(opts.bus, BusChoice::Iface(_)) {
-        return usage(
-            "--clock virtual runs faster than real time and needs --bus virtual; a real interface needs --clock real",
-        );
-    }
-    if !opts.sync_tick {
-        return Ok(());
-    }
-    if opts.clock == ClockKind::Virtual {
-        return usage("--tick-source sync needs the real clock (--clock real)");
-    }
-    if opts.sync_by_ccu && !opts.plan.roles.ccu {
-        return usage("--sync ccu needs the CCU in --roles; with a rig's SYNC give --sync rig");
-    }
-    if matches!(opts.bus, BusChoice::Iface(_)) && !opts.shared_socket {
-        return usage("--tick-source sync needs --sockets shared");
-    }
-    Ok(())
 }
 
 type Clocks<'a> = (
@@ -230,7 +205,7 @@ fn spawn_roles(
         if let Some(k) = role.core().silence() {
             tracing::info!(role = %role.id(), k = k.0, "falls silent at this tick as planned (a --fault, or the desk at its timeline's end)");
         }
-        let phase = if opts.staggered {
+        let phase = if opts.real.phases == Phases::Staggered {
             tick * i as u32 / n.max(1)
         } else {
             Duration::ZERO
@@ -254,8 +229,8 @@ fn spawn_roles(
 }
 
 /// Runs the node until standstill (plus `hold_s`), the time limit, or a shutdown signal.
-pub async fn run(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, RunError> {
-    usable(&opts)?;
+pub async fn run(model: Arc<Model>, opts: Checked) -> Result<RunReport, RunError> {
+    let opts: &RunOptions = &opts;
     // From here to the end, a signal puts the safe state on the bus instead of ending the
     // process (the roles' last frames and the drain are part of the run).
     let listening = super::shutdown::Listening::start();
@@ -263,9 +238,9 @@ pub async fn run(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, RunEr
     let cpu0 = super::clock::process_cpu_s();
     let rss0 = super::clock::process_rss_kb();
     let epoch = Epoch::on_grid(opts.clock, opts.tick_s);
-    let cfg = super::auth::node_config(&model, &opts, &epoch);
+    let cfg = super::auth::node_config(&model, opts, &epoch);
     let roles = opts.plan.build(&cfg)?;
-    let ins = instruments(&cfg, &opts, &roles)?.map(|i| Arc::new(Mutex::new(i)));
+    let ins = instruments(&cfg, opts, &roles).map(|i| Arc::new(Mutex::new(i)));
     let tap = ins.clone().map(SharedTap::of);
     let vbus = tap.clone().map_or_else(VirtualBus::new, VirtualBus::tapped);
     let Ports {
@@ -273,7 +248,7 @@ pub async fn run(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, RunEr
         roles: mut ports,
         inject: inject_port,
         sync: sync_port,
-    } = open_ports(&opts, &vbus, roles.iter().map(|r| r.rx_ids()))?;
+    } = open_ports(opts, &vbus, roles.iter().map(|r| r.rx_ids()))?;
     if let (Some(i), Some(id)) = (&ins, inject_port.bus_id()) {
         i.lock()
             .unwrap_or_else(PoisonError::into_inner)
@@ -283,28 +258,28 @@ pub async fn run(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, RunEr
     for p in ports.iter_mut().chain([&mut mon_port]) {
         p.set_epoch_unix(epoch.unix_s);
     }
-    let logs = open_logs(&opts, &epoch)?;
+    let logs = open_logs(opts, &epoch)?;
     let (stop_tx, stop_rx) = watch::channel(Stop::Run);
-    let follow = super::ticks::spawn_clocks(&opts, epoch, &stop_rx, sync_port)?;
+    let follow = super::ticks::spawn_clocks(opts, epoch, &stop_rx, sync_port)?;
     let gate = tap.clone().filter(|_| {
         ins.as_ref()
             .is_some_and(|i| i.lock().is_ok_and(|i| !i.late.is_empty()))
     });
-    let handles = spawn_roles(&opts, epoch, roles, ports, (&stop_rx, follow.clone(), gate));
+    let handles = spawn_roles(opts, epoch, roles, ports, (&stop_rx, follow.clone(), gate));
     let sync = match &follow {
         Some(super::ticks::Follow::Sync(_, tl)) => tl.clone(),
         _ => None,
     };
     // The pacer ticks for as long as a role follows it.
     drop(follow);
-    let injector = super::inject::spawn_injector(&opts, inject_port, epoch, stop_rx.clone());
+    let injector = super::inject::spawn_injector(opts, inject_port, epoch, stop_rx.clone());
     let mut w = Watching {
         mon: Monitor::new(&cfg),
         logs,
         port: mon_port,
         shutdown: false,
         node_time: 0.0,
-        keep_ids: opts.keep_ids.clone(),
+        keep_ids: opts.record.keep_ids.clone(),
         kept: Vec::new(),
         sync,
     };
@@ -326,7 +301,7 @@ pub async fn run(model: Arc<Model>, opts: RunOptions) -> Result<RunReport, RunEr
     }
     let injected = injector.await.unwrap_or_default();
     w.drain(epoch)?;
-    let forged = ledger(&opts, tap.as_ref(), &mut tasks);
+    let forged = ledger(opts, tap.as_ref(), &mut tasks);
     let mut r = super::report::assemble(&model, w, tasks, wall.elapsed().as_secs_f64());
     r.forged_acted = forged;
     r.cpu_s = super::clock::process_cpu_s() - cpu0;
@@ -344,7 +319,7 @@ fn failed_task(id: RoleId, e: &tokio::task::JoinError) -> TaskReport {
         ticks: 0,
         bus_id: None,
         forged_acted: None,
-        error: Some(format!("task failed: {e}")),
+        error: Some(super::task::TaskFailure::Died(e.to_string())),
     }
 }
 
@@ -362,6 +337,10 @@ mod tests {
             .unwrap_err();
         let r = failed_task(RoleId::Tcu(3), &e);
         assert_eq!(r.role.role, RoleId::Tcu(3));
-        assert!(r.error.is_some_and(|e| e.contains("task failed")));
+        let why = r.error.map(|e| e.to_string()).unwrap_or_default();
+        assert!(
+            why.starts_with("task failed: task ") && why.contains("panicked"),
+            "{why}"
+        );
     }
 }

@@ -28,7 +28,18 @@ pub struct TaskReport {
     pub bus_id: Option<usize>,
     /// Injected frames of a sender that runs here that it acted on (`None`: a real bus).
     pub forged_acted: Option<u64>,
-    pub error: Option<String>,
+    pub error: Option<TaskFailure>,
+}
+
+/// Why a role's task ended before the run did.
+#[derive(Debug, Clone, thiserror::Error)]
+pub enum TaskFailure {
+    /// Its timer failed (a real clock's timerfd).
+    #[error("tick timer: {0}")]
+    Timer(std::sync::Arc<std::io::Error>),
+    /// It panicked or was cancelled: tokio's account of it.
+    #[error("task failed: {0}")]
+    Died(String),
 }
 
 /// A port read at a tick, as the contract reads a bus.
@@ -152,7 +163,7 @@ pub async fn role_task(role: Box<dyn Role>, port: Port, mut s: TaskSetup) -> Tas
             None => t,
         },
         Err(e) => {
-            let error = Some(format!("tick timer: {e}"));
+            let error = Some(TaskFailure::Timer(e.into()));
             return report(l, LatencyStats::default(), 0, error);
         }
     };
@@ -167,7 +178,7 @@ pub async fn role_task(role: Box<dyn Role>, port: Port, mut s: TaskSetup) -> Tas
         let tk = match tk {
             Ok(tk) => tk,
             Err(e) => {
-                error = Some(format!("tick timer: {e}"));
+                error = Some(TaskFailure::Timer(e.into()));
                 break;
             }
         };
@@ -186,7 +197,7 @@ pub async fn role_task(role: Box<dyn Role>, port: Port, mut s: TaskSetup) -> Tas
     report(l, ticker.stats, ticks, error)
 }
 
-fn report(l: Loop, latency: LatencyStats, ticks: u64, error: Option<String>) -> TaskReport {
+fn report(l: Loop, latency: LatencyStats, ticks: u64, error: Option<TaskFailure>) -> TaskReport {
     TaskReport {
         role: l.role.report(),
         latency,

@@ -11,8 +11,8 @@
 //! order they were spawned: the virtual clock stays deterministic.
 
 use super::clock::{ClockKind, Epoch, Ticker};
-use super::options::RunOptions;
 use super::run::{RunError, Stop};
+use crate::config::run::{RunOptions, SyncBy, TickSource};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex, PoisonError};
 use std::task::{Context, Poll, Waker};
@@ -112,13 +112,13 @@ pub(super) fn spawn_clocks(
         return Ok(Some(Follow::Paced(spawn_pacer(&epoch, tick))));
     }
     if let Some(port) = sync {
-        let produce = opts.sync_by_ccu;
-        let tl = matches!(opts.bus, super::options::BusChoice::Iface(_))
-            .then(|| Arc::new(super::sync::SyncTimeline::new(opts.tick_s)));
+        let produce = opts.real.ticks == TickSource::Sync(SyncBy::Ccu);
+        let tl =
+            (!opts.bus.is_virtual()).then(|| Arc::new(super::sync::SyncTimeline::new(opts.tick_s)));
         return super::sync::spawn_sync(epoch, tick, stop.clone(), port, produce, tl.clone())
             .map(|rx| Some(Follow::Sync(rx, tl)));
     }
-    opts.shared_tick
+    (opts.real.ticks == TickSource::Shared)
         .then(|| spawn_clock(epoch, tick, stop.clone()).map(Follow::Shared))
         .transpose()
 }

@@ -16,7 +16,9 @@ use crate::node::canopen::own;
 use crate::node::canopen::sdo_client::{Job, Reply, SdoClient};
 use crate::node::canopen::watch::NodeWatch;
 use crate::node::formation;
-use crate::node::inauguration::{Decision, Described, Formed, Heard, Inauguration};
+use crate::node::inauguration::{
+    Decision, Described, Formed, Heard, Inauguration, Refusal, Unanswered,
+};
 use crate::node::liveness::Liveness;
 use crate::node::role::Tick;
 
@@ -42,7 +44,7 @@ pub(super) fn servers() -> impl Iterator<Item = u8> {
 pub(super) enum Outcome {
     Quiet,
     Formed(Formed),
-    Refused(String),
+    Refused(Refusal),
     InMotion(u8),
     /// The vehicle took the train, and these nodes were started.
     Started,
@@ -215,8 +217,11 @@ impl Forming {
                 self.client.forget(job.node);
                 self.reading.retain(|x| x.0 != job.node);
                 let why = match abort {
-                    Some(a) => format!("its 0x2200:{} was refused (abort {a:#010x})", job.sub),
-                    None => format!("its 0x2200:{} was not answered", job.sub),
+                    Some(abort) => Unanswered::Aborted {
+                        sub: job.sub,
+                        abort,
+                    },
+                    None => Unanswered::Silent { sub: job.sub },
                 };
                 let node = job.node;
                 self.inaug.heard(Heard::Unreadable { node, why }, standing);
@@ -226,11 +231,12 @@ impl Forming {
                 // The vehicle did not take the train: nothing starts.
                 self.client.forget(VEHICLE);
                 self.to_start = None;
-                let how = abort.map_or("no answer".into(), |a| format!("abort {a:#010x}"));
-                Some(Outcome::Refused(format!(
-                    "the vehicle (node {}) did not take the train at {:#06x}:{} ({how})",
-                    job.node, job.index, job.sub
-                )))
+                Some(Outcome::Refused(Refusal::NotTaken {
+                    node: job.node,
+                    index: job.index,
+                    sub: job.sub,
+                    abort,
+                }))
             }
             _ => None,
         }
@@ -269,7 +275,7 @@ impl Forming {
             Decision::Refused(r) => {
                 self.train = None;
                 self.to_start = None;
-                Outcome::Refused(r.to_string())
+                Outcome::Refused(r)
             }
             Decision::ChangedInMotion { node } => Outcome::InMotion(node),
         }

@@ -1,55 +1,30 @@
-//! Unit tests of the plan: the grammar of --roles, --fault and --units, and the roles built.
+//! Unit tests of the plan: faults and units checked against the consist, and the roles built.
 
 use super::*;
 
 #[test]
-fn fault_specs() {
-    let f = FaultSpec::parse("tcu:3@20s").unwrap();
-    assert_eq!(
-        (f.role, f.at_s, f.mode),
-        (RoleId::Tcu(3), 20.0, FaultMode::Fault)
-    );
-    let f = FaultSpec::parse("ccu@12.5").unwrap();
-    assert_eq!((f.role, f.mode), (RoleId::Ccu, FaultMode::Silent));
-    assert_eq!(
-        FaultSpec::parse("ebcu:2@5s:silent").unwrap().role,
-        RoleId::Ebcu(2)
-    );
-    for bad in [
-        "tcu@3s",
-        "ccu",
-        "ccu@x",
-        "vehicle@1:fault",
-        "pump@1",
-        "tcu:0@1",
-    ] {
-        assert!(FaultSpec::parse(bad).is_err(), "{bad}");
-    }
-    assert!(RoleSet::parse("ccu,vehicle").unwrap().vehicle);
-    let st = StallSpec::parse("ebcu:2@5s:100").unwrap();
-    assert_eq!(
-        (st.who, st.at_s, st.ms),
-        (Some(RoleId::Ebcu(2)), 5.0, 100.0)
-    );
-    assert!(StallSpec::parse("all@1:50").unwrap().holds(RoleId::Vehicle));
-    for bad in ["ccu@5", "ccu@5:-1", "ccu@x:10", "pump@1:10", "all@1:nan"] {
-        assert!(StallSpec::parse(bad).is_err(), "{bad}");
-    }
-    assert!(RoleSet::parse("ccu,pump").is_err());
-}
-
-#[test]
 fn a_fault_on_a_trailer_or_a_missing_car_says_which() {
     let c = Consist::tm_mmt();
-    let e = FaultSpec::parse("tcu:1@1").unwrap().check(&c).unwrap_err();
+    let e = crate::config::grammar::fault("tcu:1@1")
+        .unwrap()
+        .check(&c)
+        .unwrap_err();
     assert!(
         e.to_string()
             .contains("car 1 of consist TM+MMT is a trailer"),
         "{e}"
     );
-    let e = FaultSpec::parse("tcu:99@1").unwrap().check(&c).unwrap_err();
+    let e = crate::config::grammar::fault("tcu:99@1")
+        .unwrap()
+        .check(&c)
+        .unwrap_err();
     assert!(e.to_string().contains("car 99 does not exist"), "{e}");
-    assert!(FaultSpec::parse("tcu:2@1").unwrap().check(&c).is_ok());
+    assert!(
+        crate::config::grammar::fault("tcu:2@1")
+            .unwrap()
+            .check(&c)
+            .is_ok()
+    );
 }
 
 #[test]

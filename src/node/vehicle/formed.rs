@@ -10,6 +10,7 @@ use crate::model::consist::{CarKind, Consist};
 use crate::model::dynamics::Motion;
 use crate::node::canopen::own::{Own, TrainObjects};
 use crate::node::formation::{self, Place};
+use crate::node::inauguration::Refusal;
 use crate::node::role::{NodeConfig, NodeError, Tick};
 use crate::node::{Cause, Watched, ids};
 use crate::wire::sig;
@@ -102,24 +103,28 @@ impl Vehicle {
 }
 
 /// The model and places of a written directory, checked.
-fn train_of(t: &TrainObjects, template: &Model) -> Result<(Model, Vec<Place>), String> {
+fn train_of(t: &TrainObjects, template: &Model) -> Result<(Model, Vec<Place>), Refusal> {
     let units = t.units.get(..usize::from(t.count)).unwrap_or(&[]);
     let mut kinds = Vec::new();
     let mut places = Vec::new();
     let mut sized = Vec::new();
     for v in units {
-        let (p, k) = formation::unpack(*v).map_err(|e| e.to_string())?;
+        let (p, k) = formation::unpack(*v)?;
         sized.push((p, k.len()));
         places.push(p);
         kinds.push(k.iter().map(|c| c.letter()).collect::<String>());
     }
-    formation::check_apart(&sized).map_err(|e| e.to_string())?;
-    let consist = Consist::parse(&kinds.join("+")).map_err(|e| e.to_string())?;
+    formation::check_apart(&sized)?;
+    let consist = Consist::parse(&kinds.join("+"))?;
     let mass: Vec<f64> = (t.mass_g.iter().take(consist.cars()))
         .map(|g| f64::from(*g) / 1000.0)
         .collect();
     if let Some(i) = mass.iter().position(|m| *m <= 0.0) {
-        return Err(format!("car {} of {consist} has no mass", i + 1));
+        let consist = consist.to_string();
+        return Err(Refusal::NoMass {
+            car: i + 1,
+            consist,
+        });
     }
     let model = Model {
         total_mass_dyn_kg: mass.iter().sum(),
