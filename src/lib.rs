@@ -5,6 +5,7 @@
 //! - [`model`]: eqns 1-10 and the offline simulator — pure;
 //! - [`wire`]: the DBC's messages, the codec, E2E and logs — pure;
 //! - [`node`]: the roles as state machines over the wire — pure;
+//! - [`harness`]: the test bench's instruments (a man in the middle, babblers, lateness) — pure;
 //! - [`config`]: the parameter and scenario files, resolved into the model;
 //! - [`analysis`]: validation, EN 14531, sweeps and plots;
 //! - [`shell`]: buses, clocks and the tokio tasks.
@@ -14,6 +15,7 @@
 
 pub mod analysis;
 pub mod config;
+pub mod harness;
 pub mod model;
 pub mod node;
 pub mod shell;

@@ -76,7 +76,8 @@ fn check_every_step(p: &Params, spec: RunSpec, exact_sum: bool) -> simulator::Ou
 fn eb_from_300_on_a_low_rail_stops_longer_and_no_car_passes_its_adhesion() {
     let spec = eb_from(300.0, &paper());
     let dry = check_every_step(&on(paper(), Rail::Dry, 0.85), spec, false);
-    let low = check_every_step(&on(paper(), Rail::Low, 0.85), spec, false);
+    let low_rail = on(paper(), Rail::Low, 0.85);
+    let low = check_every_step(&low_rail, spec, false);
     let unlimited = simulator::run(&paper().model().unwrap(), spec, |_| {});
     assert!(
         low.stop_distance_m > dry.stop_distance_m * 1.5,
@@ -85,7 +86,8 @@ fn eb_from_300_on_a_low_rail_stops_longer_and_no_car_passes_its_adhesion() {
     assert!(dry.stop_distance_m >= unlimited.stop_distance_m - 1e-6);
     let s = low.adhesion.as_ref().unwrap();
     assert!(s.slide_time_s.iter().all(|t| *t > 0.0), "{s:?}");
-    assert!((s.distance_lost_m - (low.stop_distance_m - unlimited.stop_distance_m)).abs() < 1e-9);
+    let lost = simulator::distance_lost_m(&low_rail.model().unwrap(), spec, &low);
+    assert!((lost - (low.stop_distance_m - unlimited.stop_distance_m)).abs() < 1e-9);
 }
 
 /// The adhesion-limited stop, stepped here on its own: the braking deceleration is each

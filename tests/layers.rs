@@ -81,11 +81,20 @@ fn the_core_does_no_io_and_knows_neither_the_schema_nor_the_shell() {
         "crate::shell",
         "crate::analysis",
     ];
-    let bad = offenders(&["src/model", "src/wire", "src/node"], &io);
+    let bad = offenders(&["src/model", "src/wire", "src/node", "src/harness"], &io);
     assert!(bad.is_empty(), "{bad:#?}");
     // And the paper's method stands alone: it knows nothing of frames.
     let bad = offenders(&["src/model"], &["crate::wire", "crate::node"]);
     assert!(bad.is_empty(), "{bad:#?}");
+}
+
+#[test]
+fn nothing_in_the_production_path_knows_the_harness() {
+    // The man in the middle, babblers and lateness on purpose plug in through the shell's tap;
+    // a role, the wire or the method that knew them would carry a test concept into a train.
+    let bad = offenders(&["src/model", "src/wire", "src/node"], &["crate::harness"]);
+    assert!(bad.is_empty(), "{bad:#?}");
+    assert!(!offenders(&["src/shell"], &["crate::harness"]).is_empty());
 }
 
 #[test]

@@ -103,7 +103,7 @@ pub struct NodeArgs {
     #[arg(long, allow_negative_numbers = true, value_name = "SEED")]
     pub shuffle_senders: Option<u64>,
     /// Real clock: the tokio worker threads the roles run on (1 to 64). One by default: a
-    /// second cost a third more CPU in wakes between the two for no sharper tick (docs/bench/tick.md).
+    /// second costs CPU in wakes between the two for no sharper tick (docs/bench/tick.md).
     #[arg(long, allow_negative_numbers = true, default_value_t = 1)]
     pub workers: usize,
     /// The senders' AES-128 keys (TOML: `master`, `[keys]` by sender; docs/wire.md#keys).

@@ -16,15 +16,15 @@ use super::threats::{Row, row_of};
 use super::{InputError, completed};
 use anyhow::Result;
 use emu_brake::config::run::{InjectLog, RunOptions};
+use emu_brake::harness::lateness::StallSpec;
+use emu_brake::harness::threat::{Attack, Threat};
 use emu_brake::model::Model;
 use emu_brake::node::RoleId;
 use emu_brake::node::keys::Keys;
-use emu_brake::node::plan::StallSpec;
 use emu_brake::shell::capture::CaptureReader;
 use emu_brake::shell::report::RunReport;
 use emu_brake::shell::run::run_blocking;
 use emu_brake::wire::secoc::Key;
-use emu_brake::wire::threat::{Attack, Threat};
 use std::path::Path;
 use std::sync::Arc;
 

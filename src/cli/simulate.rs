@@ -155,7 +155,11 @@ pub fn summary_json(name: &str, m: &Model, spec: RunSpec, o: &Outcome) -> serde_
         "final_v_kmh": o.final_v_kmh,
         "steps": o.steps,
         "cars": cars,
-        "adhesion": o.adhesion,
+        "adhesion": o.adhesion.as_ref().map(|s| json!({
+            "slide_time_s": s.slide_time_s,
+            "distance_lost_m": simulator::distance_lost_m(m, spec, o),
+            "peak_shortfall_kn": s.peak_shortfall_kn,
+        })),
     })
 }
 
@@ -213,7 +217,8 @@ pub fn print_summary(name: &str, m: &Model, spec: RunSpec, o: &Outcome) -> Resul
         writeln!(
             out,
             "adhesion: {:+.1} m against the same stop without adhesion limits; largest force no car could take {:.1} kN",
-            s.distance_lost_m, s.peak_shortfall_kn
+            simulator::distance_lost_m(m, spec, o),
+            s.peak_shortfall_kn
         )?;
     }
     Ok(())

@@ -1,12 +1,13 @@
 //! The grammar a person writes a role, a node time, a fault, a stall and a babbler in:
 //! `--fault`, `--stall` and `--babble` on the command line, a scenario's `fault = [...]`. The
-//! node and the wire take the parsed [`FaultSpec`], [`StallSpec`] and [`BabbleSpec`]; they know
+//! node and the harness take the parsed [`FaultSpec`], [`StallSpec`] and [`BabbleSpec`]; they know
 //! no text.
 
+use crate::harness::babble::BabbleSpec;
+use crate::harness::lateness::StallSpec;
 use crate::node::RoleId;
-use crate::node::plan::{FaultMode, FaultSpec, StallSpec};
+use crate::node::plan::{FaultMode, FaultSpec};
 use crate::wire::MessageDef;
-use crate::wire::babble::BabbleSpec;
 use thiserror::Error;
 
 pub const FAULT: &str = "ROLE[:INDEX]@TIME[s][:silent|:fault], e.g. tcu:3@20s or ccu@20s";

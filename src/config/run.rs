@@ -2,13 +2,14 @@
 //! to record, and the node's timeouts. The combinations are checked here, once
 //! ([`RunOptions::checked`]); the shell runs only a [`Checked`] run and decides nothing of them.
 
+use crate::harness::babble::BabbleSpec;
+use crate::harness::lateness::StallSpec;
+use crate::harness::threat::Attack;
 use crate::node::canopen::slave::Startup;
 use crate::node::keys::Keys;
-use crate::node::plan::{Plan, RoleSet, StallSpec};
+use crate::node::plan::{Plan, RoleSet};
 use crate::node::role::{DEFAULT_MAX_LOST, DEFAULT_TIMEOUT_TICKS};
 use crate::node::scenario::Scenario;
-use crate::wire::babble::BabbleSpec;
-use crate::wire::threat::Attack;
 use serde::Serialize;
 use std::path::PathBuf;
 use thiserror::Error;

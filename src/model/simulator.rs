@@ -240,20 +240,23 @@ pub struct Outcome {
 pub struct SlideOutcome {
     /// Each car's time in slide, s.
     pub slide_time_s: Vec<f64>,
-    /// This stop's distance less the same stop's without adhesion limits, m.
-    pub distance_lost_m: f64,
     /// The largest force no car could take in one step, kN (0: every slide was covered).
     pub peak_shortfall_kn: f64,
 }
 
-/// Where a run ends, m.
-fn stop_distance(model: &Model, spec: RunSpec) -> f64 {
-    let mut sim = Simulator::new(model, spec);
+/// How much farther a stop went than the same stop without adhesion limits, m. It runs the
+/// stop again without them: only what shows the figure pays for the second run.
+pub fn distance_lost_m(model: &Model, spec: RunSpec, o: &Outcome) -> f64 {
+    let unlimited = Model {
+        adhesion: None,
+        ..model.clone()
+    };
+    let mut sim = Simulator::new(&unlimited, spec);
     let mut x = 0.0;
     while let Some(s) = sim.step() {
         x = s.x_m;
     }
-    x
+    o.stop_distance_m - x
 }
 
 /// Runs to standstill or the time limit, handing every step to `on_step`.
@@ -300,16 +303,9 @@ pub fn run(model: &Model, spec: RunSpec, mut on_step: impl FnMut(&Step<'_>)) -> 
         peak_pneumatic_kn: peak_p.iter().map(|f| f / 1000.0).collect(),
         peak_pressure_kpa: peak_c,
         // The grip keeps each car's time in slide over the whole run.
-        adhesion: sim.grip.as_ref().map(|g| {
-            let unlimited = Model {
-                adhesion: None,
-                ..model.clone()
-            };
-            SlideOutcome {
-                slide_time_s: g.slide_s.clone(),
-                distance_lost_m: x - stop_distance(&unlimited, spec),
-                peak_shortfall_kn,
-            }
+        adhesion: sim.grip.as_ref().map(|g| SlideOutcome {
+            slide_time_s: g.slide_s.clone(),
+            peak_shortfall_kn,
         }),
     }
 }

@@ -113,8 +113,7 @@ pub fn demand(mass_kg: &[f64], a: f64, out: &mut [f64]) {
 }
 
 /// One step of eqns 6-10 for one unit.
-// Inlined into each caller, so that its loops fuse with the caller's (measured: a 24-car stop
-// 20 % slower behind a call).
+// Inlined into each caller, so that its loops fuse with the caller's (docs/performance.md).
 #[inline(always)]
 pub fn step(
     cars: UnitCars<'_>,

@@ -50,7 +50,7 @@ pub struct Ebcu {
     /// The tick being stepped (the catch-up steps each one that passed).
     k: u64,
     /// The per-motor-car request sent each of the last ticks (ring by tick).
-    sent: [f64; feedback::REQUESTS_KEPT],
+    sent: feedback::Requests,
     delay: usize,
     buf: UnitBuffers,
     faults: u16,
@@ -141,8 +141,8 @@ impl Ebcu {
             v_kmh: cfg.v0_kmh,
             standstill: false,
             k: 0,
-            sent: [0.0; feedback::REQUESTS_KEPT],
-            delay: cfg.feedback_delay_ticks.min(feedback::REQUESTS_KEPT - 1),
+            sent: feedback::Requests::default(),
+            delay: cfg.feedback_delay_ticks.min(feedback::LONGEST_DELAY),
             buf: UnitBuffers::new(u.len()),
             faults: 0,
             rail: RailIn::for_unit(cfg, place.slot)?,
@@ -334,9 +334,7 @@ impl Role for Ebcu {
         for j in k.0 + 1 - passed.ticks..=k.0 {
             self.k = j;
             share = self.blend();
-            if let Some(slot) = self.sent.get_mut(feedback::slot_of(j)) {
-                *slot = share;
-            }
+            self.sent.set(j, share);
         }
         let f = self.unit_frame(share / 1000.0);
         out(f);

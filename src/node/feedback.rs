@@ -29,20 +29,39 @@ impl MotorCar {
     }
 }
 
-/// The ticks of requests an EBCU keeps, a ring by tick: longer than any feedback delay.
-pub(super) const REQUESTS_KEPT: usize = 8;
+/// The ticks of requests an EBCU keeps: longer than any feedback delay.
+const REQUESTS_KEPT: usize = 8;
 const _: () = assert!(crate::node::config::FEEDBACK_DELAY_TICKS < REQUESTS_KEPT);
 
-/// The ring slot of tick `k`.
-pub(super) fn slot_of(k: u64) -> usize {
-    (k % REQUESTS_KEPT as u64) as usize
+/// The longest feedback delay the ring answers for, ticks.
+pub(super) const LONGEST_DELAY: usize = REQUESTS_KEPT - 1;
+
+/// The per-motor-car request sent at each of the last ticks, a ring by tick: every tick has
+/// its slot, so a request looked up is always there (0 N before the first was sent).
+#[derive(Debug, Clone, Copy, Default)]
+pub(super) struct Requests([f64; REQUESTS_KEPT]);
+
+impl Requests {
+    /// Tick `k`'s slot: a remainder of the ring's length, so the index below cannot fail.
+    fn slot(k: u64) -> usize {
+        (k % REQUESTS_KEPT as u64) as usize
+    }
+
+    /// The request sent at tick `k` (within the last `REQUESTS_KEPT` ticks).
+    pub(super) fn at(&self, k: u64) -> f64 {
+        self.0[Self::slot(k)]
+    }
+
+    pub(super) fn set(&mut self, k: u64, request_n: f64) {
+        self.0[Self::slot(k)] = request_n;
+    }
 }
 
 /// Fills each motor car's capacity and the electric force to blend with at tick `k`, from the
 /// requests `sent` (a ring by tick) `delay` ticks back.
 pub(super) fn achieved(
     motors: &[MotorCar],
-    sent: &[f64; REQUESTS_KEPT],
+    sent: &Requests,
     (k, delay): (u64, usize),
     pneumatic_only: bool,
     b: &mut UnitBuffers,
@@ -50,10 +69,9 @@ pub(super) fn achieved(
     // The request whose feedback arrives now, and the one the TCU is carrying out while this
     // tick's pneumatic command applies: when that one is lower (a neighbour failed, the
     // demand fell), the air must cover it now, not a loop delay later.
-    let slot = |back: u64| slot_of(k.wrapping_sub(back));
-    let asked = sent.get(slot(delay as u64)).copied().unwrap_or(0.0);
+    let asked = sent.at(k.wrapping_sub(delay as u64));
     let now_asked = if delay >= 2 {
-        sent.get(slot(1)).copied().unwrap_or(0.0)
+        sent.at(k.wrapping_sub(1))
     } else {
         f64::INFINITY
     };

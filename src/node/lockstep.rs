@@ -20,12 +20,12 @@ pub struct Sent {
 }
 
 /// A role's frames not yet handed over (it missed ticks), and the injected ones it acted on.
-struct Queue {
+struct Backlog {
     frames: VecDeque<(u64, Frame, Option<usize>)>,
     injected_acted: u64,
 }
 
-impl Inlet for Queue {
+impl Inlet for Backlog {
     type Token = Option<usize>;
     fn next(&mut self) -> Option<(u64, Frame, Option<usize>)> {
         self.frames.pop_front()
@@ -40,15 +40,15 @@ pub struct Lockstep {
     k: u64,
     bus: Vec<Sent>,
     next: Vec<Sent>,
-    queues: Vec<Queue>,
+    backlogs: Vec<Backlog>,
     handovers: Vec<Handover<Option<usize>>>,
 }
 
 impl Lockstep {
     pub fn new(roles: Vec<Box<dyn Role>>) -> Self {
-        let queues = roles
+        let backlogs = roles
             .iter()
-            .map(|_| Queue {
+            .map(|_| Backlog {
                 frames: VecDeque::with_capacity(4096),
                 injected_acted: 0,
             })
@@ -60,7 +60,7 @@ impl Lockstep {
             k: 0,
             bus: Vec::with_capacity(1024),
             next: Vec::with_capacity(1024),
-            queues,
+            backlogs,
         }
     }
 
@@ -83,7 +83,7 @@ impl Lockstep {
     /// injected frame counts, whoever's ID it carries: a run's ledger counts only the IDs of
     /// senders that run (`shell::instruments`), and the roles' tests inject only those.
     pub fn injected_acted(&self, i: usize) -> u64 {
-        self.queues.get(i).map_or(0, |q| q.injected_acted)
+        self.backlogs.get(i).map_or(0, |q| q.injected_acted)
     }
 
     /// One tick. `keep(to, &sent)` may drop a frame on its way to a role; a role for which
@@ -96,7 +96,7 @@ impl Lockstep {
         self.k += 1;
         let k = Tick(self.k);
         let sent_us = (self.k - 1) * LOCKSTEP_TICK_US;
-        for (i, q) in self.queues.iter_mut().enumerate() {
+        for (i, q) in self.backlogs.iter_mut().enumerate() {
             for s in self.bus.iter().filter(|s| s.from != Some(i)) {
                 if keep(i, s) {
                     q.frames.push_back((sent_us, s.frame, s.from));
@@ -104,7 +104,7 @@ impl Lockstep {
             }
         }
         self.next.clear();
-        let each = self.roles.iter_mut().zip(&mut self.queues);
+        let each = self.roles.iter_mut().zip(&mut self.backlogs);
         for (i, ((r, q), h)) in each.zip(&mut self.handovers).enumerate() {
             if !awake(i) {
                 continue;

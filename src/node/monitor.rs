@@ -104,9 +104,10 @@ impl Monitor {
         self.standstill_at
     }
 
-    /// Node time of the standstill the train stands at now, if it stands after a stop.
-    pub fn resting_since(&self) -> Option<f64> {
-        self.resting_since
+    /// Whether the run is over at node time `now`: the train has stood at its standstill (the
+    /// latest, after a re-formation's second stop) for `hold_s`.
+    pub fn held(&self, now: f64, hold_s: f64) -> bool {
+        self.resting_since.is_some_and(|t| now >= t + hold_s)
     }
 
     pub fn rows(&self) -> &[Vec<f64>] {
@@ -260,5 +261,24 @@ impl Monitor {
         if vm::Standstill::from_phys(v(vm::STANDSTILL)) == Some(vm::Standstill::Standstill) {
             self.standstill_at = Some((t, x));
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_run_ends_when_the_standstill_has_been_held() {
+        let model = crate::config::Params::default().model().unwrap();
+        let mut m = Monitor::new(&NodeConfig::new(std::sync::Arc::new(model), 0.01, 120.0));
+        assert!(
+            !m.held(1e6, 0.5),
+            "a train that never stopped holds nothing"
+        );
+        m.resting_since = Some(30.0);
+        assert!(!m.held(30.49, 0.5));
+        assert!(m.held(30.5, 0.5) && m.held(31.0, 0.5));
+        assert!(m.held(30.0, 0.0), "no hold: the run ends at the standstill");
     }
 }

@@ -123,22 +123,6 @@ impl FaultSpec {
     }
 }
 
-/// A role (or every role: `who` is `None`) that misses its ticks for a while, as on a host that
-/// stalls: `ROLE[:INDEX]@TIME[s]:MS` or `all@TIME[s]:MS`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct StallSpec {
-    pub who: Option<RoleId>,
-    pub at_s: f64,
-    pub ms: f64,
-}
-
-impl StallSpec {
-    /// Whether this stall holds `role`.
-    pub fn holds(&self, role: RoleId) -> bool {
-        self.who.is_none_or(|w| w == role)
-    }
-}
-
 /// A role to run, with the time it falls silent (a fault injection), if it does.
 type PlannedRole = (Box<dyn Role>, Option<f64>);
 

@@ -20,12 +20,12 @@ fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
 }
 
 #[derive(Debug, Default)]
-struct Queue {
+struct Pending {
     frames: VecDeque<Stamped>,
     lost: u64,
     /// Its port waits for a frame ([`End::ready`]): only then does a push notify. A role's
-    /// port is read at its ticks and never waits, and a notify for it was 87 000 wasted
-    /// permits a stop.
+    /// port is read at its ticks and never waits, so a notify for it would be a permit wasted
+    /// at every frame.
     armed: bool,
 }
 
@@ -35,14 +35,14 @@ pub(super) struct Inbox {
     echo: bool,
     /// The IDs it takes (`None`: every frame).
     ids: Option<Vec<u32>>,
-    queue: Mutex<Queue>,
+    pending: Mutex<Pending>,
     ready: Notify,
 }
 
 impl Inbox {
     fn push(&self, s: Stamped) {
         let armed = {
-            let mut q = lock(&self.queue);
+            let mut q = lock(&self.pending);
             if q.frames.len() >= CAPACITY {
                 q.frames.pop_front();
                 q.lost += 1;
@@ -119,7 +119,7 @@ impl Hub {
             port,
             echo,
             ids,
-            queue: Mutex::new(Queue::default()),
+            pending: Mutex::new(Pending::default()),
             ready: Notify::new(),
         });
         lock(&self.routes).add(&inbox);
@@ -177,7 +177,7 @@ impl End {
     /// Moves every frame waiting to the back of `into` (one lock for all of them, and no
     /// allocation once both queues have grown); the frames lost since the last call.
     pub(super) fn take_all(&self, into: &mut VecDeque<Stamped>) -> u64 {
-        let mut q = lock(&self.inbox.queue);
+        let mut q = lock(&self.inbox.pending);
         if into.is_empty() {
             std::mem::swap(into, &mut q.frames);
         } else {
@@ -206,7 +206,7 @@ impl End {
         let mut notified = std::pin::pin!(notified);
         notified.as_mut().enable();
         {
-            let mut q = lock(&self.inbox.queue);
+            let mut q = lock(&self.inbox.pending);
             if !q.frames.is_empty() {
                 return;
             }

@@ -7,7 +7,7 @@ use super::capture::CaptureReader;
 use super::clock::Epoch;
 use super::run::Stop;
 use crate::config::run::RunOptions;
-use crate::wire::babble::Babbler;
+use crate::harness::babble::Babbler;
 use crate::wire::candump::LogFrame;
 use crate::wire::frame::Frame;
 use serde::Serialize;

@@ -1,5 +1,5 @@
 //! The test bench's instruments on one [`Tap`], part of the I/O shell: EN 50159's man in the
-//! middle (`wire::threat`), the seeded order of a tick's senders (`arbiter`), the stalls and
+//! middle (`harness::threat`), the seeded order of a tick's senders (`arbiter`), the stalls and
 //! missed ticks of a late host, and the ledger of injections: which ports inject (the capture
 //! and babblers' port, and the man in the middle), and which of their frames a receiver acted
 //! on where the frame's sender runs here. An injected frame of a sender that does not run here
@@ -10,59 +10,9 @@ use super::bus::{Origin, Stamped};
 use super::tap::{SharedTap, TAP_ORIGIN, Tap};
 use super::task::TaskReport;
 use crate::config::run::RunOptions;
+use crate::harness::lateness::Lateness;
+use crate::harness::threat::Attacker;
 use crate::node::{NodeConfig, Role, RoleId, Tick};
-use crate::wire::threat::Attacker;
-
-/// Seeded lateness: each tick is missed with probability `p`, never more than `max_run` in a row.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Jitter {
-    pub p: f64,
-    pub seed: u64,
-    pub max_run: u32,
-}
-
-/// splitmix64: a tiny, well-known generator, enough to draw missed ticks reproducibly.
-fn splitmix(state: &mut u64) -> u64 {
-    *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    let mut z = *state;
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
-
-/// When a role's task is late on purpose.
-#[derive(Debug, Clone, Default)]
-pub struct Lateness {
-    /// Ticks missed: `[from, to)`.
-    pub stalls: Vec<(Tick, Tick)>,
-    pub jitter: Option<Jitter>,
-    state: u64,
-    run: u32,
-}
-
-impl Lateness {
-    pub fn new(stalls: Vec<(Tick, Tick)>, jitter: Option<Jitter>, stream: u64) -> Self {
-        let state = jitter.map_or(0, |j| j.seed ^ stream.wrapping_mul(0xD6E8_FEB8_6659_FD93));
-        Self {
-            stalls,
-            jitter,
-            state,
-            run: 0,
-        }
-    }
-
-    /// Whether tick `k` is missed.
-    fn misses(&mut self, k: Tick) -> bool {
-        if self.stalls.iter().any(|(a, b)| k >= *a && k < *b) {
-            return true;
-        }
-        let Some(j) = self.jitter else { return false };
-        let draw = (splitmix(&mut self.state) >> 11) as f64 / (1u64 << 53) as f64;
-        let miss = draw < j.p && self.run < j.max_run;
-        self.run = if miss { self.run + 1 } else { 0 };
-        miss
-    }
-}
 
 /// Every instrument a run asked for.
 #[derive(Debug, Default)]
@@ -143,24 +93,6 @@ impl Tap for Instruments {
     }
 }
 
-/// When a role's task is made late: the stalls that hold it, and the seeded jitter.
-fn lateness(cfg: &NodeConfig, opts: &RunOptions, role: RoleId, stream: u64) -> Lateness {
-    let stalls = opts
-        .harness
-        .stalls
-        .iter()
-        .filter(|s| s.holds(role))
-        .map(|s| (cfg.tick_at(s.at_s), cfg.tick_at(s.at_s + s.ms / 1000.0)))
-        .collect();
-    let jitter = opts.harness.miss_ticks.map(|(p, seed)| Jitter {
-        p,
-        seed,
-        // Never as many in a row as the timeout: that would be a sender silent for N cycles.
-        max_run: opts.timeout_ticks.saturating_sub(1),
-    });
-    Lateness::new(stalls, jitter, stream)
-}
-
 /// The instruments a run asks for, on one tap: `None` if it asks for none. The roles'
 /// lateness is by slot, the injections are judged against the IDs the roles send.
 pub(super) fn instruments(
@@ -171,7 +103,7 @@ pub(super) fn instruments(
     let h = &opts.harness;
     let mut ins = Instruments::default();
     if let Some(a) = &h.attack {
-        ins.attacker = Some(crate::wire::threat::Attacker::new(*a));
+        ins.attacker = Some(crate::harness::threat::Attacker::new(*a));
     }
     if let Some(seed) = h.shuffle_senders {
         ins.shuffle = Some(super::arbiter::Stage::new(seed, opts.tick_s));
@@ -179,7 +111,7 @@ pub(super) fn instruments(
     let late: Vec<Lateness> = roles
         .iter()
         .enumerate()
-        .map(|(i, r)| lateness(cfg, opts, r.id(), i as u64))
+        .map(|(i, r)| Lateness::of_role(cfg, r.id(), i as u64, &h.stalls, h.miss_ticks))
         .collect();
     let any_late = late
         .iter()

@@ -1,11 +1,10 @@
 //! The process's one SocketCAN socket, part of the I/O shell: what it reads goes to the ports
 //! (each role's, the monitor's) through the hub of the virtual bus, by the same filters.
 //!
-//! **Why.** With a socket a role, the kernel queued, stamped and copied a frame once for every
-//! role that takes it, and each role read it with a system call, and once more to find its
-//! socket empty. In the icount guest that was most of the node's CPU: paper-tm-mmt cost 23.6 ms
-//! per node second on vcan0 against 8.9 ms on the in-process bus, the same roles and clock.
-//! With one socket a frame crosses the kernel once for the process (its own frames too:
+//! **Why.** With a socket a role, the kernel queues, stamps and copies a frame once for every
+//! role that takes it, and each role reads it with a system call, and once more to find its
+//! socket empty: most of the node's CPU in the icount guest (docs/bench/guest.md). With one
+//! socket a frame crosses the kernel once for the process (its own frames too:
 //! `CAN_RAW_RECV_OWN_MSGS`, as the monitor must see them), stamped by the kernel on arrival.
 
 use super::bus::{PortStats, Stamped, next_virtual};

@@ -3,8 +3,7 @@
 //! A run listens from its start to its end ([`Listening`]): a signal sets a flag that the run's
 //! port reads after every batch of frames, and on the real clock tokio's signal stream also wakes
 //! it at once. The virtual clock's runtime has no I/O driver (its paused clock then advances
-//! without a system call: two `epoll_wait`s a tick were 14 % of a virtual stop), so there the
-//! flag is all; a virtual tick is microseconds of wall time, and a silent bus jumps to the time
+//! without a system call, where a driver would poll twice a tick), so there the flag is all; a virtual tick is microseconds of wall time, and a silent bus jumps to the time
 //! limit at once, so the flag is read soon either way.
 //!
 //! **Outside a run a signal ends the process.** A handler, once installed, stays (neither

@@ -170,7 +170,7 @@ pub async fn role_task(role: Box<dyn Role>, port: Port, mut s: TaskSetup) -> Tas
     let (mut ticks, mut last_t, mut error) = (0, 0.0, None);
     loop {
         // The stop is seen at the next tick, which always comes: a `changed()` raced against
-        // the timer registered a waiter on the stop every tick of every role.
+        // the timer would register a waiter on the stop every tick of every role.
         let tk = ticker.tick().await;
         if *s.stop.borrow() != Stop::Run {
             break;

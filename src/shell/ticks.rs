@@ -2,11 +2,11 @@
 //! process's one ticker; on the virtual clock a pacer, the run's one timer, whose ticks every
 //! role follows ([`Beat`]).
 //!
-//! **Why the pacer.** A timer a role cost a wheel entry reset, fired and woken every tick: 15 %
-//! of a virtual stop's instructions. And tokio (1.54, `runtime::time::reregister`) wakes its
-//! driver whenever a timer is reset to a deadline before the driver's next wake, which it learns
-//! only when it processes or parks: with a driver that has I/O that wake is an eventfd write, a
-//! system call a role a tick. The pacer keeps two timers, at the next tick and the one after
+//! **Why the pacer.** A timer a role is a wheel entry reset, fired and woken every tick. And
+//! tokio (`runtime::time::reregister`) wakes its driver whenever a timer is reset to a deadline
+//! before the driver's next wake, which it learns only when it processes or parks: with a
+//! driver that has I/O that wake is an eventfd write, a system call a role a tick
+//! (docs/performance.md has what it cost). The pacer keeps two timers, at the next tick and the one after
 //! it, so that its own reset is never before the next wake either. It wakes the roles in the
 //! order they were spawned: the virtual clock stays deterministic.
 

@@ -56,17 +56,16 @@ impl Watching {
     }
 
     /// Until standstill plus the hold, the time limit, or a signal.
-    /// Runs as a task of the runtime, not on the thread that blocks on the run: a frame woke
-    /// that thread across a futex, once for every role's send; and it reads what is waiting in
-    /// one go.
+    /// Runs as a task of the runtime, not on the thread that blocks on the run, which a frame
+    /// would wake across a futex at every role's send; and it reads what is waiting in one go.
     pub(super) async fn until_the_end(
         &mut self,
         epoch: Epoch,
         (t_max_s, hold_s): (f64, f64),
         seen: SignalSeen,
     ) {
-        // One timer for the whole run: a `sleep_until` made anew in the loop registered and
-        // dropped a timer entry at every wake.
+        // One timer for the whole run: a `sleep_until` made anew in the loop would register
+        // and drop a timer entry at every wake.
         let deadline = tokio::time::sleep_until(epoch.tokio + Duration::from_secs_f64(t_max_s));
         let mut deadline = std::pin::pin!(deadline);
         // The virtual clock's runtime has no signal driver: the run's flag, read after every
@@ -118,6 +117,6 @@ impl Watching {
     /// Takes a frame; whether the standstill the train stands at has now been held for `hold_s`.
     fn held_to_the_end(&mut self, s: &super::bus::Stamped, hold_s: f64) -> bool {
         let now = self.on(s);
-        self.mon.resting_since().is_some_and(|t| now >= t + hold_s)
+        self.mon.held(now, hold_s)
     }
 }

@@ -2,7 +2,6 @@
 //! AUTOSAR E2E Profile 1 protection, and the logs (candump, ASC, BLF).
 
 pub mod asc;
-pub mod babble;
 pub mod blf;
 pub mod busload;
 pub mod candump;
@@ -15,7 +14,6 @@ pub mod frame;
 pub mod limits;
 pub mod plausible;
 pub mod secoc;
-pub mod threat;
 
 /// A signal as the DBC defines it (little endian, `phys = raw·factor + offset`).
 #[derive(Debug, Clone, Copy, PartialEq)]

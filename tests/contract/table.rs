@@ -293,7 +293,7 @@ pub const OTHER_OPTIONS: &[(&str, &str, &str)] = &[
     ),
     ("run", "--roles", "role names: inputs_cli"),
     ("run", "--clock", "real or virtual: inputs_cli"),
-    ("run", "--babble", "MESSAGE@RATE: wire::babble tests"),
+    ("run", "--babble", "MESSAGE@RATE: config::grammar tests"),
     ("run", "--fault", "ROLE@T: node::plan tests"),
     ("run", "--log-iface", "an interface name, only written"),
     ("run", "--stall", "ROLE@T:S: shell stall tests"),

@@ -2,7 +2,7 @@
 //! insertion and masquerade, by a failed node rather than by an attacker). Pure: it gives the
 //! frames and their times; the shell puts them on the bus.
 
-use super::frame::Frame;
+use crate::wire::frame::Frame;
 
 /// A babbler: its ID, length, rate and start (`config::grammar::babble` reads `--babble`).
 #[derive(Debug, Clone, Copy, PartialEq)]

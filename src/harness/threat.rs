@@ -3,7 +3,7 @@
 //! calls it on every send, and marks what it made as forged (the bus's knowledge of the true
 //! sender).
 
-use super::frame::Frame;
+use crate::wire::frame::Frame;
 use serde::Serialize;
 use std::collections::VecDeque;
 
