@@ -191,32 +191,35 @@ fn lognormal(limit_m: f64, p: f64, cov: f64, q: f64) -> Estimate {
     }
 }
 
-/// Run `run` of a study with `seed`: levels until the threshold passes every limit.
-pub fn run(
-    study: &Study,
-    set: &Settings,
-    limits: &[f64],
-    seed: u64,
-    run: u64,
-    done: &(dyn Fn(u64) + Sync),
-) -> Result<Run, MonteCarloError> {
+/// One run of subset simulation: its settings, the limits, the study's seed, the run's index,
+/// and what to call with each batch of stops done (the progress bar).
+pub struct Job<'a> {
+    pub set: &'a Settings,
+    pub limits: &'a [f64],
+    pub seed: u64,
+    pub run: u64,
+    pub done: &'a (dyn Fn(u64) + Sync),
+}
+
+/// A run on a study: levels until the threshold passes every limit.
+pub fn run(study: &Study, job: &Job<'_>) -> Result<Run, MonteCarloError> {
     let g = |z: &[f64; DIMS]| study.stop_of(0, study.draw_at(z)).map(|s| g_of(&s));
     let perf = Performance {
         g: &g,
         drawn: study.drawn(),
     };
-    run_on(&perf, set, limits, seed, run, done)
+    run_on(&perf, job)
 }
 
-/// Run `run` of subset simulation on `perf` with `seed`.
-pub fn run_on(
-    perf: &Performance,
-    set: &Settings,
-    limits: &[f64],
-    seed: u64,
-    run: u64,
-    done: &(dyn Fn(u64) + Sync),
-) -> Result<Run, MonteCarloError> {
+/// A run of subset simulation on `perf`.
+pub fn run_on(perf: &Performance, job: &Job<'_>) -> Result<Run, MonteCarloError> {
+    let &Job {
+        set,
+        limits,
+        seed,
+        run,
+        done,
+    } = job;
     let n = set.per_level.max(10);
     let seeds = ((n as f64 * set.p0).round() as usize).clamp(1, n - 1);
     let drawn = perf.drawn;

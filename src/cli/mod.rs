@@ -17,6 +17,7 @@ mod progress;
 mod replays;
 mod run_config;
 mod scenario;
+mod shard;
 mod simulate;
 mod sweep;
 mod threats;

@@ -158,10 +158,7 @@ fn run(a: SweepArgs) -> Result<()> {
         .map(|p| super::outputs::file("--out", p))
         .collect();
     super::outputs::check(&outs)?;
-    let (shard, shards) = (a.shard.as_deref())
-        .map(super::montecarlo::parse_shard)
-        .transpose()?
-        .unwrap_or((0, 1));
+    let (shard, shards) = super::shard::shard_of(a.shard.as_deref())?;
     let mut p = base_params(a.preset.as_deref(), a.config.as_deref(), "paper-tm-mmt")?;
     if let Some(dt) = a.dt {
         p.run.dt_s = dt;

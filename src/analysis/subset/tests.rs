@@ -20,7 +20,16 @@ fn runs(seed: u64, count: u64, per_level: usize) -> Vec<Run> {
         ..Settings::default()
     };
     (0..count)
-        .map(|r| run_on(&perf, &set, &LIMITS, seed, r, &|_| ()).unwrap())
+        .map(|r| {
+            let job = Job {
+                set: &set,
+                limits: &LIMITS,
+                seed,
+                run: r,
+                done: &|_| (),
+            };
+            run_on(&perf, &job).unwrap()
+        })
         .collect()
 }
 

@@ -1,7 +1,7 @@
 //! Holds each expectation against what happened: the frames of the signals it names, with their
 //! node times, and the roles' report (the stop, the events, the E2E counts).
 
-use super::{Check, Expectation, Moment, Verdict, signal_by_name, value_of};
+use super::{Check, Expectation, Moment, Reach, Verdict, signal_by_name, value_of};
 use crate::node::event::{Cause, RoleEvent};
 use crate::wire::e2e::Counts;
 use crate::wire::frame::Frame;
@@ -30,7 +30,7 @@ pub fn watched_ids(expects: &[Expectation]) -> Vec<u32> {
         sig::brake_command::FIRST_ID,
     ];
     for e in expects {
-        if let Check::Reaches { signal, .. } | Check::Signal { signal, .. } = &e.check
+        if let Check::Reaches(Reach { signal, .. }) | Check::Signal { signal, .. } = &e.check
             && let Ok((m, _, _)) = signal_by_name(signal)
             && !ids.contains(&m.id)
         {
@@ -162,15 +162,9 @@ fn describe(m: &Moment) -> String {
     }
 }
 
-fn reaches(
-    ev: &Evidence,
-    signal: &str,
-    at_least: Option<f64>,
-    at_most: Option<f64>,
-    after: &Moment,
-    within_ms: f64,
-) -> (bool, String, String) {
-    let (cond, bound) = match (at_least, at_most) {
+fn reaches(ev: &Evidence, r: &Reach) -> (bool, String, String) {
+    let (signal, after, within_ms) = (r.signal.as_str(), &r.after, r.within_ms);
+    let (cond, bound) = match (r.at_least, r.at_most) {
         (Some(x), _) => ("≥", x),
         (_, Some(x)) => ("≤", x),
         _ => ("≥", f64::NAN),
@@ -361,13 +355,7 @@ pub fn judge(expects: &[Expectation], ev: &Evidence) -> Vec<Verdict> {
                 Check::StopDistance { min_m, max_m } => stop(ev, true, *min_m, *max_m),
                 Check::StopTime { min_s, max_s } => stop(ev, false, *min_s, *max_s),
                 Check::EbLatched { after, within_ms } => eb_latched(ev, after, *within_ms),
-                Check::Reaches {
-                    signal,
-                    at_least,
-                    at_most,
-                    after,
-                    within_ms,
-                } => reaches(ev, signal, *at_least, *at_most, after, *within_ms),
+                Check::Reaches(r) => reaches(ev, r),
                 Check::E2e { class, max } => e2e(ev, class, *max),
                 Check::SafetyEvents { allowed, required } => safety(ev, allowed, required),
                 Check::Signal {

@@ -48,6 +48,31 @@ pub const E2E_CLASSES: [&str; 9] = [
     "timed_out",
 ];
 
+/// `reaches`: a signal reaches a value (at least or at most) within `within_ms` of `after`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Reach {
+    pub signal: String,
+    #[serde(default)]
+    pub at_least: Option<f64>,
+    #[serde(default)]
+    pub at_most: Option<f64>,
+    pub after: Moment,
+    pub within_ms: f64,
+}
+
+impl Reach {
+    fn validate(&self) -> Result<(), String> {
+        signal_by_name(&self.signal)?;
+        moment_ok(&self.after)?;
+        within_ok(self.within_ms)?;
+        match (self.at_least, self.at_most) {
+            (Some(x), None) | (None, Some(x)) if x.is_finite() => Ok(()),
+            _ => Err("exactly one of at_least and at_most, finite".into()),
+        }
+    }
+}
+
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum Check {
@@ -59,15 +84,7 @@ pub enum Check {
     /// of `after`.
     EbLatched { after: Moment, within_ms: f64 },
     /// A signal reaches a value (at least or at most) within `within_ms` of `after`.
-    Reaches {
-        signal: String,
-        #[serde(default)]
-        at_least: Option<f64>,
-        #[serde(default)]
-        at_most: Option<f64>,
-        after: Moment,
-        within_ms: f64,
-    },
+    Reaches(Reach),
     /// At most `max` E2E rejections of a class over every role.
     E2e {
         class: String,
@@ -203,21 +220,7 @@ impl Check {
                 moment_ok(after)?;
                 within_ok(*within_ms)
             }
-            Check::Reaches {
-                signal,
-                at_least,
-                at_most,
-                after,
-                within_ms,
-            } => {
-                signal_by_name(signal)?;
-                moment_ok(after)?;
-                within_ok(*within_ms)?;
-                match (at_least, at_most) {
-                    (Some(x), None) | (None, Some(x)) if x.is_finite() => Ok(()),
-                    _ => Err("exactly one of at_least and at_most, finite".into()),
-                }
-            }
+            Check::Reaches(r) => r.validate(),
             Check::E2e { class, .. } if E2E_CLASSES.contains(&class.as_str()) => Ok(()),
             Check::E2e { class, .. } => Err(format!(
                 "class = `{class}`: expected one of {}",

@@ -52,13 +52,13 @@ fn nothing_to_measure_is_a_failure_that_says_so() {
             "no frame",
         ),
         (
-            Check::Reaches {
+            Check::Reaches(Reach {
                 signal: "CarBrakeStatus_01.CylinderPressure".into(),
                 at_least: Some(100.0),
                 at_most: None,
                 after: Moment::At(1.0),
                 within_ms: 10.0,
-            },
+            }),
             "no frame",
         ),
     ] {

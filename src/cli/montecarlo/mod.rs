@@ -94,22 +94,15 @@ pub(crate) fn parse_limits(limits: &[f64]) -> Result<()> {
     }
 }
 
-/// `I/N` with 1 ≤ I ≤ N ≤ 100 000: the 0-based slice and the count.
-pub(crate) fn parse_shard(s: &str) -> Result<(u64, u64)> {
-    let bad = || {
-        InputError(format!(
-            "--shard `{s}`: expected I/N with 1 ≤ I ≤ N ≤ 100000"
-        ))
-    };
-    let (i, n) = s.split_once('/').ok_or_else(bad)?;
-    let (i, n): (u64, u64) = (
-        i.trim().parse().map_err(|_| bad())?,
-        n.trim().parse().map_err(|_| bad())?,
-    );
-    if i == 0 || i > n || n > 100_000 {
-        return Err(bad().into());
-    }
-    Ok((i - 1, n))
+/// A study's title: its parameter set, consist, level and speed.
+fn study_name(params: &ParamArgs, s: &Study) -> String {
+    format!(
+        "{} ({}), {} from {} km/h",
+        source_name(params, "paper-tm-mmt"),
+        s.base.consist,
+        s.base.run.level,
+        s.base.run.v0_kmh
+    )
 }
 
 mod draws;
@@ -167,12 +160,7 @@ fn study(a: StudyArgs) -> Result<()> {
     if !(1..=100_000_000).contains(&a.n) {
         return Err(InputError(format!("--n {}: expected 1 to 100000000 draws", a.n)).into());
     }
-    let (shard, shards) = a
-        .shard
-        .as_deref()
-        .map(parse_shard)
-        .transpose()?
-        .unwrap_or((0, 1));
+    let (shard, shards) = super::shard::shard_of(a.shard.as_deref())?;
     let s = Study {
         base,
         seed: a.seed,
@@ -208,13 +196,7 @@ fn study(a: StudyArgs) -> Result<()> {
     if let Some(path) = &a.to.out {
         write_draws(path, &head, &samples)?;
     }
-    let name = format!(
-        "{} ({}), {} from {} km/h",
-        source_name(&a.params, "paper-tm-mmt"),
-        s.base.consist,
-        s.base.run.level,
-        s.base.run.v0_kmh
-    );
+    let name = study_name(&a.params, &s);
     finish(&samples, &name, shards > 1, &a.to)
 }
 

@@ -3,9 +3,10 @@
 //! `montecarlo rare-merge`, which joins the shards' `--out` files into the report of one run.
 
 use super::super::InputError;
-use super::super::params::{ParamArgs, resolve, source_name};
+use super::super::params::{ParamArgs, resolve};
 use super::super::progress::Progress;
-use super::{parse_limits, parse_shard, study_section};
+use super::super::shard::shard_of;
+use super::{parse_limits, study_name, study_section};
 use anyhow::{Context, Result};
 use clap::Args;
 use emu_brake::analysis::montecarlo::{self, Study};
@@ -89,12 +90,7 @@ fn check(a: &RareArgs) -> Result<Settings> {
 
 pub fn rare(a: RareArgs) -> Result<()> {
     let set = check(&a)?;
-    let (shard, shards) = a
-        .shard
-        .as_deref()
-        .map(parse_shard)
-        .transpose()?
-        .unwrap_or((0, 1));
+    let (shard, shards) = shard_of(a.shard.as_deref())?;
     if let Some(out) = &a.out {
         super::super::outputs::check_with_inputs(
             &[super::super::outputs::file("--out", out)],
@@ -115,13 +111,7 @@ pub fn rare(a: RareArgs) -> Result<()> {
     };
     s.stop(0)?;
     let runs = montecarlo::shard(shard, shards, a.runs);
-    let name = format!(
-        "{} ({}), {} from {} km/h",
-        source_name(&a.params, "paper-tm-mmt"),
-        s.base.consist,
-        s.base.run.level,
-        s.base.run.v0_kmh
-    );
+    let name = study_name(&a.params, &s);
     eprintln!(
         "montecarlo rare: runs {}..{} of {} (seed {}), N = {} a level, p0 = {}",
         runs.start, runs.end, a.runs, a.seed, set.per_level, set.p0
@@ -135,7 +125,14 @@ pub fn rare(a: RareArgs) -> Result<()> {
     let mut done = Vec::new();
     for r in runs {
         let tick = |k: u64| (0..k).for_each(|_| progress.inc());
-        done.push(subset::run(&s, &set, &a.limit_m, a.seed, r, &tick)?);
+        let job = subset::Job {
+            set: &set,
+            limits: &a.limit_m,
+            seed: a.seed,
+            run: r,
+            done: &tick,
+        };
+        done.push(subset::run(&s, &job)?);
     }
     progress.bar.finish_and_clear();
     let part = Part {

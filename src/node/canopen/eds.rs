@@ -58,16 +58,15 @@ fn record(out: &mut String, index: u16, name: &str, highest: u8, subs: usize) {
         "\n[{index:04X}]\nParameterName={name}\nObjectType=0x9\nSubNumber={}",
         subs + 1
     );
-    let h = highest.to_string();
+    highest_sub(out, index, highest);
+}
+
+/// Sub-index 0 of a record or array: its highest sub-index.
+fn highest_sub(out: &mut String, index: u16, highest: u8) {
     let section = format!("{index:04X}sub0");
-    var(
-        out,
-        &section,
-        "Highest sub-index supported",
-        DataType::Unsigned8,
-        "const",
-        &h,
-    );
+    let h = highest.to_string();
+    let name = "Highest sub-index supported";
+    var(out, &section, name, DataType::Unsigned8, "const", &h);
 }
 
 /// An entry of the table as a variable of its own section.
@@ -99,16 +98,7 @@ fn object(out: &mut String, od: &Common, entries: &[Entry], index: u16) {
     );
     let _ = writeln!(out, "SubNumber={}", highest + 1);
     if subs.iter().all(|e| e.sub != 0) {
-        let section = format!("{index:04X}sub0");
-        let n = highest.to_string();
-        var(
-            out,
-            &section,
-            "Highest sub-index supported",
-            DataType::Unsigned8,
-            "const",
-            &n,
-        );
+        highest_sub(out, index, highest);
     }
     for e in subs {
         entry(out, &format!("{index:04X}sub{:X}", e.sub), od, e);
