@@ -58,7 +58,7 @@ soak() {
 }
 
 # The fast integration tests: each binary runs in seconds in a debug build.
-QUICK_TESTS=(contract reproductions inputs_cli canopen_cli diff_cli simulate_cli plot_cli sweep_cli layers docs_links adhesion
+QUICK_TESTS=(contract reproductions inputs_cli canopen_cli diff_cli simulate_cli plot_cli sweep_cli layers docs_links architecture adhesion
   properties wire no_alloc)
 
 case $tier in
