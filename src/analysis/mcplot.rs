@@ -5,6 +5,7 @@
 
 use super::exceedance::{Exceedance, survival};
 use super::montecarlo::Report;
+use super::plot::PlotError;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use std::path::Path;
@@ -209,17 +210,18 @@ fn cumulative<DB: DrawingBackend>(
 }
 
 /// Writes the figure to `out` (.png or .svg).
-pub fn render(fig: &Figure, out: &Path) -> Result<(), String> {
+pub fn render(fig: &Figure, out: &Path) -> Result<(), PlotError> {
     use super::plot::{Format, format_of};
     let mut sorted = fig.distances.to_vec();
     sorted.sort_by(f64::total_cmp);
     let size = (2100, 700);
-    match format_of(out)? {
+    let drawn = match format_of(out)? {
         Format::Png => draw(
             BitMapBackend::new(out, size).into_drawing_area(),
             &sorted,
             fig,
         ),
         Format::Svg => draw(SVGBackend::new(out, size).into_drawing_area(), &sorted, fig),
-    }
+    };
+    drawn.map_err(PlotError::drawing(out))
 }

@@ -16,8 +16,21 @@ pub enum PlotError {
     Empty,
     #[error("CSV `{path}`: {why}")]
     Csv { path: String, why: String },
+    /// Plotters' account of a failed drawing or write (its error type is its backend's).
     #[error("drawing `{path}`: {why}")]
     Draw { path: String, why: String },
+    #[error("adhesion is off: nothing to draw (--rail, or [adhesion] enabled)")]
+    AdhesionOff,
+}
+
+impl PlotError {
+    /// A drawing of the figure at `out` that failed.
+    pub(crate) fn drawing(out: &Path) -> impl FnOnce(String) -> PlotError + '_ {
+        move |why| PlotError::Draw {
+            path: out.display().to_string(),
+            why,
+        }
+    }
 }
 
 /// A run in the `simulate --csv` layout: t, v, x, a_ref, a, a_total, then FEB, FAB, pBC per car.
@@ -345,7 +358,7 @@ pub(crate) enum Format {
     Svg,
 }
 
-pub(crate) fn format_of(out: &Path) -> Result<Format, String> {
+pub(crate) fn format_of(out: &Path) -> Result<Format, PlotError> {
     // Registering the same font twice is harmless; a failure means the compiled-in font is bad.
     let _ =
         plotters::style::register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular());
@@ -357,7 +370,7 @@ pub(crate) fn format_of(out: &Path) -> Result<Format, String> {
     {
         Some("png") => Ok(Format::Png),
         Some("svg") => Ok(Format::Svg),
-        _ => Err(format!("{}: expected a .png or .svg name", out.display())),
+        _ => Err(PlotError::Format(out.display().to_string())),
     }
 }
 

@@ -1,6 +1,7 @@
 //! A stop on a rail of limited adhesion, car by car: the brake force (electric and pneumatic
 //! together) against the adhesion limit μ·m·g·s, the slides shaded. PNG or SVG.
 
+use super::plot::PlotError;
 use crate::model::Model;
 use crate::model::simulator::{self, RunSpec};
 use plotters::prelude::*;
@@ -102,20 +103,21 @@ fn draw<DB: DrawingBackend>(
 }
 
 /// Writes the figure of a stop of `model` (with adhesion on) to `out` (.png or .svg).
-pub fn render(model: &Model, spec: RunSpec, title: &str, out: &Path) -> Result<(), String> {
+pub fn render(model: &Model, spec: RunSpec, title: &str, out: &Path) -> Result<(), PlotError> {
     if model.adhesion.is_none() {
-        return Err("adhesion is off: nothing to draw (--rail, or [adhesion] enabled)".into());
+        return Err(PlotError::AdhesionOff);
     }
     use super::plot::{Format, format_of};
     let format = format_of(out)?;
     let cars = cars(model, spec);
     let size = (1600, 300 * cars.len().div_ceil(2) as u32 + 44);
-    match format {
+    let drawn = match format {
         Format::Png => draw(
             BitMapBackend::new(out, size).into_drawing_area(),
             &cars,
             title,
         ),
         Format::Svg => draw(SVGBackend::new(out, size).into_drawing_area(), &cars, title),
-    }
+    };
+    drawn.map_err(PlotError::drawing(out))
 }

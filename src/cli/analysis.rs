@@ -81,20 +81,27 @@ pub fn plot(a: PlotArgs) -> Result<()> {
     let title = a.title.unwrap_or(title);
     let ext = super::outputs::figure_ext(&a.out);
     let file = super::output::create_with_suffix(&a.out, "figure", &format!(".{ext}"))?;
-    render(&trace, &title, file.working_path(), a.width, a.height).map_err(|e| match e {
-        emu_brake::analysis::plot::PlotError::Draw { why, .. } => {
-            anyhow::anyhow!("cannot write `{}`: {}", a.out.display(), os_error(&why))
-        }
-        other => anyhow::Error::from(InputError(other.to_string())),
-    })?;
+    render(&trace, &title, file.working_path(), a.width, a.height)
+        .map_err(|e| figure_error(&a.out, e))?;
     super::output::commit(file)?;
     eprintln!("wrote {} ({}×{})", a.out.display(), a.width, a.height);
     Ok(())
 }
 
+/// A figure not drawn: a failed write says the OS's reason (exit 1), anything else is the
+/// input's (exit 2).
+pub(super) fn figure_error(out: &Path, e: emu_brake::analysis::plot::PlotError) -> anyhow::Error {
+    match e {
+        emu_brake::analysis::plot::PlotError::Draw { why, .. } => {
+            anyhow::anyhow!("cannot write `{}`: {}", out.display(), os_error(&why))
+        }
+        other => InputError(other.to_string()).into(),
+    }
+}
+
 /// The OS error inside an image encoder's debug text ("… Os { code: 28, … }"), said as the OS
 /// says it; the text itself when there is none.
-pub(super) fn os_error(why: &str) -> String {
+fn os_error(why: &str) -> String {
     why.split("code: ")
         .nth(1)
         .and_then(|r| r.split(|c: char| !c.is_ascii_digit()).next())

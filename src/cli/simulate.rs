@@ -83,15 +83,8 @@ pub fn simulate(a: SimulateArgs) -> Result<()> {
         );
         let ext = super::outputs::figure_ext(path);
         let file = super::output::create_with_suffix(path, "figure", &format!(".{ext}"))?;
-        emu_brake::analysis::slideplot::render(&model, spec, &title, file.working_path()).map_err(
-            |e| {
-                anyhow::anyhow!(
-                    "writing `{}`: {}",
-                    path.display(),
-                    super::analysis::os_error(&e)
-                )
-            },
-        )?;
+        emu_brake::analysis::slideplot::render(&model, spec, &title, file.working_path())
+            .map_err(|e| super::analysis::figure_error(path, e))?;
         super::output::commit(file)?;
         eprintln!("wrote {}", path.display());
     }

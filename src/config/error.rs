@@ -66,7 +66,7 @@ pub enum ConfigError {
         message: String,
     },
     #[error("config is not valid JSON or has an unknown or mistyped key: {0}")]
-    Json(String),
+    Json(#[from] serde_json::Error),
     #[error("unknown preset `{name}`; known presets: {known}")]
     UnknownPreset { name: String, known: String },
     #[error(transparent)]

@@ -249,7 +249,7 @@ impl Params {
 
     /// The same, from the JSON that `emu-brake config --json` prints.
     pub fn from_json(text: &str) -> Result<Self, ConfigError> {
-        let p: Params = serde_json::from_str(text).map_err(|e| ConfigError::Json(e.to_string()))?;
+        let p: Params = serde_json::from_str(text).map_err(ConfigError::Json)?;
         p.validate()?;
         Ok(p)
     }

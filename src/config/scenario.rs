@@ -113,7 +113,7 @@ fn expectation(text: &str, i: usize, mut t: toml::Table) -> Result<Expectation, 
         })?;
     check
         .validate()
-        .map_err(|why| FieldError::new(field("kind"), &kind, why))?;
+        .map_err(|why| FieldError::new(field("kind"), &kind, why.to_string()))?;
     Ok(Expectation {
         name: name.unwrap_or_else(|| format!("expect[{i}] {kind}")),
         check,

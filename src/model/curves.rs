@@ -91,18 +91,26 @@ impl<'de> Deserialize<'de> for BrakeLevel {
 #[serde(try_from = "Vec<Vec<f64>>")]
 pub struct Curve(pub Vec<[f64; 2]>);
 
+/// A curve's point that is not a pair.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("point {point} has {numbers} numbers; expected pairs [speed km/h, value]")]
+pub struct NotAPair {
+    pub point: usize,
+    pub numbers: usize,
+}
+
 impl TryFrom<Vec<Vec<f64>>> for Curve {
-    type Error = String;
-    fn try_from(points: Vec<Vec<f64>>) -> Result<Self, String> {
+    type Error = NotAPair;
+    fn try_from(points: Vec<Vec<f64>>) -> Result<Self, NotAPair> {
         points
             .iter()
             .enumerate()
-            .map(|(i, p)| match p[..] {
+            .map(|(point, p)| match p[..] {
                 [v, y] => Ok([v, y]),
-                _ => Err(format!(
-                    "point {i} has {} numbers; expected pairs [speed km/h, value]",
-                    p.len()
-                )),
+                _ => Err(NotAPair {
+                    point,
+                    numbers: p.len(),
+                }),
             })
             .collect::<Result<_, _>>()
             .map(Curve)

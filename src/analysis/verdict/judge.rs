@@ -51,8 +51,11 @@ fn samples<'a>(
         .map(move |(t, f)| (*t, codec::to_phys(s, codec::get_raw(f.payload(), s))))
 }
 
+/// A signal by name; why not, as the verdict's measurement.
 fn named(name: &str) -> Result<(&'static MessageDef, &'static SignalDef), String> {
-    signal_by_name(name).map(|(m, _, s)| (m, s))
+    signal_by_name(name)
+        .map(|(m, _, s)| (m, s))
+        .map_err(|e| e.to_string())
 }
 
 /// A desk signal's samples from either desk: a rig's DriverCommand or the node's own

@@ -12,6 +12,7 @@ pub use judge::{Evidence, judge, watched_ids};
 use crate::node::event::Cause;
 use crate::wire::{MessageDef, SignalDef};
 use serde::{Deserialize, Serialize};
+use thiserror::Error;
 
 /// A moment of the run that a latency is timed from.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -62,13 +63,13 @@ pub struct Reach {
 }
 
 impl Reach {
-    fn validate(&self) -> Result<(), String> {
+    fn validate(&self) -> Result<(), Invalid> {
         signal_by_name(&self.signal)?;
         moment_ok(&self.after)?;
         within_ok(self.within_ms)?;
         match (self.at_least, self.at_most) {
             (Some(x), None) | (None, Some(x)) if x.is_finite() => Ok(()),
-            _ => Err("exactly one of at_least and at_most, finite".into()),
+            _ => Err(Invalid::OneBound),
         }
     }
 }
@@ -130,89 +131,128 @@ pub struct Verdict {
     pub measured: String,
 }
 
+/// An expectation that cannot be judged, and why: each names the key's value and what was
+/// expected.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum Invalid {
+    #[error("`{0}`: expected MESSAGE.SIGNAL as the DBC names them, e.g. BrakeCommand.Level")]
+    SignalName(String),
+    #[error("`{name}`: the DBC has no message `{message}` (e.g. BrakeCommand, CarBrakeStatus_03)")]
+    NoMessage { name: String, message: String },
+    #[error("`{name}`: {message} has no signal `{signal}`; it has {}", has.join(", "))]
+    NoSignal {
+        name: String,
+        message: &'static str,
+        signal: String,
+        has: Vec<&'static str>,
+    },
+    #[error("{0} is not a finite number")]
+    NotFinite(f64),
+    #[error(
+        "`{name}` is not a value of {signal}; expected a number or one of {}",
+        or_none(choices)
+    )]
+    NoValue {
+        name: String,
+        signal: &'static str,
+        choices: Vec<&'static str>,
+    },
+    #[error("{what}: expected finite bounds with min ≤ max, got {lo} and {hi}")]
+    Bounds {
+        what: &'static str,
+        lo: f64,
+        hi: f64,
+    },
+    #[error("after = `{name}`: expected one of {} or a node time in s", MOMENTS.join(", "))]
+    NoMoment { name: String },
+    #[error("after = {0}: expected a node time ≥ 0 s")]
+    BeforeStart(f64),
+    #[error("within_ms = {0}: expected 0 to 3600000")]
+    Within(f64),
+    #[error("exactly one of at_least and at_most, finite")]
+    OneBound,
+    #[error("class = `{class}`: expected one of {}", E2E_CLASSES.join(", "))]
+    E2eClass { class: String },
+    #[error("`{cause}` is not a safety event; expected one of {}", Cause::SAFETY_NAMES.join(", "))]
+    NotSafety { cause: String },
+    #[error("from_s/to_s: expected 0 ≤ from_s < to_s, got {from} and {to}")]
+    Window { from: f64, to: f64 },
+    #[error("either equals, or both min and max")]
+    EqualsOrRange,
+}
+
+fn or_none(names: &[&str]) -> String {
+    if names.is_empty() {
+        "(no value table)".into()
+    } else {
+        names.join(", ")
+    }
+}
+
 /// A message and one of its signals, by the DBC's names: `CarBrakeStatus_03.CylinderPressure`.
 pub fn signal_by_name(
     name: &str,
-) -> Result<(&'static MessageDef, usize, &'static SignalDef), String> {
-    let (m, s) = name.split_once('.').ok_or_else(|| {
-        format!("`{name}`: expected MESSAGE.SIGNAL as the DBC names them, e.g. BrakeCommand.Level")
+) -> Result<(&'static MessageDef, usize, &'static SignalDef), Invalid> {
+    let (m, s) = (name.split_once('.')).ok_or_else(|| Invalid::SignalName(name.into()))?;
+    let msg = MessageDef::by_name(m).ok_or_else(|| Invalid::NoMessage {
+        name: name.into(),
+        message: m.into(),
     })?;
-    let msg = MessageDef::by_name(m).ok_or_else(|| {
-        format!("`{name}`: the DBC has no message `{m}` (e.g. BrakeCommand, CarBrakeStatus_03)")
-    })?;
-    let (i, sig) = msg
-        .signals
-        .iter()
-        .enumerate()
+    let (i, sig) = (msg.signals.iter().enumerate())
         .find(|(_, x)| x.name == s)
-        .ok_or_else(|| {
-            let names: Vec<&str> = msg.signals.iter().map(|x| x.name).collect();
-            format!(
-                "`{name}`: {m} has no signal `{s}`; it has {}",
-                names.join(", ")
-            )
+        .ok_or_else(|| Invalid::NoSignal {
+            name: name.into(),
+            message: msg.name,
+            signal: s.into(),
+            has: msg.signals.iter().map(|x| x.name).collect(),
         })?;
     Ok((msg, i, sig))
 }
 
 /// A value in a signal's physical unit: a number, or a name of its value table.
-pub fn value_of(sig: &SignalDef, v: &Value) -> Result<f64, String> {
+pub fn value_of(sig: &SignalDef, v: &Value) -> Result<f64, Invalid> {
     match v {
         Value::Number(x) if x.is_finite() => Ok(*x),
-        Value::Number(x) => Err(format!("{x} is not a finite number")),
-        Value::Name(n) => sig
-            .choices
-            .iter()
+        Value::Number(x) => Err(Invalid::NotFinite(*x)),
+        Value::Name(n) => (sig.choices.iter())
             .find(|(_, c)| c.eq_ignore_ascii_case(n))
             .map(|(raw, _)| *raw as f64 * sig.factor + sig.offset)
-            .ok_or_else(|| {
-                let names: Vec<&str> = sig.choices.iter().map(|(_, c)| *c).collect();
-                format!(
-                    "`{n}` is not a value of {}; expected a number or one of {}",
-                    sig.name,
-                    if names.is_empty() {
-                        "(no value table)".into()
-                    } else {
-                        names.join(", ")
-                    }
-                )
+            .ok_or_else(|| Invalid::NoValue {
+                name: n.clone(),
+                signal: sig.name,
+                choices: sig.choices.iter().map(|(_, c)| *c).collect(),
             }),
     }
 }
 
-fn finite_range(lo: f64, hi: f64, what: &str) -> Result<(), String> {
+fn finite_range(lo: f64, hi: f64, what: &'static str) -> Result<(), Invalid> {
     if lo.is_finite() && hi.is_finite() && lo <= hi {
         Ok(())
     } else {
-        Err(format!(
-            "{what}: expected finite bounds with min ≤ max, got {lo} and {hi}"
-        ))
+        Err(Invalid::Bounds { what, lo, hi })
     }
 }
 
-fn moment_ok(m: &Moment) -> Result<(), String> {
+fn moment_ok(m: &Moment) -> Result<(), Invalid> {
     match m {
         Moment::Named(n) if MOMENTS.contains(&n.as_str()) => Ok(()),
-        Moment::Named(n) => Err(format!(
-            "after = `{n}`: expected one of {} or a node time in s",
-            MOMENTS.join(", ")
-        )),
+        Moment::Named(n) => Err(Invalid::NoMoment { name: n.clone() }),
         Moment::At(t) if t.is_finite() && *t >= 0.0 => Ok(()),
-        Moment::At(t) => Err(format!("after = {t}: expected a node time ≥ 0 s")),
+        Moment::At(t) => Err(Invalid::BeforeStart(*t)),
     }
 }
 
-fn within_ok(ms: f64) -> Result<(), String> {
+fn within_ok(ms: f64) -> Result<(), Invalid> {
     if ms.is_finite() && (0.0..=3_600_000.0).contains(&ms) {
         Ok(())
     } else {
-        Err(format!("within_ms = {ms}: expected 0 to 3600000"))
+        Err(Invalid::Within(ms))
     }
 }
 
 impl Check {
     /// Checks the expectation itself: names that exist, ranges that can be met.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), Invalid> {
         match self {
             Check::StopDistance { min_m, max_m } => finite_range(*min_m, *max_m, "min_m/max_m"),
             Check::StopTime { min_s, max_s } => finite_range(*min_s, *max_s, "min_s/max_s"),
@@ -222,17 +262,13 @@ impl Check {
             }
             Check::Reaches(r) => r.validate(),
             Check::E2e { class, .. } if E2E_CLASSES.contains(&class.as_str()) => Ok(()),
-            Check::E2e { class, .. } => Err(format!(
-                "class = `{class}`: expected one of {}",
-                E2E_CLASSES.join(", ")
-            )),
+            Check::E2e { class, .. } => Err(Invalid::E2eClass {
+                class: class.clone(),
+            }),
             Check::SafetyEvents { allowed, required } => {
                 for c in allowed.iter().chain(required) {
                     if !Cause::SAFETY_NAMES.contains(&c.as_str()) {
-                        return Err(format!(
-                            "`{c}` is not a safety event; expected one of {}",
-                            Cause::SAFETY_NAMES.join(", ")
-                        ));
+                        return Err(Invalid::NotSafety { cause: c.clone() });
                     }
                 }
                 Ok(())
@@ -248,14 +284,12 @@ impl Check {
                 let (_, _, sig) = signal_by_name(signal)?;
                 let to = to_s.unwrap_or(f64::MAX);
                 if !(from_s.is_finite() && *from_s >= 0.0 && to > *from_s && !to.is_nan()) {
-                    return Err(format!(
-                        "from_s/to_s: expected 0 ≤ from_s < to_s, got {from_s} and {to}"
-                    ));
+                    return Err(Invalid::Window { from: *from_s, to });
                 }
                 match (equals, min, max) {
                     (Some(v), None, None) => value_of(sig, v).map(|_| ()),
                     (None, Some(lo), Some(hi)) => finite_range(*lo, *hi, "min/max"),
-                    _ => Err("either equals, or both min and max".into()),
+                    _ => Err(Invalid::EqualsOrRange),
                 }
             }
         }

@@ -289,13 +289,8 @@ fn finish(samples: &[Sample], name: &str, partial: bool, to: &Outputs) -> Result
             limits: &exceed,
             title: name,
         };
-        emu_brake::analysis::mcplot::render(&fig, file.working_path()).map_err(|e| {
-            anyhow::anyhow!(
-                "writing `{}`: {}",
-                path.display(),
-                super::analysis::os_error(&e)
-            )
-        })?;
+        emu_brake::analysis::mcplot::render(&fig, file.working_path())
+            .map_err(|e| super::analysis::figure_error(path, e))?;
         super::output::commit(file)?;
         eprintln!("wrote {}", path.display());
     }
