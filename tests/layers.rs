@@ -89,6 +89,20 @@ fn the_core_does_no_io_and_knows_neither_the_schema_nor_the_shell() {
 }
 
 #[test]
+fn each_layer_imports_only_the_layers_to_its_left() {
+    // model ◄ wire ◄ node ◄ harness ◄ config ◄ {analysis, shell} ◄ cli (ARCHITECTURE.md).
+    let right_of_config = ["crate::analysis", "crate::shell"];
+    let bad = offenders(&["src/config", "src/harness"], &right_of_config);
+    assert!(bad.is_empty(), "{bad:#?}");
+    let bad = offenders(&["src/harness"], &["crate::config"]);
+    assert!(bad.is_empty(), "{bad:#?}");
+    let bad = offenders(&["src/shell"], &["crate::analysis"]);
+    assert!(bad.is_empty(), "{bad:#?}");
+    let bad = offenders(&["src/analysis"], &["crate::shell"]);
+    assert!(bad.is_empty(), "{bad:#?}");
+}
+
+#[test]
 fn nothing_in_the_production_path_knows_the_harness() {
     // The man in the middle, babblers and lateness on purpose plug in through the shell's tap;
     // a role, the wire or the method that knew them would carry a test concept into a train.

@@ -23,6 +23,14 @@ impl From<Clock> for ClockKind {
     }
 }
 
+/// `threats --rows`: which rows of the matrix to run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Rows {
+    All,
+    Threats,
+    Replays,
+}
+
 /// `--tick-source`: a timer a role, one for the process, or the bus's SYNC.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum TickSource {

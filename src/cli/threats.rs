@@ -3,7 +3,7 @@
 //! recordings (`replays`); a row each: the defence that caught it, the reaction and its latency,
 //! the stop against a clean one, and the forged frames acted on (the virtual bus's ledger).
 
-use super::choices::Clock;
+use super::choices::{Clock, Rows};
 use super::node::run_error;
 use super::params::{ParamArgs, resolve};
 use super::run_config::checked;
@@ -43,14 +43,6 @@ pub struct ThreatsArgs {
     /// Print the matrix as JSON.
     #[arg(long)]
     pub json: bool,
-}
-
-/// `--rows`: which rows of the matrix to run.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum Rows {
-    All,
-    Threats,
-    Replays,
 }
 
 /// One protected family, by the instance attacked and the message masqueraded as it.

@@ -7,6 +7,7 @@
 
 mod adhesion;
 pub mod error;
+pub mod expect;
 pub mod grammar;
 pub mod keys;
 mod montecarlo;

@@ -2,7 +2,7 @@
 //! that the run is judged by; checked like the parameter file.
 
 use super::error::ConfigError;
-use crate::analysis::verdict::{Check, Expectation};
+use super::expect::{Check, Expectation};
 use crate::model::error::FieldError;
 use crate::node::plan::FaultSpec;
 use crate::node::scenario::{Scenario, Step};
