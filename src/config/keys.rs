@@ -19,8 +19,13 @@ use thiserror::Error;
 
 #[derive(Debug, Error, PartialEq)]
 pub enum KeyFileError {
-    #[error("{0}")]
-    Parse(String),
+    /// A file that is not TOML, or a key that is unknown: the key, its line, what TOML said.
+    #[error("{}line {line}: {message}", field.as_ref().map(|f| format!("`{f}`, ")).unwrap_or_default())]
+    Toml {
+        field: Option<String>,
+        line: usize,
+        message: String,
+    },
     #[error("{field} = {value:?}: expected 32 hex digits (an AES-128 key)")]
     Key { field: String, value: String },
     #[error(
@@ -74,7 +79,22 @@ fn sender(name: &str) -> bool {
 
 /// The keys of a key file's text.
 pub fn parse(text: &str) -> Result<Keys, KeyFileError> {
-    let f: File = toml::from_str(text).map_err(|e| KeyFileError::Parse(e.message().into()))?;
+    let f: File = toml::from_str(text).map_err(|e| match super::ConfigError::toml(text, &e) {
+        super::ConfigError::Toml {
+            field,
+            line,
+            message,
+        } => KeyFileError::Toml {
+            field,
+            line,
+            message,
+        },
+        other => KeyFileError::Toml {
+            field: None,
+            line: 1,
+            message: other.to_string(),
+        },
+    })?;
     let master = f.master.as_deref().map(|h| key("master", h)).transpose()?;
     let mut named = Vec::new();
     for (name, hex) in &f.keys {
@@ -112,6 +132,11 @@ mod tests {
             })
         );
         assert_eq!(parse(""), Err(KeyFileError::Empty));
-        assert!(matches!(parse("mastr = 1"), Err(KeyFileError::Parse(_))));
+        let e = parse("mastr = 1").unwrap_err();
+        assert!(matches!(e, KeyFileError::Toml { line: 1, .. }), "{e}");
+        assert!(
+            e.to_string().starts_with("`mastr`, line 1: unknown field"),
+            "{e}"
+        );
     }
 }
