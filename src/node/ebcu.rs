@@ -261,17 +261,20 @@ impl Ebcu {
     fn send_car_status(&mut self, k: Tick, passed: Passed, out: &mut dyn FnMut(Frame)) {
         use sig::car_brake_status as cs;
         let b = &self.buf;
-        for (slot, (msg, every)) in self.status_msgs.iter().enumerate() {
+        // A car's status a message: each car's buffers and its message are zipped, so no car
+        // goes without its figures. Without adhesion no car is held.
+        let held = self.rail.as_ref().map_or(&[false; 4], |r| &r.held);
+        let cars = (b.electric.iter().zip(&b.pneumatic)).zip(b.pressure.iter().zip(held));
+        for ((msg, every), ((e, p), (pbc, held))) in self.status_msgs.iter().zip(cars) {
             if !every.due(k, passed) {
                 continue;
             }
             let mut v = [0.0; cs::SIGNALS];
-            v[cs::ELECTRIC_FORCE] = b.electric.get(slot).copied().unwrap_or(0.0) / 1000.0;
-            v[cs::PNEUMATIC_FORCE] = b.pneumatic.get(slot).copied().unwrap_or(0.0) / 1000.0;
-            v[cs::CYLINDER_PRESSURE] = b.pressure.get(slot).copied().unwrap_or(0.0);
+            v[cs::ELECTRIC_FORCE] = e / 1000.0;
+            v[cs::PNEUMATIC_FORCE] = p / 1000.0;
+            v[cs::CYLINDER_PRESSURE] = *pbc;
             v[cs::UNIT] = self.unit as f64;
-            let held = self.rail.as_ref().and_then(|r| r.held.get(slot).copied());
-            v[cs::SLIDE] = f64::from(u8::from(held.unwrap_or(false)));
+            v[cs::SLIDE] = f64::from(u8::from(*held));
             out(frame::build(msg, &v, &mut self.core.tx));
         }
     }

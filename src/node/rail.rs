@@ -96,13 +96,14 @@ impl RailOut {
             }
             let mut v = [0.0; ra::SIGNALS];
             let mut slides = 0u8;
-            for (slot, car) in r.clone().enumerate().take(4) {
-                if let Some(x) = v.get_mut(ra::LIMIT_CAR1 + slot) {
-                    *x = self.limit_n.get(car).copied().unwrap_or(0.0) / 1000.0;
-                }
-                if self.slid.get(car).copied().unwrap_or(false) {
-                    slides |= 1 << slot;
-                }
+            let limits = self.limit_n.get(r.clone()).unwrap_or_default();
+            let slid = self.slid.get(r.clone()).unwrap_or_default();
+            let fields = v
+                .get_mut(ra::LIMIT_CAR1..ra::LIMIT_CAR1 + 4)
+                .unwrap_or_default();
+            for (slot, ((x, limit), slid)) in fields.iter_mut().zip(limits).zip(slid).enumerate() {
+                *x = limit / 1000.0;
+                slides |= u8::from(*slid) << slot;
             }
             v[ra::SLIDES] = f64::from(slides);
             out(frame::build(msg, &v, tx));

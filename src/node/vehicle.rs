@@ -178,17 +178,17 @@ impl Vehicle {
             if emergency {
                 faults |= fault_bits::COMMAND_LOST;
             }
-            for slot in 0..u.len {
-                let car = u.first + slot;
-                let f = if emergency {
-                    self.model.mass_dyn_kg.get(car).copied().unwrap_or(0.0) * a_eb
+            // The unit's cars: their masses, forces and commanded pressures zipped, so that
+            // each car placed gets its force.
+            let cars = u.first..u.first + u.len;
+            let masses = self.model.mass_dyn_kg.get(cars.clone()).unwrap_or_default();
+            let forces = self.pneumatic.get_mut(cars).unwrap_or_default();
+            for ((f, m), p) in forces.iter_mut().zip(masses).zip(&u.pressure) {
+                *f = if emergency {
+                    m * a_eb
                 } else {
-                    let p = u.pressure.get(slot).copied().unwrap_or(0.0);
-                    self.model.cylinder.force_n(p)
+                    self.model.cylinder.force_n(*p)
                 };
-                if let Some(p) = self.pneumatic.get_mut(car) {
-                    *p = f;
-                }
             }
         }
         faults
