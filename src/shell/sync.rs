@@ -7,7 +7,7 @@ use super::bus::Port;
 use super::clock::{Epoch, Ticker, mono_ns};
 use super::run::{RunError, Stop};
 use crate::node::canopen::cob;
-use crate::node::canopen::sync::{SyncCount, SyncStep};
+use crate::node::canopen::sync::{SyncCount, SyncHeard};
 use crate::wire::frame::Frame;
 use std::collections::VecDeque;
 use std::sync::{Arc, Mutex, PoisonError};
@@ -106,7 +106,7 @@ pub(super) fn spawn_sync(
                     if s.frame.id != cob::SYNC {
                         continue;
                     }
-                    if let SyncStep::Tick { k, .. } = count.on_sync(s.frame.payload()) {
+                    if let SyncHeard::Tick { k, .. } = count.on_sync(s.frame.payload()) {
                         if let Some(tl) = &timeline {
                             tl.record(s.t_s, k);
                         }

@@ -18,7 +18,7 @@ pub const OVERFLOW: u8 = 240;
 
 /// What one SYNC did.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum SyncStep {
+pub enum SyncHeard {
     /// Tick `k`, `lost` SYNCs after the last one heard.
     Tick {
         k: u64,
@@ -44,38 +44,39 @@ impl SyncCount {
         self.k
     }
 
-    pub fn on_sync(&mut self, data: &[u8]) -> SyncStep {
-        let step = match (data, self.last) {
+    pub fn on_sync(&mut self, data: &[u8]) -> SyncHeard {
+        // The counter's distance from the last SYNC, in ticks.
+        let gap = match (data, self.last) {
             ([], _) => 1,
             ([c], _) if *c == 0 || *c > OVERFLOW => return self.malformed(),
             ([c], None) => {
                 self.last = Some(*c);
                 self.k = u64::from(*c);
-                return SyncStep::Tick { k: self.k, lost: 0 };
+                return SyncHeard::Tick { k: self.k, lost: 0 };
             }
             ([c], Some(l)) => {
-                let step =
+                let gap =
                     (u16::from(*c) + u16::from(OVERFLOW) - u16::from(l)) % u16::from(OVERFLOW);
-                if step == 0 {
+                if gap == 0 {
                     self.doubled += 1;
-                    return SyncStep::Doubled;
+                    return SyncHeard::Doubled;
                 }
                 self.last = Some(*c);
-                u64::from(step)
+                u64::from(gap)
             }
             _ => return self.malformed(),
         };
-        self.k += step;
-        self.lost += step - 1;
-        SyncStep::Tick {
+        self.k += gap;
+        self.lost += gap - 1;
+        SyncHeard::Tick {
             k: self.k,
-            lost: step - 1,
+            lost: gap - 1,
         }
     }
 
-    fn malformed(&mut self) -> SyncStep {
+    fn malformed(&mut self) -> SyncHeard {
         self.malformed += 1;
-        SyncStep::Malformed
+        SyncHeard::Malformed
     }
 
     /// The counter a producer puts in the SYNC of tick `k` (k ≥ 1).
@@ -88,8 +89,8 @@ impl SyncCount {
 mod tests {
     use super::*;
 
-    fn tick(k: u64, lost: u64) -> SyncStep {
-        SyncStep::Tick { k, lost }
+    fn tick(k: u64, lost: u64) -> SyncHeard {
+        SyncHeard::Tick { k, lost }
     }
 
     #[test]
@@ -97,12 +98,12 @@ mod tests {
         let mut s = SyncCount::default();
         assert_eq!(s.on_sync(&[5]), tick(5, 0), "the first: its counter");
         assert_eq!(s.on_sync(&[6]), tick(6, 0));
-        assert_eq!(s.on_sync(&[6]), SyncStep::Doubled);
+        assert_eq!(s.on_sync(&[6]), SyncHeard::Doubled);
         assert_eq!(s.on_sync(&[9]), tick(9, 2), "two lost");
         assert_eq!(s.on_sync(&[]), tick(10, 0), "no counter: the next");
-        assert_eq!(s.on_sync(&[0]), SyncStep::Malformed);
-        assert_eq!(s.on_sync(&[241]), SyncStep::Malformed);
-        assert_eq!(s.on_sync(&[1, 2]), SyncStep::Malformed);
+        assert_eq!(s.on_sync(&[0]), SyncHeard::Malformed);
+        assert_eq!(s.on_sync(&[241]), SyncHeard::Malformed);
+        assert_eq!(s.on_sync(&[1, 2]), SyncHeard::Malformed);
         assert_eq!((s.doubled, s.malformed, s.lost), (1, 3, 2));
     }
 
