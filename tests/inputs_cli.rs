@@ -308,3 +308,42 @@ fn a_session_that_is_not_1_to_16_hex_digits_is_refused_by_name() {
     let o = run(&["run", "--t-max", "0.5", "--session", "DEADBEEF"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
+
+#[test]
+fn a_scenario_is_read_once_so_a_pipe_serves() {
+    // A FIFO gives its text to one reader once: a run that read the scenario a second time (for
+    // its train, its couplings, its rail) would wait for a writer that never comes.
+    let d = tempfile::tempdir().unwrap();
+    let fifo = d.path().join("scenario.toml");
+    let made = std::process::Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap();
+    assert!(made.success());
+    let text = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/scenario-4n-7n-eb.toml"),
+    )
+    .unwrap();
+    let writer = {
+        let fifo = fifo.clone();
+        std::thread::spawn(move || std::fs::write(fifo, text))
+    };
+    let mut child = bin()
+        .args(["run", "--json", "--scenario", fifo.to_str().unwrap()])
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let started = std::time::Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if started.elapsed() > std::time::Duration::from_secs(60) {
+            child.kill().unwrap();
+            panic!("the run waited on its scenario pipe: it read the scenario twice");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    writer.join().unwrap().unwrap();
+    let out = child.wait_with_output().unwrap();
+    assert!(out.status.success(), "{out:?}");
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(j["stopped"].as_bool().unwrap(), "{j}");
+}

@@ -138,8 +138,9 @@ pub struct RunArgs {
 pub fn run_error(e: RunError) -> anyhow::Error {
     use emu_brake::node::plan::PlanError;
     match &e {
-        RunError::Plan(PlanError::Fault { .. } | PlanError::NotHere(_)) => {
-            InputError(format!("--fault {e}")).into()
+        RunError::Plan(PlanError::Fault { .. }) => InputError(format!("--fault {e}")).into(),
+        RunError::Plan(PlanError::NotHere(_)) => {
+            InputError(format!("--fault {e} (see --roles and --units)")).into()
         }
         RunError::Plan(PlanError::Units(_)) => InputError(format!("--units: {e}")).into(),
         RunError::Plan(PlanError::Unplaced { .. }) | RunError::Realtime(_) => {

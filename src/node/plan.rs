@@ -44,7 +44,7 @@ pub enum PlanError {
     Units(Missing),
     /// A fault on a role that does not run in this process.
     #[error(
-        "{0}: that role does not run in this process (see --roles and --units); a fault is injected into a role that runs here"
+        "{0}: that role does not run in this process; a fault is injected into a role that runs here"
     )]
     NotHere(RoleId),
     #[error("unit {unit} of {consist} has no place on the wire")]

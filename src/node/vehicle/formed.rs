@@ -22,7 +22,7 @@ impl Vehicle {
     pub fn unformed(cfg: &NodeConfig) -> Result<Self, NodeError> {
         if cfg.model.adhesion.is_some() {
             return Err(NodeError::Unsupported {
-                what: "adhesion on a train formed on the bus (--consist auto)",
+                what: "adhesion on a train formed on the bus",
             });
         }
         let mut v = Self::new(cfg)?;
