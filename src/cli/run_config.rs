@@ -70,7 +70,7 @@ impl RunConfig {
         };
         let file = file.as_ref().map(|(p, f)| (*p, f));
         let mut params = super::scenario::with_train(&a.params, file)?;
-        let auto = super::train::take_auto(&mut params, a)?;
+        let formation = super::train::formation_of(&mut params, a)?;
         let mut p = resolve(&params)?;
         if let Some(r) = a.rail {
             p.adhesion.on_rail(r.into());
@@ -82,7 +82,8 @@ impl RunConfig {
         emu_brake::config::wirefit::check(&model, p.run.spec())
             .map_err(emu_brake::config::ConfigError::from)?;
         let (mut o, expect) = node_options(&p, &a.node, file.map(|f| f.1))?;
-        o.plan.train = super::train::train_plan(&a.train, auto, &p.consist, file.map(|f| f.1))?;
+        o.plan.train =
+            super::train::train_plan(&a.train, formation, &p.consist, file.map(|f| f.1))?;
         let first_fault_s = o.plan.faults.iter().map(|f| f.at_s).reduce(f64::min);
         let options = checked(o)?;
         Ok(RunConfig {

@@ -9,7 +9,7 @@ use clap::Args;
 use emu_brake::config::grammar::node_time;
 use emu_brake::config::scenario::ScenarioFile;
 use emu_brake::model::consist::Consist;
-use emu_brake::node::coupling::TrainPlan;
+use emu_brake::node::coupling::{Formation, TrainPlan};
 use emu_brake::node::formation::{self, Place};
 
 #[derive(Args, Default)]
@@ -73,9 +73,9 @@ fn timed(flag: &str, s: &str, places: &[Place]) -> Result<(usize, f64)> {
 
 /// Whether the train forms on the bus (`--consist auto`); if so, the parameters' consist
 /// becomes the units this process runs (or stays the file's, when no `--unit` is given).
-pub fn take_auto(params: &mut ParamArgs, a: &RunArgs) -> Result<bool> {
+pub fn formation_of(params: &mut ParamArgs, a: &RunArgs) -> Result<Formation> {
     if params.consist.as_deref() != Some("auto") {
-        return Ok(false);
+        return Ok(Formation::Given);
     }
     params.consist = hosted_consist(&a.train)?;
     if a.node.nmt == super::choices::Nmt::SelfStart {
@@ -90,7 +90,7 @@ pub fn take_auto(params: &mut ParamArgs, a: &RunArgs) -> Result<bool> {
         )
         .into());
     }
-    Ok(true)
+    Ok(Formation::OnTheBus)
 }
 
 /// The consist this process's model is built for (its units, in the order given), when the
@@ -107,10 +107,10 @@ fn hosted_consist(a: &TrainArgs) -> Result<Option<String>> {
     Ok(Some(kinds.join("+")))
 }
 
-/// The train side of the plan: `auto` is `--consist auto`; `model` the consist built.
+/// The train side of the plan; `model` the consist built.
 pub fn train_plan(
     a: &TrainArgs,
-    auto: bool,
+    formation: Formation,
     model: &Consist,
     file: Option<&ScenarioFile>,
 ) -> Result<TrainPlan> {
@@ -120,14 +120,14 @@ pub fn train_plan(
         None => (none, none),
     };
     let scenario_given = !from_scenario.0.is_empty() || !from_scenario.1.is_empty();
-    if !auto && scenario_given {
+    if formation == Formation::Given && scenario_given {
         return Err(InputError(
             "the scenario's couple or uncouple: for a train formed on the bus; give --consist auto"
                 .into(),
         )
         .into());
     }
-    if !auto {
+    if formation == Formation::Given {
         let given = [
             ("--unit", &a.unit),
             ("--couple", &a.couple),
@@ -166,7 +166,7 @@ pub fn train_plan(
     couples.extend(from_scenario.0.iter().filter(here));
     uncouples.extend(from_scenario.1.iter().filter(here));
     Ok(TrainPlan {
-        auto,
+        formation,
         places: Some(places),
         couples,
         uncouples,

@@ -6,11 +6,20 @@
 use super::formation::Place;
 use super::role::RoleId;
 
+/// Where the train comes from.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum Formation {
+    /// A consist given whole, the parameter file's: every process knows it from the start.
+    #[default]
+    Given,
+    /// The train forms on the bus (`--consist auto`): the CCU forms it, the vehicle takes it.
+    OnTheBus,
+}
+
 /// The train side of a plan. The default is a consist given whole: no formation.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct TrainPlan {
-    /// The train forms on the bus: the CCU forms it, the vehicle takes it.
-    pub auto: bool,
+    pub formation: Formation,
     /// The place of each of the model's units (in its order); `None`: the slot of its position.
     pub places: Option<Vec<Place>>,
     /// (unit slot, node time s): the unit comes on the bus then.

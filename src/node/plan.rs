@@ -3,7 +3,7 @@
 //! writes these in is `config::grammar`'s and cli's.)
 
 use super::ccu::Ccu;
-use super::coupling::{self, TrainPlan};
+use super::coupling::{self, Formation, TrainPlan};
 use super::driver::Driver;
 use super::ebcu::Ebcu;
 use super::role::{NodeConfig, NodeError, Role, RoleId};
@@ -212,9 +212,9 @@ impl Plan {
         }
         if self.roles.ccu {
             // With its own desk here, the CCU takes no rig's DriverCommand at all.
-            let ccu = match self.train.auto {
-                true => Ccu::forming(cfg)?,
-                false => Ccu::new(cfg)?,
+            let ccu = match self.train.formation {
+                Formation::OnTheBus => Ccu::forming(cfg)?,
+                Formation::Given => Ccu::new(cfg)?,
             };
             let ccu = ccu.with_own_desk(self.roles.driver);
             roles.push((Box::new(ccu), self.silent(RoleId::Ccu)));
@@ -251,9 +251,9 @@ impl Plan {
             }
         }
         if self.roles.vehicle {
-            let v = match self.train.auto {
-                true => Vehicle::unformed(cfg)?,
-                false => Vehicle::new(cfg)?,
+            let v = match self.train.formation {
+                Formation::OnTheBus => Vehicle::unformed(cfg)?,
+                Formation::Given => Vehicle::new(cfg)?,
             };
             roles.push((Box::new(v), self.silent(RoleId::Vehicle)));
         }
