@@ -2,30 +2,30 @@
 //! with the list of those it takes (exit 2), and the run gets a type, not a string.
 
 use clap::ValueEnum;
-use emu_brake::config::params::Rail as Curve;
+use emu_brake::config::params::Rail;
 use emu_brake::config::run as opts;
 use emu_brake::node::canopen::slave::Startup;
 use emu_brake::shell::clock::ClockKind;
 
 /// `--clock`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum Clock {
+pub enum ClockArg {
     Real,
     Virtual,
 }
 
-impl From<Clock> for ClockKind {
-    fn from(c: Clock) -> Self {
+impl From<ClockArg> for ClockKind {
+    fn from(c: ClockArg) -> Self {
         match c {
-            Clock::Real => ClockKind::Real,
-            Clock::Virtual => ClockKind::Virtual,
+            ClockArg::Real => ClockKind::Real,
+            ClockArg::Virtual => ClockKind::Virtual,
         }
     }
 }
 
 /// `threats --rows`: which rows of the matrix to run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum Rows {
+pub enum RowsArg {
     All,
     Threats,
     Replays,
@@ -33,7 +33,7 @@ pub enum Rows {
 
 /// `--tick-source`: a timer a role, one for the process, or the bus's SYNC.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum TickSource {
+pub enum TickSourceArg {
     PerRole,
     Shared,
     Sync,
@@ -41,67 +41,67 @@ pub enum TickSource {
 
 /// `--phases`: role i of n at i/n of the tick, or every role at its start.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum Phases {
+pub enum PhasesArg {
     Staggered,
     Aligned,
 }
 
 /// `--sync`: who sends the SYNC with `--tick-source sync`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum SyncBy {
+pub enum SyncByArg {
     Ccu,
     Rig,
 }
 
 /// `--sockets`: one SocketCAN socket for the process, or one a role (kernel-filtered).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum Sockets {
+pub enum SocketsArg {
     Shared,
     PerRole,
 }
 
 /// `--nmt`: who starts the CANopen nodes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum Nmt {
+pub enum NmtArg {
     Master,
     #[value(name = "self")]
     SelfStart,
     Rig,
 }
 
-impl From<Nmt> for Startup {
-    fn from(n: Nmt) -> Self {
+impl From<NmtArg> for Startup {
+    fn from(n: NmtArg) -> Self {
         match n {
-            Nmt::Master => Startup::Master,
-            Nmt::SelfStart => Startup::SelfStart,
-            Nmt::Rig => Startup::Rig,
+            NmtArg::Master => Startup::Master,
+            NmtArg::SelfStart => Startup::SelfStart,
+            NmtArg::Rig => Startup::Rig,
         }
     }
 }
 
-impl From<Sockets> for opts::Sockets {
-    fn from(s: Sockets) -> Self {
+impl From<SocketsArg> for opts::Sockets {
+    fn from(s: SocketsArg) -> Self {
         match s {
-            Sockets::Shared => opts::Sockets::Shared,
-            Sockets::PerRole => opts::Sockets::PerRole,
+            SocketsArg::Shared => opts::Sockets::Shared,
+            SocketsArg::PerRole => opts::Sockets::PerRole,
         }
     }
 }
 
-impl From<SyncBy> for opts::SyncBy {
-    fn from(s: SyncBy) -> Self {
+impl From<SyncByArg> for opts::SyncBy {
+    fn from(s: SyncByArg) -> Self {
         match s {
-            SyncBy::Ccu => opts::SyncBy::Ccu,
-            SyncBy::Rig => opts::SyncBy::Rig,
+            SyncByArg::Ccu => opts::SyncBy::Ccu,
+            SyncByArg::Rig => opts::SyncBy::Rig,
         }
     }
 }
 
-impl From<Phases> for opts::Phases {
-    fn from(p: Phases) -> Self {
+impl From<PhasesArg> for opts::Phases {
+    fn from(p: PhasesArg) -> Self {
         match p {
-            Phases::Staggered => opts::Phases::Staggered,
-            Phases::Aligned => opts::Phases::Aligned,
+            PhasesArg::Staggered => opts::Phases::Staggered,
+            PhasesArg::Aligned => opts::Phases::Aligned,
         }
     }
 }
@@ -109,18 +109,18 @@ impl From<Phases> for opts::Phases {
 /// `--rail`: the adhesion model's line curve.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 #[value(rename_all = "lower")]
-pub enum Rail {
+pub enum RailArg {
     Dry,
     Wet,
     Low,
 }
 
-impl From<Rail> for Curve {
-    fn from(r: Rail) -> Self {
+impl From<RailArg> for Rail {
+    fn from(r: RailArg) -> Self {
         match r {
-            Rail::Dry => Curve::Dry,
-            Rail::Wet => Curve::Wet,
-            Rail::Low => Curve::Low,
+            RailArg::Dry => Rail::Dry,
+            RailArg::Wet => Rail::Wet,
+            RailArg::Low => Rail::Low,
         }
     }
 }

@@ -1,6 +1,6 @@
 //! `run` and `scenario`: the node, and a scenario as a log for canplayer.
 
-use super::choices::{Clock, Nmt, Phases, Rail, Sockets, SyncBy, TickSource};
+use super::choices::{ClockArg, NmtArg, PhasesArg, RailArg, SocketsArg, SyncByArg, TickSourceArg};
 use super::output::{node_report_json, print_node_report, write_rows};
 use super::params::ParamArgs;
 use super::run_config::{Format, Realtime, RunConfig};
@@ -27,7 +27,7 @@ pub struct NodeArgs {
     pub tick_ms: f64,
     /// `real` or `virtual`. Default: virtual on the virtual bus, real on an interface.
     #[arg(long, value_enum)]
-    pub clock: Option<Clock>,
+    pub clock: Option<ClockArg>,
     /// The driver's timeline (TOML), with its faults and expectations. Default: the run's level
     /// from t = 0.
     #[arg(long)]
@@ -84,20 +84,20 @@ pub struct NodeArgs {
     #[arg(long)]
     pub require_realtime: bool,
     /// Real clock: `per-role` (a timer each), `shared` (one for the process), or `sync` (SYNC).
-    #[arg(long, value_enum, default_value_t = TickSource::PerRole)]
-    pub tick_source: TickSource,
+    #[arg(long, value_enum, default_value_t = TickSourceArg::PerRole)]
+    pub tick_source: TickSourceArg,
     /// Real clock: `staggered` (role i of n at i/n of the tick) or `aligned` (all at its start).
-    #[arg(long, value_enum, default_value_t = Phases::Staggered)]
-    pub phases: Phases,
+    #[arg(long, value_enum, default_value_t = PhasesArg::Staggered)]
+    pub phases: PhasesArg,
     /// With `--tick-source sync`, who sends the SYNC: `ccu` (on its timer) or `rig`.
-    #[arg(long, value_enum, default_value_t = SyncBy::Ccu)]
-    pub sync: SyncBy,
+    #[arg(long, value_enum, default_value_t = SyncByArg::Ccu)]
+    pub sync: SyncByArg,
     /// Who starts the CANopen nodes: `master` (the CCU), `self`, or `rig` (docs/canopen.md).
-    #[arg(long, value_enum, default_value_t = Nmt::Master)]
-    pub nmt: Nmt,
+    #[arg(long, value_enum, default_value_t = NmtArg::Master)]
+    pub nmt: NmtArg,
     /// SocketCAN: `shared` (one socket for the process) or `per-role` (kernel-filtered each).
-    #[arg(long, value_enum, default_value_t = Sockets::Shared)]
-    pub sockets: Sockets,
+    #[arg(long, value_enum, default_value_t = SocketsArg::Shared)]
+    pub sockets: SocketsArg,
     /// Virtual bus: each tick's frames in an order of their senders drawn from SEED, the same
     /// at every port (each sender's own in its order): a verdict must not depend on it.
     #[arg(long, allow_negative_numbers = true, value_name = "SEED")]
@@ -129,7 +129,7 @@ pub struct RunArgs {
     /// Brake on a rail of limited adhesion: `dry`, `wet` or `low` (the vehicle limits each
     /// car's force and sends RailAdhesion; the EBCUs blend within it; docs/adhesion.md).
     #[arg(long, value_enum, ignore_case = true)]
-    pub rail: Option<Rail>,
+    pub rail: Option<RailArg>,
     #[command(flatten)]
     pub train: super::train::TrainArgs,
 }

@@ -4,7 +4,7 @@
 //! scenario file is read here, once.
 
 use super::InputError;
-use super::choices::TickSource;
+use super::choices::TickSourceArg;
 use super::node::{NodeArgs, RunArgs};
 use super::params::resolve;
 use anyhow::Result;
@@ -276,9 +276,9 @@ fn harness(a: &NodeArgs) -> Result<opts::Harness> {
 fn real_clock(a: &NodeArgs) -> opts::RealClock {
     opts::RealClock {
         ticks: match a.tick_source {
-            TickSource::PerRole => opts::TickSource::PerRole,
-            TickSource::Shared => opts::TickSource::Shared,
-            TickSource::Sync => opts::TickSource::Sync(a.sync.into()),
+            TickSourceArg::PerRole => opts::TickSource::PerRole,
+            TickSourceArg::Shared => opts::TickSource::Shared,
+            TickSourceArg::Sync => opts::TickSource::Sync(a.sync.into()),
         },
         phases: a.phases.into(),
         workers: a.workers,

@@ -26,7 +26,7 @@ pub struct SimulateArgs {
     /// Brake on a rail of limited adhesion, with WSP: `dry`, `wet` or `low` (turns the
     /// file's `[adhesion]` on with that line curve; docs/adhesion.md).
     #[arg(long, value_enum, ignore_case = true)]
-    pub rail: Option<super::choices::Rail>,
+    pub rail: Option<super::choices::RailArg>,
     /// With adhesion on: draw each car's brake force against its adhesion limit (.png, .svg).
     #[arg(long)]
     pub adhesion_plot: Option<PathBuf>,

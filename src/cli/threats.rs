@@ -3,7 +3,7 @@
 //! recordings (`replays`); a row each: the defence that caught it, the reaction and its latency,
 //! the stop against a clean one, and the forged frames acted on (the virtual bus's ledger).
 
-use super::choices::{Clock, Rows};
+use super::choices::{ClockArg, RowsArg};
 use super::node::run_error;
 use super::params::{ParamArgs, resolve};
 use super::run_config::checked;
@@ -34,12 +34,12 @@ pub struct ThreatsArgs {
     pub at: f64,
     /// `virtual` (the default) or `real`: the clock the campaign's runs keep, on the virtual
     /// bus either way (on the real one each stop takes its own time).
-    #[arg(long, value_enum, default_value_t = Clock::Virtual)]
-    pub clock: Clock,
+    #[arg(long, value_enum, default_value_t = ClockArg::Virtual)]
+    pub clock: ClockArg,
     /// `all` (the default), `threats` (the seven threats on each family) or `replays` (the
     /// recordings of the bus replayed).
-    #[arg(long, value_enum, default_value_t = Rows::All)]
-    pub rows: Rows,
+    #[arg(long, value_enum, default_value_t = RowsArg::All)]
+    pub rows: RowsArg,
     /// Print the matrix as JSON.
     #[arg(long)]
     pub json: bool,
@@ -210,7 +210,7 @@ pub fn threats(a: ThreatsArgs) -> Result<()> {
         ))
         .into());
     }
-    let (threat_rows, replay_rows) = (a.rows != Rows::Replays, a.rows != Rows::Threats);
+    let (threat_rows, replay_rows) = (a.rows != RowsArg::Replays, a.rows != RowsArg::Threats);
     let clock: ClockKind = a.clock.into();
     let model = Arc::new(p.model()?);
     let tick_s = 0.01;

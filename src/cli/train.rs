@@ -78,7 +78,7 @@ pub fn formation_of(params: &mut ParamArgs, a: &RunArgs) -> Result<Formation> {
         return Ok(Formation::Given);
     }
     params.consist = hosted_consist(&a.train)?;
-    if a.node.nmt == super::choices::Nmt::SelfStart {
+    if a.node.nmt == super::choices::NmtArg::SelfStart {
         return Err(InputError(
             "--consist auto with --nmt self: the nodes would start before the train forms; the CCU (--nmt master) or a rig's master (--nmt rig) starts them".into(),
         )

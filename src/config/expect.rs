@@ -56,13 +56,13 @@ pub struct Reach {
 }
 
 impl Reach {
-    fn validate(&self) -> Result<(), Invalid> {
+    fn validate(&self) -> Result<(), ExpectError> {
         signal_by_name(&self.signal)?;
         moment_ok(&self.after)?;
         within_ok(self.within_ms)?;
         match (self.at_least, self.at_most) {
             (Some(x), None) | (None, Some(x)) if x.is_finite() => Ok(()),
-            _ => Err(Invalid::OneBound),
+            _ => Err(ExpectError::OneBound),
         }
     }
 }
@@ -118,7 +118,7 @@ pub struct Expectation {
 /// An expectation that cannot be judged, and why: each names the key's value and what was
 /// expected.
 #[derive(Debug, Clone, PartialEq, Error)]
-pub enum Invalid {
+pub enum ExpectError {
     #[error("`{0}`: expected MESSAGE.SIGNAL as the DBC names them, e.g. BrakeCommand.Level")]
     SignalName(String),
     #[error("`{name}`: the DBC has no message `{message}` (e.g. BrakeCommand, CarBrakeStatus_03)")]
@@ -176,15 +176,15 @@ fn or_none(names: &[&str]) -> String {
 /// A message and one of its signals, by the DBC's names: `CarBrakeStatus_03.CylinderPressure`.
 pub fn signal_by_name(
     name: &str,
-) -> Result<(&'static MessageDef, usize, &'static SignalDef), Invalid> {
-    let (m, s) = (name.split_once('.')).ok_or_else(|| Invalid::SignalName(name.into()))?;
-    let msg = MessageDef::by_name(m).ok_or_else(|| Invalid::NoMessage {
+) -> Result<(&'static MessageDef, usize, &'static SignalDef), ExpectError> {
+    let (m, s) = (name.split_once('.')).ok_or_else(|| ExpectError::SignalName(name.into()))?;
+    let msg = MessageDef::by_name(m).ok_or_else(|| ExpectError::NoMessage {
         name: name.into(),
         message: m.into(),
     })?;
     let (i, sig) = (msg.signals.iter().enumerate())
         .find(|(_, x)| x.name == s)
-        .ok_or_else(|| Invalid::NoSignal {
+        .ok_or_else(|| ExpectError::NoSignal {
             name: name.into(),
             message: msg.name,
             signal: s.into(),
@@ -194,14 +194,14 @@ pub fn signal_by_name(
 }
 
 /// A value in a signal's physical unit: a number, or a name of its value table.
-pub fn value_of(sig: &SignalDef, v: &Value) -> Result<f64, Invalid> {
+pub fn value_of(sig: &SignalDef, v: &Value) -> Result<f64, ExpectError> {
     match v {
         Value::Number(x) if x.is_finite() => Ok(*x),
-        Value::Number(x) => Err(Invalid::NotFinite(*x)),
+        Value::Number(x) => Err(ExpectError::NotFinite(*x)),
         Value::Name(n) => (sig.choices.iter())
             .find(|(_, c)| c.eq_ignore_ascii_case(n))
             .map(|(raw, _)| *raw as f64 * sig.factor + sig.offset)
-            .ok_or_else(|| Invalid::NoValue {
+            .ok_or_else(|| ExpectError::NoValue {
                 name: n.clone(),
                 signal: sig.name,
                 choices: sig.choices.iter().map(|(_, c)| *c).collect(),
@@ -209,34 +209,34 @@ pub fn value_of(sig: &SignalDef, v: &Value) -> Result<f64, Invalid> {
     }
 }
 
-fn finite_range(lo: f64, hi: f64, what: &'static str) -> Result<(), Invalid> {
+fn finite_range(lo: f64, hi: f64, what: &'static str) -> Result<(), ExpectError> {
     if lo.is_finite() && hi.is_finite() && lo <= hi {
         Ok(())
     } else {
-        Err(Invalid::Bounds { what, lo, hi })
+        Err(ExpectError::Bounds { what, lo, hi })
     }
 }
 
-fn moment_ok(m: &Moment) -> Result<(), Invalid> {
+fn moment_ok(m: &Moment) -> Result<(), ExpectError> {
     match m {
         Moment::Named(n) if MOMENTS.contains(&n.as_str()) => Ok(()),
-        Moment::Named(n) => Err(Invalid::NoMoment { name: n.clone() }),
+        Moment::Named(n) => Err(ExpectError::NoMoment { name: n.clone() }),
         Moment::At(t) if t.is_finite() && *t >= 0.0 => Ok(()),
-        Moment::At(t) => Err(Invalid::BeforeStart(*t)),
+        Moment::At(t) => Err(ExpectError::BeforeStart(*t)),
     }
 }
 
-fn within_ok(ms: f64) -> Result<(), Invalid> {
+fn within_ok(ms: f64) -> Result<(), ExpectError> {
     if ms.is_finite() && (0.0..=3_600_000.0).contains(&ms) {
         Ok(())
     } else {
-        Err(Invalid::Within(ms))
+        Err(ExpectError::Within(ms))
     }
 }
 
 impl Check {
     /// Checks the expectation itself: names that exist, ranges that can be met.
-    pub fn validate(&self) -> Result<(), Invalid> {
+    pub fn validate(&self) -> Result<(), ExpectError> {
         match self {
             Check::StopDistance { min_m, max_m } => finite_range(*min_m, *max_m, "min_m/max_m"),
             Check::StopTime { min_s, max_s } => finite_range(*min_s, *max_s, "min_s/max_s"),
@@ -246,13 +246,13 @@ impl Check {
             }
             Check::Reaches(r) => r.validate(),
             Check::E2e { class, .. } if E2E_CLASSES.contains(&class.as_str()) => Ok(()),
-            Check::E2e { class, .. } => Err(Invalid::E2eClass {
+            Check::E2e { class, .. } => Err(ExpectError::E2eClass {
                 class: class.clone(),
             }),
             Check::SafetyEvents { allowed, required } => {
                 for c in allowed.iter().chain(required) {
                     if !Cause::SAFETY_NAMES.contains(&c.as_str()) {
-                        return Err(Invalid::NotSafety { cause: c.clone() });
+                        return Err(ExpectError::NotSafety { cause: c.clone() });
                     }
                 }
                 Ok(())
@@ -268,12 +268,12 @@ impl Check {
                 let (_, _, sig) = signal_by_name(signal)?;
                 let to = to_s.unwrap_or(f64::MAX);
                 if !(from_s.is_finite() && *from_s >= 0.0 && to > *from_s && !to.is_nan()) {
-                    return Err(Invalid::Window { from: *from_s, to });
+                    return Err(ExpectError::Window { from: *from_s, to });
                 }
                 match (equals, min, max) {
                     (Some(v), None, None) => value_of(sig, v).map(|_| ()),
                     (None, Some(lo), Some(hi)) => finite_range(*lo, *hi, "min/max"),
-                    _ => Err(Invalid::EqualsOrRange),
+                    _ => Err(ExpectError::EqualsOrRange),
                 }
             }
         }

@@ -5,7 +5,7 @@ use super::error::ConfigError;
 use super::expect::{Check, Expectation};
 use crate::model::error::FieldError;
 use crate::node::plan::FaultSpec;
-use crate::node::scenario::{Scenario, Step};
+use crate::node::scenario::{Scenario, Setting};
 use serde::Deserialize;
 
 /// A scenario as a rig runs it.
@@ -41,7 +41,7 @@ struct Raw {
     #[serde(default)]
     description: String,
     end_s: f64,
-    step: Vec<Step>,
+    step: Vec<Setting>,
     #[serde(default)]
     fault: Vec<String>,
     #[serde(default)]

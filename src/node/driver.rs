@@ -108,7 +108,7 @@ mod tests {
     use crate::model::curves::BrakeLevel;
     use crate::node::lockstep::fixtures::{bus, config, last};
     use crate::node::plan::RoleSet;
-    use crate::node::scenario::{Scenario, Step};
+    use crate::node::scenario::{Scenario, Setting};
     use crate::wire::frame::level_code;
     use crate::wire::sig::driver_command as dc;
 
@@ -118,12 +118,12 @@ mod tests {
             description: String::new(),
             end_s: 10.0,
             steps: vec![
-                Step {
+                Setting {
                     t_s: 0.0,
                     level: BrakeLevel::Service(4),
                     loop_closed: true,
                 },
-                Step {
+                Setting {
                     t_s: 0.1,
                     level: BrakeLevel::Release,
                     loop_closed: false,

@@ -36,7 +36,7 @@ pub struct Described {
 
 /// What the bus said.
 #[derive(Debug, Clone, PartialEq, Eq)]
-pub enum Heard {
+pub enum News {
     /// A unit's EBCU booted (its boot-up message, or a heartbeat before it was known).
     Booted { node: u8 },
     /// Its self-description.
@@ -51,16 +51,16 @@ pub enum Heard {
     Tcu { node: u8, alive: bool },
 }
 
-impl Heard {
+impl News {
     /// The node it is of.
     pub fn node(&self) -> u8 {
         match self {
-            Heard::Booted { node }
-            | Heard::Described { node, .. }
-            | Heard::Twice { node }
-            | Heard::Unreadable { node, .. }
-            | Heard::Silent { node }
-            | Heard::Tcu { node, .. } => *node,
+            News::Booted { node }
+            | News::Described { node, .. }
+            | News::Twice { node }
+            | News::Unreadable { node, .. }
+            | News::Silent { node }
+            | News::Tcu { node, .. } => *node,
         }
     }
 }
@@ -215,20 +215,20 @@ impl Inauguration {
     }
 
     /// Whether `h` changes who is on the bus.
-    fn changes(&self, h: &Heard) -> bool {
+    fn changes(&self, h: &News) -> bool {
         let tcu_bit = |n: u8| 1u128.checked_shl(u32::from(n)).unwrap_or(0);
         match h {
-            Heard::Booted { node }
-            | Heard::Described { node, .. }
-            | Heard::Unreadable { node, .. } => !self.knows(*node),
-            Heard::Silent { node } => self.knows(*node),
-            Heard::Tcu { node, alive } => (self.tcus & tcu_bit(*node) != 0) != *alive,
-            Heard::Twice { .. } => true,
+            News::Booted { node }
+            | News::Described { node, .. }
+            | News::Unreadable { node, .. } => !self.knows(*node),
+            News::Silent { node } => self.knows(*node),
+            News::Tcu { node, alive } => (self.tcus & tcu_bit(*node) != 0) != *alive,
+            News::Twice { .. } => true,
         }
     }
 
     /// What the bus said. `standing`: whether the train stands now.
-    pub fn heard(&mut self, h: Heard, standing: bool) {
+    pub fn heard(&mut self, h: News, standing: bool) {
         let node = h.node();
         if self.formed.is_some() && !standing && self.changes(&h) {
             // In motion the train is what it was: a change is a fault, never a re-formation.
@@ -236,31 +236,31 @@ impl Inauguration {
             return;
         }
         let news = match &h {
-            Heard::Described { unit, .. } => {
+            News::Described { unit, .. } => {
                 (self.units.get(&node)).is_none_or(|s| s.unit.as_ref() != Some(unit))
             }
-            Heard::Unreadable { .. } => true,
+            News::Unreadable { .. } => true,
             _ => self.changes(&h),
         };
         match h {
-            Heard::Booted { .. } => {
+            News::Booted { .. } => {
                 self.units.entry(node).or_default();
             }
-            Heard::Described { unit, .. } => {
+            News::Described { unit, .. } => {
                 let seen = self.units.entry(node).or_default();
                 match &seen.unit {
                     Some(first) if *first != unit => seen.twice = true,
                     _ => seen.unit = Some(unit),
                 }
             }
-            Heard::Twice { .. } => self.units.entry(node).or_default().twice = true,
-            Heard::Unreadable { why, .. } => {
+            News::Twice { .. } => self.units.entry(node).or_default().twice = true,
+            News::Unreadable { why, .. } => {
                 self.units.entry(node).or_default().unreadable = Some(why);
             }
-            Heard::Silent { .. } => {
+            News::Silent { .. } => {
                 self.units.remove(&node);
             }
-            Heard::Tcu { alive, .. } => {
+            News::Tcu { alive, .. } => {
                 let bit = 1u128.checked_shl(u32::from(node)).unwrap_or(0);
                 self.tcus = if alive {
                     self.tcus | bit

@@ -2,7 +2,7 @@
 //! frames it saw.
 
 use super::canopen::nmt::State;
-use super::canopen::watch::Heard;
+use super::canopen::watch::WatchedNode;
 use super::event::RoleEvent;
 use super::role::RoleId;
 use crate::wire::e2e;
@@ -44,7 +44,7 @@ pub struct CanopenReport {
     pub nmt_refused: u64,
     /// The CCU: what it heard of the other nodes (unauthenticated, as heard).
     #[serde(skip_serializing_if = "Vec::is_empty")]
-    pub heard: Vec<Heard>,
+    pub heard: Vec<WatchedNode>,
 }
 
 /// Foreign frames on one ID, as one receiver saw them: a babbler, an impostor, corruption.

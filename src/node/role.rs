@@ -1,7 +1,7 @@
 //! What every role is: its identity, what it is built from, the trait the shell drives, and
 //! the provided steps that drive its shared part (`role_core`).
 
-use super::canopen::slave::{Heard, Slave};
+use super::canopen::slave::{FrameKind, Slave};
 use super::event::RoleEvent;
 use super::heartbeat::fault_bits;
 use super::liveness::Passed;
@@ -165,16 +165,16 @@ pub trait Role: Send {
         // A silent node answers nothing: its services queue nothing it would never send.
         if let (Some(co), false) = (&mut core.co, core.silenced) {
             match co.on_frame(&rx.frame, rx.at) {
-                Heard::Service => {
+                FrameKind::Service => {
                     if let Some(t) = co.take_retime() {
                         self.retime(t);
                     }
                     return false;
                 }
                 // The CCU's own client: the formation's, in any NMT state.
-                Heard::Client => return self.frame(rx),
-                Heard::Pdo if !co.pdos() => return false,
-                Heard::Pdo => co.live_mut().heard(&rx.frame),
+                FrameKind::Client => return self.frame(rx),
+                FrameKind::Pdo if !co.pdos() => return false,
+                FrameKind::Pdo => co.live_mut().heard(&rx.frame),
             }
         }
         self.frame(rx)

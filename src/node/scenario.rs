@@ -14,12 +14,12 @@ pub struct Scenario {
     /// The timeline's length, s: a log ends here.
     pub end_s: f64,
     #[serde(rename = "step")]
-    pub steps: Vec<Step>,
+    pub steps: Vec<Setting>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct Step {
+pub struct Setting {
     pub t_s: f64,
     pub level: BrakeLevel,
     /// The emergency loop, energised to release: false opens it (an emergency brake).
@@ -37,7 +37,7 @@ impl Scenario {
         Self {
             description: "EB at t = 0".into(),
             end_s,
-            steps: vec![Step {
+            steps: vec![Setting {
                 t_s: 0.0,
                 level: BrakeLevel::Emergency,
                 loop_closed: true,
@@ -50,7 +50,7 @@ impl Scenario {
         Self {
             description: format!("{level} at t = 0"),
             end_s,
-            steps: vec![Step {
+            steps: vec![Setting {
                 t_s: 0.0,
                 level,
                 loop_closed: true,
@@ -110,12 +110,12 @@ mod tests {
             probes in proptest::collection::vec(0u32..200_000, 1..40),
         ) {
             let mut t = 0.0;
-            let steps: Vec<Step> = gaps
+            let steps: Vec<Setting> = gaps
                 .iter()
                 .enumerate()
                 .map(|(i, g)| {
                     t += f64::from(*g) / 1000.0;
-                    Step { t_s: t, level: BrakeLevel::Service((i % 7 + 1) as u8), loop_closed: i % 5 != 0 }
+                    Setting { t_s: t, level: BrakeLevel::Service((i % 7 + 1) as u8), loop_closed: i % 5 != 0 }
                 })
                 .collect();
             let s = Scenario { description: String::new(), end_s: t + 1.0, steps };

@@ -106,7 +106,7 @@ pub struct Foreign {
 
 /// What one frame came to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Check {
+enum FrameCheck {
     Foreign(e2e::Class),
     Wrong(e2e::Class),
     Good { lost: u8 },
@@ -209,19 +209,19 @@ impl Watched {
         })
     }
 
-    fn check(&mut self, rx: &Received) -> Check {
+    fn check(&mut self, rx: &Received) -> FrameCheck {
         let f = &rx.frame;
         if !self.msg.fits(f) {
-            return Check::Foreign(e2e::Class::Implausible);
+            return FrameCheck::Foreign(e2e::Class::Implausible);
         }
         // The ticks since the sender's last frame: by its freshness where it has one, by the
         // stamps on the desk's. Its counter skipped the cycles it did not send in them.
         let elapsed = match &mut self.verifier {
             Some(a) => match a.verify(self.msg, self.fresh, rx.at.0, self.window, f) {
-                Err(AuthError::Stale) => return Check::Foreign(e2e::Class::Stale),
-                Err(_) => return Check::Foreign(e2e::Class::Unauthentic),
+                Err(AuthError::Stale) => return FrameCheck::Foreign(e2e::Class::Stale),
+                Err(_) => return FrameCheck::Foreign(e2e::Class::Unauthentic),
                 Ok(fv) if self.freshness.is_some_and(|l| fv <= l) => {
-                    return Check::Foreign(e2e::Class::Repeated);
+                    return FrameCheck::Foreign(e2e::Class::Repeated);
                 }
                 Ok(fv) => self.freshness.replace(fv).map_or(0, |l| fv - l),
             },
@@ -230,10 +230,10 @@ impl Watched {
         let skipped = (elapsed / self.cycle).saturating_sub(1);
         let data = self.msg.data_of(f.payload());
         if self.msg.e2e_data_id.is_none() {
-            return Check::Good { lost: 0 };
+            return FrameCheck::Good { lost: 0 };
         }
         let (Some(&crc), Some(&b1)) = (data.first(), data.get(1)) else {
-            return Check::Foreign(e2e::Class::CrcOrDataId);
+            return FrameCheck::Foreign(e2e::Class::CrcOrDataId);
         };
         let counter = b1 & 0x0F;
         if crc != e2e::crc(self.data_id, data) || counter >= e2e::COUNTER_MODULO {
@@ -252,16 +252,16 @@ impl Watched {
         let allowed = u64::from(self.max_lost) + skipped;
         let check = match d {
             // Fifteen cycles or more skipped: the counter has come round, any value is right.
-            _ if skipped + 1 >= u64::from(e2e::COUNTER_MODULO) => Check::Good { lost: 0 },
+            _ if skipped + 1 >= u64::from(e2e::COUNTER_MODULO) => FrameCheck::Good { lost: 0 },
             0 => self.wrong_or_foreign(e2e::Class::Repeated),
-            d if u64::from(d - 1) <= allowed => Check::Good {
+            d if u64::from(d - 1) <= allowed => FrameCheck::Good {
                 lost: (u64::from(d - 1).saturating_sub(skipped)) as u8,
             },
             d => self.wrong_or_foreign(e2e::Class::OutOfSequence { lost: d - 1 }),
         };
         // Only the sender's frames move the baseline: an impostor on the desk's ID (no MAC)
         // must not drag it along.
-        if !matches!(check, Check::Foreign(_)) {
+        if !matches!(check, FrameCheck::Foreign(_)) {
             self.counter = Some(counter);
             self.counted_at = Some(rx.at);
         }
@@ -270,41 +270,41 @@ impl Watched {
 
     /// A frame failing E2E is its sender's fault when it is authentic; without a MAC (the
     /// desk) anyone may have sent it, and it is foreign.
-    fn wrong_or_foreign(&self, c: e2e::Class) -> Check {
+    fn wrong_or_foreign(&self, c: e2e::Class) -> FrameCheck {
         if self.verifier.is_some() {
-            Check::Wrong(c)
+            FrameCheck::Wrong(c)
         } else {
-            Check::Foreign(c)
+            FrameCheck::Foreign(c)
         }
     }
 
     /// The state table's row for one frame: whether it is delivered.
-    fn transition(&mut self, check: Check, at: Tick) -> bool {
+    fn transition(&mut self, check: FrameCheck, at: Tick) -> bool {
         let class = match check {
-            Check::Foreign(c) | Check::Wrong(c) => c,
-            Check::Good { lost: 0 } => e2e::Class::Ok,
-            Check::Good { lost } => e2e::Class::OutOfSequence { lost },
+            FrameCheck::Foreign(c) | FrameCheck::Wrong(c) => c,
+            FrameCheck::Good { lost: 0 } => e2e::Class::Ok,
+            FrameCheck::Good { lost } => e2e::Class::OutOfSequence { lost },
         };
         self.counts.add(class);
         let (next, deliver) = match (check, self.state) {
-            (Check::Foreign(_), s) => {
+            (FrameCheck::Foreign(_), s) => {
                 self.foreign.frames += 1;
                 self.foreign.first.get_or_insert(at);
                 self.foreign.last = at;
                 (s, false)
             }
-            (Check::Wrong(_), State::Lost) => (State::Lost, false),
-            (Check::Wrong(_), _) => (State::Invalid { good: 0 }, false),
-            (Check::Good { .. }, State::NoData | State::Lost) => (State::Init, true),
-            (Check::Good { .. }, State::Init | State::Valid) => (State::Valid, true),
-            (Check::Good { .. }, State::Invalid { good }) if good + 1 >= RECOVER => {
+            (FrameCheck::Wrong(_), State::Lost) => (State::Lost, false),
+            (FrameCheck::Wrong(_), _) => (State::Invalid { good: 0 }, false),
+            (FrameCheck::Good { .. }, State::NoData | State::Lost) => (State::Init, true),
+            (FrameCheck::Good { .. }, State::Init | State::Valid) => (State::Valid, true),
+            (FrameCheck::Good { .. }, State::Invalid { good }) if good + 1 >= RECOVER => {
                 (State::Valid, true)
             }
-            (Check::Good { .. }, State::Invalid { good }) => {
+            (FrameCheck::Good { .. }, State::Invalid { good }) => {
                 (State::Invalid { good: good + 1 }, false)
             }
         };
-        if !matches!(check, Check::Foreign(_)) {
+        if !matches!(check, FrameCheck::Foreign(_)) {
             self.since.get_or_insert(at);
         }
         self.state = next;

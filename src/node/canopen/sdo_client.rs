@@ -19,7 +19,7 @@ use std::collections::VecDeque;
 
 /// One expedited transfer.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Job {
+pub struct Transfer {
     pub node: u8,
     pub index: u16,
     pub sub: u8,
@@ -31,9 +31,9 @@ pub struct Job {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Reply {
     /// Read: the value (little-endian, zero-padded) and its length; written: `(0, 0)`.
-    Done { job: Job, value: u32, len: u8 },
+    Done { job: Transfer, value: u32, len: u8 },
     /// Aborted by the server (its abort code), or not answered in time (`None`).
-    Failed { job: Job, abort: Option<u32> },
+    Failed { job: Transfer, abort: Option<u32> },
     /// A second response to the request just answered: two servers answer as `node`.
     Twice { node: u8 },
     /// A response that answers no request of ours (another client's, a rig's).
@@ -42,11 +42,11 @@ pub enum Reply {
 
 #[derive(Debug, Clone)]
 pub struct SdoClient {
-    queue: VecDeque<Job>,
-    waiting: Option<(Job, Tick)>,
+    queue: VecDeque<Transfer>,
+    waiting: Option<(Transfer, Tick)>,
     /// The transfer last answered, and the tick it was sent at: a second answer to it within
     /// the timeout is a second server's.
-    answered: Option<(Job, Tick)>,
+    answered: Option<(Transfer, Tick)>,
     /// The tick last seen.
     now: Tick,
     timeout: u64,
@@ -64,7 +64,7 @@ impl SdoClient {
         }
     }
 
-    pub fn ask(&mut self, job: Job) {
+    pub fn ask(&mut self, job: Transfer) {
         self.queue.push_back(job);
     }
 
@@ -109,7 +109,7 @@ impl SdoClient {
         let Ok(d) = <[u8; 8]>::try_from(data) else {
             return Reply::Stray { node };
         };
-        let answers = |j: &Job| j.node == node && d[1..4] == mux(j);
+        let answers = |j: &Transfer| j.node == node && d[1..4] == mux(j);
         let Some((job, at)) = self.waiting.filter(|(j, _)| answers(j)) else {
             let again = (self.answered)
                 .is_some_and(|(j, at)| answers(&j) && self.now.0 < at.0 + self.timeout);
@@ -163,13 +163,13 @@ impl SdoClient {
 }
 
 /// The multiplexer (index, sub-index) a response to `job` carries.
-fn mux(job: &Job) -> [u8; 3] {
+fn mux(job: &Transfer) -> [u8; 3] {
     let [lo, hi] = job.index.to_le_bytes();
     [lo, hi, job.sub]
 }
 
 /// The request of `job`: initiate upload, or an expedited initiate download with its size.
-fn request(job: &Job) -> [u8; 8] {
+fn request(job: &Transfer) -> [u8; 8] {
     let [lo, hi] = job.index.to_le_bytes();
     let (cs, v) = match job.write {
         None => (0x40, 0),
@@ -186,8 +186,8 @@ fn request(job: &Job) -> [u8; 8] {
 mod tests {
     use super::*;
 
-    fn up(node: u8, sub: u8) -> Job {
-        Job {
+    fn up(node: u8, sub: u8) -> Transfer {
+        Transfer {
             node,
             index: 0x2000,
             sub,
@@ -200,7 +200,7 @@ mod tests {
         let mut c = SdoClient::new(3);
         let mut sent = Vec::new();
         c.ask(up(16, 1));
-        c.ask(Job {
+        c.ask(Transfer {
             node: 2,
             index: 0x2100,
             sub: 1,

@@ -34,7 +34,7 @@ pub enum Startup {
 
 /// What a frame was to the node's CANopen part.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Heard {
+pub enum FrameKind {
     /// A PDO: the role's, if the node is operational.
     Pdo,
     /// A service frame the CANopen part took (NMT, SDO, a heartbeat).
@@ -251,11 +251,11 @@ impl Slave {
     }
 
     /// A frame from the bus.
-    pub fn on_frame(&mut self, f: &Frame, at: Tick) -> Heard {
+    pub fn on_frame(&mut self, f: &Frame, at: Tick) -> FrameKind {
         let data = f.payload();
         if f.id == cob::NMT {
             self.on_nmt(data, at);
-            return Heard::Service;
+            return FrameKind::Service;
         }
         if f.id == cob::sdo_rx(self.node()) {
             if let (Ok(req), true) = (<[u8; 8]>::try_from(data), self.nmt.sdo()) {
@@ -271,10 +271,10 @@ impl Slave {
                 // A producer heartbeat time written takes effect at once (0: none).
                 self.every = heartbeat_cadence(self.od.heartbeat_ms, self.tick_us, self.nmt.id());
             }
-            return Heard::Service;
+            return FrameKind::Service;
         }
         if self.forming.contains(&f.id) {
-            return Heard::Client;
+            return FrameKind::Client;
         }
         if let Some(booted) = self.watch.on_frame(f.id, data, at) {
             // The master starts a node that booted after it (a reset, a late power-on); forming
@@ -282,9 +282,9 @@ impl Slave {
             if let (Some(n), true, true) = (booted, self.master, self.forming.is_empty()) {
                 self.push(cob::NMT, &Command::Start.bytes(n));
             }
-            return Heard::Service;
+            return FrameKind::Service;
         }
-        Heard::Pdo
+        FrameKind::Pdo
     }
 
     fn on_nmt(&mut self, data: &[u8], at: Tick) {

@@ -10,7 +10,7 @@ use serde::Serialize;
 
 /// One watched node.
 #[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Heard {
+pub struct WatchedNode {
     pub node: u8,
     /// Its NMT state as its last heartbeat gave it (none heard: null).
     pub state: Option<State>,
@@ -29,14 +29,14 @@ pub struct Heard {
 /// The watched nodes, fixed at the start (a tick does not allocate).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct NodeWatch {
-    pub nodes: Vec<Heard>,
+    pub nodes: Vec<WatchedNode>,
 }
 
 impl NodeWatch {
     pub fn of(nodes: impl Iterator<Item = u8>) -> Self {
         Self {
             nodes: nodes
-                .map(|node| Heard {
+                .map(|node| WatchedNode {
                     node,
                     state: None,
                     boot_ups: 0,

@@ -13,11 +13,11 @@
 use crate::node::canopen::cob;
 use crate::node::canopen::nmt::Command;
 use crate::node::canopen::own;
-use crate::node::canopen::sdo_client::{Job, Reply, SdoClient};
+use crate::node::canopen::sdo_client::{Reply, SdoClient, Transfer};
 use crate::node::canopen::watch::NodeWatch;
 use crate::node::formation;
 use crate::node::inauguration::{
-    Decision, Described, Formed, Heard, Inauguration, Refusal, Unanswered,
+    Decision, Described, Formed, Inauguration, News, Refusal, Unanswered,
 };
 use crate::node::liveness::Liveness;
 use crate::node::role::Tick;
@@ -109,15 +109,15 @@ impl Forming {
                 self.alive & !bit
             };
             if EBCUS.contains(&n) && (booted || (heard && !was)) {
-                self.inaug.heard(Heard::Booted { node: n }, standing);
+                self.inaug.heard(News::Booted { node: n }, standing);
                 self.read(n);
             } else if EBCUS.contains(&n) && was && !heard {
                 self.client.forget(n);
                 self.reading.retain(|r| r.0 != n);
-                self.inaug.heard(Heard::Silent { node: n }, standing);
+                self.inaug.heard(News::Silent { node: n }, standing);
             } else if TCUS.contains(&n) && heard != was {
                 let alive = heard;
-                self.inaug.heard(Heard::Tcu { node: n, alive }, standing);
+                self.inaug.heard(News::Tcu { node: n, alive }, standing);
             } else if booted && (n == VEHICLE || n == DESK) {
                 self.rejoined(n);
             }
@@ -148,7 +148,7 @@ impl Forming {
         };
         self.reading.push((node, blank, 0));
         for sub in 1..=SUBS {
-            self.client.ask(Job {
+            self.client.ask(Transfer {
                 node,
                 index: own::UNIT,
                 sub,
@@ -159,7 +159,7 @@ impl Forming {
 
     /// The train into the vehicle: each car's mass, each unit, then the count, which commits.
     fn configure(&mut self, t: &Formed) {
-        let w = |index, sub, v: u32, n: u8| Job {
+        let w = |index, sub, v: u32, n: u8| Transfer {
             node: VEHICLE,
             index,
             sub,
@@ -180,7 +180,7 @@ impl Forming {
         let node = cob::sdo_tx_node(id)?;
         match self.client.on_response(node, data) {
             Reply::Twice { node } if EBCUS.contains(&node) => {
-                self.inaug.heard(Heard::Twice { node }, standing);
+                self.inaug.heard(News::Twice { node }, standing);
                 None
             }
             Reply::Twice { .. } => None,
@@ -209,7 +209,7 @@ impl Forming {
                 *got += 1;
                 if *got == SUBS {
                     let (node, unit, _) = self.reading.remove(i);
-                    self.inaug.heard(Heard::Described { node, unit }, standing);
+                    self.inaug.heard(News::Described { node, unit }, standing);
                 }
                 None
             }
@@ -224,7 +224,7 @@ impl Forming {
                     None => Unanswered::Silent { sub: job.sub },
                 };
                 let node = job.node;
-                self.inaug.heard(Heard::Unreadable { node, why }, standing);
+                self.inaug.heard(News::Unreadable { node, why }, standing);
                 None
             }
             Reply::Failed { job, abort } => {

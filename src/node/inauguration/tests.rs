@@ -5,7 +5,7 @@ const T_KG: u32 = 43_200_000;
 
 /// Unit `node` (slot node − 15, its cars from `first`) boots, describes itself as `kind` and
 /// its motor cars' TCUs are heard, in that order.
-fn placed(node: u8, kind: &str, first: usize) -> Vec<Heard> {
+fn placed(node: u8, kind: &str, first: usize) -> Vec<News> {
     let kinds: Vec<CarKind> = Consist::parse(kind)
         .map(|c| c.kinds().to_vec())
         .unwrap_or_default();
@@ -14,8 +14,8 @@ fn placed(node: u8, kind: &str, first: usize) -> Vec<Heard> {
         *m = T_KG;
     }
     let mut v = vec![
-        Heard::Booted { node },
-        Heard::Described {
+        News::Booted { node },
+        News::Described {
             node,
             unit: Described {
                 kind: kind.into(),
@@ -26,7 +26,7 @@ fn placed(node: u8, kind: &str, first: usize) -> Vec<Heard> {
     ];
     for (i, k) in kinds.iter().enumerate() {
         if *k == CarKind::Motor {
-            v.push(Heard::Tcu {
+            v.push(News::Tcu {
                 node: (TCU_BASE + first + i) as u8,
                 alive: true,
             });
@@ -36,13 +36,13 @@ fn placed(node: u8, kind: &str, first: usize) -> Vec<Heard> {
 }
 
 /// A unit whose cars follow the slots before it, 3 a slot.
-fn unit(node: u8, kind: &str) -> Vec<Heard> {
+fn unit(node: u8, kind: &str) -> Vec<News> {
     let slot = usize::from(node) - 15;
     placed(node, kind, 3 * (slot - 1) + 1)
 }
 
 /// Feeds `heard` one a tick, then ticks until something is decided (or 50 ticks pass).
-fn settle(i: &mut Inauguration, heard: Vec<Heard>, standing: bool) -> Decision {
+fn settle(i: &mut Inauguration, heard: Vec<News>, standing: bool) -> Decision {
     let mut last = Decision::Same;
     for h in heard {
         i.heard(h, standing);
@@ -94,7 +94,7 @@ fn two_units_form_tm_mmt_in_node_id_order_whichever_boots_first() {
 #[test]
 fn nothing_forms_before_every_unit_is_described_and_the_bus_settles() {
     let mut i = Inauguration::new(5);
-    i.heard(Heard::Booted { node: 16 }, true);
+    i.heard(News::Booted { node: 16 }, true);
     for _ in 0..20 {
         assert_eq!(i.tick(), Decision::Same, "undescribed");
     }
@@ -114,16 +114,16 @@ fn each_refusal_names_its_cause_and_forms_no_train() {
     let mut dup = unit(16, "TM");
     dup.extend(placed(16, "MMT", 1).into_iter().skip(1));
     let mut answered_twice = unit(16, "TM");
-    answered_twice.push(Heard::Twice { node: 16 });
-    let seventeen: Vec<Heard> = (16..33).flat_map(|n| unit(n, "T")).collect();
-    let too_many_cars: Vec<Heard> = (16..25).flat_map(|n| unit(n, "TTTT")).collect();
+    answered_twice.push(News::Twice { node: 16 });
+    let seventeen: Vec<News> = (16..33).flat_map(|n| unit(n, "T")).collect();
+    let too_many_cars: Vec<News> = (16..25).flat_map(|n| unit(n, "TTTT")).collect();
     let no_tcu = unit(16, "TM")[..2].to_vec();
     let mut massless = unit(16, "TM");
-    if let Some(Heard::Described { unit, .. }) = massless.get_mut(1) {
+    if let Some(News::Described { unit, .. }) = massless.get_mut(1) {
         unit.mass_g[1] = 0;
     }
     let overlap = [unit(16, "TMM"), placed(17, "MT", 3)].concat();
-    let cases: Vec<(Vec<Heard>, &str)> = vec![
+    let cases: Vec<(Vec<News>, &str)> = vec![
         (dup, "two units answer as node 16"),
         (answered_twice, "two units answer as node 16"),
         (seventeen, "17 units: a train has at most 16"),
@@ -163,12 +163,12 @@ fn a_unit_coupled_or_uncoupled_at_standstill_reforms_the_train_and_in_motion_is_
     settle(&mut i, [unit(16, "TM"), unit(17, "MMT")].concat(), true);
     let d = settle(&mut i, unit(18, "TMM"), true);
     assert_eq!(formed(&d), "TM+MMT+TMM");
-    let d = settle(&mut i, vec![Heard::Silent { node: 17 }], true);
+    let d = settle(&mut i, vec![News::Silent { node: 17 }], true);
     assert_eq!(formed(&d), "TM+TMM");
     // In motion: a fault, and the train stays what it was.
-    i.heard(Heard::Silent { node: 18 }, false);
+    i.heard(News::Silent { node: 18 }, false);
     assert_eq!(i.tick(), Decision::ChangedInMotion { node: 18 });
-    i.heard(Heard::Booted { node: 19 }, false);
+    i.heard(News::Booted { node: 19 }, false);
     assert_eq!(i.tick(), Decision::ChangedInMotion { node: 19 });
     for _ in 0..10 {
         assert_eq!(i.tick(), Decision::Same);
@@ -180,7 +180,7 @@ fn a_unit_coupled_or_uncoupled_at_standstill_reforms_the_train_and_in_motion_is_
     // A TCU that falls silent at standstill leaves a motor car without its TCU: refused.
     let d = settle(
         &mut i,
-        vec![Heard::Tcu {
+        vec![News::Tcu {
             node: 39,
             alive: false,
         }],
@@ -191,7 +191,7 @@ fn a_unit_coupled_or_uncoupled_at_standstill_reforms_the_train_and_in_motion_is_
         "{d:?}"
     );
     // Every unit gone at standstill: no train, said once.
-    let gone = [16, 18].map(|node| Heard::Silent { node }).to_vec();
+    let gone = [16, 18].map(|node| News::Silent { node }).to_vec();
     assert_eq!(
         settle(&mut i, gone, true),
         Decision::Refused(Refusal::NoUnits)
@@ -207,7 +207,7 @@ proptest! {
         let units = [unit(16, "TM"), unit(17, "MT"), unit(18, "TM"), unit(19, "MT")];
         let all = units.concat();
         // A unit's own messages keep their order (boot, description, TCUs); units interleave.
-        let mut per: Vec<std::collections::VecDeque<Heard>> =
+        let mut per: Vec<std::collections::VecDeque<News>> =
             units.into_iter().map(Into::into).collect();
         let mut heard = Vec::new();
         for k in order.iter().cycle().take(64) {
