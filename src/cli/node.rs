@@ -1,4 +1,4 @@
-//! `run` and `scenario`: the node, and a scenario as a log for canplayer.
+//! `run`: the node's options as clap reads them, the run, and its report and verdicts.
 
 use super::choices::{ClockArg, NmtArg, PhasesArg, RailArg, SocketsArg, SyncByArg, TickSourceArg};
 use super::output::{node_report_json, print_node_report, write_rows};

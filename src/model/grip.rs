@@ -1,7 +1,7 @@
 //! A run's adhesion state: each car's μ, force limit, slide and the time it has slid, and the
 //! step that puts eqns 6-9's forces under those limits before the motion is integrated. The
-//! offline simulator owns one when its model has adhesion; the node's vehicle will call the
-//! same [`Grip::apply`].
+//! offline simulator owns one when its model has adhesion; the node's vehicle and EBCUs apply
+//! the same rule, `limit_unit`, to what they hear (`node::rail`).
 
 use super::adhesion::{Adhesion, Limited, limit_unit};
 use super::consist::Consist;

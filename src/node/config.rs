@@ -54,8 +54,8 @@ impl NodeConfig {
     }
 
     /// The ticks a role must look back over: its longest timeout (N cycles of the slowest
-    /// message on the bus), the cycle a contested ID delivers late (`Watched`'s data age), and
-    /// a little more.
+    /// message on the bus), one cycle more for a frame that arrives late in its cycle, and a
+    /// little more.
     pub fn window(&self) -> usize {
         let slowest = crate::wire::MESSAGES
             .iter()

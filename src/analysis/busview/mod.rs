@@ -3,8 +3,10 @@
 //! command, every node's heartbeat, and the wire's health. What `monitor` draws, `monitor
 //! --once` summarises and `plot CAPTURE` plots.
 //!
-//! **The view believes only frames that pass their E2E check**, with the same receivers as the
-//! node's monitor: a forged or replayed frame is counted, never shown as the train's state.
+//! **The view believes only frames that pass their E2E check** (CRC, counter, Data ID: E2E's
+//! classifier): a frame that fails is counted, never shown as the train's state. It holds no
+//! keys, so it checks no MAC: a frame forged with a good CRC and counter is shown here, never in
+//! the node's own report, which `node::monitor` builds through `Watched`.
 
 mod nodes;
 mod summary;
