@@ -46,7 +46,7 @@ pub struct DbcArgs {
 
 pub fn decode(a: DecodeArgs) -> Result<()> {
     use emu_brake::shell::capture::CaptureReader;
-    use emu_brake::wire::decode::Decoder;
+    use emu_brake::wire::decode::DecodePrinter;
     if let Some(path) = &a.dbc {
         let text = std::fs::read_to_string(path)
             .map_err(|e| InputError(format!("cannot read DBC `{}`: {e}", path.display())))?;
@@ -60,7 +60,7 @@ pub fn decode(a: DecodeArgs) -> Result<()> {
     }
     let reader =
         CaptureReader::open(std::path::Path::new(&a.log)).map_err(|e| InputError(e.to_string()))?;
-    let mut d = Decoder::new();
+    let mut d = DecodePrinter::new();
     let mut out = std::io::stdout().lock();
     let mut line = String::with_capacity(128);
     let mut frames = reader;

@@ -24,7 +24,7 @@ pub const MOMENTS: [&str; 4] = ["fault", "driver_silent", "loop_open", "applicat
 /// A signal's value: a number in its physical unit, or a name from its value table.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(untagged)]
-pub enum Value {
+pub enum SignalValue {
     Number(f64),
     Name(String),
 }
@@ -96,7 +96,7 @@ pub enum Check {
     Signal {
         signal: String,
         #[serde(default)]
-        equals: Option<Value>,
+        equals: Option<SignalValue>,
         #[serde(default)]
         min: Option<f64>,
         #[serde(default)]
@@ -194,11 +194,11 @@ pub fn signal_by_name(
 }
 
 /// A value in a signal's physical unit: a number, or a name of its value table.
-pub fn value_of(sig: &SignalDef, v: &Value) -> Result<f64, ExpectError> {
+pub fn value_of(sig: &SignalDef, v: &SignalValue) -> Result<f64, ExpectError> {
     match v {
-        Value::Number(x) if x.is_finite() => Ok(*x),
-        Value::Number(x) => Err(ExpectError::NotFinite(*x)),
-        Value::Name(n) => (sig.choices.iter())
+        SignalValue::Number(x) if x.is_finite() => Ok(*x),
+        SignalValue::Number(x) => Err(ExpectError::NotFinite(*x)),
+        SignalValue::Name(n) => (sig.choices.iter())
             .find(|(_, c)| c.eq_ignore_ascii_case(n))
             .map(|(raw, _)| *raw as f64 * sig.factor + sig.offset)
             .ok_or_else(|| ExpectError::NoValue {

@@ -42,18 +42,18 @@ pub(super) const LONGEST_DELAY: usize = REQUESTS_KEPT - 1;
 pub(super) struct Requests([f64; REQUESTS_KEPT]);
 
 impl Requests {
-    /// Tick `k`'s slot: a remainder of the ring's length, so the index below cannot fail.
-    fn slot(k: u64) -> usize {
+    /// Tick `k`'s place in the ring: a remainder of its length, so the index below cannot fail.
+    fn index_of(k: u64) -> usize {
         (k % REQUESTS_KEPT as u64) as usize
     }
 
     /// The request sent at tick `k` (within the last `REQUESTS_KEPT` ticks).
     pub(super) fn at(&self, k: u64) -> f64 {
-        self.0[Self::slot(k)]
+        self.0[Self::index_of(k)]
     }
 
     pub(super) fn set(&mut self, k: u64, request_n: f64) {
-        self.0[Self::slot(k)] = request_n;
+        self.0[Self::index_of(k)] = request_n;
     }
 }
 

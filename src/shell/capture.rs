@@ -230,12 +230,12 @@ impl CaptureReader {
             let parsed = match asc {
                 Some(a) => a.line(line).map_err(|e| e.to_string()),
                 None => match candump::parse_entry(no, line) {
-                    Ok(candump::Entry::Frame(f)) => Ok(Some(f)),
-                    Ok(candump::Entry::Skipped) => {
+                    Ok(candump::LogLine::Frame(f)) => Ok(Some(f)),
+                    Ok(candump::LogLine::Skipped) => {
                         *skipped += 1;
                         Ok(None)
                     }
-                    Ok(candump::Entry::Nothing) => Ok(None),
+                    Ok(candump::LogLine::Nothing) => Ok(None),
                     Err(e) => Err(e.to_string()),
                 },
             };

@@ -72,7 +72,7 @@ fn hex_bytes(s: &str, max: usize) -> Option<Vec<u8>> {
 
 /// What one line of a log holds.
 #[derive(Debug, Clone, PartialEq, Eq)]
-pub enum Entry {
+pub enum LogLine {
     /// A classic data frame, or an error frame (its ID carries `CAN_ERR_FLAG`, as candump
     /// writes it).
     Frame(LogFrame),
@@ -90,8 +90,8 @@ pub const CAN_ERR_FLAG: u32 = 0x2000_0000;
 /// `Ok(None)`; `parse_entry` tells the last two apart.
 pub fn parse_line(line_no: usize, text: &str) -> Result<Option<LogFrame>, LogError> {
     parse_entry(line_no, text).map(|e| match e {
-        Entry::Frame(f) => Some(f),
-        Entry::Skipped | Entry::Nothing => None,
+        LogLine::Frame(f) => Some(f),
+        LogLine::Skipped | LogLine::Nothing => None,
     })
 }
 
@@ -107,7 +107,7 @@ pub fn quoted(text: &str) -> String {
 }
 
 /// Parses one line of either format.
-pub fn parse_entry(line_no: usize, text: &str) -> Result<Entry, LogError> {
+pub fn parse_entry(line_no: usize, text: &str) -> Result<LogLine, LogError> {
     let err = |why| LogError {
         line: line_no,
         why,
@@ -115,7 +115,7 @@ pub fn parse_entry(line_no: usize, text: &str) -> Result<Entry, LogError> {
     };
     let t = text.trim();
     if t.is_empty() || t.starts_with('#') {
-        return Ok(Entry::Nothing);
+        return Ok(LogLine::Nothing);
     }
     let mut parts = t.split_whitespace();
     if t.starts_with('(') {
@@ -134,13 +134,13 @@ pub fn parse_entry(line_no: usize, text: &str) -> Result<Entry, LogError> {
         let id = u32::from_str_radix(id, 16).map_err(|_| err("bad hex ID"))?;
         check_id(id, extended).map_err(err)?;
         if data.starts_with('R') {
-            return Ok(Entry::Skipped);
+            return Ok(LogLine::Skipped);
         }
         let (fd, data) = match data.strip_prefix('#') {
             Some(fd) => (true, fd_data(fd).ok_or_else(|| err("bad CAN FD frame (ID##F then hex data of 0-8, 12, 16, 20, 24, 32, 48 or 64 bytes)"))?),
             None => (false, hex_bytes(data, 8).ok_or_else(|| err("bad hex data"))?),
         };
-        return Ok(Entry::Frame(LogFrame {
+        return Ok(LogLine::Frame(LogFrame {
             time_us: Some(time_us),
             iface,
             id,
@@ -168,7 +168,7 @@ pub fn parse_entry(line_no: usize, text: &str) -> Result<Entry, LogError> {
     if data.len() != len || !super::frame::fd_length(len) {
         return Err(err("data length differs from [len]"));
     }
-    Ok(Entry::Frame(LogFrame {
+    Ok(LogLine::Frame(LogFrame {
         time_us: None,
         iface,
         id,

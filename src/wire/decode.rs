@@ -7,14 +7,14 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
 #[derive(Debug, Default)]
-pub struct Decoder {
+pub struct DecodePrinter {
     receivers: BTreeMap<u32, e2e::Receiver>,
     unprotected: BTreeMap<u32, u64>,
     unknown: BTreeMap<u32, u64>,
     error_frames: u64,
 }
 
-impl Decoder {
+impl DecodePrinter {
     pub fn new() -> Self {
         Self::default()
     }

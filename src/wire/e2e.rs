@@ -130,7 +130,7 @@ impl Counts {
 
 /// The verdict on one frame: its class, and whether its data may be acted on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Verdict {
+pub struct FrameVerdict {
     pub class: Class,
     pub accept: bool,
 }
@@ -166,7 +166,7 @@ impl Receiver {
     }
 
     /// Classifies one received payload.
-    pub fn on_frame(&mut self, payload: &[u8]) -> Verdict {
+    pub fn on_frame(&mut self, payload: &[u8]) -> FrameVerdict {
         let class = self.classify(payload);
         self.counts.add(class);
         let accept = match class {
@@ -174,7 +174,7 @@ impl Receiver {
             Class::OutOfSequence { lost } => lost <= self.max_lost,
             _ => false,
         };
-        Verdict { class, accept }
+        FrameVerdict { class, accept }
     }
 
     fn classify(&mut self, payload: &[u8]) -> Class {
@@ -249,7 +249,7 @@ mod tests {
         let v = r.on_frame(&frame(0x1100, 2));
         assert_eq!(
             v,
-            Verdict {
+            FrameVerdict {
                 class: Class::OutOfSequence { lost: 1 },
                 accept: true
             }
@@ -257,7 +257,7 @@ mod tests {
         let v = r.on_frame(&frame(0x1100, 6));
         assert_eq!(
             v,
-            Verdict {
+            FrameVerdict {
                 class: Class::OutOfSequence { lost: 3 },
                 accept: false
             }
@@ -265,7 +265,7 @@ mod tests {
         let v = r.on_frame(&frame(0x1101, 7));
         assert_eq!(
             v,
-            Verdict {
+            FrameVerdict {
                 class: Class::CrcOrDataId,
                 accept: false
             }

@@ -15,16 +15,29 @@ fn spawn_auto(args: &[&str]) -> Child {
     auto_command(args).stdout(Stdio::piped()).spawn().unwrap()
 }
 
-/// A unit's process: its EBCU and TCUs.
-fn unit(spec: &str, more: &[&str]) -> Child {
-    let mut args = vec!["--roles", "ebcu,tcu", "--unit", spec];
-    args.extend(more);
-    auto_command(&args).stdout(Stdio::null()).spawn().unwrap()
+/// A unit's process (its EBCU and TCUs), killed when dropped, as a unit that loses its power:
+/// a test that fails leaves no unit on the bus for the next one.
+struct Unit(Child);
+
+impl Drop for Unit {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
 }
 
-fn kill(mut c: Child) {
-    let _ = c.kill();
-    let _ = c.wait();
+/// Between two units' starts, as a train's units power up: several process starts at once
+/// would take the icount guest's one vCPU from the running train for more than a tick.
+const STAGGER: Duration = Duration::from_millis(150);
+
+fn unit(spec: &str, more: &[&str]) -> Unit {
+    let mut args = vec!["--roles", "ebcu,tcu", "--unit", spec];
+    args.extend(more);
+    Unit(auto_command(&args).stdout(Stdio::null()).spawn().unwrap())
+}
+
+fn kill(u: Unit) {
+    drop(u);
 }
 
 fn within(x: f64, sim: f64, what: &str) {
@@ -111,6 +124,7 @@ fn a_unit_coupled_then_one_uncoupled_at_standstill_reform_the_train_on_the_bus()
     // A unit's process, too, runs until it has stood for the hold after its last stop.
     let held = ["--v0", "120", "--t-max", "150", "--hold", "20"];
     let tm = unit("TM@1:1", &held);
+    std::thread::sleep(STAGGER);
     let mmt = unit("MMT@2:3", &held);
     // Standing from about 31 s to 50 s: the TMM is powered on at 44 s.
     std::thread::sleep(Duration::from_secs(44));
@@ -141,6 +155,7 @@ fn a_unit_killed_in_motion_gives_the_safe_reaction_and_two_with_one_node_id_are_
         "120",
     ]);
     let tm = unit("TM@1:1", &["--level", "EB", "--v0", "120"]);
+    std::thread::sleep(STAGGER);
     let mmt = unit("MMT@2:3", &["--level", "EB", "--v0", "120"]);
     // Formed after about 1.5 s, braking from then: the MMT's process dies at 8 s.
     std::thread::sleep(Duration::from_secs(8));
@@ -170,11 +185,13 @@ fn a_unit_killed_in_motion_gives_the_safe_reaction_and_two_with_one_node_id_are_
         "--t-max",
         "6",
     ]);
-    let units = [
-        unit("TM@1:1", &["--t-max", "8"]),
-        unit("MMT@2:3", &["--t-max", "8"]),
-        unit("TMM@2:6", &["--t-max", "8"]),
-    ];
+    let units: Vec<Unit> = ["TM@1:1", "MMT@2:3", "TMM@2:6"]
+        .into_iter()
+        .map(|spec| {
+            std::thread::sleep(STAGGER);
+            unit(spec, &["--t-max", "8"])
+        })
+        .collect();
     let j = finish(train);
     units.into_iter().for_each(kill);
     let refused = events(&j, "CCU", "formation_refused");

@@ -38,7 +38,7 @@ pub struct CarView {
 }
 
 #[derive(Debug, Clone, Default, PartialEq)]
-pub struct Motion {
+pub struct MotionSeen {
     pub speed_kmh: f64,
     pub distance_m: f64,
     pub decel_mps2: f64,
@@ -47,7 +47,7 @@ pub struct Motion {
 }
 
 #[derive(Debug, Clone, Default, PartialEq)]
-pub struct Command {
+pub struct CommandSeen {
     pub handle: Option<&'static str>,
     pub loop_closed: bool,
     pub level: Option<&'static str>,
@@ -74,8 +74,8 @@ pub struct BusView {
     pub nodes: BTreeMap<u32, NodeView>,
     /// Each node's NMT state as its last heartbeat gave it, by the node's key in `nodes`.
     pub nmt: BTreeMap<u32, &'static str>,
-    pub motion: Motion,
-    pub command: Command,
+    pub motion: MotionSeen,
+    pub command: CommandSeen,
     pub speed_history: VecDeque<(f64, f64)>,
     pub e2e: BTreeMap<&'static str, e2e::Counts>,
     receivers: BTreeMap<u32, e2e::Receiver>,

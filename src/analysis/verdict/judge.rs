@@ -281,7 +281,7 @@ fn safety(ev: &Evidence, allowed: &[String], required: &[String]) -> (bool, Stri
 fn signal(
     ev: &Evidence,
     signal: &str,
-    equals: Option<&super::Value>,
+    equals: Option<&super::SignalValue>,
     range: (Option<f64>, Option<f64>),
     from_s: f64,
     to_s: Option<f64>,
@@ -333,10 +333,10 @@ fn signal(
     (n > 0 && first_bad.is_none(), expected, got)
 }
 
-fn shown(v: &super::Value) -> String {
+fn shown(v: &super::SignalValue) -> String {
     match v {
-        super::Value::Number(x) => x.to_string(),
-        super::Value::Name(n) => n.clone(),
+        super::SignalValue::Number(x) => x.to_string(),
+        super::SignalValue::Name(n) => n.clone(),
     }
 }
 

@@ -7,7 +7,7 @@
 mod judge;
 
 pub use crate::config::expect::{
-    Check, ExpectError, Expectation, Moment, Reach, Value, signal_by_name, value_of,
+    Check, ExpectError, Expectation, Moment, Reach, SignalValue, signal_by_name, value_of,
 };
 pub use judge::{Evidence, judge, watched_ids};
 use serde::Serialize;

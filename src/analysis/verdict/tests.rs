@@ -43,7 +43,7 @@ fn nothing_to_measure_is_a_failure_that_says_so() {
         (
             Check::Signal {
                 signal: "BrakeCommand.Level".into(),
-                equals: Some(Value::Name("EB".into())),
+                equals: Some(SignalValue::Name("EB".into())),
                 min: None,
                 max: None,
                 from_s: 0.0,

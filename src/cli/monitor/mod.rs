@@ -104,13 +104,13 @@ fn signals() -> Result<Arc<AtomicBool>> {
     Ok(flag)
 }
 
-struct Keys {
+struct KeyPresses {
     quit: bool,
     paused: bool,
     step: bool,
 }
 
-fn keys(k: &mut Keys, view: &mut BusView, wait: Duration) -> std::io::Result<()> {
+fn keys(k: &mut KeyPresses, view: &mut BusView, wait: Duration) -> std::io::Result<()> {
     if !event::poll(wait)? {
         return Ok(());
     }
@@ -144,7 +144,7 @@ fn run_tui(a: &MonitorArgs, model: &Model, view: &mut BusView, src: &mut Source)
     let done = Arc::new(AtomicBool::new(false));
     watchdog::spawn(stop.clone(), done.clone());
     let mut term = ratatui::try_init()?;
-    let mut k = Keys {
+    let mut k = KeyPresses {
         quit: false,
         paused: false,
         step: false,

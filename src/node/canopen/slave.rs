@@ -63,11 +63,11 @@ pub struct Slave {
     every: Option<Cadence>,
     tick_us: u64,
     /// The train moves, as the role last heard, and the tick it heard it at: NMT stop,
-    /// pre-operational and reset wait for standstill. What is older than `stale` ticks (the
-    /// motion lost) counts as moving.
+    /// pre-operational and reset wait for standstill. What is older than `motion_timeout`
+    /// ticks (the motion lost) counts as moving.
     moving: bool,
     heard_at: Option<Tick>,
-    stale: u64,
+    motion_timeout: u64,
     /// The vehicle's own motion, never stale (and its tick is not a frame's stamp: on SocketCAN
     /// a stamp is the kernel's arrival time, another clock).
     own: bool,
@@ -89,7 +89,13 @@ pub struct Slave {
 
 impl Slave {
     /// `role`'s CANopen part: node `od.node`, a heartbeat at `od.heartbeat_ms`, ticks of `tick_us`.
-    pub fn new(role: RoleId, od: Common, startup: Startup, tick_us: u64, stale: u64) -> Self {
+    pub fn new(
+        role: RoleId,
+        od: Common,
+        startup: Startup,
+        tick_us: u64,
+        motion_timeout: u64,
+    ) -> Self {
         let every = heartbeat_cadence(od.heartbeat_ms, tick_us, od.node);
         let hb_default = od.heartbeat_ms;
         let params_default = od.params;
@@ -105,7 +111,7 @@ impl Slave {
             tick_us,
             moving: true,
             heard_at: None,
-            stale,
+            motion_timeout,
             own: false,
             hb_default,
             params_default,
@@ -163,9 +169,13 @@ impl Slave {
         self.own = true;
     }
 
-    /// Whether the train may move at tick `at`: it moved when last heard, or that is stale.
+    /// Whether the train may move at tick `at`: it moved when last heard, or that is older than the motion timeout.
     fn moving_at(&self, at: Tick) -> bool {
-        self.moving || (!self.own && self.heard_at.is_none_or(|t| at.0 > t.0 + self.stale))
+        self.moving
+            || (!self.own
+                && self
+                    .heard_at
+                    .is_none_or(|t| at.0 > t.0 + self.motion_timeout))
     }
 
     /// What the report gives of the node.

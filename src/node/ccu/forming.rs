@@ -41,7 +41,7 @@ pub(super) fn servers() -> impl Iterator<Item = u8> {
 
 /// What a tick of forming asks of the CCU.
 #[derive(Debug, Clone, PartialEq)]
-pub(super) enum Outcome {
+pub(super) enum TrainNews {
     Quiet,
     Formed(Formed),
     Refused(Refusal),
@@ -176,7 +176,12 @@ impl Forming {
     }
 
     /// A response on an SDO channel the client hears; whether it answered a request.
-    pub(super) fn on_response(&mut self, id: u32, data: &[u8], standing: bool) -> Option<Outcome> {
+    pub(super) fn on_response(
+        &mut self,
+        id: u32,
+        data: &[u8],
+        standing: bool,
+    ) -> Option<TrainNews> {
         let node = cob::sdo_tx_node(id)?;
         match self.client.on_response(node, data) {
             Reply::Twice { node } if EBCUS.contains(&node) => {
@@ -189,7 +194,7 @@ impl Forming {
         }
     }
 
-    fn replied(&mut self, r: Reply, standing: bool) -> Option<Outcome> {
+    fn replied(&mut self, r: Reply, standing: bool) -> Option<TrainNews> {
         match r {
             Reply::Done { job, value, len } if job.index == own::UNIT => {
                 let i = self.reading.iter().position(|x| x.0 == job.node)?;
@@ -231,7 +236,7 @@ impl Forming {
                 // The vehicle did not take the train: nothing starts.
                 self.client.forget(VEHICLE);
                 self.to_start = None;
-                Some(Outcome::Refused(Refusal::NotTaken {
+                Some(TrainNews::Refused(Refusal::NotTaken {
                     node: job.node,
                     index: job.index,
                     sub: job.sub,
@@ -249,7 +254,7 @@ impl Forming {
         (watch, live): (&NodeWatch, &Liveness),
         standing: bool,
         send: &mut dyn FnMut(u32, &[u8]),
-    ) -> Outcome {
+    ) -> TrainNews {
         self.poll(watch, live, standing);
         if let Some(r) = self.client.tick(k, &mut |id, d| send(id, &d))
             && let Some(o) = self.replied(r, standing)
@@ -262,22 +267,22 @@ impl Forming {
             for n in nodes.into_iter().filter(|_| self.starts) {
                 send(cob::NMT, &Command::Start.bytes(n));
             }
-            return Outcome::Started;
+            return TrainNews::Started;
         }
         match self.inaug.tick() {
-            Decision::Same => Outcome::Quiet,
+            Decision::Same => TrainNews::Quiet,
             Decision::Formed(t) => {
                 self.configure(&t);
                 self.to_start = Some(train_nodes(&t));
                 self.train = Some(t.clone());
-                Outcome::Formed(t)
+                TrainNews::Formed(t)
             }
             Decision::Refused(r) => {
                 self.train = None;
                 self.to_start = None;
-                Outcome::Refused(r)
+                TrainNews::Refused(r)
             }
-            Decision::ChangedInMotion { node } => Outcome::InMotion(node),
+            Decision::ChangedInMotion { node } => TrainNews::InMotion(node),
         }
     }
 }

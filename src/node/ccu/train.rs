@@ -1,7 +1,7 @@
 //! The CCU of a train formed on the bus (`--consist auto`): it hears every slot's node from
 //! the start, expects only the formed train's, and reports each formation as an event.
 
-use super::forming::{self, Forming, Outcome};
+use super::forming::{self, Forming, TrainNews};
 use super::{Ccu, Watch};
 use crate::node::Cause;
 use crate::node::canopen::slave::Startup;
@@ -73,10 +73,10 @@ impl Ccu {
         self.formed(k, o);
     }
 
-    fn formed(&mut self, k: Tick, o: Outcome) {
+    fn formed(&mut self, k: Tick, o: TrainNews) {
         match o {
-            Outcome::Quiet | Outcome::Started => {}
-            Outcome::Formed(t) => {
+            TrainNews::Quiet | TrainNews::Started => {}
+            TrainNews::Formed(t) => {
                 let ebcus: Vec<usize> = t.places.iter().map(|p| p.slot).collect();
                 let tcus: Vec<usize> = t.tcus().map(|n| usize::from(n) - 31).collect();
                 for n in &mut self.nodes {
@@ -100,8 +100,8 @@ impl Ccu {
                     },
                 );
             }
-            Outcome::Refused(why) => self.core.event(k, Cause::FormationRefused { why }),
-            Outcome::InMotion(node) => self.core.event(k, Cause::UnitChangedInMotion { node }),
+            TrainNews::Refused(why) => self.core.event(k, Cause::FormationRefused { why }),
+            TrainNews::InMotion(node) => self.core.event(k, Cause::UnitChangedInMotion { node }),
         }
     }
 
