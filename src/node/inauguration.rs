@@ -17,9 +17,7 @@
 
 use super::formation::{self, Place};
 use crate::model::consist::{CarKind, Consist, MAX_CARS, MAX_CARS_PER_UNIT, MAX_UNITS};
-use crate::model::error::ConsistError;
 use std::collections::BTreeMap;
-use thiserror::Error;
 
 /// The EBCU of slot s is node 15 + s; the TCU of car slot c is node 31 + c (`canopen::node_id`).
 const EBCU_BASE: u8 = 15;
@@ -65,69 +63,6 @@ impl News {
     }
 }
 
-/// Why a train was not formed: each names the unit (by its EBCU's node-ID) or the count.
-#[derive(Debug, Clone, PartialEq, Error)]
-pub enum Refusal {
-    #[error("two units answer as node {node}")]
-    DuplicateNode { node: u8 },
-    #[error("{units} units: a train has at most {MAX_UNITS}")]
-    TooManyUnits { units: usize },
-    #[error("{cars} cars: a train has at most {MAX_CARS}")]
-    TooManyCars { cars: usize },
-    #[error("node {node} describes itself as `{kind}`: {why}")]
-    BadUnit { node: u8, kind: String, why: Unfit },
-    #[error("node {node}: car {car} is a motor car and its TCU (node {tcu}) was not heard")]
-    TcuMissing { node: u8, car: usize, tcu: usize },
-    #[error("the units do not make a train: {0}")]
-    Apart(#[from] formation::PlaceError),
-    #[error("the units do not make a train: {0}")]
-    Consist(#[from] ConsistError),
-    #[error("every unit has left the bus")]
-    NoUnits,
-    #[error("the vehicle (node {node}) did not take the train at {index:#06x}:{sub} ({})", match abort { Some(a) => format!("abort {a:#010x}"), None => "no answer".into() })]
-    NotTaken {
-        node: u8,
-        index: u16,
-        sub: u8,
-        abort: Option<u32>,
-    },
-    #[error("car {car} of {consist} has no mass")]
-    NoMass { car: usize, consist: String },
-}
-
-/// An event's cause carries the refusal as its text.
-impl serde::Serialize for Refusal {
-    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        s.collect_str(self)
-    }
-}
-
-/// A unit's self-description (0x2200) that a transfer did not bring.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Error)]
-pub enum Unanswered {
-    #[error("its 0x2200:{sub} was refused (abort {abort:#010x})")]
-    Aborted { sub: u8, abort: u32 },
-    #[error("its 0x2200:{sub} was not answered")]
-    Silent { sub: u8 },
-}
-
-/// Why a unit's self-description does not describe a unit.
-#[derive(Debug, Clone, PartialEq, Error)]
-pub enum Unfit {
-    #[error(transparent)]
-    Unread(#[from] Unanswered),
-    #[error(transparent)]
-    Kind(#[from] ConsistError),
-    #[error("{0} units: a unit describes one")]
-    Units(usize),
-    #[error(transparent)]
-    Place(#[from] formation::PlaceError),
-    #[error("car {0} has no mass")]
-    NoMass(usize),
-    #[error("a mass past its {0} cars")]
-    MassPast(usize),
-}
-
 /// A formed train: the consist, each unit's node and place (front first), each car's mass.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Formed {
@@ -162,12 +97,55 @@ pub enum Decision {
     ChangedInMotion { node: u8 },
 }
 
+/// What the CCU has heard of one unit's EBCU.
 #[derive(Debug, Clone, Default)]
-struct Seen {
-    unit: Option<Described>,
-    /// A second server answered as this node, or a second description differed.
-    twice: bool,
-    unreadable: Option<Unanswered>,
+enum Seen {
+    /// It booted; its self-description is not read yet.
+    #[default]
+    Booted,
+    Described(Described),
+    /// Its self-description could not be read (a description read later wins).
+    Unreadable(Unanswered),
+    /// A second server answered as this node, or a second description differed from the first
+    /// (kept: the same again is no news).
+    Twice {
+        first: Option<Described>,
+    },
+}
+
+impl Seen {
+    fn described(self, unit: Described) -> Seen {
+        match self {
+            Seen::Described(first) if first != unit => Seen::Twice { first: Some(first) },
+            Seen::Twice { first } => Seen::Twice {
+                first: first.or(Some(unit)),
+            },
+            _ => Seen::Described(unit),
+        }
+    }
+
+    fn unreadable(self, why: Unanswered) -> Seen {
+        match self {
+            Seen::Booted | Seen::Unreadable(_) => Seen::Unreadable(why),
+            kept => kept,
+        }
+    }
+
+    fn twice(self) -> Seen {
+        match self {
+            Seen::Described(first) => Seen::Twice { first: Some(first) },
+            Seen::Twice { first } => Seen::Twice { first },
+            _ => Seen::Twice { first: None },
+        }
+    }
+
+    /// Its description as first read, if one was.
+    fn first(&self) -> Option<&Described> {
+        match self {
+            Seen::Described(d) | Seen::Twice { first: Some(d) } => Some(d),
+            _ => None,
+        }
+    }
 }
 
 /// The CCU's view of the units, and the train they form.
@@ -227,6 +205,11 @@ impl Inauguration {
         }
     }
 
+    fn update(&mut self, node: u8, f: impl FnOnce(Seen) -> Seen) {
+        let seen = self.units.entry(node).or_default();
+        *seen = f(std::mem::take(seen));
+    }
+
     /// What the bus said. `standing`: whether the train stands now.
     pub fn heard(&mut self, h: News, standing: bool) {
         let node = h.node();
@@ -237,7 +220,7 @@ impl Inauguration {
         }
         let news = match &h {
             News::Described { unit, .. } => {
-                (self.units.get(&node)).is_none_or(|s| s.unit.as_ref() != Some(unit))
+                (self.units.get(&node)).is_none_or(|s| s.first() != Some(unit))
             }
             News::Unreadable { .. } => true,
             _ => self.changes(&h),
@@ -246,17 +229,9 @@ impl Inauguration {
             News::Booted { .. } => {
                 self.units.entry(node).or_default();
             }
-            News::Described { unit, .. } => {
-                let seen = self.units.entry(node).or_default();
-                match &seen.unit {
-                    Some(first) if *first != unit => seen.twice = true,
-                    _ => seen.unit = Some(unit),
-                }
-            }
-            News::Twice { .. } => self.units.entry(node).or_default().twice = true,
-            News::Unreadable { why, .. } => {
-                self.units.entry(node).or_default().unreadable = Some(why);
-            }
+            News::Described { unit, .. } => self.update(node, |s| s.described(unit)),
+            News::Twice { .. } => self.update(node, Seen::twice),
+            News::Unreadable { why, .. } => self.update(node, |s| s.unreadable(why)),
             News::Silent { .. } => {
                 self.units.remove(&node);
             }
@@ -283,8 +258,7 @@ impl Inauguration {
             return Decision::Same;
         }
         self.quiet = self.quiet.saturating_add(1);
-        let described =
-            (self.units.values()).all(|s| s.unit.is_some() || s.twice || s.unreadable.is_some());
+        let described = (self.units.values()).all(|s| !matches!(s, Seen::Booted));
         // A bus that never had a unit waits; one whose units all left has no train.
         let empty = self.units.is_empty() && self.said.is_none();
         if self.quiet < self.settle || empty || !described || self.judged {
@@ -327,15 +301,14 @@ impl Inauguration {
         let mut kinds = Vec::new();
         let mut sized = Vec::new();
         for (&node, seen) in &self.units {
-            if seen.twice {
-                return Err(Refusal::DuplicateNode { node });
-            }
-            let Some(d) = seen.unit.as_ref() else {
-                // A view is judged once each unit is described, twice or unreadable: this one
-                // is unreadable.
-                let why = Unfit::Unread(seen.unreadable.unwrap_or(Unanswered::Silent { sub: 1 }));
-                let kind = String::new();
-                return Err(Refusal::BadUnit { node, kind, why });
+            let d = match seen {
+                Seen::Described(d) => d,
+                Seen::Twice { .. } => return Err(Refusal::DuplicateNode { node }),
+                Seen::Unreadable(why) => {
+                    let (kind, why) = (String::new(), Unfit::Unread(*why));
+                    return Err(Refusal::BadUnit { node, kind, why });
+                }
+                Seen::Booted => return Err(Refusal::Undescribed { node }),
             };
             let (place, cars) = check_unit(node, d)?;
             for (i, k) in cars.iter().enumerate() {
@@ -388,6 +361,10 @@ fn check_unit(node: u8, d: &Described) -> Result<(Place, Vec<CarKind>), Refusal>
     }
     Ok((place, one.kinds.clone()))
 }
+
+mod refusal;
+
+pub use refusal::{Refusal, Unanswered, Unfit};
 
 #[cfg(test)]
 mod tests;
